@@ -1,0 +1,1 @@
+"""The afford command line: the local launcher and the YARP-like bus tools."""

@@ -1,0 +1,122 @@
+"""``afford``: bring the stack up and down, and watch and poke its ports (the YARP tools).
+
+Stack: up [SERVICE...], down, status, logs [-f] SERVICE, run (the main job).
+Bus:   list, ping SERVICE, wait SERVICE, read KEY, write KEY JSON, rpc KEY JSON|help, ports.
+The router endpoint comes from ``--router`` or ``AFFORD_ROUTER`` (tcp/127.0.0.1:7447).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+from afford import stack, tools
+from afford.launcher import LauncherConfig
+from services.common.bus import close_session, open_session
+from services.common.config import load_config
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="afford", description=__doc__.split("\n")[0])
+    parser.add_argument("--router", help="Zenoh router endpoint (default: $AFFORD_ROUTER)")
+    timed = argparse.ArgumentParser(add_help=False)
+    timed.add_argument("--timeout", type=float, default=10.0, help="seconds to wait (default 10)")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    up = sub.add_parser("up", help="start the router and services from compose.yaml")
+    up.add_argument("services", nargs="*", help="only these (and what they depend on)")
+    up.add_argument("-f", "--file", help="compose file (default: compose.yaml)")
+    up.add_argument("--foreground", action="store_true", help="stay attached; Ctrl-C stops")
+    sub.add_parser("down", help="stop every service started by `afford up`")
+    sub.add_parser("status", help="state of the services started by `afford up`")
+    logs = sub.add_parser("logs", help="print a service's log")
+    logs.add_argument("service")
+    logs.add_argument("-f", "--follow", action="store_true")
+    run = sub.add_parser("run", help="the main job: bring the stack up, show its health, take it down")
+    run.add_argument("-f", "--file", help="compose file (default: compose.yaml)")
+
+    sub.add_parser("list", parents=[timed], help="live services and instances (like `yarp name list`)")
+    ping = sub.add_parser("ping", parents=[timed], help="round trips to SERVICE[/INSTANCE]'s RPC port")
+    ping.add_argument("service")
+    ping.add_argument("-n", "--count", type=int, default=3)
+    ping.add_argument("--rate", action="store_true", help="ping flat out for 3 s, print the rate")
+    wait = sub.add_parser("wait", parents=[timed], help="wait for SERVICE[/INSTANCE]'s liveliness token")
+    wait.add_argument("service")
+    read = sub.add_parser("read", parents=[timed], help="print messages on KEY as one-line JSON (like `yarp read`)")
+    read.add_argument("key")
+    read.add_argument("--envelope", action="store_true", help="show headers (seq, time, drops)")
+    read.add_argument("-n", "--count", type=int, help="stop after N messages")
+    write = sub.add_parser("write", parents=[timed], help="publish one JSON message on KEY (like `yarp write`)")
+    write.add_argument("key")
+    write.add_argument("json")
+    rpc = sub.add_parser("rpc", parents=[timed], help="send one request to an RPC port (like `yarp rpc`)")
+    rpc.add_argument("key")
+    rpc.add_argument("json", help="request map as JSON, or `help`")
+    sub.add_parser("ports", help="every port with its message types, from bus_schema")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    if args.router:
+        os.environ["AFFORD_ROUTER"] = args.router
+        os.environ.setdefault("AFFORD_ROUTER_LISTEN", args.router)
+    try:
+        config = load_config(LauncherConfig, "launcher")
+    except ValueError as exc:
+        print(f"afford: {exc}", file=sys.stderr)
+        return 2
+    return dispatch(args, config)
+
+
+def dispatch(args: argparse.Namespace, config: LauncherConfig) -> int:
+    if args.command == "up":
+        return stack.cmd_up(config, _compose(args), args.services, args.foreground)
+    if args.command == "down":
+        return stack.cmd_down(config)
+    if args.command == "status":
+        return stack.cmd_status(config)
+    if args.command == "logs":
+        return stack.cmd_logs(config, args.service, args.follow)
+    if args.command == "run":
+        code = stack.cmd_up(config, _compose(args), [], foreground=False)
+        if code == 0:
+            code = stack.cmd_status(config)
+        return max(code, stack.cmd_down(config))
+    if args.command == "ports":
+        return tools.cmd_ports(config.robot)
+    return with_session(args, config)
+
+
+def _compose(args: argparse.Namespace):
+    return args.file or stack.default_compose()
+
+
+def with_session(args: argparse.Namespace, config: LauncherConfig) -> int:
+    """Bus tools: open a client session, run the tool, close the session."""
+    try:
+        session = open_session(config.router)
+    except Exception as exc:
+        print(f"afford: {exc}", file=sys.stderr)
+        return 1
+    try:
+        if args.command == "list":
+            return tools.cmd_list(session, config.robot)
+        if args.command == "ping":
+            return tools.cmd_ping(session, config.robot, args.service, args.count, args.rate, args.timeout)
+        if args.command == "wait":
+            return tools.cmd_wait(session, config.robot, args.service, args.timeout)
+        if args.command == "read":
+            return tools.cmd_read(session, args.key, args.envelope, args.count)
+        if args.command == "write":
+            return tools.cmd_write(session, args.key, args.json, source=f"cli/{os.getpid()}")
+        if args.command == "rpc":
+            return tools.cmd_rpc(session, args.key, args.json, args.timeout)
+        raise AssertionError(f"unhandled command {args.command}")
+    finally:
+        close_session(session, config.close_timeout)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

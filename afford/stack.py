@@ -1,0 +1,156 @@
+"""``afford up / down / status / logs``: the local stack, run by the launcher in the background."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from afford.launcher import LauncherConfig
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def default_compose() -> Path:
+    """``AFFORD_COMPOSE``, else compose.yaml in the working folder, else the repository's."""
+    env = os.environ.get("AFFORD_COMPOSE")
+    if env:
+        return Path(env)
+    here = Path("compose.yaml")
+    return here if here.exists() else REPO / "compose.yaml"
+
+
+def read_state(config: LauncherConfig) -> dict | None:
+    try:
+        return json.loads((config.run_dir / "state.json").read_text())
+    except (FileNotFoundError, json.JSONDecodeError):
+        return None
+
+
+def launcher_pid(config: LauncherConfig) -> int | None:
+    """Pid of the running launcher, or None (a stale pid file is ignored)."""
+    try:
+        pid = int((config.run_dir / "launcher.pid").read_text())
+    except (FileNotFoundError, ValueError):
+        return None
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return None
+    return pid
+
+
+def cmd_up(config: LauncherConfig, compose: Path, services: list[str], foreground: bool) -> int:
+    if launcher_pid(config) is not None:
+        print(f"the stack is already up (launcher pid {launcher_pid(config)}); `afford down` first")
+        return 1
+    config.run_dir.mkdir(parents=True, exist_ok=True)
+    (config.run_dir / "state.json").unlink(missing_ok=True)
+    command = [sys.executable, "-m", "afford.launcher", "--compose", str(compose), *services]
+    if foreground:
+        return subprocess.call(command)
+    with open(config.run_dir / "launcher.log", "ab") as logfile:
+        launcher = subprocess.Popen(
+            command, stdin=subprocess.DEVNULL, stdout=logfile, stderr=subprocess.STDOUT,
+            start_new_session=True,
+        )
+    deadline = time.monotonic() + config.start_timeout * max(1, len(services) or 4) + 10
+    while time.monotonic() < deadline:
+        state = read_state(config)
+        if launcher.poll() is not None:
+            print(f"the launcher exited with code {launcher.returncode}:")
+            print_status(state)
+            _print_failed_logs(config, state)
+            return 1
+        if state and state["services"] and all(
+            s["status"] == "up" for s in state["services"].values()
+        ) and len(state["services"]) >= 1:
+            print_status(state)
+            return 0
+        time.sleep(0.1)
+    print("timed out waiting for the stack to come up:")
+    print_status(read_state(config))
+    return 1
+
+
+def _print_failed_logs(config: LauncherConfig, state: dict | None) -> None:
+    for name, info in (state or {}).get("services", {}).items():
+        if info["status"] == "failed":
+            print(f"--- last lines of {name}'s log ({info['log']}):")
+            print("\n".join(Path(info["log"]).read_text(errors="replace").splitlines()[-15:]))
+    launcher_log = config.run_dir / "launcher.log"
+    if launcher_log.exists():
+        print("--- last lines of the launcher's log:")
+        print("\n".join(launcher_log.read_text(errors="replace").splitlines()[-10:]))
+
+
+def print_status(state: dict | None) -> None:
+    if not state:
+        print("no stack state (never started here, or `afford down` cleared it)")
+        return
+    print(f"{'service':<14} {'status':<11} {'pid':>7} {'restarts':>8} {'uptime':>8}  token")
+    now = time.time()
+    for name, info in state["services"].items():
+        uptime = f"{now - info['started_at']:.0f}s" if info["status"] == "up" else "-"
+        pid = info["pid"] if info["pid"] is not None else "-"
+        print(f"{name:<14} {info['status']:<11} {pid:>7} {info['restarts']:>8} {uptime:>8}  {info['token']}")
+
+
+def cmd_status(config: LauncherConfig) -> int:
+    state = read_state(config)
+    pid = launcher_pid(config)
+    print(f"launcher: {'running, pid ' + str(pid) if pid else 'not running'}; router {config.router}")
+    print_status(state)
+    if pid is None or not state:
+        return 1
+    return 0 if all(s["status"] == "up" for s in state["services"].values()) else 1
+
+
+def cmd_down(config: LauncherConfig) -> int:
+    pid = launcher_pid(config)
+    if pid is None:
+        print("the stack is not up")
+        return 0
+    os.kill(pid, signal.SIGTERM)
+    deadline = time.monotonic() + config.stop_timeout * 4 + 10
+    while time.monotonic() < deadline:
+        if launcher_pid(config) is None:
+            print("stack stopped")
+            print_status(read_state(config))
+            return 0
+        time.sleep(0.1)
+    print(f"the launcher (pid {pid}) did not stop; killing it and its services")
+    for info in (read_state(config) or {}).get("services", {}).values():
+        if info["pid"]:
+            try:
+                os.killpg(info["pid"], signal.SIGKILL)
+            except ProcessLookupError:
+                continue
+    os.kill(pid, signal.SIGKILL)
+    return 1
+
+
+def cmd_logs(config: LauncherConfig, service: str, follow: bool) -> int:
+    path = config.run_dir / "logs" / f"{service}.log"
+    if not path.exists():
+        known = sorted(p.stem for p in (config.run_dir / "logs").glob("*.log"))
+        print(f"no log for {service!r} in {path.parent}; logs: {known}")
+        return 1
+    with open(path, errors="replace") as handle:
+        sys.stdout.write(handle.read())
+        sys.stdout.flush()
+        try:
+            while follow:
+                line = handle.readline()
+                if line:
+                    sys.stdout.write(line)
+                    sys.stdout.flush()
+                else:
+                    time.sleep(0.2)
+        except KeyboardInterrupt:
+            return 0
+    return 0

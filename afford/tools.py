@@ -1,0 +1,234 @@
+"""The YARP tools over Zenoh: name list, ping, wait, read, write, rpc, ports.
+
+Each function takes an open session (or none, for ``ports``), prints to stdout and
+returns the process exit code.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import statistics
+import sys
+import threading
+import time
+from typing import Any
+
+import msgspec
+import numpy as np
+import zenoh
+
+from bus_schema import keys, registry
+from bus_schema.arrays import DTYPES, is_array_map
+from bus_schema.codec import encode
+from bus_schema.errors import RpcError
+from bus_schema.header import SeqTracker
+from services.common.bus import alive_instances
+from services.common.client import call, call_raw
+
+
+def to_json(value: Any, envelope: bool = False) -> str:
+    """One-line JSON of a decoded message; arrays become dtype/shape/min/max summaries."""
+    return json.dumps(_summarise(value, envelope), separators=(", ", ": "), allow_nan=True)
+
+
+def _summarise(value: Any, envelope: bool) -> Any:
+    if is_array_map(value):
+        return _array_summary(value)
+    if isinstance(value, dict):
+        return {
+            str(k): _summarise(v, envelope) for k, v in value.items() if envelope or k != "header"
+        }
+    if isinstance(value, list):
+        return [_summarise(v, envelope) for v in value]
+    if isinstance(value, (bytes, bytearray)):
+        return f"<{len(value)} bytes>"
+    return value
+
+
+def _array_summary(value: dict) -> dict:
+    out = {"dtype": value["dtype"], "shape": value["shape"]}
+    dtype = DTYPES.get(value["dtype"])
+    if dtype is None or math.prod(value["shape"]) * dtype.itemsize != len(value["data"]):
+        out["invalid"] = True
+        return out
+    array = np.frombuffer(value["data"], dtype=dtype)
+    if array.size:
+        out["min"] = array.min().item()
+        out["max"] = array.max().item()
+    return out
+
+
+def parse_json(text: str) -> Any:
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise SystemExit(f"afford: not valid JSON ({exc}): {text}") from None
+
+
+def cmd_list(session: zenoh.Session, robot: str) -> int:
+    """Like ``yarp name list``: every live service instance, from liveliness tokens."""
+    found = alive_instances(session, robot)
+    if not found:
+        print("no live services (is the stack up? `afford up`)")
+        return 1
+    print(f"{'service':<14} {'instance':<10} token")
+    for service, instance in found:
+        print(f"{service:<14} {instance:<10} {keys.alive(service, instance, robot)}")
+    return 0
+
+
+def _service_instance(target: str) -> tuple[str, str | None]:
+    service, _, instance = target.partition("/")
+    return service, instance or None
+
+
+def cmd_wait(session: zenoh.Session, robot: str, target: str, timeout: float) -> int:
+    """Wait until ``service`` (or ``service/instance``) has a liveliness token."""
+    service, instance = _service_instance(target)
+    key = keys.alive(service, instance, robot) if instance else keys.alive_all(robot, service)
+    deadline = time.monotonic() + timeout
+    while True:
+        for reply in session.liveliness().get(key, timeout=min(1.0, timeout)):
+            if reply.ok is not None:
+                print(f"{reply.ok.key_expr} is alive")
+                return 0
+        if time.monotonic() >= deadline:
+            print(f"{target}: no liveliness token {key} within {timeout:g} s", file=sys.stderr)
+            return 1
+        time.sleep(0.1)
+
+
+def cmd_ping(
+    session: zenoh.Session, robot: str, target: str, count: int, rate: bool, timeout: float
+) -> int:
+    """Round trips to a service's RPC port (``ping`` op); ``rate`` pings flat out for 3 s."""
+    service, instance = _service_instance(target)
+    key = keys.rpc(service, robot, instance)
+    request = encode({"op": "ping"})
+    times: list[float] = []
+    deadline = time.monotonic() + 3.0
+    n = 0
+    while (rate and time.monotonic() < deadline) or (not rate and n < count):
+        started = time.perf_counter()
+        try:
+            reply = msgspec.msgpack.decode(call_raw(session, key, request, timeout))
+        except RpcError as exc:
+            print(f"ping {key}: {exc}", file=sys.stderr)
+            return 1
+        times.append(1e3 * (time.perf_counter() - started))
+        n += 1
+        if not rate:
+            print(f"{key}: reply from {reply.get('service')}/{reply.get('instance')} time={times[-1]:.2f} ms")
+            if n < count:
+                time.sleep(0.2)
+    times.sort()
+    p99 = times[min(len(times) - 1, int(0.99 * len(times)))]
+    summary = f"{len(times)} pings: p50 {statistics.median(times):.2f} ms, p99 {p99:.2f} ms"
+    if rate:
+        summary += f", {len(times) / 3.0:.0f} round trips/s"
+    print(summary)
+    return 0
+
+
+def cmd_rpc(session: zenoh.Session, key: str, text: str, timeout: float) -> int:
+    """Send one request (JSON, or ``help``), print the reply; exit 1 on an Error reply."""
+    request = {"op": "help"} if text.strip() == "help" else parse_json(text)
+    try:
+        reply = call(session, key, request, timeout=timeout)
+    except RpcError as exc:
+        print(json.dumps({"error": msgspec.to_builtins(exc.error)}))
+        return 1
+    if request == {"op": "help"} and isinstance(reply, dict) and "ops" in reply:
+        print(format_help(reply))
+    else:
+        print(to_json(reply, envelope=True))
+    return 0
+
+
+def format_help(reply: dict) -> str:
+    lines = [f"{reply['key']} ({reply['service']}):"]
+    for op in reply["ops"]:
+        fields = ", ".join(
+            f"{f['name']}: {f['type']}" + ("" if f["required"] else f" = {f['default']}")
+            for f in op["fields"]
+        )
+        lines.append(f"  {op['op']}({fields}) -> {op['reply']}")
+        if op["doc"]:
+            lines.append(f"      {op['doc']}")
+    return "\n".join(lines)
+
+
+def cmd_write(session: zenoh.Session, key: str, text: str, source: str) -> int:
+    """Publish one JSON message (reliable, BLOCK), with a header if it has none."""
+    message = parse_json(text)
+    if isinstance(message, dict) and "header" not in message:
+        message = {
+            "header": {
+                "schema": "cli.write",
+                "version": 1,
+                "seq": 0,
+                "stamp": time.time(),
+                "source": source,
+                "sim_time": -1.0,
+            },
+            **message,
+        }
+    session.put(
+        key,
+        encode(message),
+        congestion_control=zenoh.CongestionControl.BLOCK,
+    )
+    print(f"published on {key}")
+    return 0
+
+
+def cmd_read(session: zenoh.Session, key: str, envelope: bool, count: int | None) -> int:
+    """Print each message on ``key`` as one-line JSON until Ctrl-C (or ``count`` messages).
+
+    Drops are counted from header sequence numbers per publisher and reported at the end.
+    """
+    tracker = SeqTracker()
+    done = threading.Event()
+    lock = threading.Lock()
+    printed = [0]
+
+    def on_sample(sample: zenoh.Sample) -> None:
+        try:
+            value = msgspec.msgpack.decode(sample.payload.to_bytes())
+        except msgspec.DecodeError as exc:
+            line = json.dumps({"key": str(sample.key_expr), "undecodable": str(exc)})
+        else:
+            header = value.get("header") if isinstance(value, dict) else None
+            gap = 0
+            if isinstance(header, dict) and "seq" in header:
+                with lock:
+                    gap = tracker.update(str(header.get("source")), int(header["seq"]))
+            line = to_json(value, envelope)
+            if envelope:
+                line = json.dumps({"key": str(sample.key_expr), "lost_before": gap}) + " " + line
+        with lock:
+            print(line, flush=True)
+            printed[0] += 1
+            if count is not None and printed[0] >= count:
+                done.set()
+
+    sub = session.declare_subscriber(key, on_sample)
+    try:
+        while not done.wait(0.2):
+            continue
+    except KeyboardInterrupt:
+        print()
+    finally:
+        sub.undeclare()
+    print(f"# {printed[0]} messages, {tracker.lost} lost", file=sys.stderr)
+    return 0
+
+
+def cmd_ports(robot: str) -> int:
+    """Every registered port with its kind, key and message types, from bus_schema."""
+    for port in sorted(registry.all_ports(), key=lambda p: p.template):
+        template = port.template.replace("{robot}", robot)
+        print(f"{template:<40} {port.kind:<10} {port.service:<12} {port.type_names()}")
+        print(f"{'':<40} {port.doc}")
+    return 0

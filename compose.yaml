@@ -1,0 +1,34 @@
+# The one description of the stack. `docker compose up` runs it in containers;
+# `afford up` runs the same services as local processes (no Docker engine needed).
+# Every service runs `python -m services.<name>` from one image, on the host network,
+# so all traffic stays on loopback and the same endpoints work in both modes.
+
+x-service: &service
+  image: afford:latest
+  build:
+    context: .
+    args:
+      BASE_IMAGE: ${AFFORD_BASE_IMAGE:-python:3.11-slim}
+  network_mode: host
+  restart: on-failure
+  environment: &env
+    AFFORD_ROUTER: ${AFFORD_ROUTER:-tcp/127.0.0.1:7447}
+    AFFORD_ROBOT: ${AFFORD_ROBOT:-icub}
+    AFFORD_LOG_LEVEL: ${AFFORD_LOG_LEVEL:-INFO}
+    AFFORD_DATA_DIR: /data
+  volumes:
+    - ${AFFORD_DATA_DIR:-./data}:/data
+
+services:
+  router:
+    <<: *service
+    command: ["python", "-m", "services.router"]
+    environment:
+      <<: *env
+      AFFORD_ROUTER_LISTEN: ${AFFORD_ROUTER_LISTEN:-tcp/127.0.0.1:7447}
+    healthcheck:
+      test: ["CMD", "afford", "wait", "router", "--timeout", "3"]
+      interval: 5s
+      timeout: 5s
+      retries: 5
+      start_period: 2s

@@ -1,0 +1,1 @@
+"""One process per service; each folder holds one, started with ``python -m services.<name>``."""

@@ -1,0 +1,1 @@
+"""Bus plumbing shared by every service: config, session, RPC server, publishers, run loop."""

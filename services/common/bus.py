@@ -1,0 +1,144 @@
+"""Zenoh sessions, publishers and liveliness: one session per process, client mode.
+
+A Zenoh session does not survive ``fork``: open it after any process is started, and
+start child processes with ``spawn`` (multiprocessing) or exec (subprocess).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import threading
+import time
+from typing import Any
+
+import zenoh
+
+from bus_schema import keys
+from bus_schema.codec import encode
+from bus_schema.header import Header, Message
+
+log = logging.getLogger("afford.bus")
+
+_CONGESTION = {"block": zenoh.CongestionControl.BLOCK, "drop": zenoh.CongestionControl.DROP}
+
+
+def client_config(router: str) -> zenoh.Config:
+    """Client-mode config that connects to ``router`` only (multicast scouting off)."""
+    conf = zenoh.Config()
+    conf.insert_json5("mode", json.dumps("client"))
+    conf.insert_json5("connect/endpoints", json.dumps([router]))
+    conf.insert_json5("scouting/multicast/enabled", "false")
+    return conf
+
+
+def router_config(listen: list[str]) -> zenoh.Config:
+    """Router-mode config listening on ``listen`` (multicast scouting off)."""
+    conf = zenoh.Config()
+    conf.insert_json5("mode", json.dumps("router"))
+    conf.insert_json5("listen/endpoints", json.dumps(listen))
+    conf.insert_json5("scouting/multicast/enabled", "false")
+    return conf
+
+
+def open_session(router: str, attempts: int = 0) -> zenoh.Session:
+    """Open a client session to ``router``; retry every 0.5 s up to ``attempts`` extra times.
+
+    Raises zenoh.ZError with the endpoint in the message when the router is unreachable.
+    """
+    for attempt in range(attempts + 1):
+        try:
+            return zenoh.open(client_config(router))
+        except zenoh.ZError as exc:
+            if attempt == attempts:
+                raise zenoh.ZError(f"cannot reach the Zenoh router at {router}: {exc}") from None
+            time.sleep(0.5)
+    raise AssertionError("unreachable")
+
+
+def close_session(session: zenoh.Session, timeout: float) -> bool:
+    """Close ``session`` in a helper thread; give up after ``timeout`` seconds.
+
+    Some Zenoh versions hang on close; a stopping service must not hang with them.
+    Returns True when the close finished in time.
+    """
+    done = threading.Event()
+
+    def _close() -> None:
+        try:
+            session.close()
+        except Exception:  # closing a broken session is best-effort
+            log.debug("session close raised", exc_info=True)
+        finally:
+            done.set()
+
+    threading.Thread(target=_close, name="zenoh-close", daemon=True).start()
+    if not done.wait(timeout):
+        log.warning("Zenoh session did not close within %.1f s; exiting anyway", timeout)
+        return False
+    return True
+
+
+class StreamPublisher:
+    """Publishes typed messages on one key, filling in the header (schema, seq, stamp).
+
+    congestion: ``block`` for commands and events (never dropped: the publisher waits),
+    ``drop`` for frames (the newest matters; receivers count drops from ``seq``).
+    """
+
+    def __init__(
+        self,
+        session: zenoh.Session,
+        key: str,
+        message_type: type[Message],
+        source: str,
+        congestion: str = "block",
+    ):
+        self.key = key
+        self.message_type = message_type
+        self.source = source
+        self.seq = 0
+        self._lock = threading.Lock()
+        self._pub = session.declare_publisher(
+            key,
+            congestion_control=_CONGESTION[congestion],
+            reliability=zenoh.Reliability.RELIABLE,
+        )
+
+    def header(self, sim_time: float = -1.0) -> Header:
+        """The next header; each call takes a new sequence number."""
+        with self._lock:
+            seq = self.seq
+            self.seq += 1
+        return Header(
+            schema=self.message_type.SCHEMA,
+            version=self.message_type.VERSION,
+            seq=seq,
+            stamp=time.time(),
+            source=self.source,
+            sim_time=sim_time,
+        )
+
+    def publish(self, sim_time: float = -1.0, **fields: Any) -> Message:
+        """Build ``message_type(header=..., **fields)``, publish it and return it."""
+        message = self.message_type(header=self.header(sim_time), **fields)
+        self._pub.put(encode(message))
+        return message
+
+    def undeclare(self) -> None:
+        self._pub.undeclare()
+
+
+def declare_alive(session: zenoh.Session, service: str, instance: str | None, robot: str):
+    """Declare the liveliness token ``<robot>/alive/<service>/<instance>``."""
+    return session.liveliness().declare_token(keys.alive(service, instance, robot))
+
+
+def alive_instances(session: zenoh.Session, robot: str = keys.ROBOT, timeout: float = 2.0):
+    """(service, instance) of every live token, sorted."""
+    found = set()
+    for reply in session.liveliness().get(keys.alive_all(robot), timeout=timeout):
+        if reply.ok is not None:
+            _, service, instance = keys.parse_alive(str(reply.ok.key_expr))
+            found.add((service, instance))
+    return sorted(found)

@@ -1,0 +1,168 @@
+"""A service's life: config -> session -> ports -> liveliness -> wait for a signal -> close.
+
+``run_service`` opens one client session, lets the service declare its ports on a ``Node``,
+declares the liveliness token last (so a live token means the ports are up), waits until
+SIGTERM or SIGINT, then undeclares everything in reverse order and closes the session
+without hanging. A signal is a normal exit: the return code is 0.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import signal
+import sys
+import threading
+from collections.abc import Callable, Mapping
+from typing import Any
+
+import zenoh
+
+from bus_schema import keys
+from bus_schema.header import Message
+from bus_schema.registry import Port
+from bus_schema.rpc import Request
+from services.common.bus import StreamPublisher, close_session, declare_alive, open_session
+from services.common.config import ServiceConfig
+from services.common.rpc import Handler, RpcServer
+
+
+def setup_logging(service: str, level: str) -> logging.Logger:
+    """Log to stderr with the service name on each line; returns ``afford.<service>``."""
+    logging.basicConfig(
+        stream=sys.stderr,
+        level=getattr(logging, level.upper(), logging.INFO),
+        format=f"%(asctime)s %(levelname)s {service} %(name)s: %(message)s",
+    )
+    return logging.getLogger(f"afford.{service}")
+
+
+class Node:
+    """A service's handle on the bus: its config, its session, and port declarations.
+
+    Everything declared through the node is undeclared in reverse order by ``close``.
+    ``stop`` is set when the service is asked to stop; loops in threads watch it.
+    """
+
+    def __init__(self, service: str, config: ServiceConfig, session: zenoh.Session):
+        self.service = service
+        self.config = config
+        self.session = session
+        self.log = logging.getLogger(f"afford.{service}")
+        self.stop = threading.Event()
+        self._closers: list[Callable[[], None]] = []
+
+    @property
+    def source(self) -> str:
+        """``service/instance``: the header source of this node's publications."""
+        return f"{self.service}/{self.config.instance_name}"
+
+    def key(self, port: str) -> str:
+        """Key of one of this service's own ports, with its robot and instance."""
+        return keys.service_key(self.service, port, self.config.robot, self.config.instance)
+
+    def rpc(
+        self,
+        port: Port,
+        handlers: Mapping[type[Request], Handler],
+        errors: Mapping[type[Exception], str] | None = None,
+        key: str | None = None,
+    ) -> RpcServer:
+        server = RpcServer(
+            self.session,
+            key or self.key("rpc"),
+            port,
+            handlers,
+            service=self.service,
+            instance=self.config.instance_name,
+            errors=errors,
+            workers=self.config.rpc_workers,
+        )
+        self.on_close(server.undeclare)
+        return server
+
+    def publisher(
+        self, key: str, message_type: type[Message], congestion: str = "block"
+    ) -> StreamPublisher:
+        pub = StreamPublisher(self.session, key, message_type, self.source, congestion)
+        self.on_close(pub.undeclare)
+        return pub
+
+    def subscriber(self, key: str, callback: Callable[[zenoh.Sample], Any]):
+        """Subscribe with a callback that can never raise into Zenoh's thread."""
+
+        def safe(sample: zenoh.Sample) -> None:
+            try:
+                callback(sample)
+            except Exception:
+                self.log.exception("%s: subscriber callback failed", key)
+
+        sub = self.session.declare_subscriber(key, safe)
+        self.on_close(sub.undeclare)
+        return sub
+
+    def queryable(self, key: str, answer: Callable[[], bytes]):
+        """Serve state that late joiners need (intrinsics, a transform) on ``key``."""
+
+        def on_query(query: zenoh.Query) -> None:
+            try:
+                query.reply(key, answer())
+            except Exception:
+                self.log.exception("%s: queryable failed", key)
+            finally:
+                query.drop()
+
+        queryable = self.session.declare_queryable(key, on_query, complete=True)
+        self.on_close(queryable.undeclare)
+        return queryable
+
+    def on_close(self, closer: Callable[[], None]) -> None:
+        """Run ``closer`` when the node closes (in reverse order of registration)."""
+        self._closers.append(closer)
+
+    def close(self) -> None:
+        self.stop.set()
+        while self._closers:
+            closer = self._closers.pop()
+            try:
+                closer()
+            except Exception:
+                self.log.exception("error while undeclaring")
+
+
+def run_service(
+    service: str,
+    config: ServiceConfig,
+    build: Callable[[Node], Any],
+    session: zenoh.Session | None = None,
+) -> int:
+    """Run a service until SIGTERM/SIGINT; return its exit code (0 on a clean stop).
+
+    build(node) declares the service's ports. ``session``, when given, is used instead of
+    opening a client session (the router passes its own router-mode session).
+    """
+    log = setup_logging(service, config.log_level)
+    stop = threading.Event()
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        signal.signal(sig, lambda *_: stop.set())
+    if session is None:
+        log.info("connecting to router %s", config.router)
+        session = open_session(config.router, attempts=20)
+    node = Node(service, config, session)
+    closed_in_time = True
+    try:
+        build(node)
+        token = declare_alive(session, service, config.instance, config.robot)
+        node.on_close(token.undeclare)
+        log.info("up: %s", keys.alive(service, config.instance, config.robot))
+        while not stop.is_set():
+            stop.wait(0.5)  # a timeout keeps the main thread responsive to signals
+        log.info("stopping")
+    finally:
+        node.close()
+        closed_in_time = close_session(session, config.close_timeout)
+    log.info("stopped")
+    if not closed_in_time:
+        logging.shutdown()
+        os._exit(0)  # Zenoh's own threads may still hold the interpreter open
+    return 0

@@ -1,0 +1,1 @@
+"""The Zenoh router: the bus every other service connects to."""
