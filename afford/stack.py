@@ -10,6 +10,7 @@ import sys
 import time
 from pathlib import Path
 
+from afford.compose import load_compose, select
 from afford.launcher import LauncherConfig
 
 REPO = Path(__file__).resolve().parents[1]
@@ -48,6 +49,11 @@ def cmd_up(config: LauncherConfig, compose: Path, services: list[str], foregroun
     if launcher_pid(config) is not None:
         print(f"the stack is already up (launcher pid {launcher_pid(config)}); `afford down` first")
         return 1
+    try:
+        select(load_compose(compose), services)
+    except (OSError, ValueError) as exc:
+        print(f"afford up: {exc}")
+        return 2
     config.run_dir.mkdir(parents=True, exist_ok=True)
     (config.run_dir / "state.json").unlink(missing_ok=True)
     command = [sys.executable, "-m", "afford.launcher", "--compose", str(compose), *services]
@@ -68,7 +74,7 @@ def cmd_up(config: LauncherConfig, compose: Path, services: list[str], foregroun
             return 1
         if state and state["services"] and all(
             s["status"] == "up" for s in state["services"].values()
-        ) and len(state["services"]) >= 1:
+        ):
             print_status(state)
             return 0
         time.sleep(0.1)

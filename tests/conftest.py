@@ -1,0 +1,118 @@
+"""Fixtures that start real processes: a Zenoh router, services, and a client session.
+
+``router``: the real router (``python -m services.router``) on a free loopback port.
+``start_service(module, **env)``: a real service process connected to it, returned once its
+liveliness token is seen; on teardown it gets SIGTERM and must exit 0.
+``bus``: a client session to the router.
+Each process's output is printed when its test fails.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator
+
+import pytest
+import zenoh
+
+from bus_schema import keys
+from services.common.bus import close_session, open_session
+from tests.procs import Proc, free_port, wait_tcp
+
+STOP_TIMEOUT = 5.0
+_started: list[Proc] = []
+
+
+@pytest.hookimpl(tryfirst=True, hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    outcome = yield
+    report = outcome.get_result()
+    if report.failed:
+        for proc in _started:
+            report.sections.append((f"output of {proc.name}", proc.text()))
+
+
+class Router:
+    def __init__(self, port: int, proc: Proc):
+        self.port = port
+        self.endpoint = f"tcp/127.0.0.1:{port}"
+        self.proc = proc
+
+    @property
+    def env(self) -> dict[str, str]:
+        return {"AFFORD_ROUTER": self.endpoint, "AFFORD_ROUTER_LISTEN": self.endpoint}
+
+
+def start_router() -> Router:
+    port = free_port()
+    endpoint = f"tcp/127.0.0.1:{port}"
+    proc = Proc.module("services.router", {"AFFORD_ROUTER_LISTEN": endpoint, "AFFORD_ROUTER": endpoint})
+    _started.append(proc)
+    if not wait_tcp(port, 15.0):
+        proc.terminate()
+        raise RuntimeError(f"router did not accept on {endpoint}\n{proc.report()}")
+    return Router(port, proc)
+
+
+def stop_router(r: Router) -> int:
+    code = r.proc.terminate(STOP_TIMEOUT)
+    if r.proc in _started:
+        _started.remove(r.proc)
+    return code
+
+
+@pytest.fixture
+def router() -> Iterator[Router]:
+    r = start_router()
+    try:
+        yield r
+    finally:
+        assert stop_router(r) == 0, r.proc.report()
+
+
+@pytest.fixture
+def bus(router: Router) -> Iterator[zenoh.Session]:
+    session = open_session(router.endpoint)
+    try:
+        yield session
+    finally:
+        close_session(session, 2.0)
+
+
+def wait_alive(session: zenoh.Session, key: str, timeout: float) -> bool:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        for reply in session.liveliness().get(key, timeout=1.0):
+            if reply.ok is not None:
+                return True
+        time.sleep(0.05)
+    return False
+
+
+@pytest.fixture
+def start_service(router: Router, bus: zenoh.Session):
+    """Factory: start ``python -m module`` with env, wait for its token, stop it after."""
+    procs: list[Proc] = []
+
+    def start(module: str, service: str, instance: str | None = None, timeout: float = 30.0, **env):
+        full_env = dict(router.env)
+        if instance:
+            full_env["AFFORD_INSTANCE"] = instance
+        full_env.update({k: str(v) for k, v in env.items()})
+        proc = Proc.module(module, full_env)
+        _started.append(proc)
+        procs.append(proc)
+        token = keys.alive(service, instance)
+        if not wait_alive(bus, token, timeout):
+            raise AssertionError(f"{module} showed no token {token} within {timeout} s\n{proc.report()}")
+        return proc
+
+    yield start
+    failures = []
+    for proc in reversed(procs):
+        was_alive = proc.alive()
+        code = proc.terminate(STOP_TIMEOUT)
+        _started.remove(proc)
+        if was_alive and code != 0:
+            failures.append(f"{proc.name} exited {code} on SIGTERM\n{proc.report()}")
+    assert not failures, "\n".join(failures)

@@ -1,0 +1,135 @@
+"""``afford up / list / rpc / read / write / down`` as a user runs them, as subprocesses."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import msgpack
+import pytest
+
+from services.common.bus import close_session, open_session
+from tests.procs import REPO, free_port
+
+COMPOSE = REPO / "tests" / "fixtures" / "compose.echo.yaml"
+
+
+class Afford:
+    """Runs ``afford`` commands against one private stack (own port, own data folder)."""
+
+    def __init__(self, data_dir: Path):
+        self.endpoint = f"tcp/127.0.0.1:{free_port()}"
+        self.env = dict(os.environ)
+        self.env.update(
+            AFFORD_DATA_DIR=str(data_dir),
+            AFFORD_ROUTER=self.endpoint,
+            AFFORD_ROUTER_LISTEN=self.endpoint,
+            AFFORD_COMPOSE=str(COMPOSE),
+            PYTHONPATH=str(REPO),
+        )
+        self.state_file = data_dir / "run" / "state.json"
+
+    def __call__(self, *args: str, timeout: float = 60) -> subprocess.CompletedProcess:
+        return subprocess.run(
+            [sys.executable, "-m", "afford.cli", *args],
+            cwd=REPO, env=self.env, capture_output=True, text=True, timeout=timeout,
+        )
+
+    def state(self) -> dict:
+        return json.loads(self.state_file.read_text())
+
+
+@pytest.fixture
+def afford(tmp_path):
+    runner = Afford(tmp_path)
+    try:
+        yield runner
+    finally:
+        if (tmp_path / "run" / "launcher.pid").exists():
+            runner("down")
+
+
+def test_up_list_rpc_restart_down(afford):
+    up = afford("up")
+    assert up.returncode == 0, up.stdout + up.stderr
+    assert "echo" in up.stdout and "up" in up.stdout
+
+    listed = afford("list")
+    assert listed.returncode == 0, listed.stderr
+    assert "icub/alive/echo/main" in listed.stdout and "icub/alive/router/main" in listed.stdout
+
+    reply = afford("rpc", "icub/echo/rpc", '{"op": "echo", "text": "hello", "values": [1, 2]}')
+    assert reply.returncode == 0, reply.stderr
+    assert json.loads(reply.stdout) == {"text": "hello", "total": 3.0, "shape": [], "array_sum": 0.0}
+    bad = afford("rpc", "icub/echo/rpc", '{"op": "echo"}')
+    assert bad.returncode == 1
+    assert json.loads(bad.stdout)["error"]["field"] == "text"
+    assert "rendezvous(n: int" in afford("rpc", "icub/echo/rpc", "help").stdout
+
+    old_pid = afford.state()["services"]["echo"]["pid"]
+    os.kill(old_pid, signal.SIGKILL)
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline:
+        echo = afford.state()["services"]["echo"]
+        if echo["status"] == "up" and echo["pid"] != old_pid:
+            break
+        time.sleep(0.2)
+    assert echo["status"] == "up" and echo["restarts"] == 1, echo
+    listed = afford("list")
+    assert "icub/alive/echo/main" in listed.stdout, listed.stdout
+    assert afford("status").returncode == 0
+
+    pids = [s["pid"] for s in afford.state()["services"].values()]
+    down = afford("down")
+    assert down.returncode == 0, down.stdout + down.stderr
+    for pid in pids:
+        with pytest.raises(ProcessLookupError):
+            os.kill(pid, 0)
+    assert all(s["status"] == "stopped" for s in afford.state()["services"].values())
+    assert afford("status").returncode == 1
+
+
+def test_read_write_ping_wait(afford):
+    assert afford("up").returncode == 0
+    read = afford("read", "icub/echo/ticks", "--envelope", "-n", "3")
+    assert read.returncode == 0, read.stderr
+    lines = read.stdout.strip().splitlines()
+    assert len(lines) == 3
+    seqs = [json.loads(line.split("} ", 1)[1])["header"]["seq"] for line in lines]
+    assert seqs == sorted(seqs) and seqs[-1] - seqs[0] == 2
+    assert "3 messages, 0 lost" in read.stderr
+
+    ping = afford("ping", "echo", "-n", "2")
+    assert ping.returncode == 0 and "2 pings" in ping.stdout, ping.stdout + ping.stderr
+    assert afford("wait", "echo", "--timeout", "5").returncode == 0
+    assert afford("wait", "nobody", "--timeout", "1").returncode == 1
+
+    session = open_session(afford.endpoint)
+    received = []
+    sub = session.declare_subscriber("demo/cmd", lambda s: received.append(s.payload.to_bytes()))
+    try:
+        time.sleep(0.3)  # let the subscription reach the router before publishing
+        wrote = afford("write", "demo/cmd", '{"speed": 0.5}')
+        assert wrote.returncode == 0, wrote.stderr
+        deadline = time.monotonic() + 5
+        while not received and time.monotonic() < deadline:
+            time.sleep(0.05)
+    finally:
+        sub.undeclare()
+        close_session(session, 2.0)
+    message = msgpack.unpackb(received[0])
+    assert message["speed"] == 0.5 and message["header"]["schema"] == "cli.write"
+
+
+def test_unknown_service_and_bad_json_are_clear_errors(afford):
+    up = afford("up", "nosuch")
+    assert up.returncode != 0
+    assert "unknown services ['nosuch']" in up.stdout + up.stderr
+    assert afford("up").returncode == 0
+    bad = afford("rpc", "icub/echo/rpc", "{not json")
+    assert bad.returncode != 0 and "not valid JSON" in bad.stderr
