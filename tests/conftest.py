@@ -48,9 +48,14 @@ def start_router() -> Router:
     endpoint = f"tcp/127.0.0.1:{port}"
     proc = Proc.module("services.router", {"AFFORD_ROUTER_LISTEN": endpoint, "AFFORD_ROUTER": endpoint})
     _started.append(proc)
-    if not wait_tcp(port, 15.0):
+    ready = wait_tcp(port, 15.0)
+    if ready:  # accepting; now wait for its token, declared once its stop handlers are in
+        session = open_session(endpoint)
+        ready = wait_alive(session, keys.alive("router"), 15.0)
+        close_session(session, 2.0)
+    if not ready:
         proc.terminate()
-        raise RuntimeError(f"router did not accept on {endpoint}\n{proc.report()}")
+        raise RuntimeError(f"router did not come up on {endpoint}\n{proc.report()}")
     return Router(port, proc)
 
 

@@ -134,20 +134,24 @@ def run_service(
     service: str,
     config: ServiceConfig,
     build: Callable[[Node], Any],
-    session: zenoh.Session | None = None,
+    open_bus: Callable[[], zenoh.Session] | None = None,
 ) -> int:
     """Run a service until SIGTERM/SIGINT; return its exit code (0 on a clean stop).
 
-    build(node) declares the service's ports. ``session``, when given, is used instead of
-    opening a client session (the router passes its own router-mode session).
+    build(node) declares the service's ports. ``open_bus``, when given, opens the session
+    instead of a client session to ``config.router`` (the router opens a router-mode one).
+    Signal handlers are installed before the session opens, so a stop request that comes
+    while connecting is still a clean exit.
     """
     log = setup_logging(service, config.log_level)
     stop = threading.Event()
     for sig in (signal.SIGTERM, signal.SIGINT):
         signal.signal(sig, lambda *_: stop.set())
-    if session is None:
+    if open_bus is None:
         log.info("connecting to router %s", config.router)
         session = open_session(config.router, attempts=20)
+    else:
+        session = open_bus()
     node = Node(service, config, session)
     closed_in_time = True
     try:

@@ -49,12 +49,14 @@ def build(node: Node, config: RouterConfig) -> None:
 
 def main() -> int:
     config = load_config(RouterConfig, "router")
-    try:
-        session = zenoh.open(router_config(config.listen))
-    except zenoh.ZError as exc:
-        print(f"router: cannot listen on {config.listen}: {exc}", file=sys.stderr)
-        return 1
-    return run_service("router", config, lambda node: build(node, config), session=session)
+
+    def open_router() -> zenoh.Session:
+        try:
+            return zenoh.open(router_config(config.listen))
+        except zenoh.ZError as exc:
+            raise SystemExit(f"router: cannot listen on {config.listen}: {exc}") from None
+
+    return run_service("router", config, lambda node: build(node, config), open_bus=open_router)
 
 
 if __name__ == "__main__":
