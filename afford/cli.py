@@ -33,24 +33,38 @@ def build_parser() -> argparse.ArgumentParser:
     logs = sub.add_parser("logs", help="print a service's log")
     logs.add_argument("service")
     logs.add_argument("-f", "--follow", action="store_true")
-    run = sub.add_parser("run", help="the main job: bring the stack up, show its health, take it down")
+    run = sub.add_parser(
+        "run", help="the main job: bring the stack up, show its health, take it down"
+    )
     run.add_argument("-f", "--file", help="compose file (default: compose.yaml)")
 
-    sub.add_parser("list", parents=[timed], help="live services and instances (like `yarp name list`)")
-    ping = sub.add_parser("ping", parents=[timed], help="round trips to SERVICE[/INSTANCE]'s RPC port")
+    sub.add_parser(
+        "list", parents=[timed], help="live services and instances (like `yarp name list`)"
+    )
+    ping = sub.add_parser(
+        "ping", parents=[timed], help="round trips to SERVICE[/INSTANCE]'s RPC port"
+    )
     ping.add_argument("service")
     ping.add_argument("-n", "--count", type=int, default=3)
     ping.add_argument("--rate", action="store_true", help="ping flat out for 3 s, print the rate")
-    wait = sub.add_parser("wait", parents=[timed], help="wait for SERVICE[/INSTANCE]'s liveliness token")
+    wait = sub.add_parser(
+        "wait", parents=[timed], help="wait for SERVICE[/INSTANCE]'s liveliness token"
+    )
     wait.add_argument("service")
-    read = sub.add_parser("read", parents=[timed], help="print messages on KEY as one-line JSON (like `yarp read`)")
+    read = sub.add_parser(
+        "read", parents=[timed], help="print messages on KEY as one-line JSON (like `yarp read`)"
+    )
     read.add_argument("key")
     read.add_argument("--envelope", action="store_true", help="show headers (seq, time, drops)")
     read.add_argument("-n", "--count", type=int, help="stop after N messages")
-    write = sub.add_parser("write", parents=[timed], help="publish one JSON message on KEY (like `yarp write`)")
+    write = sub.add_parser(
+        "write", parents=[timed], help="publish one JSON message on KEY (like `yarp write`)"
+    )
     write.add_argument("key")
     write.add_argument("json")
-    rpc = sub.add_parser("rpc", parents=[timed], help="send one request to an RPC port (like `yarp rpc`)")
+    rpc = sub.add_parser(
+        "rpc", parents=[timed], help="send one request to an RPC port (like `yarp rpc`)"
+    )
     rpc.add_argument("key")
     rpc.add_argument("json", help="request map as JSON, or `help`")
     sub.add_parser("ports", help="every port with its message types, from bus_schema")
@@ -104,7 +118,9 @@ def with_session(args: argparse.Namespace, config: LauncherConfig) -> int:
         if args.command == "list":
             return tools.cmd_list(session, config.robot)
         if args.command == "ping":
-            return tools.cmd_ping(session, config.robot, args.service, args.count, args.rate, args.timeout)
+            return tools.cmd_ping(
+                session, config.robot, args.service, args.count, args.rate, args.timeout
+            )
         if args.command == "wait":
             return tools.cmd_wait(session, config.robot, args.service, args.timeout)
         if args.command == "read":

@@ -148,7 +148,9 @@ class Supervisor:
         try:
             proc.exit_code = proc.popen.wait(self.config.stop_timeout)
         except subprocess.TimeoutExpired:
-            log.warning("%s did not stop in %.0f s: SIGKILL", proc.spec.name, self.config.stop_timeout)
+            log.warning(
+                "%s did not stop in %.0f s: SIGKILL", proc.spec.name, self.config.stop_timeout
+            )
             _signal_group(proc.popen.pid, signal.SIGKILL)
             proc.exit_code = proc.popen.wait()
         proc.status = "stopped"
@@ -205,7 +207,9 @@ class Supervisor:
             if not self.wait_up(proc):
                 if self.stopping.is_set():
                     return False
-                log.error("%s did not come up within %.0f s", proc.spec.name, self.config.start_timeout)
+                log.error(
+                    "%s did not come up within %.0f s", proc.spec.name, self.config.start_timeout
+                )
                 proc.status = "failed"
                 proc.exit_code = proc.popen.poll()
                 self.write_state()
@@ -241,14 +245,18 @@ class Supervisor:
         policy = proc.spec.restart
         if policy == "always" or policy == "unless-stopped" or (policy == "on-failure" and failed):
             if proc.restarts >= self.config.max_restarts:
-                log.error("%s exited %d; restart limit %d reached", proc.spec.name, code, proc.restarts)
+                log.error(
+                    "%s exited %d; restart limit %d reached", proc.spec.name, code, proc.restarts
+                )
                 proc.status = "failed"
                 return True
             delay = min(self.config.backoff_max, self.config.backoff_initial * 2**proc.restarts)
             proc.restarts += 1
             proc.status = "restarting"
             proc.retry_at = now + delay
-            log.warning("%s exited %d; restart %d in %.1f s", proc.spec.name, code, proc.restarts, delay)
+            log.warning(
+                "%s exited %d; restart %d in %.1f s", proc.spec.name, code, proc.restarts, delay
+            )
         else:
             proc.status = "failed" if failed else "exited"
             log.info("%s exited %d", proc.spec.name, code)

@@ -61,7 +61,10 @@ def cmd_up(config: LauncherConfig, compose: Path, services: list[str], foregroun
         return subprocess.call(command)
     with open(config.run_dir / "launcher.log", "ab") as logfile:
         launcher = subprocess.Popen(
-            command, stdin=subprocess.DEVNULL, stdout=logfile, stderr=subprocess.STDOUT,
+            command,
+            stdin=subprocess.DEVNULL,
+            stdout=logfile,
+            stderr=subprocess.STDOUT,
             start_new_session=True,
         )
     deadline = time.monotonic() + config.start_timeout * max(1, len(services) or 4) + 10
@@ -72,8 +75,10 @@ def cmd_up(config: LauncherConfig, compose: Path, services: list[str], foregroun
             print_status(state)
             _print_failed_logs(config, state)
             return 1
-        if state and state["services"] and all(
-            s["status"] == "up" for s in state["services"].values()
+        if (
+            state
+            and state["services"]
+            and all(s["status"] == "up" for s in state["services"].values())
         ):
             print_status(state)
             return 0
@@ -103,13 +108,16 @@ def print_status(state: dict | None) -> None:
     for name, info in state["services"].items():
         uptime = f"{now - info['started_at']:.0f}s" if info["status"] == "up" else "-"
         pid = info["pid"] if info["pid"] is not None else "-"
-        print(f"{name:<14} {info['status']:<11} {pid:>7} {info['restarts']:>8} {uptime:>8}  {info['token']}")
+        status, restarts, token = info["status"], info["restarts"], info["token"]
+        print(f"{name:<14} {status:<11} {pid:>7} {restarts:>8} {uptime:>8}  {token}")
 
 
 def cmd_status(config: LauncherConfig) -> int:
     state = read_state(config)
     pid = launcher_pid(config)
-    print(f"launcher: {'running, pid ' + str(pid) if pid else 'not running'}; router {config.router}")
+    print(
+        f"launcher: {'running, pid ' + str(pid) if pid else 'not running'}; router {config.router}"
+    )
     print_status(state)
     if pid is None or not state:
         return 1

@@ -119,7 +119,8 @@ def cmd_ping(
         times.append(1e3 * (time.perf_counter() - started))
         n += 1
         if not rate:
-            print(f"{key}: reply from {reply.get('service')}/{reply.get('instance')} time={times[-1]:.2f} ms")
+            who = f"{reply.get('service')}/{reply.get('instance')}"
+            print(f"{key}: reply from {who} time={times[-1]:.2f} ms")
             if n < count:
                 time.sleep(0.2)
     times.sort()

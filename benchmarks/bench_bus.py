@@ -118,7 +118,12 @@ def bench_frames(ctx, session, endpoint: str, congestion: str, hz: float, second
     with lock:
         # frames lost at the tail never show as a gap; count them from the sent total
         lost = sent.value - tracker.received
-        return {"sent": sent.value, "received": tracker.received, "lost": lost, "gaps": tracker.lost}
+        return {
+            "sent": sent.value,
+            "received": tracker.received,
+            "lost": lost,
+            "gaps": tracker.lost,
+        }
 
 
 def main() -> int:
@@ -132,7 +137,9 @@ def main() -> int:
 
     port = free_port()
     endpoint = f"tcp/127.0.0.1:{port}"
-    router = Proc.module("services.router", {"AFFORD_ROUTER_LISTEN": endpoint, "AFFORD_LOG_LEVEL": "WARNING"})
+    router = Proc.module(
+        "services.router", {"AFFORD_ROUTER_LISTEN": endpoint, "AFFORD_LOG_LEVEL": "WARNING"}
+    )
     ctx = mp.get_context("spawn")
     stop = ctx.Event()
     ready = ctx.Event()

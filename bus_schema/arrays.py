@@ -101,7 +101,7 @@ def decode_array(
         )
     if shape is not None:
         if len(shape) != len(value.shape) or any(
-            want is not None and want != got for want, got in zip(shape, value.shape)
+            want is not None and want != got for want, got in zip(shape, value.shape, strict=True)
         ):
             want = "x".join("N" if n is None else str(n) for n in shape)
             raise BadRequest(

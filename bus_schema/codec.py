@@ -75,7 +75,9 @@ def bad_request_from(exc: msgspec.ValidationError) -> BadRequest:
             path = f"{path}.{named.group('name')}" if path else named.group("name")
             break
     if path == "op" and text.startswith("Invalid value"):
-        text = f"unknown op {text.removeprefix('Invalid value ')}; send {{\"op\": \"help\"}} to list them"
+        text = (
+            f'unknown op {text.removeprefix("Invalid value ")}; send {{"op": "help"}} to list them'
+        )
     elif path == "" and text.startswith("Expected `object`"):
         text = f"a request must be a map with an `op` field: {text}"
         path = "payload"

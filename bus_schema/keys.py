@@ -73,7 +73,8 @@ def alive(service: str, instance: str | None = None, robot: str = ROBOT) -> str:
 
 def alive_all(robot: str = ROBOT, service: str | None = None) -> str:
     """Key expression matching every liveliness token (of one service if given)."""
-    return f"{check_chunk(robot, 'robot')}/alive/{check_chunk(service, 'service') if service else '*'}/*"
+    which = check_chunk(service, "service") if service else "*"
+    return f"{check_chunk(robot, 'robot')}/alive/{which}/*"
 
 
 def parse_alive(key: str) -> tuple[str, str, str]:

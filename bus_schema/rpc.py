@@ -75,11 +75,17 @@ def describe_op(request_type: type[Request], reply_type: type) -> OpDoc:
     fields = []
     for info in msgspec.structs.fields(request_type):
         required = info.default is msgspec.NODEFAULT and info.default_factory is msgspec.NODEFAULT
-        default = "" if required else repr(
-            info.default if info.default is not msgspec.NODEFAULT else info.default_factory()
+        default = (
+            ""
+            if required
+            else repr(
+                info.default if info.default is not msgspec.NODEFAULT else info.default_factory()
+            )
         )
         fields.append(
-            FieldDoc(name=info.encode_name, type=type_name(info.type), required=required, default=default)
+            FieldDoc(
+                name=info.encode_name, type=type_name(info.type), required=required, default=default
+            )
         )
     doc = " ".join((request_type.__doc__ or "").split())
     return OpDoc(op=op_name(request_type), doc=doc, fields=fields, reply=reply_type.__name__)

@@ -46,7 +46,9 @@ class Router:
 def start_router() -> Router:
     port = free_port()
     endpoint = f"tcp/127.0.0.1:{port}"
-    proc = Proc.module("services.router", {"AFFORD_ROUTER_LISTEN": endpoint, "AFFORD_ROUTER": endpoint})
+    proc = Proc.module(
+        "services.router", {"AFFORD_ROUTER_LISTEN": endpoint, "AFFORD_ROUTER": endpoint}
+    )
     _started.append(proc)
     ready = wait_tcp(port, 15.0)
     if ready:  # accepting; now wait for its token, declared once its stop handlers are in
@@ -109,7 +111,9 @@ def start_service(router: Router, bus: zenoh.Session):
         procs.append(proc)
         token = keys.alive(service, instance)
         if not wait_alive(bus, token, timeout):
-            raise AssertionError(f"{module} showed no token {token} within {timeout} s\n{proc.report()}")
+            raise AssertionError(
+                f"{module} showed no token {token} within {timeout} s\n{proc.report()}"
+            )
         return proc
 
     yield start

@@ -91,7 +91,9 @@ def build(node: Node, config: EchoConfig) -> None:
         if req.array is not None:
             array = decode_array(req.array, "array", finite=True)
             shape, array_sum = list(array.shape), float(np.sum(array, dtype=np.float64))
-        return EchoReply(text=req.text, total=float(sum(req.values)), shape=shape, array_sum=array_sum)
+        return EchoReply(
+            text=req.text, total=float(sum(req.values)), shape=shape, array_sum=array_sum
+        )
 
     def rendezvous(req: Rendezvous) -> RendezvousReply:
         with lock:

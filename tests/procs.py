@@ -41,7 +41,9 @@ class Proc:
     def __init__(self, argv: list[str], env: dict[str, str] | None = None, name: str = ""):
         self.name = name or argv[-1]
         self.argv = argv
-        self.output = tempfile.NamedTemporaryFile(prefix=f"{self.name}-", suffix=".log", delete=False)
+        self.output = tempfile.NamedTemporaryFile(
+            prefix=f"{self.name}-", suffix=".log", delete=False
+        )
         full_env = dict(os.environ)
         full_env["PYTHONPATH"] = str(REPO) + os.pathsep + full_env.get("PYTHONPATH", "")
         full_env.update(env or {})
@@ -82,7 +84,9 @@ class Proc:
         return self.popen.returncode
 
     def report(self) -> str:
-        return f"--- output of {self.name} (pid {self.pid}, exit {self.popen.poll()}):\n{self.text()}"
+        return (
+            f"--- output of {self.name} (pid {self.pid}, exit {self.popen.poll()}):\n{self.text()}"
+        )
 
 
 def _killpg(pid: int, sig: signal.Signals) -> None:

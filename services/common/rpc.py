@@ -13,7 +13,9 @@ import threading
 import time
 from collections.abc import Callable, Mapping
 from concurrent.futures import ThreadPoolExecutor
-from typing import Any, Union
+from functools import reduce
+from operator import or_
+from typing import Any
 
 import zenoh
 
@@ -63,7 +65,7 @@ class RpcServer:
                 f"{port.name}: ops without handler {[op_name(t) for t in missing]}, "
                 f"handlers without registered op {[op_name(t) for t in extra]}"
             )
-        self.codec: Codec[Request] = Codec(Union[tuple(port.ops)])  # type: ignore[arg-type]
+        self.codec: Codec[Request] = Codec(reduce(or_, port.ops))
         self.requests = 0
         self.failures = 0
         self._stats_lock = threading.Lock()
@@ -93,9 +95,7 @@ class RpcServer:
         error: Error | None = None
         try:
             if not payload:
-                raise RequestError(
-                    'empty request; send a map like {"op": "help"}', field="payload"
-                )
+                raise RequestError('empty request; send a map like {"op": "help"}', field="payload")
             request = self.codec.decode(payload)
             reply = encode(self.handlers[type(request)](request))
         except RequestError as exc:
@@ -136,4 +136,3 @@ class RpcServer:
             self._queryable.undeclare()
         finally:
             self._pool.shutdown(wait=True, cancel_futures=False)
-

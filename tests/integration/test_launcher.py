@@ -37,7 +37,11 @@ class Afford:
     def __call__(self, *args: str, timeout: float = 60) -> subprocess.CompletedProcess:
         return subprocess.run(
             [sys.executable, "-m", "afford.cli", *args],
-            cwd=REPO, env=self.env, capture_output=True, text=True, timeout=timeout,
+            cwd=REPO,
+            env=self.env,
+            capture_output=True,
+            text=True,
+            timeout=timeout,
         )
 
     def state(self) -> dict:
@@ -65,7 +69,12 @@ def test_up_list_rpc_restart_down(afford):
 
     reply = afford("rpc", "icub/echo/rpc", '{"op": "echo", "text": "hello", "values": [1, 2]}')
     assert reply.returncode == 0, reply.stderr
-    assert json.loads(reply.stdout) == {"text": "hello", "total": 3.0, "shape": [], "array_sum": 0.0}
+    assert json.loads(reply.stdout) == {
+        "text": "hello",
+        "total": 3.0,
+        "shape": [],
+        "array_sum": 0.0,
+    }
     bad = afford("rpc", "icub/echo/rpc", '{"op": "echo"}')
     assert bad.returncode == 1
     assert json.loads(bad.stdout)["error"]["field"] == "text"

@@ -64,7 +64,11 @@ def test_msgpack_only_client_makes_an_rpc(router, echo):
         (b"\xc1\x00\xff", "payload", "MessagePack"),
         (msgpack.packb({"op": "echo", "text": 5}), "text", "str"),
         (msgpack.packb({"op": "echo"}), "text", "missing"),
-        (msgpack.packb({"op": "echo", "text": "x", "values": [1.0, float("nan")]}), "values[1]", "finite"),
+        (
+            msgpack.packb({"op": "echo", "text": "x", "values": [1.0, float("nan")]}),
+            "values[1]",
+            "finite",
+        ),
         (msgpack.packb({"op": "echo", "text": "x", "typo": 1}), "typo", "unknown"),
         (msgpack.packb({"op": "nope"}), "op", "unknown op"),
         (msgpack.packb({"text": "x"}), "op", "missing"),
@@ -84,11 +88,21 @@ def test_bad_input_gets_an_error_naming_the_field(bus, echo, payload, field, wor
 def test_bad_arrays_are_named(bus, echo):
     good = encode_array(np.zeros((2, 2), np.float32))
     short = {"dtype": "float32", "shape": [3, 3], "data": good.data}
-    assert error_of(bus, msgpack.packb({"op": "echo", "text": "", "array": short}))["field"] == "array.data"
+    assert (
+        error_of(bus, msgpack.packb({"op": "echo", "text": "", "array": short}))["field"]
+        == "array.data"
+    )
     odd = {"dtype": "complex64", "shape": [1], "data": b"\0" * 8}
-    assert error_of(bus, msgpack.packb({"op": "echo", "text": "", "array": odd}))["field"] == "array.dtype"
+    assert (
+        error_of(bus, msgpack.packb({"op": "echo", "text": "", "array": odd}))["field"]
+        == "array.dtype"
+    )
     nan = encode_array(np.array([1.0, np.nan]))
-    request = {"op": "echo", "text": "", "array": {"dtype": nan.dtype, "shape": nan.shape, "data": nan.data}}
+    request = {
+        "op": "echo",
+        "text": "",
+        "array": {"dtype": nan.dtype, "shape": nan.shape, "data": nan.data},
+    }
     assert error_of(bus, msgpack.packb(request))["field"] == "array.data"
 
 
@@ -125,7 +139,9 @@ def test_thousand_concurrent_queries_are_all_answered(bus, echo):
 def test_slow_handlers_are_served_concurrently(bus, echo):
     """Four requests meet inside the handler at once: each returns only if all four got in."""
     handlers = [
-        bus.get(ECHO, payload=msgpack.packb({"op": "rendezvous", "n": 4, "timeout": 10.0}), timeout=20)
+        bus.get(
+            ECHO, payload=msgpack.packb({"op": "rendezvous", "n": 4, "timeout": 10.0}), timeout=20
+        )
         for _ in range(4)
     ]
     met = [msgpack.unpackb(r.ok.payload.to_bytes())["met"] for h in handlers for r in h]

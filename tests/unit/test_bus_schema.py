@@ -40,7 +40,9 @@ def test_arrays_round_trip_every_dtype(name):
 
 
 def msgpack_round_trip(wire: NDArray) -> NDArray:
-    raw = msgpack.unpackb(msgpack.packb({"dtype": wire.dtype, "shape": wire.shape, "data": wire.data}))
+    raw = msgpack.unpackb(
+        msgpack.packb({"dtype": wire.dtype, "shape": wire.shape, "data": wire.data})
+    )
     return NDArray(**raw)
 
 

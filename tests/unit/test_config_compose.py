@@ -73,7 +73,9 @@ def test_dependency_order_selection_and_cycles(tmp_path):
     assert [s.name for s in select(load_compose(path, {}), ["c"])] == ["a", "b", "c"]
     with pytest.raises(ValueError, match="unknown services"):
         select(load_compose(path, {}), ["zz"])
-    path.write_text("services:\n  a: {command: [x], depends_on: [b]}\n  b: {command: [x], depends_on: [a]}\n")
+    path.write_text(
+        "services:\n  a: {command: [x], depends_on: [b]}\n  b: {command: [x], depends_on: [a]}\n"
+    )
     with pytest.raises(ValueError, match="cycle"):
         load_compose(path, {})
 
@@ -84,13 +86,21 @@ def test_compose_file_passes_docker_compose_schema_check():
     assert tool, "docker-compose (Debian package) is needed: scripts/setup.sh installs it"
     out = subprocess.run(
         [tool, "-f", str(REPO / "compose.yaml"), "config", "--quiet"],
-        capture_output=True, text=True, cwd=REPO, timeout=60,
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        timeout=60,
     )
     assert out.returncode == 0, out.stderr
     bad = REPO / "tests" / "fixtures" / "compose.echo.yaml"
     broken = subprocess.run(
         [tool, "-f", "-", "config", "--quiet"],
-        input=bad.read_text().replace("restart: on-failure", "restart: on-failure\n    restrat: 1", 1),
-        capture_output=True, text=True, cwd=REPO, timeout=60,
+        input=bad.read_text().replace(
+            "restart: on-failure", "restart: on-failure\n    restrat: 1", 1
+        ),
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        timeout=60,
     )
     assert broken.returncode != 0 and "restrat" in broken.stderr

@@ -1,0 +1,35 @@
+# One image for every service; compose.yaml picks the command.
+# BASE_IMAGE: python:3.11-slim by default; where no registry is reachable, a Debian
+# bookworm base made locally (debootstrap + docker import) with python3.11 installed.
+# WHEELHOUSE: a folder of wheels built on the host (pip wheel -w wheelhouse .); when it
+# holds wheels, pip installs from it alone (--no-index), the way an offline lab would.
+ARG BASE_IMAGE=python:3.11-slim
+FROM ${BASE_IMAGE}
+
+ARG WHEELHOUSE=wheelhouse
+ENV PYTHONUNBUFFERED=1 \
+    PIP_DISABLE_PIP_VERSION_CHECK=1 \
+    AFFORD_DATA_DIR=/data
+
+RUN apt-get update \
+ && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
+      libusb-1.0-0 libegl1 libgl1-mesa-dri libgomp1 \
+ && rm -rf /var/lib/apt/lists/* \
+ && (command -v python >/dev/null || ln -s "$(command -v python3)" /usr/local/bin/python)
+
+WORKDIR /app
+COPY ${WHEELHOUSE}/ /wheelhouse/
+COPY pyproject.toml README.md ./
+COPY bus_schema ./bus_schema
+COPY services ./services
+COPY sim ./sim
+COPY afford ./afford
+COPY compose.yaml ./
+RUN if ls /wheelhouse/*.whl >/dev/null 2>&1; then \
+      python3 -m pip install --no-index --find-links /wheelhouse . ; \
+    else \
+      python3 -m pip install . ; \
+    fi \
+ && rm -rf /wheelhouse /root/.cache
+VOLUME /data
+CMD ["python3", "-m", "services.router"]

@@ -1,0 +1,1 @@
+"""The pybullet world, robot, objects, behaviors and tutor: usable without the bus."""
