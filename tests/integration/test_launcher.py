@@ -142,3 +142,21 @@ def test_unknown_service_and_bad_json_are_clear_errors(afford):
     assert afford("up").returncode == 0
     bad = afford("rpc", "icub/echo/rpc", "{not json")
     assert bad.returncode != 0 and "not valid JSON" in bad.stderr
+
+
+def test_a_service_that_cannot_start_is_reported_with_its_log(afford):
+    afford.env["AFFORD_COMPOSE"] = str(REPO / "tests" / "fixtures" / "compose.crash.yaml")
+    afford.env["AFFORD_START_TIMEOUT"] = "5"
+    up = afford("up")
+    assert up.returncode == 1
+    assert "crasher" in up.stdout and "failed" in up.stdout
+    assert "crasher: no config found" in up.stdout  # the tail of its log is shown
+    assert afford("status").returncode == 1  # and nothing was left running
+
+
+def test_run_brings_the_stack_up_shows_health_and_takes_it_down(afford):
+    run = afford("run")
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert "icub/alive/echo/main" in run.stdout
+    assert "stack stopped" in run.stdout
+    assert all(s["status"] == "stopped" for s in afford.state()["services"].values())
