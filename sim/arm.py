@@ -1,0 +1,222 @@
+"""Cartesian control of one iCub-like arm: resolved-rate IK, the hand, touch sensing.
+
+The hand's tool point follows a straight line at a set speed. At 60 Hz the controller
+takes the Jacobian of the torso + arm chain from pybullet at the measured joint angles and
+moves the joint targets by a damped least-squares step toward the next waypoint
+(Wampler 1986; Buss 2004, "Introduction to inverse kinematics with Jacobian transpose,
+pseudoinverse and damped least squares methods"). Joint limits clip the targets, so a
+point outside the workspace is simply not reached, and the move reports its error.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+
+import numpy as np
+import pybullet as pb
+
+from sim.robot_model import ARM_JOINTS, HAND_APERTURE, TORSO_JOINTS
+from sim.world import DT, World
+
+CONTROL_EVERY = 4  # physics steps per IK update: 60 Hz
+SAMPLE_EVERY = 8  # physics steps per recorded sample: 30 Hz
+TOUCH_GAP = 0.001  # m: a hand link this close to the object touches it (skin contact)
+DAMPING = 0.05
+ROT_WEIGHT = 0.3  # metres per radian when mixing position and orientation errors
+
+#: Tool orientations (x, y, z, w): fingers down (top grasp, pushes); fingers forward (side grasp).
+FINGERS_DOWN = (0.0, 0.0, 0.0, 1.0)
+FINGERS_FORWARD = tuple(pb.getQuaternionFromEuler((0.0, np.pi / 2, 0.0)))
+#: The posture the servo's null-space term pulls toward (torso 2 + arm 7 joints, rad):
+#: elbow bent, hand over the near table with fingers down.
+READY = np.array([0.0, 0.0, 0.9, 0.0, 0.0, 0.5, 0.0, -1.4, 0.0])
+#: Where a behavior starts: the hand raised over the near table, off to its side (m).
+READY_TOOL = (-0.22, 0.18, 0.12)
+POSTURE_GAIN = 0.05
+
+
+@dataclasses.dataclass
+class Touch:
+    """A touch event: sim time (s), hand link name, summed normal force (N)."""
+
+    time: float
+    link: str
+    force: float
+
+
+class Arm:
+    def __init__(self, world: World, side: str, on_sample: Callable[[], None] | None = None):
+        if side not in ("r", "l"):
+            raise ValueError(f"side must be 'r' or 'l', got {side!r}")
+        self.world = world
+        self.side = side
+        self.on_sample = on_sample
+        c = world.client
+        names = [n for n, *_ in TORSO_JOINTS] + [f"{side}_{n}" for n, *_ in ARM_JOINTS]
+        self.chain = [world.joints[n] for n in names]
+        self.movable = [
+            j
+            for j in range(pb.getNumJoints(world.robot, physicsClientId=c))
+            if pb.getJointInfo(world.robot, j, physicsClientId=c)[2] != pb.JOINT_FIXED
+        ]
+        self.columns = [self.movable.index(j) for j in self.chain]
+        info = [pb.getJointInfo(world.robot, j, physicsClientId=c) for j in self.chain]
+        self.lower = np.array([i[8] for i in info])
+        self.upper = np.array([i[9] for i in info])
+        self.tool = world.joints[f"{side}_tool_fixed"]
+        self.fingers = [world.joints[f"{side}_thumb_slide"], world.joints[f"{side}_fingers_slide"]]
+        self.hand_links = {
+            world.joints[f"{side}_wrist_fixed"]: "palm",
+            self.fingers[0]: "thumb",
+            self.fingers[1]: "fingers",
+        }
+        self.q_cmd = self.measured()
+        self.touches: list[Touch] = []
+        self._steps = 0
+
+    def measured(self) -> np.ndarray:
+        c = self.world.client
+        return np.array(
+            [pb.getJointState(self.world.robot, j, physicsClientId=c)[0] for j in self.chain]
+        )
+
+    def tool_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        st = pb.getLinkState(
+            self.world.robot,
+            self.tool,
+            computeForwardKinematics=True,
+            physicsClientId=self.world.client,
+        )
+        return np.array(st[4]), np.array(st[5])
+
+    def _jacobian(self) -> np.ndarray:
+        c = self.world.client
+        q_all = [pb.getJointState(self.world.robot, j, physicsClientId=c)[0] for j in self.movable]
+        zeros = [0.0] * len(q_all)
+        lin, ang = pb.calculateJacobian(
+            self.world.robot, self.tool, [0, 0, 0], q_all, zeros, zeros, physicsClientId=c
+        )
+        return np.vstack(
+            [np.array(lin)[:, self.columns], ROT_WEIGHT * np.array(ang)[:, self.columns]]
+        )
+
+    def _servo(self, target: np.ndarray, orn) -> None:
+        pos, cur = self.tool_pose()
+        diff = pb.getDifferenceQuaternion(tuple(cur), tuple(orn))
+        axis, angle = pb.getAxisAngleFromQuaternion(diff)
+        if angle > np.pi:
+            angle -= 2 * np.pi
+        error = np.concatenate([target - pos, ROT_WEIGHT * np.array(axis) * angle])
+        jac = self._jacobian()
+        pinv = jac.T @ np.linalg.inv(jac @ jac.T + DAMPING**2 * np.eye(6))
+        q = self.measured()
+        null = (np.eye(len(q)) - pinv @ jac) @ (POSTURE_GAIN * (READY - q))
+        self.q_cmd = np.clip(q + pinv @ error + null, self.lower, self.upper)
+        pb.setJointMotorControlArray(
+            self.world.robot,
+            self.chain,
+            pb.POSITION_CONTROL,
+            targetPositions=self.q_cmd.tolist(),
+            forces=[80.0] * len(self.chain),
+            physicsClientId=self.world.client,
+        )
+
+    def tick(self, target: np.ndarray | None = None, orn=None) -> None:
+        """One physics step; the IK servo every CONTROL_EVERY steps, a sample every SAMPLE_EVERY."""
+        if target is not None and self._steps % CONTROL_EVERY == 0:
+            self._servo(target, orn)
+        self.world.step()
+        self._steps += 1
+        if self._steps % SAMPLE_EVERY == 0 and self.on_sample is not None:
+            self.on_sample()
+
+    def move(
+        self, goal, orn, speed: float = 0.25, stop_on_touch: int | None = None, timeout: float = 4.0
+    ) -> tuple[float, bool]:
+        """Move the tool point in a straight line to ``goal`` at ``speed`` m/s.
+
+        stop_on_touch: an object's pybullet body id; the move stops when the hand touches it.
+        Returns (remaining distance to the goal in m, whether it stopped on touch).
+        """
+        goal = np.asarray(goal, dtype=float)
+        start, _ = self.tool_pose()
+        length = float(np.linalg.norm(goal - start))
+        duration = length / speed
+        t0 = self.world.time
+        while self.world.time - t0 < duration + 0.5 and self.world.time - t0 < timeout:
+            frac = min(1.0, (self.world.time - t0) / duration) if duration > 0 else 1.0
+            self.tick(start + frac * (goal - start), orn)
+            if stop_on_touch is not None and self.touching(stop_on_touch):
+                return float(np.linalg.norm(goal - self.tool_pose()[0])), True
+            if frac >= 1.0 and np.linalg.norm(goal - self.tool_pose()[0]) < 0.004:
+                break
+        return float(np.linalg.norm(goal - self.tool_pose()[0])), False
+
+    def ready(self, seconds: float = 0.8) -> None:
+        """Raise the hand to READY_TOOL (fingers down), the start of every behavior."""
+        x, y, z = READY_TOOL
+        target = np.array([x, y if self.side == "r" else -y, z])
+        for _ in range(int(round(seconds / DT))):
+            self.tick(target, FINGERS_DOWN)
+
+    def joint_targets(self, q, seconds: float) -> None:
+        self.q_cmd = np.clip(np.asarray(q, dtype=float), self.lower, self.upper)
+        pb.setJointMotorControlArray(
+            self.world.robot,
+            self.chain,
+            pb.POSITION_CONTROL,
+            targetPositions=self.q_cmd.tolist(),
+            forces=[80.0] * len(self.chain),
+            physicsClientId=self.world.client,
+        )
+        self.hold(seconds)
+
+    def hold(self, seconds: float) -> None:
+        """Keep the joints where they are for ``seconds`` of sim time."""
+        for _ in range(int(round(seconds / DT))):
+            self.tick()
+
+    def grip(self, close: bool, seconds: float = 0.5, force: float = 15.0) -> None:
+        target = HAND_APERTURE / 2 if close else 0.0
+        pb.setJointMotorControlArray(
+            self.world.robot,
+            self.fingers,
+            pb.POSITION_CONTROL,
+            targetPositions=[target, target],
+            forces=[force, force],
+            physicsClientId=self.world.client,
+        )
+        self.hold(seconds)
+
+    def aperture(self) -> float:
+        c = self.world.client
+        closed = sum(
+            pb.getJointState(self.world.robot, j, physicsClientId=c)[0] for j in self.fingers
+        )
+        return HAND_APERTURE - closed
+
+    def contact_force(self, body: int) -> dict[str, float]:
+        """Summed normal force (N) of each hand link in contact with ``body``.
+
+        A link in contact appears even at 0 N: pybullet's solver reports no force at some
+        steps of a sliding contact, while the skin still touches.
+        """
+        forces: dict[str, float] = {}
+        for cp in pb.getContactPoints(self.world.robot, body, physicsClientId=self.world.client):
+            link = self.hand_links.get(cp[3])
+            if link is not None and cp[8] <= TOUCH_GAP:
+                forces[link] = forces.get(link, 0.0) + cp[9]
+        return forces
+
+    def touching(self, body: int) -> bool:
+        """Touch sensing: a hand link in contact with ``body`` (pressing or sliding on it,
+        thesis 3.1.2's tactile feedback); logs a Touch event with the force."""
+        forces = self.contact_force(body)
+        total = sum(forces.values())
+        if forces:
+            link = max(forces, key=forces.get)
+            if not self.touches or self.world.time - self.touches[-1].time > 0.1:
+                self.touches.append(Touch(self.world.time, link, total))
+            return True
+        return False

@@ -1,0 +1,234 @@
+"""The object catalogue, object geometry as primitive parts, and building pybullet bodies.
+
+An object is described by an ``ObjectSpec``: a primitive (box, cylinder, sphere), a cup
+(open top, hollow: a base disc and a ring of wall slabs, a handle on some), a mesh file
+(OBJ/STL, with scale and mass) or a URDF file. Primitives and cups become a list of
+``Part`` s (shape, dimensions, local pose, colour): the scene description that lets another
+process (the Kinect) rebuild the same body.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from pathlib import Path
+
+import pybullet as pb
+
+CATALOGUE = Path(__file__).resolve().parent / "assets" / "objects.toml"
+SHAPES = ("box", "cylinder", "sphere", "cup", "mesh", "urdf")
+NOUNS = ("box", "cylinder", "ball", "cup")
+
+#: Adjective thresholds (the tutor's rule, thesis 3.4.2 leaves it to the tutor):
+TALL_HEIGHT = 0.10  # m: taller than this is "tall", else "short"
+THIN_WIDTH = 0.06  # m: narrowest horizontal extent up to this is "thin" (fits the hand)
+CUP_WALLS = 12  # wall slabs around a cup (pybullet crashes past 16 parts per body)
+CUP_WALL = 0.006  # m, wall and base thickness
+
+
+@dataclasses.dataclass(frozen=True)
+class ObjectSpec:
+    """What to spawn. Sizes in metres, mass in kg; colour 'r g b a' in [0, 1].
+
+    box: size (x, y, z); cylinder and cup: radius, height (cup: handle); sphere: radius;
+    mesh: path to an OBJ/STL file, scale; urdf: path to a URDF file, scale.
+    """
+
+    name: str
+    shape: str
+    noun: str = ""
+    size: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    radius: float = 0.0
+    height: float = 0.0
+    handle: bool = False
+    path: str = ""
+    scale: float = 1.0
+    mass: float = 0.1
+    friction: float = 0.6
+    color: str = "0.7 0.7 0.7 1"
+
+    def __post_init__(self) -> None:
+        if self.shape not in SHAPES:
+            raise ValueError(f"shape must be one of {SHAPES}, got {self.shape!r}")
+        if not (self.mass > 0 and math.isfinite(self.mass)):
+            raise ValueError(f"mass must be a positive number of kg, got {self.mass}")
+        if self.shape == "box" and not all(0 < s <= 1.0 for s in self.size):
+            raise ValueError(f"box size must be three sizes in (0, 1] m, got {self.size}")
+        if self.shape in ("cylinder", "cup") and not (
+            0 < self.radius <= 0.5 and 0 < self.height <= 1
+        ):
+            raise ValueError(f"{self.shape} needs radius in (0, 0.5] and height in (0, 1] m")
+        if self.shape == "sphere" and not 0 < self.radius <= 0.5:
+            raise ValueError(f"sphere radius must be in (0, 0.5] m, got {self.radius}")
+        if self.shape in ("mesh", "urdf") and not Path(self.path).is_file():
+            raise ValueError(f"{self.shape} file not found: {self.path!r}")
+
+    @property
+    def rgba(self) -> list[float]:
+        return [float(v) for v in self.color.split()]
+
+    @property
+    def extents(self) -> tuple[float, float, float]:
+        """Full extents (x, y, z) in the object's own frame, metres (meshes: unknown = 0)."""
+        if self.shape == "box":
+            return self.size
+        if self.shape in ("cylinder", "cup"):
+            return (2 * self.radius, 2 * self.radius, self.height)
+        if self.shape == "sphere":
+            return (2 * self.radius,) * 3
+        return (0.0, 0.0, 0.0)
+
+
+@dataclasses.dataclass(frozen=True)
+class Part:
+    """One primitive of a body: shape box|cylinder|sphere|mesh, dims, pose in the body frame.
+
+    dims: box half extents (3); cylinder (radius, length); sphere (radius,); mesh (scale,).
+    """
+
+    shape: str
+    dims: tuple[float, ...]
+    pos: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    orn: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
+    path: str = ""
+
+
+def load_catalogue(path: Path = CATALOGUE) -> dict[str, ObjectSpec]:
+    """The 35 objects by name."""
+    with open(path, "rb") as handle:
+        doc = tomllib.load(handle)
+    specs = {}
+    for raw in doc["object"]:
+        raw = dict(raw)
+        if "size" in raw:
+            raw["size"] = tuple(raw["size"])
+        specs[raw["name"]] = ObjectSpec(**raw)
+    return specs
+
+
+def adjectives(spec: ObjectSpec) -> dict[str, str]:
+    """The tutor's adjective labels for an object, from its geometry.
+
+    edgy-round: boxes are edgy (flat faces meeting at edges); balls, cylinders and cups are
+    round (a curved surface dominates). short-tall: tall when the height exceeds
+    TALL_HEIGHT. thin-thick: thin when the narrowest horizontal extent is at most
+    THIN_WIDTH (it fits the hand's aperture with room to close).
+    """
+    x, y, z = spec.extents
+    return {
+        "edgy-round": "edgy" if spec.shape == "box" else "round",
+        "short-tall": "tall" if z > TALL_HEIGHT else "short",
+        "thin-thick": "thin" if min(x, y) <= THIN_WIDTH else "thick",
+    }
+
+
+def parts(spec: ObjectSpec) -> list[Part]:
+    """Primitive parts of a catalogue or primitive object, in its body frame (origin at
+    the centre of its bounding box)."""
+    if spec.shape == "box":
+        return [Part("box", tuple(s / 2 for s in spec.size))]
+    if spec.shape == "cylinder":
+        return [Part("cylinder", (spec.radius, spec.height))]
+    if spec.shape == "sphere":
+        return [Part("sphere", (spec.radius,))]
+    if spec.shape == "mesh":
+        return [Part("mesh", (spec.scale,), path=str(Path(spec.path).resolve()))]
+    if spec.shape == "cup":
+        return _cup_parts(spec)
+    raise ValueError(f"{spec.shape} objects have no primitive parts")
+
+
+def _cup_parts(spec: ObjectSpec) -> list[Part]:
+    r, h = spec.radius, spec.height
+    out = [Part("cylinder", (r, CUP_WALL), (0.0, 0.0, -h / 2 + CUP_WALL / 2))]
+    slab = 2 * r * math.tan(math.pi / CUP_WALLS) + 0.002  # slabs overlap a little
+    for i in range(CUP_WALLS):
+        a = 2 * math.pi * i / CUP_WALLS
+        ring = r - CUP_WALL / 2
+        orn = pb.getQuaternionFromEuler((0.0, 0.0, a))
+        out.append(
+            Part(
+                "box",
+                (CUP_WALL / 2, slab / 2, h / 2),
+                (ring * math.cos(a), ring * math.sin(a), 0.0),
+                orn,
+            )
+        )
+    if spec.handle:
+        reach = 0.022
+        for dz in (-h / 4, h / 4):
+            out.append(Part("box", (reach / 2, 0.006, 0.005), (r + reach / 2, 0.0, dz)))
+        out.append(Part("box", (0.005, 0.006, h / 4 + 0.005), (r + reach, 0.0, 0.0)))
+    return out
+
+
+def create_body(client: int, spec: ObjectSpec, pos, orn) -> int:
+    """Create the pybullet body of ``spec`` at ``pos``/``orn``; returns the body id."""
+    if spec.shape == "urdf":
+        body = pb.loadURDF(spec.path, pos, orn, globalScaling=spec.scale, physicsClientId=client)
+    else:
+        shape_parts = parts(spec)
+        col, vis = _shape_arrays(client, shape_parts, spec.rgba)
+        body = pb.createMultiBody(
+            baseMass=spec.mass,
+            baseCollisionShapeIndex=col,
+            baseVisualShapeIndex=vis,
+            basePosition=pos,
+            baseOrientation=orn,
+            physicsClientId=client,
+        )
+    rolling = 0.0005 if spec.shape == "sphere" else 0.002
+    pb.changeDynamics(
+        body,
+        -1,
+        lateralFriction=spec.friction,
+        rollingFriction=rolling,
+        spinningFriction=0.001,
+        restitution=0.05,
+        physicsClientId=client,
+    )
+    return body
+
+
+def _shape_arrays(client: int, shape_parts: list[Part], rgba: list[float]) -> tuple[int, int]:
+    kinds = {
+        "box": pb.GEOM_BOX,
+        "cylinder": pb.GEOM_CYLINDER,
+        "sphere": pb.GEOM_SPHERE,
+        "mesh": pb.GEOM_MESH,
+    }
+    col_args: dict[str, list] = {
+        k: []
+        for k in (
+            "shapeTypes",
+            "radii",
+            "halfExtents",
+            "lengths",
+            "fileNames",
+            "meshScales",
+            "collisionFramePositions",
+            "collisionFrameOrientations",
+        )
+    }
+    for part in shape_parts:
+        col_args["shapeTypes"].append(kinds[part.shape])
+        col_args["radii"].append(part.dims[0] if part.shape in ("cylinder", "sphere") else 0.0)
+        col_args["halfExtents"].append(list(part.dims) if part.shape == "box" else [0.0] * 3)
+        col_args["lengths"].append(part.dims[1] if part.shape == "cylinder" else 0.0)
+        col_args["fileNames"].append(part.path)
+        col_args["meshScales"].append([part.dims[0]] * 3 if part.shape == "mesh" else [1.0] * 3)
+        col_args["collisionFramePositions"].append(list(part.pos))
+        col_args["collisionFrameOrientations"].append(list(part.orn))
+    if not any(part.shape == "mesh" for part in shape_parts):
+        del col_args["fileNames"], col_args["meshScales"]  # empty file names crash pybullet
+    col = pb.createCollisionShapeArray(physicsClientId=client, **col_args)
+    vis_args = {k: v for k, v in col_args.items() if not k.startswith("collisionFrame")}
+    vis = pb.createVisualShapeArray(
+        rgbaColors=[rgba] * len(shape_parts),
+        visualFramePositions=col_args["collisionFramePositions"],
+        visualFrameOrientations=col_args["collisionFrameOrientations"],
+        physicsClientId=client,
+        **vis_args,
+    )
+    return col, vis

@@ -1,0 +1,207 @@
+"""The deterministic pybullet world: floor, table, the iCub-like upper body, objects.
+
+World frame = the iCub root frame (x backward, away from the table; y to the robot's
+right; z up; metres), so poses read off the simulator are already in the robot base frame.
+Physics runs at a fixed 240 Hz step; the same seed and the same calls give the same poses,
+bit for bit. ``AFFORD_SIM_GUI=1`` opens the pybullet window.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+
+import numpy as np
+import pybullet as pb
+
+from sim import robot_model
+from sim.objects import ObjectSpec, create_body, parts
+
+DT = 1.0 / 240.0
+FLOOR_Z = -0.60
+TABLE_TOP = -0.05  # m: an iCub's workspace, a little below the waist
+TABLE_X = (-0.66, -0.05)  # near edge 5 cm in front of the waist, against the robot
+TABLE_Y = (-0.40, 0.40)
+
+
+class UnknownObject(KeyError):
+    """No object with that id in the world."""
+
+
+@dataclasses.dataclass
+class Body:
+    """An object in the world: its id, what it was spawned from, pybullet's body id."""
+
+    id: int
+    spec: ObjectSpec
+    body: int
+
+
+class World:
+    """One simulated world. Not thread-safe: callers serialise access."""
+
+    def __init__(self, seed: int = 0, gui: bool | None = None):
+        gui = os.environ.get("AFFORD_SIM_GUI", "") == "1" if gui is None else gui
+        self.client = pb.connect(pb.GUI if gui else pb.DIRECT)
+        self.gui = gui
+        self.bodies: dict[int, Body] = {}
+        self.time = 0.0
+        self.robot = -1
+        self.reset(seed)
+
+    # --- set-up -----------------------------------------------------------------------
+
+    def reset(self, seed: int = 0) -> None:
+        """Empty the world, rebuild the table and robot; seed the world's random stream."""
+        pb.resetSimulation(physicsClientId=self.client)
+        pb.setPhysicsEngineParameter(
+            fixedTimeStep=DT,
+            numSolverIterations=50,
+            deterministicOverlappingPairs=1,
+            physicsClientId=self.client,
+        )
+        pb.setGravity(0, 0, -9.81, physicsClientId=self.client)
+        self.rng = np.random.default_rng(seed)
+        self.seed = seed
+        self.time = 0.0
+        self.bodies.clear()
+        self._next_id = 1
+        self.floor = self._box_body(
+            (2.0, 2.0, 0.02), (0.0, 0.0, FLOOR_Z - 0.01), "0.35 0.35 0.4 1", 0
+        )
+        tx, ty = sum(TABLE_X) / 2, sum(TABLE_Y) / 2
+        size = (TABLE_X[1] - TABLE_X[0], TABLE_Y[1] - TABLE_Y[0], 0.03)
+        self.table = self._box_body(size, (tx, ty, TABLE_TOP - 0.015), "0.62 0.45 0.3 1", 0)
+        pb.changeDynamics(self.table, -1, lateralFriction=0.5, physicsClientId=self.client)
+        robot_model.write_if_stale()
+        self.robot = pb.loadURDF(
+            str(robot_model.URDF),
+            useFixedBase=True,
+            flags=pb.URDF_USE_INERTIA_FROM_FILE,
+            physicsClientId=self.client,
+        )
+        self.joints = {
+            pb.getJointInfo(self.robot, i, physicsClientId=self.client)[1].decode(): i
+            for i in range(pb.getNumJoints(self.robot, physicsClientId=self.client))
+        }
+        for pad in ("r_thumb", "r_fingers", "l_thumb", "l_fingers"):
+            pb.changeDynamics(
+                self.robot,
+                self.joints[f"{pad}_slide"],
+                lateralFriction=1.5,
+                physicsClientId=self.client,
+            )
+
+    def _box_body(self, size, pos, color: str, mass: float) -> int:
+        half = [s / 2 for s in size]
+        col = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=half, physicsClientId=self.client)
+        vis = pb.createVisualShape(
+            pb.GEOM_BOX,
+            halfExtents=half,
+            rgbaColor=[float(c) for c in color.split()],
+            physicsClientId=self.client,
+        )
+        return pb.createMultiBody(mass, col, vis, pos, physicsClientId=self.client)
+
+    # --- objects ----------------------------------------------------------------------
+
+    def spawn(
+        self, spec: ObjectSpec, x: float, y: float, yaw: float = 0.0, z: float | None = None
+    ) -> int:
+        """Place ``spec`` resting on the table at (x, y) with ``yaw`` (rad); returns its id."""
+        orn = pb.getQuaternionFromEuler((0.0, 0.0, yaw))
+        if z is None:
+            z = TABLE_TOP + spec.extents[2] / 2 + 0.001 if spec.extents[2] > 0 else TABLE_TOP + 0.2
+        body = create_body(self.client, spec, (x, y, z), orn)
+        if spec.extents[2] == 0:  # a mesh or URDF of unknown size: drop it onto the table
+            lo, _ = pb.getAABB(body, physicsClientId=self.client)
+            pos, _ = pb.getBasePositionAndOrientation(body, physicsClientId=self.client)
+            pb.resetBasePositionAndOrientation(
+                body, (x, y, pos[2] - lo[2] + TABLE_TOP + 0.001), orn, physicsClientId=self.client
+            )
+        oid = self._next_id
+        self._next_id += 1
+        self.bodies[oid] = Body(oid, spec, body)
+        return oid
+
+    def remove(self, oid: int) -> None:
+        pb.removeBody(self.get(oid).body, physicsClientId=self.client)
+        del self.bodies[oid]
+
+    def get(self, oid: int) -> Body:
+        try:
+            return self.bodies[oid]
+        except KeyError:
+            raise UnknownObject(f"no object {oid}; objects: {sorted(self.bodies)}") from None
+
+    def pose(self, oid: int) -> tuple[np.ndarray, np.ndarray]:
+        """Position (m) and orientation quaternion (x, y, z, w) of an object."""
+        pos, orn = pb.getBasePositionAndOrientation(self.get(oid).body, physicsClientId=self.client)
+        return np.array(pos), np.array(orn)
+
+    def aabb(self, oid: int) -> tuple[np.ndarray, np.ndarray]:
+        lo, hi = pb.getAABB(self.get(oid).body, physicsClientId=self.client)
+        return np.array(lo), np.array(hi)
+
+    def scene(self) -> list[dict]:
+        """Every body with its parts, colour and pose: enough to rebuild the scene elsewhere."""
+        out = []
+        for oid, b in self.bodies.items():
+            pos, orn = self.pose(oid)
+            prims = parts(b.spec) if b.spec.shape != "urdf" else []
+            out.append(
+                {
+                    "id": oid,
+                    "name": b.spec.name,
+                    "noun": b.spec.noun,
+                    "shape": b.spec.shape,
+                    "color": b.spec.rgba,
+                    "path": b.spec.path,
+                    "scale": b.spec.scale,
+                    "parts": [dataclasses.asdict(p) for p in prims],
+                    "pos": pos.tolist(),
+                    "orn": orn.tolist(),
+                }
+            )
+        return out
+
+    # --- stepping ---------------------------------------------------------------------
+
+    def step(self, n: int = 1) -> None:
+        for _ in range(n):
+            pb.stepSimulation(physicsClientId=self.client)
+            self.time += DT
+
+    def settle(self, max_time: float = 2.0, speed: float = 0.005) -> float:
+        """Step until every object is nearly still (or ``max_time`` s); returns time taken."""
+        start = self.time
+        while self.time - start < max_time:
+            self.step(8)
+            moving = False
+            for b in self.bodies.values():
+                lin, ang = pb.getBaseVelocity(b.body, physicsClientId=self.client)
+                if np.linalg.norm(lin) > speed or np.linalg.norm(ang) > 10 * speed:
+                    moving = True
+                    break
+            if not moving:
+                break
+        return self.time - start
+
+    def joint_angles(self) -> dict[str, float]:
+        return {
+            name: pb.getJointState(self.robot, j, physicsClientId=self.client)[0]
+            for name, j in self.joints.items()
+            if pb.getJointInfo(self.robot, j, physicsClientId=self.client)[2] != pb.JOINT_FIXED
+        }
+
+    def on_table(self, oid: int) -> bool:
+        pos, _ = self.pose(oid)
+        return (
+            TABLE_X[0] <= pos[0] <= TABLE_X[1]
+            and TABLE_Y[0] <= pos[1] <= TABLE_Y[1]
+            and pos[2] > TABLE_TOP - 0.02
+        )
+
+    def close(self) -> None:
+        if pb.isConnected(self.client):
+            pb.disconnect(self.client)

@@ -1,0 +1,198 @@
+"""The simulator without the bus: catalogue, robot, the six behaviors and the tutor.
+
+Every effect here comes out of the physics; the tests place objects so that a person
+watching would call the effect what the tutor calls it.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+
+import numpy as np
+import pybullet as pb
+import pytest
+
+from sim import tutor
+from sim.behaviors import BEHAVIORS, act
+from sim.objects import ObjectSpec, adjectives, load_catalogue, parts
+from sim.placements import TOTAL, placements
+from sim.robot_model import HAND_APERTURE
+from sim.world import World
+
+CATALOGUE = load_catalogue()
+
+
+@pytest.fixture(scope="module")
+def world():
+    w = World(seed=0)
+    yield w
+    w.close()
+
+
+def interact(world: World, spec: ObjectSpec, x: float, y: float, behavior: str, yaw: float = 0.0):
+    """Reset, place, settle, act, settle; return (tutor label, Result, displacement)."""
+    world.reset(0)
+    oid = world.spawn(spec, x, y, yaw)
+    world.settle(1.0)
+    p0, o0 = world.pose(oid)
+    result = act(world, oid, behavior)
+    if "grasp" not in behavior:
+        world.settle(1.0)
+    p1, o1 = world.pose(oid)
+    label = tutor.label(
+        p0,
+        o0,
+        p1,
+        o1,
+        is_ball=spec.shape == "sphere",
+        grasp="grasp" in behavior,
+        in_hand=result.closed_on_object,
+    )
+    return label, result, p1 - p0
+
+
+def test_catalogue_has_35_objects_of_the_four_nouns_and_both_ends_of_each_adjective():
+    assert len(CATALOGUE) == 35
+    assert set(Counter(s.noun for s in CATALOGUE.values())) == {"box", "cylinder", "ball", "cup"}
+    for pair in ("edgy-round", "short-tall", "thin-thick"):
+        assert len({adjectives(s)[pair] for s in CATALOGUE.values()}) == 2
+    assert adjectives(CATALOGUE["cylinder-pole"]) == {
+        "edgy-round": "round",
+        "short-tall": "tall",
+        "thin-thick": "thin",
+    }
+    assert adjectives(CATALOGUE["box-big"])["thin-thick"] == "thick"
+
+
+def test_cups_are_open_and_hollow(world):
+    world.reset(0)
+    spec = CATALOGUE["cup-mug"]
+    oid = world.spawn(spec, -0.3, 0.0)
+    world.settle(0.5)
+    pos, _ = world.pose(oid)
+    top = pos[2] + spec.height / 2
+    hit = pb.rayTest(
+        (pos[0], pos[1], top + 0.05),
+        (pos[0], pos[1], top - spec.height),
+        physicsClientId=world.client,
+    )[0]
+    assert hit[0] == world.get(oid).body
+    assert hit[3][2] < pos[2] - spec.height / 2 + 0.01  # the ray falls to the base: no lid
+    assert any(p.shape == "box" for p in parts(CATALOGUE["cup-mug"]))  # handle and walls
+
+
+def test_robot_has_a_torso_two_seven_dof_arms_and_hands(world):
+    arm_joints = [
+        n
+        for n in world.joints
+        if n.startswith("r_") and n.endswith(("pitch", "roll", "yaw", "elbow", "prosup"))
+    ]
+    assert len(arm_joints) == 7
+    assert {"torso_yaw", "torso_pitch", "l_elbow", "r_thumb_slide", "l_fingers_slide"} <= set(
+        world.joints
+    )
+    assert 0.06 < HAND_APERTURE < 0.1  # about an iCub hand
+
+
+def test_placements_give_the_thesis_set_size_with_some_out_of_reach():
+    ps = placements(CATALOGUE, seed=0)
+    assert len(ps) == TOTAL == 413
+    assert set(Counter(p.name for p in ps).values()) <= {11, 12}
+    assert 0 < sum(not p.reachable for p in ps) < 0.25 * TOTAL
+    assert placements(CATALOGUE, seed=0) == ps and placements(CATALOGUE, seed=1) != ps
+
+
+@pytest.mark.parametrize(
+    ("name", "x", "y", "behavior", "expected", "axis", "sign"),
+    [
+        ("box-cube", -0.28, 0.10, "push-left", "moved-left", 1, -1),
+        ("box-cube", -0.28, 0.10, "push-right", "moved-right", 1, 1),
+        ("box-cube", -0.28, 0.10, "push-forward", "moved-forward", 0, -1),
+        ("box-cube", -0.28, 0.10, "pull", "pulled", 0, 1),
+    ],
+)
+def test_pushes_and_pull_move_the_object_their_way(
+    world, name, x, y, behavior, expected, axis, sign
+):
+    label, result, moved = interact(world, CATALOGUE[name], x, y, behavior)
+    assert label == expected
+    assert result.reached and result.touched
+    assert sign * moved[axis] > 0.10  # most of the 20 cm
+
+
+@pytest.mark.parametrize("behavior", ["top-grasp", "side-grasp"])
+def test_a_small_box_is_grasped_and_lifted(world, behavior):
+    label, result, moved = interact(world, CATALOGUE["box-cube"], -0.28, 0.10, behavior)
+    assert label == "grasped" and result.closed_on_object
+    assert moved[2] > 0.08
+
+
+def test_a_tall_thin_cylinder_pushed_is_knocked(world):
+    label, _, _ = interact(world, CATALOGUE["cylinder-pole"], -0.28, 0.10, "push-left")
+    assert label == "knocked"
+
+
+def test_a_ball_pushed_near_the_edge_rolls_off_and_disappears(world):
+    label, result, moved = interact(world, CATALOGUE["ball-tennis"], -0.28, -0.25, "push-left")
+    assert label == "disappeared" and result.touched
+    assert moved[2] < -0.1  # it fell off the table
+
+
+def test_a_wide_box_top_grasped_is_no_change(world):
+    label, result, moved = interact(world, CATALOGUE["box-wide-flat"], -0.28, 0.10, "top-grasp")
+    assert label == "no-change"
+    assert result.touched and abs(moved[2]) < 0.01
+
+
+def test_an_out_of_reach_object_is_no_change_and_the_behavior_says_so(world):
+    label, result, moved = interact(world, CATALOGUE["box-cube"], -0.60, 0.10, "push-left")
+    assert label == "no-change"
+    assert not result.reached and "out of reach" in result.reason
+    assert np.linalg.norm(moved) < 0.005
+
+
+def test_result_carries_a_30hz_pose_time_series(world):
+    _, result, _ = interact(world, CATALOGUE["box-cube"], -0.28, 0.10, "push-right")
+    times = np.array([s[0] for s in result.samples])
+    assert len(result.samples[0]) == 8
+    assert np.allclose(np.diff(times[1:]), 8 / 240)  # every 8 physics steps
+    ys = np.array([s[2] for s in result.samples])
+    assert ys[-1] - ys[0] > 0.1  # the push shows in the time course
+
+
+def test_the_same_seed_gives_the_same_final_poses_bit_for_bit():
+    finals = []
+    for _ in range(2):
+        w = World(seed=3)
+        oid = w.spawn(CATALOGUE["cylinder-can"], -0.3, 0.12, 0.4)
+        w.settle(1.0)
+        act(w, oid, "push-left")
+        finals.append(np.concatenate(w.pose(oid)).tobytes())
+        w.close()
+    assert finals[0] == finals[1]
+
+
+def test_custom_primitive_and_mesh_objects_can_be_spawned_and_pushed(world, tmp_path):
+    mesh = tmp_path / "wedge.obj"
+    mesh.write_text(
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nv 0 0 1\nv 1 0 1\n"
+        "f 1 3 2\nf 2 3 4\nf 1 2 6\nf 1 6 5\nf 3 5 6\nf 3 6 4\nf 1 5 3\nf 2 4 6\n"
+    )
+    spec = ObjectSpec(name="wedge", shape="mesh", path=str(mesh), scale=0.06, mass=0.1)
+    label, result, _ = interact(world, spec, -0.28, 0.10, "push-right")
+    assert result.touched and label in ("moved-right", "knocked")
+    brick = ObjectSpec(name="brick", shape="box", size=(0.05, 0.04, 0.03), mass=0.08)
+    label, _, _ = interact(world, brick, -0.28, 0.10, "push-forward")
+    assert label == "moved-forward"
+    with pytest.raises(ValueError, match="shape"):
+        ObjectSpec(name="x", shape="torus")
+    with pytest.raises(ValueError, match="mass"):
+        ObjectSpec(name="x", shape="sphere", radius=0.03, mass=float("nan"))
+
+
+def test_unknown_behavior_is_refused(world):
+    world.reset(0)
+    oid = world.spawn(CATALOGUE["box-cube"], -0.3, 0.1)
+    with pytest.raises(ValueError, match="behavior must be one of"):
+        act(world, oid, "juggle")
+    assert len(BEHAVIORS) == 6
