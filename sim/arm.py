@@ -112,15 +112,7 @@ class Arm:
         pinv = jac.T @ np.linalg.inv(jac @ jac.T + DAMPING**2 * np.eye(6))
         q = self.measured()
         null = (np.eye(len(q)) - pinv @ jac) @ (POSTURE_GAIN * (READY - q))
-        self.q_cmd = np.clip(q + pinv @ error + null, self.lower, self.upper)
-        pb.setJointMotorControlArray(
-            self.world.robot,
-            self.chain,
-            pb.POSITION_CONTROL,
-            targetPositions=self.q_cmd.tolist(),
-            forces=[80.0] * len(self.chain),
-            physicsClientId=self.world.client,
-        )
+        self.command(q + pinv @ error + null)
 
     def tick(self, target: np.ndarray | None = None, orn=None) -> None:
         """One physics step; the IK servo every CONTROL_EVERY steps, a sample every SAMPLE_EVERY."""
@@ -161,6 +153,12 @@ class Arm:
             self.tick(target, FINGERS_DOWN)
 
     def joint_targets(self, q, seconds: float) -> None:
+        """Command joint angles ``q`` (rad) and hold them for ``seconds``."""
+        self.command(q)
+        self.hold(seconds)
+
+    def command(self, q) -> None:
+        """Set the torso + arm position targets to ``q`` (rad), clipped to the joint limits."""
         self.q_cmd = np.clip(np.asarray(q, dtype=float), self.lower, self.upper)
         pb.setJointMotorControlArray(
             self.world.robot,
@@ -170,7 +168,6 @@ class Arm:
             forces=[80.0] * len(self.chain),
             physicsClientId=self.world.client,
         )
-        self.hold(seconds)
 
     def hold(self, seconds: float) -> None:
         """Keep the joints where they are for ``seconds`` of sim time."""

@@ -19,24 +19,24 @@ from sim.objects import load_catalogue
 from sim.world import World
 
 
-def interaction(world: World, spec, x: float, y: float, behavior: str, seed: int) -> str:
+def interaction(
+    world: World, spec, x: float, y: float, behavior: str, seed: int = 0, yaw: float = 0.0
+):
+    """Reset, place, settle, act, settle; return (tutor label, Result, displacement in m)."""
     world.reset(seed)
-    oid = world.spawn(spec, x, y, 0.0)
+    oid = world.spawn(spec, x, y, yaw)
     world.settle(1.0)
     p0, o0 = world.pose(oid)
     result = act(world, oid, behavior)
-    if "grasp" not in behavior:
+    if "grasp" not in behavior:  # a grasped object stays in the hand
         world.settle(1.0)
     p1, o1 = world.pose(oid)
-    return tutor.label(
-        p0,
-        o0,
-        p1,
-        o1,
-        is_ball=spec.shape == "sphere",
-        grasp="grasp" in behavior,
-        in_hand=result.closed_on_object,
+    grasp = "grasp" in behavior
+    is_ball = spec.shape == "sphere"
+    label = tutor.label(
+        p0, o0, p1, o1, is_ball=is_ball, grasp=grasp, in_hand=result.closed_on_object
     )
+    return label, result, p1 - p0
 
 
 def main() -> int:
@@ -59,7 +59,8 @@ def main() -> int:
         far = args.far_every and k % args.far_every == args.far_every - 1
         for behavior in BEHAVIORS:
             x = -0.60 if far else args.x
-            counts[behavior][interaction(world, spec, x, args.y, behavior, args.seed)] += 1
+            label, _, _ = interaction(world, spec, x, args.y, behavior, args.seed)
+            counts[behavior][label] += 1
     wall = time.perf_counter() - started
     width = max(len(e) for e in tutor.EFFECTS)
     print(f"{'behavior':<13}" + " ".join(f"{e:>{width}}" for e in tutor.EFFECTS))

@@ -12,11 +12,11 @@ import numpy as np
 import pybullet as pb
 import pytest
 
-from sim import tutor
 from sim.behaviors import BEHAVIORS, act
 from sim.objects import ObjectSpec, adjectives, load_catalogue, parts
 from sim.placements import TOTAL, placements
 from sim.robot_model import HAND_APERTURE
+from sim.survey import interaction as interact
 from sim.world import World
 
 CATALOGUE = load_catalogue()
@@ -27,28 +27,6 @@ def world():
     w = World(seed=0)
     yield w
     w.close()
-
-
-def interact(world: World, spec: ObjectSpec, x: float, y: float, behavior: str, yaw: float = 0.0):
-    """Reset, place, settle, act, settle; return (tutor label, Result, displacement)."""
-    world.reset(0)
-    oid = world.spawn(spec, x, y, yaw)
-    world.settle(1.0)
-    p0, o0 = world.pose(oid)
-    result = act(world, oid, behavior)
-    if "grasp" not in behavior:
-        world.settle(1.0)
-    p1, o1 = world.pose(oid)
-    label = tutor.label(
-        p0,
-        o0,
-        p1,
-        o1,
-        is_ball=spec.shape == "sphere",
-        grasp="grasp" in behavior,
-        in_hand=result.closed_on_object,
-    )
-    return label, result, p1 - p0
 
 
 def test_catalogue_has_35_objects_of_the_four_nouns_and_both_ends_of_each_adjective():
