@@ -124,11 +124,18 @@ class Arm:
             self.on_sample()
 
     def move(
-        self, goal, orn, speed: float = 0.25, stop_on_touch: int | None = None, timeout: float = 4.0
+        self,
+        goal,
+        orn,
+        speed: float = 0.25,
+        stop_on_touch: int | None = None,
+        timeout: float = 4.0,
+        tolerance: float = 0.004,
     ) -> tuple[float, bool]:
         """Move the tool point in a straight line to ``goal`` at ``speed`` m/s.
 
         stop_on_touch: an object's pybullet body id; the move stops when the hand touches it.
+        tolerance: the move ends once the tool is this close to the goal (m).
         Returns (remaining distance to the goal in m, whether it stopped on touch).
         """
         goal = np.asarray(goal, dtype=float)
@@ -136,16 +143,16 @@ class Arm:
         length = float(np.linalg.norm(goal - start))
         duration = length / speed
         t0 = self.world.time
-        while self.world.time - t0 < duration + 0.5 and self.world.time - t0 < timeout:
+        while self.world.time - t0 < min(duration + 0.5, timeout):
             frac = min(1.0, (self.world.time - t0) / duration) if duration > 0 else 1.0
             self.tick(start + frac * (goal - start), orn)
             if stop_on_touch is not None and self.touching(stop_on_touch):
                 return float(np.linalg.norm(goal - self.tool_pose()[0])), True
-            if frac >= 1.0 and np.linalg.norm(goal - self.tool_pose()[0]) < 0.004:
+            if frac >= 1.0 and np.linalg.norm(goal - self.tool_pose()[0]) < tolerance:
                 break
         return float(np.linalg.norm(goal - self.tool_pose()[0])), False
 
-    def ready(self, seconds: float = 0.8) -> None:
+    def ready(self, seconds: float = 0.5) -> None:
         """Raise the hand to READY_TOOL (fingers down), the start of every behavior."""
         x, y, z = READY_TOOL
         target = np.array([x, y if self.side == "r" else -y, z])

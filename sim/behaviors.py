@@ -21,6 +21,11 @@ BEHAVIORS = ("top-grasp", "side-grasp", "push-left", "push-right", "push-forward
 PUSH_DISTANCE = 0.20  # m, thesis 3.1.2
 LIFT = 0.12  # m a grasped object is lifted
 REACH_TOLERANCE = 0.03  # m: an approach that ends further than this did not reach
+TRAVEL_SPEED = 0.8  # m/s of the hand in free space
+APPROACH_SPEED = 0.4  # m/s down to the approach point
+PUSH_SPEED = 0.35  # m/s while pushing or pulling
+GRASP_SPEED = 0.2  # m/s closing in (side grasp) and lifting
+VIA = 0.015  # m: how close the hand must pass a via point
 # Directions in the robot frame (x backward, y right): left is -y, forward is -x.
 DIRECTIONS = {
     "push-left": (0.0, -1.0),
@@ -90,15 +95,15 @@ def _approach(arm: Arm, above, at, orn, result: Result, body: int, fist: bool = 
     """From the ready pose, travel at the height of ``above`` to over the approach point,
     then down to it; False (and the reason) if out of reach. ``fist``: close the hand first
     (pushes: an open hand would straddle a narrow object)."""
-    arm.grip(fist, seconds=0.3 if fist else 0.05)
+    arm.grip(fist, seconds=0.2 if fist else 0.05)
     arm.ready()
     tool, _ = arm.tool_pose()
-    arm.move((tool[0], tool[1], above[2]), orn, speed=0.5)
-    arm.move(above, orn, speed=0.5)
-    miss, touched = arm.move(at, orn, speed=0.3, stop_on_touch=body)
+    arm.move((tool[0], tool[1], above[2]), orn, speed=TRAVEL_SPEED, tolerance=VIA)
+    arm.move(above, orn, speed=TRAVEL_SPEED, tolerance=VIA)
+    miss, touched = arm.move(at, orn, speed=APPROACH_SPEED, stop_on_touch=body)
     if miss > REACH_TOLERANCE and not touched:
         result.reason = f"approach point out of reach by {miss:.3f} m"
-        arm.move(above, orn, speed=0.5)
+        arm.move(above, orn, speed=TRAVEL_SPEED, tolerance=VIA)
         _home(arm)
         return False
     result.reached = True
@@ -107,7 +112,7 @@ def _approach(arm: Arm, above, at, orn, result: Result, body: int, fist: bool = 
 
 def _home(arm: Arm) -> None:
     """Back to the arm's rest posture (hanging beside the torso, behind the table)."""
-    arm.joint_targets(np.zeros(len(arm.chain)), 0.5)
+    arm.joint_targets(np.zeros(len(arm.chain)), 0.3)
 
 
 def _push(world: World, arm: Arm, oid: int, body: int, d: np.ndarray, result: Result) -> None:
@@ -125,20 +130,20 @@ def _push(world: World, arm: Arm, oid: int, body: int, d: np.ndarray, result: Re
     if not _approach(arm, above, at, FINGERS_DOWN, result, body, fist=True):
         return
     end = at + PUSH_DISTANCE * np.array([d[0], d[1], 0.0])
-    miss, _ = arm.move(end, FINGERS_DOWN, speed=0.25)
+    miss, _ = arm.move(end, FINGERS_DOWN, speed=PUSH_SPEED)
     if miss > REACH_TOLERANCE:
         result.reason = f"push stopped {miss:.3f} m short of its end (workspace limit)"
-    arm.move(end + np.array([0.0, 0.0, 0.10]), FINGERS_DOWN, speed=0.4)
+    arm.move(end + np.array([0.0, 0.0, 0.10]), FINGERS_DOWN, speed=TRAVEL_SPEED, tolerance=VIA)
     _home(arm)
     world.settle(1.0)
 
 
 def _grasp_finish(world: World, arm: Arm, oid: int, body: int, result: Result, orn) -> None:
-    arm.grip(True, seconds=0.6)
+    arm.grip(True, seconds=0.4)
     result.closed_on_object = arm.aperture() > 0.004 and bool(arm.contact_force(body))
     tool, _ = arm.tool_pose()
-    arm.move(tool + np.array([0.0, 0.0, LIFT]), orn, speed=0.15)
-    arm.hold(0.4)
+    arm.move(tool + np.array([0.0, 0.0, LIFT]), orn, speed=GRASP_SPEED, tolerance=VIA)
+    arm.hold(0.2)
 
 
 def _top_grasp(world: World, arm: Arm, oid: int, body: int, result: Result) -> None:
@@ -169,5 +174,5 @@ def _side_grasp(world: World, arm: Arm, oid: int, body: int, result: Result) -> 
     if not _approach(arm, above, start, FINGERS_FORWARD, result, body):
         return
     centre = np.array([pos[0], pos[1], height])
-    arm.move(centre, FINGERS_FORWARD, speed=0.15, stop_on_touch=body)
+    arm.move(centre, FINGERS_FORWARD, speed=GRASP_SPEED, stop_on_touch=body)
     _grasp_finish(world, arm, oid, body, result, FINGERS_FORWARD)

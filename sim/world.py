@@ -56,7 +56,7 @@ class World:
         pb.resetSimulation(physicsClientId=self.client)
         pb.setPhysicsEngineParameter(
             fixedTimeStep=DT,
-            numSolverIterations=50,
+            numSolverIterations=20,
             deterministicOverlappingPairs=1,
             physicsClientId=self.client,
         )
