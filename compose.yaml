@@ -32,3 +32,19 @@ services:
       timeout: 5s
       retries: 5
       start_period: 2s
+
+  simulator:
+    <<: *service
+    command: ["python", "-m", "services.simulator"]
+    environment:
+      <<: *env
+      AFFORD_SEED: ${AFFORD_SEED:-0}
+    depends_on:
+      router:
+        condition: service_healthy
+    healthcheck:
+      test: ["CMD", "afford", "wait", "simulator", "--timeout", "3"]
+      interval: 5s
+      timeout: 5s
+      retries: 5
+      start_period: 5s

@@ -13,11 +13,11 @@ import dataclasses
 import numpy as np
 import pybullet as pb
 
+from bus_schema.sim import BEHAVIORS
 from sim.arm import FINGERS_DOWN, FINGERS_FORWARD, Arm, Touch
 from sim.robot_model import FINGER
 from sim.world import TABLE_TOP, World
 
-BEHAVIORS = ("top-grasp", "side-grasp", "push-left", "push-right", "push-forward", "pull")
 PUSH_DISTANCE = 0.20  # m, thesis 3.1.2
 LIFT = 0.12  # m a grasped object is lifted
 REACH_TOLERANCE = 0.03  # m: an approach that ends further than this did not reach
@@ -39,6 +39,7 @@ DIRECTIONS = {
 class Result:
     """What happened: flags, touch events, duration (s), object pose samples at 30 Hz.
 
+    Times (touches, samples) are sim seconds from the start of the behavior.
     samples: rows (t, x, y, z, qx, qy, qz, qw), sim time from the start of the behavior.
     reached: the hand got to the approach point; touched: the hand touched the object;
     closed_on_object: the fingers stopped on something (grasps only).
@@ -86,7 +87,7 @@ def act(world: World, oid: int, behavior: str, hand: str | None = None, on_sampl
     else:
         _side_grasp(world, arm, oid, body, result)
     result.touched = result.touched or bool(arm.touches)
-    result.touches = arm.touches
+    result.touches = [Touch(t.time - start, t.link, t.force) for t in arm.touches]
     result.duration = world.time - start
     return result
 
@@ -135,7 +136,7 @@ def _push(world: World, arm: Arm, oid: int, body: int, d: np.ndarray, result: Re
         result.reason = f"push stopped {miss:.3f} m short of its end (workspace limit)"
     arm.move(end + np.array([0.0, 0.0, 0.10]), FINGERS_DOWN, speed=TRAVEL_SPEED, tolerance=VIA)
     _home(arm)
-    world.settle(1.0)
+    world.settle(1.0, tick=arm.tick)  # the time course goes on while the object comes to rest
 
 
 def _grasp_finish(world: World, arm: Arm, oid: int, body: int, result: Result, orn) -> None:

@@ -27,6 +27,14 @@ CUP_WALLS = 12  # wall slabs around a cup (pybullet crashes past 16 parts per bo
 CUP_WALL = 0.006  # m, wall and base thickness
 
 
+class SpecError(ValueError):
+    """An object description that cannot be built; ``field`` names the bad setting."""
+
+    def __init__(self, field: str, message: str):
+        super().__init__(message)
+        self.field = field
+
+
 @dataclasses.dataclass(frozen=True)
 class ObjectSpec:
     """What to spawn. Sizes in metres, mass in kg; colour 'r g b a' in [0, 1].
@@ -50,19 +58,23 @@ class ObjectSpec:
 
     def __post_init__(self) -> None:
         if self.shape not in SHAPES:
-            raise ValueError(f"shape must be one of {SHAPES}, got {self.shape!r}")
+            raise SpecError("shape", f"shape must be one of {SHAPES}, got {self.shape!r}")
         if not (self.mass > 0 and math.isfinite(self.mass)):
-            raise ValueError(f"mass must be a positive number of kg, got {self.mass}")
+            raise SpecError("mass", f"mass must be a positive number of kg, got {self.mass}")
         if self.shape == "box" and not all(0 < s <= 1.0 for s in self.size):
-            raise ValueError(f"box size must be three sizes in (0, 1] m, got {self.size}")
-        if self.shape in ("cylinder", "cup") and not (
-            0 < self.radius <= 0.5 and 0 < self.height <= 1
-        ):
-            raise ValueError(f"{self.shape} needs radius in (0, 0.5] and height in (0, 1] m")
+            raise SpecError("size", f"box size must be three sizes in (0, 1] m, got {self.size}")
+        if self.shape in ("cylinder", "cup") and not 0 < self.radius <= 0.5:
+            raise SpecError(
+                "radius", f"{self.shape} radius must be in (0, 0.5] m, got {self.radius}"
+            )
+        if self.shape in ("cylinder", "cup") and not 0 < self.height <= 1.0:
+            raise SpecError("height", f"height must be in (0, 1] m, got {self.height}")
         if self.shape == "sphere" and not 0 < self.radius <= 0.5:
-            raise ValueError(f"sphere radius must be in (0, 0.5] m, got {self.radius}")
+            raise SpecError("radius", f"sphere radius must be in (0, 0.5] m, got {self.radius}")
         if self.shape in ("mesh", "urdf") and not Path(self.path).is_file():
-            raise ValueError(f"{self.shape} file not found: {self.path!r}")
+            raise SpecError("path", f"{self.shape} file not found: {self.path!r}")
+        if self.shape in ("mesh", "urdf") and not 0 < self.scale <= 10:
+            raise SpecError("scale", f"scale must be in (0, 10], got {self.scale}")
 
     @property
     def rgba(self) -> list[float]:

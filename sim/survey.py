@@ -13,6 +13,7 @@ import sys
 import time
 from collections import Counter
 
+from bus_schema.sim import EFFECTS
 from sim import tutor
 from sim.behaviors import BEHAVIORS, act
 from sim.objects import load_catalogue
@@ -62,15 +63,13 @@ def main() -> int:
             label, _, _ = interaction(world, spec, x, args.y, behavior, args.seed)
             counts[behavior][label] += 1
     wall = time.perf_counter() - started
-    width = max(len(e) for e in tutor.EFFECTS)
-    print(f"{'behavior':<13}" + " ".join(f"{e:>{width}}" for e in tutor.EFFECTS))
+    width = max(len(e) for e in EFFECTS)
+    print(f"{'behavior':<13}" + " ".join(f"{e:>{width}}" for e in EFFECTS))
     for behavior in BEHAVIORS:
-        print(
-            f"{behavior:<13}" + " ".join(f"{counts[behavior][e]:>{width}}" for e in tutor.EFFECTS)
-        )
+        print(f"{behavior:<13}" + " ".join(f"{counts[behavior][e]:>{width}}" for e in EFFECTS))
     total = sum(counts.values(), Counter())
-    print(f"{'total':<13}" + " ".join(f"{total[e]:>{width}}" for e in tutor.EFFECTS))
-    seen = sum(1 for e in tutor.EFFECTS if total[e])
+    print(f"{'total':<13}" + " ".join(f"{total[e]:>{width}}" for e in EFFECTS))
+    seen = sum(1 for e in EFFECTS if total[e])
     print(f"interactions {sum(total.values())}; labels seen {seen}/8; wall {wall:.1f} s")
     world.close()
     return 0

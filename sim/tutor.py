@@ -19,16 +19,6 @@ import pybullet as pb
 
 from sim.world import TABLE_TOP, TABLE_X, TABLE_Y
 
-EFFECTS = (
-    "moved-left",
-    "moved-right",
-    "moved-forward",
-    "pulled",
-    "grasped",
-    "knocked",
-    "disappeared",
-    "no-change",
-)
 MOVE_MIN = 0.02  # m
 KNOCK_TILT = np.radians(40.0)
 GRASP_LIFT = 0.03  # m

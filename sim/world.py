@@ -45,6 +45,7 @@ class World:
         self.client = pb.connect(pb.GUI if gui else pb.DIRECT)
         self.gui = gui
         self.bodies: dict[int, Body] = {}
+        self.scenery_colors: dict[str, list[float]] = {}
         self.time = 0.0
         self.robot = -1
         self.reset(seed)
@@ -66,12 +67,12 @@ class World:
         self.time = 0.0
         self.bodies.clear()
         self._next_id = 1
-        self.floor = self._box_body(
-            (2.0, 2.0, 0.02), (0.0, 0.0, FLOOR_Z - 0.01), "0.35 0.35 0.4 1", 0
-        )
+        self._scenery: list[tuple[str, int, tuple[float, float, float]]] = []
+        floor_at = (0.0, 0.0, FLOOR_Z - 0.01)
+        self.floor = self._box_body("floor", (2.0, 2.0, 0.02), floor_at, "0.35 0.35 0.4 1")
         tx, ty = sum(TABLE_X) / 2, sum(TABLE_Y) / 2
         size = (TABLE_X[1] - TABLE_X[0], TABLE_Y[1] - TABLE_Y[0], 0.03)
-        self.table = self._box_body(size, (tx, ty, TABLE_TOP - 0.015), "0.62 0.45 0.3 1", 0)
+        self.table = self._box_body("table", size, (tx, ty, TABLE_TOP - 0.015), "0.62 0.45 0.3 1")
         pb.changeDynamics(self.table, -1, lateralFriction=0.5, physicsClientId=self.client)
         robot_model.write_if_stale()
         self.robot = pb.loadURDF(
@@ -92,8 +93,10 @@ class World:
                 physicsClientId=self.client,
             )
 
-    def _box_body(self, size, pos, color: str, mass: float) -> int:
+    def _box_body(self, name: str, size, pos, color: str) -> int:
+        """A static box (mass 0) that belongs to the scenery."""
         half = [s / 2 for s in size]
+        self.scenery_colors[name] = [float(c) for c in color.split()]
         col = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=half, physicsClientId=self.client)
         vis = pb.createVisualShape(
             pb.GEOM_BOX,
@@ -101,7 +104,17 @@ class World:
             rgbaColor=[float(c) for c in color.split()],
             physicsClientId=self.client,
         )
-        return pb.createMultiBody(mass, col, vis, pos, physicsClientId=self.client)
+        body = pb.createMultiBody(0, col, vis, pos, physicsClientId=self.client)
+        self._scenery.append((name, body, tuple(size)))
+        return body
+
+    def scenery(self) -> list[tuple[str, int, tuple[float, float, float]]]:
+        """(name, body id, full size in m) of each static box: the floor and the table."""
+        return list(self._scenery)
+
+    def body_pose(self, body: int) -> tuple[list[float], list[float]]:
+        pos, orn = pb.getBasePositionAndOrientation(body, physicsClientId=self.client)
+        return list(pos), list(orn)
 
     # --- objects ----------------------------------------------------------------------
 
@@ -172,11 +185,15 @@ class World:
             pb.stepSimulation(physicsClientId=self.client)
             self.time += DT
 
-    def settle(self, max_time: float = 2.0, speed: float = 0.005) -> float:
-        """Step until every object is nearly still (or ``max_time`` s); returns time taken."""
+    def settle(self, max_time: float = 2.0, speed: float = 0.005, tick=None) -> float:
+        """Step until every object is nearly still (or ``max_time`` s); returns time taken.
+
+        tick: a function that makes one physics step (a behavior's, which also samples).
+        """
         start = self.time
         while self.time - start < max_time:
-            self.step(8)
+            for _ in range(8):
+                tick() if tick is not None else self.step()
             moving = False
             for b in self.bodies.values():
                 lin, ang = pb.getBaseVelocity(b.body, physicsClientId=self.client)
@@ -195,12 +212,9 @@ class World:
         }
 
     def on_table(self, oid: int) -> bool:
-        pos, _ = self.pose(oid)
-        return (
-            TABLE_X[0] <= pos[0] <= TABLE_X[1]
-            and TABLE_Y[0] <= pos[1] <= TABLE_Y[1]
-            and pos[2] > TABLE_TOP - 0.02
-        )
+        x, y, z = self.pose(oid)[0].tolist()
+        inside = TABLE_X[0] <= x <= TABLE_X[1] and TABLE_Y[0] <= y <= TABLE_Y[1]
+        return inside and z > TABLE_TOP - 0.02
 
     def close(self) -> None:
         if pb.isConnected(self.client):

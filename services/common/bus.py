@@ -79,6 +79,18 @@ def close_session(session: zenoh.Session, timeout: float) -> bool:
     return True
 
 
+def make_header(message_type: type[Message], seq: int, source: str, sim_time: float = -1.0):
+    """The header of a ``message_type`` message stamped now."""
+    return Header(
+        schema=message_type.SCHEMA,
+        version=message_type.VERSION,
+        seq=seq,
+        stamp=time.time(),
+        source=source,
+        sim_time=sim_time,
+    )
+
+
 class StreamPublisher:
     """Publishes typed messages on one key, filling in the header (schema, seq, stamp).
 
@@ -110,20 +122,17 @@ class StreamPublisher:
         with self._lock:
             seq = self.seq
             self.seq += 1
-        return Header(
-            schema=self.message_type.SCHEMA,
-            version=self.message_type.VERSION,
-            seq=seq,
-            stamp=time.time(),
-            source=self.source,
-            sim_time=sim_time,
-        )
+        return make_header(self.message_type, seq, self.source, sim_time)
 
     def publish(self, sim_time: float = -1.0, **fields: Any) -> Message:
         """Build ``message_type(header=..., **fields)``, publish it and return it."""
         message = self.message_type(header=self.header(sim_time), **fields)
         self._pub.put(encode(message))
         return message
+
+    def publish_message(self, message: Message) -> None:
+        """Publish a message built by the caller (its header from ``header()``)."""
+        self._pub.put(encode(message))
 
     def undeclare(self) -> None:
         self._pub.undeclare()

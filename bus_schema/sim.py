@@ -1,0 +1,281 @@
+"""Messages of the simulator service: its RPC ops, the scene description, the state stream.
+
+Poses are in the iCub root frame (x backward, away from the table; y to the robot's right;
+z up), metres; orientations are quaternions (x, y, z, w); times are sim seconds.
+"""
+
+from __future__ import annotations
+
+from bus_schema.arrays import NDArray
+from bus_schema.header import Message
+from bus_schema.registry import Port, register
+from bus_schema.rpc import Reply, Request
+
+BEHAVIORS = ("top-grasp", "side-grasp", "push-left", "push-right", "push-forward", "pull")
+EFFECTS = (
+    "moved-left", "moved-right", "moved-forward", "pulled", "grasped", "knocked",
+    "disappeared", "no-change",
+)  # fmt: skip
+
+
+class Pose(Reply):
+    """pos: metres; orn: quaternion (x, y, z, w)."""
+
+    pos: list[float]
+    orn: list[float]
+
+
+class ObjectInfo(Reply):
+    """An object in the world: id, what it is (catalogue name or custom), tutor's labels."""
+
+    id: int
+    name: str
+    noun: str
+    shape: str
+    adjectives: dict[str, str]
+    pose: Pose
+    on_table: bool
+
+
+# --- requests ---------------------------------------------------------------------------
+
+
+class Reset(Request, tag="reset"):
+    """Empty the world (table and robot stay) and reseed it."""
+
+    seed: int = 0
+
+
+class Spawn(Request, tag="spawn"):
+    """Put an object on the table at (x, y) with yaw (rad): a catalogue object by ``name``,
+    or a custom one by ``shape`` (box: size; cylinder/cup: radius, height, handle; sphere:
+    radius; mesh: path to an OBJ/STL + scale; urdf: path + scale) with mass (kg)."""
+
+    x: float
+    y: float
+    yaw: float = 0.0
+    name: str = ""
+    shape: str = ""
+    size: list[float] = []
+    radius: float = 0.0
+    height: float = 0.0
+    handle: bool = False
+    path: str = ""
+    scale: float = 1.0
+    mass: float = 0.1
+    friction: float = 0.6
+    color: str = "0.7 0.7 0.7 1"
+
+
+class Remove(Request, tag="remove"):
+    """Take an object out of the world."""
+
+    object: int
+
+
+class Objects(Request, tag="objects"):
+    """List the objects in the world with their poses."""
+
+
+class State(Request, tag="state"):
+    """Sim time, object poses and joint angles now."""
+
+
+class Act(Request, tag="act"):
+    """Run a behavior on an object; hand 'r' or 'l' (default: the nearer one). The reply
+    carries the flags, touch events, the pose time series and the tutor's effect label."""
+
+    behavior: str
+    object: int
+    hand: str = ""
+
+
+class Settle(Request, tag="settle"):
+    """Step the physics until every object is still, at most ``max_time`` s of sim time."""
+
+    max_time: float = 2.0
+
+
+class Catalogue(Request, tag="catalogue"):
+    """The catalogue's objects: name, noun, shape, size, adjective labels."""
+
+
+class Placements(Request, tag="placements"):
+    """The experiment's placements of the catalogue objects (thesis: 413), seeded."""
+
+    seed: int = 0
+    total: int = 413
+
+
+# --- replies ----------------------------------------------------------------------------
+
+
+class ResetReply(Reply):
+    seed: int
+    sim_time: float
+
+
+class SpawnReply(Reply):
+    object: ObjectInfo
+
+
+class ObjectsReply(Reply):
+    objects: list[ObjectInfo]
+    sim_time: float
+
+
+class StateReply(Reply):
+    sim_time: float
+    objects: list[ObjectInfo]
+    joints: dict[str, float]
+
+
+class TouchEvent(Reply):
+    """time: sim s from the start of the behavior; link: palm, thumb or fingers; force: N."""
+
+    time: float
+    link: str
+    force: float
+
+
+class ActReply(Reply):
+    """samples: float64 N x 8 rows (t, x, y, z, qx, qy, qz, qw) at 30 Hz of sim time."""
+
+    behavior: str
+    object: int
+    hand: str
+    effect: str
+    reached: bool
+    touched: bool
+    closed_on_object: bool
+    reason: str
+    duration: float
+    before: Pose
+    after: Pose
+    touches: list[TouchEvent]
+    samples: NDArray
+
+
+class SettleReply(Reply):
+    took: float
+    sim_time: float
+
+
+class CatalogueEntry(Reply):
+    name: str
+    noun: str
+    shape: str
+    extents: list[float]
+    mass: float
+    adjectives: dict[str, str]
+
+
+class CatalogueReply(Reply):
+    objects: list[CatalogueEntry]
+
+
+class PlacementEntry(Reply):
+    name: str
+    index: int
+    x: float
+    y: float
+    yaw: float
+    reachable: bool
+
+
+class PlacementsReply(Reply):
+    placements: list[PlacementEntry]
+
+
+# --- published / served -----------------------------------------------------------------
+
+
+class ScenePart(Reply):
+    """A primitive: shape box|cylinder|sphere|mesh; dims: box half extents, cylinder
+    (radius, length), sphere (radius,), mesh (scale,); pose in the body frame."""
+
+    shape: str
+    dims: list[float]
+    pos: list[float]
+    orn: list[float]
+    path: str = ""
+
+
+class SceneBody(Reply):
+    """A body to rebuild elsewhere: parts (or a URDF path + scale), colour, pose. id 0 is
+    static scenery (table, floor); the robot is kind 'robot' with its URDF."""
+
+    id: int
+    kind: str
+    name: str
+    color: list[float]
+    parts: list[ScenePart]
+    path: str
+    scale: float
+    pose: Pose
+
+
+class Scene(Message):
+    """The scene description (served on a queryable; republished when bodies change)."""
+
+    SCHEMA = "sim.Scene"
+    VERSION = 1
+    bodies: list[SceneBody]
+
+
+class ObjectPose(Reply):
+    id: int
+    pos: list[float]
+    orn: list[float]
+
+
+class StateMsg(Message):
+    """The state stream: object poses and joint angles (rad) at a sim time."""
+
+    SCHEMA = "sim.State"
+    VERSION = 1
+    objects: list[ObjectPose]
+    joints: dict[str, float]
+
+
+SIM_RPC = register(
+    Port(
+        name="sim.rpc",
+        template="{robot}/sim[/{instance}]/rpc",
+        kind="rpc",
+        service="simulator",
+        doc="the simulated world: reset, spawn, remove, objects, state, act, settle",
+        ops={
+            Reset: ResetReply,
+            Spawn: SpawnReply,
+            Remove: ObjectsReply,
+            Objects: ObjectsReply,
+            State: StateReply,
+            Act: ActReply,
+            Settle: SettleReply,
+            Catalogue: CatalogueReply,
+            Placements: PlacementsReply,
+        },
+    )
+)
+SIM_SCENE = register(
+    Port(
+        name="sim.scene",
+        template="{robot}/sim[/{instance}]/scene",
+        kind="queryable",
+        service="simulator",
+        doc="bodies with their parts, colours and poses, to rebuild the scene",
+        message=Scene,
+    )
+)
+SIM_STATE = register(
+    Port(
+        name="sim.state",
+        template="{robot}/sim[/{instance}]/state",
+        kind="stream",
+        service="simulator",
+        doc="object poses and joint angles, 30 Hz of sim time while acting, 30 Hz when idle",
+        message=StateMsg,
+        congestion="drop",
+    )
+)

@@ -1,0 +1,304 @@
+"""Simulator ports -> sim/ calls: the RPC handlers, the scene description, the state stream.
+
+One world per process. pybullet is not thread-safe, so every handler takes the world lock;
+the state stream publishes from inside a behavior (30 Hz of sim time) and from an idle
+thread (30 Hz of wall time) when no request holds the world.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import threading
+
+import numpy as np
+
+from bus_schema import sim as msg
+from bus_schema.arrays import encode_array
+from bus_schema.codec import encode
+from bus_schema.errors import BadRequest, NotFound
+from services.common.node import Node
+from sim import tutor
+from sim.behaviors import act
+from sim.objects import ObjectSpec, SpecError, adjectives, load_catalogue, parts
+from sim.placements import placements
+from sim.robot_model import URDF
+from sim.world import TABLE_X, TABLE_Y, UnknownObject, World
+
+
+class Simulator:
+    def __init__(self, node: Node, seed: int, gui: bool, state_hz: float):
+        self.node = node
+        self.lock = threading.Lock()
+        self.world = World(seed=seed, gui=gui)
+        self.catalogue = load_catalogue()
+        node.on_close(self.world.close)
+        self.state_pub = node.publisher(node.key("state"), msg.StateMsg, congestion="drop")
+        node.queryable(node.key("scene"), self.scene_bytes)
+        self.scene_pub = node.publisher(node.key("scene"), msg.Scene, congestion="block")
+        node.rpc(
+            msg.SIM_RPC,
+            {
+                msg.Reset: self.handle_reset,
+                msg.Spawn: self.handle_spawn,
+                msg.Remove: self.handle_remove,
+                msg.Objects: self.handle_objects,
+                msg.State: self.handle_state,
+                msg.Act: self.handle_act,
+                msg.Settle: self.handle_settle,
+                msg.Catalogue: self.handle_catalogue,
+                msg.Placements: self.handle_placements,
+            },
+            errors={UnknownObject: "not_found"},
+        )
+        self._idle = threading.Thread(target=self._idle_loop, args=(state_hz,), daemon=True)
+        self._idle.start()
+        node.on_close(lambda: self._idle.join(2.0))
+
+    # --- helpers ------------------------------------------------------------------------
+
+    def info(self, oid: int) -> msg.ObjectInfo:
+        body = self.world.get(oid)
+        pos, orn = self.world.pose(oid)
+        return msg.ObjectInfo(
+            id=oid,
+            name=body.spec.name,
+            noun=body.spec.noun,
+            shape=body.spec.shape,
+            adjectives=adjectives(body.spec) if body.spec.extents[2] > 0 else {},
+            pose=msg.Pose(pos=pos.tolist(), orn=orn.tolist()),
+            on_table=self.world.on_table(oid),
+        )
+
+    def _object(self, oid: int) -> int:
+        if oid not in self.world.bodies:
+            raise NotFound(f"no object {oid}; objects: {sorted(self.world.bodies)}", field="object")
+        return oid
+
+    def publish_state(self) -> None:
+        poses = []
+        for oid in self.world.bodies:
+            pos, orn = self.world.pose(oid)
+            poses.append(msg.ObjectPose(id=oid, pos=pos.tolist(), orn=orn.tolist()))
+        self.state_pub.publish(
+            sim_time=self.world.time, objects=poses, joints=self.world.joint_angles()
+        )
+
+    def _idle_loop(self, hz: float) -> None:
+        while not self.node.stop.wait(1.0 / hz):
+            if self.lock.acquire(blocking=False):
+                try:
+                    self.publish_state()
+                except Exception:
+                    self.node.log.exception("state stream failed")
+                finally:
+                    self.lock.release()
+
+    def scene_bytes(self) -> bytes:
+        with self.lock:
+            return encode(self.scene())
+
+    def scene(self) -> msg.Scene:
+        bodies = [
+            msg.SceneBody(
+                id=0,
+                kind="robot",
+                name="icub_upper_body",
+                color=[],
+                parts=[],
+                path=str(URDF),
+                scale=1.0,
+                pose=msg.Pose(pos=[0.0, 0.0, 0.0], orn=[0.0, 0.0, 0.0, 1.0]),
+            )
+        ]
+        for name, body, size in self.world.scenery():
+            half = [s / 2 for s in size]
+            pos, orn = self.world.body_pose(body)
+            part = msg.ScenePart(shape="box", dims=half, pos=[0.0] * 3, orn=[0.0, 0.0, 0.0, 1.0])
+            bodies.append(
+                msg.SceneBody(
+                    id=0,
+                    kind="scenery",
+                    name=name,
+                    color=self.world.scenery_colors[name],
+                    parts=[part],
+                    path="",
+                    scale=1.0,
+                    pose=msg.Pose(pos=pos, orn=orn),
+                )
+            )
+        for oid, body in self.world.bodies.items():
+            spec = body.spec
+            prims = (
+                []
+                if spec.shape == "urdf"
+                else [
+                    msg.ScenePart(
+                        shape=p.shape,
+                        dims=list(p.dims),
+                        pos=list(p.pos),
+                        orn=list(p.orn),
+                        path=p.path,
+                    )
+                    for p in parts(spec)
+                ]
+            )
+            pos, orn = self.world.pose(oid)
+            bodies.append(
+                msg.SceneBody(
+                    id=oid,
+                    kind="object",
+                    name=spec.name,
+                    color=spec.rgba,
+                    parts=prims,
+                    path=spec.path if spec.shape == "urdf" else "",
+                    scale=spec.scale,
+                    pose=msg.Pose(pos=pos.tolist(), orn=orn.tolist()),
+                )
+            )
+        return msg.Scene(header=self.scene_pub.header(self.world.time), bodies=bodies)
+
+    def scene_changed(self) -> None:
+        """Publish the scene after bodies came or went (caller holds the lock)."""
+        self.scene_pub.publish_message(self.scene())
+
+    # --- handlers -----------------------------------------------------------------------
+
+    def handle_reset(self, req: msg.Reset) -> msg.ResetReply:
+        with self.lock:
+            self.world.reset(req.seed)
+            self.scene_changed()
+            return msg.ResetReply(seed=req.seed, sim_time=self.world.time)
+
+    def handle_spawn(self, req: msg.Spawn) -> msg.SpawnReply:
+        spec = self._spec(req)
+        if not TABLE_X[0] <= req.x <= TABLE_X[1]:
+            raise BadRequest(f"`x` must be on the table, in {list(TABLE_X)} m, got {req.x}", "x")
+        if not TABLE_Y[0] <= req.y <= TABLE_Y[1]:
+            raise BadRequest(f"`y` must be on the table, in {list(TABLE_Y)} m, got {req.y}", "y")
+        with self.lock:
+            oid = self.world.spawn(spec, req.x, req.y, req.yaw)
+            self.scene_changed()
+            return msg.SpawnReply(object=self.info(oid))
+
+    def _spec(self, req: msg.Spawn) -> ObjectSpec:
+        if bool(req.name) == bool(req.shape):
+            raise BadRequest("give either `name` (a catalogue object) or `shape`", "name")
+        if req.name:
+            if req.name not in self.catalogue:
+                raise NotFound(
+                    f'no catalogue object {req.name!r}; send {{"op": "catalogue"}} to list them',
+                    field="name",
+                )
+            return self.catalogue[req.name]
+        size = tuple(req.size) if req.size else (0.0, 0.0, 0.0)
+        if len(size) != 3:
+            raise BadRequest(f"`size` must be 3 numbers (x, y, z) m, got {list(size)}", "size")
+        fields = {f.name for f in dataclasses.fields(ObjectSpec)} - {"name", "noun", "size"}
+        try:
+            return ObjectSpec(
+                name=f"custom-{req.shape}", size=size, **{f: getattr(req, f) for f in fields}
+            )
+        except SpecError as exc:
+            raise BadRequest(str(exc), field=exc.field) from None
+
+    def handle_remove(self, req: msg.Remove) -> msg.ObjectsReply:
+        with self.lock:
+            self.world.remove(self._object(req.object))
+            self.scene_changed()
+            return self._objects()
+
+    def handle_objects(self, _: msg.Objects) -> msg.ObjectsReply:
+        with self.lock:
+            return self._objects()
+
+    def _objects(self) -> msg.ObjectsReply:
+        return msg.ObjectsReply(
+            objects=[self.info(oid) for oid in self.world.bodies], sim_time=self.world.time
+        )
+
+    def handle_state(self, _: msg.State) -> msg.StateReply:
+        with self.lock:
+            return msg.StateReply(
+                sim_time=self.world.time,
+                objects=[self.info(oid) for oid in self.world.bodies],
+                joints=self.world.joint_angles(),
+            )
+
+    def handle_act(self, req: msg.Act) -> msg.ActReply:
+        if req.behavior not in msg.BEHAVIORS:
+            raise BadRequest(
+                f"`behavior` must be one of {list(msg.BEHAVIORS)}, got {req.behavior!r}", "behavior"
+            )
+        if req.hand not in ("", "r", "l"):
+            raise BadRequest(f"`hand` must be 'r', 'l' or empty, got {req.hand!r}", "hand")
+        with self.lock:
+            oid = self._object(req.object)
+            spec = self.world.get(oid).spec
+            p0, o0 = self.world.pose(oid)
+            result = act(self.world, oid, req.behavior, req.hand or None, self.publish_state)
+            grasp = "grasp" in req.behavior
+            if not grasp:  # a grasped object stays in the hand
+                self.world.settle(1.0)
+            p1, o1 = self.world.pose(oid)
+            effect = tutor.label(
+                p0,
+                o0,
+                p1,
+                o1,
+                is_ball=spec.shape == "sphere",
+                grasp=grasp,
+                in_hand=result.closed_on_object,
+            )
+            self.publish_state()
+        samples = np.array(result.samples, dtype=np.float64).reshape(-1, 8)
+        return msg.ActReply(
+            behavior=req.behavior,
+            object=oid,
+            hand=result.hand,
+            effect=effect,
+            reached=result.reached,
+            touched=result.touched,
+            closed_on_object=result.closed_on_object,
+            reason=result.reason,
+            duration=result.duration,
+            before=msg.Pose(pos=p0.tolist(), orn=o0.tolist()),
+            after=msg.Pose(pos=p1.tolist(), orn=o1.tolist()),
+            touches=[
+                msg.TouchEvent(time=t.time, link=t.link, force=t.force) for t in result.touches
+            ],
+            samples=encode_array(samples),
+        )
+
+    def handle_settle(self, req: msg.Settle) -> msg.SettleReply:
+        if not 0 < req.max_time <= 30:
+            raise BadRequest(f"`max_time` must be in (0, 30] s, got {req.max_time}", "max_time")
+        with self.lock:
+            took = self.world.settle(req.max_time)
+            return msg.SettleReply(took=took, sim_time=self.world.time)
+
+    def handle_catalogue(self, _: msg.Catalogue) -> msg.CatalogueReply:
+        return msg.CatalogueReply(
+            objects=[
+                msg.CatalogueEntry(
+                    name=s.name,
+                    noun=s.noun,
+                    shape=s.shape,
+                    extents=list(s.extents),
+                    mass=s.mass,
+                    adjectives=adjectives(s),
+                )
+                for s in self.catalogue.values()
+            ]
+        )
+
+    def handle_placements(self, req: msg.Placements) -> msg.PlacementsReply:
+        if not 1 <= req.total <= 10_000:
+            raise BadRequest(f"`total` must be in [1, 10000], got {req.total}", "total")
+        return msg.PlacementsReply(
+            placements=[
+                msg.PlacementEntry(
+                    name=p.name, index=p.index, x=p.x, y=p.y, yaw=p.yaw, reachable=p.reachable
+                )
+                for p in placements(self.catalogue, req.seed, req.total)
+            ]
+        )

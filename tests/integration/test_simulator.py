@@ -1,0 +1,182 @@
+"""The simulator service over the real bus: behaviors, tutor labels, ports, bad requests."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import msgpack
+import numpy as np
+import pytest
+
+from bus_schema.errors import RpcError
+from services.common.client import call
+
+SIM = "icub/sim/rpc"
+
+
+@pytest.fixture
+def sim(start_service):
+    return start_service("services.simulator", "simulator", timeout=60)
+
+
+def spawn_and_act(bus, key, behavior, x, y, name="", **custom):
+    call(bus, key, {"op": "reset", "seed": 0})
+    request = {"op": "spawn", "x": x, "y": y, **({"name": name} if name else custom)}
+    oid = call(bus, key, request)["object"]["id"]
+    call(bus, key, {"op": "settle", "max_time": 1.0})
+    return call(bus, key, {"op": "act", "behavior": behavior, "object": oid}, timeout=60)
+
+
+def error_of(bus, request: dict) -> dict:
+    with pytest.raises(RpcError) as info:
+        call(bus, SIM, request)
+    return {"code": info.value.code, "field": info.value.field, "message": info.value.error.message}
+
+
+@pytest.mark.parametrize(
+    ("name", "x", "y", "behavior", "effect"),
+    [
+        ("box-cube", -0.28, 0.10, "push-left", "moved-left"),
+        ("box-cube", -0.28, 0.10, "push-right", "moved-right"),
+        ("box-cube", -0.28, 0.10, "push-forward", "moved-forward"),
+        ("box-cube", -0.28, 0.10, "pull", "pulled"),
+        ("box-cube", -0.28, 0.10, "top-grasp", "grasped"),
+        ("cylinder-pole", -0.28, 0.10, "push-left", "knocked"),
+        ("ball-tennis", -0.28, -0.25, "push-left", "disappeared"),
+        ("box-wide-flat", -0.28, 0.10, "top-grasp", "no-change"),
+        ("box-cube", -0.60, 0.10, "push-left", "no-change"),
+    ],
+)
+def test_each_effect_label_over_the_bus(bus, sim, name, x, y, behavior, effect):
+    reply = spawn_and_act(bus, SIM, behavior, x, y, name=name)
+    assert reply["effect"] == effect, reply["reason"]
+    samples = reply["samples"]
+    assert samples["dtype"] == "float64" and samples["shape"][1] == 8
+    rows = np.frombuffer(samples["data"], "<f8").reshape(samples["shape"])
+    assert rows[0, 0] == 0.0 and reply["duration"] - 8 / 240 <= rows[-1, 0] <= reply["duration"]
+    if x < -0.5:
+        assert not reply["reached"] and "out of reach" in reply["reason"]
+    else:
+        assert reply["reached"] and reply["touched"] and reply["touches"]
+
+
+def test_help_catalogue_placements_objects_state(bus, sim):
+    ops = {op["op"] for op in call(bus, SIM, {"op": "help"})["ops"]}
+    assert {"reset", "spawn", "remove", "objects", "state", "act", "settle"} <= ops
+    catalogue = call(bus, SIM, {"op": "catalogue"})["objects"]
+    assert len(catalogue) == 35 and {c["noun"] for c in catalogue} == {
+        "box",
+        "cylinder",
+        "ball",
+        "cup",
+    }
+    assert len(call(bus, SIM, {"op": "placements", "seed": 0})["placements"]) == 413
+    call(bus, SIM, {"op": "reset", "seed": 1})
+    cup = call(bus, SIM, {"op": "spawn", "name": "cup-mug", "x": -0.3, "y": 0.0})["object"]
+    assert cup["noun"] == "cup" and cup["adjectives"]["edgy-round"] == "round" and cup["on_table"]
+    state = call(bus, SIM, {"op": "state"})
+    assert [o["id"] for o in state["objects"]] == [cup["id"]]
+    assert "r_elbow" in state["joints"] and "torso_pitch" in state["joints"]
+    assert call(bus, SIM, {"op": "remove", "object": cup["id"]})["objects"] == []
+
+
+def test_custom_primitive_over_the_bus(bus, sim):
+    reply = spawn_and_act(
+        bus, SIM, "push-right", -0.28, 0.10, shape="box", size=[0.05, 0.05, 0.05], mass=0.1
+    )
+    assert reply["effect"] == "moved-right"
+
+
+def test_bad_requests_name_the_problem_and_the_service_keeps_serving(bus, sim):
+    call(bus, SIM, {"op": "reset"})
+    oid = call(bus, SIM, {"op": "spawn", "name": "box-cube", "x": -0.3, "y": 0.1})["object"]["id"]
+    cases = [
+        ({"op": "act", "behavior": "push-left", "object": 99}, "not_found", "object"),
+        ({"op": "act", "behavior": "juggle", "object": oid}, "bad_request", "behavior"),
+        ({"op": "act", "behavior": "pull", "object": oid, "hand": "x"}, "bad_request", "hand"),
+        ({"op": "spawn", "name": "box-cube", "x": 0.5, "y": 0.0}, "bad_request", "x"),
+        ({"op": "spawn", "name": "box-cube", "x": -0.3, "y": float("nan")}, "bad_request", "y"),
+        ({"op": "spawn", "name": "teapot", "x": -0.3, "y": 0.0}, "not_found", "name"),
+        (
+            {"op": "spawn", "name": "box-cube", "shape": "box", "x": -0.3, "y": 0.0},
+            "bad_request",
+            "name",
+        ),
+        (
+            {"op": "spawn", "shape": "mesh", "path": "/nope.obj", "x": -0.3, "y": 0.0},
+            "bad_request",
+            "path",
+        ),
+        (
+            {"op": "spawn", "shape": "box", "size": [0.1, 0.1], "x": -0.3, "y": 0.0},
+            "bad_request",
+            "size",
+        ),
+        ({"op": "remove", "object": 42}, "not_found", "object"),
+        ({"op": "settle", "max_time": -1}, "bad_request", "max_time"),
+    ]
+    for request, code, field in cases:
+        error = error_of(bus, request)
+        assert (error["code"], error["field"]) == (code, field), (request, error)
+    objects = call(bus, SIM, {"op": "objects"})["objects"]
+    assert [o["id"] for o in objects] == [oid]  # nothing lost, still serving
+
+
+def test_scene_queryable_describes_every_body_and_changes_are_published(bus, sim):
+    published = []
+    sub = bus.declare_subscriber("icub/sim/scene", lambda s: published.append(s.payload.to_bytes()))
+    time.sleep(0.3)
+    call(bus, SIM, {"op": "reset"})
+    call(bus, SIM, {"op": "spawn", "name": "cup-mug", "x": -0.3, "y": 0.0})
+    deadline = time.monotonic() + 5
+    while len(published) < 2 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    sub.undeclare()
+    assert [len(msgpack.unpackb(p)["bodies"]) for p in published[:2]] == [3, 4]
+    reply = next(iter(bus.get("icub/sim/scene", timeout=10)))
+    scene = msgpack.unpackb(reply.ok.payload.to_bytes())
+    kinds = {b["name"]: b["kind"] for b in scene["bodies"]}
+    assert kinds["icub_upper_body"] == "robot" and kinds["table"] == "scenery"
+    cup = next(b for b in scene["bodies"] if b["name"] == "cup-mug")
+    assert len(cup["parts"]) > 10 and cup["pose"]["pos"][0] == pytest.approx(-0.3, abs=0.01)
+    assert scene["header"]["schema"] == "sim.Scene"
+
+
+def test_state_stream_runs_idle_and_through_a_behavior(bus, sim):
+    seen = []
+    lock = threading.Lock()
+
+    def on_state(sample):
+        message = msgpack.unpackb(sample.payload.to_bytes())
+        with lock:
+            seen.append((message["header"]["seq"], message["header"]["sim_time"]))
+
+    sub = bus.declare_subscriber("icub/sim/state", on_state)
+    try:
+        time.sleep(1.0)
+        with lock:
+            idle = len(seen)
+        assert 10 <= idle <= 60  # about 30 Hz of wall time
+        reply = spawn_and_act(bus, SIM, "push-left", -0.28, 0.10, name="box-cube")
+        time.sleep(0.3)
+    finally:
+        sub.undeclare()
+    with lock:
+        during = [t for _, t in seen[idle:]]
+        seqs = [s for s, _ in seen]
+    assert seqs == sorted(seqs)
+    assert len(during) >= 0.8 * 30 * reply["duration"]  # 30 Hz of sim time while acting
+
+
+def test_same_seed_same_final_pose_and_instances_are_separate_worlds(bus, start_service, sim):
+    start_service("services.simulator", "simulator", instance="w2", timeout=60)
+    finals = [
+        spawn_and_act(bus, key, "push-left", -0.3, 0.12, name="cylinder-can")["after"]
+        for key in (SIM, "icub/sim/w2/rpc", SIM)
+    ]
+    assert finals[0] == finals[1] == finals[2]  # bit for bit, in two processes
+    call(bus, SIM, {"op": "reset"})
+    call(bus, "icub/sim/w2/rpc", {"op": "spawn", "name": "ball-small", "x": -0.3, "y": 0.0})
+    assert call(bus, SIM, {"op": "objects"})["objects"] == []
+    assert len(call(bus, "icub/sim/w2/rpc", {"op": "objects"})["objects"]) == 2
