@@ -19,8 +19,10 @@ import pybullet as pb
 from sim.robot_model import ARM_JOINTS, HAND_APERTURE, TORSO_JOINTS
 from sim.world import DT, World
 
-CONTROL_EVERY = 4  # physics steps per IK update: 60 Hz
-SAMPLE_EVERY = 8  # physics steps per recorded sample: 30 Hz
+CONTROL_HZ = 60.0  # IK updates per second of sim time
+SAMPLE_HZ = 30.0  # recorded samples (and state messages) per second of sim time
+CONTROL_EVERY = max(1, round(1.0 / (CONTROL_HZ * DT)))  # physics steps per IK update
+SAMPLE_EVERY = max(1, round(1.0 / (SAMPLE_HZ * DT)))  # physics steps per sample
 TOUCH_GAP = 0.001  # m: a hand link this close to the object touches it (skin contact)
 DAMPING = 0.05
 ROT_WEIGHT = 0.3  # metres per radian when mixing position and orientation errors
@@ -75,11 +77,16 @@ class Arm:
         self.touches: list[Touch] = []
         self._steps = 0
 
-    def measured(self) -> np.ndarray:
-        c = self.world.client
-        return np.array(
-            [pb.getJointState(self.world.robot, j, physicsClientId=c)[0] for j in self.chain]
+    def _all_positions(self) -> list[float]:
+        """Angles of every movable joint of the robot (one pybullet call)."""
+        states = pb.getJointStates(
+            self.world.robot, self.movable, physicsClientId=self.world.client
         )
+        return [s[0] for s in states]
+
+    def measured(self) -> np.ndarray:
+        """Angles (rad) of the torso + arm chain."""
+        return np.array(self._all_positions())[self.columns]
 
     def tool_pose(self) -> tuple[np.ndarray, np.ndarray]:
         st = pb.getLinkState(
@@ -90,12 +97,16 @@ class Arm:
         )
         return np.array(st[4]), np.array(st[5])
 
-    def _jacobian(self) -> np.ndarray:
-        c = self.world.client
-        q_all = [pb.getJointState(self.world.robot, j, physicsClientId=c)[0] for j in self.movable]
+    def _jacobian(self, q_all: list[float]) -> np.ndarray:
         zeros = [0.0] * len(q_all)
         lin, ang = pb.calculateJacobian(
-            self.world.robot, self.tool, [0, 0, 0], q_all, zeros, zeros, physicsClientId=c
+            self.world.robot,
+            self.tool,
+            [0, 0, 0],
+            q_all,
+            zeros,
+            zeros,
+            physicsClientId=self.world.client,
         )
         return np.vstack(
             [np.array(lin)[:, self.columns], ROT_WEIGHT * np.array(ang)[:, self.columns]]
@@ -108,9 +119,10 @@ class Arm:
         if angle > np.pi:
             angle -= 2 * np.pi
         error = np.concatenate([target - pos, ROT_WEIGHT * np.array(axis) * angle])
-        jac = self._jacobian()
+        q_all = self._all_positions()
+        jac = self._jacobian(q_all)
         pinv = jac.T @ np.linalg.inv(jac @ jac.T + DAMPING**2 * np.eye(6))
-        q = self.measured()
+        q = np.array(q_all)[self.columns]
         null = (np.eye(len(q)) - pinv @ jac) @ (POSTURE_GAIN * (READY - q))
         self.command(q + pinv @ error + null)
 

@@ -192,7 +192,7 @@ class World:
         """
         start = self.time
         while self.time - start < max_time:
-            for _ in range(8):
+            for _ in range(8):  # check for stillness every 8 steps
                 tick() if tick is not None else self.step()
             moving = False
             for b in self.bodies.values():

@@ -54,7 +54,7 @@ def test_each_effect_label_over_the_bus(bus, sim, name, x, y, behavior, effect):
     samples = reply["samples"]
     assert samples["dtype"] == "float64" and samples["shape"][1] == 8
     rows = np.frombuffer(samples["data"], "<f8").reshape(samples["shape"])
-    assert rows[0, 0] == 0.0 and reply["duration"] - 8 / 240 <= rows[-1, 0] <= reply["duration"]
+    assert rows[0, 0] == 0.0 and reply["duration"] - 1 / 30 <= rows[-1, 0] <= reply["duration"]
     if x < -0.5:
         assert not reply["reached"] and "out of reach" in reply["reason"]
     else:

@@ -133,7 +133,7 @@ def test_result_carries_a_30hz_pose_time_series(world):
     _, result, _ = interact(world, CATALOGUE["box-cube"], -0.28, 0.10, "push-right")
     times = np.array([s[0] for s in result.samples])
     assert len(result.samples[0]) == 8
-    assert np.allclose(np.diff(times[1:]), 8 / 240)  # every 8 physics steps
+    assert np.allclose(np.diff(times[1:]), 1 / 30)  # 30 Hz of sim time
     ys = np.array([s[2] for s in result.samples])
     assert ys[-1] - ys[0] > 0.1  # the push shows in the time course
 
