@@ -15,7 +15,7 @@ import numpy as np
 import pybullet as pb
 
 from sim import robot_model
-from sim.objects import ObjectSpec, create_body, parts
+from sim.objects import ObjectSpec, create_body
 
 DT = 1.0 / 240.0
 FLOOR_Z = -0.60
@@ -155,28 +155,6 @@ class World:
     def aabb(self, oid: int) -> tuple[np.ndarray, np.ndarray]:
         lo, hi = pb.getAABB(self.get(oid).body, physicsClientId=self.client)
         return np.array(lo), np.array(hi)
-
-    def scene(self) -> list[dict]:
-        """Every body with its parts, colour and pose: enough to rebuild the scene elsewhere."""
-        out = []
-        for oid, b in self.bodies.items():
-            pos, orn = self.pose(oid)
-            prims = parts(b.spec) if b.spec.shape != "urdf" else []
-            out.append(
-                {
-                    "id": oid,
-                    "name": b.spec.name,
-                    "noun": b.spec.noun,
-                    "shape": b.spec.shape,
-                    "color": b.spec.rgba,
-                    "path": b.spec.path,
-                    "scale": b.spec.scale,
-                    "parts": [dataclasses.asdict(p) for p in prims],
-                    "pos": pos.tolist(),
-                    "orn": orn.tolist(),
-                }
-            )
-        return out
 
     # --- stepping ---------------------------------------------------------------------
 

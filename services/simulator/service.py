@@ -17,11 +17,11 @@ from bus_schema.arrays import encode_array
 from bus_schema.codec import encode
 from bus_schema.errors import BadRequest, NotFound
 from services.common.node import Node
+from services.simulator.scene import scene_bodies
 from sim import tutor
 from sim.behaviors import act
-from sim.objects import ObjectSpec, SpecError, adjectives, load_catalogue, parts
+from sim.objects import ObjectSpec, SpecError, adjectives, load_catalogue
 from sim.placements import placements
-from sim.robot_model import URDF
 from sim.world import TABLE_X, TABLE_Y, UnknownObject, World
 
 
@@ -98,64 +98,9 @@ class Simulator:
             return encode(self.scene())
 
     def scene(self) -> msg.Scene:
-        bodies = [
-            msg.SceneBody(
-                id=0,
-                kind="robot",
-                name="icub_upper_body",
-                color=[],
-                parts=[],
-                path=str(URDF),
-                scale=1.0,
-                pose=msg.Pose(pos=[0.0, 0.0, 0.0], orn=[0.0, 0.0, 0.0, 1.0]),
-            )
-        ]
-        for name, body, size in self.world.scenery():
-            half = [s / 2 for s in size]
-            pos, orn = self.world.body_pose(body)
-            part = msg.ScenePart(shape="box", dims=half, pos=[0.0] * 3, orn=[0.0, 0.0, 0.0, 1.0])
-            bodies.append(
-                msg.SceneBody(
-                    id=0,
-                    kind="scenery",
-                    name=name,
-                    color=self.world.scenery_colors[name],
-                    parts=[part],
-                    path="",
-                    scale=1.0,
-                    pose=msg.Pose(pos=pos, orn=orn),
-                )
-            )
-        for oid, body in self.world.bodies.items():
-            spec = body.spec
-            prims = (
-                []
-                if spec.shape == "urdf"
-                else [
-                    msg.ScenePart(
-                        shape=p.shape,
-                        dims=list(p.dims),
-                        pos=list(p.pos),
-                        orn=list(p.orn),
-                        path=p.path,
-                    )
-                    for p in parts(spec)
-                ]
-            )
-            pos, orn = self.world.pose(oid)
-            bodies.append(
-                msg.SceneBody(
-                    id=oid,
-                    kind="object",
-                    name=spec.name,
-                    color=spec.rgba,
-                    parts=prims,
-                    path=spec.path if spec.shape == "urdf" else "",
-                    scale=spec.scale,
-                    pose=msg.Pose(pos=pos.tolist(), orn=orn.tolist()),
-                )
-            )
-        return msg.Scene(header=self.scene_pub.header(self.world.time), bodies=bodies)
+        return msg.Scene(
+            header=self.scene_pub.header(self.world.time), bodies=scene_bodies(self.world)
+        )
 
     def scene_changed(self) -> None:
         """Publish the scene after bodies came or went (caller holds the lock)."""

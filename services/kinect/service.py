@@ -1,0 +1,207 @@
+"""Kinect ports -> the mirror and the noise model.
+
+Callbacks only store the newest scene and state; the stream thread and the grab handler
+apply them to the mirror and render under one lock (pybullet is not thread-safe).
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from concurrent.futures import Future
+
+import msgspec
+import numpy as np
+
+from bus_schema import keys
+from bus_schema import vision as msg
+from bus_schema.arrays import encode_array
+from bus_schema.codec import encode
+from bus_schema.errors import BadRequest, RequestError
+from services.common.node import Node
+from services.kinect.mirror import Mirror
+from services.kinect.model import KinectModel, look_at
+
+
+class Kinect:
+    def __init__(self, node: Node, eye, target, rate_hz: float, use_egl: bool, seed: int):
+        self.node = node
+        self.model = KinectModel()
+        self.rate_hz = rate_hz
+        self.rng = np.random.default_rng(seed)
+        self.lock = threading.Lock()  # guards pose and the pending grabs
+        self.use_egl = use_egl
+        self.mirror: Mirror | None = None  # owned by the render thread (EGL is per thread)
+        self.renderer_ready = threading.Event()
+        self.grabs: list[tuple[msg.Grab, Future, float]] = []
+        self.pose = look_at(eye, target)
+        self.eye, self.target = list(eye), list(target)
+        self._scene: dict | None = None
+        self._state: dict | None = None
+        self.have_scene = threading.Event()
+        robot, instance = node.config.robot, node.config.instance
+        self.scene_key = keys.sim_scene(robot, instance)
+        node.subscriber(self.scene_key, self.on_scene)
+        node.subscriber(keys.sim_state(robot, instance), self.on_state)
+        self.depth_pub = node.publisher(node.key("depth"), msg.DepthFrame, congestion="drop")
+        self.rgb_pub = node.publisher(node.key("rgb"), msg.RgbFrame, congestion="drop")
+        node.queryable(node.key("info"), lambda: encode(self.describe()))
+        node.rpc(msg.KINECT_RPC, {msg.Grab: self.handle_grab, msg.MoveCamera: self.handle_move})
+        self._thread = threading.Thread(target=self._render_loop, name="kinect-render", daemon=True)
+        self._thread.start()
+        node.on_close(lambda: self._thread.join(3.0))
+        if not self.renderer_ready.wait(30.0):
+            raise RuntimeError("the renderer did not start within 30 s")
+
+    # --- inputs -------------------------------------------------------------------------
+
+    def on_scene(self, sample) -> None:
+        self._scene = msgspec.msgpack.decode(sample.payload.to_bytes())
+        self.have_scene.set()
+
+    def on_state(self, sample) -> None:
+        self._state = msgspec.msgpack.decode(sample.payload.to_bytes())
+
+    def _fetch_scene(self) -> None:
+        """Ask the simulator's scene queryable (a late joiner's first scene)."""
+        for reply in self.node.session.get(self.scene_key, timeout=2.0):
+            if reply.ok is not None:
+                self._scene = msgspec.msgpack.decode(reply.ok.payload.to_bytes())
+                self.have_scene.set()
+
+    def _sync(self) -> None:
+        """Apply the newest scene and state to the mirror (render thread only)."""
+        scene, self._scene = self._scene, None
+        if scene is not None:
+            self.mirror.rebuild(scene)
+        state = self._state
+        if state is not None and state["header"]["sim_time"] != self.mirror.sim_time:
+            self.mirror.update(state)
+
+    # --- outputs ------------------------------------------------------------------------
+
+    def info(self) -> msg.CameraInfo:
+        m = self.model
+        return msg.CameraInfo(fx=m.fx, fy=m.fy, cx=m.cx, cy=m.cy, width=m.width, height=m.height)
+
+    def describe(self) -> msg.KinectInfo:
+        m = self.model
+        noise = msg.NoiseModel(
+            axial_a=0.0012,
+            axial_b=0.0019,
+            axial_z0=0.4,
+            lateral_px=m.lateral_px,
+            baseline=m.baseline,
+            subpixel=m.subpixel,
+            min_range=m.min_range,
+            max_range=m.max_range,
+        )
+        return msg.KinectInfo(
+            info=self.info(),
+            fov=list(m.fov_deg),
+            noise=noise,
+            renderer=self.mirror.renderer_name,
+            rate_hz=self.rate_hz,
+        )
+
+    def frame(self, noise: bool = True) -> tuple[float, np.ndarray, np.ndarray]:
+        """(sim time, depth uint16 mm, rgb) of the mirror now (render thread only)."""
+        with self.lock:
+            pose = self.pose
+        rgb, depth = self.mirror.render(pose)
+        if noise:
+            depth_mm = self.model.apply(depth, self.rng)
+        else:
+            m = self.model
+            ok = np.isfinite(depth) & (depth >= m.min_range) & (depth <= m.max_range)
+            depth_mm = np.where(ok, np.round(depth * 1000), 0).astype(np.uint16)
+        return self.mirror.sim_time, depth_mm, rgb
+
+    def _render_loop(self) -> None:
+        """The one thread that touches pybullet: streams frames and serves grabs."""
+        self.mirror = Mirror(self.model, use_egl=self.use_egl)
+        self.renderer_ready.set()
+        try:
+            self._stream()
+        finally:
+            self.mirror.close()
+
+    def _stream(self) -> None:
+        period = 1.0 / self.rate_hz
+        next_at = time.monotonic()
+        while not self.node.stop.is_set():
+            if not self.have_scene.is_set():
+                self._fetch_scene()
+                self._serve_grabs()
+                if self.node.stop.wait(0.2):
+                    return
+                continue
+            self._sync()
+            self._serve_grabs()
+            if time.monotonic() < next_at:
+                self.node.stop.wait(min(0.005, next_at - time.monotonic()))
+                continue
+            sim_time, depth, rgb = self.frame()
+            info = self.info()
+            self.depth_pub.publish(sim_time=sim_time, depth=encode_array(depth), info=info)
+            self.rgb_pub.publish(sim_time=sim_time, rgb=encode_array(rgb), info=info)
+            next_at = max(next_at + period, time.monotonic())
+
+    def _serve_grabs(self) -> None:
+        """Answer each pending grab whose sim time the mirror has reached, or whose time is up."""
+        with self.lock:
+            pending, self.grabs = self.grabs, []
+        keep = []
+        for req, future, deadline in pending:
+            if not self.have_scene.is_set():
+                if time.monotonic() > deadline:
+                    future.set_exception(
+                        RequestError("no scene from the simulator yet", code="not_ready")
+                    )
+                else:
+                    keep.append((req, future, deadline))
+            elif self.mirror.sim_time >= req.min_sim_time:
+                sim_time, depth, rgb = self.frame(req.noise)
+                future.set_result(
+                    msg.GrabReply(
+                        sim_time=sim_time,
+                        depth=encode_array(depth),
+                        rgb=encode_array(rgb),
+                        info=self.info(),
+                    )
+                )
+            elif time.monotonic() > deadline:
+                future.set_exception(
+                    RequestError(
+                        f"the simulator's state reached sim time {self.mirror.sim_time:.3f} s, "
+                        f"not {req.min_sim_time} s, within {req.timeout} s",
+                        field="min_sim_time",
+                        code="timeout",
+                    )
+                )
+            else:
+                keep.append((req, future, deadline))
+        with self.lock:
+            self.grabs.extend(keep)
+
+    # --- handlers -----------------------------------------------------------------------
+
+    def handle_grab(self, req: msg.Grab) -> msg.GrabReply:
+        if not 0 < req.timeout <= 60:
+            raise BadRequest(f"`timeout` must be in (0, 60] s, got {req.timeout}", "timeout")
+        future: Future = Future()
+        with self.lock:
+            self.grabs.append((req, future, time.monotonic() + req.timeout))
+        return future.result(timeout=req.timeout + 10.0)
+
+    def handle_move(self, req: msg.MoveCamera) -> msg.MoveCameraReply:
+        for name, value in (("eye", req.eye), ("target", req.target)):
+            if len(value) != 3:
+                raise BadRequest(f"`{name}` must be 3 numbers (m), got {value}", name)
+        if np.linalg.norm(np.subtract(req.target, req.eye)) < 0.05:
+            raise BadRequest("`target` must be at least 5 cm from `eye`", "target")
+        pose = look_at(req.eye, req.target)
+        with self.lock:
+            self.pose = pose
+            self.eye, self.target = list(req.eye), list(req.target)
+        return msg.MoveCameraReply(eye=self.eye, target=self.target)

@@ -1,0 +1,71 @@
+"""The scene description of a world: what another process needs to rebuild it."""
+
+from __future__ import annotations
+
+from bus_schema import sim as msg
+from sim.objects import parts
+from sim.robot_model import URDF
+from sim.world import World
+
+
+def scene_bodies(world: World) -> list[msg.SceneBody]:
+    """Every body of the world as a SceneBody: the robot (its URDF), the scenery boxes,
+    the objects with their primitive parts (a URDF object by its path)."""
+    bodies = [
+        msg.SceneBody(
+            id=0,
+            kind="robot",
+            name="icub_upper_body",
+            color=[],
+            parts=[],
+            path=str(URDF),
+            scale=1.0,
+            pose=msg.Pose(pos=[0.0, 0.0, 0.0], orn=[0.0, 0.0, 0.0, 1.0]),
+        )
+    ]
+    for name, body, size in world.scenery():
+        half = [s / 2 for s in size]
+        pos, orn = world.body_pose(body)
+        part = msg.ScenePart(shape="box", dims=half, pos=[0.0] * 3, orn=[0.0, 0.0, 0.0, 1.0])
+        bodies.append(
+            msg.SceneBody(
+                id=0,
+                kind="scenery",
+                name=name,
+                color=world.scenery_colors[name],
+                parts=[part],
+                path="",
+                scale=1.0,
+                pose=msg.Pose(pos=pos, orn=orn),
+            )
+        )
+    for oid, body in world.bodies.items():
+        spec = body.spec
+        prims = (
+            []
+            if spec.shape == "urdf"
+            else [
+                msg.ScenePart(
+                    shape=p.shape,
+                    dims=list(p.dims),
+                    pos=list(p.pos),
+                    orn=list(p.orn),
+                    path=p.path,
+                )
+                for p in parts(spec)
+            ]
+        )
+        pos, orn = world.pose(oid)
+        bodies.append(
+            msg.SceneBody(
+                id=oid,
+                kind="object",
+                name=spec.name,
+                color=spec.rgba,
+                parts=prims,
+                path=spec.path if spec.shape == "urdf" else "",
+                scale=spec.scale,
+                pose=msg.Pose(pos=pos.tolist(), orn=orn.tolist()),
+            )
+        )
+    return bodies
