@@ -50,30 +50,36 @@ class KinectModel:
             float(np.degrees(2 * np.arctan(self.height / (2 * self.fy)))),
         )
 
-    def apply(self, depth: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    def apply(
+        self, depth: np.ndarray, rng: np.random.Generator, jitter: np.ndarray | None = None
+    ) -> np.ndarray:
         """Ideal depth (m, float, HxW) -> the Kinect's reading in uint16 millimetres (0 = none).
 
         Order: lateral jitter (resample each pixel from a neighbour about 0.8 px away), the
-        projector's shadow, axial noise, disparity quantisation, range limits.
+        projector's shadow, axial noise, disparity quantisation, range limits. ``jitter``: a
+        flat index map from ``jitter_map`` to reuse (drawing one costs more than the rest).
         """
-        z = self._lateral(depth, rng)
+        if jitter is None:
+            jitter = self.jitter_map(rng, depth.shape)
+        z = depth.astype(np.float32).ravel()[jitter].reshape(depth.shape)
         valid = np.isfinite(z) & (z > 0)
-        z = np.where(valid, z, 1.0)
-        disparity = np.where(valid, self.fx * self.baseline / z, 0.0)
+        z = np.where(valid, z, np.float32(1.0))
+        fb = np.float32(self.fx * self.baseline)
+        disparity = np.where(valid, fb / z, np.float32(0.0))
         valid &= ~self._shadow(disparity)
         z = z + rng.standard_normal(z.shape, dtype=np.float32) * self.sigma_z(z)
-        d = self.fx * self.baseline / np.maximum(z, 1e-3)
-        d = np.round(d / self.subpixel) * self.subpixel
-        z = self.fx * self.baseline / np.maximum(d, 1e-9)
+        d = np.round(fb / np.maximum(z, 1e-3) / self.subpixel) * np.float32(self.subpixel)
+        z = fb / np.maximum(d, np.float32(1e-9))
         valid &= (z >= self.min_range) & (z <= self.max_range)
         return np.where(valid, np.round(z * 1000.0), 0).astype(np.uint16)
 
-    def _lateral(self, depth: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        h, w = depth.shape
+    def jitter_map(self, rng: np.random.Generator, shape: tuple[int, int]) -> np.ndarray:
+        """Flat indices that move each pixel by rounded N(0, lateral_px) rows and columns."""
+        h, w = shape
         jitter = rng.standard_normal((2, h, w), dtype=np.float32) * self.lateral_px
         rows = np.clip(np.arange(h)[:, None] + np.rint(jitter[0]).astype(np.int32), 0, h - 1)
         cols = np.clip(np.arange(w)[None, :] + np.rint(jitter[1]).astype(np.int32), 0, w - 1)
-        return depth[rows, cols]
+        return (rows * w + cols).ravel()
 
     def _shadow(self, disparity: np.ndarray) -> np.ndarray:
         """Pixels the projector (on the side of smaller columns) cannot light.
@@ -81,7 +87,7 @@ class KinectModel:
         Column u is occluded when some u - s has disparity larger by more than s, i.e. when
         d + u somewhere to its left exceeds d(u) + u: one running maximum per row.
         """
-        key = disparity + np.arange(disparity.shape[1])[None, :]
+        key = disparity + np.arange(disparity.shape[1], dtype=np.float32)[None, :]
         left = np.maximum.accumulate(key, axis=1)
         shadow = np.zeros(disparity.shape, dtype=bool)
         shadow[:, 1:] = left[:, :-1] > key[:, 1:] + 1e-6

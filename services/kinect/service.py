@@ -6,6 +6,7 @@ apply them to the mirror and render under one lock (pybullet is not thread-safe)
 
 from __future__ import annotations
 
+import queue
 import threading
 import time
 from concurrent.futures import Future
@@ -22,13 +23,21 @@ from services.common.node import Node
 from services.kinect.mirror import Mirror
 from services.kinect.model import KinectModel, look_at
 
+JITTER_MAPS = 16
+
 
 class Kinect:
     def __init__(self, node: Node, eye, target, rate_hz: float, use_egl: bool, seed: int):
         self.node = node
         self.model = KinectModel()
         self.rate_hz = rate_hz
-        self.rng = np.random.default_rng(seed)
+        seeds = np.random.SeedSequence(seed).spawn(3)
+        self.stream_rng, self.grab_rng = (np.random.default_rng(s) for s in seeds[:2])
+        # lateral jitter maps drawn once, one picked per frame (drawing one costs ~10 ms)
+        shape = (self.model.height, self.model.width)
+        jitter_rng = np.random.default_rng(seeds[2])
+        self.jitters = [self.model.jitter_map(jitter_rng, shape) for _ in range(JITTER_MAPS)]
+        self.rendered: queue.Queue = queue.Queue(maxsize=1)
         self.lock = threading.Lock()  # guards pose and the pending grabs
         self.use_egl = use_egl
         self.mirror: Mirror | None = None  # owned by the render thread (EGL is per thread)
@@ -48,10 +57,23 @@ class Kinect:
         node.queryable(node.key("info"), lambda: encode(self.describe()))
         node.rpc(msg.KINECT_RPC, {msg.Grab: self.handle_grab, msg.MoveCamera: self.handle_move})
         self._thread = threading.Thread(target=self._render_loop, name="kinect-render", daemon=True)
+        self._publisher = threading.Thread(
+            target=self._publish_loop, name="kinect-pub", daemon=True
+        )
         self._thread.start()
-        node.on_close(lambda: self._thread.join(3.0))
+        self._publisher.start()
+        node.on_close(self._stop_threads)
         if not self.renderer_ready.wait(30.0):
             raise RuntimeError("the renderer did not start within 30 s")
+
+    def _stop_threads(self) -> None:
+        self._thread.join(3.0)  # the render loop watches node.stop
+        try:
+            self.rendered.put(None, timeout=1.0)
+        except queue.Full:
+            self.rendered.get_nowait()
+            self.rendered.put(None)
+        self._publisher.join(3.0)
 
     # --- inputs -------------------------------------------------------------------------
 
@@ -109,13 +131,28 @@ class Kinect:
         with self.lock:
             pose = self.pose
         rgb, depth = self.mirror.render(pose)
+        return self.mirror.sim_time, self.reading(depth, noise, self.grab_rng), rgb
+
+    def reading(self, depth: np.ndarray, noise: bool, rng: np.random.Generator) -> np.ndarray:
+        """Ideal depth (m) -> uint16 mm, through the Kinect model unless ``noise`` is off."""
         if noise:
-            depth_mm = self.model.apply(depth, self.rng)
-        else:
-            m = self.model
-            ok = np.isfinite(depth) & (depth >= m.min_range) & (depth <= m.max_range)
-            depth_mm = np.where(ok, np.round(depth * 1000), 0).astype(np.uint16)
-        return self.mirror.sim_time, depth_mm, rgb
+            jitter = self.jitters[int(rng.integers(len(self.jitters)))]
+            return self.model.apply(depth, rng, jitter)
+        m = self.model
+        ok = np.isfinite(depth) & (depth >= m.min_range) & (depth <= m.max_range)
+        return np.where(ok, np.round(depth * 1000), 0).astype(np.uint16)
+
+    def _publish_loop(self) -> None:
+        """Second pipeline stage: noise, encode and publish while the next frame renders."""
+        while True:
+            item = self.rendered.get()
+            if item is None:
+                return
+            sim_time, depth, rgb = item
+            depth_mm = self.reading(depth, True, self.stream_rng)
+            info = self.info()
+            self.depth_pub.publish(sim_time=sim_time, depth=encode_array(depth_mm), info=info)
+            self.rgb_pub.publish(sim_time=sim_time, rgb=encode_array(rgb), info=info)
 
     def _render_loop(self) -> None:
         """The one thread that touches pybullet: streams frames and serves grabs."""
@@ -141,10 +178,10 @@ class Kinect:
             if time.monotonic() < next_at:
                 self.node.stop.wait(min(0.005, next_at - time.monotonic()))
                 continue
-            sim_time, depth, rgb = self.frame()
-            info = self.info()
-            self.depth_pub.publish(sim_time=sim_time, depth=encode_array(depth), info=info)
-            self.rgb_pub.publish(sim_time=sim_time, rgb=encode_array(rgb), info=info)
+            with self.lock:
+                pose = self.pose
+            rgb, depth = self.mirror.render(pose)
+            self.rendered.put((self.mirror.sim_time, depth, rgb))  # waits while one is queued
             next_at = max(next_at + period, time.monotonic())
 
     def _serve_grabs(self) -> None:
