@@ -14,7 +14,12 @@ from bus_schema.rpc import Help, HelpReply, Ping, Pong, Request, op_name
 KINDS = ("rpc", "stream", "queryable", "liveliness")
 
 #: Modules of bus_schema that declare ports; each calls ``register`` at import.
-DOMAIN_MODULES = ("bus_schema.common", "bus_schema.sim", "bus_schema.vision")
+DOMAIN_MODULES = (
+    "bus_schema.common",
+    "bus_schema.sim",
+    "bus_schema.vision",
+    "bus_schema.calibration",
+)
 
 
 @dataclass(frozen=True)

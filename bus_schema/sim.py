@@ -96,6 +96,23 @@ class Settle(Request, tag="settle"):
     max_time: float = 2.0
 
 
+class Reach(Request, tag="reach"):
+    """Move one hand's tool point to (x, y, z) m, fingers down (the calibration's poses).
+    The hand stays there until the next behavior."""
+
+    hand: str
+    x: float
+    y: float
+    z: float
+
+
+class ReachReply(Reply):
+    reached: bool
+    error: float
+    tool: list[float]
+    sim_time: float
+
+
 class Catalogue(Request, tag="catalogue"):
     """The catalogue's objects: name, noun, shape, size, adjective labels."""
 
@@ -244,7 +261,7 @@ SIM_RPC = register(
         template="{robot}/sim[/{instance}]/rpc",
         kind="rpc",
         service="simulator",
-        doc="the simulated world: reset, spawn, remove, objects, state, act, settle",
+        doc="the simulated world: reset, spawn, remove, objects, state, act, settle, reach",
         ops={
             Reset: ResetReply,
             Spawn: SpawnReply,
@@ -253,6 +270,7 @@ SIM_RPC = register(
             State: StateReply,
             Act: ActReply,
             Settle: SettleReply,
+            Reach: ReachReply,
             Catalogue: CatalogueReply,
             Placements: PlacementsReply,
         },

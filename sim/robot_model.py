@@ -27,6 +27,18 @@ PALM = 0.05
 FINGER = 0.045
 HAND_APERTURE = 0.08  # metres between thumb and finger pads, fully open
 
+#: LED markers (VisualEyez stand-ins, thesis 3.1.4): name -> (parent link, position in the
+#: parent's frame (m), colour). Visual only (they never touch anything); each a distinct
+#: saturated colour so a camera can tell them apart.
+MARKER_RADIUS = 0.01
+MARKERS = {
+    "led_chest_l": ("chest", (-0.047, -0.05, 0.06), (1.0, 0.0, 1.0)),
+    "led_chest_r": ("chest", (-0.047, 0.05, 0.06), (0.0, 1.0, 1.0)),
+    "led_chest_c": ("chest", (-0.047, 0.0, -0.01), (1.0, 1.0, 0.0)),
+    "led_r_hand": ("r_hand", (-0.0135, 0.0, -0.025), (0.0, 1.0, 0.0)),
+    "led_l_hand": ("l_hand", (-0.0135, 0.0, -0.025), (0.0, 0.0, 1.0)),
+}
+
 TORSO_JOINTS = [
     # name, axis, lower, upper (degrees)
     ("torso_yaw", "0 0 1", -50, 50),
@@ -173,6 +185,17 @@ def urdf_text() -> str:
         '<child link="chest"/><origin xyz="0 0 0.12"/></joint>'
     )
     parts += _arm("r") + _arm("l")
+    for name, (parent_link, xyz, rgb) in MARKERS.items():
+        color = " ".join(str(c) for c in rgb) + " 1"
+        parts.append(
+            f'<link name="{name}">{_inertial(0.001)}'
+            f'<visual><geometry><sphere radius="{MARKER_RADIUS}"/></geometry>'
+            f'<material name="{name}"><color rgba="{color}"/></material></visual></link>'
+        )
+        parts.append(
+            f'<joint name="{name}_fixed" type="fixed"><parent link="{parent_link}"/>'
+            f'<child link="{name}"/><origin xyz="{" ".join(str(v) for v in xyz)}"/></joint>'
+        )
     parts.append("</robot>")
     return "\n".join(parts) + "\n"
 

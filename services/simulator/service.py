@@ -19,6 +19,7 @@ from bus_schema.errors import BadRequest, NotFound
 from services.common.node import Node
 from services.simulator.scene import scene_bodies
 from sim import tutor
+from sim.arm import FINGERS_DOWN, Arm
 from sim.behaviors import act
 from sim.objects import ObjectSpec, SpecError, adjectives, load_catalogue
 from sim.placements import placements
@@ -45,6 +46,7 @@ class Simulator:
                 msg.State: self.handle_state,
                 msg.Act: self.handle_act,
                 msg.Settle: self.handle_settle,
+                msg.Reach: self.handle_reach,
                 msg.Catalogue: self.handle_catalogue,
                 msg.Placements: self.handle_placements,
             },
@@ -220,6 +222,20 @@ class Simulator:
         with self.lock:
             took = self.world.settle(req.max_time)
             return msg.SettleReply(took=took, sim_time=self.world.time)
+
+    def handle_reach(self, req: msg.Reach) -> msg.ReachReply:
+        if req.hand not in ("r", "l"):
+            raise BadRequest(f"`hand` must be 'r' or 'l', got {req.hand!r}", "hand")
+        with self.lock:
+            arm = Arm(self.world, req.hand, self.publish_state)
+            arm.ready()
+            error, _ = arm.move((req.x, req.y, req.z), FINGERS_DOWN, speed=0.5)
+            arm.hold(0.2)
+            tool, _ = arm.tool_pose()
+            self.publish_state()
+            return msg.ReachReply(
+                reached=error < 0.01, error=error, tool=tool.tolist(), sim_time=self.world.time
+            )
 
     def handle_catalogue(self, _: msg.Catalogue) -> msg.CatalogueReply:
         return msg.CatalogueReply(

@@ -1,0 +1,130 @@
+"""Calibration ports -> marker detection, kinematics and the fit.
+
+``calibrate`` drives the simulator's hands through a set of poses (``reach``), grabs a
+Kinect frame of each settled pose, finds the markers, puts them in the robot frame with
+the robot's kinematics, and fits the camera-to-robot transform. The result is served on a
+queryable (late joiners get it), published when it changes, and saved to the data folder
+(loaded again at start).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import msgspec
+import numpy as np
+
+from bus_schema import calibration as msg
+from bus_schema import keys
+from bus_schema.codec import encode
+from bus_schema.errors import BadRequest, RequestError, RpcError
+from services.calibration.markers import Kinematics, detect, robust_fit
+from services.common.client import call
+from services.common.node import Node
+from sim.robot_model import MARKER_RADIUS, MARKERS, URDF
+
+#: (hand, x, y, z): hand 0 right, 1 left; points over the near table, both sides.
+_RIGHT = [[-0.22, 0.18, 0.12], [-0.30, 0.10, 0.05], [-0.26, 0.24, 0.02], [-0.34, 0.16, 0.10]]
+DEFAULT_POSES = [[0, *p] for p in _RIGHT] + [[1, x, -y, z] for x, y, z in _RIGHT]
+
+
+def _array(value: dict) -> np.ndarray:
+    dtype = {"uint8": "|u1", "uint16": "<u2"}[value["dtype"]]
+    return np.frombuffer(value["data"], dtype).reshape(value["shape"])
+
+
+class Calibration:
+    def __init__(self, node: Node):
+        self.node = node
+        robot, instance = node.config.robot, node.config.instance
+        self.sim_rpc = keys.sim_rpc(robot, instance)
+        self.kinect_rpc = keys.kinect_rpc(robot, instance)
+        self.kinect_info = keys.kinect_info(robot, instance)
+        self.kinematics = Kinematics(str(URDF), list(MARKERS))
+        node.on_close(self.kinematics.close)
+        self.path = Path(node.config.data_dir) / "calibration" / f"{node.config.instance_name}.json"
+        self.current = self._load()
+        self.pub = node.publisher(node.key("transform"), msg.Transform, congestion="block")
+        node.queryable(node.key("transform"), lambda: encode(self._message()))
+        node.rpc(msg.CALIBRATION_RPC, {msg.Calibrate: self.handle_calibrate})
+
+    def _load(self) -> dict:
+        try:
+            return json.loads(self.path.read_text())
+        except (FileNotFoundError, json.JSONDecodeError):
+            return {
+                "camera_to_robot": np.eye(4).ravel().tolist(),
+                "rms": 0.0,
+                "markers": 0,
+                "calibrated_at": 0.0,
+                "valid": False,
+            }
+
+    def _message(self) -> msg.Transform:
+        return msg.Transform(header=self.pub.header(), **self.current)
+
+    def handle_calibrate(self, req: msg.Calibrate) -> msg.CalibrateReply:
+        poses = req.poses or DEFAULT_POSES
+        for i, pose in enumerate(poses):
+            if len(pose) != 4 or pose[0] not in (0, 1):
+                raise BadRequest(
+                    f"`poses[{i}]` must be [hand 0|1, x, y, z], got {pose}", f"poses[{i}]"
+                )
+        intrinsics = self._query(self.kinect_info)["info"]
+        camera, robot, seen = [], [], {m: 0 for m in MARKERS}
+        for hand, x, y, z in poses:
+            self._call(
+                self.sim_rpc, {"op": "reach", "hand": "rl"[int(hand)], "x": x, "y": y, "z": z}
+            )
+            state = self._call(self.sim_rpc, {"op": "state"})
+            frame = self._call(self.kinect_rpc, {"op": "grab", "min_sim_time": state["sim_time"]})
+            colors = {name: rgb for name, (_, _, rgb) in MARKERS.items()}
+            found = detect(
+                _array(frame["rgb"]), _array(frame["depth"]), colors, intrinsics, MARKER_RADIUS
+            )
+            truth = self.kinematics.markers(state["joints"])
+            for name, point in found.items():
+                camera.append(point)
+                robot.append(truth[name])
+                seen[name] += 1
+        if len(camera) < 3:
+            raise RequestError(
+                f"only {len(camera)} marker sightings; the fit needs 3", code="unreachable"
+            )
+        transform, rms, rejected = robust_fit(np.array(camera), np.array(robot))
+        self.current = {
+            "camera_to_robot": transform.ravel().tolist(),
+            "rms": rms,
+            "markers": len(camera) - rejected,
+            "calibrated_at": time.time(),
+            "valid": True,
+        }
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = self.path.with_suffix(".tmp")
+        tmp.write_text(json.dumps(self.current, indent=1))
+        tmp.replace(self.path)
+        self.pub.publish_message(self._message())
+        self.node.log.info("calibrated: rms %.4f m over %d markers", rms, len(camera) - rejected)
+        return msg.CalibrateReply(
+            camera_to_robot=self.current["camera_to_robot"],
+            rms=rms,
+            markers=len(camera) - rejected,
+            rejected=rejected,
+            seen=seen,
+        )
+
+    def _query(self, key: str) -> dict:
+        """The value another service serves on a queryable (the Kinect's info)."""
+        for reply in self.node.session.get(key, timeout=10.0):
+            if reply.ok is not None:
+                return msgspec.msgpack.decode(reply.ok.payload.to_bytes())
+        raise RequestError(f"nothing is served on {key}; is the Kinect up?", code="unavailable")
+
+    def _call(self, key: str, request: dict) -> dict:
+        """An RPC to another service; its failure is this request's ``unavailable``."""
+        try:
+            return call(self.node.session, key, request, timeout=30.0)
+        except RpcError as exc:
+            raise RequestError(f"{key}: {exc}", code="unavailable") from None
