@@ -48,3 +48,29 @@ services:
       timeout: 5s
       retries: 5
       start_period: 5s
+
+  kinect:
+    <<: *service
+    command: ["python", "-m", "services.kinect"]
+    depends_on:
+      simulator:
+        condition: service_healthy
+    healthcheck:
+      test: ["CMD", "afford", "wait", "kinect", "--timeout", "3"]
+      interval: 5s
+      timeout: 5s
+      retries: 5
+      start_period: 5s
+
+  calibration:
+    <<: *service
+    command: ["python", "-m", "services.calibration"]
+    depends_on:
+      kinect:
+        condition: service_healthy
+    healthcheck:
+      test: ["CMD", "afford", "wait", "calibration", "--timeout", "3"]
+      interval: 5s
+      timeout: 5s
+      retries: 5
+      start_period: 5s

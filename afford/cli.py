@@ -13,7 +13,8 @@ import sys
 
 from afford import stack, tools
 from afford.launcher import LauncherConfig
-from services.common.bus import close_session, open_session
+from bus_schema import keys
+from services.common.bus import alive_instances, close_session, open_session
 from services.common.config import load_config
 
 
@@ -97,10 +98,27 @@ def dispatch(args: argparse.Namespace, config: LauncherConfig) -> int:
         code = stack.cmd_up(config, _compose(args), [], foreground=False)
         if code == 0:
             code = stack.cmd_status(config)
+        if code == 0:
+            code = _run_steps(config)
         return max(code, stack.cmd_down(config))
     if args.command == "ports":
         return tools.cmd_ports(config.robot)
     return with_session(args, config)
+
+
+def _run_steps(config: LauncherConfig) -> int:
+    """The main job's steps on the running stack: for now, calibrate the Kinect."""
+    session = open_session(config.router)
+    try:
+        if not any(
+            service == "calibration" for service, _ in alive_instances(session, config.robot)
+        ):
+            return 0
+        print("calibrating the Kinect against the robot's LED markers ...")
+        request = '{"op": "calibrate"}'
+        return tools.cmd_rpc(session, keys.calibration_rpc(config.robot), request, timeout=120)
+    finally:
+        close_session(session, config.close_timeout)
 
 
 def _compose(args: argparse.Namespace):
