@@ -1,7 +1,8 @@
 """``afford``: bring the stack up and down, and watch and poke its ports (the YARP tools).
 
 Stack: up [SERVICE...], down, status, logs [-f] SERVICE, run (the main job).
-Bus:   list, ping SERVICE, wait SERVICE, read KEY, write KEY JSON, rpc KEY JSON|help, ports.
+Bus:   list, ping SERVICE, wait SERVICE, read KEY, write KEY JSON, rpc KEY JSON|help, get KEY,
+       ports.
 The router endpoint comes from ``--router`` or ``AFFORD_ROUTER`` (tcp/127.0.0.1:7447).
 """
 
@@ -68,6 +69,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     rpc.add_argument("key")
     rpc.add_argument("json", help="request map as JSON, or `help`")
+    get = sub.add_parser(
+        "get", parents=[timed], help="print what a queryable serves (latched state)"
+    )
+    get.add_argument("key")
     sub.add_parser("ports", help="every port with its message types, from bus_schema")
     return parser
 
@@ -145,6 +150,8 @@ def with_session(args: argparse.Namespace, config: LauncherConfig) -> int:
             return tools.cmd_read(session, args.key, args.envelope, args.count)
         if args.command == "write":
             return tools.cmd_write(session, args.key, args.json, source=f"cli/{os.getpid()}")
+        if args.command == "get":
+            return tools.cmd_get(session, args.key, args.timeout)
         if args.command == "rpc":
             return tools.cmd_rpc(session, args.key, args.json, args.timeout)
         raise AssertionError(f"unhandled command {args.command}")

@@ -147,6 +147,16 @@ def cmd_rpc(session: zenoh.Session, key: str, text: str, timeout: float) -> int:
     return 0
 
 
+def cmd_get(session: zenoh.Session, key: str, timeout: float) -> int:
+    """Print what the queryable on ``key`` serves (intrinsics, a transform, a scene)."""
+    for reply in session.get(key, timeout=timeout):
+        if reply.ok is not None:
+            print(to_json(msgspec.msgpack.decode(reply.ok.payload.to_bytes()), envelope=True))
+            return 0
+    print(f"nothing is served on {key} (within {timeout:g} s)", file=sys.stderr)
+    return 1
+
+
 def format_help(reply: dict) -> str:
     lines = [f"{reply['key']} ({reply['service']}):"]
     for op in reply["ops"]:

@@ -113,6 +113,9 @@ def test_read_write_ping_wait(afford):
     assert seqs == sorted(seqs) and seqs[-1] - seqs[0] == 2
     assert "3 messages, 0 lost" in read.stderr
 
+    got = afford("get", "icub/echo/rpc")  # a queryable answers an empty query too
+    assert got.returncode == 0 and "error" in got.stdout  # ...with an Error: the request was empty
+    assert afford("get", "icub/nothing/here", "--timeout", "1").returncode == 1
     ping = afford("ping", "echo", "-n", "2")
     assert ping.returncode == 0 and "2 pings" in ping.stdout, ping.stdout + ping.stderr
     assert afford("wait", "echo", "--timeout", "5").returncode == 0
