@@ -19,6 +19,7 @@ DOMAIN_MODULES = (
     "bus_schema.sim",
     "bus_schema.vision",
     "bus_schema.calibration",
+    "bus_schema.perception",
 )
 
 

@@ -1,0 +1,1 @@
+"""Perception: from Kinect frames to tracked objects and the thesis's feature vector."""

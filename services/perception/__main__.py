@@ -1,0 +1,37 @@
+"""Start perception: ``python -m services.perception`` (one per Kinect instance).
+
+Reads ``icub/kinect[/<i>]/depth`` and ``icub/calibration[/<i>]/transform``; publishes
+``icub/perception[/<i>]/objects``; serves ``.../layout`` and ``.../rpc`` (snapshot).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+
+from services.common.config import ServiceConfig, load_config
+from services.common.node import run_service
+from services.perception.pipeline import Settings
+from services.perception.service import Perception
+
+
+@dataclasses.dataclass(frozen=True)
+class PerceptionConfig(ServiceConfig):
+    """voxel: grid size (m); cluster_eps: DBSCAN radius (m); max_extent: clusters larger
+    than this (m) are a hand or arm, not an object."""
+
+    voxel: float = 0.008
+    cluster_eps: float = 0.02
+    max_extent: float = 0.30
+
+
+def main() -> int:
+    config = load_config(PerceptionConfig, "perception")
+    settings = Settings(
+        voxel=config.voxel, cluster_eps=config.cluster_eps, max_extent=config.max_extent
+    )
+    return run_service("perception", config, lambda node: Perception(node, settings))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

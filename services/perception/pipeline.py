@@ -1,0 +1,133 @@
+"""From one depth frame to objects with oriented boxes and feature vectors (thesis 3.1.4).
+
+depth + intrinsics -> point cloud (camera frame) -> robot frame (the calibration transform)
+-> workspace crop -> 8 mm voxel grid -> table plane by RANSAC, removed -> clusters of the
+points above it (DBSCAN) -> clusters larger than a hand-or-arm threshold dropped -> per
+object: an oriented box (PCA about the vertical), normals, curvatures, the feature vector.
+Geometry with open3d (voxels, RANSAC, DBSCAN, normals); neighbour lists from scipy's KD-tree.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+import open3d as o3d
+from scipy.spatial import cKDTree
+
+from services.perception.features import feature_vector
+
+
+@dataclasses.dataclass(frozen=True)
+class Settings:
+    """Workspace crop (m, robot frame), voxel size, RANSAC and DBSCAN parameters, the size
+    above which a cluster is a hand or arm rather than an object, and the normal/curvature
+    neighbourhood size."""
+
+    x: tuple[float, float] = (-0.70, -0.07)  # the robot's chest is at -0.045
+    y: tuple[float, float] = (-0.45, 0.45)
+    z: tuple[float, float] = (-0.15, 0.40)
+    voxel: float = 0.008
+    plane_distance: float = 0.008
+    above_plane: float = 0.012
+    cluster_eps: float = 0.02
+    cluster_min_points: int = 8
+    max_extent: float = 0.30
+    neighbours: int = 24
+
+
+@dataclasses.dataclass
+class Detection:
+    """One object in one frame: its box (x, y, z, theta, dim_x, dim_y, dim_z) and features."""
+
+    box: np.ndarray
+    features: np.ndarray
+    points: int
+
+
+def cloud(depth_mm: np.ndarray, intrinsics: dict, camera_to_robot: np.ndarray) -> np.ndarray:
+    """Valid depth pixels as N x 3 points in the robot frame (m)."""
+    rows, cols = np.nonzero(depth_mm)
+    z = depth_mm[rows, cols].astype(np.float64) / 1000.0
+    k = intrinsics
+    cam = np.stack([(cols - k["cx"]) * z / k["fx"], (rows - k["cy"]) * z / k["fy"], z], axis=1)
+    return cam @ camera_to_robot[:3, :3].T + camera_to_robot[:3, 3]
+
+
+def oriented_box(points: np.ndarray, table_z: float) -> np.ndarray:
+    """(x, y, z, theta, dim_x, dim_y, dim_z): PCA of the footprint for theta (rad, in
+    [-pi/2, pi/2)); visible extents along the principal axes; height from the table."""
+    xy = points[:, :2]
+    centre = xy.mean(axis=0)
+    cov = np.cov((xy - centre).T)
+    _, vecs = np.linalg.eigh(cov)
+    major = vecs[:, 1]
+    theta = float(np.arctan2(major[1], major[0]))
+    theta = (theta + np.pi / 2) % np.pi - np.pi / 2
+    rot = np.array([[np.cos(theta), np.sin(theta)], [-np.sin(theta), np.cos(theta)]])
+    local = (xy - centre) @ rot.T
+    lo, hi = local.min(axis=0), local.max(axis=0)
+    mid = centre + ((lo + hi) / 2) @ rot
+    height = float(points[:, 2].max() - table_z)
+    return np.array([mid[0], mid[1], table_z + height / 2, theta, *(hi - lo), height])
+
+
+def detect(
+    depth_mm: np.ndarray, intrinsics: dict, camera_to_robot: np.ndarray, settings: Settings
+) -> tuple[list[Detection], dict[str, float]]:
+    """Objects in one frame, and the time each stage took (ms)."""
+    times: dict[str, float] = {}
+    t = time.perf_counter()
+
+    def lap(name: str) -> None:
+        nonlocal t
+        now = time.perf_counter()
+        times[name] = times.get(name, 0.0) + 1e3 * (now - t)
+        t = now
+
+    s = settings
+    points = cloud(depth_mm, intrinsics, camera_to_robot)
+    keep = (
+        (points[:, 0] >= s.x[0]) & (points[:, 0] <= s.x[1])
+        & (points[:, 1] >= s.y[0]) & (points[:, 1] <= s.y[1])
+        & (points[:, 2] >= s.z[0]) & (points[:, 2] <= s.z[1])
+    )  # fmt: skip
+    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points[keep]))
+    pcd = pcd.voxel_down_sample(s.voxel)
+    lap("cloud")
+    if len(pcd.points) < 3 * s.cluster_min_points:
+        return [], times
+    plane, _ = pcd.segment_plane(s.plane_distance, ransac_n=3, num_iterations=100)
+    a, b, c, d = plane
+    if c < 0:
+        a, b, c, d = -a, -b, -c, -d
+    pts = np.asarray(pcd.points)
+    height = (pts @ np.array([a, b, c]) + d) / np.linalg.norm([a, b, c])
+    above = pts[height > s.above_plane]
+    lap("plane")
+    if len(above) < s.cluster_min_points:
+        return [], times
+    objects = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(above))
+    labels = np.asarray(objects.cluster_dbscan(s.cluster_eps, s.cluster_min_points))
+    lap("clusters")
+    camera = camera_to_robot[:3, 3]
+    found = []
+    for label in range(labels.max() + 1 if labels.size else 0):
+        member = above[labels == label]
+        extent = member.max(axis=0) - member.min(axis=0)
+        if extent.max() > s.max_extent or len(member) < s.cluster_min_points:
+            continue  # a hand or arm in view, or a speck
+        table_z = float(-(a * member[:, 0].mean() + b * member[:, 1].mean() + d) / c)
+        cluster = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(member))
+        k = min(s.neighbours, len(member) - 1)
+        cluster.estimate_normals(o3d.geometry.KDTreeSearchParamKNN(k))
+        cluster.orient_normals_towards_camera_location(camera)
+        normals = np.asarray(cluster.normals)
+        lap("normals")
+        _, neighbours = cKDTree(member).query(member, k=k + 1)
+        box = oriented_box(member, table_z)
+        features = feature_vector(member, normals, neighbours, box)
+        lap("features")
+        found.append(Detection(box=box, features=features, points=len(member)))
+    return found, times

@@ -1,0 +1,194 @@
+"""Perception ports -> the pipeline and the tracker.
+
+The depth callback only keeps the newest frame (and counts the ones it replaced); one
+worker thread processes the newest frame, so perception never queues behind a fast stream.
+Snapshots grab frames of a known sim time from the Kinect and run them through the same
+tracker, so their ids are the stream's ids.
+"""
+
+from __future__ import annotations
+
+import threading
+
+import msgspec
+import numpy as np
+
+from bus_schema import keys
+from bus_schema import perception as msg
+from bus_schema.codec import encode
+from bus_schema.errors import BadRequest, RequestError, RpcError
+from services.common.client import call
+from services.common.node import Node
+from services.perception.features import LAYOUT, absent
+from services.perception.pipeline import Detection, Settings, detect
+from services.perception.tracker import Tracker
+
+SHAPE = (480, 640)
+
+
+def depth_array(frame: dict, field: str = "depth") -> np.ndarray:
+    """A depth map of a decoded frame; BadRequest naming the field when it is not 480x640."""
+    d = frame[field]
+    if d.get("dtype") != "uint16" or list(d.get("shape", [])) != list(SHAPE):
+        raise BadRequest(
+            f"`{field}` must be uint16 {SHAPE}, got {d.get('dtype')} {d.get('shape')}", field
+        )
+    if len(d["data"]) != SHAPE[0] * SHAPE[1] * 2:
+        raise BadRequest(f"`{field}.data` has {len(d['data'])} bytes", f"{field}.data")
+    return np.frombuffer(d["data"], "<u2").reshape(SHAPE)
+
+
+class Perception:
+    def __init__(self, node: Node, settings: Settings):
+        self.node = node
+        self.settings = settings
+        self.tracker = Tracker()
+        self.lock = threading.Lock()  # the tracker and the transform
+        robot, instance = node.config.robot, node.config.instance
+        self.kinect_rpc = keys.kinect_rpc(robot, instance)
+        self.transform_key = keys.calibration_transform(robot, instance)
+        self.transform: np.ndarray | None = None
+        self._frame: dict | None = None
+        self._skipped = 0
+        self.bad_frames = 0
+        self._wake = threading.Event()
+        self.pub = node.publisher(node.key("objects"), msg.Objects, congestion="drop")
+        layout = msg.Layout(header=self.pub.header(), names=LAYOUT)
+        node.queryable(node.key("layout"), lambda: encode(layout))
+        node.subscriber(self.transform_key, self.on_transform)
+        node.subscriber(keys.kinect_depth(robot, instance), self.on_depth)
+        node.rpc(
+            msg.PERCEPTION_RPC,
+            {msg.Snapshot: self.handle_snapshot, msg.ResetTracks: self.handle_reset},
+        )
+        self._worker = threading.Thread(target=self._loop, daemon=True)
+        self._worker.start()
+        node.on_close(self._stop)
+
+    # --- inputs -------------------------------------------------------------------------
+
+    def on_transform(self, sample) -> None:
+        self._set_transform(msgspec.msgpack.decode(sample.payload.to_bytes()))
+
+    def _set_transform(self, message: dict) -> None:
+        matrix = np.array(message.get("camera_to_robot", []), dtype=float)
+        if not message.get("valid") or matrix.size != 16 or not np.isfinite(matrix).all():
+            self.node.log.warning("%s: ignoring an invalid transform", self.transform_key)
+            return
+        with self.lock:
+            self.transform = matrix.reshape(4, 4)
+
+    def _fetch_transform(self) -> None:
+        for reply in self.node.session.get(self.transform_key, timeout=2.0):
+            if reply.ok is not None:
+                self._set_transform(msgspec.msgpack.decode(reply.ok.payload.to_bytes()))
+
+    def on_depth(self, sample) -> None:
+        if self._frame is not None:
+            self._skipped += 1
+        self._frame = msgspec.msgpack.decode(sample.payload.to_bytes())
+        self._wake.set()
+
+    # --- processing ---------------------------------------------------------------------
+
+    def process(self, depth: np.ndarray, intrinsics: dict) -> tuple[list[Detection], dict]:
+        if self.transform is None:
+            self._fetch_transform()
+        with self.lock:
+            transform = self.transform
+        if transform is None:
+            raise RequestError(
+                "no valid calibration yet: calibrate the Kinect first", code="not_ready"
+            )
+        return detect(depth, intrinsics, transform, self.settings)
+
+    def _track(self, detections: list[Detection]) -> list[msg.PerceivedObject]:
+        with self.lock:
+            assigned, missing = self.tracker.update([d.box for d in detections])
+        out = [
+            msg.PerceivedObject(
+                id=assigned[i], box=d.box.tolist(), features=d.features.tolist(), presence=1.0
+            )
+            for i, d in enumerate(detections)
+        ]
+        out += [
+            msg.PerceivedObject(id=t, box=[0.0] * 7, features=absent().tolist(), presence=0.0)
+            for t in missing
+        ]
+        return sorted(out, key=lambda o: o.id)
+
+    def _loop(self) -> None:
+        while not self.node.stop.is_set():
+            if not self._wake.wait(0.2):
+                continue
+            self._wake.clear()
+            frame, self._frame = self._frame, None
+            skipped, self._skipped = self._skipped, 0
+            if frame is None:
+                continue
+            try:
+                depth = depth_array(frame)
+                detections, _ = self.process(depth, frame["info"])
+            except RequestError as exc:
+                self.bad_frames += 1
+                self.node.log.debug("frame skipped: %s", exc)
+                continue
+            header = frame["header"]
+            self.pub.publish(
+                sim_time=header["sim_time"],
+                frame_seq=header["seq"],
+                skipped=skipped,
+                objects=self._track(detections),
+            )
+
+    def _stop(self) -> None:
+        self._wake.set()
+        self._worker.join(3.0)
+
+    # --- handlers -----------------------------------------------------------------------
+
+    def handle_snapshot(self, req: msg.Snapshot) -> msg.SnapshotReply:
+        if not 1 <= req.frames <= 30:
+            raise BadRequest(f"`frames` must be in [1, 30], got {req.frames}", "frames")
+        sums: dict[int, np.ndarray] = {}
+        boxes: dict[int, np.ndarray] = {}
+        seen: dict[int, int] = {}
+        sim_time = -1.0
+        for _ in range(req.frames):
+            try:
+                frame = call(
+                    self.node.session,
+                    self.kinect_rpc,
+                    {"op": "grab", "min_sim_time": req.min_sim_time},
+                    timeout=30.0,
+                )
+            except RpcError as exc:
+                raise RequestError(f"{self.kinect_rpc}: {exc}", code="unavailable") from None
+            sim_time = frame["sim_time"]
+            detections, _ = self.process(depth_array(frame), frame["info"])
+            for obj in self._track(detections):
+                seen.setdefault(obj.id, 0)
+                if obj.presence > 0:
+                    seen[obj.id] += 1
+                    sums[obj.id] = sums.get(obj.id, 0) + np.array(obj.features)
+                    boxes[obj.id] = boxes.get(obj.id, 0) + np.array(obj.box)
+        objects = []
+        for oid, count in sorted(seen.items()):
+            if count:
+                features, box = sums[oid] / count, boxes[oid] / count
+                presence = count / req.frames
+                features[-1] = presence
+            else:
+                features, box, presence = absent(), np.zeros(7), 0.0
+            objects.append(
+                msg.PerceivedObject(
+                    id=oid, box=box.tolist(), features=features.tolist(), presence=presence
+                )
+            )
+        return msg.SnapshotReply(sim_time=sim_time, frames=req.frames, objects=objects)
+
+    def handle_reset(self, _: msg.ResetTracks) -> msg.ResetTracksReply:
+        with self.lock:
+            forgotten = len(self.tracker.tracks)
+            self.tracker.reset()
+        return msg.ResetTracksReply(forgotten=forgotten)

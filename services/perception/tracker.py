@@ -1,0 +1,93 @@
+"""Identification of objects across frames (thesis 3.1.4): volume overlap plus per-dimension
+size similarity, matched one-to-one (Hungarian method, scipy's linear_sum_assignment).
+
+A box that overlaps nothing (an object pushed between two snapshots) still matches a track
+of the same size within ``reach`` metres. A track with no match this frame is reported
+absent (presence 0) and kept, so an object that comes back (the hand passed) keeps its id.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+MIN_SCORE = 0.25
+
+
+@dataclasses.dataclass
+class Track:
+    id: int
+    box: np.ndarray  # x, y, z, theta, dim_x, dim_y, dim_z
+    missing: int = 0
+
+
+def _aabb(box: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    x, y, z, theta, dx, dy, dz = box
+    c, s = abs(np.cos(theta)), abs(np.sin(theta))
+    half = np.array([(c * dx + s * dy) / 2, (s * dx + c * dy) / 2, dz / 2])
+    centre = np.array([x, y, z])
+    return centre - half, centre + half
+
+
+def overlap(a: np.ndarray, b: np.ndarray) -> float:
+    """Intersection over union of the two boxes' axis-aligned hulls (0..1)."""
+    (alo, ahi), (blo, bhi) = _aabb(a), _aabb(b)
+    inter = np.prod(np.clip(np.minimum(ahi, bhi) - np.maximum(alo, blo), 0, None))
+    union = np.prod(ahi - alo) + np.prod(bhi - blo) - inter
+    return float(inter / union) if union > 0 else 0.0
+
+
+def size_similarity(a: np.ndarray, b: np.ndarray) -> float:
+    """Product over the three dimensions of min/max (horizontal ones sorted: yaw-free)."""
+    da = np.array([*sorted(a[4:6]), a[6]])
+    db = np.array([*sorted(b[4:6]), b[6]])
+    return float(np.prod(np.minimum(da, db) / np.maximum(np.maximum(da, db), 1e-6)))
+
+
+def score(track: Track, box: np.ndarray, reach: float) -> float:
+    iou = overlap(track.box, box)
+    size = size_similarity(track.box, box)
+    if iou > 0:
+        return 0.5 * iou + 0.5 * size
+    distance = float(np.linalg.norm(track.box[:2] - box[:2]))
+    return 0.6 * size * max(0.0, 1 - distance / reach)
+
+
+class Tracker:
+    def __init__(self, reach: float = 0.5):
+        self.reach = reach
+        self.tracks: list[Track] = []
+        self._next = 1
+
+    def reset(self) -> None:
+        self.tracks.clear()
+        self._next = 1
+
+    def update(self, boxes: list[np.ndarray]) -> tuple[dict[int, int], list[int]]:
+        """Match this frame's boxes to the tracks.
+
+        Returns (box index -> track id) and the ids of tracks not seen in this frame.
+        """
+        assigned: dict[int, int] = {}
+        if self.tracks and boxes:
+            cost = np.array([[1 - score(t, b, self.reach) for b in boxes] for t in self.tracks])
+            rows, cols = linear_sum_assignment(cost)
+            for r, c in zip(rows, cols, strict=True):
+                if 1 - cost[r, c] >= MIN_SCORE:
+                    self.tracks[r].box = boxes[c]
+                    self.tracks[r].missing = 0
+                    assigned[c] = self.tracks[r].id
+        for i, box in enumerate(boxes):
+            if i not in assigned:
+                self.tracks.append(Track(self._next, box))
+                assigned[i] = self._next
+                self._next += 1
+        seen = set(assigned.values())
+        absent = []
+        for track in self.tracks:
+            if track.id not in seen:
+                track.missing += 1
+                absent.append(track.id)
+        return assigned, absent

@@ -1,0 +1,117 @@
+"""Perception over the real bus: simulator, Kinect, calibration and perception processes."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import msgpack
+import numpy as np
+import pytest
+
+from bus_schema.errors import RpcError
+from services.common.client import call
+from services.perception.features import LAYOUT
+
+SIM, CAL, PER = "icub/sim/rpc", "icub/calibration/rpc", "icub/perception/rpc"
+SCENE = [("box-cube", -0.30, 0.12, 0.3), ("ball-large", -0.35, -0.15, 0.0),
+         ("cup-mug", -0.25, -0.02, 0.0), ("cylinder-pole", -0.42, 0.05, 0.0),
+         ("box-flat", -0.45, -0.25, 0.8)]  # fmt: skip
+
+
+@pytest.fixture
+def stack(start_service, tmp_path):
+    start_service("services.simulator", "simulator", timeout=60)
+    start_service("services.kinect", "kinect", timeout=60, AFFORD_RATE_HZ=10)
+    start_service("services.calibration", "calibration", timeout=60, AFFORD_DATA_DIR=tmp_path)
+    start_service("services.perception", "perception", timeout=60)
+
+
+def place(bus, scene) -> list[dict]:
+    call(bus, SIM, {"op": "reset"})
+    call(bus, PER, {"op": "reset_tracks"})
+    spawned = [
+        call(bus, SIM, {"op": "spawn", "name": n, "x": x, "y": y, "yaw": yaw})["object"]
+        for n, x, y, yaw in scene
+    ]
+    call(bus, SIM, {"op": "settle", "max_time": 1.0})
+    return call(bus, SIM, {"op": "objects"})["objects"], spawned
+
+
+def nearest(objects, pos):
+    return min(objects, key=lambda o: np.hypot(o["box"][0] - pos[0], o["box"][1] - pos[1]))
+
+
+def test_snapshot_finds_every_object_with_boxes_near_the_truth(bus, stack):
+    assert call(bus, CAL, {"op": "calibrate"}, timeout=120)["rms"] < 0.01
+    truth, _ = place(bus, SCENE)
+    settled = call(bus, SIM, {"op": "state"})["sim_time"]
+    snap = call(bus, PER, {"op": "snapshot", "frames": 3, "min_sim_time": settled}, timeout=120)
+    present = [o for o in snap["objects"] if o["presence"] > 0]
+    assert len(present) == len(SCENE)
+    for obj in truth:
+        seen = nearest(present, obj["pose"]["pos"])
+        error = np.hypot(
+            seen["box"][0] - obj["pose"]["pos"][0], seen["box"][1] - obj["pose"]["pos"][1]
+        )
+        limit = 0.02 if obj["shape"] == "sphere" else 0.01  # a ball shows only its near half
+        assert error < limit, (obj["name"], error)
+        assert len(seen["features"]) == len(LAYOUT) and seen["features"][-1] == 1.0
+    reply = next(iter(bus.get("icub/perception/layout", timeout=10)))
+    assert msgpack.unpackb(reply.ok.payload.to_bytes())["names"] == LAYOUT
+
+
+def test_ids_stay_through_a_push_and_a_ball_rolled_off_is_absent(bus, stack):
+    call(bus, CAL, {"op": "calibrate"}, timeout=120)
+    _, spawned = place(
+        bus,
+        [
+            ("box-cube", -0.28, 0.10, 0.0),
+            ("ball-tennis", -0.28, -0.25, 0.0),
+            ("cylinder-can", -0.45, 0.0, 0.0),
+        ],
+    )
+    before = call(bus, PER, {"op": "snapshot", "frames": 2}, timeout=60)["objects"]
+    box_id = nearest(before, (-0.28, 0.10))["id"]
+    ball_id = nearest(before, (-0.28, -0.25))["id"]
+    can_id = nearest(before, (-0.45, 0.0))["id"]
+    seen_during = []
+    lock = threading.Lock()
+
+    def on_objects(sample):
+        with lock:
+            seen_during.append(msgpack.unpackb(sample.payload.to_bytes()))
+
+    sub = bus.declare_subscriber("icub/perception/objects", on_objects)
+    try:
+        call(
+            bus, SIM, {"op": "act", "behavior": "push-left", "object": spawned[0]["id"]}, timeout=60
+        )
+        call(
+            bus, SIM, {"op": "act", "behavior": "push-left", "object": spawned[1]["id"]}, timeout=60
+        )
+        time.sleep(1.0)
+    finally:
+        sub.undeclare()
+    settled = call(bus, SIM, {"op": "state"})["sim_time"]
+    after = {
+        o["id"]: o
+        for o in call(
+            bus, PER, {"op": "snapshot", "frames": 2, "min_sim_time": settled}, timeout=60
+        )["objects"]
+    }
+    assert (
+        after[box_id]["presence"] == 1.0 and after[box_id]["box"][1] < 0.0
+    )  # pushed left, same id
+    assert after[can_id]["presence"] == 1.0  # untouched, same id
+    assert after[ball_id]["presence"] == 0.0 and not any(after[ball_id]["features"])
+    assert seen_during and all(m["header"]["schema"] == "perception.Objects" for m in seen_during)
+
+
+def test_bad_requests_and_no_calibration(bus, stack):
+    with pytest.raises(RpcError) as info:
+        call(bus, PER, {"op": "snapshot", "frames": 0})
+    assert info.value.field == "frames"
+    with pytest.raises(RpcError) as info:  # nothing calibrated yet in this fresh data folder
+        call(bus, PER, {"op": "snapshot"}, timeout=60)
+    assert info.value.code == "not_ready"
