@@ -74,3 +74,19 @@ services:
       timeout: 5s
       retries: 5
       start_period: 5s
+
+  perception:
+    <<: *service
+    command: ["python", "-m", "services.perception"]
+    environment:
+      <<: *env
+      OMP_NUM_THREADS: "1"
+    depends_on:
+      calibration:
+        condition: service_healthy
+    healthcheck:
+      test: ["CMD", "afford", "wait", "perception", "--timeout", "3"]
+      interval: 5s
+      timeout: 5s
+      retries: 5
+      start_period: 5s

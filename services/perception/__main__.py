@@ -21,7 +21,7 @@ class PerceptionConfig(ServiceConfig):
     than this (m) are a hand or arm, not an object."""
 
     voxel: float = 0.008
-    cluster_eps: float = 0.02
+    cluster_eps: float = 0.025
     max_extent: float = 0.30
 
 

@@ -61,13 +61,12 @@ def curvatures(points: np.ndarray, normals: np.ndarray, neighbours: np.ndarray):
     u_axis /= np.linalg.norm(u_axis, axis=1, keepdims=True)
     v_axis = np.cross(z_axis, u_axis)
     rel = points[neighbours] - points[:, None, :]  # N x k x 3
-    u = np.einsum("nkj,nj->nk", rel, u_axis)
-    v = np.einsum("nkj,nj->nk", rel, v_axis)
-    h = np.einsum("nkj,nj->nk", rel, z_axis)
+    local = rel @ np.stack([u_axis, v_axis, z_axis], axis=-1)  # N x k x 3: (u, v, h)
+    u, v, h = local[..., 0], local[..., 1], local[..., 2]
     design = np.stack([u * u, u * v, v * v, u, v, np.ones_like(u)], axis=-1)  # N x k x 6
-    gram = np.einsum("nki,nkj->nij", design, design) + 1e-9 * np.eye(6)
-    rhs = np.einsum("nki,nk->ni", design, h)
-    coef = np.linalg.solve(gram, rhs[..., None])[..., 0]
+    design_t = design.transpose(0, 2, 1)
+    gram = design_t @ design + 1e-9 * np.eye(6)
+    coef = np.linalg.solve(gram, design_t @ h[..., None])[..., 0]
     a, b, c = coef[:, 0], coef[:, 1], coef[:, 2]
     # a height h along the outward normal that falls away from the point is convex: -2a
     shape = -np.stack([np.stack([2 * a, b], -1), np.stack([b, 2 * c], -1)], -2)

@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 import open3d as o3d
-from scipy.spatial import cKDTree
+from scipy.spatial import ConvexHull, QhullError, cKDTree
 
 from services.perception.features import feature_vector
 
@@ -31,10 +31,11 @@ class Settings:
     voxel: float = 0.008
     plane_distance: float = 0.008
     above_plane: float = 0.012
-    cluster_eps: float = 0.02
+    cluster_eps: float = 0.025
     cluster_min_points: int = 8
     max_extent: float = 0.30
     neighbours: int = 24
+    pixel_stride: int = 2  # every 2nd row and column: 3-4 mm apart at 1 m, finer than the voxels
 
 
 @dataclasses.dataclass
@@ -46,24 +47,35 @@ class Detection:
     points: int
 
 
-def cloud(depth_mm: np.ndarray, intrinsics: dict, camera_to_robot: np.ndarray) -> np.ndarray:
-    """Valid depth pixels as N x 3 points in the robot frame (m)."""
-    rows, cols = np.nonzero(depth_mm)
-    z = depth_mm[rows, cols].astype(np.float64) / 1000.0
+def cloud(
+    depth_mm: np.ndarray, intrinsics: dict, camera_to_robot: np.ndarray, stride: int = 1
+) -> np.ndarray:
+    """Valid depth pixels (every ``stride``-th row and column) as N x 3 points in the robot
+    frame (m)."""
+    rows, cols = np.nonzero(depth_mm[::stride, ::stride])
+    z = depth_mm[::stride, ::stride][rows, cols].astype(np.float64) / 1000.0
+    rows, cols = rows * stride, cols * stride
     k = intrinsics
     cam = np.stack([(cols - k["cx"]) * z / k["fx"], (rows - k["cy"]) * z / k["fy"], z], axis=1)
     return cam @ camera_to_robot[:3, :3].T + camera_to_robot[:3, 3]
 
 
 def oriented_box(points: np.ndarray, table_z: float) -> np.ndarray:
-    """(x, y, z, theta, dim_x, dim_y, dim_z): PCA of the footprint for theta (rad, in
-    [-pi/2, pi/2)); visible extents along the principal axes; height from the table."""
+    """(x, y, z, theta, dim_x, dim_y, dim_z): the footprint's orientation theta (rad, in
+    [-pi/2, pi/2)), visible extents along its axes (dim_x along theta), height from the table.
+
+    theta: the orientation of the smallest rectangle around the footprint's convex hull
+    (rotating calipers; Freeman & Shapira 1975), turned to the footprint's principal axis
+    (PCA) so that dim_x is the longer side. PCA alone, as in the thesis, fails on what a
+    camera sees of a box: two faces, an L-shaped footprint whose principal axis is diagonal.
+    """
     xy = points[:, :2]
     centre = xy.mean(axis=0)
-    cov = np.cov((xy - centre).T)
-    _, vecs = np.linalg.eigh(cov)
-    major = vecs[:, 1]
-    theta = float(np.arctan2(major[1], major[0]))
+    _, vecs = np.linalg.eigh(np.cov((xy - centre).T))
+    major = float(np.arctan2(vecs[1, 1], vecs[0, 1]))
+    theta = _min_area_angle(xy, major)
+    if abs(np.cos(theta - major)) < abs(np.sin(theta - major)):
+        theta += np.pi / 2  # of the rectangle's two axes, take the one nearer the major axis
     theta = (theta + np.pi / 2) % np.pi - np.pi / 2
     rot = np.array([[np.cos(theta), np.sin(theta)], [-np.sin(theta), np.cos(theta)]])
     local = (xy - centre) @ rot.T
@@ -71,6 +83,23 @@ def oriented_box(points: np.ndarray, table_z: float) -> np.ndarray:
     mid = centre + ((lo + hi) / 2) @ rot
     height = float(points[:, 2].max() - table_z)
     return np.array([mid[0], mid[1], table_z + height / 2, theta, *(hi - lo), height])
+
+
+def _min_area_angle(xy: np.ndarray, fallback: float) -> float:
+    try:
+        hull = xy[ConvexHull(xy).vertices]
+    except QhullError:
+        return fallback
+    edges = np.diff(np.vstack([hull, hull[:1]]), axis=0)
+    angles = np.arctan2(edges[:, 1], edges[:, 0]) % (np.pi / 2)
+    best, best_area = fallback, np.inf
+    for angle in angles:
+        c, s = np.cos(angle), np.sin(angle)
+        local = hull @ np.array([[c, -s], [s, c]])
+        area = np.prod(local.max(axis=0) - local.min(axis=0))
+        if area < best_area:
+            best, best_area = float(angle), area
+    return best
 
 
 def detect(
@@ -87,7 +116,7 @@ def detect(
         t = now
 
     s = settings
-    points = cloud(depth_mm, intrinsics, camera_to_robot)
+    points = cloud(depth_mm, intrinsics, camera_to_robot, s.pixel_stride)
     keep = (
         (points[:, 0] >= s.x[0]) & (points[:, 0] <= s.x[1])
         & (points[:, 1] >= s.y[0]) & (points[:, 1] <= s.y[1])

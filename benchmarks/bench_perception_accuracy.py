@@ -1,0 +1,123 @@
+"""Perception accuracy against simulator ground truth over the catalogue.
+
+    python benchmarks/bench_perception_accuracy.py [--placements 3] [--scenes 40]
+
+1. Every catalogue object alone at its first ``--placements`` reachable experiment
+   placements: position error (xy of the box centre vs the object's true centre), dimension
+   error against the visible extents (the same pipeline on the noise-free render: what the
+   camera can see at all), yaw error for boxes (mod 90 degrees: a box's PCA axes are only
+   defined up to its symmetry).
+2. ``--scenes`` random scenes of 1-5 objects: how many objects were found.
+Uses the true camera pose as the transform (the calibration error, measured separately, is
+0.1-0.2 degrees and 3-4 mm). Prints p50/p90/max of each error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import msgspec  # noqa: E402
+import numpy as np  # noqa: E402
+import pybullet as pb  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from services.kinect.mirror import Mirror  # noqa: E402
+from services.kinect.model import KinectModel, look_at  # noqa: E402
+from services.perception.pipeline import Settings, detect  # noqa: E402
+from services.simulator.scene import scene_bodies  # noqa: E402
+from sim.objects import load_catalogue  # noqa: E402
+from sim.placements import placements  # noqa: E402
+from sim.world import World  # noqa: E402
+
+POSE = look_at((-1.0, 0.0, 0.45), (-0.3, 0.0, -0.05))
+
+
+def render(world: World, mirror: Mirror, model: KinectModel, rng) -> tuple[np.ndarray, np.ndarray]:
+    mirror.rebuild({"bodies": msgspec.to_builtins(scene_bodies(world))})
+    _, depth = mirror.render(POSE)
+    ideal = np.where(np.isfinite(depth), np.round(depth * 1000), 0).astype(np.uint16)
+    return model.apply(depth, rng), ideal
+
+
+def summary(name: str, values: list[float], unit: str, scale: float = 1.0) -> None:
+    v = np.abs(np.asarray(values)) * scale
+    print(f"{name}_p50 {np.percentile(v, 50):.2f} {unit}")
+    print(f"{name}_p90 {np.percentile(v, 90):.2f} {unit}")
+    print(f"{name}_max {v.max():.2f} {unit}  (n={len(v)})")
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--placements", type=int, default=3)
+    parser.add_argument("--scenes", type=int, default=40)
+    args = parser.parse_args()
+    catalogue = load_catalogue()
+    model = KinectModel()
+    mirror = Mirror(model)
+    intrinsics = {"fx": model.fx, "fy": model.fy, "cx": model.cx, "cy": model.cy}
+    rng = np.random.default_rng(0)
+    world = World(seed=0)
+    pos_err, dim_err, yaw_err, missed = [], [], [], []
+    shape_err: dict[str, list[float]] = {}
+    by_name: dict[str, list] = {}
+    for p in placements(catalogue, seed=0):
+        if not p.reachable or len(by_name.get(p.name, [])) >= args.placements:
+            continue
+        world.reset(0)
+        oid = world.spawn(catalogue[p.name], p.x, p.y, p.yaw)
+        world.settle(1.0)
+        noisy, ideal = render(world, mirror, model, rng)
+        found, _ = detect(noisy, intrinsics, POSE, Settings())
+        visible, _ = detect(ideal, intrinsics, POSE, Settings())
+        by_name.setdefault(p.name, []).append(1)
+        if len(found) != 1 or len(visible) != 1:
+            missed.append(f"{p.name}#{p.index}: found {len(found)}")
+            continue
+        pos, orn = world.pose(oid)
+        box, truth = found[0].box, visible[0].box
+        pos_err.append(float(np.hypot(*(box[:2] - pos[:2]))))
+        shape_err.setdefault(catalogue[p.name].noun, []).append(pos_err[-1])
+        dim_err += list(box[4:7] - truth[4:7])
+        if catalogue[p.name].shape == "box":
+            yaw = pb.getEulerFromQuaternion(orn)[2]
+            d = (box[3] - yaw + np.pi / 4) % (np.pi / 2) - np.pi / 4
+            yaw_err.append(float(np.degrees(d)))
+    summary("position_error", pos_err, "cm", 100)
+    for noun, errors in sorted(shape_err.items()):
+        summary(f"position_error_{noun}", errors, "cm", 100)
+    summary("dimension_error", dim_err, "cm", 100)
+    summary("box_yaw_error", yaw_err, "deg")
+    print(f"single_object_misses {len(missed)}  {missed[:5]}")
+    names = sorted(catalogue)
+    counts = {k: [0, 0] for k in range(1, 6)}
+    for _ in range(args.scenes):
+        n = int(rng.integers(1, 6))
+        world.reset(0)
+        placed = []
+        spots = [(-0.24, 0.15), (-0.24, -0.15), (-0.34, 0.0), (-0.44, 0.18), (-0.44, -0.18)]
+        for i in rng.permutation(5)[:n]:
+            name = names[int(rng.integers(len(names)))]
+            world.spawn(catalogue[name], *spots[i], float(rng.uniform(-1, 1)))
+            placed.append(name)
+        world.settle(1.0)
+        noisy, _ = render(world, mirror, model, rng)
+        found, _ = detect(noisy, intrinsics, POSE, Settings())
+        counts[n][0] += 1
+        counts[n][1] += int(len(found) == n)
+        if len(found) != n:
+            print(f"# scene of {n} ({', '.join(placed)}): found {len(found)}")
+    for n, (scenes, right) in counts.items():
+        print(f"scenes_{n}_objects_all_found {right}/{scenes}")
+    mirror.close()
+    world.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
