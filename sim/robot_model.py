@@ -14,6 +14,7 @@ a thumb and a finger pad that close on prismatic joints: fully open they are
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 
 ASSETS = Path(__file__).resolve().parent / "assets"
@@ -60,9 +61,14 @@ def _box(size: tuple[float, float, float], xyz=(0.0, 0.0, 0.0), rgba="0.8 0.8 0.
     o = " ".join(f"{v:.4f}" for v in xyz)
     return (
         f'<visual><origin xyz="{o}"/><geometry><box size="{s}"/></geometry>'
-        f'<material name="m{abs(hash(rgba)) % 997}"><color rgba="{rgba}"/></material></visual>'
+        f'<material name="{_material(rgba)}"><color rgba="{rgba}"/></material></visual>'
         f'<collision><origin xyz="{o}"/><geometry><box size="{s}"/></geometry></collision>'
     )
+
+
+def _material(rgba: str) -> str:
+    """A material name from its colour, the same in every process (no hash())."""
+    return "m_" + rgba.replace(" ", "_").replace(".", "p")
 
 
 def _capsule(radius: float, length: float, rgba="0.9 0.9 0.9 1") -> str:
@@ -205,7 +211,9 @@ def write_if_stale() -> Path:
     text = urdf_text()
     if not URDF.exists() or URDF.read_text() != text:
         ASSETS.mkdir(parents=True, exist_ok=True)
-        URDF.write_text(text)
+        tmp = URDF.with_suffix(f".{os.getpid()}.tmp")  # processes may load it meanwhile
+        tmp.write_text(text)
+        tmp.replace(URDF)
     return URDF
 
 

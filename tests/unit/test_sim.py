@@ -174,3 +174,10 @@ def test_unknown_behavior_is_refused(world):
     with pytest.raises(ValueError, match="behavior must be one of"):
         act(world, oid, "juggle")
     assert len(BEHAVIORS) == 6
+
+
+def test_the_committed_urdf_is_what_the_model_generates_in_any_process():
+    """Processes load the URDF while others may start: it must never need rewriting."""
+    from sim.robot_model import URDF, urdf_text
+
+    assert URDF.read_text() == urdf_text()
