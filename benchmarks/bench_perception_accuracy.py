@@ -3,11 +3,13 @@
     python benchmarks/bench_perception_accuracy.py [--placements 3] [--scenes 40]
 
 1. Every catalogue object alone at its first ``--placements`` reachable experiment
-   placements: position error (xy of the box centre vs the object's true centre), dimension
+   placements: position error (xy of the box centre vs the object's true centre: a mug's
+   box includes its handle, so mugs come out up to ~1 cm toward the handle), dimension
    error against the visible extents (the same pipeline on the noise-free render: what the
    camera can see at all), yaw error for boxes (mod 90 degrees: a box's PCA axes are only
    defined up to its symmetry).
-2. ``--scenes`` random scenes of 1-5 objects: how many objects were found.
+2. ``--scenes`` random scenes of 1-5 objects, footprints at least 3 cm apart: how many
+   objects were found.
 Uses the true camera pose as the transform (the calibration error, measured separately, is
 0.1-0.2 degrees and 3-4 mm). Prints p50/p90/max of each error.
 """
@@ -65,6 +67,7 @@ def main() -> int:
     world = World(seed=0)
     pos_err, dim_err, yaw_err, missed = [], [], [], []
     shape_err: dict[str, list[float]] = {}
+    dim_noun: dict[str, list[float]] = {}
     by_name: dict[str, list] = {}
     for p in placements(catalogue, seed=0):
         if not p.reachable or len(by_name.get(p.name, [])) >= args.placements:
@@ -83,7 +86,10 @@ def main() -> int:
         box, truth = found[0].box, visible[0].box
         pos_err.append(float(np.hypot(*(box[:2] - pos[:2]))))
         shape_err.setdefault(catalogue[p.name].noun, []).append(pos_err[-1])
-        dim_err += list(box[4:7] - truth[4:7])
+        # (theta, dim_x, dim_y) and (theta + 90 deg, dim_y, dim_x) are the same box
+        diff = np.r_[np.sort(box[4:6]) - np.sort(truth[4:6]), box[6] - truth[6]]
+        dim_err += list(diff)
+        dim_noun.setdefault(catalogue[p.name].noun, []).extend(diff)
         if catalogue[p.name].shape == "box":
             yaw = pb.getEulerFromQuaternion(orn)[2]
             d = (box[3] - yaw + np.pi / 4) % (np.pi / 2) - np.pi / 4
@@ -92,6 +98,8 @@ def main() -> int:
     for noun, errors in sorted(shape_err.items()):
         summary(f"position_error_{noun}", errors, "cm", 100)
     summary("dimension_error", dim_err, "cm", 100)
+    for noun, errors in sorted(dim_noun.items()):
+        summary(f"dimension_error_{noun}", errors, "cm", 100)
     summary("box_yaw_error", yaw_err, "deg")
     print(f"single_object_misses {len(missed)}  {missed[:5]}")
     names = sorted(catalogue)
@@ -99,12 +107,15 @@ def main() -> int:
     for _ in range(args.scenes):
         n = int(rng.integers(1, 6))
         world.reset(0)
-        placed = []
-        spots = [(-0.24, 0.15), (-0.24, -0.15), (-0.34, 0.0), (-0.44, 0.18), (-0.44, -0.18)]
-        for i in rng.permutation(5)[:n]:
+        placed, discs = [], []
+        while len(placed) < n:  # random spots whose footprints keep a 3 cm gap
             name = names[int(rng.integers(len(names)))]
-            world.spawn(catalogue[name], *spots[i], float(rng.uniform(-1, 1)))
-            placed.append(name)
+            x, y = rng.uniform(-0.46, -0.2), rng.uniform(-0.25, 0.25)
+            radius = float(np.hypot(*catalogue[name].extents[:2])) / 2
+            if all(np.hypot(x - dx, y - dy) > radius + dr + 0.03 for dx, dy, dr in discs):
+                world.spawn(catalogue[name], x, y, float(rng.uniform(-1, 1)))
+                placed.append(name)
+                discs.append((x, y, radius))
         world.settle(1.0)
         noisy, _ = render(world, mirror, model, rng)
         found, _ = detect(noisy, intrinsics, POSE, Settings())

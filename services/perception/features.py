@@ -50,17 +50,20 @@ SIZE = len(LAYOUT)
 
 
 def curvatures(points: np.ndarray, normals: np.ndarray, neighbours: np.ndarray):
-    """Principal curvatures (k_min, k_max; 1/m) of each point from a quadric fit.
+    """Principal curvatures (k_min, k_max; 1/m) from a quadric fit, at M sample points.
 
-    points, normals: N x 3 (normals unit, outward); neighbours: N x k indices into points.
+    points: N x 3; neighbours: M x (k+1) indices into points, each row starting with the
+    sample point itself (a KD-tree query of the samples against all points does that);
+    normals: M x 3, unit, outward, at the sample points.
     """
-    n = len(points)
+    n = len(neighbours)
+    centres = points[neighbours[:, 0]]
     z_axis = normals
     helper = np.where(np.abs(z_axis[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
     u_axis = np.cross(z_axis, helper)
     u_axis /= np.linalg.norm(u_axis, axis=1, keepdims=True)
     v_axis = np.cross(z_axis, u_axis)
-    rel = points[neighbours] - points[:, None, :]  # N x k x 3
+    rel = points[neighbours] - centres[:, None, :]  # M x k x 3
     local = rel @ np.stack([u_axis, v_axis, z_axis], axis=-1)  # N x k x 3: (u, v, h)
     u, v, h = local[..., 0], local[..., 1], local[..., 2]
     design = np.stack([u * u, u * v, v * v, u, v, np.ones_like(u)], axis=-1)  # N x k x 6
@@ -93,7 +96,8 @@ def surface_block(values: np.ndarray, lo: float, hi: float) -> np.ndarray:
 def feature_vector(points, normals, neighbours, box) -> np.ndarray:
     """The feature vector (LAYOUT order) of one object seen now.
 
-    box: (x, y, z, theta, dim_x, dim_y, dim_z) in the robot frame (m, rad).
+    points: the object's N x 3 points; neighbours and normals: at M sample points (see
+    ``curvatures``); box: (x, y, z, theta, dim_x, dim_y, dim_z) in the robot frame (m, rad).
     """
     azimuth = np.arctan2(normals[:, 1], normals[:, 0])
     zenith = np.arccos(np.clip(normals[:, 2], -1.0, 1.0))

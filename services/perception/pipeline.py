@@ -35,6 +35,7 @@ class Settings:
     cluster_min_points: int = 8
     max_extent: float = 0.30
     neighbours: int = 24
+    samples: int = 200  # surface features at up to this many points per object
     pixel_stride: int = 2  # every 2nd row and column: 3-4 mm apart at 1 m, finer than the voxels
 
 
@@ -102,6 +103,50 @@ def _min_area_angle(xy: np.ndarray, fallback: float) -> float:
     return best
 
 
+def attach_fragments(
+    points: np.ndarray, labels: np.ndarray, small: int = 40, reach: float = 0.04
+) -> np.ndarray:
+    """Give a small cluster (a cup's handle cut off by the projector's shadow) to the nearest
+    large one when they come within ``reach`` m; other labels unchanged."""
+    labels = labels.copy()
+    ids, counts = np.unique(labels[labels >= 0], return_counts=True)
+    big = ids[counts >= small]
+    if len(big) == 0:
+        return labels
+    big_mask = np.isin(labels, big)
+    tree = cKDTree(points[big_mask])
+    owners = labels[big_mask]
+    for label in ids[counts < small]:
+        member = labels == label
+        distance, index = tree.query(points[member])
+        if distance.min() < reach:
+            labels[member] = owners[index[distance.argmin()]]
+    return labels
+
+
+def fit_sphere(points: np.ndarray, normals: np.ndarray) -> np.ndarray | None:
+    """(cx, cy, cz, r) when the points lie on a sphere, else None: within 2 mm + 5 % of r,
+    and the surface normals point away from the centre (mean angle under 20 degrees; a box's
+    few flat faces can fit a sphere's distance test, never its normals).
+
+    Algebraic least squares: |p|^2 = 2 c.p + (r^2 - |c|^2) is linear in c and the constant.
+    """
+    design = np.c_[2 * points, np.ones(len(points))]
+    sol, *_ = np.linalg.lstsq(design, (points**2).sum(axis=1), rcond=None)
+    centre = sol[:3]
+    radius2 = sol[3] + centre @ centre
+    if radius2 <= 0:
+        return None
+    radius = float(np.sqrt(radius2))
+    residual = np.sqrt(np.mean((np.linalg.norm(points - centre, axis=1) - radius) ** 2))
+    if radius > 0.15 or residual > 0.002 + 0.05 * radius:
+        return None
+    radial = (points - centre) / np.linalg.norm(points - centre, axis=1, keepdims=True)
+    if np.mean(np.sum(radial * normals, axis=1)) < np.cos(np.radians(20)):
+        return None
+    return np.array([*centre, radius])
+
+
 def detect(
     depth_mm: np.ndarray, intrinsics: dict, camera_to_robot: np.ndarray, settings: Settings
 ) -> tuple[list[Detection], dict[str, float]]:
@@ -138,7 +183,9 @@ def detect(
     if len(above) < s.cluster_min_points:
         return [], times
     objects = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(above))
-    labels = np.asarray(objects.cluster_dbscan(s.cluster_eps, s.cluster_min_points))
+    labels = attach_fragments(
+        above, np.asarray(objects.cluster_dbscan(s.cluster_eps, s.cluster_min_points))
+    )
     lap("clusters")
     camera = camera_to_robot[:3, 3]
     found = []
@@ -154,9 +201,14 @@ def detect(
         cluster.orient_normals_towards_camera_location(camera)
         normals = np.asarray(cluster.normals)
         lap("normals")
-        _, neighbours = cKDTree(member).query(member, k=k + 1)
+        samples = np.linspace(0, len(member) - 1, min(len(member), s.samples)).astype(int)
+        _, neighbours = cKDTree(member).query(member[samples], k=k + 1)
         box = oriented_box(member, table_z)
-        features = feature_vector(member, normals, neighbours, box)
+        sphere = fit_sphere(member, normals)
+        if sphere is not None:  # a ball shows only its near half: take the sphere's centre
+            box[[0, 1, 2]] = sphere[:3]
+            box[[4, 5]] = 2 * sphere[3]
+        features = feature_vector(member, normals[samples], neighbours, box)
         lap("features")
         found.append(Detection(box=box, features=features, points=len(member)))
     return found, times
