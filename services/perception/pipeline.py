@@ -21,9 +21,9 @@ from services.perception.features import feature_vector
 
 @dataclasses.dataclass(frozen=True)
 class Settings:
-    """Workspace crop (m, robot frame), voxel size, RANSAC and DBSCAN parameters, the size
-    above which a cluster is a hand or arm rather than an object, and the normal/curvature
-    neighbourhood size."""
+    """Workspace crop (m, robot frame), voxel size, RANSAC and DBSCAN parameters, the width
+    and height above which a cluster is a hand or arm rather than an object, and the
+    normal/curvature neighbourhood size."""
 
     x: tuple[float, float] = (-0.70, -0.07)  # the robot's chest is at -0.045
     y: tuple[float, float] = (-0.45, 0.45)
@@ -34,6 +34,7 @@ class Settings:
     cluster_eps: float = 0.025
     cluster_min_points: int = 8
     max_extent: float = 0.30
+    max_height: float = 0.26  # the tallest object is 0.22 m; an arm reaching in is taller
     neighbours: int = 24
     samples: int = 200  # surface features at up to this many points per object
     pixel_stride: int = 2  # every 2nd row and column: 3-4 mm apart at 1 m, finer than the voxels
@@ -192,9 +193,10 @@ def detect(
     for label in range(labels.max() + 1 if labels.size else 0):
         member = above[labels == label]
         extent = member.max(axis=0) - member.min(axis=0)
-        if extent.max() > s.max_extent or len(member) < s.cluster_min_points:
-            continue  # a hand or arm in view, or a speck
         table_z = float(-(a * member[:, 0].mean() + b * member[:, 1].mean() + d) / c)
+        too_big = extent.max() > s.max_extent or member[:, 2].max() - table_z > s.max_height
+        if too_big or len(member) < s.cluster_min_points:
+            continue  # a hand or arm in view (wide or reaching high above the table), or a speck
         cluster = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(member))
         k = min(s.neighbours, len(member) - 1)
         cluster.estimate_normals(o3d.geometry.KDTreeSearchParamKNN(k))
