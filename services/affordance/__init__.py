@@ -1,0 +1,1 @@
+"""The affordance service: the experience store and per-behavior effect predictors."""

@@ -1,0 +1,99 @@
+"""The experience store on real small data: idempotent records, resume, a crash mid-run."""
+
+from __future__ import annotations
+
+import csv
+import multiprocessing as mp
+import os
+import signal
+
+import numpy as np
+import pytest
+
+from services.affordance.store import ExperienceStore, Interaction
+
+LAYOUT = ["pos_x", "pos_y", "presence"]
+
+
+def item(obj: str, placement: int, behavior: str, label: str = "moved-left") -> Interaction:
+    rng = np.random.default_rng(placement)
+    return Interaction(
+        run="r1",
+        object=obj,
+        placement=placement,
+        behavior=behavior,
+        seed=7,
+        label=label,
+        before=rng.normal(size=3),
+        after=rng.normal(size=3),
+        truth={"moved": [0.0, -0.2]},
+        samples=rng.normal(size=(5, 8)),
+    )
+
+
+def test_records_once_and_round_trips(tmp_path):
+    store = ExperienceStore(tmp_path / "exp.sqlite")
+    store.start_run("r1", LAYOUT, {"seed": 7})
+    first = item("box-cube", 0, "push-left")
+    assert store.record(first) is True
+    assert store.record(first) is False  # the same key again: no duplicate
+    assert store.count("r1") == 1
+    back = next(store.interactions("r1"))
+    assert back.key == first.key and back.label == "moved-left"
+    assert np.array_equal(back.before, first.before) and np.array_equal(back.samples, first.samples)
+    assert np.allclose(back.effect, first.after - first.before)
+    store.close()
+
+
+def test_layout_is_fixed_per_run_and_vectors_must_match_it(tmp_path):
+    store = ExperienceStore(tmp_path / "exp.sqlite")
+    store.start_run("r1", LAYOUT)
+    store.start_run("r1", LAYOUT)  # same layout: fine
+    with pytest.raises(ValueError, match="different feature layout"):
+        store.start_run("r1", LAYOUT + ["extra"])
+    bad = item("ball", 0, "pull")
+    with pytest.raises(ValueError, match="has 2 features; the layout has 3"):
+        store.record(Interaction(**{**bad.__dict__, "before": np.zeros(2)}))
+    with pytest.raises(KeyError):
+        store.layout("nope")
+
+
+def test_export_names_every_column(tmp_path):
+    store = ExperienceStore(tmp_path / "exp.sqlite")
+    store.start_run("r1", LAYOUT)
+    for p in range(3):
+        store.record(item("cup", p, "top-grasp", "grasped"))
+    assert store.export_csv("r1", tmp_path / "out.csv") == 3
+    with open(tmp_path / "out.csv") as handle:
+        rows = list(csv.reader(handle))
+    assert rows[0][:6] == ["run", "object", "placement", "behavior", "seed", "effect_label"]
+    assert "before.pos_x" in rows[0] and "effect.presence" in rows[0]
+    assert len(rows) == 4 and rows[1][5] == "grasped"
+
+
+def _writer(path: str, ready) -> None:
+    store = ExperienceStore(path)
+    store.start_run("r1", LAYOUT)
+    for p in range(100_000):
+        store.record(item("box", p, "pull"))
+        if p == 20:
+            ready.set()
+
+
+def test_kill_9_while_writing_loses_at_most_the_row_in_flight(tmp_path):
+    path = str(tmp_path / "exp.sqlite")
+    ctx = mp.get_context("spawn")
+    ready = ctx.Event()
+    proc = ctx.Process(target=_writer, args=(path, ready))
+    proc.start()
+    assert ready.wait(60)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.join(10)
+    store = ExperienceStore(path)
+    keys = store.done("r1")
+    placements = sorted(k[2] for k in keys)
+    assert placements == list(range(len(placements)))  # a prefix, no hole, no duplicate
+    assert len(placements) > 20
+    for p in range(len(placements) + 5):  # resuming adds exactly the missing ones
+        store.record(item("box", p, "pull"))
+    assert store.count("r1") == len(placements) + 5
