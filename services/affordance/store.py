@@ -113,9 +113,7 @@ class ExperienceStore:
         size = len(self.layout(item.run))
         for name, vector in (("before", item.before), ("after", item.after)):
             if len(vector) != size:
-                raise ValueError(
-                    f"`{name}` has {len(vector)} features; the run's layout has {size}"
-                )
+                raise ValueError(f"`{name}` has {len(vector)} features; the layout has {size}")
         with self.db:
             cursor = self.db.execute(
                 "INSERT OR IGNORE INTO interactions VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
