@@ -1,6 +1,7 @@
 """``afford``: bring the stack up and down, and watch and poke its ports (the YARP tools).
 
 Stack: up [SERVICE...], down, status, logs [-f] SERVICE, run (the main job).
+Experiment: collect [--full], export CSV.
 Bus:   list, ping SERVICE, wait SERVICE, read KEY, write KEY JSON, rpc KEY JSON|help, get KEY,
        ports.
 The router endpoint comes from ``--router`` or ``AFFORD_ROUTER`` (tcp/127.0.0.1:7447).
@@ -12,6 +13,7 @@ import argparse
 import os
 import sys
 
+from afford import collect as collect_cli
 from afford import stack, tools
 from afford.launcher import LauncherConfig
 from bus_schema import keys
@@ -69,6 +71,16 @@ def build_parser() -> argparse.ArgumentParser:
     )
     rpc.add_argument("key")
     rpc.add_argument("json", help="request map as JSON, or `help`")
+    collect = sub.add_parser("collect", parents=[timed], help="run the experiment into the store")
+    collect.add_argument("--run", help="run name (default: seed<N>-quick or -full)")
+    collect.add_argument("--seed", type=int, default=0)
+    collect.add_argument("--objects", type=int, default=2, help="quick preset: first N objects")
+    collect.add_argument("--placements", type=int, default=1, help="quick preset: per object")
+    collect.add_argument("--full", action="store_true", help="the thesis-size set (413 x 6)")
+    collect.add_argument("--frames", type=int, default=2, help="Kinect frames per snapshot")
+    export = sub.add_parser("export", help="write a run of the store to CSV")
+    export.add_argument("output")
+    export.add_argument("--run", help="run name (default: the newest)")
     get = sub.add_parser(
         "get", parents=[timed], help="print what a queryable serves (latched state)"
     )
@@ -108,6 +120,8 @@ def dispatch(args: argparse.Namespace, config: LauncherConfig) -> int:
         return max(code, stack.cmd_down(config))
     if args.command == "ports":
         return tools.cmd_ports(config.robot)
+    if args.command == "export":
+        return collect_cli.cmd_export(config, args)
     return with_session(args, config)
 
 
@@ -150,6 +164,8 @@ def with_session(args: argparse.Namespace, config: LauncherConfig) -> int:
             return tools.cmd_read(session, args.key, args.envelope, args.count)
         if args.command == "write":
             return tools.cmd_write(session, args.key, args.json, source=f"cli/{os.getpid()}")
+        if args.command == "collect":
+            return collect_cli.cmd_collect(session, config, args)
         if args.command == "get":
             return tools.cmd_get(session, args.key, args.timeout)
         if args.command == "rpc":

@@ -93,10 +93,12 @@ class Kinect:
 
     def _sync(self) -> None:
         """Apply the newest scene and state to the mirror (render thread only)."""
+        state = self._state
+        if state is not None and any(o["id"] not in self.mirror.bodies for o in state["objects"]):
+            self._fetch_scene()  # the state names a body the scene publication has not brought
         scene, self._scene = self._scene, None
         if scene is not None:
             self.mirror.rebuild(scene)
-        state = self._state
         if state is not None and state["header"]["sim_time"] != self.mirror.sim_time:
             self.mirror.update(state)
 
@@ -159,7 +161,13 @@ class Kinect:
         self.mirror = Mirror(self.model, use_egl=self.use_egl)
         self.renderer_ready.set()
         try:
-            self._stream()
+            while not self.node.stop.is_set():
+                try:
+                    self._stream()
+                except Exception:  # a scene it cannot build, say: log it, keep streaming
+                    self.node.log.exception("render loop failed; starting over")
+                    self._scene = None
+                    self.node.stop.wait(0.5)
         finally:
             self.mirror.close()
 

@@ -1,0 +1,83 @@
+"""``afford collect`` and ``afford export``: run the experiment on the live workers, store it."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import zenoh
+
+from bus_schema import keys
+from services.affordance.store import ExperienceStore
+from services.common.client import call
+from services.experiment.collect import Worker, collect, plan, workers
+from services.perception.features import LAYOUT
+
+
+def store_path(data_dir: str) -> Path:
+    return Path(data_dir) / "experience.sqlite"
+
+
+def cmd_collect(session: zenoh.Session, config, args) -> int:
+    instances = workers(session, config.robot)
+    if not instances:
+        print(
+            "no workers: a simulator and a perception service must be up (`afford up`)",
+            file=sys.stderr,
+        )
+        return 1
+    first = keys.sim_rpc(config.robot, instances[0])
+    placements = call(session, first, {"op": "placements", "seed": args.seed})["placements"]
+    if not args.full:
+        names = sorted({p["name"] for p in placements})[: args.objects]
+        chosen = []
+        for name in names:
+            mine = [p for p in placements if p["name"] == name and p["reachable"]]
+            chosen += mine[: args.placements]
+        placements = chosen
+    tasks = plan(placements, args.seed)
+    run = args.run or f"seed{args.seed}-{'full' if args.full else 'quick'}"
+    store = ExperienceStore(store_path(config.data_dir))
+    store.start_run(run, LAYOUT, {"seed": args.seed, "full": args.full, "frames": args.frames})
+    print(
+        f"run {run}: {len(tasks)} interactions on {len(instances)} worker(s) "
+        f"{[i or 'main' for i in instances]}; store {store.path}",
+        file=sys.stderr,
+    )
+    for instance in instances:
+        rms = Worker(session, instance, config.robot, args.frames).calibrate()
+        print(f"calibrated {instance or 'main'}: rms {1000 * rms:.1f} mm", file=sys.stderr)
+
+    def show(progress) -> None:
+        print("\r" + progress.line(), end="", file=sys.stderr, flush=True)
+
+    try:
+        progress = collect(
+            session,
+            store,
+            run,
+            tasks,
+            instances,
+            robot=config.robot,
+            frames=args.frames,
+            on_progress=show,
+        )
+    finally:
+        print(file=sys.stderr)
+    print(
+        f"stored {store.count(run)} interactions in run {run} "
+        f"({progress.skipped} were there already, {progress.failed} retried or unseen)"
+    )
+    store.close()
+    return 0
+
+
+def cmd_export(config, args) -> int:
+    store = ExperienceStore(store_path(config.data_dir))
+    run = args.run or (store.runs() or [None])[-1]
+    if run is None:
+        print("the store has no runs yet (`afford collect`)", file=sys.stderr)
+        return 1
+    n = store.export_csv(run, args.output)
+    print(f"exported {n} interactions of run {run} to {args.output}")
+    return 0

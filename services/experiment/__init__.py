@@ -1,0 +1,1 @@
+"""The experiment: the data-collection routine over any number of simulator workers."""
