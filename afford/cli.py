@@ -41,6 +41,7 @@ def build_parser() -> argparse.ArgumentParser:
         "run", help="the main job: bring the stack up, show its health, take it down"
     )
     run.add_argument("-f", "--file", help="compose file (default: compose.yaml)")
+    run.add_argument("--full", action="store_true", help="collect the thesis-size set")
 
     sub.add_parser(
         "list", parents=[timed], help="live services and instances (like `yarp name list`)"
@@ -116,7 +117,7 @@ def dispatch(args: argparse.Namespace, config: LauncherConfig) -> int:
         if code == 0:
             code = stack.cmd_status(config)
         if code == 0:
-            code = _run_steps(config)
+            code = _run_steps(config, args.full)
         return max(code, stack.cmd_down(config))
     if args.command == "ports":
         return tools.cmd_ports(config.robot)
@@ -125,17 +126,22 @@ def dispatch(args: argparse.Namespace, config: LauncherConfig) -> int:
     return with_session(args, config)
 
 
-def _run_steps(config: LauncherConfig) -> int:
-    """The main job's steps on the running stack: for now, calibrate the Kinect."""
+def _run_steps(config: LauncherConfig, full: bool) -> int:
+    """The main job's steps on the running stack: collect the experiment (each worker is
+    calibrated first); with no perception in the stack, only calibrate the Kinect."""
     session = open_session(config.router)
     try:
-        if not any(
-            service == "calibration" for service, _ in alive_instances(session, config.robot)
-        ):
-            return 0
-        print("calibrating the Kinect against the robot's LED markers ...")
-        request = '{"op": "calibrate"}'
-        return tools.cmd_rpc(session, keys.calibration_rpc(config.robot), request, timeout=120)
+        services = {service for service, _ in alive_instances(session, config.robot)}
+        if {"simulator", "perception"} <= services:
+            preset = argparse.Namespace(
+                run=None, seed=0, objects=2, placements=1, full=full, frames=2
+            )
+            return collect_cli.cmd_collect(session, config, preset)
+        if "calibration" in services:
+            print("calibrating the Kinect against the robot's LED markers ...")
+            request = '{"op": "calibrate"}'
+            return tools.cmd_rpc(session, keys.calibration_rpc(config.robot), request, timeout=120)
+        return 0
     finally:
         close_session(session, config.close_timeout)
 
