@@ -90,3 +90,16 @@ services:
       timeout: 5s
       retries: 5
       start_period: 5s
+
+  affordance:
+    <<: *service
+    command: ["python", "-m", "services.affordance"]
+    depends_on:
+      router:
+        condition: service_healthy
+    healthcheck:
+      test: ["CMD", "afford", "wait", "affordance", "--timeout", "3"]
+      interval: 5s
+      timeout: 5s
+      retries: 5
+      start_period: 5s

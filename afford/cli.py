@@ -114,11 +114,17 @@ def dispatch(args: argparse.Namespace, config: LauncherConfig) -> int:
         return stack.cmd_logs(config, args.service, args.follow)
     if args.command == "run":
         code = stack.cmd_up(config, _compose(args), [], foreground=False)
-        if code == 0:
-            code = stack.cmd_status(config)
-        if code == 0:
-            code = _run_steps(config, args.full)
-        return max(code, stack.cmd_down(config))
+        try:
+            if code == 0:
+                code = stack.cmd_status(config)
+            if code == 0:
+                code = _run_steps(config, args.full)
+        except Exception as exc:  # a failed step still takes the stack down
+            print(f"afford run: {type(exc).__name__}: {exc}", file=sys.stderr)
+            code = 1
+        finally:
+            code = max(code, stack.cmd_down(config))
+        return code
     if args.command == "ports":
         return tools.cmd_ports(config.robot)
     if args.command == "export":
@@ -128,7 +134,8 @@ def dispatch(args: argparse.Namespace, config: LauncherConfig) -> int:
 
 def _run_steps(config: LauncherConfig, full: bool) -> int:
     """The main job's steps on the running stack: collect the experiment (each worker is
-    calibrated first); with no perception in the stack, only calibrate the Kinect."""
+    calibrated first), then train and evaluate the affordance predictors; with no
+    perception in the stack, only calibrate the Kinect."""
     session = open_session(config.router)
     try:
         services = {service for service, _ in alive_instances(session, config.robot)}
@@ -136,7 +143,10 @@ def _run_steps(config: LauncherConfig, full: bool) -> int:
             preset = argparse.Namespace(
                 run=None, seed=0, objects=2, placements=1, full=full, frames=2
             )
-            return collect_cli.cmd_collect(session, config, preset)
+            code = collect_cli.cmd_collect(session, config, preset)
+            if code == 0 and "affordance" in services:
+                code = collect_cli.cmd_learn(session, config)
+            return code
         if "calibration" in services:
             print("calibrating the Kinect against the robot's LED markers ...")
             request = '{"op": "calibrate"}'

@@ -81,3 +81,18 @@ def cmd_export(config, args) -> int:
     n = store.export_csv(run, args.output)
     print(f"exported {n} interactions of run {run} to {args.output}")
     return 0
+
+
+def cmd_learn(session: zenoh.Session, config) -> int:
+    """Train the affordance predictors on the newest run and print Table 4.1's columns."""
+    key = keys.affordance_rpc(config.robot)
+    trained = call(session, key, {"op": "train"}, timeout=600)
+    print(f"trained {trained['model']} on run {trained['run']} in {trained['seconds']:.1f} s")
+    reply = call(session, key, {"op": "evaluate", "folds": 5}, timeout=600)
+    print(f"{'behavior':<13} {'samples':>7} {'avg %':>6} {'max %':>6} {'min %':>6}")
+    for behavior, row in reply["behaviors"].items():
+        stats = f"{row['avg']:>6.1f} {row['max']:>6.1f} {row['min']:>6.1f}"
+        print(f"{behavior:<13} {row['samples']:>7} {stats}")
+    for behavior, why in reply.get("skipped", {}).items():
+        print(f"{behavior:<13} not evaluated: {why}")
+    return 0

@@ -20,6 +20,7 @@ DOMAIN_MODULES = (
     "bus_schema.vision",
     "bus_schema.calibration",
     "bus_schema.perception",
+    "bus_schema.affordance",
 )
 
 

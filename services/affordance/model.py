@@ -1,0 +1,100 @@
+"""Affordance learning (thesis 3.3): per behavior, ReliefF -> the features of positive
+weight -> an SVM with probability estimates predicting the effect label.
+
+ReliefF from skrebate (Urbanowicz et al. 2018); the SVM is scikit-learn's SVC (LibSVM, as
+in the thesis) in a pipeline with standardisation, its C and gamma chosen by an inner
+stratified cross-validation. Affordance vectors (thesis 3.4.2): A48 = for each behavior the
+8 effect probabilities of its SVM; A8 = for each effect the maximum over behaviors.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import warnings
+
+import numpy as np
+from sklearn.model_selection import GridSearchCV, StratifiedKFold
+from sklearn.pipeline import make_pipeline
+from sklearn.preprocessing import StandardScaler
+from sklearn.svm import SVC
+from skrebate import ReliefF
+
+EFFECTS = ("moved-left", "moved-right", "moved-forward", "pulled", "grasped", "knocked",
+           "disappeared", "no-change")  # fmt: skip
+GRID = {"svc__C": [1.0, 10.0, 100.0], "svc__gamma": ["scale", 0.01, 0.1]}
+
+
+@dataclasses.dataclass
+class BehaviorModel:
+    """One behavior's predictor: the selected feature indices, the fitted pipeline (None
+    when the behavior only ever produced one effect), and that effect."""
+
+    selected: np.ndarray
+    pipeline: object | None
+    constant: str | None = None
+    params: dict = dataclasses.field(default_factory=dict)
+
+    def probabilities(self, features: np.ndarray) -> np.ndarray:
+        """N x 8 effect probabilities in EFFECTS order."""
+        features = np.atleast_2d(features)
+        out = np.zeros((len(features), len(EFFECTS)))
+        if self.pipeline is None:
+            out[:, EFFECTS.index(self.constant)] = 1.0
+            return out
+        proba = self.pipeline.predict_proba(features[:, self.selected])
+        for k, label in enumerate(self.pipeline.classes_):
+            out[:, EFFECTS.index(label)] = proba[:, k]
+        return out
+
+
+def relief_selection(x: np.ndarray, y: np.ndarray, neighbours: int = 10) -> np.ndarray:
+    """Indices of the features whose ReliefF weight is > 0 (all of them if none is)."""
+    varying = np.flatnonzero(x.std(axis=0) > 0)
+    relief = ReliefF(n_neighbors=min(neighbours, len(x) - 1), n_jobs=1)
+    relief.fit(x[:, varying], y)
+    chosen = varying[relief.feature_importances_ > 0]
+    return chosen if chosen.size else varying
+
+
+def fit_behavior(x: np.ndarray, y: np.ndarray, seed: int = 0) -> BehaviorModel:
+    """ReliefF, then the SVM with C and gamma chosen by inner cross-validation."""
+    labels, counts = np.unique(y, return_counts=True)
+    if len(labels) == 1:
+        return BehaviorModel(selected=np.arange(x.shape[1]), pipeline=None, constant=str(labels[0]))
+    selected = relief_selection(x, y)
+    pipeline = make_pipeline(StandardScaler(), SVC(probability=True, random_state=seed))
+    folds = int(min(3, counts.min()))
+    if folds >= 2:
+        search = GridSearchCV(
+            pipeline, GRID, cv=StratifiedKFold(folds, shuffle=True, random_state=seed)
+        )
+        search.fit(x[:, selected], y)
+        pipeline, params = search.best_estimator_, search.best_params_
+    else:  # a class with one example: no inner folds, default parameters
+        pipeline.fit(x[:, selected], y)
+        params = {}
+    return BehaviorModel(selected=selected, pipeline=pipeline, params=params)
+
+
+def cross_validate(x: np.ndarray, y: np.ndarray, folds: int = 5, seed: int = 0) -> list[float]:
+    """Accuracy of each outer fold (stratified); ReliefF and the SVM refitted in every fold.
+
+    Thesis Table 4.1 uses 5 folds; with fewer examples of the largest class than folds,
+    as many folds as it has (a rarer class then misses some folds, as scikit-learn warns)."""
+    _, counts = np.unique(y, return_counts=True)
+    splitter = StratifiedKFold(int(min(folds, counts.max())), shuffle=True, random_state=seed)
+    scores = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        splits = list(splitter.split(x, y))
+    for train, test in splits:
+        model = fit_behavior(x[train], y[train], seed)
+        predicted = np.array(EFFECTS)[model.probabilities(x[test]).argmax(axis=1)]
+        scores.append(float(np.mean(predicted == y[test])))
+    return scores
+
+
+def affordance_vectors(models: dict[str, BehaviorModel], features: np.ndarray):
+    """(A48, A8) of one object: behaviors (``models`` order) x 8 effects; max per effect."""
+    a48 = np.stack([m.probabilities(features)[0] for m in models.values()])
+    return a48.reshape(-1), a48.max(axis=0)

@@ -1,0 +1,172 @@
+"""Affordance ports -> the store and the per-behavior models.
+
+Models are versioned files in ``<data_dir>/models/``: ``affordance-<data hash>.pkl`` (the
+fitted predictors) beside a ``.json`` with the run, the data hash, the parameters, the
+selected features and the training time; the newest one is loaded at start.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import pickle
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+from bus_schema import affordance as msg
+from bus_schema.errors import BadRequest, NotFound, RequestError
+from bus_schema.sim import BEHAVIORS
+from services.affordance.model import EFFECTS, affordance_vectors, cross_validate, fit_behavior
+from services.affordance.store import ExperienceStore
+from services.common.node import Node
+
+
+class Affordance:
+    def __init__(self, node: Node):
+        self.node = node
+        data = Path(node.config.data_dir)
+        self.store_path = data / "experience.sqlite"
+        self.models_dir = data / "models"
+        self.lock = threading.Lock()
+        self.models: dict | None = None
+        self.meta: dict = {}
+        self._load_newest()
+        node.rpc(
+            msg.AFFORDANCE_RPC,
+            {
+                msg.Train: self.handle_train,
+                msg.Evaluate: self.handle_evaluate,
+                msg.Predict: self.handle_predict,
+                msg.Info: self.handle_info,
+            },
+        )
+
+    def _load_newest(self) -> None:
+        metas = sorted(self.models_dir.glob("affordance-*.json"), key=lambda p: p.stat().st_mtime)
+        if metas:
+            meta = json.loads(metas[-1].read_text())
+            with open(self.models_dir / meta["file"], "rb") as handle:
+                self.models = pickle.load(handle)
+            self.meta = meta
+
+    def _data(self, run: str):
+        if not self.store_path.exists():
+            raise RequestError(
+                f"no experience store at {self.store_path}: `afford collect` first",
+                code="not_ready",
+            )
+        store = ExperienceStore(self.store_path)
+        try:
+            runs = store.runs()
+            if not runs:
+                raise RequestError(
+                    "the store has no runs: `afford collect` first", code="not_ready"
+                )
+            run = run or runs[-1]
+            if run not in runs:
+                raise NotFound(f"no run {run!r}; runs: {runs}", field="run")
+            items = list(store.interactions(run))
+        finally:
+            store.close()
+        if not items:
+            raise RequestError(f"run {run!r} has no interactions yet", code="not_ready")
+        by_behavior: dict[str, tuple[list, list]] = {b: ([], []) for b in BEHAVIORS}
+        digest = hashlib.sha256()
+        for item in items:
+            by_behavior[item.behavior][0].append(item.before)
+            by_behavior[item.behavior][1].append(item.label)
+            digest.update(item.before.tobytes() + item.label.encode())
+        data = {b: (np.array(x), np.array(y)) for b, (x, y) in by_behavior.items() if x}
+        return run, data, digest.hexdigest()[:16]
+
+    def handle_train(self, req: msg.Train) -> msg.TrainReply:
+        started = time.perf_counter()
+        run, data, data_hash = self._data(req.run)
+        models = {b: fit_behavior(x, y, req.seed) for b, (x, y) in data.items()}
+        meta = {
+            "file": f"affordance-{data_hash}.pkl",
+            "run": run,
+            "data_hash": data_hash,
+            "seed": req.seed,
+            "trained_at": time.time(),
+            "features": int(next(iter(data.values()))[0].shape[1]),
+            "behaviors": {
+                b: {
+                    "samples": len(data[b][1]),
+                    "selected": m.selected.tolist(),
+                    "params": m.params,
+                    "constant": m.constant,
+                }
+                for b, m in models.items()
+            },
+        }
+        self.models_dir.mkdir(parents=True, exist_ok=True)
+        tmp = self.models_dir / (meta["file"] + ".tmp")
+        with open(tmp, "wb") as handle:
+            pickle.dump(models, handle)
+        tmp.replace(self.models_dir / meta["file"])
+        (self.models_dir / f"affordance-{data_hash}.json").write_text(json.dumps(meta, indent=1))
+        with self.lock:
+            self.models, self.meta = models, meta
+        return msg.TrainReply(
+            model=meta["file"],
+            run=run,
+            data_hash=data_hash,
+            samples={b: len(data[b][1]) for b in data},
+            selected={b: len(m.selected) for b, m in models.items()},
+            seconds=time.perf_counter() - started,
+        )
+
+    def handle_evaluate(self, req: msg.Evaluate) -> msg.EvaluateReply:
+        if not 2 <= req.folds <= 20:
+            raise BadRequest(f"`folds` must be in [2, 20], got {req.folds}", "folds")
+        run, data, _ = self._data(req.run)
+        out, skipped = {}, {}
+        for behavior, (x, y) in data.items():
+            _, counts = np.unique(y, return_counts=True)
+            if counts.max() < 2:
+                skipped[behavior] = f"{len(y)} interactions, no effect seen twice: nothing to fold"
+                continue
+            if len(counts) < 2:
+                scores = [1.0]  # one effect only: every prediction is right
+            else:
+                scores = cross_validate(x, y, req.folds, req.seed)
+            pct = [100.0 * s for s in scores]
+            out[behavior] = msg.FoldStats(
+                avg=float(np.mean(pct)), max=max(pct), min=min(pct), folds=pct, samples=len(y)
+            )
+        return msg.EvaluateReply(run=run, behaviors=out, skipped=skipped)
+
+    def handle_predict(self, req: msg.Predict) -> msg.PredictReply:
+        with self.lock:
+            models = self.models
+        if models is None:
+            raise RequestError('no trained model yet: send {"op": "train"}', code="not_ready")
+        size = self.meta["features"]
+        if len(req.features) != size:
+            raise BadRequest(
+                f"`features` must have {size} values (the perception layout), "
+                f"got {len(req.features)}",
+                "features",
+            )
+        features = np.array(req.features)
+        a48, a8 = affordance_vectors(models, features)
+        per = {b: m.probabilities(features)[0].tolist() for b, m in models.items()}
+        return msg.PredictReply(
+            effects=list(EFFECTS), behaviors=per, a48=a48.tolist(), a8=a8.tolist()
+        )
+
+    def handle_info(self, _: msg.Info) -> msg.InfoReply:
+        with self.lock:
+            meta = self.meta
+        if not meta:
+            raise RequestError("no trained model yet", code="not_ready")
+        return msg.InfoReply(
+            model=meta["file"],
+            run=meta["run"],
+            data_hash=meta["data_hash"],
+            behaviors=meta["behaviors"],
+        )

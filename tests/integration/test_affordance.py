@@ -1,0 +1,77 @@
+"""The affordance service over the real bus, on a store of real interaction records."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from bus_schema.errors import RpcError
+from services.affordance.store import ExperienceStore, Interaction
+from services.common.client import call
+from services.perception.features import LAYOUT
+
+AFF = "icub/affordance/rpc"
+HEIGHT = LAYOUT.index("dim_z")
+
+
+def fill(path, n_objects: int = 30):
+    """Pushes knock tall objects over and slide short ones; grasps lift thin ones only.
+    Three features vary (height, width and one of noise); the rest are constant."""
+    store = ExperienceStore(path)
+    store.start_run("r", LAYOUT)
+    rng = np.random.default_rng(0)
+    for i in range(n_objects):
+        before = np.zeros(len(LAYOUT))
+        before[0] = rng.normal()
+        before[HEIGHT] = rng.uniform(0.03, 0.22)
+        before[LAYOUT.index("dim_x")] = rng.uniform(0.03, 0.2)
+        before[-1] = 1.0
+        for behavior in ("push-left", "top-grasp"):
+            if behavior == "push-left":
+                label = "knocked" if before[HEIGHT] > 0.12 else "moved-left"
+            else:
+                label = "grasped" if before[LAYOUT.index("dim_x")] < 0.08 else "no-change"
+            store.record(
+                Interaction(
+                    "r", f"obj{i}", 0, behavior, i, label, before, before * 0, {}, np.zeros((2, 8))
+                )
+            )
+    store.close()
+
+
+@pytest.fixture
+def affordance(start_service, tmp_path):
+    return start_service("services.affordance", "affordance", AFFORD_DATA_DIR=tmp_path)
+
+
+def test_no_model_yet_then_train_evaluate_predict(bus, affordance, tmp_path):
+    with pytest.raises(RpcError) as info:
+        call(bus, AFF, {"op": "predict", "features": [0.0] * len(LAYOUT)})
+    assert info.value.code == "not_ready"
+    with pytest.raises(RpcError) as info:
+        call(bus, AFF, {"op": "train"})
+    assert info.value.code == "not_ready"  # no store yet
+    fill(tmp_path / "experience.sqlite")
+    trained = call(bus, AFF, {"op": "train"}, timeout=120)
+    assert trained["samples"] == {"push-left": 30, "top-grasp": 30}
+    assert (tmp_path / "models" / trained["model"]).exists()
+    table = call(bus, AFF, {"op": "evaluate", "folds": 5}, timeout=120)["behaviors"]
+    assert table["push-left"]["avg"] >= 90 and len(table["push-left"]["folds"]) == 5
+    assert table["top-grasp"]["avg"] >= 90
+    tall = np.zeros(len(LAYOUT))
+    tall[HEIGHT], tall[LAYOUT.index("dim_x")], tall[-1] = 0.2, 0.05, 1.0
+    reply = call(bus, AFF, {"op": "predict", "features": tall.tolist()})
+    effects = reply["effects"]
+    push = reply["behaviors"]["push-left"]
+    assert effects[int(np.argmax(push))] == "knocked"
+    assert len(reply["a48"]) == 2 * 8 and len(reply["a8"]) == 8
+    assert call(bus, AFF, {"op": "info"})["data_hash"] == trained["data_hash"]
+    for request, field in (
+        ({"op": "predict", "features": [0.0, 1.0]}, "features"),
+        ({"op": "predict", "features": [float("nan")] * len(LAYOUT)}, "features[0]"),
+        ({"op": "train", "run": "nope"}, "run"),
+        ({"op": "evaluate", "folds": 1}, "folds"),
+    ):
+        with pytest.raises(RpcError) as info:
+            call(bus, AFF, request, timeout=60)
+        assert info.value.field == field, request
