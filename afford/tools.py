@@ -24,7 +24,7 @@ from bus_schema.codec import encode
 from bus_schema.errors import RpcError
 from bus_schema.header import SeqTracker
 from services.common.bus import alive_instances
-from services.common.client import call, call_raw
+from services.common.client import call, call_raw, get_latched
 
 
 def to_json(value: Any, envelope: bool = False) -> str:
@@ -149,10 +149,10 @@ def cmd_rpc(session: zenoh.Session, key: str, text: str, timeout: float) -> int:
 
 def cmd_get(session: zenoh.Session, key: str, timeout: float) -> int:
     """Print what the queryable on ``key`` serves (intrinsics, a transform, a scene)."""
-    for reply in session.get(key, timeout=timeout):
-        if reply.ok is not None:
-            print(to_json(msgspec.msgpack.decode(reply.ok.payload.to_bytes()), envelope=True))
-            return 0
+    value = get_latched(session, key, timeout)
+    if value is not None:
+        print(to_json(value, envelope=True))
+        return 0
     print(f"nothing is served on {key} (within {timeout:g} s)", file=sys.stderr)
     return 1
 

@@ -18,10 +18,11 @@ import numpy as np
 
 from bus_schema import calibration as msg
 from bus_schema import keys
+from bus_schema.arrays import NDArray, decode_array
 from bus_schema.codec import encode
 from bus_schema.errors import BadRequest, RequestError, RpcError
 from services.calibration.markers import Kinematics, detect, robust_fit
-from services.common.client import call
+from services.common.client import call, get_latched
 from services.common.node import Node
 from sim.robot_model import MARKER_RADIUS, MARKERS, URDF
 
@@ -30,9 +31,9 @@ _RIGHT = [[-0.22, 0.18, 0.12], [-0.30, 0.10, 0.05], [-0.26, 0.24, 0.02], [-0.34,
 DEFAULT_POSES = [[0, *p] for p in _RIGHT] + [[1, x, -y, z] for x, y, z in _RIGHT]
 
 
-def _array(value: dict) -> np.ndarray:
-    dtype = {"uint8": "|u1", "uint16": "<u2"}[value["dtype"]]
-    return np.frombuffer(value["data"], dtype).reshape(value["shape"])
+def _array(value: dict, field: str) -> np.ndarray:
+    """A decoded frame's array through the contract's checks (dtype, byte count)."""
+    return decode_array(msgspec.convert(value, NDArray), field)
 
 
 class Calibration:
@@ -82,7 +83,11 @@ class Calibration:
             frame = self._call(self.kinect_rpc, {"op": "grab", "min_sim_time": state["sim_time"]})
             colors = {name: rgb for name, (_, _, rgb) in MARKERS.items()}
             found = detect(
-                _array(frame["rgb"]), _array(frame["depth"]), colors, intrinsics, MARKER_RADIUS
+                _array(frame["rgb"], "rgb"),
+                _array(frame["depth"], "depth"),
+                colors,
+                intrinsics,
+                MARKER_RADIUS,
             )
             truth = self.kinematics.markers(state["joints"])
             for name, point in found.items():
@@ -117,10 +122,10 @@ class Calibration:
 
     def _query(self, key: str) -> dict:
         """The value another service serves on a queryable (the Kinect's info)."""
-        for reply in self.node.session.get(key, timeout=10.0):
-            if reply.ok is not None:
-                return msgspec.msgpack.decode(reply.ok.payload.to_bytes())
-        raise RequestError(f"nothing is served on {key}; is the Kinect up?", code="unavailable")
+        value = get_latched(self.node.session, key, timeout=10.0)
+        if value is None:
+            raise RequestError(f"nothing is served on {key}; is the Kinect up?", code="unavailable")
+        return value
 
     def _call(self, key: str, request: dict) -> dict:
         """An RPC to another service; its failure is this request's ``unavailable``."""

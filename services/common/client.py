@@ -29,6 +29,15 @@ def call_raw(session: zenoh.Session, key: str, payload: bytes, timeout: float = 
     )
 
 
+def get_latched(session: zenoh.Session, key: str, timeout: float = 2.0) -> dict | None:
+    """What the queryable on ``key`` serves (state late joiners need), decoded; None if
+    nothing answers within ``timeout`` seconds."""
+    for reply in session.get(key, timeout=timeout):
+        if reply.ok is not None:
+            return msgspec.msgpack.decode(reply.ok.payload.to_bytes())
+    return None
+
+
 def call(
     session: zenoh.Session,
     key: str,

@@ -19,6 +19,7 @@ from bus_schema import vision as msg
 from bus_schema.arrays import encode_array
 from bus_schema.codec import encode
 from bus_schema.errors import BadRequest, RequestError
+from services.common.client import get_latched
 from services.common.node import Node
 from services.kinect.mirror import Mirror
 from services.kinect.model import KinectModel, look_at
@@ -86,10 +87,10 @@ class Kinect:
 
     def _fetch_scene(self) -> None:
         """Ask the simulator's scene queryable (a late joiner's first scene)."""
-        for reply in self.node.session.get(self.scene_key, timeout=2.0):
-            if reply.ok is not None:
-                self._scene = msgspec.msgpack.decode(reply.ok.payload.to_bytes())
-                self.have_scene.set()
+        scene = get_latched(self.node.session, self.scene_key)
+        if scene is not None:
+            self._scene = scene
+            self.have_scene.set()
 
     def _sync(self) -> None:
         """Apply the newest scene and state to the mirror (render thread only)."""

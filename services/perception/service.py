@@ -17,7 +17,7 @@ from bus_schema import keys
 from bus_schema import perception as msg
 from bus_schema.codec import encode
 from bus_schema.errors import BadRequest, RequestError, RpcError
-from services.common.client import call
+from services.common.client import call, get_latched
 from services.common.node import Node
 from services.perception.features import LAYOUT, absent
 from services.perception.pipeline import Detection, Settings, detect
@@ -79,9 +79,9 @@ class Perception:
             self.transform = matrix.reshape(4, 4)
 
     def _fetch_transform(self) -> None:
-        for reply in self.node.session.get(self.transform_key, timeout=2.0):
-            if reply.ok is not None:
-                self._set_transform(msgspec.msgpack.decode(reply.ok.payload.to_bytes()))
+        transform = get_latched(self.node.session, self.transform_key)
+        if transform is not None:
+            self._set_transform(transform)
 
     def on_depth(self, sample) -> None:
         if self._frame is not None:
