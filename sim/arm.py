@@ -57,11 +57,7 @@ class Arm:
         c = world.client
         names = [n for n, *_ in TORSO_JOINTS] + [f"{side}_{n}" for n, *_ in ARM_JOINTS]
         self.chain = [world.joints[n] for n in names]
-        self.movable = [
-            j
-            for j in range(pb.getNumJoints(world.robot, physicsClientId=c))
-            if pb.getJointInfo(world.robot, j, physicsClientId=c)[2] != pb.JOINT_FIXED
-        ]
+        self.movable = [j for _, j in world.movable]
         self.columns = [self.movable.index(j) for j in self.chain]
         info = [pb.getJointInfo(world.robot, j, physicsClientId=c) for j in self.chain]
         self.lower = np.array([i[8] for i in info])

@@ -85,6 +85,12 @@ class World:
             pb.getJointInfo(self.robot, i, physicsClientId=self.client)[1].decode(): i
             for i in range(pb.getNumJoints(self.robot, physicsClientId=self.client))
         }
+        #: the robot's movable joints (name, index), in index order: pybullet's DOF order
+        self.movable = [
+            (name, j)
+            for name, j in self.joints.items()
+            if pb.getJointInfo(self.robot, j, physicsClientId=self.client)[2] != pb.JOINT_FIXED
+        ]
         for pad in ("r_thumb", "r_fingers", "l_thumb", "l_fingers"):
             pb.changeDynamics(
                 self.robot,
@@ -183,11 +189,10 @@ class World:
         return self.time - start
 
     def joint_angles(self) -> dict[str, float]:
-        return {
-            name: pb.getJointState(self.robot, j, physicsClientId=self.client)[0]
-            for name, j in self.joints.items()
-            if pb.getJointInfo(self.robot, j, physicsClientId=self.client)[2] != pb.JOINT_FIXED
-        }
+        """Angle (rad; m for the finger slides) of every movable joint, by name."""
+        indices = [j for _, j in self.movable]
+        states = pb.getJointStates(self.robot, indices, physicsClientId=self.client)
+        return {name: s[0] for (name, _), s in zip(self.movable, states, strict=True)}
 
     def on_table(self, oid: int) -> bool:
         x, y, z = self.pose(oid)[0].tolist()
