@@ -3,19 +3,14 @@
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 import zenoh
 
 from bus_schema import keys
-from services.affordance.store import ExperienceStore
+from services.affordance.store import ExperienceStore, default_path
 from services.common.client import call
 from services.experiment.collect import Worker, collect, plan, workers
 from services.perception.features import LAYOUT
-
-
-def store_path(data_dir: str) -> Path:
-    return Path(data_dir) / "experience.sqlite"
 
 
 def cmd_collect(session: zenoh.Session, config, args) -> int:
@@ -37,7 +32,7 @@ def cmd_collect(session: zenoh.Session, config, args) -> int:
         placements = chosen
     tasks = plan(placements, args.seed)
     run = args.run or f"seed{args.seed}-{'full' if args.full else 'quick'}"
-    store = ExperienceStore(store_path(config.data_dir))
+    store = ExperienceStore(default_path(config.data_dir))
     store.start_run(run, LAYOUT, {"seed": args.seed, "full": args.full, "frames": args.frames})
     print(
         f"run {run}: {len(tasks)} interactions on {len(instances)} worker(s) "
@@ -73,7 +68,7 @@ def cmd_collect(session: zenoh.Session, config, args) -> int:
 
 
 def cmd_export(config, args) -> int:
-    store = ExperienceStore(store_path(config.data_dir))
+    store = ExperienceStore(default_path(config.data_dir))
     run = args.run or (store.runs() or [None])[-1]
     if run is None:
         print("the store has no runs yet (`afford collect`)", file=sys.stderr)

@@ -20,7 +20,7 @@ from bus_schema import affordance as msg
 from bus_schema.errors import BadRequest, NotFound, RequestError
 from bus_schema.sim import BEHAVIORS
 from services.affordance.model import EFFECTS, affordance_vectors, cross_validate, fit_behavior
-from services.affordance.store import ExperienceStore
+from services.affordance.store import ExperienceStore, default_path
 from services.common.node import Node
 
 
@@ -28,7 +28,7 @@ class Affordance:
     def __init__(self, node: Node):
         self.node = node
         data = Path(node.config.data_dir)
-        self.store_path = data / "experience.sqlite"
+        self.store_path = default_path(data)
         self.models_dir = data / "models"
         self.lock = threading.Lock()
         self.models: dict | None = None

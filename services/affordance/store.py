@@ -20,6 +20,12 @@ from pathlib import Path
 
 import numpy as np
 
+
+def default_path(data_dir: str | Path) -> Path:
+    """Where the store lives in a data folder (the experiment writes it, affordance reads it)."""
+    return Path(data_dir) / "experience.sqlite"
+
+
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS runs (
     run TEXT PRIMARY KEY,
