@@ -2,6 +2,8 @@
 # `afford up` runs the same services as local processes (no Docker engine needed).
 # Every service runs `python -m services.<name>` from one image, on the host network,
 # so all traffic stays on loopback and the same endpoints work in both modes.
+# Services labelled afford.worker make up one simulator worker: `afford up --workers N`
+# runs N copies of each, as instances w1..wN (AFFORD_INSTANCE), found by liveliness.
 
 x-service: &service
   image: afford:latest
@@ -35,6 +37,8 @@ services:
 
   simulator:
     <<: *service
+    labels:
+      afford.worker: "true"
     command: ["python", "-m", "services.simulator"]
     environment:
       <<: *env
@@ -51,6 +55,8 @@ services:
 
   kinect:
     <<: *service
+    labels:
+      afford.worker: "true"
     command: ["python", "-m", "services.kinect"]
     depends_on:
       simulator:
@@ -64,6 +70,8 @@ services:
 
   calibration:
     <<: *service
+    labels:
+      afford.worker: "true"
     command: ["python", "-m", "services.calibration"]
     depends_on:
       kinect:
@@ -77,6 +85,8 @@ services:
 
   perception:
     <<: *service
+    labels:
+      afford.worker: "true"
     command: ["python", "-m", "services.perception"]
     environment:
       <<: *env

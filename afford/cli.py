@@ -32,6 +32,13 @@ def build_parser() -> argparse.ArgumentParser:
     up.add_argument("services", nargs="*", help="only these (and what they depend on)")
     up.add_argument("-f", "--file", help="compose file (default: compose.yaml)")
     up.add_argument("--foreground", action="store_true", help="stay attached; Ctrl-C stops")
+    up.add_argument(
+        "--workers",
+        type=int,
+        default=1,
+        help="simulator workers (each with its own Kinect, "
+        "calibration and perception: instances w1..wN; default 1, the unscaled instance)",
+    )
     sub.add_parser("down", help="stop every service started by `afford up`")
     sub.add_parser("status", help="state of the services started by `afford up`")
     logs = sub.add_parser("logs", help="print a service's log")
@@ -42,6 +49,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("-f", "--file", help="compose file (default: compose.yaml)")
     run.add_argument("--full", action="store_true", help="collect the thesis-size set")
+    run.add_argument("--workers", type=int, default=1, help="simulator workers (default 1)")
 
     sub.add_parser(
         "list", parents=[timed], help="live services and instances (like `yarp name list`)"
@@ -105,7 +113,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def dispatch(args: argparse.Namespace, config: LauncherConfig) -> int:
     if args.command == "up":
-        return stack.cmd_up(config, _compose(args), args.services, args.foreground)
+        return stack.cmd_up(config, _compose(args), args.services, args.foreground, args.workers)
     if args.command == "down":
         return stack.cmd_down(config)
     if args.command == "status":
@@ -113,7 +121,7 @@ def dispatch(args: argparse.Namespace, config: LauncherConfig) -> int:
     if args.command == "logs":
         return stack.cmd_logs(config, args.service, args.follow)
     if args.command == "run":
-        code = stack.cmd_up(config, _compose(args), [], foreground=False)
+        code = stack.cmd_up(config, _compose(args), [], foreground=False, workers=args.workers)
         try:
             if code == 0:
                 code = stack.cmd_status(config)

@@ -7,6 +7,7 @@ Variables are interpolated as Compose does: ``${VAR}``, ``${VAR:-default}``, ``$
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import re
 import shlex
@@ -19,6 +20,7 @@ import yaml
 _VAR = re.compile(r"\$\$|\$\{(?P<name>[A-Za-z_][A-Za-z0-9_]*)(?::?-(?P<default>[^}]*))?\}")
 
 RESTART_POLICIES = ("no", "always", "on-failure", "unless-stopped")
+WORKER_LABEL = "afford.worker"
 
 
 @dataclass(frozen=True)
@@ -31,6 +33,13 @@ class ServiceSpec:
     depends_on: tuple[str, ...] = ()
     restart: str = "no"
     healthcheck: list[str] = field(default_factory=list)
+    worker: bool = False  # label afford.worker: one copy per simulator worker
+    instance: str | None = None  # set on the copies ``replicate`` makes
+
+    @property
+    def label(self) -> str:
+        """The name the launcher shows and logs under: ``simulator`` or ``simulator@w2``."""
+        return self.name if self.instance is None else f"{self.name}@{self.instance}"
 
 
 def interpolate(text: str, environ: Mapping[str, str]) -> str:
@@ -93,6 +102,10 @@ def _service(path: str, name: str, raw: dict) -> ServiceSpec:
     restart = str(raw.get("restart", "no")).split(":")[0]
     if restart not in RESTART_POLICIES:
         raise ValueError(f"{where}.restart must be one of {RESTART_POLICIES}, got {restart!r}")
+    labels = raw.get("labels") or {}
+    if isinstance(labels, list):
+        labels = dict(item.split("=", 1) if "=" in item else (item, "") for item in labels)
+    worker = str(labels.get(WORKER_LABEL, "false")).lower() == "true"
     test = (raw.get("healthcheck") or {}).get("test") or []
     if isinstance(test, str):
         test = ["CMD-SHELL", test]
@@ -103,6 +116,7 @@ def _service(path: str, name: str, raw: dict) -> ServiceSpec:
         depends_on=deps,
         restart=restart,
         healthcheck=list(test),
+        worker=worker,
     )
 
 
@@ -146,3 +160,30 @@ def select(specs: list[ServiceSpec], names: list[str]) -> list[ServiceSpec]:
     for name in names:
         add(name)
     return [s for s in specs if s.name in wanted]
+
+
+def instance_name(k: int) -> str:
+    """The instance segment of worker ``k`` (1-based) when the stack runs several."""
+    return f"w{k}"
+
+
+def replicate(specs: list[ServiceSpec], workers: int) -> list[ServiceSpec]:
+    """One copy of every worker service per worker, each with its own AFFORD_INSTANCE.
+
+    With one worker the stack is unchanged (the unscaled instance). With N > 1 each service
+    labelled ``afford.worker`` becomes N copies (instances w1..wN) placed where the original
+    was, so the start order still puts a copy after the copies it depends on.
+    """
+    if workers < 1:
+        raise ValueError(f"workers must be at least 1, got {workers}")
+    if workers == 1:
+        return specs
+    out = []
+    for spec in specs:
+        if not spec.worker:
+            out.append(spec)
+            continue
+        for k in range(1, workers + 1):
+            env = dict(spec.environment, AFFORD_INSTANCE=instance_name(k))
+            out.append(dataclasses.replace(spec, environment=env, instance=instance_name(k)))
+    return out

@@ -26,7 +26,7 @@ from pathlib import Path
 
 import zenoh
 
-from afford.compose import ServiceSpec, load_compose, select
+from afford.compose import ServiceSpec, load_compose, replicate, select
 from bus_schema import keys
 from services.common.bus import close_session, open_session
 from services.common.config import ServiceConfig, load_config
@@ -75,7 +75,9 @@ class Proc:
 class Supervisor:
     def __init__(self, config: LauncherConfig, specs: list[ServiceSpec]):
         self.config = config
-        self.procs = [Proc(s, s.environment.get("AFFORD_INSTANCE") or None) for s in specs]
+        self.procs = [
+            Proc(s, s.instance or s.environment.get("AFFORD_INSTANCE") or None) for s in specs
+        ]
         self.run_dir = config.run_dir
         (self.run_dir / "logs").mkdir(parents=True, exist_ok=True)
         self.stopping = threading.Event()
@@ -91,7 +93,7 @@ class Supervisor:
             "router": self.config.router,
             "updated": time.time(),
             "services": {
-                p.spec.name: {
+                p.spec.label: {
                     "status": p.status,
                     "pid": p.pid,
                     "restarts": p.restarts,
@@ -108,7 +110,7 @@ class Supervisor:
         tmp.replace(self.run_dir / "state.json")
 
     def log_path(self, proc: Proc) -> Path:
-        return self.run_dir / "logs" / f"{proc.spec.name}.log"
+        return self.run_dir / "logs" / f"{proc.spec.label}.log"
 
     # --- processes --------------------------------------------------------------------
 
@@ -137,7 +139,7 @@ class Supervisor:
         proc.status = "starting"
         proc.exit_code = None
         proc.started_at = time.time()
-        log.info("started %s (pid %d)", proc.spec.name, proc.pid)
+        log.info("started %s (pid %d)", proc.spec.label, proc.pid)
         self.write_state()
 
     def stop_proc(self, proc: Proc) -> None:
@@ -149,12 +151,12 @@ class Supervisor:
             proc.exit_code = proc.popen.wait(self.config.stop_timeout)
         except subprocess.TimeoutExpired:
             log.warning(
-                "%s did not stop in %.0f s: SIGKILL", proc.spec.name, self.config.stop_timeout
+                "%s did not stop in %.0f s: SIGKILL", proc.spec.label, self.config.stop_timeout
             )
             _signal_group(proc.popen.pid, signal.SIGKILL)
             proc.exit_code = proc.popen.wait()
         proc.status = "stopped"
-        log.info("stopped %s (exit %s)", proc.spec.name, proc.exit_code)
+        log.info("stopped %s (exit %s)", proc.spec.label, proc.exit_code)
 
     # --- liveliness -------------------------------------------------------------------
 
@@ -190,7 +192,7 @@ class Supervisor:
             if self.is_alive(proc):
                 proc.status = "up"
                 self.write_state()
-                log.info("%s is up", proc.spec.name)
+                log.info("%s is up", proc.spec.label)
                 return True
             if proc.popen.poll() is not None:
                 return False
@@ -208,7 +210,7 @@ class Supervisor:
                 if self.stopping.is_set():
                     return False
                 log.error(
-                    "%s did not come up within %.0f s", proc.spec.name, self.config.start_timeout
+                    "%s did not come up within %.0f s", proc.spec.label, self.config.start_timeout
                 )
                 proc.status = "failed"
                 proc.exit_code = proc.popen.poll()
@@ -233,7 +235,7 @@ class Supervisor:
             return False
         if proc.status == "starting" and self.is_alive(proc):
             proc.status = "up"
-            log.info("%s is up again", proc.spec.name)
+            log.info("%s is up again", proc.spec.label)
             return True
         if proc.popen is None or proc.status not in ("starting", "up"):
             return False
@@ -246,7 +248,7 @@ class Supervisor:
         if policy == "always" or policy == "unless-stopped" or (policy == "on-failure" and failed):
             if proc.restarts >= self.config.max_restarts:
                 log.error(
-                    "%s exited %d; restart limit %d reached", proc.spec.name, code, proc.restarts
+                    "%s exited %d; restart limit %d reached", proc.spec.label, code, proc.restarts
                 )
                 proc.status = "failed"
                 return True
@@ -255,11 +257,11 @@ class Supervisor:
             proc.status = "restarting"
             proc.retry_at = now + delay
             log.warning(
-                "%s exited %d; restart %d in %.1f s", proc.spec.name, code, proc.restarts, delay
+                "%s exited %d; restart %d in %.1f s", proc.spec.label, code, proc.restarts, delay
             )
         else:
             proc.status = "failed" if failed else "exited"
-            log.info("%s exited %d", proc.spec.name, code)
+            log.info("%s exited %d", proc.spec.label, code)
         return True
 
     def shutdown(self) -> None:
@@ -306,6 +308,7 @@ def _accepts(endpoint: str) -> bool:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="afford.launcher", description=__doc__.split("\n")[0])
     parser.add_argument("--compose", required=True)
+    parser.add_argument("--workers", type=int, default=1, help="simulator workers")
     parser.add_argument("services", nargs="*")
     args = parser.parse_args(argv)
     config = load_config(LauncherConfig, "launcher")
@@ -316,6 +319,7 @@ def main(argv: list[str] | None = None) -> int:
     all_specs = load_compose(args.compose)
     wanted = select(all_specs, args.services + [ROUTER] if args.services else [])
     specs = sorted(wanted, key=lambda s: s.name != ROUTER)  # the router first, always
+    specs = replicate(specs, args.workers)
     supervisor = Supervisor(config, specs)
     for sig in (signal.SIGTERM, signal.SIGINT):
         signal.signal(sig, lambda *_: supervisor.stopping.set())

@@ -10,7 +10,7 @@ import sys
 import time
 from pathlib import Path
 
-from afford.compose import load_compose, select
+from afford.compose import load_compose, replicate, select
 from afford.launcher import LauncherConfig
 
 REPO = Path(__file__).resolve().parents[1]
@@ -45,18 +45,25 @@ def launcher_pid(config: LauncherConfig) -> int | None:
     return pid
 
 
-def cmd_up(config: LauncherConfig, compose: Path, services: list[str], foreground: bool) -> int:
+def cmd_up(
+    config: LauncherConfig,
+    compose: Path,
+    services: list[str],
+    foreground: bool,
+    workers: int = 1,
+) -> int:
     if launcher_pid(config) is not None:
         print(f"the stack is already up (launcher pid {launcher_pid(config)}); `afford down` first")
         return 1
     try:
-        select(load_compose(compose), services)
+        replicate(select(load_compose(compose), services), workers)
     except (OSError, ValueError) as exc:
         print(f"afford up: {exc}")
         return 2
     config.run_dir.mkdir(parents=True, exist_ok=True)
     (config.run_dir / "state.json").unlink(missing_ok=True)
-    command = [sys.executable, "-m", "afford.launcher", "--compose", str(compose), *services]
+    command = [sys.executable, "-m", "afford.launcher", "--compose", str(compose)]
+    command += ["--workers", str(workers), *services]
     if foreground:
         return subprocess.call(command)
     with open(config.run_dir / "launcher.log", "ab") as logfile:
@@ -67,7 +74,7 @@ def cmd_up(config: LauncherConfig, compose: Path, services: list[str], foregroun
             stderr=subprocess.STDOUT,
             start_new_session=True,
         )
-    deadline = time.monotonic() + config.start_timeout * max(1, len(services) or 4) + 10
+    deadline = time.monotonic() + config.start_timeout * max(1, len(services) or 4) * workers + 10
     while time.monotonic() < deadline:
         state = read_state(config)
         if launcher.poll() is not None:

@@ -190,12 +190,15 @@ def create_body(client: int, spec: ObjectSpec, pos, orn) -> int:
             baseOrientation=orn,
             physicsClientId=client,
         )
-    rolling = 0.0005 if spec.shape == "sphere" else 0.002
+    # A pushed ball rolls on some 5-15 cm after the hand stops, as on a cloth-covered table
+    # (with pybullet's near-zero defaults it rolled 0.6-1.5 m, off the table every time).
+    ball = spec.shape == "sphere"
     pb.changeDynamics(
         body,
         -1,
         lateralFriction=spec.friction,
-        rollingFriction=rolling,
+        rollingFriction=0.004 if ball else 0.002,
+        angularDamping=0.3 if ball else 0.04,
         spinningFriction=0.001,
         restitution=0.05,
         physicsClientId=client,
