@@ -1,7 +1,7 @@
 """``afford``: bring the stack up and down, and watch and poke its ports (the YARP tools).
 
 Stack: up [SERVICE...], down, status, logs [-f] SERVICE, run (the main job).
-Experiment: collect [--full], export CSV.
+Experiment: collect [--full], export CSV/Parquet, learn (train + Table 4.1).
 Bus:   list, ping SERVICE, wait SERVICE, read KEY, write KEY JSON, rpc KEY JSON|help, get KEY,
        ports.
 The router endpoint comes from ``--router`` or ``AFFORD_ROUTER`` (tcp/127.0.0.1:7447).
@@ -87,8 +87,8 @@ def build_parser() -> argparse.ArgumentParser:
     collect.add_argument("--placements", type=int, default=1, help="quick preset: per object")
     collect.add_argument("--full", action="store_true", help="the thesis-size set (413 x 6)")
     collect.add_argument("--frames", type=int, default=2, help="Kinect frames per snapshot")
-    export = sub.add_parser("export", help="write a run of the store to CSV")
-    export.add_argument("output")
+    export = sub.add_parser("export", help="write a run of the store to CSV or Parquet")
+    export.add_argument("output", help="file name; .parquet writes Parquet, else CSV")
     export.add_argument("--run", help="run name (default: the newest)")
     get = sub.add_parser(
         "get", parents=[timed], help="print what a queryable serves (latched state)"

@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import os
 import sys
 
 import zenoh
 
 from bus_schema import keys
+from bus_schema.experiment import Progress as ProgressMsg
 from services.affordance.store import ExperienceStore, default_path
+from services.common.bus import StreamPublisher
 from services.common.client import call
 from services.experiment.collect import Worker, collect, plan, workers
 from services.perception.features import LAYOUT
@@ -43,8 +46,29 @@ def cmd_collect(session: zenoh.Session, config, args) -> int:
         rms = Worker(session, instance, config.robot, args.frames).calibrate()
         print(f"calibrated {instance or 'main'}: rms {1000 * rms:.1f} mm", file=sys.stderr)
 
+    stream = StreamPublisher(
+        session, keys.experiment_progress(config.robot), ProgressMsg, f"experiment/{os.getpid()}"
+    )
+    names = [i or keys.MAIN for i in instances]
+
+    def publish(progress, finished: bool = False) -> None:
+        stream.publish(
+            run=run,
+            done=progress.done,
+            total=progress.total,
+            skipped=progress.skipped,
+            failed=progress.failed,
+            unseen=progress.unseen,
+            rate=round(progress.rate, 4),
+            eta=round(progress.eta, 1),
+            labels=dict(progress.labels),
+            workers=names,
+            finished=finished,
+        )
+
     def show(progress) -> None:
         print("\r" + progress.line(), end="", file=sys.stderr, flush=True)
+        publish(progress)
 
     try:
         progress = collect(
@@ -57,14 +81,23 @@ def cmd_collect(session: zenoh.Session, config, args) -> int:
             frames=args.frames,
             on_progress=show,
         )
+    except RuntimeError as exc:  # no worker made progress for too long: stop, resumable
+        print(f"\nafford collect: {exc}\nrun the same command again to resume", file=sys.stderr)
+        store.close()
+        return 1
     finally:
         print(file=sys.stderr)
+    publish(progress, finished=True)
+    stream.undeclare()
+    for line in progress.abandoned:
+        print(f"abandoned after repeated errors: {line}", file=sys.stderr)
     print(
         f"stored {store.count(run)} interactions in run {run} "
-        f"({progress.skipped} were there already, {progress.failed} retried or unseen)"
+        f"({progress.skipped} were there already, {progress.failed} retried after an error, "
+        f"{progress.unseen} not seen by perception)"
     )
     store.close()
-    return 0
+    return 1 if progress.abandoned else 0
 
 
 def cmd_export(config, args) -> int:
@@ -73,7 +106,10 @@ def cmd_export(config, args) -> int:
     if run is None:
         print("the store has no runs yet (`afford collect`)", file=sys.stderr)
         return 1
-    n = store.export_csv(run, args.output)
+    if str(args.output).endswith(".parquet"):
+        n = store.export_parquet(run, args.output)
+    else:
+        n = store.export_csv(run, args.output)
     print(f"exported {n} interactions of run {run} to {args.output}")
     return 0
 

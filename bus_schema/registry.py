@@ -21,6 +21,7 @@ DOMAIN_MODULES = (
     "bus_schema.calibration",
     "bus_schema.perception",
     "bus_schema.affordance",
+    "bus_schema.experiment",
 )
 
 

@@ -76,6 +76,8 @@ class Affordance:
         by_behavior: dict[str, tuple[list, list]] = {b: ([], []) for b in BEHAVIORS}
         digest = hashlib.sha256()
         for item in items:
+            if item.truth.get("unseen"):  # perception never saw the object: no features
+                continue
             by_behavior[item.behavior][0].append(item.before)
             by_behavior[item.behavior][1].append(item.label)
             digest.update(item.before.tobytes() + item.label.encode())

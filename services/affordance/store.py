@@ -184,3 +184,42 @@ class ExperienceStore:
                 writer.writerow([*item.key, item.label, *item.before, *item.after, *item.effect])
                 n += 1
         return n
+
+    def export_parquet(self, run: str, path: str | Path) -> int:
+        """The run as one Parquet table, a row per interaction, in the shape of the public
+        affordance data sets: ``object``, ``action``, ``effect`` first, then the keys, the
+        noun and adjectives, the features before/after/effect by name, the ground-truth
+        poses and the pose time series during the behavior (``samples``: rows of
+        t, x, y, z, qx, qy, qz, qw, flattened; what adverbs will be learned from).
+        """
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        names = self.layout(run)
+        items = list(self.interactions(run))
+        columns: dict[str, list] = {
+            "object": [i.object for i in items],
+            "action": [i.behavior for i in items],
+            "effect": [i.label for i in items],
+            "run": [i.run for i in items],
+            "placement": [i.placement for i in items],
+            "seed": [i.seed for i in items],
+            "noun": [i.truth.get("noun", "") for i in items],
+            "adjectives": [json.dumps(i.truth.get("adjectives", {})) for i in items],
+        }
+        for prefix, vectors in (
+            ("before", [i.before for i in items]),
+            ("after", [i.after for i in items]),
+            ("effect", [i.effect for i in items]),
+        ):
+            matrix = np.array(vectors).reshape(len(items), len(names))
+            for k, name in enumerate(names):
+                columns[f"{prefix}.{name}"] = matrix[:, k]
+        for when in ("before", "after"):
+            for field in ("pos", "orn"):
+                columns[f"truth.{when}.{field}"] = [i.truth.get(when, {}).get(field) for i in items]
+        columns["samples"] = [i.samples.ravel().tolist() for i in items]
+        table = pa.table(columns)
+        table = table.replace_schema_metadata({"layout": json.dumps(names), "run": run})
+        pq.write_table(table, path)
+        return len(items)

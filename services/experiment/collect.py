@@ -43,7 +43,9 @@ class Progress:
     total: int
     done: int = 0
     skipped: int = 0
-    failed: int = 0
+    failed: int = 0  # attempts that failed with an error and were tried again
+    unseen: int = 0  # interactions whose object perception did not see before acting
+    abandoned: list = dataclasses.field(default_factory=list)  # tasks that failed every try
     labels: Counter = dataclasses.field(default_factory=Counter)
     started: float = dataclasses.field(default_factory=time.monotonic)
 
@@ -53,10 +55,14 @@ class Progress:
         elapsed = time.monotonic() - self.started
         return (self.done - self.skipped) / elapsed if elapsed > 0 else 0.0
 
+    @property
+    def eta(self) -> float:
+        """Seconds left at the current rate; -1 while the rate is unknown."""
+        return (self.total - self.done) / self.rate if self.rate > 0 else -1.0
+
     def line(self) -> str:
-        left = self.total - self.done
-        eta = left / self.rate if self.rate > 0 else float("inf")
-        eta_text = f"{eta:5.0f} s" if np.isfinite(eta) else "    ? s"
+        eta = self.eta
+        eta_text = f"{eta:5.0f} s" if eta >= 0 else "    ? s"
         width = 30
         filled = int(width * self.done / max(1, self.total))
         labels = " ".join(f"{k}:{v}" for k, v in sorted(self.labels.items()))
@@ -121,8 +127,10 @@ class Worker:
             return None
         return min(present, key=lambda o: np.hypot(o["box"][0] - near[0], o["box"][1] - near[1]))
 
-    def run(self, task: Task, run: str) -> Interaction | None:
-        """One interaction; None when perception did not see the object at all before."""
+    def run(self, task: Task, run: str, size: int) -> Interaction:
+        """One interaction. When perception does not see the object before the behavior
+        (twice), the interaction is still carried out and stored, its features all zero and
+        ``truth["unseen"]`` set, so the run stays complete; learners leave it out."""
         call(self.session, self.sim, {"op": "reset", "seed": task.seed})
         call(self.session, self.perception, {"op": "reset_tracks"})
         spawned = call(
@@ -134,8 +142,6 @@ class Worker:
         before = self._object_features(t0, (task.x, task.y), None)
         if before is None:  # not seen: look once more before giving up on this one
             before = self._object_features(t0, (task.x, task.y), None)
-        if before is None:
-            return None
         act = call(
             self.session,
             self.sim,
@@ -143,8 +149,10 @@ class Worker:
             timeout=120,
         )
         t1 = call(self.session, self.sim, {"op": "settle", "max_time": 2.0})["sim_time"]
-        after = self._object_features(t1, (task.x, task.y), before["id"])
-        after_features = np.zeros(len(before["features"])) if after is None else after["features"]
+        after = None
+        if before is not None:
+            after = self._object_features(t1, (task.x, task.y), before["id"])
+        zeros = np.zeros(size)
         samples = act["samples"]
         truth = {
             "before": act["before"],
@@ -154,6 +162,7 @@ class Worker:
             "reason": act["reason"],
             "adjectives": spawned["adjectives"],
             "noun": spawned["noun"],
+            "unseen": before is None,
         }
         return Interaction(
             run=run,
@@ -162,8 +171,8 @@ class Worker:
             behavior=task.behavior,
             seed=task.seed,
             label=act["effect"],
-            before=np.array(before["features"]),
-            after=np.array(after_features),
+            before=zeros if before is None else np.array(before["features"]),
+            after=zeros if after is None else np.array(after["features"]),
             truth=truth,
             samples=np.frombuffer(samples["data"], "<f8").reshape(samples["shape"]),
         )
@@ -179,9 +188,18 @@ def collect(
     robot: str = keys.ROBOT,
     frames: int = 2,
     on_progress: Callable[[Progress], None] | None = None,
+    patience: float = 120.0,
+    max_attempts: int = 5,
 ) -> Progress:
-    """Run the tasks not yet stored over the instances in parallel; returns the progress."""
+    """Run the tasks not yet stored over the instances in parallel; returns the progress.
+
+    A task whose worker fails (a service restarting, a timeout) goes back in the queue and
+    that worker backs off (0.5 s doubling to 8 s); the run gives up, raising RuntimeError,
+    only when no worker has stored anything for ``patience`` seconds. A task that fails
+    ``max_attempts`` times is abandoned (listed in ``progress.abandoned``, not stored). What
+    was stored stays stored: the same call again resumes."""
     done = store.done(run)
+    size = len(store.layout(run))
     progress = Progress(total=len(tasks))
     todo: queue.Queue = queue.Queue()
     for task in tasks:
@@ -192,31 +210,42 @@ def collect(
             todo.put(task)
     lock = threading.Lock()
     errors: list[BaseException] = []
+    attempts: Counter = Counter()
+    last_success = [time.monotonic()]
 
     def loop(instance: str | None) -> None:
         worker = Worker(session, instance, robot, frames)
+        failures = 0  # in a row, on this worker
         while True:
             try:
                 task = todo.get_nowait()
             except queue.Empty:
                 return
             try:
-                item = worker.run(task, run)
-            except RpcError as exc:
+                item = worker.run(task, run, size)
+            except RpcError as exc:  # the worker's services are down or restarting
                 with lock:
                     progress.failed += 1
                     errors.append(exc)
-                todo.put(task)  # another worker (or this one) tries again
-                if len(errors) > 3 * max(1, len(instances)) + 10:
+                    stalled = time.monotonic() - last_success[0]
+                    attempts[task] += 1
+                    if attempts[task] < max_attempts:
+                        todo.put(task)  # another worker (or this one, later) tries again
+                    else:
+                        progress.abandoned.append(
+                            f"{task.object}/{task.placement}/{task.behavior}: {exc}"
+                        )
+                if stalled > patience:
                     return
-                time.sleep(0.5)
+                failures += 1
+                time.sleep(min(8.0, 0.5 * 2 ** (failures - 1)))
                 continue
+            failures = 0
             with lock:
-                if item is not None:
-                    store.record(item)
-                    progress.labels[item.label] += 1
-                else:
-                    progress.failed += 1
+                store.record(item)
+                last_success[0] = time.monotonic()
+                progress.labels[item.label] += 1
+                progress.unseen += item.truth["unseen"]
                 progress.done += 1
                 if on_progress is not None:
                     on_progress(progress)
@@ -227,5 +256,8 @@ def collect(
     for thread in threads:
         thread.join()
     if not todo.empty():
-        raise RuntimeError(f"collection stopped with {todo.qsize()} tasks left: {errors[-1]}")
+        raise RuntimeError(
+            f"collection stopped with {todo.qsize()} tasks left, nothing stored for "
+            f"{patience:.0f} s: {errors[-1]}"
+        )
     return progress

@@ -1,4 +1,6 @@
-"""``afford collect`` over the real services: a quick preset, then kill -9 and resume."""
+"""``afford collect`` over the real services: a quick preset, kill -9 of the collector and of
+a simulator worker in the middle of a run, the progress stream, then training and
+evaluation over the bus on what was collected."""
 
 from __future__ import annotations
 
@@ -8,21 +10,44 @@ import subprocess
 import sys
 import time
 
+import msgpack
 import pytest
 
+from bus_schema.sim import BEHAVIORS
 from services.affordance.store import ExperienceStore
+from services.common.client import call
 from tests.procs import REPO
 
 
 @pytest.fixture
 def stack(start_service, router, tmp_path):
     env = {"AFFORD_DATA_DIR": tmp_path}
-    start_service("services.simulator", "simulator", timeout=60)
+    sim = start_service("services.simulator", "simulator", timeout=60)
     start_service("services.kinect", "kinect", timeout=60, AFFORD_RATE_HZ=5)
     start_service("services.calibration", "calibration", timeout=60, **env)
     start_service("services.perception", "perception", timeout=60)
     full_env = dict(os.environ, PYTHONPATH=str(REPO), AFFORD_DATA_DIR=str(tmp_path), **router.env)
-    return full_env, tmp_path / "experience.sqlite"
+    return full_env, tmp_path / "experience.sqlite", sim
+
+
+def stored(path, run: str) -> int:
+    if not path.exists():
+        return 0
+    store = ExperienceStore(path)
+    try:
+        return store.count(run) if run in store.runs() else 0
+    finally:
+        store.close()
+
+
+def wait_stored(path, run: str, n: int, timeout: float = 240) -> int:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        count = stored(path, run)
+        if count >= n:
+            return count
+        time.sleep(0.2)
+    raise AssertionError(f"fewer than {n} interactions stored in {timeout} s")
 
 
 def collect(env, *args, wait=True):
@@ -50,17 +75,9 @@ def collect(env, *args, wait=True):
 
 
 def test_quick_collect_then_kill_9_and_resume_stores_each_interaction_once(stack):
-    env, path = stack
+    env, path, _ = stack
     proc = collect(env, "--run", "r", wait=False)
-    deadline = time.monotonic() + 240
-    while time.monotonic() < deadline:  # kill it after at least two interactions are stored
-        if path.exists():
-            store = ExperienceStore(path)
-            stored = store.count("r") if "r" in store.runs() else 0
-            store.close()
-            if stored >= 2:
-                break
-        time.sleep(0.2)
+    wait_stored(path, "r", 2)  # kill it after at least two interactions are stored
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait(10)
     store = ExperienceStore(path)
@@ -90,3 +107,60 @@ def test_quick_collect_then_kill_9_and_resume_stores_each_interaction_once(stack
         assert item.samples.shape[1] == 8 and len(item.samples) > 10
     again = collect(env, "--run", "r")  # a third run finds everything stored
     assert "(6 were there already" in again
+
+
+def test_simulator_killed_mid_run_is_waited_for_and_nothing_is_lost(stack, start_service):
+    """kill -9 of the simulator worker while `afford collect` runs; a new simulator comes up
+    (as the launcher would restart it); the same collection goes on and completes with
+    every planned interaction stored exactly once."""
+    env, path, sim = stack
+    proc = collect(env, "--run", "k", wait=False)
+    wait_stored(path, "k", 2)
+    os.kill(sim.popen.pid, signal.SIGKILL)
+    sim.popen.wait(10)
+    time.sleep(1.0)  # the collector now meets a missing simulator
+    start_service("services.simulator", "simulator", timeout=60)
+    out, err = proc.communicate(timeout=300)
+    assert proc.returncode == 0, out + err
+    assert "stored 6 interactions in run k (0 were there already" in out
+    retried = int(out.split("were there already, ")[1].split(" retried")[0])
+    assert retried >= 1  # the kill was felt
+    store = ExperienceStore(path)
+    items = list(store.interactions("k"))
+    store.close()
+    assert len(items) == 6 == len({i.key for i in items})
+
+
+def test_progress_stream_then_train_and_evaluate_over_the_bus(stack, start_service, bus):
+    env, path, _ = stack
+    messages = []
+    sub = bus.declare_subscriber(
+        "icub/experiment/progress", lambda s: messages.append(msgpack.unpackb(s.payload.to_bytes()))
+    )
+    try:
+        collect(env, "--run", "p", "--objects", "3", "--placements", "2")
+    finally:
+        sub.undeclare()
+    n = 3 * 2 * 6
+    assert stored(path, "p") == n
+    assert [m["header"]["seq"] for m in messages] == list(range(len(messages)))  # none lost
+    assert [m["done"] for m in messages[:-1]] == list(range(1, n + 1))
+    last = messages[-1]
+    assert last["finished"] and last["done"] == last["total"] == n and last["run"] == "p"
+    assert sum(last["labels"].values()) == n and last["workers"] == ["main"]
+    assert last["header"]["schema"] == "experiment.Progress"
+
+    start_service("services.affordance", "affordance", AFFORD_DATA_DIR=path.parent)
+    trained = call(bus, "icub/affordance/rpc", {"op": "train", "run": "p"}, timeout=120)
+    assert trained["samples"] == {b: 6 for b in BEHAVIORS}
+    assert (path.parent / "models" / trained["model"]).exists()
+    table = call(bus, "icub/affordance/rpc", {"op": "evaluate", "run": "p"}, timeout=120)
+    assert set(table["behaviors"]) | set(table["skipped"]) == set(BEHAVIORS)
+    for row in table["behaviors"].values():
+        assert row["samples"] == 6 and 0 <= row["min"] <= row["avg"] <= row["max"] <= 100
+    store = ExperienceStore(path)
+    item = next(store.interactions("p"))
+    store.close()
+    reply = call(bus, "icub/affordance/rpc", {"op": "predict", "features": item.before.tolist()})
+    assert len(reply["a48"]) == 48 and len(reply["a8"]) == 8
+    assert abs(sum(reply["behaviors"]["pull"]) - 1.0) < 1e-6

@@ -26,7 +26,11 @@ def item(obj: str, placement: int, behavior: str, label: str = "moved-left") -> 
         label=label,
         before=rng.normal(size=3),
         after=rng.normal(size=3),
-        truth={"moved": [0.0, -0.2]},
+        truth={
+            "before": {"pos": [-0.3, 0.1, 0.0], "orn": [0.0, 0.0, 0.0, 1.0]},
+            "after": {"pos": [-0.3, -0.1, 0.0], "orn": [0.0, 0.0, 0.0, 1.0]},
+            "noun": obj.split("-")[0],
+        },
         samples=rng.normal(size=(5, 8)),
     )
 
@@ -69,6 +73,26 @@ def test_export_names_every_column(tmp_path):
     assert rows[0][:6] == ["run", "object", "placement", "behavior", "seed", "effect_label"]
     assert "before.pos_x" in rows[0] and "effect.presence" in rows[0]
     assert len(rows) == 4 and rows[1][5] == "grasped"
+
+
+def test_parquet_export_has_object_action_effect_and_the_time_series(tmp_path):
+    import pyarrow.parquet as pq
+
+    store = ExperienceStore(tmp_path / "exp.sqlite")
+    store.start_run("r1", LAYOUT)
+    items = [item("cup", p, "push-left", "moved-left") for p in range(4)]
+    for it in items:
+        store.record(it)
+    assert store.export_parquet("r1", tmp_path / "out.parquet") == 4
+    table = pq.read_table(tmp_path / "out.parquet")
+    assert table.column_names[:3] == ["object", "action", "effect"]
+    assert table.num_rows == 4
+    rows = table.to_pylist()
+    assert rows[2]["effect"] == "moved-left" and rows[2]["noun"] == "cup"
+    assert rows[2]["effect.pos_x"] == items[2].effect[0]
+    assert rows[2]["truth.after.pos"] == [-0.3, -0.1, 0.0]
+    assert np.array_equal(np.reshape(rows[2]["samples"], (-1, 8)), items[2].samples)
+    assert table.schema.metadata[b"run"] == b"r1"
 
 
 def _writer(path: str, ready) -> None:
