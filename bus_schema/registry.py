@@ -22,6 +22,7 @@ DOMAIN_MODULES = (
     "bus_schema.perception",
     "bus_schema.affordance",
     "bus_schema.experiment",
+    "bus_schema.concept",
 )
 
 

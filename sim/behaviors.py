@@ -16,14 +16,15 @@ import pybullet as pb
 from bus_schema.sim import BEHAVIORS
 from sim.arm import FINGERS_DOWN, FINGERS_FORWARD, Arm, Touch
 from sim.robot_model import FINGER
-from sim.world import TABLE_TOP, World
+from sim.world import TABLE_TOP, TABLE_X, World
 
 PUSH_DISTANCE = 0.20  # m, thesis 3.1.2
+PULL_MARGIN = 0.04  # m: a pulled object stops this far from the table's near edge
 LIFT = 0.12  # m a grasped object is lifted
 REACH_TOLERANCE = 0.03  # m: an approach that ends further than this did not reach
 TRAVEL_SPEED = 0.8  # m/s of the hand in free space
-APPROACH_SPEED = 0.4  # m/s down to the approach point
-PUSH_SPEED = 0.35  # m/s while pushing or pulling
+APPROACH_SPEED = 0.2  # m/s down to the approach point (gently: touch, not a blow)
+PUSH_SPEED = 0.25  # m/s while pushing or pulling
 GRASP_SPEED = 0.2  # m/s closing in (side grasp) and lifting
 VIA = 0.015  # m: how close the hand must pass a via point
 # Directions in the robot frame (x backward, y right): left is -y, forward is -x.
@@ -130,7 +131,12 @@ def _push(world: World, arm: Arm, oid: int, body: int, d: np.ndarray, result: Re
     above = at + np.array([0.0, 0.0, max(hi[2] + 0.05, 0.08) - height])
     if not _approach(arm, above, at, FINGERS_DOWN, result, body, fist=True):
         return
-    end = at + PUSH_DISTANCE * np.array([d[0], d[1], 0.0])
+    travel = PUSH_DISTANCE
+    if d[0] > 0:  # a pull stops with the object in front of the body, still on the table
+        gap = clearance - half[0]  # the hand meets the object after this much travel
+        room = (TABLE_X[1] - PULL_MARGIN) - (pos[0] + half[0])
+        travel = float(np.clip(room + gap, gap, PUSH_DISTANCE))
+    end = at + travel * np.array([d[0], d[1], 0.0])
     miss, _ = arm.move(end, FINGERS_DOWN, speed=PUSH_SPEED)
     if miss > REACH_TOLERANCE:
         result.reason = f"push stopped {miss:.3f} m short of its end (workspace limit)"

@@ -190,16 +190,16 @@ def create_body(client: int, spec: ObjectSpec, pos, orn) -> int:
             baseOrientation=orn,
             physicsClientId=client,
         )
-    # A pushed ball rolls on some 5-15 cm after the hand stops, as on a cloth-covered table
-    # (with pybullet's near-zero defaults it rolled 0.6-1.5 m, off the table every time).
-    ball = spec.shape == "sphere"
+    # A pushed ball rolls on some 5-15 cm after the hand stops, and a knocked-over cylinder
+    # rolls a little, as on a cloth-covered table (with pybullet's near-zero defaults a
+    # ball rolled 0.6-1.5 m, off the table every time, and fallen cylinders rolled away).
     pb.changeDynamics(
         body,
         -1,
         lateralFriction=spec.friction,
-        rollingFriction=0.004 if ball else 0.002,
-        angularDamping=0.3 if ball else 0.04,
-        spinningFriction=0.001,
+        rollingFriction=0.004,
+        angularDamping=0.3,
+        spinningFriction=0.002,
         restitution=0.05,
         physicsClientId=client,
     )

@@ -14,8 +14,8 @@ import numpy as np
 from sim.objects import ObjectSpec
 
 TOTAL = 413  # noun instances in the thesis (3.4.3)
-REACH_X = (-0.40, -0.20)  # m, robot frame: inside the workspace
-REACH_Y = (-0.20, 0.20)
+REACH_X = (-0.38, -0.22)  # m, robot frame: inside the workspace, in front of the body,
+REACH_Y = (-0.12, 0.12)  # where a 20 cm push leaves the object on the table
 FAR_X = (-0.62, -0.54)  # beyond the arm's reach, still on the table
 FAR_SHARE = 0.1
 

@@ -134,6 +134,11 @@ class StreamPublisher:
         """Publish a message built by the caller (its header from ``header()``)."""
         self._pub.put(encode(message))
 
+    def has_subscribers(self) -> bool:
+        """True while some subscriber on the bus matches this key (Zenoh matching status),
+        so a producer can skip work nobody would receive."""
+        return bool(self._pub.matching_status.matching)
+
     def undeclare(self) -> None:
         self._pub.undeclare()
 

@@ -48,6 +48,10 @@ class Kinect:
         self.eye, self.target = list(eye), list(target)
         self._scene: dict | None = None
         self._state: dict | None = None
+        self._scene_version = 0  # render thread only, with the cache of the last images
+        self._last_view: tuple | None = None
+        self._last_images: tuple[np.ndarray, np.ndarray] | None = None
+        self.renders = 0  # images actually rendered (the rest of the frames reused them)
         self.have_scene = threading.Event()
         robot, instance = node.config.robot, node.config.instance
         self.scene_key = keys.sim_scene(robot, instance)
@@ -100,6 +104,7 @@ class Kinect:
         scene, self._scene = self._scene, None
         if scene is not None:
             self.mirror.rebuild(scene)
+            self._scene_version += 1
         if state is not None and state["header"]["sim_time"] != self.mirror.sim_time:
             self.mirror.update(state)
 
@@ -189,7 +194,14 @@ class Kinect:
                 continue
             with self.lock:
                 pose = self.pose
-            rgb, depth = self.mirror.render(pose)
+            # A scene that has not changed since the last frame looks the same: the ideal
+            # images are reused (the noise stage still draws fresh noise for each frame).
+            view = (self.mirror.sim_time, self._scene_version, np.asarray(pose).tobytes())
+            if view != self._last_view:
+                self._last_images = self.mirror.render(pose)
+                self._last_view = view
+                self.renders += 1
+            rgb, depth = self._last_images
             self.rendered.put((self.mirror.sim_time, depth, rgb))  # waits while one is queued
             next_at = max(next_at + period, time.monotonic())
 

@@ -18,11 +18,13 @@ from services.perception.service import Perception
 @dataclasses.dataclass(frozen=True)
 class PerceptionConfig(ServiceConfig):
     """voxel: grid size (m); cluster_eps: DBSCAN radius (m); max_extent: clusters larger
-    than this (m) are a hand or arm, not an object."""
+    than this (m) are a hand or arm, not an object; lazy: process the Kinect stream only
+    while something subscribes to the objects stream (snapshots never depend on it)."""
 
     voxel: float = 0.008
     cluster_eps: float = 0.025
     max_extent: float = 0.30
+    lazy: bool = True
 
 
 def main() -> int:
@@ -30,7 +32,7 @@ def main() -> int:
     settings = Settings(
         voxel=config.voxel, cluster_eps=config.cluster_eps, max_extent=config.max_extent
     )
-    return run_service("perception", config, lambda node: Perception(node, settings))
+    return run_service("perception", config, lambda node: Perception(node, settings, config.lazy))
 
 
 if __name__ == "__main__":

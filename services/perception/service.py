@@ -39,9 +39,10 @@ def depth_array(frame: dict, field: str = "depth") -> np.ndarray:
 
 
 class Perception:
-    def __init__(self, node: Node, settings: Settings):
+    def __init__(self, node: Node, settings: Settings, lazy: bool = True):
         self.node = node
         self.settings = settings
+        self.lazy = lazy  # process stream frames only while the objects stream has listeners
         self.tracker = Tracker()
         self.lock = threading.Lock()  # the tracker and the transform
         robot, instance = node.config.robot, node.config.instance
@@ -51,6 +52,7 @@ class Perception:
         self._frame: dict | None = None
         self._skipped = 0
         self.bad_frames = 0
+        self.idle_frames = 0
         self._wake = threading.Event()
         self.pub = node.publisher(node.key("objects"), msg.Objects, congestion="drop")
         layout = msg.Layout(header=self.pub.header(), names=LAYOUT)
@@ -125,6 +127,9 @@ class Perception:
             frame, self._frame = self._frame, None
             skipped, self._skipped = self._skipped, 0
             if frame is None:
+                continue
+            if self.lazy and not self.pub.has_subscribers():
+                self.idle_frames += 1  # nobody listens to the objects stream: skip the work
                 continue
             try:
                 depth = depth_array(frame)

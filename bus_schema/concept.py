@@ -1,0 +1,126 @@
+"""Messages of the concept service: verb categories, prototypes, adjectives and nouns."""
+
+from __future__ import annotations
+
+from bus_schema.registry import Port, register
+from bus_schema.rpc import Reply, Request
+
+DISTANCES = ("d_mm", "d_pm", "d_e")
+PROTOTYPE_KINDS = ("effect", "adjective", "noun")
+
+
+class Learn(Request, tag="learn"):
+    """Learn verb categories (SOM types 0-III, SVL), effect prototypes, distances, adjective
+    and noun models and prototypes from a run (default: the newest) and the affordance
+    service's current predictors. trials: seeded SOM maps per type; epochs: SOM passes."""
+
+    run: str = ""
+    seed: int = 0
+    trials: int = 3
+    epochs: int = 10
+
+
+class LearnReply(Reply):
+    """model: the model file written; soms: per type, accuracy vs ground truth in %
+    (``effect_only``: with the language feature withheld); svl: the SVM baseline's 5-fold
+    accuracy; distance_accuracy: % of effects categorised right by each distance (5-fold);
+    words: per model and target, 5-fold accuracy (``by_object``: folds grouped by object);
+    seconds: per stage."""
+
+    model: str
+    run: str
+    counts: dict
+    soms: dict[str, dict]
+    svl: dict
+    best_som: str
+    distance_accuracy: dict[str, float]
+    words: dict[str, dict]
+    seconds: dict[str, float]
+
+
+class Categories(Request, tag="categories"):
+    """The effect categories of the current model, with their sizes."""
+
+
+class Category(Reply):
+    name: str
+    size: int
+    prototype: dict[str, str]  # table column -> symbols
+
+
+class CategoriesReply(Reply):
+    model: str
+    best_som: str
+    categories: list[Category]
+    soms: dict[str, dict]
+
+
+class Prototype(Request, tag="prototype"):
+    """The prototype of an effect, adjective or noun: symbols by table column, and the
+    per-feature means and variances. source: A48 or A8 for adjectives."""
+
+    kind: str
+    name: str
+    source: str = "A48"
+
+
+class PrototypeReply(Reply):
+    kind: str
+    name: str
+    columns: dict[str, str]
+    string: str
+    features: list[str]
+    means: list[float]
+    variances: list[float]
+
+
+class Classify(Request, tag="classify"):
+    """Noun and adjectives of an object from its feature vector (the perception layout),
+    by every model (A48, A8, appearance), with confidences."""
+
+    features: list[float]
+
+
+class WordGuess(Reply):
+    label: str
+    confidence: float
+    probabilities: dict[str, float]
+
+
+class ClassifyReply(Reply):
+    """targets: ``noun`` and each adjective pair -> model name -> guess."""
+
+    targets: dict[str, dict[str, WordGuess]]
+    a8: list[float]
+
+
+class Categorise(Request, tag="categorise"):
+    """The effect category of an effect vector (after - before, the perception layout)
+    under a distance: d_mm (modified Mahalanobis), d_pm (pure), d_e (exemplar)."""
+
+    effect: list[float]
+    distance: str = "d_mm"
+
+
+class CategoriseReply(Reply):
+    category: str
+    distance: str
+    distances: dict[str, float]
+
+
+CONCEPT_RPC = register(
+    Port(
+        name="concept.rpc",
+        template="{robot}/concept/rpc",
+        kind="rpc",
+        service="concept",
+        doc="verb categories, prototypes, adjective and noun classification, categorisation",
+        ops={
+            Learn: LearnReply,
+            Categories: CategoriesReply,
+            Prototype: PrototypeReply,
+            Classify: ClassifyReply,
+            Categorise: CategoriseReply,
+        },
+    )
+)

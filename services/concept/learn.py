@@ -1,0 +1,294 @@
+"""Everything the concept service learns from a run, in one seeded pass (thesis 3.4-3.5).
+
+From the store's interactions (objects perception saw) and the affordance predictors:
+
+1. verb categories: the modified SOM, Types I, II, III with the language feature and
+   Type-0 without it, the best of ``trials`` seeded maps each; the SVL baseline (one
+   multi-class SVM with ReliefF on the effects, 5-fold);
+2. effect prototypes (Table 4.2) from the categories of the best SOM with language;
+3. distance accuracy: each effect instance categorised by d_mm, d_pm and d_e against
+   prototypes built on the other folds (5-fold);
+4. adjectives and nouns: A48/A8/S models, their 5-fold accuracy (Table 4.4 and the noun
+   figures), fitted on every instance for classifying new objects; adjective prototypes
+   over A48 and A8 (Tables 4.5, 4.6) and noun prototypes over appearance (Table 4.8).
+
+Features are scaled to [0, 1] by their range over the run (``Scale``), so effects lie in
+[-1, 1]; the SOM sees continuous effects shifted to [0, 1] and the presence change raw
+(a discrete feature).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Callable
+
+import numpy as np
+from sklearn.model_selection import StratifiedKFold
+
+from bus_schema.sim import EFFECTS
+from services.affordance.model import cross_validate as svl_cross_validate
+from services.concept import distances, prototypes, som, words
+
+Affordances = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+
+@dataclasses.dataclass
+class Scale:
+    """Per-feature minimum and range over a run's before/after vectors."""
+
+    lo: np.ndarray
+    span: np.ndarray
+
+    @classmethod
+    def fit(cls, vectors: np.ndarray) -> Scale:
+        lo, hi = vectors.min(axis=0), vectors.max(axis=0)
+        span = hi - lo
+        span[span == 0] = 1.0
+        return cls(lo, span)
+
+    def features(self, x: np.ndarray) -> np.ndarray:
+        return (np.asarray(x) - self.lo) / self.span
+
+    def effect(self, e: np.ndarray) -> np.ndarray:
+        return np.asarray(e) / self.span
+
+
+@dataclasses.dataclass
+class Instance:
+    """One noun instance: an object at one placement, seen before a behavior."""
+
+    object: str
+    placement: int
+    appearance: np.ndarray
+    noun: str
+    adjectives: dict[str, str]
+    a48: np.ndarray | None = None
+    a8: np.ndarray | None = None
+
+
+@dataclasses.dataclass
+class ConceptModel:
+    names: list[str]
+    scale: Scale
+    soms: dict  # "Type-I" ... -> {"accuracy", "effect_only", "trials"}
+    svl: dict
+    best_som: str
+    som_map: som.SOM
+    effect_prototypes: prototypes.Prototypes
+    members: dict[str, np.ndarray]  # effect category -> scaled effect vectors
+    distance_accuracy: dict[str, float]
+    word_models: dict[str, object]  # model name (+ pair) -> fitted SVM
+    word_accuracy: dict[str, dict]
+    adjective_prototypes: dict[str, prototypes.Prototypes]
+    noun_prototypes: prototypes.Prototypes
+    counts: dict
+    seed: int
+    seconds: dict[str, float]
+
+    def categorise(self, effect: np.ndarray, distance: str) -> tuple[str, dict[str, float]]:
+        """The effect category of a raw effect vector under ``distance``."""
+        f = self.scale.effect(effect)
+        p = self.effect_prototypes
+        members = [self.members[c] for c in p.categories]
+        k, d = distances.nearest(f, distance, p.means, p.variances, p.symbols != "*", members)
+        return p.categories[k], dict(zip(p.categories, d.tolist(), strict=True))
+
+
+def instances_of(items) -> list[Instance]:
+    """One instance per (object, placement): the first behavior's before-snapshot."""
+    seen: dict[tuple[str, int], Instance] = {}
+    for item in items:
+        key = (item.object, item.placement)
+        if key not in seen and not item.truth.get("unseen"):
+            seen[key] = Instance(
+                item.object,
+                item.placement,
+                np.asarray(item.before),
+                item.truth.get("noun", ""),
+                item.truth.get("adjectives", {}),
+            )
+    return list(seen.values())
+
+
+def som_inputs(effects: np.ndarray, labels: np.ndarray, presence: int, language: bool):
+    """SOM input rows: continuous effects shifted to [0, 1], the presence change raw, and
+    the label index last when ``language``."""
+    x = (effects + 1.0) / 2.0
+    x[:, presence] = effects[:, presence]
+    if language:
+        x = np.column_stack([x, [EFFECTS.index(lab) for lab in labels]])
+    return x
+
+
+def learn_verbs(effects, labels, presence: int, *, trials: int, epochs: int, seed: int):
+    truth = np.array([EFFECTS.index(lab) for lab in labels])
+    out, maps = {}, {}
+    for kind in som.KINDS:
+        x = som_inputs(effects, labels, presence, language=True)
+        best, score, scores = som.best_of_trials(
+            kind, x, truth, n_labels=len(EFFECTS), discrete=(presence,),
+            trials=trials, epochs=epochs, seed=seed,
+        )  # fmt: skip
+        out[f"Type-{kind}"] = {
+            "accuracy": 100 * score,
+            "effect_only": 100 * som.accuracy(best, x, truth, use_language=False),
+            "trials": [100 * s for s in scores],
+        }
+        maps[f"Type-{kind}"] = best
+    type0 = []
+    for kind in som.KINDS:
+        x = som_inputs(effects, labels, presence, language=False)
+        _, score, scores = som.best_of_trials(
+            kind, x, truth, n_labels=len(EFFECTS), discrete=(presence,), language=False,
+            trials=trials, epochs=epochs, seed=seed,
+        )  # fmt: skip
+        type0.append((score, kind, scores))
+    score, kind, scores = max(type0)
+    out["Type-0"] = {"accuracy": 100 * score, "kind": kind, "trials": [100 * s for s in scores]}
+    return out, maps
+
+
+def distance_accuracy(effects, labels, names, *, folds: int, seed: int) -> dict[str, float]:
+    """5-fold accuracy of categorising effects by each distance (prototypes from the other
+    folds; d_e's exemplars are the other folds' instances)."""
+    labels = np.asarray(labels)
+    right = {k: 0 for k in distances.DISTANCES}
+    splitter = StratifiedKFold(folds, shuffle=True, random_state=seed)
+    for train, test in splitter.split(effects, labels):
+        p = prototypes.build(effects[train], labels[train], names, "effect", seed=seed)
+        members = [effects[train][labels[train] == c] for c in p.categories]
+        mask = p.symbols != "*"
+        for i in test:
+            for kind in distances.DISTANCES:
+                k, _ = distances.nearest(effects[i], kind, p.means, p.variances, mask, members)
+                right[kind] += p.categories[k] == labels[i]
+    return {k: 100 * v / len(labels) for k, v in right.items()}
+
+
+def learn_words(instances: list[Instance], scale: Scale, *, folds: int, seed: int):
+    """Fitted adjective and noun models, their CV accuracy, and their prototypes."""
+    inputs = {
+        "A48": np.array([i.a48 for i in instances]),
+        "A8": np.array([i.a8 for i in instances]),
+        "S": np.array([scale.features(i.appearance) for i in instances]),
+    }
+    groups = np.array([i.object for i in instances])
+    models, accuracy = {}, {}
+    targets = {pair: np.array([i.adjectives[pair] for i in instances]) for pair in words.PAIRS}
+    targets["noun"] = np.array([i.noun for i in instances])
+    for target, y in targets.items():
+        for source, x in inputs.items():
+            name = words.model_name(source, target)
+            key = f"{name}:{target}"
+            scores = words.cross_validate(x, y, folds=folds, seed=seed)
+            grouped = words.cross_validate(x, y, groups=groups, folds=folds, seed=seed)
+            accuracy[key] = {
+                "model": name,
+                "target": target,
+                "avg": 100 * float(np.mean(scores)),
+                "folds": [100 * s for s in scores],
+                "by_object": 100 * float(np.mean(grouped)),
+            }
+            models[key] = words.fit_svm(x, y, seed)
+    adjective_protos = {}
+    for source in ("A48", "A8"):
+        values = np.concatenate([inputs[source]] * len(words.PAIRS))
+        labels = np.concatenate([targets[pair] for pair in words.PAIRS])
+        names = [f"{source}_{k}" for k in range(values.shape[1])]
+        adjective_protos[source] = prototypes.build(
+            values, labels, names, "adjective", small=0.2, seed=seed
+        )
+    return models, accuracy, adjective_protos, inputs["S"], targets["noun"]
+
+
+def learn(
+    items,
+    names: list[str],
+    affordances: Affordances,
+    *,
+    seed: int = 0,
+    trials: int = 3,
+    epochs: int = 10,
+    folds: int = 5,
+    progress: Callable[[str], None] = lambda _: None,
+) -> ConceptModel:
+    """The whole pass over a run's ``items`` (interactions); see the module docstring."""
+    seconds: dict[str, float] = {}
+    items = [i for i in items if not i.truth.get("unseen")]
+    if len(items) < 2 * folds:
+        raise ValueError(f"{len(items)} interactions: too few to learn concepts from")
+    scale = Scale.fit(np.vstack([np.vstack([i.before for i in items]),
+                                 np.vstack([i.after for i in items])]))  # fmt: skip
+    effects = np.array([scale.effect(i.effect) for i in items])
+    labels = np.array([i.label for i in items])
+    presence = names.index("presence")
+
+    started = time.perf_counter()
+    progress("verb categories (SOM types 0, I, II, III)")
+    soms, maps = learn_verbs(effects, labels, presence, trials=trials, epochs=epochs, seed=seed)
+    best_som = max(("Type-I", "Type-II", "Type-III"), key=lambda k: soms[k]["accuracy"])
+    seconds["som"] = time.perf_counter() - started
+
+    started = time.perf_counter()
+    progress("SVL baseline (ReliefF + one multi-class SVM)")
+    svl_scores = svl_cross_validate(effects, labels, folds, seed)
+    svl = {"avg": 100 * float(np.mean(svl_scores)), "folds": [100 * s for s in svl_scores]}
+    seconds["svl"] = time.perf_counter() - started
+
+    started = time.perf_counter()
+    progress("effect prototypes (RGNG) and distances")
+    chosen = maps[best_som]
+    x = som_inputs(effects, labels, presence, language=True)
+    category = np.array(EFFECTS)[chosen.categories(x)]
+    effect_protos = prototypes.build(effects, category, names, "effect", seed=seed)
+    members = {c: effects[category == c] for c in effect_protos.categories}
+    dist_acc = distance_accuracy(effects, labels, names, folds=folds, seed=seed)
+    seconds["prototypes"] = time.perf_counter() - started
+
+    started = time.perf_counter()
+    progress("adjectives and nouns (A48, A8, appearance)")
+    insts = instances_of(items)
+    for inst in insts:
+        inst.a48, inst.a8 = affordances(inst.appearance)
+    models, word_acc, adjective_protos, appearance, nouns = learn_words(
+        insts, scale, folds=folds, seed=seed
+    )
+    noun_protos = prototypes.build(appearance, nouns, names, "noun", seed=seed)
+    seconds["words"] = time.perf_counter() - started
+    return ConceptModel(
+        names=list(names),
+        scale=scale,
+        soms=soms,
+        svl=svl,
+        best_som=best_som,
+        som_map=chosen,
+        effect_prototypes=effect_protos,
+        members=members,
+        distance_accuracy=dist_acc,
+        word_models=models,
+        word_accuracy=word_acc,
+        adjective_prototypes=adjective_protos,
+        noun_prototypes=noun_protos,
+        counts={
+            "interactions": len(items),
+            "instances": len(insts),
+            "labels": {str(k): int((labels == k).sum()) for k in np.unique(labels)},
+        },
+        seed=seed,
+        seconds=seconds,
+    )
+
+
+def classify(model: ConceptModel, features: np.ndarray, a48: np.ndarray, a8: np.ndarray):
+    """Noun and adjectives of one object, by every model, with confidences."""
+    inputs = {"A48": a48, "A8": a8, "S": model.scale.features(features)}
+    out: dict[str, dict] = {}
+    for key, svm in model.word_models.items():
+        name, target = key.split(":")
+        source = "S" if name.startswith("S") else name.split("-")[0]
+        label, confidence, proba = words.predict(svm, inputs[source])
+        out.setdefault(target, {})[name] = {
+            "label": label, "confidence": confidence, "probabilities": proba
+        }  # fmt: skip
+    return out

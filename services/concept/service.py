@@ -1,0 +1,269 @@
+"""Concept ports -> the learner (services.concept.learn) and its saved model.
+
+``learn`` reads a run from the experience store and asks the affordance service (over the
+bus) for every noun instance's A48 and A8 vectors; the model goes to
+``<data_dir>/models/concept-<run hash>.pkl`` beside a ``.json`` with every figure the
+report prints. The newest model is loaded at start.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import pickle
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+from bus_schema import concept as msg
+from bus_schema import keys
+from bus_schema.errors import BadRequest, NotFound, RequestError, RpcError
+from bus_schema.sim import BEHAVIORS
+from services.affordance.store import ExperienceStore, default_path
+from services.common.client import call
+from services.common.node import Node
+from services.concept import learn as learner
+from services.concept.prototypes import TABLE_COLUMNS
+from services.concept.words import PAIRS
+
+ADJECTIVES = {word: pair for pair in PAIRS for word in pair.split("-")}
+
+
+class Concept:
+    def __init__(self, node: Node):
+        self.node = node
+        data = Path(node.config.data_dir)
+        self.store_path = default_path(data)
+        self.models_dir = data / "models"
+        self.affordance_rpc = keys.affordance_rpc(node.config.robot)
+        self.lock = threading.Lock()
+        self.model: learner.ConceptModel | None = None
+        self.meta: dict = {}
+        self._load_newest()
+        node.rpc(
+            msg.CONCEPT_RPC,
+            {
+                msg.Learn: self.handle_learn,
+                msg.Categories: self.handle_categories,
+                msg.Prototype: self.handle_prototype,
+                msg.Classify: self.handle_classify,
+                msg.Categorise: self.handle_categorise,
+            },
+        )
+
+    def _load_newest(self) -> None:
+        metas = sorted(self.models_dir.glob("concept-*.json"), key=lambda p: p.stat().st_mtime)
+        if metas:
+            meta = json.loads(metas[-1].read_text())
+            with open(self.models_dir / meta["file"], "rb") as handle:
+                self.model = pickle.load(handle)
+            self.meta = meta
+
+    def _current(self) -> learner.ConceptModel:
+        with self.lock:
+            model = self.model
+        if model is None:
+            raise RequestError('no concepts learned yet: send {"op": "learn"}', code="not_ready")
+        return model
+
+    def _affordances(self, features: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        try:
+            reply = call(
+                self.node.session,
+                self.affordance_rpc,
+                {"op": "predict", "features": [float(v) for v in features]},
+                timeout=30,
+            )
+        except RpcError as exc:
+            raise RequestError(
+                f"{self.affordance_rpc}: {exc} (train the affordance predictors first)",
+                code="not_ready" if exc.code == "not_ready" else "unavailable",
+            ) from None
+        return np.array(reply["a48"]), np.array(reply["a8"])
+
+    def _features(self, values: list[float], field: str) -> np.ndarray:
+        model = self._current()
+        if len(values) != len(model.names):
+            raise BadRequest(
+                f"`{field}` must have {len(model.names)} values (the perception layout), "
+                f"got {len(values)}",
+                field,
+            )
+        return np.array(values, dtype=float)
+
+    # --- handlers -----------------------------------------------------------------------
+
+    def handle_learn(self, req: msg.Learn) -> msg.LearnReply:
+        if not 1 <= req.trials <= 50:
+            raise BadRequest(f"`trials` must be in [1, 50], got {req.trials}", "trials")
+        if not 1 <= req.epochs <= 200:
+            raise BadRequest(f"`epochs` must be in [1, 200], got {req.epochs}", "epochs")
+        if not self.store_path.exists():
+            raise RequestError(f"no experience store at {self.store_path}", code="not_ready")
+        store = ExperienceStore(self.store_path)
+        try:
+            runs = store.runs()
+            run = req.run or (runs[-1] if runs else "")
+            if run not in runs:
+                raise NotFound(f"no run {run!r}; runs: {runs}", field="run")
+            names = store.layout(run)
+            items = list(store.interactions(run))
+        finally:
+            store.close()
+        digest = hashlib.sha256(run.encode())
+        for item in items:
+            digest.update(item.before.tobytes() + item.after.tobytes() + item.label.encode())
+        try:
+            model = learner.learn(
+                items,
+                names,
+                self._affordances,
+                seed=req.seed,
+                trials=req.trials,
+                epochs=req.epochs,
+                progress=lambda stage: self.node.log.info("learn: %s", stage),
+            )
+        except ValueError as exc:
+            raise RequestError(str(exc), code="not_ready") from None
+        data_hash = digest.hexdigest()[:16]
+        meta = {
+            "file": f"concept-{data_hash}.pkl",
+            "run": run,
+            "data_hash": data_hash,
+            "seed": req.seed,
+            "trials": req.trials,
+            "epochs": req.epochs,
+            "learned_at": time.time(),
+            "results": report_data(model),
+        }
+        self.models_dir.mkdir(parents=True, exist_ok=True)
+        tmp = self.models_dir / (meta["file"] + ".tmp")
+        with open(tmp, "wb") as handle:
+            pickle.dump(model, handle)
+        tmp.replace(self.models_dir / meta["file"])
+        meta_tmp = self.models_dir / f"concept-{data_hash}.json.tmp"
+        meta_tmp.write_text(json.dumps(meta, indent=1))
+        meta_tmp.replace(self.models_dir / f"concept-{data_hash}.json")
+        with self.lock:
+            self.model, self.meta = model, meta
+        return msg.LearnReply(
+            model=meta["file"],
+            run=run,
+            counts=model.counts,
+            soms=model.soms,
+            svl=model.svl,
+            best_som=model.best_som,
+            distance_accuracy=model.distance_accuracy,
+            words=model.word_accuracy,
+            seconds=model.seconds,
+        )
+
+    def handle_categories(self, _: msg.Categories) -> msg.CategoriesReply:
+        model = self._current()
+        p = model.effect_prototypes
+        return msg.CategoriesReply(
+            model=self.meta.get("file", ""),
+            best_som=model.best_som,
+            categories=[
+                msg.Category(
+                    name=c, size=len(model.members[c]), prototype=p.string(c, TABLE_COLUMNS)
+                )
+                for c in p.categories
+            ],
+            soms=model.soms,
+        )
+
+    def handle_prototype(self, req: msg.Prototype) -> msg.PrototypeReply:
+        model = self._current()
+        if req.kind not in msg.PROTOTYPE_KINDS:
+            raise BadRequest(
+                f"`kind` must be one of {msg.PROTOTYPE_KINDS}, got {req.kind!r}", "kind"
+            )
+        if req.kind == "effect":
+            protos, columns = model.effect_prototypes, TABLE_COLUMNS
+        elif req.kind == "noun":
+            protos, columns = model.noun_prototypes, TABLE_COLUMNS
+        else:
+            if req.source not in model.adjective_prototypes:
+                raise BadRequest(f"`source` must be A48 or A8, got {req.source!r}", "source")
+            protos, columns = model.adjective_prototypes[req.source], None
+            if req.name not in ADJECTIVES:
+                raise NotFound(
+                    f"unknown adjective {req.name!r}; known: {sorted(ADJECTIVES)}", field="name"
+                )
+        if req.name not in protos.categories:
+            raise NotFound(
+                f"no {req.kind} {req.name!r} in the model; known: {protos.categories}",
+                field="name",
+            )
+        k = protos.categories.index(req.name)
+        return msg.PrototypeReply(
+            kind=req.kind,
+            name=req.name,
+            columns=protos.string(req.name, columns) if columns else {},
+            string=protos.string(req.name)["all"],
+            features=protos.names,
+            means=protos.means[k].tolist(),
+            variances=protos.variances[k].tolist(),
+        )
+
+    def handle_classify(self, req: msg.Classify) -> msg.ClassifyReply:
+        model = self._current()
+        features = self._features(req.features, "features")
+        a48, a8 = self._affordances(features)
+        targets = learner.classify(model, features, a48, a8)
+        return msg.ClassifyReply(
+            targets={
+                t: {name: msg.WordGuess(**guess) for name, guess in by_model.items()}
+                for t, by_model in targets.items()
+            },
+            a8=a8.tolist(),
+        )
+
+    def handle_categorise(self, req: msg.Categorise) -> msg.CategoriseReply:
+        if req.distance not in msg.DISTANCES:
+            raise BadRequest(
+                f"`distance` must be one of {msg.DISTANCES}, got {req.distance!r}", "distance"
+            )
+        model = self._current()
+        effect = self._features(req.effect, "effect")
+        category, dist = model.categorise(effect, req.distance)
+        return msg.CategoriseReply(category=category, distance=req.distance, distances=dist)
+
+
+def report_data(model: learner.ConceptModel) -> dict:
+    """Every figure of a learned model the report prints, as plain JSON."""
+    ep = model.effect_prototypes
+    out = {
+        "counts": model.counts,
+        "soms": model.soms,
+        "svl": model.svl,
+        "best_som": model.best_som,
+        "distance_accuracy": model.distance_accuracy,
+        "words": model.word_accuracy,
+        "seconds": model.seconds,
+        "effect_prototypes": {c: ep.string(c, TABLE_COLUMNS) for c in ep.categories},
+        "effect_clusters": {
+            "k": ep.clusters.k,
+            "mdl": ep.clusters.mdl,
+            "centres": ep.clusters.centres.tolist(),
+            "symbols": ep.cluster_symbols,
+        },
+        "noun_prototypes": {
+            c: model.noun_prototypes.string(c, TABLE_COLUMNS)
+            for c in model.noun_prototypes.categories
+        },
+        "adjective_prototypes": {},
+    }
+    for source, protos in model.adjective_prototypes.items():
+        table = {}
+        for adjective in protos.categories:
+            row = protos.string(adjective)["all"]
+            if source == "A48":  # 6 behaviors x 8 effects, as Table 4.5
+                table[adjective] = {b: row[8 * i : 8 * i + 8] for i, b in enumerate(BEHAVIORS)}
+            else:
+                table[adjective] = row
+        out["adjective_prototypes"][source] = table
+    return out

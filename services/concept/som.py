@@ -1,0 +1,184 @@
+"""The modified self-organizing map of thesis 3.4.1 (Algorithm 4) for verb categories.
+
+Input: an effect vector (continuous features, scaled to [0, 1] by the caller) plus, for
+Types I-III, the language feature: the tutor's effect label as an integer. Discrete
+features (the language and the presence change) use the discrete distance of Eq. 3.7:
+0 when equal, 1 otherwise.
+
+- priming: there are as many nodes as effect labels, on a ``rows x cols`` grid, and every
+  node starts with a unique language value (a random permutation); other weights are
+  uniform in [0, 1].
+- activation of node i (the winner has the smallest):
+  Type-I   A = |sum_j (v_j - w_ij)|            (Eq. 3.1; the thesis prints the signed sum,
+                                                whose minimum is not the closest node, so
+                                                its magnitude is used)
+  Type-II  A = sum_j (v_j - w_ij)^2             (Eq. 3.3)
+  Type-III A = (sum_j |v_j - w_ij|^f)^(1/f)     (Eq. 3.5, f = the number of features)
+  with the discrete distance standing for (v_j - w_ij) on discrete features.
+- final activation (neighbourhood) of node i at grid distance beta_i from the winner:
+  Type-I y = exp(-beta_i / (2 sqrt(n))) (Eq. 3.2, n nodes); Types II, III
+  y = exp(-beta_i^2 / s_n^2) (Eq. 3.4), s_n shrinking linearly over the epochs.
+- update: dw_ij = alpha (v_j - w_ij) y_i with alpha = 0.1 (Eq. 3.6) on continuous weights;
+  a discrete weight of node i becomes the value it has won most often (Eq. 3.8).
+- Type-0: the same maps without the language feature; the best of the three is kept.
+
+A map's category for an input is the language weight of its winner. ``accuracy`` compares
+that with the ground truth, with the language feature presented (as the thesis measures
+Types I-III) or withheld (how a new, unlabelled effect is categorised).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+KINDS = ("I", "II", "III")
+
+
+@dataclasses.dataclass
+class SOM:
+    """One modified SOM. ``discrete``: indices of discrete features among the inputs;
+    ``language``: whether the last input column is the language feature (also discrete)."""
+
+    kind: str
+    n_labels: int
+    n_features: int
+    discrete: tuple[int, ...] = ()
+    language: bool = True
+    rows: int = 2
+    alpha: float = 0.1
+    seed: int = 0
+    weights: np.ndarray = dataclasses.field(init=False)
+    counts: list = dataclasses.field(init=False)
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise ValueError(f"SOM kind must be one of {KINDS}, got {self.kind!r}")
+        rng = np.random.default_rng(self.seed)
+        n = self.n_labels
+        self.cols = int(np.ceil(n / self.rows))
+        width = self.n_features + (1 if self.language else 0)
+        self.weights = rng.uniform(0.0, 1.0, (n, width))
+        self._discrete = list(self.discrete) + ([self.n_features] if self.language else [])
+        for j in self.discrete:  # discrete features start at a value they can take
+            self.weights[:, j] = np.round(self.weights[:, j])
+        if self.language:
+            self.weights[:, -1] = rng.permutation(n)  # priming: a unique label per node
+        self.counts = [dict() for _ in range(n)]  # per node: {feature: {value: wins}}
+        grid = np.array([(i // self.cols, i % self.cols) for i in range(n)], dtype=float)
+        self._grid = np.linalg.norm(grid[:, None, :] - grid[None, :, :], axis=2)
+        self._continuous = np.array([j for j in range(width) if j not in self._discrete], dtype=int)
+
+    # --- distances --------------------------------------------------------------------
+
+    def _differences(self, v: np.ndarray) -> np.ndarray:
+        """n_nodes x width: v - w on continuous features, the discrete distance elsewhere."""
+        diff = v[None, :] - self.weights
+        for j in self._discrete:
+            diff[:, j] = (self.weights[:, j] != v[j]).astype(float)
+        return diff
+
+    def activation(self, v: np.ndarray, use_language: bool = True) -> np.ndarray:
+        diff = self._differences(v)
+        if self.language and not use_language:
+            diff = diff[:, :-1]
+        if self.kind == "I":
+            return np.abs(diff.sum(axis=1))
+        if self.kind == "II":
+            return (diff**2).sum(axis=1)
+        f = diff.shape[1]  # Type-III: Minkowski of order f, computed stably in logs
+        a = np.abs(diff)
+        top = a.max(axis=1, keepdims=True)
+        top[top == 0] = 1.0
+        return top[:, 0] * ((a / top) ** f).sum(axis=1) ** (1.0 / f)
+
+    def winner(self, v: np.ndarray, use_language: bool = True) -> int:
+        return int(np.argmin(self.activation(v, use_language)))
+
+    def neighbourhood(self, winner: int, s_n: float) -> np.ndarray:
+        beta = self._grid[winner]
+        if self.kind == "I":
+            return np.exp(-beta / (2.0 * np.sqrt(len(beta))))
+        return np.exp(-(beta**2) / max(s_n, 1e-6) ** 2)
+
+    # --- learning ---------------------------------------------------------------------
+
+    def fit(self, inputs: np.ndarray, epochs: int = 20) -> SOM:
+        """Train on ``inputs`` (N x width, language last when ``language``)."""
+        rng = np.random.default_rng(self.seed + 1)
+        start = max(self.rows, self.cols) / 2.0
+        for epoch in range(epochs):
+            s_n = start + (0.5 - start) * epoch / max(1, epochs - 1)
+            for k in rng.permutation(len(inputs)):
+                v = inputs[k]
+                win = self.winner(v)
+                y = self.neighbourhood(win, s_n)
+                cont = self._continuous
+                self.weights[:, cont] += self.alpha * (v[cont] - self.weights[:, cont]) * y[:, None]
+                for j in self._discrete:  # Eq. 3.8: the value this node wins most often
+                    tally = self.counts[win].setdefault(j, {})
+                    tally[v[j]] = tally.get(v[j], 0) + 1
+                    self.weights[win, j] = max(tally, key=tally.get)
+        return self
+
+    def categories(self, inputs: np.ndarray, use_language: bool = True) -> np.ndarray:
+        """The category (label index) of each input: its winner's language weight; without
+        a language feature, the winning node's index."""
+        wins = np.array([self.winner(v, use_language) for v in inputs])
+        if not self.language:
+            return wins
+        return self.weights[wins, -1].astype(int)
+
+
+def node_labels(som: SOM, inputs: np.ndarray, truth: np.ndarray) -> np.ndarray:
+    """For a map without language: each node's majority ground-truth label (-1 if it won
+    nothing), so its clusters can be compared with the labels."""
+    wins = som.categories(inputs)
+    out = np.full(som.n_labels, -1)
+    for node in range(som.n_labels):
+        mine = truth[wins == node]
+        if mine.size:
+            out[node] = np.bincount(mine).argmax()
+    return out
+
+
+def accuracy(som: SOM, inputs: np.ndarray, truth: np.ndarray, use_language: bool = True) -> float:
+    """Share of inputs whose category equals the ground truth (language maps), or whose
+    node's majority label does (Type-0)."""
+    if som.language:
+        return float(np.mean(som.categories(inputs, use_language) == truth))
+    labels = node_labels(som, inputs, truth)
+    return float(np.mean(labels[som.categories(inputs)] == truth))
+
+
+def best_of_trials(
+    kind: str,
+    inputs: np.ndarray,
+    truth: np.ndarray,
+    *,
+    n_labels: int,
+    discrete: tuple[int, ...] = (),
+    language: bool = True,
+    trials: int = 5,
+    epochs: int = 20,
+    seed: int = 0,
+) -> tuple[SOM, float, list[float]]:
+    """Train ``trials`` seeded maps; keep the one best matching the ground truth (thesis
+    3.4.1). ``inputs`` carry the language column last when ``language``. Returns the map,
+    its accuracy and every trial's accuracy."""
+    scores, best, best_score = [], None, -1.0
+    for t in range(trials):
+        som = SOM(
+            kind,
+            n_labels=n_labels,
+            n_features=inputs.shape[1] - (1 if language else 0),
+            discrete=discrete,
+            language=language,
+            seed=seed * 1000 + t,
+        ).fit(inputs, epochs)
+        score = accuracy(som, inputs, truth)
+        scores.append(score)
+        if score > best_score:
+            best, best_score = som, score
+    return best, best_score, scores

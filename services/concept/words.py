@@ -1,0 +1,84 @@
+"""Adjective and noun learners (thesis 3.4.2, 3.4.3): SVMs from affordances or appearance.
+
+Inputs per noun instance (one placement of one object): its appearance (the perception
+features before acting), A48 (for each behavior the 8 effect probabilities of its
+affordance SVM) and A8 (for each effect the maximum over behaviors). Models:
+
+- A48-AL / A8-AL / SAL: per adjective pair, an SVM on A48 / A8 / appearance;
+- A48-NL / A8-NL / SNL: one 4-class noun SVM on A48 / A8 / appearance.
+
+Each is scikit-learn's SVC with probability estimates (LibSVM and Platt scaling, as the
+thesis), after standardisation, C and gamma chosen by an inner 3-fold search. Accuracy:
+stratified 5-fold cross-validation over the instances (the thesis's protocol), and, as a
+stricter figure, grouped by object so no object is in both training and test folds.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+from sklearn.model_selection import GridSearchCV, GroupKFold, StratifiedKFold
+from sklearn.pipeline import make_pipeline
+from sklearn.preprocessing import StandardScaler
+from sklearn.svm import SVC
+
+PAIRS = ("edgy-round", "short-tall", "thin-thick")
+NOUNS = ("ball", "box", "cup", "cylinder")
+INPUTS = {"A48": "a48", "A8": "a8", "S": "appearance"}
+GRID = {"svc__C": [1.0, 10.0, 100.0], "svc__gamma": ["scale", 0.1]}
+
+
+def model_name(inputs: str, target: str) -> str:
+    """``A48-AL``, ``A8-NL``, ``SAL``, ``SNL`` (thesis names)."""
+    suffix = "NL" if target == "noun" else "AL"
+    return f"{inputs}{suffix}" if inputs == "S" else f"{inputs}-{suffix}"
+
+
+def fit_svm(x: np.ndarray, y: np.ndarray, seed: int = 0):
+    """A standardised SVC with probabilities; C and gamma by an inner stratified search."""
+    pipeline = make_pipeline(StandardScaler(), SVC(probability=True, random_state=seed))
+    _, counts = np.unique(y, return_counts=True)
+    folds = int(min(3, counts.min()))
+    if len(counts) < 2:
+        raise ValueError(f"only one class ({y[0]!r}) to learn")
+    if folds < 2:
+        return pipeline.fit(x, y)
+    search = GridSearchCV(
+        pipeline, GRID, cv=StratifiedKFold(folds, shuffle=True, random_state=seed)
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        search.fit(x, y)
+    return search.best_estimator_
+
+
+def cross_validate(
+    x: np.ndarray, y: np.ndarray, groups: np.ndarray | None = None, folds: int = 5, seed: int = 0
+) -> list[float]:
+    """Accuracy per fold: stratified (groups None) or grouped by object."""
+    y = np.asarray(y)
+    if groups is None:
+        _, counts = np.unique(y, return_counts=True)
+        splitter = StratifiedKFold(int(min(folds, counts.max())), shuffle=True, random_state=seed)
+        splits = splitter.split(x, y)
+    else:
+        splits = GroupKFold(min(folds, len(set(groups)))).split(x, y, groups)
+    scores = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        for train, test in splits:
+            if len(set(y[train])) < 2:
+                scores.append(float(np.mean(y[test] == y[train][0])))
+                continue
+            model = fit_svm(x[train], y[train], seed)
+            scores.append(float(np.mean(model.predict(x[test]) == y[test])))
+    return scores
+
+
+def predict(model, x: np.ndarray) -> tuple[str, float, dict[str, float]]:
+    """(label, its confidence, every class's probability) for one input vector."""
+    proba = model.predict_proba(np.atleast_2d(x))[0]
+    classes = [str(c) for c in model.classes_]
+    k = int(np.argmax(proba))
+    return classes[k], float(proba[k]), dict(zip(classes, proba.tolist(), strict=True))
