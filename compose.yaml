@@ -113,3 +113,16 @@ services:
       timeout: 5s
       retries: 5
       start_period: 5s
+
+  concept:
+    <<: *service
+    command: ["python", "-m", "services.concept"]
+    depends_on:
+      affordance:
+        condition: service_healthy
+    healthcheck:
+      test: ["CMD", "afford", "wait", "concept", "--timeout", "3"]
+      interval: 5s
+      timeout: 5s
+      retries: 5
+      start_period: 5s

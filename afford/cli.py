@@ -1,7 +1,8 @@
 """``afford``: bring the stack up and down, and watch and poke its ports (the YARP tools).
 
 Stack: up [SERVICE...], down, status, logs [-f] SERVICE, run (the main job).
-Experiment: collect [--full], export CSV/Parquet, learn (train + Table 4.1).
+Experiment: collect [--full], export CSV/Parquet, learn (Table 4.1 + concepts), novel,
+       report (HTML).
 Bus:   list, ping SERVICE, wait SERVICE, read KEY, write KEY JSON, rpc KEY JSON|help, get KEY,
        ports.
 The router endpoint comes from ``--router`` or ``AFFORD_ROUTER`` (tcp/127.0.0.1:7447).
@@ -14,7 +15,7 @@ import os
 import sys
 
 from afford import collect as collect_cli
-from afford import stack, tools
+from afford import novel, report, stack, tools
 from afford.launcher import LauncherConfig
 from bus_schema import keys
 from services.common.bus import alive_instances, close_session, open_session
@@ -90,6 +91,14 @@ def build_parser() -> argparse.ArgumentParser:
     export = sub.add_parser("export", help="write a run of the store to CSV or Parquet")
     export.add_argument("output", help="file name; .parquet writes Parquet, else CSV")
     export.add_argument("--run", help="run name (default: the newest)")
+    learn = sub.add_parser(
+        "learn", help="train and evaluate the affordance predictors, then learn the concepts"
+    )
+    learn.add_argument("--run", default="", help="run name (default: the newest)")
+    learn.add_argument("--seeds", type=int, default=3, help="fold/SOM seeds (default 3)")
+    sub.add_parser("novel", help="classify objects the models never saw (Tables 4.7, 4.9)")
+    report = sub.add_parser("report", help="regenerate the thesis's tables and figures (HTML)")
+    report.add_argument("-o", "--output", help="folder (default: <data dir>/report)")
     get = sub.add_parser(
         "get", parents=[timed], help="print what a queryable serves (latched state)"
     )
@@ -137,23 +146,30 @@ def dispatch(args: argparse.Namespace, config: LauncherConfig) -> int:
         return tools.cmd_ports(config.robot)
     if args.command == "export":
         return collect_cli.cmd_export(config, args)
+    if args.command == "report":
+        return report.cmd_report(config, args)
     return with_session(args, config)
 
 
 def _run_steps(config: LauncherConfig, full: bool) -> int:
     """The main job's steps on the running stack: collect the experiment (each worker is
-    calibrated first), then train and evaluate the affordance predictors; with no
-    perception in the stack, only calibrate the Kinect."""
+    calibrated first), train and evaluate the affordance predictors, learn the concepts,
+    classify the novel objects, and write the report; with no perception in the stack,
+    only calibrate the Kinect."""
     session = open_session(config.router)
     try:
         services = {service for service, _ in alive_instances(session, config.robot)}
         if {"simulator", "perception"} <= services:
             preset = argparse.Namespace(
-                run=None, seed=0, objects=2, placements=1, full=full, frames=2
+                run=None, seed=0, objects=8, placements=2, full=full, frames=1
             )
             code = collect_cli.cmd_collect(session, config, preset)
             if code == 0 and "affordance" in services:
                 code = collect_cli.cmd_learn(session, config)
+            if code == 0 and "concept" in services:
+                code = novel.cmd_novel(session, config)
+            if code == 0:
+                code = report.cmd_report(config, argparse.Namespace(output=None))
             return code
         if "calibration" in services:
             print("calibrating the Kinect against the robot's LED markers ...")
@@ -190,6 +206,10 @@ def with_session(args: argparse.Namespace, config: LauncherConfig) -> int:
             return tools.cmd_write(session, args.key, args.json, source=f"cli/{os.getpid()}")
         if args.command == "collect":
             return collect_cli.cmd_collect(session, config, args)
+        if args.command == "learn":
+            return collect_cli.cmd_learn(session, config, args.run, args.seeds)
+        if args.command == "novel":
+            return novel.cmd_novel(session, config)
         if args.command == "get":
             return tools.cmd_get(session, args.key, args.timeout)
         if args.command == "rpc":

@@ -10,10 +10,23 @@ import zenoh
 from bus_schema import keys
 from bus_schema.experiment import Progress as ProgressMsg
 from services.affordance.store import ExperienceStore, default_path
-from services.common.bus import StreamPublisher
+from services.common.bus import StreamPublisher, alive_instances
 from services.common.client import call
 from services.experiment.collect import Worker, collect, plan, workers
 from services.perception.features import LAYOUT
+
+
+def preset_objects(catalogue: list[dict], n: int) -> list[str]:
+    """The quick preset's ``n`` objects: the nouns in turn (a ball, a box, a cup, a
+    cylinder, another ball, ...), each noun's objects by name, so that even a small preset
+    has every noun the noun learners need."""
+    by_noun: dict[str, list[str]] = {}
+    for entry in sorted(catalogue, key=lambda e: e["name"]):
+        by_noun.setdefault(entry["noun"], []).append(entry["name"])
+    order = []
+    for k in range(max(len(v) for v in by_noun.values())):
+        order += [names[k] for _, names in sorted(by_noun.items()) if k < len(names)]
+    return order[:n]
 
 
 def cmd_collect(session: zenoh.Session, config, args) -> int:
@@ -27,7 +40,8 @@ def cmd_collect(session: zenoh.Session, config, args) -> int:
     first = keys.sim_rpc(config.robot, instances[0])
     placements = call(session, first, {"op": "placements", "seed": args.seed})["placements"]
     if not args.full:
-        names = sorted({p["name"] for p in placements})[: args.objects]
+        catalogue = call(session, first, {"op": "catalogue"})["objects"]
+        names = preset_objects(catalogue, args.objects)
         chosen = []
         for name in names:
             mine = [p for p in placements if p["name"] == name and p["reachable"]]
@@ -114,16 +128,39 @@ def cmd_export(config, args) -> int:
     return 0
 
 
-def cmd_learn(session: zenoh.Session, config) -> int:
-    """Train the affordance predictors on the newest run and print Table 4.1's columns."""
+def cmd_learn(session: zenoh.Session, config, run: str = "", seeds: int = 3) -> int:
+    """Train the affordance predictors on a run (default: the newest), print Table 4.1 for
+    each of ``seeds`` fold seeds, then, when a concept service is up, learn the concepts
+    with each seed (seed 0 last, so it is the model served) and print their figures."""
     key = keys.affordance_rpc(config.robot)
-    trained = call(session, key, {"op": "train"}, timeout=600)
+    trained = call(session, key, {"op": "train", "run": run}, timeout=1800)
     print(f"trained {trained['model']} on run {trained['run']} in {trained['seconds']:.1f} s")
-    reply = call(session, key, {"op": "evaluate", "folds": 5}, timeout=600)
-    print(f"{'behavior':<13} {'samples':>7} {'avg %':>6} {'max %':>6} {'min %':>6}")
-    for behavior, row in reply["behaviors"].items():
-        stats = f"{row['avg']:>6.1f} {row['max']:>6.1f} {row['min']:>6.1f}"
-        print(f"{behavior:<13} {row['samples']:>7} {stats}")
-    for behavior, why in reply.get("skipped", {}).items():
-        print(f"{behavior:<13} not evaluated: {why}")
+    for seed in range(seeds):
+        request = {"op": "evaluate", "folds": 5, "seed": seed, "run": trained["run"]}
+        reply = call(session, key, request, timeout=1800)
+        print(f"Table 4.1, fold seed {seed}")
+        print(f"{'behavior':<13} {'samples':>7} {'avg %':>6} {'max %':>6} {'min %':>6}")
+        for behavior, row in reply["behaviors"].items():
+            stats = f"{row['avg']:>6.1f} {row['max']:>6.1f} {row['min']:>6.1f}"
+            print(f"{behavior:<13} {row['samples']:>7} {stats}")
+        for behavior, why in reply.get("skipped", {}).items():
+            print(f"{behavior:<13} not evaluated: {why}")
+    alive = {service for service, _ in alive_instances(session, config.robot)}
+    if "concept" not in alive:
+        print("no concept service up: concepts not learned")
+        return 0
+    concept = keys.concept_rpc(config.robot)
+    for seed in reversed(range(seeds)):
+        request = {"op": "learn", "seed": seed, "run": trained["run"]}
+        learned = call(session, concept, request, timeout=3600)
+        soms = " ".join(f"{k} {v['accuracy']:.1f}" for k, v in learned["soms"].items())
+        words = " ".join(
+            f"{v['model']}:{v['target']} {v['avg']:.0f}"
+            for v in learned["words"].values()
+            if "avg" in v
+        )
+        dist = " ".join(f"{k} {v:.1f}" for k, v in learned["distance_accuracy"].items())
+        print(f"concepts, seed {seed}: SOM % {soms}; SVL {learned['svl']['avg']:.1f}")
+        print(f"  distances % {dist}")
+        print(f"  words % {words}")
     return 0

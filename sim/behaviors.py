@@ -19,11 +19,14 @@ from sim.robot_model import FINGER
 from sim.world import TABLE_TOP, TABLE_X, World
 
 PUSH_DISTANCE = 0.20  # m, thesis 3.1.2
-PULL_MARGIN = 0.04  # m: a pulled object stops this far from the table's near edge
+PARK = (-0.10, 0.36, 0.25)  # m: where the hand waits after a push (y on its own side)
+PUSH_CLEARANCE = 0.05  # m from the object's side to the fist's centre as it comes down
+PULL_MARGIN = 0.08  # m: a pulled object stops this far from the table's near edge
 LIFT = 0.12  # m a grasped object is lifted
 REACH_TOLERANCE = 0.03  # m: an approach that ends further than this did not reach
 TRAVEL_SPEED = 0.8  # m/s of the hand in free space
-APPROACH_SPEED = 0.2  # m/s down to the approach point (gently: touch, not a blow)
+APPROACH_SPEED = 0.4  # m/s down to the approach point of a grasp (it stops on touch)
+FIST_DESCENT = 0.2  # m/s down beside an object to push it (gently: a touch, not a blow)
 PUSH_SPEED = 0.25  # m/s while pushing or pulling
 GRASP_SPEED = 0.2  # m/s closing in (side grasp) and lifting
 VIA = 0.015  # m: how close the hand must pass a via point
@@ -102,19 +105,36 @@ def _approach(arm: Arm, above, at, orn, result: Result, body: int, fist: bool = 
     tool, _ = arm.tool_pose()
     arm.move((tool[0], tool[1], above[2]), orn, speed=TRAVEL_SPEED, tolerance=VIA)
     arm.move(above, orn, speed=TRAVEL_SPEED, tolerance=VIA)
-    miss, touched = arm.move(at, orn, speed=APPROACH_SPEED, stop_on_touch=body)
+    speed = FIST_DESCENT if fist else APPROACH_SPEED
+    miss, touched = arm.move(at, orn, speed=speed, stop_on_touch=body)
     if miss > REACH_TOLERANCE and not touched:
         result.reason = f"approach point out of reach by {miss:.3f} m"
         arm.move(above, orn, speed=TRAVEL_SPEED, tolerance=VIA)
-        _home(arm)
+        _park(arm)
         return False
     result.reached = True
     return True
 
 
-def _home(arm: Arm) -> None:
-    """Back to the arm's rest posture (hanging beside the torso, behind the table)."""
-    arm.joint_targets(np.zeros(len(arm.chain)), 0.3)
+def _retreat(arm: Arm, d: np.ndarray) -> None:
+    """After a push or pull: back off the object 3 cm, up above every object, then out to
+    the arm's own side, where the hand stays (``PARK``) instead of going home: the way
+    home (the arm hanging beside the torso) sweeps the space in front of the body, where a
+    pulled object lies, and knocked it off the table; lifting from against the object
+    could hook a rim and lift it."""
+    tool, _ = arm.tool_pose()
+    back = tool - 0.03 * np.array([d[0], d[1], 0.0])
+    arm.move(back, FINGERS_DOWN, speed=PUSH_SPEED, tolerance=VIA)
+    _park(arm)
+
+
+def _park(arm: Arm) -> None:
+    """Up to the parking height, then out to the arm's own side (see ``_retreat``)."""
+    tool, _ = arm.tool_pose()
+    arm.move((tool[0], tool[1], max(tool[2], PARK[2])), FINGERS_DOWN, speed=GRASP_SPEED,
+             tolerance=VIA)  # fmt: skip
+    side = 1.0 if arm.side == "r" else -1.0
+    arm.move((PARK[0], side * PARK[1], PARK[2]), FINGERS_DOWN, speed=GRASP_SPEED, tolerance=VIA)
 
 
 def _push(world: World, arm: Arm, oid: int, body: int, d: np.ndarray, result: Result) -> None:
@@ -123,7 +143,7 @@ def _push(world: World, arm: Arm, oid: int, body: int, d: np.ndarray, result: Re
     half = (hi - lo) / 2
     lateral = abs(d[1]) > 0
     # the closed hand (a fist) is 2.5 cm across the pads and 2 cm deep
-    clearance = half[1] + 0.035 if lateral else half[0] + 0.035
+    clearance = (half[1] if lateral else half[0]) + PUSH_CLEARANCE
     height = TABLE_TOP + float(
         np.clip(0.5 * (hi[2] - TABLE_TOP), 0.026, 0.07)
     )  # pads clear the table
@@ -140,8 +160,7 @@ def _push(world: World, arm: Arm, oid: int, body: int, d: np.ndarray, result: Re
     miss, _ = arm.move(end, FINGERS_DOWN, speed=PUSH_SPEED)
     if miss > REACH_TOLERANCE:
         result.reason = f"push stopped {miss:.3f} m short of its end (workspace limit)"
-    arm.move(end + np.array([0.0, 0.0, 0.10]), FINGERS_DOWN, speed=TRAVEL_SPEED, tolerance=VIA)
-    _home(arm)
+    _retreat(arm, d)
     world.settle(1.0, tick=arm.tick)  # the time course goes on while the object comes to rest
 
 

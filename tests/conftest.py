@@ -74,7 +74,10 @@ def router() -> Iterator[Router]:
     try:
         yield r
     finally:
-        assert stop_router(r) == 0, r.proc.report()
+        code = stop_router(r)
+        output = r.proc.report()
+        r.proc.discard()
+        assert code == 0, output
 
 
 @pytest.fixture
@@ -124,4 +127,5 @@ def start_service(router: Router, bus: zenoh.Session):
         _started.remove(proc)
         if was_alive and code != 0:
             failures.append(f"{proc.name} exited {code} on SIGTERM\n{proc.report()}")
+        proc.discard()
     assert not failures, "\n".join(failures)

@@ -83,6 +83,11 @@ class Proc:
         _killpg(self.pid, signal.SIGKILL)  # anything the process left in its group
         return self.popen.returncode
 
+    def discard(self) -> None:
+        """Delete the output file (once the process is stopped and its output reported)."""
+        self.output.close()
+        Path(self.output.name).unlink(missing_ok=True)
+
     def report(self) -> str:
         return (
             f"--- output of {self.name} (pid {self.pid}, exit {self.popen.poll()}):\n{self.text()}"

@@ -76,21 +76,28 @@ def fit_behavior(x: np.ndarray, y: np.ndarray, seed: int = 0) -> BehaviorModel:
     return BehaviorModel(selected=selected, pipeline=pipeline, params=params)
 
 
-def cross_validate(x: np.ndarray, y: np.ndarray, folds: int = 5, seed: int = 0) -> list[float]:
+def cross_validate(
+    x: np.ndarray, y: np.ndarray, folds: int = 5, seed: int = 0, predictions: list | None = None
+) -> list[float]:
     """Accuracy of each outer fold (stratified); ReliefF and the SVM refitted in every fold.
 
     Thesis Table 4.1 uses 5 folds; with fewer examples of the largest class than folds,
-    as many folds as it has (a rarer class then misses some folds, as scikit-learn warns)."""
+    as many folds as it has (a rarer class then misses some folds, as scikit-learn warns).
+    ``predictions``, when given, receives each sample's out-of-fold prediction (in order)."""
     _, counts = np.unique(y, return_counts=True)
     splitter = StratifiedKFold(int(min(folds, counts.max())), shuffle=True, random_state=seed)
     scores = []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)
         splits = list(splitter.split(x, y))
+    out = np.empty(len(y), dtype=object)
     for train, test in splits:
         model = fit_behavior(x[train], y[train], seed)
         predicted = np.array(EFFECTS)[model.probabilities(x[test]).argmax(axis=1)]
+        out[test] = predicted
         scores.append(float(np.mean(predicted == y[test])))
+    if predictions is not None:
+        predictions.extend(str(p) for p in out)
     return scores
 
 

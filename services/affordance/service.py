@@ -14,6 +14,7 @@ import threading
 import time
 from pathlib import Path
 
+import msgspec
 import numpy as np
 
 from bus_schema import affordance as msg
@@ -22,6 +23,14 @@ from bus_schema.sim import BEHAVIORS
 from services.affordance.model import EFFECTS, affordance_vectors, cross_validate, fit_behavior
 from services.affordance.store import ExperienceStore, default_path
 from services.common.node import Node
+
+
+def confusion_matrix(truth: list[str], predicted: list[str]) -> list[list[int]]:
+    """Counts, rows the true effect, columns the predicted one, both in EFFECTS order."""
+    matrix = np.zeros((len(EFFECTS), len(EFFECTS)), dtype=int)
+    for t, p in zip(truth, predicted, strict=True):
+        matrix[EFFECTS.index(t), EFFECTS.index(p)] += 1
+    return matrix.tolist()
 
 
 class Affordance:
@@ -125,21 +134,42 @@ class Affordance:
     def handle_evaluate(self, req: msg.Evaluate) -> msg.EvaluateReply:
         if not 2 <= req.folds <= 20:
             raise BadRequest(f"`folds` must be in [2, 20], got {req.folds}", "folds")
-        run, data, _ = self._data(req.run)
-        out, skipped = {}, {}
+        started = time.perf_counter()
+        run, data, data_hash = self._data(req.run)
+        out, skipped, confusion = {}, {}, {}
         for behavior, (x, y) in data.items():
             _, counts = np.unique(y, return_counts=True)
             if counts.max() < 2:
                 skipped[behavior] = f"{len(y)} interactions, no effect seen twice: nothing to fold"
                 continue
+            predicted: list[str] = []
             if len(counts) < 2:
                 scores = [1.0]  # one effect only: every prediction is right
+                predicted = [str(v) for v in y]
             else:
-                scores = cross_validate(x, y, req.folds, req.seed)
+                scores = cross_validate(x, y, req.folds, req.seed, predicted)
             pct = [100.0 * s for s in scores]
             out[behavior] = msg.FoldStats(
                 avg=float(np.mean(pct)), max=max(pct), min=min(pct), folds=pct, samples=len(y)
             )
+            confusion[behavior] = confusion_matrix(list(y), predicted)
+        # kept for the report: the table, each behavior's confusion matrix (truth x predicted)
+        record = {
+            "run": run,
+            "data_hash": data_hash,
+            "folds": req.folds,
+            "seed": req.seed,
+            "seconds": time.perf_counter() - started,
+            "behaviors": {b: msgspec.to_builtins(s) for b, s in out.items()},
+            "skipped": skipped,
+            "confusion": confusion,
+            "effects": list(EFFECTS),
+        }
+        self.models_dir.mkdir(parents=True, exist_ok=True)
+        path = self.models_dir / f"evaluation-{data_hash}-seed{req.seed}.json"
+        tmp = path.with_suffix(".json.tmp")
+        tmp.write_text(json.dumps(record, indent=1))
+        tmp.replace(path)
         return msg.EvaluateReply(run=run, behaviors=out, skipped=skipped)
 
     def handle_predict(self, req: msg.Predict) -> msg.PredictReply:

@@ -181,6 +181,9 @@ def learn_words(instances: list[Instance], scale: Scale, *, folds: int, seed: in
         for source, x in inputs.items():
             name = words.model_name(source, target)
             key = f"{name}:{target}"
+            if len(set(y)) < 2:  # a small preset may hold one side of a pair only
+                accuracy[key] = {"model": name, "target": target, "skipped": f"only {y[0]!r}"}
+                continue
             scores = words.cross_validate(x, y, folds=folds, seed=seed)
             grouped = words.cross_validate(x, y, groups=groups, folds=folds, seed=seed)
             accuracy[key] = {
@@ -192,7 +195,7 @@ def learn_words(instances: list[Instance], scale: Scale, *, folds: int, seed: in
             }
             models[key] = words.fit_svm(x, y, seed)
     adjective_protos = {}
-    for source in ("A48", "A8"):
+    for source in ("A48", "A8"):  # every adjective seen, over the instances it names
         values = np.concatenate([inputs[source]] * len(words.PAIRS))
         labels = np.concatenate([targets[pair] for pair in words.PAIRS])
         names = [f"{source}_{k}" for k in range(values.shape[1])]

@@ -2,7 +2,7 @@
 
 ``learn`` reads a run from the experience store and asks the affordance service (over the
 bus) for every noun instance's A48 and A8 vectors; the model goes to
-``<data_dir>/models/concept-<run hash>.pkl`` beside a ``.json`` with every figure the
+``<data_dir>/models/concept-<run hash>-seed<k>.pkl`` beside a ``.json`` with every figure the
 report prints. The newest model is loaded at start.
 """
 
@@ -128,8 +128,9 @@ class Concept:
         except ValueError as exc:
             raise RequestError(str(exc), code="not_ready") from None
         data_hash = digest.hexdigest()[:16]
+        stem = f"concept-{data_hash}-seed{req.seed}"
         meta = {
-            "file": f"concept-{data_hash}.pkl",
+            "file": f"{stem}.pkl",
             "run": run,
             "data_hash": data_hash,
             "seed": req.seed,
@@ -143,9 +144,9 @@ class Concept:
         with open(tmp, "wb") as handle:
             pickle.dump(model, handle)
         tmp.replace(self.models_dir / meta["file"])
-        meta_tmp = self.models_dir / f"concept-{data_hash}.json.tmp"
+        meta_tmp = self.models_dir / f"{stem}.json.tmp"
         meta_tmp.write_text(json.dumps(meta, indent=1))
-        meta_tmp.replace(self.models_dir / f"concept-{data_hash}.json")
+        meta_tmp.replace(self.models_dir / f"{stem}.json")
         with self.lock:
             self.model, self.meta = model, meta
         return msg.LearnReply(

@@ -192,11 +192,12 @@ def detect(
     found = []
     for label in range(labels.max() + 1 if labels.size else 0):
         member = above[labels == label]
+        if len(member) < s.cluster_min_points:
+            continue  # a speck, or a label that attach_fragments emptied
         extent = member.max(axis=0) - member.min(axis=0)
         table_z = float(-(a * member[:, 0].mean() + b * member[:, 1].mean() + d) / c)
-        too_big = extent.max() > s.max_extent or member[:, 2].max() - table_z > s.max_height
-        if too_big or len(member) < s.cluster_min_points:
-            continue  # a hand or arm in view (wide or reaching high above the table), or a speck
+        if extent.max() > s.max_extent or member[:, 2].max() - table_z > s.max_height:
+            continue  # a hand or arm in view (wide or reaching high above the table)
         cluster = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(member))
         k = min(s.neighbours, len(member) - 1)
         cluster.estimate_normals(o3d.geometry.KDTreeSearchParamKNN(k))

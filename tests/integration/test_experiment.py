@@ -6,72 +6,14 @@ from __future__ import annotations
 
 import os
 import signal
-import subprocess
-import sys
 import time
 
 import msgpack
-import pytest
 
 from bus_schema.sim import BEHAVIORS
 from services.affordance.store import ExperienceStore
 from services.common.client import call
-from tests.procs import REPO
-
-
-@pytest.fixture
-def stack(start_service, router, tmp_path):
-    env = {"AFFORD_DATA_DIR": tmp_path}
-    sim = start_service("services.simulator", "simulator", timeout=60)
-    start_service("services.kinect", "kinect", timeout=60, AFFORD_RATE_HZ=5)
-    start_service("services.calibration", "calibration", timeout=60, **env)
-    start_service("services.perception", "perception", timeout=60)
-    full_env = dict(os.environ, PYTHONPATH=str(REPO), AFFORD_DATA_DIR=str(tmp_path), **router.env)
-    return full_env, tmp_path / "experience.sqlite", sim
-
-
-def stored(path, run: str) -> int:
-    if not path.exists():
-        return 0
-    store = ExperienceStore(path)
-    try:
-        return store.count(run) if run in store.runs() else 0
-    finally:
-        store.close()
-
-
-def wait_stored(path, run: str, n: int, timeout: float = 240) -> int:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        count = stored(path, run)
-        if count >= n:
-            return count
-        time.sleep(0.2)
-    raise AssertionError(f"fewer than {n} interactions stored in {timeout} s")
-
-
-def collect(env, *args, wait=True):
-    argv = [
-        sys.executable,
-        "-m",
-        "afford.cli",
-        "collect",
-        "--objects",
-        "1",
-        "--placements",
-        "1",
-        "--frames",
-        "1",
-        *args,
-    ]
-    proc = subprocess.Popen(
-        argv, cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
-    )
-    if wait:
-        out, err = proc.communicate(timeout=300)
-        assert proc.returncode == 0, out + err
-        return out + err
-    return proc
+from tests.integration.experiment import collect, stored, wait_stored
 
 
 def test_quick_collect_then_kill_9_and_resume_stores_each_interaction_once(stack):

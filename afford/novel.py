@@ -1,0 +1,96 @@
+"""``afford novel``: objects the models never saw (thesis Tables 4.7, 4.9), over the bus.
+
+Each object is spawned alone on a reset table (primitives not in the catalogue, and a
+mesh from pybullet's data folder), perceived by the Kinect (a perception snapshot), and
+classified by the concept service's noun and adjective models. The answers, with the
+simulator's ground truth, go to ``<data_dir>/novel.json`` for the report.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import zenoh
+
+from bus_schema import keys
+from services.common.client import call
+
+NOVEL = [
+    {"label": "box-slab-upright", "shape": "box", "size": [0.09, 0.045, 0.14], "mass": 0.15},
+    {"label": "ball-grapefruit", "shape": "sphere", "radius": 0.048, "mass": 0.12},
+    {"label": "cylinder-candle", "shape": "cylinder", "radius": 0.022, "height": 0.15,
+     "mass": 0.08},
+    {"label": "box-carton", "shape": "box", "size": [0.065, 0.065, 0.19], "mass": 0.2},
+    {"label": "box-tray", "shape": "box", "size": [0.15, 0.10, 0.035], "mass": 0.12},
+    {"label": "cup-teacup", "shape": "cup", "radius": 0.042, "height": 0.07, "handle": True,
+     "mass": 0.1},
+    {"label": "box-die", "shape": "box", "size": [0.035, 0.035, 0.035], "mass": 0.03},
+    {"label": "cup-beaker", "shape": "cup", "radius": 0.032, "height": 0.12, "handle": True,
+     "mass": 0.1},
+]  # fmt: skip
+
+
+def mesh_object() -> dict | None:
+    """A mesh object (pybullet's duck), when pybullet's data folder has it."""
+    try:
+        import pybullet_data
+    except ImportError:
+        return None
+    path = Path(pybullet_data.getDataPath()) / "duck_vhacd.obj"
+    if not path.exists():
+        return None
+    return {"label": "mesh-duck", "shape": "mesh", "path": str(path), "scale": 0.7, "mass": 0.1}
+
+
+def classify_novel(session: zenoh.Session, robot: str, instance: str | None = None) -> list:
+    sim = keys.sim_rpc(robot, instance)
+    perception = keys.perception_rpc(robot, instance)
+    concept = keys.concept_rpc(robot)
+    objects = list(NOVEL)
+    mesh = mesh_object()
+    if mesh is not None:
+        objects.append(mesh)
+    out = []
+    for k, spec in enumerate(objects):
+        call(session, sim, {"op": "reset", "seed": 1000 + k})
+        call(session, perception, {"op": "reset_tracks"})
+        request = {key: value for key, value in spec.items() if key != "label"}
+        request.update(op="spawn", x=-0.30, y=0.0, yaw=0.3)
+        spawned = call(session, sim, request)["object"]
+        t0 = call(session, sim, {"op": "settle", "max_time": 2.0})["sim_time"]
+        snap = call(session, perception, {"op": "snapshot", "frames": 2, "min_sim_time": t0},
+                    timeout=120)["objects"]  # fmt: skip
+        present = [o for o in snap if o["presence"] > 0]
+        if not present:
+            print(f"novel object {spec['label']}: not seen by perception", file=sys.stderr)
+            continue
+        seen = min(present, key=lambda o: np.hypot(o["box"][0] + 0.30, o["box"][1]))
+        answer = call(session, concept, {"op": "classify", "features": seen["features"]},
+                      timeout=60)  # fmt: skip
+        out.append(
+            {
+                "name": spec["label"],
+                "spec": request,
+                "truth": {"noun": spawned.get("noun", ""),
+                          "adjectives": spawned.get("adjectives", {})},
+                "targets": answer["targets"],
+                "a8": answer["a8"],
+            }
+        )  # fmt: skip
+        for name, guess in answer["targets"].get("noun", {}).items():
+            print(f"novel {spec['label']:<18} noun ({name}): {guess['label']} "
+                  f"({100 * guess['confidence']:.0f} %)")  # fmt: skip
+    return out
+
+
+def cmd_novel(session: zenoh.Session, config) -> int:
+    objects = classify_novel(session, config.robot)
+    path = Path(config.data_dir) / "novel.json"
+    tmp = path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps({"objects": objects}, indent=1))
+    tmp.replace(path)
+    print(f"{len(objects)} novel objects classified: {path}")
+    return 0 if objects else 1

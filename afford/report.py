@@ -1,0 +1,443 @@
+"""``afford report``: the thesis's tables regenerated from a stored run, beside its numbers.
+
+Reads the data folder only (no bus): the experience store, the newest affordance
+evaluations (``models/evaluation-<hash>-seed<k>.json``, Table 4.1 with one file per
+seed), the concept results of the same run (``models/concept-<hash>-seed<k>.json``), the
+concept model itself (for the SOM map and the cost curves), and, when the main job made
+them, the novel-object answers (``novel.json``, Tables 4.7 and 4.9). Writes
+``index.html`` and PNG figures (matplotlib) to the output folder. Every stochastic table
+shows the mean and the spread over the seeds found.
+"""
+
+from __future__ import annotations
+
+import html
+import json
+import pickle
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+from bus_schema.sim import BEHAVIORS, EFFECTS
+from services.affordance.store import ExperienceStore, default_path
+
+THESIS = Path(__file__).with_name("data") / "thesis_figures.json"
+
+
+def _newest_group(models: Path, prefix: str) -> list[dict]:
+    """The files ``<prefix>-<hash>-seed<k>.json`` of the newest hash, one per seed."""
+    files = sorted(models.glob(f"{prefix}-*-seed*.json"), key=lambda p: p.stat().st_mtime)
+    if not files:
+        return []
+    newest = files[-1].name.rsplit("-seed", 1)[0]
+    group = [p for p in files if p.name.rsplit("-seed", 1)[0] == newest]
+    return [json.loads(p.read_text()) for p in sorted(group)]
+
+
+def _mean_sd(values: list[float]) -> str:
+    values = [v for v in values if v is not None]
+    if not values:
+        return "–"
+    if len(values) == 1:
+        return f"{values[0]:.1f}"
+    return f"{np.mean(values):.1f} ± {np.std(values):.1f}"
+
+
+def _guess(guess: dict | None) -> str:
+    return "–" if guess is None else f"{guess['label']} ({100 * guess['confidence']:.0f} %)"
+
+
+def _table(headers: list[str], rows: list[list], caption: str = "") -> str:
+    head = "".join(f"<th>{html.escape(str(h))}</th>" for h in headers)
+    body = "".join(
+        "<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in row) + "</tr>" for row in rows
+    )
+    cap = f"<caption>{html.escape(caption)}</caption>" if caption else ""
+    return f"<table>{cap}<tr>{head}</tr>{body}</table>"
+
+
+class Report:
+    def __init__(self, data_dir: Path, out: Path):
+        self.data = Path(data_dir)
+        self.models = self.data / "models"
+        self.out = Path(out)
+        self.out.mkdir(parents=True, exist_ok=True)
+        self.thesis = json.loads(THESIS.read_text())
+        self.sections: list[str] = []
+        self.figures: list[str] = []
+
+    # --- helpers ----------------------------------------------------------------------
+
+    def section(self, title: str, *parts: str) -> None:
+        self.sections.append(f"<h2>{html.escape(title)}</h2>" + "".join(parts))
+
+    def figure(self, fig, name: str, caption: str) -> str:
+        path = self.out / f"{name}.png"
+        fig.savefig(path, dpi=110, bbox_inches="tight")
+        self.figures.append(path.name)
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)
+        caption = html.escape(caption)
+        return f'<figure><img src="{path.name}"><figcaption>{caption}</figcaption></figure>'
+
+    # --- sections -----------------------------------------------------------------------
+
+    def data_set(self, run: str, items) -> None:
+        counts = {b: Counter() for b in BEHAVIORS}
+        unseen = 0
+        for item in items:
+            if item.truth.get("unseen"):
+                unseen += 1
+                continue
+            counts[item.behavior][item.label] += 1
+        rows = [[b, *(counts[b][e] for e in EFFECTS), sum(counts[b].values())] for b in BEHAVIORS]
+        objects = len({i.object for i in items})
+        instances = len({(i.object, i.placement) for i in items})
+        thesis = self.thesis["data_set"]
+        text = (
+            f"<p>Run <b>{html.escape(run)}</b>: {len(items)} interactions, {objects} objects, "
+            f"{instances} noun instances ({unseen} interactions whose object perception "
+            f"did not see, left out). Thesis: {thesis['objects']} objects, "
+            f"{thesis['noun_instances']} noun instances, {thesis['behaviors']} behaviors, "
+            f"{thesis['effects']} effects.</p>"
+        )
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(8, 3.5))
+        bottom = np.zeros(len(BEHAVIORS))
+        for e in EFFECTS:
+            values = np.array([counts[b][e] for b in BEHAVIORS])
+            ax.bar(BEHAVIORS, values, bottom=bottom, label=e)
+            bottom += values
+        ax.set_ylabel("interactions")
+        ax.legend(fontsize=7, ncol=4)
+        fig_html = self.figure(fig, "labels", "Effect labels given by the tutor, per behavior")
+        self.section("Data set", text, _table(["behavior", *EFFECTS, "total"], rows), fig_html)
+
+    def table_4_1(self) -> None:
+        evals = _newest_group(self.models, "evaluation")
+        thesis = self.thesis["table_4_1_effect_prediction_5fold_pct"]
+        if not evals:
+            self.section("Table 4.1: effect prediction", "<p>No evaluation yet.</p>")
+            return
+        rows = []
+        for b in BEHAVIORS:
+            runs = [e["behaviors"].get(b) for e in evals if b in e["behaviors"]]
+            if not runs:
+                rows.append([b, "not evaluated", "", "", "", "", ""])
+                continue
+            t = thesis.get(b, {})
+            rows.append(
+                [
+                    b,
+                    runs[0]["samples"],
+                    _mean_sd([r["avg"] for r in runs]),
+                    _mean_sd([r["max"] for r in runs]),
+                    _mean_sd([r["min"] for r in runs]),
+                    f"{t.get('avg')}/{t.get('max')}/{t.get('min')}",
+                    "yes" if np.mean([r["avg"] for r in runs]) >= 90 else "no",
+                ]
+            )
+        seeds = ", ".join(str(e["seed"]) for e in evals)
+        table = _table(
+            ["behavior", "samples", "avg %", "max %", "min %", "thesis avg/max/min", ">= 90 %"],
+            rows,
+            f"5-fold stratified CV, mean ± sd over fold seeds {seeds}",
+        )
+        import matplotlib.pyplot as plt
+
+        first = evals[0]
+        fig, axes = plt.subplots(2, 3, figsize=(13, 8))
+        for ax, b in zip(axes.ravel(), BEHAVIORS, strict=True):
+            matrix = np.array(first["confusion"].get(b, np.zeros((8, 8))))
+            ax.imshow(matrix, cmap="Blues")
+            for (i, j), v in np.ndenumerate(matrix):
+                if v:
+                    ax.text(j, i, int(v), ha="center", va="center", fontsize=7)
+            ax.set_title(b, fontsize=9)
+            ax.set_xticks(range(8), [e[:7] for e in EFFECTS], rotation=60, fontsize=6)
+            ax.set_yticks(range(8), [e[:7] for e in EFFECTS], fontsize=6)
+        fig.supxlabel("predicted")
+        fig.supylabel("tutor's label")
+        self.section(
+            "Table 4.1: effect prediction per behavior",
+            table,
+            self.figure(fig, "confusion", f"Out-of-fold confusion matrices (seed {first['seed']})"),
+        )
+
+    def verbs(self, concepts: list[dict], model) -> None:
+        thesis = self.thesis["verb_category_accuracy_pct"]
+        rows = []
+        for name in ("Type-0", "Type-I", "Type-II", "Type-III"):
+            values = [c["results"]["soms"][name]["accuracy"] for c in concepts]
+            only = [c["results"]["soms"][name].get("effect_only") for c in concepts]
+            rows.append([name, _mean_sd(values), _mean_sd(only), thesis[name]])
+        rows.append(["SVL", _mean_sd([c["results"]["svl"]["avg"] for c in concepts]), "–",
+                     thesis["SVL"]])  # fmt: skip
+        seeds = ", ".join(str(c["seed"]) for c in concepts)
+        table = _table(
+            ["method", "accuracy %", "language withheld %", "thesis %"],
+            rows,
+            f"Verb categories vs ground truth; best of the trials per seed; seeds {seeds}",
+        )
+        parts = [table]
+        if model is not None:
+            parts.append(self._som_figure(model))
+        self.section("Verb categories (4.2.1)", *parts)
+
+    def _som_figure(self, model) -> str:
+        import matplotlib.pyplot as plt
+
+        m = model.som_map
+        fig, ax = plt.subplots(figsize=(1.6 * m.cols + 1, 1.6 * m.rows + 0.5))
+        for i in range(m.n_labels):
+            r, c = divmod(i, m.cols)
+            label = EFFECTS[int(m.weights[i, -1])]
+            won = m.counts[i].get(m.n_features, {})
+            total = int(sum(won.values()))
+            ax.add_patch(plt.Rectangle((c, -r), 0.95, 0.95, color=f"C{EFFECTS.index(label)}"))
+            ax.text(c + 0.47, -r + 0.55, label, ha="center", fontsize=8, color="white")
+            ax.text(c + 0.47, -r + 0.25, f"won {total}", ha="center", fontsize=7, color="white")
+        ax.set_xlim(0, m.cols)
+        ax.set_ylim(-m.rows + 1, 1)
+        ax.axis("off")
+        return self.figure(fig, "som", f"The {model.best_som} map: each node's language weight")
+
+    def table_4_2(self, concepts: list[dict], model) -> None:
+        ours = concepts[0]["results"]["effect_prototypes"]
+        thesis = self.thesis["table_4_2_effect_prototypes"]
+        columns = list(next(iter(thesis.values())).keys())
+        rows = []
+        for effect in EFFECTS:
+            if effect in ours:
+                rows.append([effect, "ours", *(ours[effect].get(c, "") for c in columns)])
+            if effect in thesis:
+                rows.append(["", "thesis", *(thesis[effect].get(c, "") for c in columns)])
+        clusters = concepts[0]["results"]["effect_clusters"]
+        note = (
+            f"<p>RGNG on the (mean, variance) points: MDL chose {clusters['k']} clusters, "
+            f"named {', '.join(clusters['symbols'])} by the rule in "
+            "services/concept/prototypes.py. Curvature column: the maximum-curvature "
+            "histogram.</p>"
+        )
+        checks = []
+        for effect, column, index, sign in (
+            ("push-left", "position_xyz", 1, "-"),
+            ("moved-left", "position_xyz", 1, "-"),
+            ("moved-right", "position_xyz", 1, "+"),
+            ("moved-forward", "position_xyz", 0, "-"),
+            ("pulled", "position_xyz", 0, "+"),
+        ):
+            if effect in ours:
+                got = ours[effect][column][index]
+                checks.append(
+                    [effect, f"{column}[{index}]", sign, got, "yes" if got == sign else "no"]
+                )
+        parts = [note, _table(["effect", "", *columns], rows)]
+        if checks:
+            parts.append(_table(["effect", "feature", "physics says", "ours", "match"], checks,
+                                "Signs the physics dictates (x backward, y right)"))  # fmt: skip
+        if model is not None:
+            parts.append(self._prototype_figure(model))
+        self.section("Table 4.2: effect prototypes", *parts)
+
+    def _prototype_figure(self, model) -> str:
+        import matplotlib.pyplot as plt
+
+        p = model.effect_prototypes
+        fig, ax = plt.subplots(figsize=(6, 4))
+        for symbol in sorted(set(p.symbols.ravel())):
+            mask = p.symbols == symbol
+            ax.scatter(p.means[mask], p.variances[mask], s=8, label=f"'{symbol}'")
+        ax.scatter(*p.clusters.centres.T, marker="x", color="k", label="RGNG nodes")
+        ax.set_xlabel("mean of the feature's change")
+        ax.set_ylabel("variance")
+        ax.legend(fontsize=7)
+        return self.figure(fig, "prototypes", "Every feature of every effect category in "
+                           "(mean, variance), by its cluster's symbol")  # fmt: skip
+
+    def distances(self, concepts: list[dict], model) -> None:
+        rows = []
+        for kind in ("d_mm", "d_pm", "d_e"):
+            values = [c["results"]["distance_accuracy"][kind] for c in concepts]
+            rows.append([kind, _mean_sd(values)])
+        parts = [_table(["distance", "5-fold categorisation accuracy %"], rows)]
+        parts.append(
+            "<p>The thesis reports distances for the instances of its planning figure (Table "
+            "4.3), not an accuracy; the planner's note compares plans per distance.</p>"
+        )
+        if model is not None:
+            from services.concept.costs import measure
+
+            p = model.effect_prototypes
+            n = p.means.shape[1]
+            rows = measure(p.means, p.variances, p.symbols != "*",
+                           features=(n // 4, n // 2, n))  # fmt: skip
+            import matplotlib.pyplot as plt
+
+            fig, ax = plt.subplots(figsize=(6, 4))
+            for kind, style in (("d_mm", "-o"), ("d_pm", "--s"), ("d_e", ":^")):
+                full = [r for r in rows if r["features"] == n]
+                ax.plot([r["members"] for r in full], [1e3 * r[kind] for r in full], style,
+                        label=kind)  # fmt: skip
+            ax.set_xlabel("members per category")
+            ax.set_ylabel("ms per categorisation")
+            ax.legend()
+            table = _table(
+                ["members/category", "features", "d_mm ms", "d_pm ms", "d_e ms"],
+                [[r["members"], r["features"], f"{1e3 * r['d_mm']:.3f}",
+                  f"{1e3 * r['d_pm']:.3f}", f"{1e3 * r['d_e']:.3f}"] for r in rows],
+                "Measured cost (thesis 4.6: O(N|E|) vs O(N sum |E_j|))",
+            )  # fmt: skip
+            parts += [table, self.figure(fig, "costs", "Categorisation time as categories grow")]
+        self.section("Distances (3.5, 4.6)", *parts)
+
+    def words(self, concepts: list[dict]) -> None:
+        thesis = self.thesis["table_4_4_adjective_accuracy_5fold_pct"]
+        rows = []
+        for pair in ("edgy-round", "short-tall", "thin-thick"):
+            row = [pair]
+            for name in ("A48-AL", "A8-AL", "SAL"):
+                key = f"{name}:{pair}"
+                row.append(_mean_sd([c["results"]["words"][key].get("avg") for c in concepts]))
+                row.append(
+                    _mean_sd([c["results"]["words"][key].get("by_object") for c in concepts])
+                )
+                row.append(thesis[pair][name])
+            rows.append(row)
+        headers = ["pair"]
+        for name in ("A48-AL", "A8-AL", "SAL"):
+            headers += [f"{name} %", f"{name} by object %", f"{name} thesis"]
+        nouns = self.thesis["noun_accuracy_5fold_pct"]
+        noun_rows = [
+            [name,
+             _mean_sd([c["results"]["words"][f"{name}:noun"].get("avg") for c in concepts]),
+             _mean_sd([c["results"]["words"][f"{name}:noun"].get("by_object")
+                       for c in concepts]),
+             nouns[name]]
+            for name in ("A48-NL", "A8-NL", "SNL")
+        ]  # fmt: skip
+        self.section(
+            "Table 4.4 and nouns: adjective and noun learning",
+            _table(
+                headers,
+                rows,
+                "5-fold CV over noun instances; 'by object': folds grouped by "
+                "object, so the test objects were never seen",
+            ),  # fmt: skip
+            _table(["model", "accuracy %", "by object %", "thesis %"], noun_rows),
+        )
+
+    def word_prototypes(self, concepts: list[dict]) -> None:
+        ours = concepts[0]["results"]["adjective_prototypes"]
+        t45 = self.thesis["table_4_5_adjective_prototypes_A48"]
+        rows = []
+        for adjective in t45:
+            mine = ours.get("A48", {}).get(adjective, {})
+            rows.append([adjective, "ours", *(mine.get(b, "") for b in BEHAVIORS)])
+            rows.append(["", "thesis", *(t45[adjective].get(b, "") for b in BEHAVIORS)])
+        t46 = self.thesis["table_4_6_adjective_prototypes_A8"]
+        rows8 = [[a, ours.get("A8", {}).get(a, ""), t46[a]] for a in t46]
+        t48 = self.thesis["table_4_8_noun_prototypes"]
+        mine = concepts[0]["results"]["noun_prototypes"]
+        columns = list(next(iter(t48.values())).keys())
+        noun_rows = []
+        for noun in t48:
+            noun_rows.append([noun, "ours", *(mine.get(noun, {}).get(c, "") for c in columns)])
+            noun_rows.append(["", "thesis", *(t48[noun].get(c, "") for c in columns)])
+        order = " ".join(EFFECTS)
+        self.section(
+            "Tables 4.5, 4.6, 4.8: adjective and noun prototypes",
+            _table(["adjective", "", *BEHAVIORS], rows,
+                   f"Table 4.5 (A48): per behavior, 8 effects in the order {order}"),
+            _table(["adjective", "ours (A8)", "thesis"], rows8, "Table 4.6 (A8)"),
+            _table(["noun", "", *columns], noun_rows, "Table 4.8: noun prototypes"),
+        )  # fmt: skip
+
+    def novel(self) -> None:
+        path = self.data / "novel.json"
+        if not path.exists():
+            text = "<p>No novel-object answers yet (the main job writes novel.json).</p>"
+            self.section("Tables 4.7 and 4.9: novel objects", text)
+            return
+        novel = json.loads(path.read_text())
+        rows = []
+        for entry in novel["objects"]:
+            t = entry["targets"]
+            cells = [entry["name"], entry["truth"].get("noun", "")]
+            for name in ("A48-NL", "A8-NL", "SNL"):
+                cells.append(_guess(t.get("noun", {}).get(name)))
+            for pair in ("edgy-round", "short-tall", "thin-thick"):
+                truth = entry["truth"].get("adjectives", {}).get(pair, "")
+                guesses = [_guess(t.get(pair, {}).get(n)) for n in ("A48-AL", "A8-AL", "SAL")]
+                cells.append(f"{truth}: " + " / ".join(guesses))
+            rows.append(cells)
+        headers = ["object", "noun (truth)", "A48-NL", "A8-NL", "SNL",
+                   "edgy-round A48/A8/S", "short-tall A48/A8/S", "thin-thick A48/A8/S"]  # fmt: skip
+        self.section(
+            "Tables 4.7 and 4.9: objects the models never saw",
+            "<p>Spawned from primitives not in the catalogue, perceived by the Kinect, "
+            "classified by every model (confidence %). The thesis's eight novel objects are "
+            "pictured only, so the rows cannot be matched one to one.</p>",
+            _table(headers, rows),
+        )
+
+    # --- the page ---------------------------------------------------------------------
+
+    def build(self) -> Path:
+        store_path = default_path(self.data)
+        if not store_path.exists():
+            raise FileNotFoundError(f"no experience store at {store_path}: run `afford collect`")
+        store = ExperienceStore(store_path)
+        try:
+            runs = store.runs()
+            if not runs:
+                raise FileNotFoundError("the store has no runs: run `afford collect`")
+            concepts = _newest_group(self.models, "concept")
+            run = concepts[0]["run"] if concepts else runs[-1]
+            items = list(store.interactions(run))
+        finally:
+            store.close()
+        self.data_set(run, items)
+        self.table_4_1()
+        model = None
+        if concepts:
+            with open(self.models / concepts[0]["file"], "rb") as handle:
+                model = pickle.load(handle)
+            self.verbs(concepts, model)
+            self.table_4_2(concepts, model)
+            self.distances(concepts, model)
+            self.words(concepts)
+            self.word_prototypes(concepts)
+        else:
+            self.section("Concepts", "<p>No concepts learned yet (`afford learn`).</p>")
+        self.novel()
+        page = (
+            "<!doctype html><meta charset=utf-8><title>Affordance concepts report</title>"
+            "<style>body{font-family:sans-serif;max-width:1300px;margin:auto}"
+            "table{border-collapse:collapse;margin:8px 0;font-size:12px}"
+            "td,th{border:1px solid #bbb;padding:2px 6px;font-family:monospace}"
+            "caption{text-align:left;font-style:italic}</style>"
+            "<h1>Learning verb, noun and adjective concepts from affordances</h1>"
+            "<p>Our figures beside those of Yuruten (2012), regenerated from the stored run."
+            "</p>" + "".join(self.sections)
+        )
+        index = self.out / "index.html"
+        index.write_text(page)
+        return index
+
+
+def cmd_report(config, args) -> int:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    out = Path(args.output or Path(config.data_dir) / "report")
+    try:
+        index = Report(Path(config.data_dir), out).build()
+    except FileNotFoundError as exc:
+        print(f"afford report: {exc}")
+        return 1
+    print(f"report written to {index}")
+    return 0

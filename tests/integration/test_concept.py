@@ -1,0 +1,122 @@
+"""The concept service over the real bus, on a small preset collected by the real workers:
+learn, categories, prototypes, classify and categorise, bad requests, and the report."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from afford.report import Report
+from bus_schema.errors import RpcError
+from bus_schema.sim import EFFECTS
+from services.affordance.store import ExperienceStore
+from services.common.client import call
+from tests.integration.experiment import collect
+
+AFF = "icub/affordance/rpc"
+CON = "icub/concept/rpc"
+
+
+@pytest.fixture
+def learned(stack, start_service, bus):
+    env, path, _ = stack
+    collect(env, "--run", "c", "--objects", "4", "--placements", "2")  # a ball, box, cup, cylinder
+    start_service("services.affordance", "affordance", AFFORD_DATA_DIR=path.parent)
+    start_service("services.concept", "concept", AFFORD_DATA_DIR=path.parent)
+    with pytest.raises(RpcError) as info:  # nothing learned yet
+        call(bus, CON, {"op": "categories"})
+    assert info.value.code == "not_ready"
+    call(bus, AFF, {"op": "train"}, timeout=300)
+    call(bus, AFF, {"op": "evaluate"}, timeout=300)
+    reply = call(bus, CON, {"op": "learn", "trials": 2, "epochs": 5}, timeout=600)
+    store = ExperienceStore(path)
+    items = [i for i in store.interactions("c") if not i.truth["unseen"]]
+    store.close()
+    return reply, items, path.parent
+
+
+def test_learn_ask_refuse_and_report(learned, bus, tmp_path):
+    """One collected preset serves every check (collecting costs ~40 s)."""
+    ask(learned, bus)
+    refuse(learned, bus)
+    report(learned, tmp_path)
+
+
+def ask(learned, bus):
+    reply, items, data_dir = learned
+    assert reply["run"] == "c" and reply["counts"]["interactions"] == len(items)
+    assert set(reply["soms"]) == {"Type-0", "Type-I", "Type-II", "Type-III"}
+    for result in reply["soms"].values():
+        assert 0 <= result["accuracy"] <= 100
+    # the language feature helps (thesis 4.2.1): the best map with it beats Type-0
+    with_language = max(reply["soms"][t]["accuracy"] for t in ("Type-I", "Type-II", "Type-III"))
+    assert with_language >= reply["soms"]["Type-0"]["accuracy"]
+    assert set(reply["distance_accuracy"]) == {"d_mm", "d_pm", "d_e"}
+    assert (data_dir / "models" / reply["model"]).exists()
+
+    categories = call(bus, CON, {"op": "categories"})["categories"]
+    labels = {i.label for i in items}
+    assert {c["name"] for c in categories} <= labels
+    assert sum(c["size"] for c in categories) == len(items)
+    for c in categories:
+        assert set(c["prototype"]) >= {"position_xyz", "size_xyz", "presence"}
+        assert all(set(v) <= set("0+-*") for v in c["prototype"].values())
+
+    first = categories[0]["name"]
+    proto = call(bus, CON, {"op": "prototype", "kind": "effect", "name": first})
+    assert len(proto["means"]) == len(proto["features"]) == len(proto["string"])
+
+    item = items[0]
+    answer = call(bus, CON, {"op": "classify", "features": item.before.tolist()})
+    assert answer["targets"]["noun"]["SNL"]["label"] in {"ball", "box", "cup", "cylinder"}
+    for guesses in answer["targets"].values():
+        for guess in guesses.values():
+            assert 0 <= guess["confidence"] <= 1
+            assert abs(sum(guess["probabilities"].values()) - 1) < 1e-6
+
+    for distance in ("d_mm", "d_pm", "d_e"):
+        got = call(bus, CON, {"op": "categorise", "effect": item.effect.tolist(),
+                              "distance": distance})  # fmt: skip
+        assert got["category"] in EFFECTS and set(got["distances"]) == {
+            c["name"] for c in categories
+        }
+    # the exemplar distance finds an instance that is in the store at distance 0
+    got = call(bus, CON, {"op": "categorise", "effect": item.effect.tolist(), "distance": "d_e"})
+    assert min(got["distances"].values()) == pytest.approx(0.0, abs=1e-9)
+
+
+def refuse(learned, bus):
+    _, items, _ = learned
+    n = len(items[0].before)
+    cases = [
+        ({"op": "classify", "features": [0.0] * (n - 1)}, "features"),
+        ({"op": "categorise", "effect": [0.0] * n, "distance": "d_x"}, "distance"),
+        ({"op": "categorise", "effect": [0.0] * 3}, "effect"),
+        ({"op": "prototype", "kind": "adjective", "name": "wobbly"}, "name"),
+        ({"op": "prototype", "kind": "colour", "name": "red"}, "kind"),
+        ({"op": "learn", "trials": 0}, "trials"),
+        ({"op": "learn", "run": "nope"}, "run"),
+    ]
+    for request, field in cases:
+        with pytest.raises(RpcError) as info:
+            call(bus, CON, request, timeout=30)
+        assert info.value.field == field, (request, info.value)
+    with pytest.raises(RpcError) as info:  # NaN anywhere is refused by the codec
+        call(bus, CON, {"op": "classify", "features": [float("nan")] * n})
+    assert info.value.code == "bad_request"
+    assert call(bus, CON, {"op": "ping"})  # still serving
+
+
+def report(learned, tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    _, _, data_dir = learned
+    index = Report(data_dir, tmp_path / "report").build()
+    page = index.read_text()
+    for title in ("Table 4.1", "Verb categories", "Table 4.2", "Table 4.4", "Table 4.8"):
+        assert title in page
+    for png in ("labels.png", "confusion.png", "som.png", "prototypes.png", "costs.png"):
+        assert (tmp_path / "report" / png).stat().st_size > 1000
+    assert "99.9" in page  # the thesis's Type-II figure beside ours
+    assert np.isfinite(float(page.split("Type-II</td><td>")[1].split("<")[0].split()[0]))
