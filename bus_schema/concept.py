@@ -57,14 +57,20 @@ class CategoriesReply(Reply):
 
 class Prototype(Request, tag="prototype"):
     """The prototype of an effect, adjective or noun: symbols by table column, and the
-    per-feature means and variances. source: A48 or A8 for adjectives."""
+    per-feature means and variances. source: A48 or A8 for adjectives; members: also the
+    effect category's instances (for exemplar distances)."""
 
     kind: str
     name: str
     source: str = "A48"
+    members: bool = False
 
 
 class PrototypeReply(Reply):
+    """means, variances: per feature, in units scaled by ``span`` (each feature's range
+    over the run: raw = scaled x span); members (effects, when asked): the category's
+    instances in the same scaled units."""
+
     kind: str
     name: str
     columns: dict[str, str]
@@ -72,6 +78,8 @@ class PrototypeReply(Reply):
     features: list[str]
     means: list[float]
     variances: list[float]
+    span: list[float]
+    members: list[list[float]] = []
 
 
 class Classify(Request, tag="classify"):

@@ -23,6 +23,7 @@ DOMAIN_MODULES = (
     "bus_schema.affordance",
     "bus_schema.experiment",
     "bus_schema.concept",
+    "bus_schema.planner",
 )
 
 

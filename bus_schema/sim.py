@@ -11,6 +11,11 @@ from bus_schema.header import Message
 from bus_schema.registry import Port, register
 from bus_schema.rpc import Reply, Request
 
+#: The table the simulator offers (m, robot frame): its top's height and extent.
+TABLE_TOP = -0.05  # an iCub's workspace, a little below the waist
+TABLE_X = (-0.66, -0.05)  # near edge 5 cm in front of the waist, against the robot
+TABLE_Y = (-0.40, 0.40)
+
 BEHAVIORS = ("top-grasp", "side-grasp", "push-left", "push-right", "push-forward", "pull")
 EFFECTS = (
     "moved-left", "moved-right", "moved-forward", "pulled", "grasped", "knocked",
@@ -65,6 +70,15 @@ class Spawn(Request, tag="spawn"):
     mass: float = 0.1
     friction: float = 0.6
     color: str = "0.7 0.7 0.7 1"
+
+
+class Place(Request, tag="place"):
+    """Move an object by hand: upright and at rest at (x, y) on the table with yaw (rad)."""
+
+    object: int
+    x: float
+    y: float
+    yaw: float = 0.0
 
 
 class Remove(Request, tag="remove"):
@@ -266,6 +280,7 @@ SIM_RPC = register(
             Reset: ResetReply,
             Spawn: SpawnReply,
             Remove: ObjectsReply,
+            Place: SpawnReply,
             Objects: ObjectsReply,
             State: StateReply,
             Act: ActReply,

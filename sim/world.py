@@ -14,14 +14,12 @@ import os
 import numpy as np
 import pybullet as pb
 
+from bus_schema.sim import TABLE_TOP, TABLE_X, TABLE_Y  # the contract's table: goals use it
 from sim import robot_model
 from sim.objects import ObjectSpec, create_body
 
 DT = 1.0 / 240.0
 FLOOR_Z = -0.60
-TABLE_TOP = -0.05  # m: an iCub's workspace, a little below the waist
-TABLE_X = (-0.66, -0.05)  # near edge 5 cm in front of the waist, against the robot
-TABLE_Y = (-0.40, 0.40)
 
 
 class UnknownObject(KeyError):
@@ -142,6 +140,17 @@ class World:
         self._next_id += 1
         self.bodies[oid] = Body(oid, spec, body)
         return oid
+
+    def place(self, oid: int, x: float, y: float, yaw: float = 0.0) -> None:
+        """Move an object (upright, at rest) to (x, y) on the table with ``yaw``: what a
+        person moving it by hand would do."""
+        body = self.get(oid).body
+        orn = pb.getQuaternionFromEuler((0.0, 0.0, yaw))
+        pb.resetBasePositionAndOrientation(body, (x, y, 0.5), orn, physicsClientId=self.client)
+        lo, _ = pb.getAABB(body, physicsClientId=self.client)
+        z = 0.5 - lo[2] + TABLE_TOP + 0.001
+        pb.resetBasePositionAndOrientation(body, (x, y, z), orn, physicsClientId=self.client)
+        pb.resetBaseVelocity(body, (0, 0, 0), (0, 0, 0), physicsClientId=self.client)
 
     def remove(self, oid: int) -> None:
         pb.removeBody(self.get(oid).body, physicsClientId=self.client)

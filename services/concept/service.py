@@ -200,6 +200,10 @@ class Concept:
                 field="name",
             )
         k = protos.categories.index(req.name)
+        members = []
+        if req.members and req.kind == "effect":
+            members = model.members[req.name].tolist()
+        span = model.scale.span.tolist() if req.kind != "adjective" else [1.0] * len(protos.names)
         return msg.PrototypeReply(
             kind=req.kind,
             name=req.name,
@@ -208,6 +212,8 @@ class Concept:
             features=protos.names,
             means=protos.means[k].tolist(),
             variances=protos.variances[k].tolist(),
+            span=span,
+            members=members,
         )
 
     def handle_classify(self, req: msg.Classify) -> msg.ClassifyReply:

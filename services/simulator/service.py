@@ -42,6 +42,7 @@ class Simulator:
                 msg.Reset: self.handle_reset,
                 msg.Spawn: self.handle_spawn,
                 msg.Remove: self.handle_remove,
+                msg.Place: self.handle_place,
                 msg.Objects: self.handle_objects,
                 msg.State: self.handle_state,
                 msg.Act: self.handle_act,
@@ -118,14 +119,23 @@ class Simulator:
 
     def handle_spawn(self, req: msg.Spawn) -> msg.SpawnReply:
         spec = self._spec(req)
-        if not TABLE_X[0] <= req.x <= TABLE_X[1]:
-            raise BadRequest(f"`x` must be on the table, in {list(TABLE_X)} m, got {req.x}", "x")
-        if not TABLE_Y[0] <= req.y <= TABLE_Y[1]:
-            raise BadRequest(f"`y` must be on the table, in {list(TABLE_Y)} m, got {req.y}", "y")
+        self._on_table(req.x, req.y)
         with self.lock:
             oid = self.world.spawn(spec, req.x, req.y, req.yaw)
             self.scene_changed()
             return msg.SpawnReply(object=self.info(oid))
+
+    def handle_place(self, req: msg.Place) -> msg.SpawnReply:
+        self._on_table(req.x, req.y)
+        with self.lock:
+            self.world.place(self._object(req.object), req.x, req.y, req.yaw)
+            return msg.SpawnReply(object=self.info(req.object))
+
+    def _on_table(self, x: float, y: float) -> None:
+        if not TABLE_X[0] <= x <= TABLE_X[1]:
+            raise BadRequest(f"`x` must be on the table, in {list(TABLE_X)} m, got {x}", "x")
+        if not TABLE_Y[0] <= y <= TABLE_Y[1]:
+            raise BadRequest(f"`y` must be on the table, in {list(TABLE_Y)} m, got {y}", "y")
 
     def _spec(self, req: msg.Spawn) -> ObjectSpec:
         if bool(req.name) == bool(req.shape):

@@ -1,0 +1,139 @@
+"""Messages of the planner: plan and execute behavior sequences towards a goal."""
+
+from __future__ import annotations
+
+from bus_schema.header import Message
+from bus_schema.registry import Port, register
+from bus_schema.rpc import Reply, Request
+
+GOAL_KINDS = ("position", "offset", "effect")
+
+
+class Goal(Reply):
+    """What the object should become.
+
+    position: its centre at (x, y) on the table (m, robot frame); offset: moved by (dx, dy)
+    from where it is now (m; "20 cm to the left" is dy = -0.2); effect: a named effect
+    brought about (``grasped``, ``knocked``, ``disappeared``, ...). tolerance (m): how
+    close a position must come.
+    """
+
+    kind: str
+    x: float = 0.0
+    y: float = 0.0
+    dx: float = 0.0
+    dy: float = 0.0
+    effect: str = ""
+    tolerance: float = 0.04
+
+
+class PlanRequest(Request, tag="plan"):
+    """Plan (not execute) a behavior sequence taking the object to the goal: breadth-first
+    over effect prototypes, depth <= 5, the distance d_mm, d_pm or d_e ranking effects.
+    object: the simulator's object id (0: the only object on the table)."""
+
+    goal: Goal
+    distance: str = "d_mm"
+    object: int = 0
+    max_depth: int = 5
+    beam: int = 3
+
+
+class PlannedStep(Reply):
+    behavior: str
+    effect: str
+    probability: float
+    distance: float
+    position: list[float]  # predicted x, y, z after the step (m)
+
+
+class PlanReply(Reply):
+    """found: a plan reaches the goal; steps: the chosen path with its predicted states;
+    probability: the product of the steps' probabilities; remaining: how far the last
+    predicted state is from the goal (m or, for an effect goal, 0); expanded: search
+    nodes; reason: why not, when not found."""
+
+    found: bool
+    steps: list[PlannedStep]
+    probability: float
+    remaining: float
+    expanded: int
+    start: list[float]
+    reason: str = ""
+
+
+class Execute(Request, tag="execute"):
+    """Plan, then run the plan in the simulator step by step, perceiving each effect;
+    re-plan (at most ``max_replans`` times) when an observed effect is not the planned one
+    or the object is not where the plan predicted. pause: seconds between steps (to watch,
+    or to move the object by hand). Progress goes out on icub/planner/progress."""
+
+    goal: Goal
+    distance: str = "d_mm"
+    object: int = 0
+    max_depth: int = 5
+    beam: int = 3
+    max_replans: int = 3
+    pause: float = 0.0
+
+
+class TraceStep(Reply):
+    """One executed step: planned vs observed effect (the observed one categorised by the
+    request's distance; ``label``: the simulator tutor's), positions (m)."""
+
+    behavior: str
+    planned: str
+    observed: str
+    label: str
+    predicted: list[float]
+    before: list[float]
+    after: list[float]
+    replanned: bool
+
+
+class ExecuteReply(Reply):
+    """success: the goal holds on the perceived final state; replans: how many."""
+
+    success: bool
+    steps: list[TraceStep]
+    replans: int
+    final: list[float]
+    reason: str = ""
+
+
+class PlannerProgress(Message, frozen=True, kw_only=True):
+    """One executed step of an execute request (``done`` on the last message)."""
+
+    request: int
+    step: int
+    behavior: str
+    planned: str
+    observed: str
+    replanned: bool
+    done: bool = False
+    success: bool = False
+
+    SCHEMA = "planner.Progress"
+    VERSION = 1
+
+
+PLANNER_RPC = register(
+    Port(
+        name="planner.rpc",
+        template="{robot}/planner/rpc",
+        kind="rpc",
+        service="planner",
+        doc="multi-step plans over effect prototypes: plan, execute with re-planning",
+        ops={PlanRequest: PlanReply, Execute: ExecuteReply},
+    )
+)
+PLANNER_PROGRESS = register(
+    Port(
+        name="planner.progress",
+        template="{robot}/planner/progress",
+        kind="stream",
+        service="planner",
+        doc="each executed step: planned vs observed effect, re-plans",
+        message=PlannerProgress,
+    )
+)

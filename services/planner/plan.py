@@ -1,0 +1,192 @@
+"""Multi-step planning over effect prototypes (thesis 3.6, Algorithm 2, Fig. 3.11-3.12).
+
+A state is an object's feature vector (the perception layout, raw units). Applying an
+effect E_j to a state predicts the next one: the state plus E_j's prototype mean (in raw
+units) on E_j's consistent features; with d_mm the features E_j marks '*' are dropped from
+every later comparison (they became unpredictable), as Fig. 3.11 describes; with d_pm and
+d_e the whole mean is added (Algorithm 2's else branch). Each effect is produced by the
+behavior the affordance SVMs give the highest probability of producing it on the
+(predicted) state; an effect no behavior produces with probability >= ``min_probability``
+is not available there.
+
+Search: breadth first over effect sequences up to ``max_depth`` (5, as the thesis). At a
+node, the needed change f = goal - state (on the goal's features still comparable) ranks
+the effects by the chosen distance d(f, E_j) (Algorithm 2 picks the nearest); the
+``beam`` nearest are expanded. The first node whose remaining change is within
+``threshold`` ends the search (shallowest plan; ties go to the likelier one).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+from collections.abc import Callable
+
+import numpy as np
+
+from bus_schema.sim import EFFECTS
+from services.concept import distances
+
+#: behavior -> 8 effect probabilities (EFFECTS order) for a raw feature vector
+Predictor = Callable[[np.ndarray], dict[str, np.ndarray]]
+NEVER_PLANNED = ("no-change",)  # changes nothing: never a step towards a goal
+
+
+@dataclasses.dataclass
+class Prototypes:
+    """What the planner needs of the effect prototypes, in raw feature units."""
+
+    categories: list[str]
+    means: np.ndarray  # C x F raw-unit mean change
+    variances: np.ndarray  # C x F raw-unit variance
+    consistent: np.ndarray  # C x F bool, not '*'
+    members: list[np.ndarray]  # per category, its instances' raw effect vectors
+
+    def index(self, effect: str) -> int:
+        return self.categories.index(effect)
+
+
+@dataclasses.dataclass
+class Goal:
+    """Target values of some features (``features``: indices, ``values``: raw), or an
+    effect to bring about (``effect``: its name; reached when a step predicts it)."""
+
+    features: np.ndarray = dataclasses.field(default_factory=lambda: np.array([], dtype=int))
+    values: np.ndarray = dataclasses.field(default_factory=lambda: np.array([]))
+    effect: str = ""
+    tolerance: np.ndarray | None = None  # per goal feature (raw units); default: threshold
+
+
+@dataclasses.dataclass
+class Step:
+    behavior: str
+    effect: str
+    probability: float
+    distance: float
+    state: np.ndarray  # predicted state after the step
+
+
+@dataclasses.dataclass
+class Plan:
+    found: bool
+    steps: list[Step]
+    remaining: float  # norm of the goal change left (goal features, raw units)
+    expanded: int  # search nodes visited
+    reason: str = ""
+
+    @property
+    def probability(self) -> float:
+        return float(np.prod([s.probability for s in self.steps])) if self.steps else 1.0
+
+
+def effect_distance(
+    kind: str, f: np.ndarray, protos: Prototypes, j: int, compare: np.ndarray
+) -> float:
+    """d(f, E_j) over the compared features (thesis Eq. 3.11-3.13)."""
+    if kind == "d_mm":
+        mask = compare & protos.consistent[j]
+        return distances.mahalanobis(f, protos.means[j], protos.variances[j], mask)
+    if kind == "d_pm":
+        return distances.mahalanobis(f, protos.means[j], protos.variances[j], compare)
+    if kind == "d_e":
+        members = protos.members[j][:, compare]
+        return float(np.min(np.linalg.norm(members - f[compare], axis=1)))
+    raise ValueError(f"distance must be one of {distances.DISTANCES}, got {kind!r}")
+
+
+def _needed(goal: Goal, state: np.ndarray, size: int) -> np.ndarray:
+    f = np.zeros(size)
+    f[goal.features] = goal.values - state[goal.features]
+    return f
+
+
+def _remaining(goal: Goal, state: np.ndarray, compare: np.ndarray) -> tuple[float, bool]:
+    """(norm of what is left on the goal's comparable features, within tolerance)."""
+    if goal.features.size == 0:
+        return 0.0, False
+    usable = compare[goal.features]
+    left = np.abs(goal.values - state[goal.features])[usable]
+    if not usable.any():
+        return float("inf"), False
+    tol = goal.tolerance[usable] if goal.tolerance is not None else None
+    return float(np.linalg.norm(left)), bool(tol is not None and np.all(left <= tol))
+
+
+def plan(
+    state: np.ndarray,
+    goal: Goal,
+    protos: Prototypes,
+    predict: Predictor,
+    *,
+    distance: str = "d_mm",
+    max_depth: int = 5,
+    beam: int = 3,
+    min_probability: float = 0.2,
+    threshold: float = 0.04,
+) -> Plan:
+    """Search a sequence of behaviors taking ``state`` to ``goal`` (module docstring)."""
+    if distance not in distances.DISTANCES:
+        raise ValueError(f"distance must be one of {distances.DISTANCES}, got {distance!r}")
+    if not 1 <= max_depth <= 5:
+        raise ValueError(f"max_depth must be in [1, 5] (the thesis's limit), got {max_depth}")
+    if goal.tolerance is None and goal.features.size:
+        goal = dataclasses.replace(goal, tolerance=np.full(goal.features.size, threshold))
+    size = len(state)
+    start = (np.asarray(state, dtype=float), np.ones(size, dtype=bool), [])
+    frontier = [start]
+    expanded = 0
+    best_left, already = _remaining(goal, start[0], start[1])
+    best_steps: list[Step] = []
+    if already:
+        return Plan(True, [], best_left, 0, "the goal holds already")
+    counter = itertools.count()
+    for _depth in range(max_depth):
+        children = []
+        for node_state, compare, steps in frontier:
+            expanded += 1
+            probabilities = predict(node_state)
+            f = _needed(goal, node_state, size)
+            options = []
+            for j, effect in enumerate(protos.categories):
+                if effect in NEVER_PLANNED and effect != goal.effect:
+                    continue
+                column = EFFECTS.index(effect)
+                behavior, p = max(
+                    ((b, float(v[column])) for b, v in probabilities.items()), key=lambda bp: bp[1]
+                )
+                if p < min_probability:
+                    continue  # no behavior produces this effect here
+                if goal.effect:
+                    d = 0.0 if effect == goal.effect else 1.0
+                else:
+                    d = effect_distance(distance, f, protos, j, compare)
+                options.append((d, -p, next(counter), j, effect, behavior, p))
+            options.sort()
+            for d, _, _, j, effect, behavior, p in options[:beam]:
+                mean = protos.means[j]
+                if distance == "d_mm":
+                    keep = protos.consistent[j]
+                    nxt = node_state + np.where(keep, mean, 0.0)
+                    nxt_compare = compare & keep
+                else:
+                    nxt = node_state + mean
+                    nxt_compare = compare
+                path = steps + [Step(behavior, effect, p, float(d), nxt)]
+                if goal.effect:
+                    if effect == goal.effect:
+                        return Plan(True, path, 0.0, expanded)
+                else:
+                    left, done = _remaining(goal, nxt, nxt_compare)
+                    if done:
+                        return Plan(True, path, left, expanded)
+                    if left < best_left:
+                        best_left, best_steps = left, path
+                children.append((nxt, nxt_compare, path))
+        if not children:
+            break
+        frontier = children
+    why = (
+        f"no sequence of at most {max_depth} effects reaches the goal "
+        f"(closest: {best_left:.3f} left)"
+    )
+    return Plan(False, best_steps, best_left, expanded, why)

@@ -1,0 +1,353 @@
+"""Planner ports -> services.planner.plan over the other services' models, through the bus.
+
+Everything the planner knows comes from other services at request time: the effect
+prototypes (and, for d_e, their members) from the concept service, behavior effect
+probabilities from the affordance service, the object's features from a perception
+snapshot, the object's pose and the table from the simulator. Execution runs each step
+through the simulator (act, settle), perceives the effect, categorises it with the
+concept service, and re-plans on a surprise.
+"""
+
+from __future__ import annotations
+
+import itertools
+import threading
+import time
+
+import numpy as np
+
+from bus_schema import keys
+from bus_schema import planner as msg
+from bus_schema.concept import DISTANCES
+from bus_schema.errors import BadRequest, NotFound, RequestError, RpcError
+from bus_schema.sim import EFFECTS, TABLE_X, TABLE_Y
+from services.common.client import call
+from services.common.node import Node
+from services.planner import plan as planning
+
+POSITION = ("pos_x", "pos_y", "pos_z")
+SURPRISE = 0.03  # m: the object this far from where the plan said is a surprise
+
+
+class Planner:
+    def __init__(self, node: Node):
+        self.node = node
+        robot, instance = node.config.robot, node.config.instance
+        self.sim = keys.sim_rpc(robot, instance)
+        self.perception = keys.perception_rpc(robot, instance)
+        self.concept = keys.concept_rpc(robot)
+        self.affordance = keys.affordance_rpc(robot)
+        self.lock = threading.Lock()
+        self._protos: tuple[str, planning.Prototypes, list[str]] | None = None
+        self._requests = itertools.count(1)
+        self.progress = node.publisher(keys.planner_progress(robot), msg.PlannerProgress)
+        node.rpc(
+            msg.PLANNER_RPC, {msg.PlanRequest: self.handle_plan, msg.Execute: self.handle_execute}
+        )
+
+    # --- what the other services know ---------------------------------------------------
+
+    def _call(self, key: str, request: dict, timeout: float = 30.0) -> dict:
+        try:
+            return call(self.node.session, key, request, timeout=timeout)
+        except RpcError as exc:
+            code = exc.code if exc.code in ("not_ready", "not_found") else "unavailable"
+            raise RequestError(f"{key}: {exc}", code=code, field=exc.field) from None
+
+    def prototypes(self) -> tuple[planning.Prototypes, list[str]]:
+        """The effect prototypes in raw units, cached per concept model."""
+        categories = self._call(self.concept, {"op": "categories"})
+        with self.lock:
+            if self._protos is not None and self._protos[0] == categories["model"]:
+                return self._protos[1], self._protos[2]
+        means, variances, consistent, members, names = [], [], [], [], []
+        order = [c["name"] for c in categories["categories"]]
+        for name in order:
+            p = self._call(
+                self.concept,
+                {"op": "prototype", "kind": "effect", "name": name, "members": True},
+            )
+            span = np.array(p["span"])
+            means.append(np.array(p["means"]) * span)
+            variances.append(np.array(p["variances"]) * span**2)
+            consistent.append(np.array([c != "*" for c in p["string"]]))
+            members.append(np.array(p["members"]).reshape(-1, len(span)) * span)
+            names = p["features"]
+        protos = planning.Prototypes(
+            order, np.array(means), np.array(variances), np.array(consistent), members
+        )
+        with self.lock:
+            self._protos = (categories["model"], protos, names)
+        return protos, names
+
+    def predict(self, features: np.ndarray) -> dict[str, np.ndarray]:
+        reply = self._call(
+            self.affordance, {"op": "predict", "features": [float(v) for v in features]}
+        )
+        return {b: np.array(p) for b, p in reply["behaviors"].items()}
+
+    def target(self, object_id: int) -> dict:
+        objects = self._call(self.sim, {"op": "objects"})["objects"]
+        on_table = [o for o in objects if o["on_table"]]
+        if object_id == 0:
+            if len(on_table) != 1:
+                raise BadRequest(
+                    f"`object` is needed: {len(on_table)} objects are on the table "
+                    f"(ids {[o['id'] for o in on_table]})",
+                    "object",
+                )
+            return on_table[0]
+        found = [o for o in objects if o["id"] == object_id]
+        if not found:
+            raise NotFound(
+                f"no object {object_id}; objects: {[o['id'] for o in objects]}", field="object"
+            )
+        return found[0]
+
+    def perceive(self, obj: dict, sim_time: float = 0.0) -> np.ndarray | None:
+        """The perceived features of ``obj`` (the tracked object nearest its true position),
+        or None when perception does not see it."""
+        snap = self._call(
+            self.perception,
+            {"op": "snapshot", "frames": 2, "min_sim_time": sim_time},
+            timeout=60,
+        )
+        present = [o for o in snap["objects"] if o["presence"] > 0]
+        if not present:
+            return None
+        x, y = obj["pose"]["position"][:2]
+        seen = min(present, key=lambda o: np.hypot(o["box"][0] - x, o["box"][1] - y))
+        if np.hypot(seen["box"][0] - x, seen["box"][1] - y) > 0.10:
+            return None  # what perception sees there is something else
+        return np.array(seen["features"])
+
+    # --- goals --------------------------------------------------------------------------
+
+    def goal(self, spec: msg.Goal, state: np.ndarray, names: list[str]) -> planning.Goal:
+        if spec.kind not in msg.GOAL_KINDS:
+            raise BadRequest(
+                f"`goal.kind` must be one of {msg.GOAL_KINDS}, got {spec.kind!r}", "goal.kind"
+            )
+        if not 0.005 <= spec.tolerance <= 0.2:
+            raise BadRequest(
+                f"`goal.tolerance` must be in [0.005, 0.2] m, got {spec.tolerance}",
+                "goal.tolerance",
+            )
+        if spec.kind == "effect":
+            if spec.effect not in EFFECTS:
+                raise NotFound(
+                    f"unknown effect {spec.effect!r}; effects: {list(EFFECTS)}", field="goal.effect"
+                )
+            return planning.Goal(effect=spec.effect)
+        ix, iy = names.index("pos_x"), names.index("pos_y")
+        if spec.kind == "position":
+            x, y = spec.x, spec.y
+        else:
+            x, y = state[ix] + spec.dx, state[iy] + spec.dy
+        if not (TABLE_X[0] <= x <= TABLE_X[1] and TABLE_Y[0] <= y <= TABLE_Y[1]):
+            raise BadRequest(
+                f"the goal ({x:.3f}, {y:.3f}) m is off the table "
+                f"(x in {list(TABLE_X)}, y in {list(TABLE_Y)}): no plan can reach it",
+                "goal",
+            )
+        return planning.Goal(
+            features=np.array([ix, iy]),
+            values=np.array([x, y]),
+            tolerance=np.full(2, spec.tolerance),
+        )
+
+    def _check(self, req) -> None:
+        if req.distance not in DISTANCES:
+            raise BadRequest(
+                f"`distance` must be one of {DISTANCES}, got {req.distance!r}", "distance"
+            )
+        if not 1 <= req.max_depth <= 5:
+            raise BadRequest(f"`max_depth` must be in [1, 5], got {req.max_depth}", "max_depth")
+        if not 1 <= req.beam <= 8:
+            raise BadRequest(f"`beam` must be in [1, 8], got {req.beam}", "beam")
+
+    def _plan(self, req, obj: dict, state: np.ndarray):
+        protos, names = self.prototypes()
+        goal = self.goal(req.goal, state, names)
+        result = planning.plan(
+            state,
+            goal,
+            protos,
+            self.predict,
+            distance=req.distance,
+            max_depth=req.max_depth,
+            beam=req.beam,
+        )
+        return result, goal, names, protos
+
+    @staticmethod
+    def _position(state: np.ndarray, names: list[str]) -> list[float]:
+        return [float(state[names.index(n)]) for n in POSITION]
+
+    # --- handlers -----------------------------------------------------------------------
+
+    def handle_plan(self, req: msg.PlanRequest) -> msg.PlanReply:
+        self._check(req)
+        obj = self.target(req.object)
+        state = self.perceive(obj)
+        if state is None:
+            raise RequestError(
+                f"perception does not see object {obj['id']}", code="not_found", field="object"
+            )
+        result, _, names, _ = self._plan(req, obj, state)
+        return msg.PlanReply(
+            found=result.found,
+            steps=[
+                msg.PlannedStep(
+                    behavior=s.behavior,
+                    effect=s.effect,
+                    probability=s.probability,
+                    distance=s.distance,
+                    position=self._position(s.state, names),
+                )
+                for s in result.steps
+            ],
+            probability=result.probability,
+            remaining=result.remaining,
+            expanded=result.expanded,
+            start=self._position(state, names),
+            reason=result.reason,
+        )
+
+    def handle_execute(self, req: msg.Execute) -> msg.ExecuteReply:
+        self._check(req)
+        if not 0 <= req.max_replans <= 10:
+            raise BadRequest(
+                f"`max_replans` must be in [0, 10], got {req.max_replans}", "max_replans"
+            )
+        if not 0 <= req.pause <= 30:
+            raise BadRequest(f"`pause` must be in [0, 30] s, got {req.pause}", "pause")
+        request_id = next(self._requests)
+        obj = self.target(req.object)
+        state = self.perceive(obj)
+        if state is None:
+            raise RequestError(
+                f"perception does not see object {obj['id']}", code="not_found", field="object"
+            )
+        result, goal, names, protos = self._plan(req, obj, state)
+        trace: list[msg.TraceStep] = []
+        replans, queue, replanned = 0, list(result.steps), False
+        if not result.found:
+            return msg.ExecuteReply(
+                success=False,
+                steps=[],
+                replans=0,
+                final=self._position(state, names),
+                reason=result.reason,
+            )
+        reason = ""
+        while queue:
+            step = queue.pop(0)
+            act = self._call(
+                self.sim, {"op": "act", "behavior": step.behavior, "object": obj["id"]}, timeout=120
+            )
+            t1 = self._call(self.sim, {"op": "settle", "max_time": 2.0})["sim_time"]
+            obj = self.target(obj["id"])
+            after = self.perceive(obj, t1)
+            seen_after = after if after is not None else np.zeros_like(state)
+            category = self._call(
+                self.concept,
+                {
+                    "op": "categorise",
+                    "distance": req.distance,
+                    "effect": (seen_after - state).tolist(),
+                },
+            )
+            observed = category["category"]
+            trace.append(
+                msg.TraceStep(
+                    behavior=step.behavior,
+                    planned=step.effect,
+                    observed=observed,
+                    label=act["effect"],
+                    predicted=self._position(step.state, names),
+                    before=self._position(state, names),
+                    after=self._position(seen_after, names),
+                    replanned=replanned,
+                )
+            )
+            self.progress.publish(
+                request=request_id,
+                step=len(trace),
+                behavior=step.behavior,
+                planned=step.effect,
+                observed=observed,
+                replanned=replanned,
+            )
+            replanned = False
+            if after is None:
+                reason = "the object is out of sight"
+                break
+            state = after
+            if goal.effect and observed == goal.effect:
+                queue = []
+                break
+            if req.pause:
+                time.sleep(req.pause)
+                obj = self.target(obj["id"])
+                moved = self.perceive(obj)
+                if moved is not None:
+                    shift = (
+                        np.linalg.norm(moved[goal.features] - state[goal.features])
+                        if goal.features.size
+                        else 0.0
+                    )
+                    surprised_by_hand = shift > SURPRISE
+                    state = moved
+                else:
+                    surprised_by_hand = False
+            else:
+                surprised_by_hand = False
+            if observed != step.effect or surprised_by_hand:
+                if replans >= req.max_replans:
+                    reason = f"gave up after {replans} re-plans"
+                    break
+                replans += 1
+                again = planning.plan(
+                    state,
+                    goal,
+                    protos,
+                    self.predict,
+                    distance=req.distance,
+                    max_depth=req.max_depth,
+                    beam=req.beam,
+                )
+                if again.found and not again.steps:
+                    queue = []
+                    break
+                if not again.found:
+                    reason = f"re-plan failed: {again.reason}"
+                    break
+                queue, replanned = list(again.steps), True
+        success = self._reached(goal, state, trace)
+        if not success and not reason:
+            reason = "the plan ran out before the goal held"
+        self.progress.publish(
+            request=request_id,
+            step=len(trace),
+            behavior="",
+            planned="",
+            observed="",
+            replanned=False,
+            done=True,
+            success=success,
+        )
+        return msg.ExecuteReply(
+            success=success,
+            steps=trace,
+            replans=replans,
+            final=self._position(state, names),
+            reason=reason,
+        )
+
+    @staticmethod
+    def _reached(goal: planning.Goal, state: np.ndarray, trace) -> bool:
+        if goal.effect:
+            return bool(trace) and trace[-1].observed == goal.effect
+        left = np.abs(goal.values - state[goal.features])
+        return bool(np.all(left <= goal.tolerance))

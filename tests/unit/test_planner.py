@@ -1,0 +1,114 @@
+"""The planner's search on a small world whose answers are known (thesis Fig. 4.3)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from bus_schema.sim import EFFECTS
+from services.planner import plan as planning
+
+# features: pos_x, pos_y, noise (inconsistent in every push), presence
+X, Y, NOISE = 0, 1, 2
+PUSHES = {
+    "moved-left": ("push-left", [0.0, -0.2, 0.0, 0.0]),
+    "moved-right": ("push-right", [0.0, 0.2, 0.0, 0.0]),
+    "moved-forward": ("push-forward", [-0.2, 0.0, 0.0, 0.0]),
+    "pulled": ("pull", [0.2, 0.0, 0.0, 0.0]),
+    "grasped": ("top-grasp", [0.0, 0.0, 0.1, 0.0]),
+}
+
+
+def world(reach_x=(-0.55, -0.1)):
+    cats = list(PUSHES)
+    means = np.array([PUSHES[c][1] for c in cats])
+    variances = np.full(means.shape, 1e-4)
+    variances[:, NOISE] = 0.5  # a feature no push changes predictably
+    consistent = variances < 0.01
+    rng = np.random.default_rng(0)
+    members = [
+        m + rng.normal(0, np.sqrt(v), (20, 4)) for m, v in zip(means, variances, strict=True)
+    ]
+    protos = planning.Prototypes(cats, means, variances, consistent, members)
+
+    def predict(state):
+        reachable = reach_x[0] <= state[X] <= reach_x[1]
+        out = {}
+        for effect, (behavior, _) in PUSHES.items():
+            p = np.zeros(len(EFFECTS))
+            p[EFFECTS.index(effect if reachable else "no-change")] = 0.9
+            p[EFFECTS.index("no-change")] += 0.1
+            out[behavior] = p
+        return out
+
+    return protos, predict
+
+
+def goal_at(x, y, tol=0.04):
+    return planning.Goal(np.array([X, Y]), np.array([x, y]), tolerance=np.full(2, tol))
+
+
+def test_push_right_then_forward_as_in_fig_4_3():
+    protos, predict = world()
+    start = np.array([-0.3, 0.0, 0.0, 1.0])
+    result = planning.plan(start, goal_at(-0.5, 0.2), protos, predict)
+    assert result.found
+    assert sorted(s.behavior for s in result.steps) == ["push-forward", "push-right"]
+    assert result.steps[-1].state[[X, Y]] == pytest.approx([-0.5, 0.2])
+    assert result.probability == pytest.approx(0.81)
+
+
+@pytest.mark.parametrize("distance", ["d_mm", "d_pm", "d_e"])
+def test_every_distance_plans_in_this_clean_world(distance):
+    protos, predict = world()
+    start = np.array([-0.3, 0.0, 0.0, 1.0])
+    assert planning.plan(start, goal_at(-0.3, -0.4), protos, predict, distance=distance).found
+
+
+def test_inconsistent_features_leave_later_comparisons_with_d_mm():
+    protos, predict = world()
+    start = np.array([-0.3, 0.0, 0.0, 1.0])
+    result = planning.plan(start, goal_at(-0.3, 0.2), protos, predict)
+    step = result.steps[0]
+    assert step.state[NOISE] == 0.0  # the '*' mean was not added
+
+
+def test_a_goal_beyond_five_steps_fails_with_a_reason():
+    protos, predict = world(reach_x=(-10, 10))
+    start = np.array([-0.3, 0.0, 0.0, 1.0])
+    result = planning.plan(start, goal_at(-0.3, 1.5), protos, predict)
+    assert not result.found and "at most 5 effects" in result.reason
+    assert result.remaining == pytest.approx(0.5, abs=0.05)  # 5 pushes of 0.2 got closest
+
+
+def test_unreachable_objects_cannot_be_pushed():
+    protos, predict = world()
+    start = np.array([-0.62, 0.0, 0.0, 1.0])  # beyond reach: every behavior is no-change
+    result = planning.plan(start, goal_at(-0.62, 0.2), protos, predict)
+    assert not result.found and result.steps == []
+
+
+def test_the_reach_limit_shapes_the_plan():
+    """From far away the object must first be pulled into reach before a side push."""
+    protos, predict = world(reach_x=(-0.45, -0.1))
+    start = np.array([-0.44, 0.0, 0.0, 1.0])
+    result = planning.plan(start, goal_at(-0.24, 0.2), protos, predict)
+    assert result.found and len(result.steps) == 2
+
+
+def test_an_effect_goal_and_a_goal_that_holds_already():
+    protos, predict = world()
+    start = np.array([-0.3, 0.0, 0.0, 1.0])
+    grasp = planning.plan(start, planning.Goal(effect="grasped"), protos, predict)
+    assert grasp.found and [s.behavior for s in grasp.steps] == ["top-grasp"]
+    here = planning.plan(start, goal_at(-0.3, 0.0), protos, predict)
+    assert here.found and here.steps == [] and here.reason == "the goal holds already"
+
+
+def test_bad_arguments():
+    protos, predict = world()
+    start = np.zeros(4)
+    with pytest.raises(ValueError, match="distance"):
+        planning.plan(start, goal_at(0, 0), protos, predict, distance="d_x")
+    with pytest.raises(ValueError, match="max_depth"):
+        planning.plan(start, goal_at(0, 0), protos, predict, max_depth=6)
