@@ -126,3 +126,31 @@ services:
       timeout: 5s
       retries: 5
       start_period: 5s
+
+  planner:
+    <<: *service
+    command: ["python", "-m", "services.planner"]
+    depends_on:
+      concept:
+        condition: service_healthy
+      perception:
+        condition: service_healthy
+    healthcheck:
+      test: ["CMD", "afford", "wait", "planner", "--timeout", "3"]
+      interval: 5s
+      timeout: 5s
+      retries: 5
+      start_period: 5s
+
+  language:
+    <<: *service
+    command: ["python", "-m", "services.language"]
+    depends_on:
+      planner:
+        condition: service_healthy
+    healthcheck:
+      test: ["CMD", "afford", "wait", "language", "--timeout", "3"]
+      interval: 5s
+      timeout: 5s
+      retries: 5
+      start_period: 5s

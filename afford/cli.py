@@ -97,6 +97,13 @@ def build_parser() -> argparse.ArgumentParser:
     learn.add_argument("--run", default="", help="run name (default: the newest)")
     learn.add_argument("--seeds", type=int, default=3, help="fold/SOM seeds (default 3)")
     sub.add_parser("novel", help="classify objects the models never saw (Tables 4.7, 4.9)")
+    ask = sub.add_parser(
+        "ask",
+        parents=[timed],
+        help="ask the robot a question or give it a "
+        'command in English: afford ask "what is object 1?"',
+    )
+    ask.add_argument("text", nargs="+")
     report = sub.add_parser("report", help="regenerate the thesis's tables and figures (HTML)")
     report.add_argument("-o", "--output", help="folder (default: <data dir>/report)")
     get = sub.add_parser(
@@ -210,6 +217,8 @@ def with_session(args: argparse.Namespace, config: LauncherConfig) -> int:
             return collect_cli.cmd_learn(session, config, args.run, args.seeds)
         if args.command == "novel":
             return novel.cmd_novel(session, config)
+        if args.command == "ask":
+            return tools.cmd_ask(session, config.robot, " ".join(args.text), args.timeout)
         if args.command == "get":
             return tools.cmd_get(session, args.key, args.timeout)
         if args.command == "rpc":

@@ -180,8 +180,12 @@ def replicate(specs: list[ServiceSpec], workers: int) -> list[ServiceSpec]:
         return specs
     out = []
     for spec in specs:
-        if not spec.worker:
-            out.append(spec)
+        if not spec.worker:  # acts through the first worker (the planner, the language service)
+            out.append(
+                dataclasses.replace(
+                    spec, environment=dict(spec.environment, AFFORD_WORKER=instance_name(1))
+                )
+            )
             continue
         for k in range(1, workers + 1):
             env = dict(spec.environment, AFFORD_INSTANCE=instance_name(k))

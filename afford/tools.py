@@ -243,3 +243,19 @@ def cmd_ports(robot: str) -> int:
         print(f"{template:<40} {port.kind:<10} {port.service:<12} {port.type_names()}")
         print(f"{'':<40} {port.doc}")
     return 0
+
+
+def cmd_ask(session: zenoh.Session, robot: str, text: str, timeout: float) -> int:
+    """Print the language service's answer to ``text``; exit 0 when it was understood."""
+    try:
+        reply = call(
+            session,
+            keys.language_rpc(robot),
+            {"op": "ask", "text": text},
+            timeout=max(timeout, 600.0),
+        )
+    except RpcError as exc:
+        print(f"afford ask: {exc}", file=sys.stderr)
+        return 1
+    print(reply["answer"])
+    return 0 if reply["status"] in ("ok", "ambiguous") else 2

@@ -30,13 +30,16 @@ class Goal(Reply):
 class PlanRequest(Request, tag="plan"):
     """Plan (not execute) a behavior sequence taking the object to the goal: breadth-first
     over effect prototypes, depth <= 5, the distance d_mm, d_pm or d_e ranking effects.
-    object: the simulator's object id (0: the only object on the table)."""
+    object: the simulator's object id (0: the only object on the table); beam: effects
+    expanded per node, nearest first; min_probability: an effect no behavior produces
+    with at least this probability is not available."""
 
     goal: Goal
     distance: str = "d_mm"
     object: int = 0
     max_depth: int = 5
     beam: int = 3
+    min_probability: float = 0.2
 
 
 class PlannedStep(Reply):
@@ -73,6 +76,7 @@ class Execute(Request, tag="execute"):
     object: int = 0
     max_depth: int = 5
     beam: int = 3
+    min_probability: float = 0.2
     max_replans: int = 3
     pause: float = 0.0
 

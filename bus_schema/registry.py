@@ -24,6 +24,7 @@ DOMAIN_MODULES = (
     "bus_schema.experiment",
     "bus_schema.concept",
     "bus_schema.planner",
+    "bus_schema.language",
 )
 
 

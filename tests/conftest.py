@@ -99,33 +99,70 @@ def wait_alive(session: zenoh.Session, key: str, timeout: float) -> bool:
     return False
 
 
-@pytest.fixture
-def start_service(router: Router, bus: zenoh.Session):
-    """Factory: start ``python -m module`` with env, wait for its token, stop it after."""
-    procs: list[Proc] = []
+class Services:
+    """Starts ``python -m module`` processes on a router and stops them all in reverse."""
 
-    def start(module: str, service: str, instance: str | None = None, timeout: float = 30.0, **env):
-        full_env = dict(router.env)
+    def __init__(self, router: Router, bus: zenoh.Session):
+        self.router, self.bus = router, bus
+        self.procs: list[Proc] = []
+
+    def start(
+        self, module: str, service: str, instance: str | None = None, timeout: float = 30.0, **env
+    ) -> Proc:
+        full_env = dict(self.router.env)
         if instance:
             full_env["AFFORD_INSTANCE"] = instance
         full_env.update({k: str(v) for k, v in env.items()})
         proc = Proc.module(module, full_env)
         _started.append(proc)
-        procs.append(proc)
+        self.procs.append(proc)
         token = keys.alive(service, instance)
-        if not wait_alive(bus, token, timeout):
+        if not wait_alive(self.bus, token, timeout):
             raise AssertionError(
                 f"{module} showed no token {token} within {timeout} s\n{proc.report()}"
             )
         return proc
 
-    yield start
-    failures = []
-    for proc in reversed(procs):
-        was_alive = proc.alive()
-        code = proc.terminate(STOP_TIMEOUT)
-        _started.remove(proc)
-        if was_alive and code != 0:
-            failures.append(f"{proc.name} exited {code} on SIGTERM\n{proc.report()}")
-        proc.discard()
+    def stop_all(self) -> list[str]:
+        """Stop every process (SIGTERM, then SIGKILL); the failures to exit 0 on SIGTERM."""
+        failures = []
+        for proc in reversed(self.procs):
+            was_alive = proc.alive()
+            code = proc.terminate(STOP_TIMEOUT)
+            _started.remove(proc)
+            if was_alive and code != 0:
+                failures.append(f"{proc.name} exited {code} on SIGTERM\n{proc.report()}")
+            proc.discard()
+        self.procs.clear()
+        return failures
+
+
+@pytest.fixture
+def start_service(router: Router, bus: zenoh.Session):
+    """Factory: start ``python -m module`` with env, wait for its token, stop it after."""
+    services = Services(router, bus)
+    yield services.start
+    failures = services.stop_all()
     assert not failures, "\n".join(failures)
+
+
+@pytest.fixture(scope="module")
+def module_router() -> Iterator[Router]:
+    """A router shared by the tests of one module (for stacks that are slow to build)."""
+    r = start_router()
+    try:
+        yield r
+    finally:
+        code = stop_router(r)
+        output = r.proc.report()
+        r.proc.discard()
+        assert code == 0, output
+
+
+@pytest.fixture(scope="module")
+def module_bus(module_router: Router) -> Iterator[zenoh.Session]:
+    session = open_session(module_router.endpoint)
+    try:
+        yield session
+    finally:
+        close_session(session, 2.0)

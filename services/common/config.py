@@ -28,7 +28,9 @@ class ServiceConfig:
     robot: first key segment; instance: worker id (None = unscaled, key without instance);
     log_level: logging level name; data_dir: where stores, models and run folders live;
     rpc_workers: threads answering queries concurrently;
-    close_timeout: seconds to wait for the Zenoh session to close before exiting anyway.
+    close_timeout: seconds to wait for the Zenoh session to close before exiting anyway;
+    worker: the simulator worker a service that is not one acts through (the planner, the
+    language service; None = the unscaled one, or the service's own instance).
     """
 
     router: str = "tcp/127.0.0.1:7447"
@@ -38,6 +40,12 @@ class ServiceConfig:
     data_dir: str = "data"
     rpc_workers: int = 8
     close_timeout: float = 2.0
+    worker: str | None = None
+
+    @property
+    def worker_instance(self) -> str | None:
+        """The worker instance to talk to: ``worker``, else the service's own instance."""
+        return self.worker or self.instance
 
     @property
     def instance_name(self) -> str:

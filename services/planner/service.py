@@ -32,7 +32,7 @@ SURPRISE = 0.03  # m: the object this far from where the plan said is a surprise
 class Planner:
     def __init__(self, node: Node):
         self.node = node
-        robot, instance = node.config.robot, node.config.instance
+        robot, instance = node.config.robot, node.config.worker_instance
         self.sim = keys.sim_rpc(robot, instance)
         self.perception = keys.perception_rpc(robot, instance)
         self.concept = keys.concept_rpc(robot)
@@ -115,7 +115,7 @@ class Planner:
         present = [o for o in snap["objects"] if o["presence"] > 0]
         if not present:
             return None
-        x, y = obj["pose"]["position"][:2]
+        x, y = obj["pose"]["pos"][:2]
         seen = min(present, key=lambda o: np.hypot(o["box"][0] - x, o["box"][1] - y))
         if np.hypot(seen["box"][0] - x, seen["box"][1] - y) > 0.10:
             return None  # what perception sees there is something else
@@ -165,6 +165,11 @@ class Planner:
             raise BadRequest(f"`max_depth` must be in [1, 5], got {req.max_depth}", "max_depth")
         if not 1 <= req.beam <= 8:
             raise BadRequest(f"`beam` must be in [1, 8], got {req.beam}", "beam")
+        if not 0 < req.min_probability <= 1:
+            raise BadRequest(
+                f"`min_probability` must be in (0, 1], got {req.min_probability}",
+                "min_probability",
+            )
 
     def _plan(self, req, obj: dict, state: np.ndarray):
         protos, names = self.prototypes()
@@ -177,6 +182,7 @@ class Planner:
             distance=req.distance,
             max_depth=req.max_depth,
             beam=req.beam,
+            min_probability=req.min_probability,
         )
         return result, goal, names, protos
 
@@ -316,6 +322,7 @@ class Planner:
                     distance=req.distance,
                     max_depth=req.max_depth,
                     beam=req.beam,
+                    min_probability=req.min_probability,
                 )
                 if again.found and not again.steps:
                     queue = []

@@ -1,0 +1,244 @@
+"""The robot's English: a grammar (lark, Earley) over its learned vocabulary -> meanings.
+
+Vocabulary: the nouns and adjectives it learned (thesis 3.4.2-3.4.3), its behaviors
+(push, pull, grasp), the effect words (move left/right/forward, come closer, fall over,
+disappear, be grasped), references ("object 2", "it", "the tall box"), and "then".
+
+Forms (case and final punctuation ignored; clauses joined by "then"):
+
+    what is object 2 / what is it / what is the tall box
+    is the cylinder tall
+    which objects are round / which objects are boxes
+    what happens if i push the ball left
+    what can i do to make the box move forward
+    push the tall box left / pull it / grasp the thin cylinder / top grasp object 1
+    move the cup left then forward
+
+``parse`` returns the clauses as ``Meaning`` objects, or raises ``UnknownWords`` (naming
+them and the known words) or ``NotUnderstood`` (words all known, sentence not a form).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+
+from lark import Lark, Token, Transformer, exceptions
+
+NOUNS = ("ball", "box", "cup", "cylinder")
+PLURALS = {"balls": "ball", "boxes": "box", "cups": "cup", "cylinders": "cylinder"}
+ADJECTIVES = ("edgy", "round", "short", "tall", "thin", "thick")
+DIRECTIONS = {"left": "left", "right": "right", "forward": "forward", "back": "back",
+              "backward": "back", "backwards": "back", "closer": "back"}  # fmt: skip
+#: effect words of "what can I do to make X ..." -> effect label
+OUTCOMES = {
+    ("move", "left"): "moved-left", ("move", "right"): "moved-right",
+    ("move", "forward"): "moved-forward", ("move", "back"): "pulled",
+    ("come", "closer"): "pulled", ("fall", "over"): "knocked", ("fall",): "knocked",
+    ("disappear",): "disappeared", ("be", "grasped"): "grasped",
+}  # fmt: skip
+FILLER = ("the", "a", "an", "please", "can", "you", "i", "do", "to", "make", "if", "what",
+          "is", "are", "which", "objects", "happens", "object", "it", "then", "and", "up",
+          "top", "side", "be", "come", "fall", "over", "disappear", "grasped", "move", "push",
+          "pull", "grasp", "grab", "pick")  # fmt: skip
+
+
+def _alternatives(words) -> str:
+    return " | ".join(f'"{w}"' for w in sorted(words, key=len, reverse=True))
+
+
+GRAMMAR = rf"""
+start: clause (_THEN clause)*
+?clause: what_is | is_adj | which | what_happens | what_can | act | move
+
+what_is: "what" ("is" | "are") ref
+is_adj: ("is" | "are") ref ADJ
+which: "which" "objects" "are" (ADJ | PLURAL | NOUN)
+what_happens: "what" "happens" "if" "i" action
+what_can: "what" "can" "i" "do" "to" ("make" ref outcome | GRASPV ref)
+act: "please"? ("can" "you")? action
+move: "please"? "move" ref dirs
+
+action: PUSH ref DIR? -> push
+      | PULL ref -> pull
+      | GRASP_KIND? GRASPV ref -> grasp
+dirs: DIR (_THEN? DIR)*
+outcome: OUTWORD+
+
+ref: "object" INT -> ref_number
+   | "it" -> ref_it
+   | ("the" | "a" | "an") ADJ* NOUN -> ref_description
+
+_THEN: "then" | "and" "then" | "and"
+PUSH: "push"
+PULL: "pull"
+GRASPV: "grasp" | "grab" | "pick" " up"
+GRASP_KIND: "top" | "side"
+NOUN: {_alternatives(NOUNS)}
+PLURAL: {_alternatives(PLURALS)}
+ADJ: {_alternatives(ADJECTIVES)}
+DIR: {_alternatives(DIRECTIONS)}
+OUTWORD: "move" | "come" | "fall" | "over" | "disappear" | "be" | "grasped" | DIR
+
+%import common.INT
+%import common.WS
+%ignore WS
+"""
+
+
+@dataclasses.dataclass(frozen=True)
+class Ref:
+    """Which object: by number, "it", or by description (noun and adjectives)."""
+
+    number: int | None = None
+    it: bool = False
+    noun: str = ""
+    adjectives: tuple[str, ...] = ()
+
+    def words(self) -> str:
+        if self.number is not None:
+            return f"object {self.number}"
+        if self.it:
+            return "it"
+        return " ".join(("the", *self.adjectives, self.noun))
+
+
+@dataclasses.dataclass(frozen=True)
+class Meaning:
+    """One clause. kind: what_is, is_adj, which, what_happens, what_can, act, move."""
+
+    kind: str
+    ref: Ref | None = None
+    adjective: str = ""
+    noun: str = ""
+    behavior: str = ""  # push-left ... ; "push" (no direction), "grasp" (either grasp)
+    effect: str = ""
+    directions: tuple[str, ...] = ()
+
+
+class UnknownWords(ValueError):
+    def __init__(self, words: list[str]):
+        self.words = words
+        super().__init__(f"unknown words: {words}")
+
+
+class NotUnderstood(ValueError):
+    pass
+
+
+def vocabulary() -> dict[str, list[str]]:
+    """The words the robot knows, by kind (what an unknown-word answer lists)."""
+    return {
+        "nouns": list(NOUNS),
+        "adjectives": list(ADJECTIVES),
+        "verbs": ["push", "pull", "grasp", "top grasp", "side grasp", "move"],
+        "directions": sorted(set(DIRECTIONS)),
+        "effects": sorted({" ".join(k) for k in OUTCOMES}),
+        "references": ["object N", "it", "the ADJECTIVE NOUN"],
+        "questions": ["what is", "is ... ADJECTIVE", "which objects are", "what happens if i",
+                      "what can i do to make"],
+    }  # fmt: skip
+
+
+KNOWN = set(NOUNS) | set(PLURALS) | set(ADJECTIVES) | set(DIRECTIONS) | set(FILLER) | {"happens"}
+
+
+def normalise(text: str) -> str:
+    text = text.lower().replace("-", " ")
+    text = re.sub(r"[?!.,;:]", " ", text)
+    return " ".join(text.split())
+
+
+def unknown_words(text: str) -> list[str]:
+    return [w for w in normalise(text).split() if w not in KNOWN and not w.isdigit()]
+
+
+class _ToMeaning(Transformer):
+    def ref_number(self, items):
+        return Ref(number=int(items[0]))
+
+    def ref_it(self, _):
+        return Ref(it=True)
+
+    def ref_description(self, items):
+        words = [str(t) for t in items]
+        return Ref(noun=words[-1], adjectives=tuple(words[:-1]))
+
+    def push(self, items):
+        ref = items[1]
+        direction = DIRECTIONS[str(items[2])] if len(items) > 2 else ""
+        behavior = {"left": "push-left", "right": "push-right", "forward": "push-forward",
+                    "back": "pull", "": "push"}[direction]  # fmt: skip
+        return ("action", behavior, ref)
+
+    def pull(self, items):
+        return ("action", "pull", items[1])
+
+    def grasp(self, items):
+        kind = (
+            str(items[0]) if isinstance(items[0], Token) and items[0].type == "GRASP_KIND" else ""
+        )
+        return ("action", f"{kind}-grasp" if kind else "grasp", items[-1])
+
+    def dirs(self, items):
+        return tuple(DIRECTIONS[str(t)] for t in items)
+
+    def outcome(self, items):
+        words = tuple(DIRECTIONS.get(str(t), str(t)) for t in items)
+        if words not in OUTCOMES:
+            raise NotUnderstood(f"I do not know the effect {' '.join(words)!r}")
+        return OUTCOMES[words]
+
+    def what_is(self, items):
+        return Meaning("what_is", ref=items[0])
+
+    def is_adj(self, items):
+        return Meaning("is_adj", ref=items[0], adjective=str(items[1]))
+
+    def which(self, items):
+        word = str(items[0])
+        if word in ADJECTIVES:
+            return Meaning("which", adjective=word)
+        return Meaning("which", noun=PLURALS.get(word, word))
+
+    def what_happens(self, items):
+        _, behavior, ref = items[0]
+        return Meaning("what_happens", ref=ref, behavior=behavior)
+
+    def what_can(self, items):
+        if isinstance(items[0], Token):  # "to grasp the cup"
+            return Meaning("what_can", ref=items[1], effect="grasped")
+        return Meaning("what_can", ref=items[0], effect=items[1])
+
+    def act(self, items):
+        _, behavior, ref = items[0]
+        return Meaning("act", ref=ref, behavior=behavior)
+
+    def move(self, items):
+        return Meaning("move", ref=items[0], directions=items[1])
+
+    def start(self, items):
+        return list(items)
+
+
+_PARSER = Lark(GRAMMAR, parser="earley", lexer="dynamic")
+
+
+def parse(text: str) -> list[Meaning]:
+    """The clauses of ``text`` (see the module docstring)."""
+    unknown = unknown_words(text)
+    if unknown:
+        raise UnknownWords(unknown)
+    clean = normalise(text)
+    if not clean:
+        raise NotUnderstood("say something: a question or a command")
+    try:
+        tree = _PARSER.parse(clean)
+    except exceptions.LarkError as exc:
+        raise NotUnderstood(f"I know every word of {clean!r} but not the sentence") from exc
+    try:
+        return _ToMeaning().transform(tree)
+    except exceptions.VisitError as exc:
+        if isinstance(exc.orig_exc, NotUnderstood):
+            raise exc.orig_exc from None
+        raise

@@ -1,0 +1,208 @@
+"""The planner and the language service over the whole real stack, on a small preset the
+real workers collect once for the module: plans, execution with a re-plan forced by
+moving the object by hand mid-plan, every question and command form, unknown words,
+ambiguity, a sentence mixing a question and a command, and bad requests."""
+
+from __future__ import annotations
+
+import os
+import threading
+
+import msgpack
+import pytest
+
+from bus_schema.errors import RpcError
+from services.common.client import call
+from tests.conftest import Services
+from tests.integration.experiment import collect
+from tests.procs import REPO
+
+SIM, PLAN, LANG = "icub/sim/rpc", "icub/planner/rpc", "icub/language/rpc"
+
+
+@pytest.fixture(scope="module")
+def stack(module_router, module_bus, tmp_path_factory):
+    data = tmp_path_factory.mktemp("pipeline")
+    services = Services(module_router, module_bus)
+    try:
+        services.start("services.simulator", "simulator", timeout=60)
+        services.start("services.kinect", "kinect", timeout=60, AFFORD_RATE_HZ=5)
+        services.start("services.calibration", "calibration", timeout=60, AFFORD_DATA_DIR=data)
+        services.start("services.perception", "perception", timeout=60)
+        services.start("services.affordance", "affordance", AFFORD_DATA_DIR=data)
+        services.start("services.concept", "concept", AFFORD_DATA_DIR=data)
+        services.start("services.planner", "planner")
+        services.start("services.language", "language")
+        env = dict(os.environ, PYTHONPATH=str(REPO), AFFORD_DATA_DIR=str(data), **module_router.env)
+        collect(env, "--run", "p", "--objects", "4", "--placements", "2")
+        call(module_bus, "icub/affordance/rpc", {"op": "train"}, timeout=600)
+        call(module_bus, "icub/concept/rpc", {"op": "learn", "trials": 2, "epochs": 5}, timeout=900)
+        yield module_bus
+    finally:
+        failures = services.stop_all()
+        assert not failures, "\n".join(failures)
+
+
+def table(bus, *objects):
+    """A reset table with catalogue objects at (x, y); returns their ids."""
+    call(bus, SIM, {"op": "reset", "seed": 3})
+    ids = []
+    for name, x, y in objects:
+        ids.append(call(bus, SIM, {"op": "spawn", "name": name, "x": x, "y": y})["object"]["id"])
+    call(bus, SIM, {"op": "settle", "max_time": 2.0})
+    return ids
+
+
+def ask(bus, text):
+    return call(bus, LANG, {"op": "ask", "text": text}, timeout=600)
+
+
+# --- planner --------------------------------------------------------------------------------
+
+
+def test_plan_returns_a_path_with_predicted_states(stack):
+    (oid,) = table(stack, ("box-cube", -0.30, -0.05))
+    reply = call(stack, PLAN, {"op": "plan", "goal": {"kind": "offset", "dy": 0.15}}, timeout=120)
+    assert reply["start"][0] == pytest.approx(-0.30, abs=0.02)
+    if reply["found"]:
+        assert 1 <= len(reply["steps"]) <= 5
+        last = reply["steps"][-1]["position"]
+        assert abs(last[1] - (reply["start"][1] + 0.15)) <= 0.04 + 1e-9
+        assert 0 < reply["probability"] <= 1
+    else:
+        assert reply["reason"]
+    for distance in ("d_pm", "d_e"):
+        other = call(
+            stack,
+            PLAN,
+            {"op": "plan", "distance": distance, "goal": {"kind": "offset", "dy": 0.15}},
+            timeout=120,
+        )
+        assert other["found"] or other["reason"]
+
+
+def test_execute_replans_when_the_object_is_moved_by_hand(stack):
+    (oid,) = table(stack, ("box-cube", -0.30, -0.05))
+    events, moved = [], threading.Event()
+
+    def on_progress(sample):
+        message = msgpack.unpackb(sample.payload.to_bytes())
+        events.append(message)
+        if message["step"] == 1 and not message["done"] and not moved.is_set():
+            moved.set()  # the surprise: someone moves the object during the pause
+            call(stack, SIM, {"op": "place", "object": oid, "x": -0.36, "y": 0.08})
+
+    sub = stack.declare_subscriber("icub/planner/progress", on_progress)
+    try:
+        reply = call(
+            stack,
+            PLAN,
+            {
+                "op": "execute",
+                # d_pm: on this small preset every position feature of moved-right is still
+                # inconsistent ('*'), so d_mm can never confirm a position goal; the full
+                # run's prototypes are what d_mm is for (see the planner benchmark)
+                "distance": "d_pm",
+                "goal": {"kind": "offset", "dy": 0.15, "tolerance": 0.06},
+                "pause": 2.0,
+                "max_replans": 2,
+                "min_probability": 0.05,
+            },
+            timeout=600,
+        )
+    finally:
+        sub.undeclare()
+    if not reply["steps"]:
+        pytest.fail(f"the planner found no first step to execute: {reply['reason']}")
+    assert moved.is_set() and reply["replans"] >= 1
+    first = reply["steps"][0]
+    assert first["planned"] and first["observed"] and first["label"]
+    if len(reply["steps"]) > 1:
+        assert reply["steps"][1]["replanned"]
+        assert reply["steps"][1]["before"][0] == pytest.approx(-0.36, abs=0.03)
+    assert events[-1]["done"] and events[-1]["success"] == reply["success"]
+    assert reply["success"] or reply["reason"]
+
+
+def test_planner_refuses_impossible_and_bad_goals(stack):
+    table(stack, ("box-cube", -0.30, -0.05), ("ball-tennis", -0.30, 0.10))
+    cases = [
+        ({"op": "plan", "object": 1, "goal": {"kind": "position", "x": -0.3, "y": 0.9}}, "goal"),
+        ({"op": "plan", "goal": {"kind": "offset", "dy": 0.1}}, "object"),  # two on the table
+        ({"op": "plan", "object": 9, "goal": {"kind": "offset"}}, "object"),
+        ({"op": "plan", "object": 1, "goal": {"kind": "teleport"}}, "goal.kind"),
+        (
+            {"op": "plan", "object": 1, "goal": {"kind": "effect", "effect": "flying"}},
+            "goal.effect",
+        ),
+        ({"op": "plan", "object": 1, "distance": "d_x", "goal": {"kind": "offset"}}, "distance"),
+        ({"op": "plan", "object": 1, "max_depth": 9, "goal": {"kind": "offset"}}, "max_depth"),
+    ]
+    for request, field in cases:
+        with pytest.raises(RpcError) as info:
+            call(stack, PLAN, request, timeout=60)
+        assert info.value.field == field, (request, info.value)
+    with pytest.raises(RpcError) as info:
+        call(
+            stack,
+            PLAN,
+            {"op": "plan", "object": 1, "goal": {"kind": "position", "x": float("nan")}},
+        )
+    assert info.value.code == "bad_request"
+
+
+# --- language -------------------------------------------------------------------------------
+
+
+def test_questions(stack):
+    table(stack, ("cylinder-can", -0.30, 0.0))
+    what = ask(stack, "What is object 1?")
+    assert what["status"] == "ok" and what["answer"].startswith("Object 1 is")
+    assert "%" in what["answer"]
+    noun = what["clauses"][0]["answer"].split("(")[1].split()[0]
+    tall = ask(stack, "is object 1 tall?")
+    assert tall["status"] == "ok" and tall["answer"].split(":")[0] in ("Yes", "No")
+    assert ask(stack, f"is the {noun} round?")["status"] == "ok"
+    which = ask(stack, "which objects are round?")
+    assert which["status"] == "ok"
+    assert which["answer"].startswith(("This is", "These are", "None of the objects"))
+    happens = ask(stack, "what happens if I push object 1 left?")
+    assert happens["status"] == "ok" and "it will most likely" in happens["answer"]
+    can = ask(stack, "what can I do to make it move forward?")  # "it": object 1
+    assert can["status"] == "ok"
+    assert can["answer"].startswith(("To make object 1", "No single", "Nothing I can do"))
+
+
+def test_commands_and_a_mixed_sentence(stack):
+    table(stack, ("box-cube", -0.30, 0.0))
+    push = ask(stack, "push object 1 left")
+    assert push["status"] == "ok" and push["answer"].startswith("I did push-left on object 1")
+    grasp = ask(stack, "grasp it")
+    assert grasp["status"] == "ok" and "-grasp on object 1" in grasp["answer"]
+    table(stack, ("box-cube", -0.30, 0.0))
+    mixed = ask(stack, "what is object 1 then pull it")
+    assert [c["kind"] for c in mixed["clauses"]] == ["what_is", "act"]
+    assert mixed["status"] == "ok" and "I did pull on object 1" in mixed["answer"]
+    table(stack, ("box-cube", -0.30, 0.0))
+    move = ask(stack, "move object 1 left then forward")
+    assert move["status"] == "ok" and move["answer"].startswith("I ")
+    assert "object 1 left" in move["answer"]
+
+
+def test_unknown_words_ambiguity_and_bad_references(stack):
+    unknown = ask(stack, "push the purple box")
+    assert unknown["status"] == "unknown_words" and unknown["unknown"] == ["purple"]
+    assert "cylinder" in unknown["answer"]  # the known words are listed
+    assert ask(stack, "box the push")["status"] == "not_understood"
+    table(stack, ("box-cube", -0.30, -0.10), ("box-cube", -0.30, 0.10))  # two alike
+    noun = ask(stack, "what is object 1")["clauses"][0]["answer"].split("(")[1].split()[0]
+    which = ask(stack, f"push the {noun} left")
+    assert which["status"] == "ambiguous"
+    assert "object 1" in which["answer"] and "object 2" in which["answer"]
+    direction = ask(stack, "push object 2")
+    assert direction["status"] == "ambiguous" and "left, right or forward" in direction["answer"]
+    missing = ask(stack, "what is object 7")
+    assert missing["status"] == "refused" and "no object 7" in missing["answer"]
+    with pytest.raises(RpcError) as info:
+        call(stack, LANG, {"op": "ask", "text": 42})
+    assert info.value.field == "text"
