@@ -52,13 +52,16 @@ class NoiseModel(Reply):
 
 
 class KinectInfo(Reply):
-    """What the Kinect is: intrinsics, field of view (deg), noise model, renderer, rate."""
+    """What the Kinect is: intrinsics, field of view (deg), noise model, renderer, rate;
+    renders: images rendered since start (the stream renders only while it has
+    subscribers, and reuses the last image while the scene stands still)."""
 
     info: CameraInfo
     fov: list[float]
     noise: NoiseModel
     renderer: str
     rate_hz: float
+    renders: int = 0
 
 
 class Grab(Request, tag="grab"):

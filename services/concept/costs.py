@@ -24,6 +24,7 @@ def measure(
     members_per_category=(10, 50, 100, 200, 400),
     features=None,
     queries: int = 50,
+    repeats: int = 3,
     seed: int = 0,
 ) -> list[dict]:
     """Seconds per categorisation for each distance, per (members per category, features).
@@ -43,9 +44,12 @@ def measure(
             probes = rng.normal(m[0], np.sqrt(v[0]) + 1e-3, (queries, len(cols)))
             row = {"members": size, "features": len(cols), "categories": n_cat}
             for kind in distances.DISTANCES:
-                started = time.perf_counter()
-                for q in probes:
-                    distances.nearest(q, kind, m, v, c, members)
-                row[kind] = (time.perf_counter() - started) / queries
+                best = float("inf")
+                for _ in range(repeats):  # the least disturbed of a few passes
+                    started = time.perf_counter()
+                    for q in probes:
+                        distances.nearest(q, kind, m, v, c, members)
+                    best = min(best, (time.perf_counter() - started) / queries)
+                row[kind] = best
             rows.append(row)
     return rows

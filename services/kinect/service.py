@@ -132,6 +132,7 @@ class Kinect:
             noise=noise,
             renderer=self.mirror.renderer_name,
             rate_hz=self.rate_hz,
+            renders=self.renders,
         )
 
     def frame(self, noise: bool = True) -> tuple[float, np.ndarray, np.ndarray]:
@@ -139,6 +140,7 @@ class Kinect:
         with self.lock:
             pose = self.pose
         rgb, depth = self.mirror.render(pose)
+        self.renders += 1
         return self.mirror.sim_time, self.reading(depth, noise, self.grab_rng), rgb
 
     def reading(self, depth: np.ndarray, noise: bool, rng: np.random.Generator) -> np.ndarray:
@@ -189,6 +191,9 @@ class Kinect:
                 continue
             self._sync()
             self._serve_grabs()
+            if not (self.depth_pub.has_subscribers() or self.rgb_pub.has_subscribers()):
+                self.node.stop.wait(0.01)  # nobody watches the stream: render grabs only
+                continue
             if time.monotonic() < next_at:
                 self.node.stop.wait(min(0.005, next_at - time.monotonic()))
                 continue

@@ -18,8 +18,9 @@ from services.perception.service import Perception
 @dataclasses.dataclass(frozen=True)
 class PerceptionConfig(ServiceConfig):
     """voxel: grid size (m); cluster_eps: DBSCAN radius (m); max_extent: clusters larger
-    than this (m) are a hand or arm, not an object; lazy: process the Kinect stream only
-    while something subscribes to the objects stream (snapshots never depend on it)."""
+    than this (m) are a hand or arm, not an object; lazy: follow the Kinect's depth stream
+    only while something subscribes to the objects stream (snapshots never depend on it;
+    an unwatched Kinect then renders only what snapshots grab)."""
 
     voxel: float = 0.008
     cluster_eps: float = 0.025

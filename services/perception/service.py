@@ -42,7 +42,7 @@ class Perception:
     def __init__(self, node: Node, settings: Settings, lazy: bool = True):
         self.node = node
         self.settings = settings
-        self.lazy = lazy  # process stream frames only while the objects stream has listeners
+        self.lazy = lazy  # follow the depth stream only while the objects stream has listeners
         self.tracker = Tracker()
         self.lock = threading.Lock()  # the tracker and the transform
         robot, instance = node.config.robot, node.config.instance
@@ -52,13 +52,15 @@ class Perception:
         self._frame: dict | None = None
         self._skipped = 0
         self.bad_frames = 0
-        self.idle_frames = 0
         self._wake = threading.Event()
         self.pub = node.publisher(node.key("objects"), msg.Objects, congestion="drop")
         layout = msg.Layout(header=self.pub.header(), names=LAYOUT)
         node.queryable(node.key("layout"), lambda: encode(layout))
         node.subscriber(self.transform_key, self.on_transform)
-        node.subscriber(keys.kinect_depth(robot, instance), self.on_depth)
+        self.depth_key = keys.kinect_depth(robot, instance)
+        self._depth_sub = None  # declared while someone listens to the objects (lazy)
+        if not lazy:
+            self._depth_sub = node.subscriber(self.depth_key, self.on_depth)
         node.rpc(
             msg.PERCEPTION_RPC,
             {msg.Snapshot: self.handle_snapshot, msg.ResetTracks: self.handle_reset},
@@ -119,17 +121,34 @@ class Perception:
         ]
         return sorted(out, key=lambda o: o.id)
 
+    def _follow_listeners(self) -> None:
+        """Lazy mode: subscribe to the Kinect's depth stream only while the objects stream
+        has subscribers, so an unwatched Kinect stops rendering its stream too (it renders
+        on demand for the snapshots, which never depend on the stream)."""
+        wanted = self.pub.has_subscribers()
+        if wanted and self._depth_sub is None:
+            self._depth_sub = self.node.session.declare_subscriber(self.depth_key, self._on_depth)
+        elif not wanted and self._depth_sub is not None:
+            self._depth_sub.undeclare()
+            self._depth_sub = None
+            self._frame = None
+
+    def _on_depth(self, sample) -> None:
+        try:
+            self.on_depth(sample)
+        except Exception:
+            self.node.log.exception("%s: depth callback failed", self.depth_key)
+
     def _loop(self) -> None:
         while not self.node.stop.is_set():
+            if self.lazy:
+                self._follow_listeners()
             if not self._wake.wait(0.2):
                 continue
             self._wake.clear()
             frame, self._frame = self._frame, None
             skipped, self._skipped = self._skipped, 0
             if frame is None:
-                continue
-            if self.lazy and not self.pub.has_subscribers():
-                self.idle_frames += 1  # nobody listens to the objects stream: skip the work
                 continue
             try:
                 depth = depth_array(frame)
@@ -149,6 +168,9 @@ class Perception:
     def _stop(self) -> None:
         self._wake.set()
         self._worker.join(3.0)
+        if self.lazy and self._depth_sub is not None:
+            self._depth_sub.undeclare()
+            self._depth_sub = None
 
     # --- handlers -----------------------------------------------------------------------
 

@@ -131,3 +131,30 @@ def test_an_id_survives_the_hand_passing_in_front(bus, stack):
     assert ids_after[box_id]["presence"] == 1.0
     assert abs(ids_after[box_id]["box"][1] - 0.12) < 0.01
     assert all(o["presence"] == 0.0 or o["id"] == box_id for o in after), (during, after)
+
+
+def renders(bus) -> int:
+    from services.common.client import get_latched
+
+    return get_latched(bus, "icub/kinect/info")["renders"]
+
+
+def test_an_unwatched_stack_renders_only_what_snapshots_grab(bus, stack):
+    """Lazy all the way down: with nobody on the objects stream, perception drops its depth
+    subscription and the Kinect renders no stream frames; a subscriber brings both back."""
+    place(bus, SCENE[:1])
+    time.sleep(1.0)  # perception's poll notices the table has no listener
+    idle = renders(bus)
+    time.sleep(1.5)
+    assert renders(bus) == idle  # no stream frames rendered
+    call(bus, PER, {"op": "snapshot", "frames": 1})
+    assert renders(bus) == idle + 1  # a snapshot grabs (and renders) exactly one frame
+    got = []
+    sub = bus.declare_subscriber("icub/perception/objects", lambda s: got.append(s))
+    try:
+        deadline = time.monotonic() + 10
+        while not got and time.monotonic() < deadline:
+            time.sleep(0.1)
+    finally:
+        sub.undeclare()
+    assert got, "subscribing to the objects brought the stream back"
