@@ -15,7 +15,7 @@ import os
 import sys
 
 from afford import collect as collect_cli
-from afford import novel, report, stack, tools
+from afford import demo, novel, report, stack, tools
 from afford.launcher import LauncherConfig
 from bus_schema import keys
 from services.common.bus import alive_instances, close_session, open_session
@@ -104,6 +104,13 @@ def build_parser() -> argparse.ArgumentParser:
         'command in English: afford ask "what is object 1?"',
     )
     ask.add_argument("text", nargs="+")
+    demo = sub.add_parser(
+        "demo",
+        help="Fig. 4.3 planned and executed with each distance; "
+        "--goals N: success rates over N random goals",
+    )
+    demo.add_argument("--goals", type=int, default=0)
+    demo.add_argument("--seed", type=int, default=0)
     report = sub.add_parser("report", help="regenerate the thesis's tables and figures (HTML)")
     report.add_argument("-o", "--output", help="folder (default: <data dir>/report)")
     get = sub.add_parser(
@@ -217,6 +224,8 @@ def with_session(args: argparse.Namespace, config: LauncherConfig) -> int:
             return collect_cli.cmd_learn(session, config, args.run, args.seeds)
         if args.command == "novel":
             return novel.cmd_novel(session, config)
+        if args.command == "demo":
+            return demo.cmd_demo(session, config, args.goals, args.seed)
         if args.command == "ask":
             return tools.cmd_ask(session, config.robot, " ".join(args.text), args.timeout)
         if args.command == "get":

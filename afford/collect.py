@@ -145,6 +145,18 @@ def cmd_learn(session: zenoh.Session, config, run: str = "", seeds: int = 3) -> 
             print(f"{behavior:<13} {row['samples']:>7} {stats}")
         for behavior, why in reply.get("skipped", {}).items():
             print(f"{behavior:<13} not evaluated: {why}")
+    request = {
+        "op": "evaluate",
+        "folds": 5,
+        "seed": 0,
+        "run": trained["run"],
+        "selection": "geometry",
+    }
+    reply = call(session, key, request, timeout=1800)
+    print(
+        "ablation, the box pose and size only (fold seed 0): "
+        + " ".join(f"{b} {r['avg']:.1f}" for b, r in reply["behaviors"].items())
+    )
     alive = {service for service, _ in alive_instances(session, config.robot)}
     if "concept" not in alive:
         print("no concept service up: concepts not learned")

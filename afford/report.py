@@ -14,6 +14,7 @@ from __future__ import annotations
 import html
 import json
 import pickle
+import re
 from collections import Counter
 from pathlib import Path
 
@@ -27,7 +28,9 @@ THESIS = Path(__file__).with_name("data") / "thesis_figures.json"
 
 def _newest_group(models: Path, prefix: str) -> list[dict]:
     """The files ``<prefix>-<hash>-seed<k>.json`` of the newest hash, one per seed."""
-    files = sorted(models.glob(f"{prefix}-*-seed*.json"), key=lambda p: p.stat().st_mtime)
+    pattern = re.compile(rf"^{re.escape(prefix)}-[0-9a-f]{{16}}-seed\d+\.json$")
+    files = [p for p in models.glob(f"{prefix}-*-seed*.json") if pattern.match(p.name)]
+    files.sort(key=lambda p: p.stat().st_mtime)
     if not files:
         return []
     newest = files[-1].name.rsplit("-seed", 1)[0]
@@ -140,9 +143,15 @@ class Report:
                     "yes" if np.mean([r["avg"] for r in runs]) >= 90 else "no",
                 ]
             )
+        ablation = _newest_group(self.models, "evaluation-geometry")
+        if ablation:
+            for row in rows:
+                runs = [e["behaviors"].get(row[0]) for e in ablation if row[0] in e["behaviors"]]
+                row.append(_mean_sd([r["avg"] for r in runs]) if runs else "–")
         seeds = ", ".join(str(e["seed"]) for e in evals)
         table = _table(
-            ["behavior", "samples", "avg %", "max %", "min %", "thesis avg/max/min", ">= 90 %"],
+            ["behavior", "samples", "avg %", "max %", "min %", "thesis avg/max/min", ">= 90 %"]
+            + (["pose + size only, avg %"] if ablation else []),
             rows,
             f"5-fold stratified CV, mean ± sd over fold seeds {seeds}",
         )

@@ -7,10 +7,13 @@ from bus_schema.rpc import Reply, Request
 
 
 class Train(Request, tag="train"):
-    """Fit one predictor per behavior on a run of the store (default: the newest run)."""
+    """Fit one predictor per behavior on a run of the store (default: the newest run).
+    selection: ``relief`` (the thesis: ReliefF weight > 0), ``all``, or ``geometry`` (the
+    box pose and dimensions only, an ablation)."""
 
     run: str = ""
     seed: int = 0
+    selection: str = "relief"
 
 
 class TrainReply(Reply):
@@ -30,6 +33,7 @@ class Evaluate(Request, tag="evaluate"):
     run: str = ""
     folds: int = 5
     seed: int = 0
+    selection: str = "relief"
 
 
 class FoldStats(Reply):

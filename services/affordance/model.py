@@ -56,12 +56,33 @@ def relief_selection(x: np.ndarray, y: np.ndarray, neighbours: int = 10) -> np.n
     return chosen if chosen.size else varying
 
 
-def fit_behavior(x: np.ndarray, y: np.ndarray, seed: int = 0) -> BehaviorModel:
-    """ReliefF, then the SVM with C and gamma chosen by inner cross-validation."""
+#: Feature selections: the thesis's ReliefF (weight > 0); every feature; the box pose and
+#: dimensions only (an ablation: what the object's place and size alone predict).
+SELECTIONS = ("relief", "all", "geometry")
+GEOMETRY = ("pos_x", "pos_y", "pos_z", "theta", "dim_x", "dim_y", "dim_z")
+
+
+def select_features(x: np.ndarray, y: np.ndarray, selection: str) -> np.ndarray:
+    if selection == "relief":
+        return relief_selection(x, y)
+    if selection == "all":
+        return np.arange(x.shape[1])
+    if selection == "geometry":
+        from services.perception.features import LAYOUT
+
+        return np.array([LAYOUT.index(n) for n in GEOMETRY])
+    raise ValueError(f"selection must be one of {SELECTIONS}, got {selection!r}")
+
+
+def fit_behavior(
+    x: np.ndarray, y: np.ndarray, seed: int = 0, selection: str = "relief"
+) -> BehaviorModel:
+    """The selected features (ReliefF by default), then the SVM with C and gamma chosen by
+    inner cross-validation."""
     labels, counts = np.unique(y, return_counts=True)
     if len(labels) == 1:
         return BehaviorModel(selected=np.arange(x.shape[1]), pipeline=None, constant=str(labels[0]))
-    selected = relief_selection(x, y)
+    selected = select_features(x, y, selection)
     pipeline = make_pipeline(StandardScaler(), SVC(probability=True, random_state=seed))
     folds = int(min(3, counts.min()))
     if folds >= 2:
@@ -77,7 +98,12 @@ def fit_behavior(x: np.ndarray, y: np.ndarray, seed: int = 0) -> BehaviorModel:
 
 
 def cross_validate(
-    x: np.ndarray, y: np.ndarray, folds: int = 5, seed: int = 0, predictions: list | None = None
+    x: np.ndarray,
+    y: np.ndarray,
+    folds: int = 5,
+    seed: int = 0,
+    predictions: list | None = None,
+    selection: str = "relief",
 ) -> list[float]:
     """Accuracy of each outer fold (stratified); ReliefF and the SVM refitted in every fold.
 
@@ -92,7 +118,7 @@ def cross_validate(
         splits = list(splitter.split(x, y))
     out = np.empty(len(y), dtype=object)
     for train, test in splits:
-        model = fit_behavior(x[train], y[train], seed)
+        model = fit_behavior(x[train], y[train], seed, selection)
         predicted = np.array(EFFECTS)[model.probabilities(x[test]).argmax(axis=1)]
         out[test] = predicted
         scores.append(float(np.mean(predicted == y[test])))

@@ -20,7 +20,13 @@ import numpy as np
 from bus_schema import affordance as msg
 from bus_schema.errors import BadRequest, NotFound, RequestError
 from bus_schema.sim import BEHAVIORS
-from services.affordance.model import EFFECTS, affordance_vectors, cross_validate, fit_behavior
+from services.affordance.model import (
+    EFFECTS,
+    SELECTIONS,
+    affordance_vectors,
+    cross_validate,
+    fit_behavior,
+)
 from services.affordance.store import ExperienceStore, default_path
 from services.common.node import Node
 
@@ -95,13 +101,15 @@ class Affordance:
 
     def handle_train(self, req: msg.Train) -> msg.TrainReply:
         started = time.perf_counter()
+        self._check_selection(req.selection)
         run, data, data_hash = self._data(req.run)
-        models = {b: fit_behavior(x, y, req.seed) for b, (x, y) in data.items()}
+        models = {b: fit_behavior(x, y, req.seed, req.selection) for b, (x, y) in data.items()}
         meta = {
             "file": f"affordance-{data_hash}.pkl",
             "run": run,
             "data_hash": data_hash,
             "seed": req.seed,
+            "selection": req.selection,
             "trained_at": time.time(),
             "features": int(next(iter(data.values()))[0].shape[1]),
             "behaviors": {
@@ -131,10 +139,18 @@ class Affordance:
             seconds=time.perf_counter() - started,
         )
 
+    @staticmethod
+    def _check_selection(selection: str) -> None:
+        if selection not in SELECTIONS:
+            raise BadRequest(
+                f"`selection` must be one of {SELECTIONS}, got {selection!r}", "selection"
+            )
+
     def handle_evaluate(self, req: msg.Evaluate) -> msg.EvaluateReply:
         if not 2 <= req.folds <= 20:
             raise BadRequest(f"`folds` must be in [2, 20], got {req.folds}", "folds")
         started = time.perf_counter()
+        self._check_selection(req.selection)
         run, data, data_hash = self._data(req.run)
         out, skipped, confusion = {}, {}, {}
         for behavior, (x, y) in data.items():
@@ -147,7 +163,7 @@ class Affordance:
                 scores = [1.0]  # one effect only: every prediction is right
                 predicted = [str(v) for v in y]
             else:
-                scores = cross_validate(x, y, req.folds, req.seed, predicted)
+                scores = cross_validate(x, y, req.folds, req.seed, predicted, req.selection)
             pct = [100.0 * s for s in scores]
             out[behavior] = msg.FoldStats(
                 avg=float(np.mean(pct)), max=max(pct), min=min(pct), folds=pct, samples=len(y)
@@ -159,6 +175,7 @@ class Affordance:
             "data_hash": data_hash,
             "folds": req.folds,
             "seed": req.seed,
+            "selection": req.selection,
             "seconds": time.perf_counter() - started,
             "behaviors": {b: msgspec.to_builtins(s) for b, s in out.items()},
             "skipped": skipped,
@@ -166,7 +183,8 @@ class Affordance:
             "effects": list(EFFECTS),
         }
         self.models_dir.mkdir(parents=True, exist_ok=True)
-        path = self.models_dir / f"evaluation-{data_hash}-seed{req.seed}.json"
+        tag = "" if req.selection == "relief" else f"-{req.selection}"
+        path = self.models_dir / f"evaluation{tag}-{data_hash}-seed{req.seed}.json"
         tmp = path.with_suffix(".json.tmp")
         tmp.write_text(json.dumps(record, indent=1))
         tmp.replace(path)

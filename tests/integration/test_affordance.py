@@ -58,6 +58,10 @@ def test_no_model_yet_then_train_evaluate_predict(bus, affordance, tmp_path):
     table = call(bus, AFF, {"op": "evaluate", "folds": 5}, timeout=120)["behaviors"]
     assert table["push-left"]["avg"] >= 90 and len(table["push-left"]["folds"]) == 5
     assert table["top-grasp"]["avg"] >= 90
+    # the ablation on the box pose and size alone: the height and width decide here too
+    ablation = call(bus, AFF, {"op": "evaluate", "selection": "geometry"}, timeout=120)
+    assert ablation["behaviors"]["push-left"]["avg"] >= 90
+    assert list((tmp_path / "models").glob("evaluation-geometry-*-seed0.json"))
     tall = np.zeros(len(LAYOUT))
     tall[HEIGHT], tall[LAYOUT.index("dim_x")], tall[-1] = 0.2, 0.05, 1.0
     reply = call(bus, AFF, {"op": "predict", "features": tall.tolist()})
@@ -71,6 +75,7 @@ def test_no_model_yet_then_train_evaluate_predict(bus, affordance, tmp_path):
         ({"op": "predict", "features": [float("nan")] * len(LAYOUT)}, "features[0]"),
         ({"op": "train", "run": "nope"}, "run"),
         ({"op": "evaluate", "folds": 1}, "folds"),
+        ({"op": "train", "selection": "magic"}, "selection"),
     ):
         with pytest.raises(RpcError) as info:
             call(bus, AFF, request, timeout=60)

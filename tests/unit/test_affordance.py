@@ -3,14 +3,17 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from services.affordance.model import (
     EFFECTS,
+    GEOMETRY,
     affordance_vectors,
     cross_validate,
     fit_behavior,
     relief_selection,
 )
+from services.perception.features import LAYOUT
 
 
 def pushes(n: int = 60, seed: int = 0):
@@ -54,3 +57,14 @@ def test_a_behavior_with_one_effect_and_the_affordance_vectors():
     assert a48.shape == (16,) and a8.shape == (8,)
     assert a48[8 + EFFECTS.index("no-change")] == 1.0
     assert np.allclose(a8, np.maximum(a48[:8], a48[8:]))
+
+
+def test_feature_selections():
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=(40, len(LAYOUT)))
+    y = np.where(x[:, LAYOUT.index("dim_z")] > 0, "knocked", "moved-left")
+    geometry = fit_behavior(x, y, selection="geometry")
+    assert [LAYOUT[i] for i in geometry.selected] == list(GEOMETRY)
+    assert len(fit_behavior(x, y, selection="all").selected) == len(LAYOUT)
+    with pytest.raises(ValueError, match="selection"):
+        fit_behavior(x, y, selection="magic")

@@ -1,0 +1,89 @@
+"""``afford demo``: the thesis's Fig. 4.3 scenario, and plan success over random goals.
+
+Fig. 4.3: a box in front of the robot is to end up to its right and farther away; the
+thesis's robot planned push-right then push-forward with d_mm, and found no plan with d_pm
+or d_e. Here the same goal is planned and executed with each distance.
+
+``--goals N``: N seeded random trials per distance. Each spawns a random catalogue object
+at a random reachable spot, draws a goal position 10-25 cm away on the table, executes the
+plan with re-planning, and counts a success when the perceived final position is within
+the goal's tolerance. Prints one line per trial and the success rate per distance.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import zenoh
+
+from bus_schema import keys
+from bus_schema.errors import RpcError
+from services.common.client import call
+
+FIG_4_3 = {"object": "box-cube", "start": (-0.26, -0.08), "goal": (-0.46, 0.12)}
+DISTANCES = ("d_mm", "d_pm", "d_e")
+
+
+def _trial(session, robot, instance, name, start, goal, distance, tolerance=0.06) -> dict:
+    sim = keys.sim_rpc(robot, instance)
+    call(session, sim, {"op": "reset", "seed": 0})
+    call(session, keys.perception_rpc(robot, instance), {"op": "reset_tracks"})
+    oid = call(session, sim, {"op": "spawn", "name": name, "x": start[0], "y": start[1]})
+    call(session, sim, {"op": "settle", "max_time": 2.0})
+    request = {
+        "op": "execute",
+        "object": oid["object"]["id"],
+        "distance": distance,
+        "goal": {"kind": "position", "x": goal[0], "y": goal[1], "tolerance": tolerance},
+    }
+    try:
+        return call(session, keys.planner_rpc(robot), request, timeout=900)
+    except RpcError as exc:
+        return {"success": False, "steps": [], "replans": 0, "reason": str(exc)}
+
+
+def _line(reply: dict) -> str:
+    steps = " -> ".join(f"{s['behavior']} ({s['planned']}/{s['observed']})" for s in reply["steps"])
+    verdict = "reached" if reply["success"] else f"failed: {reply.get('reason', '')}"
+    return f"{steps or 'no step'}; re-plans {reply['replans']}; {verdict}"
+
+
+def cmd_demo(session: zenoh.Session, config, goals: int, seed: int) -> int:
+    robot, instance = config.robot, config.worker_instance
+    print(
+        f"Fig. 4.3: {FIG_4_3['object']} from {FIG_4_3['start']} to {FIG_4_3['goal']} "
+        "(thesis: push-right then push-forward with d_mm; d_pm and d_e fail)"
+    )
+    for distance in DISTANCES:
+        reply = _trial(
+            session, robot, instance, FIG_4_3["object"], FIG_4_3["start"], FIG_4_3["goal"], distance
+        )
+        print(f"  {distance}: {_line(reply)}")
+    if goals <= 0:
+        return 0
+    names = [
+        o["name"]
+        for o in call(session, keys.sim_rpc(robot, instance), {"op": "catalogue"})["objects"]
+    ]
+    rng = np.random.default_rng(seed)
+    trials = []
+    for _ in range(goals):
+        name = str(rng.choice(names))
+        start = (float(rng.uniform(-0.36, -0.24)), float(rng.uniform(-0.10, 0.10)))
+        while True:
+            angle, reach = rng.uniform(0, 2 * np.pi), rng.uniform(0.10, 0.25)
+            goal = (start[0] + reach * np.cos(angle), start[1] + reach * np.sin(angle))
+            if -0.55 <= goal[0] <= -0.12 and -0.30 <= goal[1] <= 0.30:
+                break
+        trials.append((name, start, (round(goal[0], 3), round(goal[1], 3))))
+    wins = {d: 0 for d in DISTANCES}
+    for k, (name, start, goal) in enumerate(trials):
+        for distance in DISTANCES:
+            reply = _trial(session, robot, instance, name, start, goal, distance)
+            wins[distance] += bool(reply["success"])
+            print(f"trial {k + 1:>2} {name:<20} {distance}: {_line(reply)}", flush=True)
+    for distance in DISTANCES:
+        print(
+            f"plan_success_{distance} {wins[distance]}/{goals} "
+            f"({100 * wins[distance] / goals:.0f} %)"
+        )
+    return 0
