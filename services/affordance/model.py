@@ -19,6 +19,13 @@ from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 from skrebate import ReliefF
 
+# LibSVM's probabilities (Platt scaling) are the thesis's; scikit-learn 1.9 deprecates the
+# flag in favour of CalibratedClassifierCV (pinned < 1.11 until that is weighed): say it
+# once in the README, not on every fit in the services' logs.
+warnings.filterwarnings(
+    "ignore", message="The `probability` parameter was deprecated", category=FutureWarning
+)
+
 EFFECTS = ("moved-left", "moved-right", "moved-forward", "pulled", "grasped", "knocked",
            "disappeared", "no-change")  # fmt: skip
 GRID = {"svc__C": [1.0, 10.0, 100.0], "svc__gamma": ["scale", 0.01, 0.1]}

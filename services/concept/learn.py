@@ -27,7 +27,7 @@ import numpy as np
 from sklearn.model_selection import StratifiedKFold
 
 from bus_schema.sim import EFFECTS
-from services.affordance.model import cross_validate as svl_cross_validate
+from services.affordance.model import relief_selection
 from services.concept import distances, prototypes, som, words
 
 Affordances = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
@@ -149,6 +149,20 @@ def learn_verbs(effects, labels, presence: int, *, trials: int, epochs: int, see
     return out, maps
 
 
+def svl_cross_validate_fast(effects, labels, folds: int, seed: int) -> list[float]:
+    """SVL (thesis 3.5): ReliefF on the effects -> the features of weight > 0 -> one
+    multi-class SVM, C and gamma by an inner search; stratified ``folds``-fold accuracy.
+    Predictions only, so no probability calibration."""
+    labels = np.asarray(labels)
+    scores = []
+    splitter = StratifiedKFold(folds, shuffle=True, random_state=seed)
+    for train, test in splitter.split(effects, labels):
+        selected = relief_selection(effects[train], labels[train])
+        model = words.fit_svm(effects[train][:, selected], labels[train], seed, probability=False)
+        scores.append(float(np.mean(model.predict(effects[test][:, selected]) == labels[test])))
+    return scores
+
+
 def distance_accuracy(effects, labels, names, *, folds: int, seed: int) -> dict[str, float]:
     """5-fold accuracy of categorising effects by each distance (prototypes from the other
     folds; d_e's exemplars are the other folds' instances)."""
@@ -235,7 +249,7 @@ def learn(
 
     started = time.perf_counter()
     progress("SVL baseline (ReliefF + one multi-class SVM)")
-    svl_scores = svl_cross_validate(effects, labels, folds, seed)
+    svl_scores = svl_cross_validate_fast(effects, labels, folds, seed)
     svl = {"avg": 100 * float(np.mean(svl_scores)), "folds": [100 * s for s in svl_scores]}
     seconds["svl"] = time.perf_counter() - started
 

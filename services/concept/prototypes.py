@@ -6,11 +6,12 @@ categories are clustered with RGNG (MDL picks the count; the best of several see
 by MDL); each cluster is named from its centre by a fixed rule, and every feature of every
 category takes its cluster's symbol.
 
-The thesis named the clusters by hand. Our rule, with s = sqrt(variance) of the centre and
-the features scaled to [0, 1] (effects: differences in [-1, 1]):
+The thesis named the clusters by hand. Our rule, on a cluster centre (mean, s: standard
+deviation) measured in units of each feature's noise (see ``build``), ``small`` = 2 units:
 
 - effects ('0', '+', '-', '*'): '*' (inconsistent change) if s > ``small`` and s > |mean|;
-  else '0' (unchanged) if |mean| <= ``small``; else '+' or '-' by the sign of the mean.
+  else '0' (unchanged) if |mean| <= ``small``; else a consistent change, '+' or '-' by the
+  sign of each feature's own mean (effects are clustered on |mean|, see ``build``).
 - adjectives and nouns ('-' or '0', '+', '*'): '*' (highly variant) if s > ``small`` and
   s > mean / 2; else '+' (consistently large) if mean > ``small``; else the low symbol
   ('-' for adjectives as in Tables 4.5/4.6, '0' for nouns as in Table 4.8).
@@ -28,7 +29,7 @@ from services.concept.rgng import RGNGResult, rgng
 TABLE_COLUMNS = {
     "azimuth_hist": "azimuth_hist_",
     "zenith_hist": "zenith_hist_",
-    "curvature_hist": "k_max_hist_",  # the thesis prints one curvature: we show the maximum
+    "curvature_hist": "curv_max_hist_",  # the thesis prints one curvature: we show the maximum
     "shape_index_hist": "shape_index_hist_",
     "position_xyz": ("pos_x", "pos_y", "pos_z"),
     "orientation": ("theta",),
@@ -84,6 +85,14 @@ class Prototypes:
         return self.symbols[self.categories.index(category)] != "*"
 
 
+def _compress(v: np.ndarray) -> np.ndarray:
+    return np.sign(v) * np.log1p(np.abs(v))
+
+
+def _expand(v: np.ndarray) -> np.ndarray:
+    return np.sign(v) * np.expm1(np.abs(v))
+
+
 def category_stats(vectors: np.ndarray, labels: np.ndarray, categories: list[str]):
     """Means and variances (population, Eq. 3.9-3.10) of the vectors of each category."""
     means = np.array([vectors[labels == c].mean(axis=0) for c in categories])
@@ -97,22 +106,51 @@ def build(
     names: list[str],
     kind: str,
     *,
-    small: float = 0.05,
+    noise: np.ndarray | None = None,
+    small: float = 2.0,
     trials: int = 3,
     seed: int = 0,
     max_nodes: int = 6,
 ) -> Prototypes:
-    """Prototypes of every category present in ``labels`` (kind: effect, adjective, noun)."""
+    """Prototypes of every category present in ``labels`` (kind: effect, adjective, noun).
+
+    Each feature's (mean, standard deviation) point (Algorithm 1's mu x sigma space) is
+    expressed in units of that feature's ``noise`` before clustering and naming, so that
+    "unchanged" means "within the noise" whatever the feature's scale (a histogram bin
+    jitters by a few per cent frame to frame, a position by millimetres). ``noise``
+    defaults, for effects, to the spread of each feature over the no-change category (what
+    perception alone does to a still object), and otherwise to the median spread of all
+    points. ``small`` is the threshold of the naming rule in those units."""
     if kind not in ("effect", "adjective", "noun"):
         raise ValueError(f"kind must be effect, adjective or noun, got {kind!r}")
     categories = sorted({str(v) for v in labels})
     labels = np.asarray(labels).astype(str)
     means, variances = category_stats(vectors, labels, categories)
-    points = np.column_stack([means.ravel(), variances.ravel()])
+    spread = np.sqrt(variances)
+    if noise is None:
+        if kind == "effect" and "no-change" in categories:
+            noise = spread[categories.index("no-change")].copy()
+        else:
+            noise = np.full(means.shape[1], np.median(spread))
+    floor = np.maximum(0.05 * vectors.std(axis=0), 1e-9)  # a feature that never jitters
+    noise = np.maximum(np.asarray(noise, dtype=float), floor)
+    # sign(v) log(1 + |v|): keeps the order (and so the rule's decisions) while taming the
+    # few points hundreds of noise units out, which would squash the rest together
+    # Effects are clustered on the size of the change (|mean|): an increase and a decrease
+    # are the same kind of consistent change mirrored, and each feature of such a cluster
+    # then takes '+' or '-' by its own sign. (Clustered signed, the few increases of a data
+    # set won no cluster of their own under MDL and were swallowed by '*'.)
+    signed = means / noise
+    magnitude = np.abs(signed) if kind == "effect" else signed
+    points = _compress(np.column_stack([magnitude.ravel(), (spread / noise).ravel()]))
     results = [rgng(points, max_nodes=max_nodes, seed=seed * 100 + t) for t in range(trials)]
     best = min(results, key=lambda r: r.mdl[r.k])
-    names_of = [symbol(c[0], c[1], kind, small) for c in best.centres]
+    centres = _expand(best.centres)
+    names_of = [symbol(c[0], c[1] ** 2, kind, small) for c in centres]
     symbols = np.array(names_of)[best.labels].reshape(means.shape)
+    if kind == "effect":
+        consistent = np.isin(symbols, ["+", "-"])
+        symbols = np.where(consistent, np.where(signed >= 0, "+", "-"), symbols)
     return Prototypes(
         names=list(names),
         categories=categories,

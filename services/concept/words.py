@@ -23,6 +23,13 @@ from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 
+# LibSVM's probabilities (Platt scaling) are the thesis's; scikit-learn 1.9 deprecates the
+# flag in favour of CalibratedClassifierCV (pinned < 1.11 until that is weighed): say it
+# once in the README, not on every fit in the services' logs.
+warnings.filterwarnings(
+    "ignore", message="The `probability` parameter was deprecated", category=FutureWarning
+)
+
 PAIRS = ("edgy-round", "short-tall", "thin-thick")
 NOUNS = ("ball", "box", "cup", "cylinder")
 INPUTS = {"A48": "a48", "A8": "a8", "S": "appearance"}
@@ -35,9 +42,11 @@ def model_name(inputs: str, target: str) -> str:
     return f"{inputs}{suffix}" if inputs == "S" else f"{inputs}-{suffix}"
 
 
-def fit_svm(x: np.ndarray, y: np.ndarray, seed: int = 0):
-    """A standardised SVC with probabilities; C and gamma by an inner stratified search."""
-    pipeline = make_pipeline(StandardScaler(), SVC(probability=True, random_state=seed))
+def fit_svm(x: np.ndarray, y: np.ndarray, seed: int = 0, probability: bool = True):
+    """A standardised SVC (with probabilities unless ``probability`` is off: accuracy
+    alone needs none, and Platt scaling costs five more fits); C and gamma by an inner
+    stratified search."""
+    pipeline = make_pipeline(StandardScaler(), SVC(probability=probability, random_state=seed))
     _, counts = np.unique(y, return_counts=True)
     folds = int(min(3, counts.min()))
     if len(counts) < 2:
@@ -71,7 +80,7 @@ def cross_validate(
             if len(set(y[train])) < 2:
                 scores.append(float(np.mean(y[test] == y[train][0])))
                 continue
-            model = fit_svm(x[train], y[train], seed)
+            model = fit_svm(x[train], y[train], seed, probability=False)
             scores.append(float(np.mean(model.predict(x[test]) == y[test])))
     return scores
 
