@@ -17,6 +17,7 @@ import zenoh
 
 from bus_schema import keys
 from services.common.client import call
+from services.experiment.collect import workers
 
 NOVEL = [
     {"label": "box-slab-upright", "shape": "box", "size": [0.09, 0.045, 0.14], "mass": 0.15},
@@ -86,8 +87,16 @@ def classify_novel(session: zenoh.Session, robot: str, instance: str | None = No
     return out
 
 
+def first_worker(session: zenoh.Session, config) -> str | None:
+    """``AFFORD_WORKER`` when set, else the first live worker (None: the unscaled one)."""
+    if config.worker:
+        return config.worker
+    live = workers(session, config.robot)
+    return live[0] if live else None
+
+
 def cmd_novel(session: zenoh.Session, config) -> int:
-    objects = classify_novel(session, config.robot)
+    objects = classify_novel(session, config.robot, first_worker(session, config))
     path = Path(config.data_dir) / "novel.json"
     tmp = path.with_suffix(".json.tmp")
     tmp.write_text(json.dumps({"objects": objects}, indent=1))

@@ -213,9 +213,7 @@ def learn_words(instances: list[Instance], scale: Scale, *, folds: int, seed: in
         values = np.concatenate([inputs[source]] * len(words.PAIRS))
         labels = np.concatenate([targets[pair] for pair in words.PAIRS])
         names = [f"{source}_{k}" for k in range(values.shape[1])]
-        adjective_protos[source] = prototypes.build(
-            values, labels, names, "adjective", small=0.2, seed=seed
-        )
+        adjective_protos[source] = prototypes.build(values, labels, names, "adjective", seed=seed)
     return models, accuracy, adjective_protos, inputs["S"], targets["noun"]
 
 

@@ -59,8 +59,9 @@ class Seen:
     adjectives: dict[str, tuple[str, float]] = dataclasses.field(default_factory=dict)
 
     def description(self) -> str:
-        words = [self.adjectives[p][0] for p in PAIRS if p in self.adjectives]
-        return f"object {self.id} (a {' '.join(words + [self.noun[0]])})"
+        words = [self.adjectives[p][0] for p in PAIRS if p in self.adjectives] + [self.noun[0]]
+        article = "an" if words[0][0] in "aeiou" else "a"
+        return f"object {self.id} ({article} {' '.join(words)})"
 
     def has(self, adjective: str) -> bool:
         pair = PAIR_OF[adjective]
@@ -221,7 +222,8 @@ class Language:
                 if p[second] >= 0.1:
                     text += f", or {EFFECT_WORDS[EFFECTS[second]]} ({percent(p[second])})"
                 lines.append(text)
-            return "; ".join(lines).capitalize() + "."
+            text = "; ".join(lines)
+            return text[0].upper() + text[1:] + "."
         if kind == "what_can":
             per = self.effects(seen)
             column = EFFECTS.index(meaning.effect)
