@@ -75,7 +75,7 @@ def cmd_demo(session: zenoh.Session, config, goals: int, seed: int) -> int:
             goal = (start[0] + reach * np.cos(angle), start[1] + reach * np.sin(angle))
             if -0.55 <= goal[0] <= -0.12 and -0.30 <= goal[1] <= 0.30:
                 break
-        trials.append((name, start, (round(goal[0], 3), round(goal[1], 3))))
+        trials.append((name, start, (round(float(goal[0]), 3), round(float(goal[1]), 3))))
     wins = {d: 0 for d in DISTANCES}
     for k, (name, start, goal) in enumerate(trials):
         for distance in DISTANCES:

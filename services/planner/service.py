@@ -309,7 +309,10 @@ class Planner:
                     surprised_by_hand = False
             else:
                 surprised_by_hand = False
-            if observed != step.effect or surprised_by_hand:
+            # a surprise: the effect was not the planned one, the object was moved, or the
+            # plan is done and the goal does not hold (the effect fell short of its mean)
+            ran_out = not queue and not self._reached(goal, state, trace)
+            if observed != step.effect or surprised_by_hand or ran_out:
                 if replans >= req.max_replans:
                     reason = f"gave up after {replans} re-plans"
                     break
