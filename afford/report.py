@@ -14,50 +14,17 @@ from __future__ import annotations
 import html
 import json
 import pickle
-import re
 from collections import Counter
 from pathlib import Path
 
 import numpy as np
 
+from afford import report_words
+from afford.report_html import mean_sd, newest_group, table_html
 from bus_schema.sim import BEHAVIORS, EFFECTS
 from services.affordance.store import ExperienceStore, default_path
 
 THESIS = Path(__file__).with_name("data") / "thesis_figures.json"
-
-
-def _newest_group(models: Path, prefix: str) -> list[dict]:
-    """The files ``<prefix>-<hash>-seed<k>.json`` of the newest hash, one per seed."""
-    pattern = re.compile(rf"^{re.escape(prefix)}-[0-9a-f]{{16}}-seed\d+\.json$")
-    files = [p for p in models.glob(f"{prefix}-*-seed*.json") if pattern.match(p.name)]
-    files.sort(key=lambda p: p.stat().st_mtime)
-    if not files:
-        return []
-    newest = files[-1].name.rsplit("-seed", 1)[0]
-    group = [p for p in files if p.name.rsplit("-seed", 1)[0] == newest]
-    return [json.loads(p.read_text()) for p in sorted(group)]
-
-
-def _mean_sd(values: list[float]) -> str:
-    values = [v for v in values if v is not None]
-    if not values:
-        return "–"
-    if len(values) == 1:
-        return f"{values[0]:.1f}"
-    return f"{np.mean(values):.1f} ± {np.std(values):.1f}"
-
-
-def _guess(guess: dict | None) -> str:
-    return "–" if guess is None else f"{guess['label']} ({100 * guess['confidence']:.0f} %)"
-
-
-def _table(headers: list[str], rows: list[list], caption: str = "") -> str:
-    head = "".join(f"<th>{html.escape(str(h))}</th>" for h in headers)
-    body = "".join(
-        "<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in row) + "</tr>" for row in rows
-    )
-    cap = f"<caption>{html.escape(caption)}</caption>" if caption else ""
-    return f"<table>{cap}<tr>{head}</tr>{body}</table>"
 
 
 class Report:
@@ -117,10 +84,10 @@ class Report:
         ax.set_ylabel("interactions")
         ax.legend(fontsize=7, ncol=4)
         fig_html = self.figure(fig, "labels", "Effect labels given by the tutor, per behavior")
-        self.section("Data set", text, _table(["behavior", *EFFECTS, "total"], rows), fig_html)
+        self.section("Data set", text, table_html(["behavior", *EFFECTS, "total"], rows), fig_html)
 
     def table_4_1(self) -> None:
-        evals = _newest_group(self.models, "evaluation")
+        evals = newest_group(self.models, "evaluation")
         thesis = self.thesis["table_4_1_effect_prediction_5fold_pct"]
         if not evals:
             self.section("Table 4.1: effect prediction", "<p>No evaluation yet.</p>")
@@ -136,20 +103,20 @@ class Report:
                 [
                     b,
                     runs[0]["samples"],
-                    _mean_sd([r["avg"] for r in runs]),
-                    _mean_sd([r["max"] for r in runs]),
-                    _mean_sd([r["min"] for r in runs]),
+                    mean_sd([r["avg"] for r in runs]),
+                    mean_sd([r["max"] for r in runs]),
+                    mean_sd([r["min"] for r in runs]),
                     f"{t.get('avg')}/{t.get('max')}/{t.get('min')}",
                     "yes" if np.mean([r["avg"] for r in runs]) >= 90 else "no",
                 ]
             )
-        ablation = _newest_group(self.models, "evaluation-geometry")
+        ablation = newest_group(self.models, "evaluation-geometry")
         if ablation:
             for row in rows:
                 runs = [e["behaviors"].get(row[0]) for e in ablation if row[0] in e["behaviors"]]
-                row.append(_mean_sd([r["avg"] for r in runs]) if runs else "–")
+                row.append(mean_sd([r["avg"] for r in runs]) if runs else "–")
         seeds = ", ".join(str(e["seed"]) for e in evals)
-        table = _table(
+        table = table_html(
             ["behavior", "samples", "avg %", "max %", "min %", "thesis avg/max/min", ">= 90 %"]
             + (["pose + size only, avg %"] if ablation else []),
             rows,
@@ -182,11 +149,11 @@ class Report:
         for name in ("Type-0", "Type-I", "Type-II", "Type-III"):
             values = [c["results"]["soms"][name]["accuracy"] for c in concepts]
             only = [c["results"]["soms"][name].get("effect_only") for c in concepts]
-            rows.append([name, _mean_sd(values), _mean_sd(only), thesis[name]])
-        rows.append(["SVL", _mean_sd([c["results"]["svl"]["avg"] for c in concepts]), "–",
+            rows.append([name, mean_sd(values), mean_sd(only), thesis[name]])
+        rows.append(["SVL", mean_sd([c["results"]["svl"]["avg"] for c in concepts]), "–",
                      thesis["SVL"]])  # fmt: skip
         seeds = ", ".join(str(c["seed"]) for c in concepts)
-        table = _table(
+        table = table_html(
             ["method", "accuracy %", "language withheld %", "thesis %"],
             rows,
             f"Verb categories vs ground truth; best of the trials per seed; seeds {seeds}",
@@ -244,9 +211,9 @@ class Report:
                 checks.append(
                     [effect, f"{column}[{index}]", sign, got, "yes" if got == sign else "no"]
                 )
-        parts = [note, _table(["effect", "", *columns], rows)]
+        parts = [note, table_html(["effect", "", *columns], rows)]
         if checks:
-            parts.append(_table(["effect", "feature", "physics says", "ours", "match"], checks,
+            parts.append(table_html(["effect", "feature", "physics says", "ours", "match"], checks,
                                 "Signs the physics dictates (x backward, y right)"))  # fmt: skip
         if model is not None:
             parts.append(self._prototype_figure(model))
@@ -271,8 +238,8 @@ class Report:
         rows = []
         for kind in ("d_mm", "d_pm", "d_e"):
             values = [c["results"]["distance_accuracy"][kind] for c in concepts]
-            rows.append([kind, _mean_sd(values)])
-        parts = [_table(["distance", "5-fold categorisation accuracy %"], rows)]
+            rows.append([kind, mean_sd(values)])
+        parts = [table_html(["distance", "5-fold categorisation accuracy %"], rows)]
         parts.append(
             "<p>The thesis reports distances for the instances of its planning figure (Table "
             "4.3), not an accuracy; the planner's note compares plans per distance.</p>"
@@ -294,7 +261,7 @@ class Report:
             ax.set_xlabel("members per category")
             ax.set_ylabel("ms per categorisation")
             ax.legend()
-            table = _table(
+            table = table_html(
                 ["members/category", "features", "d_mm ms", "d_pm ms", "d_e ms"],
                 [[r["members"], r["features"], f"{1e3 * r['d_mm']:.3f}",
                   f"{1e3 * r['d_pm']:.3f}", f"{1e3 * r['d_e']:.3f}"] for r in rows],
@@ -302,96 +269,6 @@ class Report:
             )  # fmt: skip
             parts += [table, self.figure(fig, "costs", "Categorisation time as categories grow")]
         self.section("Distances (3.5, 4.6)", *parts)
-
-    def words(self, concepts: list[dict]) -> None:
-        thesis = self.thesis["table_4_4_adjective_accuracy_5fold_pct"]
-        rows = []
-        for pair in ("edgy-round", "short-tall", "thin-thick"):
-            row = [pair]
-            for name in ("A48-AL", "A8-AL", "SAL"):
-                key = f"{name}:{pair}"
-                row.append(_mean_sd([c["results"]["words"][key].get("avg") for c in concepts]))
-                row.append(
-                    _mean_sd([c["results"]["words"][key].get("by_object") for c in concepts])
-                )
-                row.append(thesis[pair][name])
-            rows.append(row)
-        headers = ["pair"]
-        for name in ("A48-AL", "A8-AL", "SAL"):
-            headers += [f"{name} %", f"{name} by object %", f"{name} thesis"]
-        nouns = self.thesis["noun_accuracy_5fold_pct"]
-        noun_rows = [
-            [name,
-             _mean_sd([c["results"]["words"][f"{name}:noun"].get("avg") for c in concepts]),
-             _mean_sd([c["results"]["words"][f"{name}:noun"].get("by_object")
-                       for c in concepts]),
-             nouns[name]]
-            for name in ("A48-NL", "A8-NL", "SNL")
-        ]  # fmt: skip
-        self.section(
-            "Table 4.4 and nouns: adjective and noun learning",
-            _table(
-                headers,
-                rows,
-                "5-fold CV over noun instances; 'by object': folds grouped by "
-                "object, so the test objects were never seen",
-            ),  # fmt: skip
-            _table(["model", "accuracy %", "by object %", "thesis %"], noun_rows),
-        )
-
-    def word_prototypes(self, concepts: list[dict]) -> None:
-        ours = concepts[0]["results"]["adjective_prototypes"]
-        t45 = self.thesis["table_4_5_adjective_prototypes_A48"]
-        rows = []
-        for adjective in t45:
-            mine = ours.get("A48", {}).get(adjective, {})
-            rows.append([adjective, "ours", *(mine.get(b, "") for b in BEHAVIORS)])
-            rows.append(["", "thesis", *(t45[adjective].get(b, "") for b in BEHAVIORS)])
-        t46 = self.thesis["table_4_6_adjective_prototypes_A8"]
-        rows8 = [[a, ours.get("A8", {}).get(a, ""), t46[a]] for a in t46]
-        t48 = self.thesis["table_4_8_noun_prototypes"]
-        mine = concepts[0]["results"]["noun_prototypes"]
-        columns = list(next(iter(t48.values())).keys())
-        noun_rows = []
-        for noun in t48:
-            noun_rows.append([noun, "ours", *(mine.get(noun, {}).get(c, "") for c in columns)])
-            noun_rows.append(["", "thesis", *(t48[noun].get(c, "") for c in columns)])
-        order = " ".join(EFFECTS)
-        self.section(
-            "Tables 4.5, 4.6, 4.8: adjective and noun prototypes",
-            _table(["adjective", "", *BEHAVIORS], rows,
-                   f"Table 4.5 (A48): per behavior, 8 effects in the order {order}"),
-            _table(["adjective", "ours (A8)", "thesis"], rows8, "Table 4.6 (A8)"),
-            _table(["noun", "", *columns], noun_rows, "Table 4.8: noun prototypes"),
-        )  # fmt: skip
-
-    def novel(self) -> None:
-        path = self.data / "novel.json"
-        if not path.exists():
-            text = "<p>No novel-object answers yet (the main job writes novel.json).</p>"
-            self.section("Tables 4.7 and 4.9: novel objects", text)
-            return
-        novel = json.loads(path.read_text())
-        rows = []
-        for entry in novel["objects"]:
-            t = entry["targets"]
-            cells = [entry["name"], entry["truth"].get("noun", "")]
-            for name in ("A48-NL", "A8-NL", "SNL"):
-                cells.append(_guess(t.get("noun", {}).get(name)))
-            for pair in ("edgy-round", "short-tall", "thin-thick"):
-                truth = entry["truth"].get("adjectives", {}).get(pair, "")
-                guesses = [_guess(t.get(pair, {}).get(n)) for n in ("A48-AL", "A8-AL", "SAL")]
-                cells.append(f"{truth}: " + " / ".join(guesses))
-            rows.append(cells)
-        headers = ["object", "noun (truth)", "A48-NL", "A8-NL", "SNL",
-                   "edgy-round A48/A8/S", "short-tall A48/A8/S", "thin-thick A48/A8/S"]  # fmt: skip
-        self.section(
-            "Tables 4.7 and 4.9: objects the models never saw",
-            "<p>Spawned from primitives not in the catalogue, perceived by the Kinect, "
-            "classified by every model (confidence %). The thesis's eight novel objects are "
-            "pictured only, so the rows cannot be matched one to one.</p>",
-            _table(headers, rows),
-        )
 
     # --- the page ---------------------------------------------------------------------
 
@@ -404,7 +281,7 @@ class Report:
             runs = store.runs()
             if not runs:
                 raise FileNotFoundError("the store has no runs: run `afford collect`")
-            concepts = _newest_group(self.models, "concept")
+            concepts = newest_group(self.models, "concept")
             run = concepts[0]["run"] if concepts else runs[-1]
             items = list(store.interactions(run))
         finally:
@@ -418,11 +295,11 @@ class Report:
             self.verbs(concepts, model)
             self.table_4_2(concepts, model)
             self.distances(concepts, model)
-            self.words(concepts)
-            self.word_prototypes(concepts)
+            report_words.words(self, concepts)
+            report_words.word_prototypes(self, concepts)
         else:
             self.section("Concepts", "<p>No concepts learned yet (`afford learn`).</p>")
-        self.novel()
+        report_words.novel(self)
         page = (
             "<!doctype html><meta charset=utf-8><title>Affordance concepts report</title>"
             "<style>body{font-family:sans-serif;max-width:1300px;margin:auto}"

@@ -70,6 +70,10 @@ def stop_router(r: Router) -> int:
 
 @pytest.fixture
 def router() -> Iterator[Router]:
+    yield from _router_for_a_scope()
+
+
+def _router_for_a_scope() -> Iterator[Router]:
     r = start_router()
     try:
         yield r
@@ -149,14 +153,7 @@ def start_service(router: Router, bus: zenoh.Session):
 @pytest.fixture(scope="module")
 def module_router() -> Iterator[Router]:
     """A router shared by the tests of one module (for stacks that are slow to build)."""
-    r = start_router()
-    try:
-        yield r
-    finally:
-        code = stop_router(r)
-        output = r.proc.report()
-        r.proc.discard()
-        assert code == 0, output
+    yield from _router_for_a_scope()
 
 
 @pytest.fixture(scope="module")

@@ -123,7 +123,7 @@ class UnknownWords(ValueError):
 
 
 class NotUnderstood(ValueError):
-    pass
+    """Every word is known but the sentence is none of the forms."""
 
 
 def vocabulary() -> dict[str, list[str]]:

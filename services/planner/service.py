@@ -174,7 +174,10 @@ class Planner:
     def _plan(self, req, obj: dict, state: np.ndarray):
         protos, names = self.prototypes()
         goal = self.goal(req.goal, state, names)
-        result = planning.plan(
+        return self._search(req, state, goal, protos), goal, names, protos
+
+    def _search(self, req, state: np.ndarray, goal: planning.Goal, protos) -> planning.Plan:
+        return planning.plan(
             state,
             goal,
             protos,
@@ -184,7 +187,6 @@ class Planner:
             beam=req.beam,
             min_probability=req.min_probability,
         )
-        return result, goal, names, protos
 
     @staticmethod
     def _position(state: np.ndarray, names: list[str]) -> list[float]:
@@ -317,16 +319,7 @@ class Planner:
                     reason = f"gave up after {replans} re-plans"
                     break
                 replans += 1
-                again = planning.plan(
-                    state,
-                    goal,
-                    protos,
-                    self.predict,
-                    distance=req.distance,
-                    max_depth=req.max_depth,
-                    beam=req.beam,
-                    min_probability=req.min_probability,
-                )
+                again = self._search(req, state, goal, protos)
                 if again.found and not again.steps:
                     queue = []
                     break

@@ -1,0 +1,100 @@
+"""The report's adjective and noun sections: Table 4.4 and the noun accuracies, Tables 4.5,
+4.6 and 4.8 (prototypes), Tables 4.7 and 4.9 (novel objects)."""
+
+from __future__ import annotations
+
+import json
+
+from afford.report_html import guess, mean_sd, table_html
+from bus_schema.sim import BEHAVIORS, EFFECTS
+
+
+def words(report, concepts: list[dict]) -> None:
+    thesis = report.thesis["table_4_4_adjective_accuracy_5fold_pct"]
+    rows = []
+    for pair in ("edgy-round", "short-tall", "thin-thick"):
+        row = [pair]
+        for name in ("A48-AL", "A8-AL", "SAL"):
+            key = f"{name}:{pair}"
+            row.append(mean_sd([c["results"]["words"][key].get("avg") for c in concepts]))
+            row.append(mean_sd([c["results"]["words"][key].get("by_object") for c in concepts]))
+            row.append(thesis[pair][name])
+        rows.append(row)
+    headers = ["pair"]
+    for name in ("A48-AL", "A8-AL", "SAL"):
+        headers += [f"{name} %", f"{name} by object %", f"{name} thesis"]
+    nouns = report.thesis["noun_accuracy_5fold_pct"]
+    noun_rows = [
+        [name,
+         mean_sd([c["results"]["words"][f"{name}:noun"].get("avg") for c in concepts]),
+         mean_sd([c["results"]["words"][f"{name}:noun"].get("by_object")
+                   for c in concepts]),
+         nouns[name]]
+        for name in ("A48-NL", "A8-NL", "SNL")
+    ]  # fmt: skip
+    report.section(
+        "Table 4.4 and nouns: adjective and noun learning",
+        table_html(
+            headers,
+            rows,
+            "5-fold CV over noun instances; 'by object': folds grouped by "
+            "object, so the test objects were never seen",
+        ),  # fmt: skip
+        table_html(["model", "accuracy %", "by object %", "thesis %"], noun_rows),
+    )
+
+
+def word_prototypes(report, concepts: list[dict]) -> None:
+    ours = concepts[0]["results"]["adjective_prototypes"]
+    t45 = report.thesis["table_4_5_adjective_prototypes_A48"]
+    rows = []
+    for adjective in t45:
+        mine = ours.get("A48", {}).get(adjective, {})
+        rows.append([adjective, "ours", *(mine.get(b, "") for b in BEHAVIORS)])
+        rows.append(["", "thesis", *(t45[adjective].get(b, "") for b in BEHAVIORS)])
+    t46 = report.thesis["table_4_6_adjective_prototypes_A8"]
+    rows8 = [[a, ours.get("A8", {}).get(a, ""), t46[a]] for a in t46]
+    t48 = report.thesis["table_4_8_noun_prototypes"]
+    mine = concepts[0]["results"]["noun_prototypes"]
+    columns = list(next(iter(t48.values())).keys())
+    noun_rows = []
+    for noun in t48:
+        noun_rows.append([noun, "ours", *(mine.get(noun, {}).get(c, "") for c in columns)])
+        noun_rows.append(["", "thesis", *(t48[noun].get(c, "") for c in columns)])
+    order = " ".join(EFFECTS)
+    report.section(
+        "Tables 4.5, 4.6, 4.8: adjective and noun prototypes",
+        table_html(["adjective", "", *BEHAVIORS], rows,
+               f"Table 4.5 (A48): per behavior, 8 effects in the order {order}"),
+        table_html(["adjective", "ours (A8)", "thesis"], rows8, "Table 4.6 (A8)"),
+        table_html(["noun", "", *columns], noun_rows, "Table 4.8: noun prototypes"),
+    )  # fmt: skip
+
+
+def novel(report) -> None:
+    path = report.data / "novel.json"
+    if not path.exists():
+        text = "<p>No novel-object answers yet (the main job writes novel.json).</p>"
+        report.section("Tables 4.7 and 4.9: novel objects", text)
+        return
+    novel = json.loads(path.read_text())
+    rows = []
+    for entry in novel["objects"]:
+        t = entry["targets"]
+        cells = [entry["name"], entry["truth"].get("noun", "")]
+        for name in ("A48-NL", "A8-NL", "SNL"):
+            cells.append(guess(t.get("noun", {}).get(name)))
+        for pair in ("edgy-round", "short-tall", "thin-thick"):
+            truth = entry["truth"].get("adjectives", {}).get(pair, "")
+            guesses = [guess(t.get(pair, {}).get(n)) for n in ("A48-AL", "A8-AL", "SAL")]
+            cells.append(f"{truth}: " + " / ".join(guesses))
+        rows.append(cells)
+    headers = ["object", "noun (truth)", "A48-NL", "A8-NL", "SNL",
+               "edgy-round A48/A8/S", "short-tall A48/A8/S", "thin-thick A48/A8/S"]  # fmt: skip
+    report.section(
+        "Tables 4.7 and 4.9: objects the models never saw",
+        "<p>Spawned from primitives not in the catalogue, perceived by the Kinect, "
+        "classified by every model (confidence %). The thesis's eight novel objects are "
+        "pictured only, so the rows cannot be matched one to one.</p>",
+        table_html(headers, rows),
+    )
