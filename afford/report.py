@@ -193,9 +193,10 @@ class Report:
                 rows.append(["", "thesis", *(thesis[effect].get(c, "") for c in columns)])
         clusters = concepts[0]["results"]["effect_clusters"]
         note = (
-            f"<p>RGNG on the (mean, variance) points: MDL chose {clusters['k']} clusters, "
-            f"named {', '.join(clusters['symbols'])} by the rule in "
-            "services/concept/prototypes.py. Curvature column: the maximum-curvature "
+            "<p>RGNG on each feature's (|mean|, spread) in units of its perception noise: MDL "
+            f"chose {clusters['k']} clusters, named {', '.join(clusters['symbols'])} by the rule "
+            "in services/concept/prototypes.py (a consistent-change cluster gives each of its "
+            "features + or - by its own sign). Curvature column: the maximum-curvature "
             "histogram.</p>"
         )
         checks = []
