@@ -16,6 +16,9 @@ from tests.integration.experiment import collect
 AFF = "icub/affordance/rpc"
 CON = "icub/concept/rpc"
 
+# each test collects interactions with the real workers first (30-90 s on 2 cores)
+pytestmark = pytest.mark.timeout(600)
+
 
 @pytest.fixture
 def learned(stack, start_service, bus):

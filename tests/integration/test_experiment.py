@@ -9,11 +9,15 @@ import signal
 import time
 
 import msgpack
+import pytest
 
 from bus_schema.sim import BEHAVIORS
 from services.affordance.store import ExperienceStore
 from services.common.client import call
 from tests.integration.experiment import collect, stored, wait_stored
+
+# each test collects interactions with the real workers first (30-90 s on 2 cores)
+pytestmark = pytest.mark.timeout(600)
 
 
 def test_quick_collect_then_kill_9_and_resume_stores_each_interaction_once(stack):

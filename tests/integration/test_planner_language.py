@@ -19,6 +19,10 @@ from tests.procs import REPO
 
 SIM, PLAN, LANG = "icub/sim/rpc", "icub/planner/rpc", "icub/language/rpc"
 
+# The module's stack (8 services, a preset collected, trained and learned) takes a few
+# minutes to build, in the first test's setup: more than the suite's 120 s per test.
+pytestmark = pytest.mark.timeout(900)
+
 
 @pytest.fixture(scope="module")
 def stack(module_router, module_bus, tmp_path_factory):
