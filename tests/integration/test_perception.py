@@ -68,13 +68,13 @@ def test_ids_stay_through_a_push_and_a_ball_rolled_off_is_absent(bus, stack):
         [
             ("box-cube", -0.28, 0.10, 0.0),
             ("ball-tennis", -0.28, -0.25, 0.0),
-            ("cylinder-can", -0.45, 0.0, 0.0),
+            ("cylinder-can", -0.50, 0.25, 0.0),  # out of the pushed box's way
         ],
     )
     before = call(bus, PER, {"op": "snapshot", "frames": 2}, timeout=60)["objects"]
     box_id = nearest(before, (-0.28, 0.10))["id"]
     ball_id = nearest(before, (-0.28, -0.25))["id"]
-    can_id = nearest(before, (-0.45, 0.0))["id"]
+    can_id = nearest(before, (-0.50, 0.25))["id"]
     seen_during = []
     lock = threading.Lock()
 
@@ -142,6 +142,7 @@ def renders(bus) -> int:
 def test_an_unwatched_stack_renders_only_what_snapshots_grab(bus, stack):
     """Lazy all the way down: with nobody on the objects stream, perception drops its depth
     subscription and the Kinect renders no stream frames; a subscriber brings both back."""
+    call(bus, CAL, {"op": "calibrate"}, timeout=120)
     place(bus, SCENE[:1])
     time.sleep(1.0)  # perception's poll notices the table has no listener
     idle = renders(bus)
