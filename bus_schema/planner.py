@@ -65,18 +65,13 @@ class PlanReply(Reply):
     reason: str = ""
 
 
-class Execute(Request, tag="execute"):
+class Execute(PlanRequest, tag="execute"):
     """Plan, then run the plan in the simulator step by step, perceiving each effect;
     re-plan (at most ``max_replans`` times) when an observed effect is not the planned one
     or the object is not where the plan predicted. pause: seconds between steps (to watch,
-    or to move the object by hand). Progress goes out on icub/planner/progress."""
+    or to move the object by hand). Progress goes out on icub/planner/progress. The other
+    fields are plan's."""
 
-    goal: Goal
-    distance: str = "d_mm"
-    object: int = 0
-    max_depth: int = 5
-    beam: int = 3
-    min_probability: float = 0.2
     max_replans: int = 3
     pause: float = 0.0
 

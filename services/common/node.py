@@ -88,8 +88,8 @@ class Node:
         self.on_close(pub.undeclare)
         return pub
 
-    def subscriber(self, key: str, callback: Callable[[zenoh.Sample], Any]):
-        """Subscribe with a callback that can never raise into Zenoh's thread."""
+    def guarded(self, key: str, callback: Callable[[zenoh.Sample], Any]):
+        """``callback`` wrapped so that it can never raise into Zenoh's thread (logged)."""
 
         def safe(sample: zenoh.Sample) -> None:
             try:
@@ -97,7 +97,11 @@ class Node:
             except Exception:
                 self.log.exception("%s: subscriber callback failed", key)
 
-        sub = self.session.declare_subscriber(key, safe)
+        return safe
+
+    def subscriber(self, key: str, callback: Callable[[zenoh.Sample], Any]):
+        """Subscribe with a guarded callback, undeclared when the service stops."""
+        sub = self.session.declare_subscriber(key, self.guarded(key, callback))
         self.on_close(sub.undeclare)
         return sub
 

@@ -127,17 +127,12 @@ class Perception:
         on demand for the snapshots, which never depend on the stream)."""
         wanted = self.pub.has_subscribers()
         if wanted and self._depth_sub is None:
-            self._depth_sub = self.node.session.declare_subscriber(self.depth_key, self._on_depth)
+            callback = self.node.guarded(self.depth_key, self.on_depth)
+            self._depth_sub = self.node.session.declare_subscriber(self.depth_key, callback)
         elif not wanted and self._depth_sub is not None:
             self._depth_sub.undeclare()
             self._depth_sub = None
             self._frame = None
-
-    def _on_depth(self, sample) -> None:
-        try:
-            self.on_depth(sample)
-        except Exception:
-            self.node.log.exception("%s: depth callback failed", self.depth_key)
 
     def _loop(self) -> None:
         while not self.node.stop.is_set():

@@ -171,7 +171,7 @@ class Planner:
                 "min_probability",
             )
 
-    def _plan(self, req, obj: dict, state: np.ndarray):
+    def _plan(self, req, state: np.ndarray):
         protos, names = self.prototypes()
         goal = self.goal(req.goal, state, names)
         return self._search(req, state, goal, protos), goal, names, protos
@@ -202,7 +202,7 @@ class Planner:
             raise RequestError(
                 f"perception does not see object {obj['id']}", code="not_found", field="object"
             )
-        result, _, names, _ = self._plan(req, obj, state)
+        result, _, names, _ = self._plan(req, state)
         return msg.PlanReply(
             found=result.found,
             steps=[
@@ -237,7 +237,7 @@ class Planner:
             raise RequestError(
                 f"perception does not see object {obj['id']}", code="not_found", field="object"
             )
-        result, goal, names, protos = self._plan(req, obj, state)
+        result, goal, names, protos = self._plan(req, state)
         trace: list[msg.TraceStep] = []
         replans, queue, replanned = 0, list(result.steps), False
         if not result.found:
