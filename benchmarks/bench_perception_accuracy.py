@@ -8,8 +8,10 @@
    error against the visible extents (the same pipeline on the noise-free render: what the
    camera can see at all), yaw error for boxes (mod 90 degrees: a box's PCA axes are only
    defined up to its symmetry).
-2. ``--scenes`` random scenes of 1-5 objects, footprints at least 3 cm apart: how many
-   objects were found.
+2. ``--scenes`` random scenes of 1-5 objects, footprints at least 3 cm apart: whether all
+   objects were found, and whether all those in view were (100 pixels or more of the
+   Kinect's frame show them: an object behind another, or in its projector shadow, can be
+   hidden whole).
 Uses the true camera pose as the transform (the calibration error, measured separately, is
 0.1-0.2 degrees and 3-4 mm). Prints p50/p90/max of each error.
 """
@@ -37,6 +39,7 @@ from sim.objects import load_catalogue  # noqa: E402
 from sim.placements import placements  # noqa: E402
 from sim.world import World  # noqa: E402
 
+VISIBLE = 100  # pixels of an object in view (with 2x2 subsampling and 8 mm voxels, ~25 points)
 POSE = look_at((-1.0, 0.0, 0.45), (-0.3, 0.0, -0.05))
 
 
@@ -47,8 +50,25 @@ def render(world: World, mirror: Mirror, model: KinectModel, rng) -> tuple[np.nd
     return model.apply(depth, rng), ideal
 
 
+def visible_pixels(world: World, mirror: Mirror, body: int, frame: np.ndarray) -> int:
+    """How many pixels show ``body`` in the Kinect's ``frame``: the body's pixels of the
+    noise-free render (rendered with and without it) that the frame holds a depth for (the
+    projector's shadow blanks some)."""
+    bodies = msgspec.to_builtins(scene_bodies(world))
+    mirror.rebuild({"bodies": bodies})
+    _, full = mirror.render(POSE)
+    mirror.rebuild({"bodies": [b for b in bodies if b["id"] != body]})
+    _, without = mirror.render(POSE)
+    with np.errstate(invalid="ignore"):
+        changed = np.isfinite(full) & ~(np.abs(full - without) < 1e-4)
+    return int(np.sum(changed & (frame > 0)))
+
+
 def summary(name: str, values: list[float], unit: str, scale: float = 1.0) -> None:
     v = np.abs(np.asarray(values)) * scale
+    if v.size == 0:
+        print(f"{name} (n=0)")
+        return
     print(f"{name}_p50 {np.percentile(v, 50):.2f} {unit}")
     print(f"{name}_p90 {np.percentile(v, 90):.2f} {unit}")
     print(f"{name}_max {v.max():.2f} {unit}  (n={len(v)})")
@@ -58,6 +78,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--placements", type=int, default=3)
     parser.add_argument("--scenes", type=int, default=40)
+    parser.add_argument("--save-misses", type=Path, help="folder for the frames of missed scenes")
     args = parser.parse_args()
     catalogue = load_catalogue()
     model = KinectModel()
@@ -66,6 +87,7 @@ def main() -> int:
     rng = np.random.default_rng(0)
     world = World(seed=0)
     pos_err, dim_err, yaw_err, missed = [], [], [], []
+    worst: list[tuple[float, str, str]] = []
     shape_err: dict[str, list[float]] = {}
     dim_noun: dict[str, list[float]] = {}
     by_name: dict[str, list] = {}
@@ -85,10 +107,14 @@ def main() -> int:
         pos, orn = world.pose(oid)
         box, truth = found[0].box, visible[0].box
         pos_err.append(float(np.hypot(*(box[:2] - pos[:2]))))
+        worst.append((pos_err[-1], "position", f"{p.name}#{p.index}"))
         shape_err.setdefault(catalogue[p.name].noun, []).append(pos_err[-1])
         # (theta, dim_x, dim_y) and (theta + 90 deg, dim_y, dim_x) are the same box
         diff = np.r_[np.sort(box[4:6]) - np.sort(truth[4:6]), box[6] - truth[6]]
         dim_err += list(diff)
+        worst.append(
+            (float(np.abs(diff).max()), "dimension", f"{p.name}#{p.index} {box[4:]} vs {truth[4:]}")
+        )
         dim_noun.setdefault(catalogue[p.name].noun, []).extend(diff)
         if catalogue[p.name].shape == "box":
             yaw = pb.getEulerFromQuaternion(orn)[2]
@@ -101,30 +127,44 @@ def main() -> int:
     for noun, errors in sorted(dim_noun.items()):
         summary(f"dimension_error_{noun}", errors, "cm", 100)
     summary("box_yaw_error", yaw_err, "deg")
+    for error, kind, where in sorted(worst, reverse=True)[:6]:
+        print(f"# worst: {kind} {100 * error:.2f} cm at {where}")
     print(f"single_object_misses {len(missed)}  {missed[:5]}")
     names = sorted(catalogue)
-    counts = {k: [0, 0] for k in range(1, 6)}
-    for _ in range(args.scenes):
+    counts = {k: [0, 0, 0] for k in range(1, 6)}
+    for scene in range(args.scenes):
         n = int(rng.integers(1, 6))
         world.reset(0)
-        placed, discs = [], []
+        placed, discs, ids = [], [], []
         while len(placed) < n:  # random spots whose footprints keep a 3 cm gap
             name = names[int(rng.integers(len(names)))]
             x, y = rng.uniform(-0.46, -0.2), rng.uniform(-0.25, 0.25)
             radius = float(np.hypot(*catalogue[name].extents[:2])) / 2
             if all(np.hypot(x - dx, y - dy) > radius + dr + 0.03 for dx, dy, dr in discs):
-                world.spawn(catalogue[name], x, y, float(rng.uniform(-1, 1)))
+                ids.append(world.spawn(catalogue[name], x, y, float(rng.uniform(-1, 1))))
                 placed.append(name)
                 discs.append((x, y, radius))
         world.settle(1.0)
         noisy, _ = render(world, mirror, model, rng)
         found, _ = detect(noisy, intrinsics, POSE, Settings())
+        shown = [visible_pixels(world, mirror, body, noisy) for body in ids]
+        visible = sum(pixels >= VISIBLE for pixels in shown)
         counts[n][0] += 1
         counts[n][1] += int(len(found) == n)
-        if len(found) != n:
-            print(f"# scene of {n} ({', '.join(placed)}): found {len(found)}")
-    for n, (scenes, right) in counts.items():
+        counts[n][2] += int(len(found) == visible)
+        if len(found) != visible:
+            where = [np.round(world.pose(body)[0], 2).tolist() for body in ids]
+            print(f"# scene of {n}, {visible} in view: found {len(found)}; placed, at, pixels:")
+            for name, at, pixels in zip(placed, where, shown, strict=True):
+                print(f"#   {name} {at} {pixels}")
+            if args.save_misses:
+                args.save_misses.mkdir(parents=True, exist_ok=True)
+                path = args.save_misses / f"scene{scene}.npz"
+                np.savez(path, depth=noisy, pose=POSE, placed=placed, at=where, pixels=shown)
+                print(f"#   frame saved to {path}")
+    for n, (scenes, right, right_visible) in counts.items():
         print(f"scenes_{n}_objects_all_found {right}/{scenes}")
+        print(f"scenes_{n}_objects_all_in_view_found {right_visible}/{scenes}")
     mirror.close()
     world.close()
     return 0

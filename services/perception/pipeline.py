@@ -105,30 +105,41 @@ def _min_area_angle(xy: np.ndarray, fallback: float) -> float:
 
 
 def attach_fragments(
-    points: np.ndarray, labels: np.ndarray, small: int = 40, reach: float = 0.04
+    points: np.ndarray,
+    labels: np.ndarray,
+    small: int = 40,
+    reach: float = 0.04,
+    below: float = 0.01,
 ) -> np.ndarray:
-    """Give a small cluster (a cup's handle cut off by the projector's shadow) to the nearest
-    large one when they come within ``reach`` m; other labels unchanged."""
+    """Give a small cluster to the nearest large one when they come within ``reach`` m (a
+    cup's handle cut off by the projector's shadow), or within ``below`` m of it seen from
+    above (a strip of a box's side face at a grazing angle, split from the faces above it);
+    other labels unchanged."""
     labels = labels.copy()
     ids, counts = np.unique(labels[labels >= 0], return_counts=True)
     big = ids[counts >= small]
     if len(big) == 0:
         return labels
     big_mask = np.isin(labels, big)
-    tree = cKDTree(points[big_mask])
+    tree, footprint = cKDTree(points[big_mask]), cKDTree(points[big_mask, :2])
     owners = labels[big_mask]
     for label in ids[counts < small]:
         member = labels == label
         distance, index = tree.query(points[member])
+        flat, flat_index = footprint.query(points[member, :2])
         if distance.min() < reach:
             labels[member] = owners[index[distance.argmin()]]
+        elif flat.min() < below:
+            labels[member] = owners[flat_index[flat.argmin()]]
     return labels
 
 
 def fit_sphere(points: np.ndarray, normals: np.ndarray) -> np.ndarray | None:
     """(cx, cy, cz, r) when the points lie on a sphere, else None: within 2 mm + 5 % of r,
-    and the surface normals point away from the centre (mean angle under 20 degrees; a box's
-    few flat faces can fit a sphere's distance test, never its normals).
+    the surface normals point away from the centre (mean angle under 20 degrees; a box's
+    few flat faces can fit a sphere's distance test, never its normals), and the points
+    span at least r in height (a ball shows most of its height; the flat top of a low box
+    fits a wide, shallow cap whose normals all point up).
 
     Algebraic least squares: |p|^2 = 2 c.p + (r^2 - |c|^2) is linear in c and the constant.
     """
@@ -142,10 +153,70 @@ def fit_sphere(points: np.ndarray, normals: np.ndarray) -> np.ndarray | None:
     residual = np.sqrt(np.mean((np.linalg.norm(points - centre, axis=1) - radius) ** 2))
     if radius > 0.15 or residual > 0.002 + 0.05 * radius:
         return None
+    if np.ptp(points[:, 2]) < radius:
+        return None
     radial = (points - centre) / np.linalg.norm(points - centre, axis=1, keepdims=True)
     if np.mean(np.sum(radial * normals, axis=1)) < np.cos(np.radians(20)):
         return None
     return np.array([*centre, radius])
+
+
+def fit_upright_cylinder(points: np.ndarray, normals: np.ndarray) -> np.ndarray | None:
+    """(cx, cy, r) of an upright round object (a cylinder or a cup), else None.
+
+    A circle fitted to the footprint of the wall points (normals within 60 degrees of
+    horizontal), by algebraic least squares (Kasa 1976) refitted on the points within
+    3 mm + 3 % of r until they stay the same, so that a mug's handle drops out. Accepted when
+    the inliers are 70 % or more of at least 30 wall points, their normals are radial up to
+    sign (mean angle under 25 degrees; a cup's inner far wall faces the axis), and the
+    circle explains the footprint better than a rectangle does: the rms distance to the
+    circle under 0.45 times the rms distance to the sides of the best-fitting rectangle.
+    The two faces a camera sees of a box fit an arc roughly, a rectangle's corner exactly:
+    over the catalogue (benchmarks/bench_perception_accuracy.py) that ratio was 0.50 or
+    more for boxes, 0.44 or less for cylinders and cups.
+    Why: the box of what the camera sees of a cylinder is its near half, and a mug's
+    includes its handle; the axis is where the object is.
+    """
+    wall = np.abs(normals[:, 2]) < np.sin(np.radians(60))
+    if wall.sum() < 30:
+        return None
+    xy, nxy = points[wall, :2], normals[wall, :2]
+    inlier = np.ones(len(xy), dtype=bool)
+    for _ in range(12):  # until the inliers stay the same
+        if inlier.sum() < 12:
+            return None
+        design = np.c_[2 * xy[inlier], np.ones(inlier.sum())]
+        sol, *_ = np.linalg.lstsq(design, (xy[inlier] ** 2).sum(axis=1), rcond=None)
+        centre, radius2 = sol[:2], sol[2] + sol[:2] @ sol[:2]
+        if radius2 <= 0:
+            return None
+        radius = float(np.sqrt(radius2))
+        distance = np.linalg.norm(xy - centre, axis=1)
+        previous, inlier = inlier, np.abs(distance - radius) < 0.003 + 0.03 * radius
+        if np.array_equal(inlier, previous):
+            break
+    if radius > 0.15 or inlier.mean() < 0.7:
+        return None
+    radial = (xy[inlier] - centre) / distance[inlier, None]
+    n = nxy[inlier] / np.maximum(np.linalg.norm(nxy[inlier], axis=1, keepdims=True), 1e-9)
+    if np.mean(np.abs(np.sum(radial * n, axis=1))) < np.cos(np.radians(25)):
+        return None
+    circle_rms = np.sqrt(np.mean((distance[inlier] - radius) ** 2))
+    if circle_rms >= 0.45 * _rectangle_rms(xy[inlier]):
+        return None
+    return np.array([*centre, radius])
+
+
+def _rectangle_rms(xy: np.ndarray) -> float:
+    """The rms distance of footprint points to the nearest side of their bounding rectangle,
+    at the orientation (1 degree steps) where it is least. (The smallest-area rectangle
+    will not do: an L of two faces has a triangular hull, whose smallest rectangles tie.)"""
+    angles = np.radians(np.arange(90))
+    c, s = np.cos(angles), np.sin(angles)
+    u = xy[:, :1] * c + xy[:, 1:] * s  # (points, angles): coordinate along each axis
+    v = -xy[:, :1] * s + xy[:, 1:] * c
+    to_side = np.minimum.reduce([u - u.min(0), u.max(0) - u, v - v.min(0), v.max(0) - v])
+    return float(np.sqrt((to_side**2).mean(axis=0)).min())
 
 
 def detect(
@@ -211,6 +282,9 @@ def detect(
         if sphere is not None:  # a ball shows only its near half: take the sphere's centre
             box[[0, 1, 2]] = sphere[:3]
             box[[4, 5]] = 2 * sphere[3]
+        elif (upright := fit_upright_cylinder(member, normals)) is not None:
+            box[[0, 1]] = upright[:2]
+            box[[4, 5]] = 2 * upright[2]
         features = feature_vector(member, normals[samples], neighbours, box)
         lap("features")
         found.append(Detection(box=box, features=features, points=len(member)))

@@ -54,8 +54,7 @@ def test_snapshot_finds_every_object_with_boxes_near_the_truth(bus, stack):
         error = np.hypot(
             seen["box"][0] - obj["pose"]["pos"][0], seen["box"][1] - obj["pose"]["pos"][1]
         )
-        limit = 0.02 if obj["shape"] == "sphere" else 0.01  # a ball shows only its near half
-        assert error < limit, (obj["name"], error)
+        assert error < 0.01, (obj["name"], error)  # with the calibration's 3-4 mm in it
         assert len(seen["features"]) == len(LAYOUT) and seen["features"][-1] == 1.0
     reply = next(iter(bus.get("icub/perception/layout", timeout=10)))
     assert msgpack.unpackb(reply.ok.payload.to_bytes())["names"] == LAYOUT

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from scipy.spatial import cKDTree
@@ -15,7 +17,14 @@ from services.perception.features import (
     feature_vector,
     shape_index,
 )
-from services.perception.pipeline import Settings, detect, oriented_box
+from services.perception.pipeline import (
+    Settings,
+    attach_fragments,
+    detect,
+    fit_sphere,
+    fit_upright_cylinder,
+    oriented_box,
+)
 from services.perception.service import depth_array
 from services.perception.tracker import Tracker
 
@@ -117,3 +126,78 @@ def test_bad_frames_are_refused_or_empty():
     intr = {"fx": 580.0, "fy": 580.0, "cx": 319.5, "cy": 239.5}
     found, _ = detect(empty, intr, np.eye(4), Settings())
     assert found == []
+
+
+def upright_cylinder(centre, radius, height, n=500, seed=0, handle=False):
+    """The half of an upright cylinder's wall facing a camera on the -x side, as points and
+    outward normals; with ``handle``, a 2.7 cm handle on the +y side (a mug turned so that
+    the camera sees it edge-on)."""
+    rng = np.random.default_rng(seed)
+    angle = rng.uniform(np.pi / 2, 3 * np.pi / 2, n)
+    z = rng.uniform(0, height, n)
+    normals = np.c_[np.cos(angle), np.sin(angle), np.zeros(n)]
+    points = np.c_[centre[0] + radius * normals[:, 0], centre[1] + radius * normals[:, 1], z]
+    if handle:
+        m = n // 4
+        hz = rng.uniform(height / 4, 3 * height / 4, m)
+        hy = centre[1] + radius + rng.uniform(0.0, 0.027, m)
+        points = np.r_[points, np.c_[np.full(m, centre[0] - 0.006), hy, hz]]
+        normals = np.r_[normals, np.tile([-1.0, 0.0, 0.0], (m, 1))]
+    return points + rng.normal(0, 0.0005, points.shape), normals
+
+
+CLUSTERS = np.load(Path(__file__).parents[1] / "fixtures" / "perception_clusters.npz")
+
+
+def cluster(name: str):
+    """A real cluster (points, normals, truth) from tests/fixtures/perception_clusters.npz."""
+    parts = ("points", "normals", "truth")
+    return tuple(CLUSTERS[f"{name}_{part}"].astype(float) for part in parts)
+
+
+def test_a_cylinder_fit_finds_the_axis_of_what_the_camera_sees_of_a_mug():
+    points, normals = upright_cylinder((-0.3, 0.1), 0.033, 0.08, handle=True)
+    fit = fit_upright_cylinder(points, normals)
+    assert fit is not None
+    assert fit[:2] == pytest.approx((-0.3, 0.1), abs=0.001)  # the handle does not pull it
+    assert fit[2] == pytest.approx(0.033, abs=0.001)
+    # the box of the same points is pulled toward the camera and the handle
+    box = oriented_box(points, table_z=0.0)
+    assert np.hypot(box[0] + 0.3, box[1] - 0.1) > 0.01
+
+
+@pytest.mark.parametrize("name", ["cup-mug-small_4_noisy", "cylinder-can_0_noisy"])
+def test_round_objects_seen_by_the_kinect_fit_their_axis(name):
+    points, normals, truth = cluster(name)
+    fit = fit_upright_cylinder(points, normals)
+    assert fit is not None
+    assert np.hypot(*(fit[:2] - truth[:2])) < 0.004
+    assert 2 * fit[2] == pytest.approx(truth[3], abs=0.006)
+    assert fit_sphere(points, normals) is None
+
+
+@pytest.mark.parametrize("name", ["box-flat_4_ideal", "box-cube_10_ideal", "box-tall-thin_3_noisy"])
+def test_boxes_seen_by_the_kinect_are_neither_cylinders_nor_balls(name):
+    points, normals, _ = cluster(name)
+    assert fit_upright_cylinder(points, normals) is None
+    assert fit_sphere(points, normals) is None
+
+
+def test_a_ball_seen_by_the_kinect_fits_its_sphere():
+    points, normals, truth = cluster("ball-tennis_0_noisy")
+    fit = fit_sphere(points, normals)
+    assert fit is not None
+    assert fit[:3] == pytest.approx(truth[:3], abs=0.003)
+    assert 2 * fit[3] == pytest.approx(truth[3], abs=0.005)
+
+
+def test_a_strip_of_a_face_below_an_object_is_attached_to_it():
+    rng = np.random.default_rng(0)
+    body = np.c_[rng.uniform(-0.38, -0.30, 300), rng.uniform(0.025, 0.085, 300), np.full(300, 0.11)]
+    strip = np.c_[np.linspace(-0.31, -0.303, 8), np.full(8, 0.024), np.linspace(-0.03, 0.016, 8)]
+    far = np.c_[np.full(8, -0.15), np.linspace(-0.2, -0.19, 8), np.zeros(8)]  # another object
+    points = np.r_[body, strip, far]
+    labels = np.r_[np.zeros(300, int), np.ones(8, int), np.full(8, 2)]
+    out = attach_fragments(points, labels)
+    assert (out[300:308] == 0).all()  # 9 cm below the top face, within 1 cm of it from above
+    assert (out[308:] == 2).all()
