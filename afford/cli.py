@@ -4,7 +4,7 @@ Stack: up [SERVICE...], down, status, logs [-f] SERVICE, run (the main job).
 Experiment: collect [--full], export CSV/Parquet, learn (Table 4.1 + concepts), novel,
        report (HTML).
 Bus:   list, ping SERVICE, wait SERVICE, read KEY, write KEY JSON, rpc KEY JSON|help, get KEY,
-       ports.
+       ports, graph (services and keys), top (rates, latency, CPU per service).
 The router endpoint comes from ``--router`` or ``AFFORD_ROUTER`` (tcp/127.0.0.1:7447).
 """
 
@@ -13,9 +13,10 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+from pathlib import Path
 
 from afford import collect as collect_cli
-from afford import demo, novel, report, stack, tools
+from afford import demo, introspect, novel, report, stack, tools
 from afford.launcher import LauncherConfig
 from bus_schema import keys
 from services.common.bus import alive_instances, close_session, open_session
@@ -118,6 +119,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     get.add_argument("key")
     sub.add_parser("ports", help="every port with its message types, from bus_schema")
+    graph = sub.add_parser("graph", help="live services and the keys between them (Mermaid)")
+    graph.add_argument("-o", "--output", type=Path, help="write to a file (.html: a web page)")
+    top = sub.add_parser(
+        "top", parents=[timed], help="per service: CPU, memory, message rates, RPC latency"
+    )
+    top.add_argument("--interval", type=float, default=2.0, help="seconds between rows")
+    top.add_argument("-n", "--count", type=int, default=0, help="tables to print (0: forever)")
     return parser
 
 
@@ -230,6 +238,12 @@ def with_session(args: argparse.Namespace, config: LauncherConfig) -> int:
             return tools.cmd_ask(session, config.robot, " ".join(args.text), args.timeout)
         if args.command == "get":
             return tools.cmd_get(session, args.key, args.timeout)
+        if args.command == "graph":
+            return introspect.cmd_graph(session, config.robot, args.output)
+        if args.command == "top":
+            return introspect.cmd_top(
+                session, config.robot, args.interval, args.count, args.timeout
+            )
         if args.command == "rpc":
             return tools.cmd_rpc(session, args.key, args.json, args.timeout)
         raise AssertionError(f"unhandled command {args.command}")

@@ -83,6 +83,7 @@ AFFORDANCE_RPC = register(
         template="{robot}/affordance/rpc",
         kind="rpc",
         service="affordance",
+        users=("concept", "planner", "language"),
         doc="per-behavior effect predictors: train, evaluate, predict (A48, A8), info",
         ops={Train: TrainReply, Evaluate: EvaluateReply, Predict: PredictReply, Info: InfoReply},
     )

@@ -45,6 +45,7 @@ CALIBRATION_RPC = register(
         template="{robot}/calibration[/{instance}]/rpc",
         kind="rpc",
         service="calibration",
+        users=("experiment",),
         doc="calibrate: move the arm, find the markers, fit the camera-to-robot transform",
         ops={Calibrate: CalibrateReply},
     )
@@ -55,6 +56,7 @@ CALIBRATION_TRANSFORM = register(
         template="{robot}/calibration[/{instance}]/transform",
         kind="queryable",
         service="calibration",
+        users=("perception",),
         doc="the latest camera-to-robot transform (served to late joiners; published on change)",
         message=Transform,
     )

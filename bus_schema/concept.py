@@ -122,6 +122,7 @@ CONCEPT_RPC = register(
         template="{robot}/concept/rpc",
         kind="rpc",
         service="concept",
+        users=("planner", "language"),
         doc="verb categories, prototypes, adjective and noun classification, categorisation",
         ops={
             Learn: LearnReply,

@@ -66,6 +66,7 @@ PERCEPTION_RPC = register(
         template="{robot}/perception[/{instance}]/rpc",
         kind="rpc",
         service="perception",
+        users=("experiment", "planner", "language"),
         doc="snapshot of a settled scene (averaged over K frames); reset_tracks",
         ops={Snapshot: SnapshotReply, ResetTracks: ResetTracksReply},
     )

@@ -122,6 +122,7 @@ PLANNER_RPC = register(
         template="{robot}/planner/rpc",
         kind="rpc",
         service="planner",
+        users=("language",),
         doc="multi-step plans over effect prototypes: plan, execute with re-planning",
         ops={PlanRequest: PlanReply, Execute: ExecuteReply},
     )

@@ -9,7 +9,7 @@ from __future__ import annotations
 import importlib
 from dataclasses import dataclass, field
 
-from bus_schema.rpc import Help, HelpReply, Ping, Pong, Request, op_name
+from bus_schema.rpc import Help, HelpReply, Ping, Pong, Request, Stats, StatsReply, op_name
 
 KINDS = ("rpc", "stream", "queryable", "liveliness")
 
@@ -35,7 +35,9 @@ class Port:
     ops: for an RPC port, request type -> reply type (help and ping are added);
     message: for a stream or queryable, the type of the published or served message;
     congestion: ``block`` (commands, events: never dropped) or ``drop`` (frames: the
-    newest matters, drops are counted from header sequence numbers).
+    newest matters, drops are counted from header sequence numbers);
+    users: the services that call, read or follow the port (``afford graph`` draws them;
+    a unit test checks them against the services' code). Tools and people use any port.
     """
 
     name: str
@@ -46,6 +48,7 @@ class Port:
     ops: dict[type[Request], type] = field(default_factory=dict)
     message: type | None = None
     congestion: str = "block"
+    users: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -55,6 +58,7 @@ class Port:
         if self.kind == "rpc":
             self.ops.setdefault(Help, HelpReply)
             self.ops.setdefault(Ping, Pong)
+            self.ops.setdefault(Stats, StatsReply)
 
     def op_names(self) -> list[str]:
         return [op_name(t) for t in self.ops]

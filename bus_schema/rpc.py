@@ -3,7 +3,7 @@
 A request is a map whose ``op`` field names the operation: each op is a ``Request``
 subclass tagged with its op name, and a port's decoder is the tagged union of its ops.
 Every RPC port answers ``help`` (its ops and their request fields, like a ``yarp rpc``
-module) and ``ping``.
+module), ``ping`` and ``stats`` (its process's traffic and load, for ``afford top``).
 """
 
 from __future__ import annotations
@@ -38,6 +38,31 @@ class Pong(Reply):
 
 class Help(Request, tag="help"):
     """List the operations of this port and the fields of each request."""
+
+
+class Stats(Request, tag="stats"):
+    """The process's counters: RPC requests and time spent, messages published and
+    received per key (and lost, from header sequence numbers), CPU seconds, memory."""
+
+
+class StatsReply(Reply):
+    """Reply to stats: cumulative counters since the process started (rates are the
+    caller's to compute from two replies)."""
+
+    service: str
+    instance: str
+    pid: int
+    uptime: float
+    cpu_seconds: float
+    rss_mb: float
+    threads: int
+    rpc_requests: int
+    rpc_failures: int
+    rpc_seconds: float
+    rpc_max_ms: float
+    published: dict[str, int]
+    received: dict[str, int]
+    lost: dict[str, int]
 
 
 class FieldDoc(msgspec.Struct, frozen=True, kw_only=True):

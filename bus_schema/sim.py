@@ -275,6 +275,7 @@ SIM_RPC = register(
         template="{robot}/sim[/{instance}]/rpc",
         kind="rpc",
         service="simulator",
+        users=("calibration", "experiment", "planner", "language"),
         doc="the simulated world: reset, spawn, remove, objects, state, act, settle, reach",
         ops={
             Reset: ResetReply,
@@ -297,6 +298,7 @@ SIM_SCENE = register(
         template="{robot}/sim[/{instance}]/scene",
         kind="queryable",
         service="simulator",
+        users=("kinect",),
         doc="bodies with their parts, colours and poses, to rebuild the scene",
         message=Scene,
     )
@@ -307,6 +309,7 @@ SIM_STATE = register(
         template="{robot}/sim[/{instance}]/state",
         kind="stream",
         service="simulator",
+        users=("kinect",),
         doc="object poses and joint angles, 30 Hz of sim time while acting, 30 Hz when idle",
         message=StateMsg,
         congestion="drop",

@@ -99,6 +99,7 @@ KINECT_RPC = register(
         template="{robot}/kinect[/{instance}]/rpc",
         kind="rpc",
         service="kinect",
+        users=("calibration", "perception"),
         doc="grab one frame of a known sim time; move the camera",
         ops={Grab: GrabReply, MoveCamera: MoveCameraReply},
     )
@@ -109,6 +110,7 @@ KINECT_DEPTH = register(
         template="{robot}/kinect[/{instance}]/depth",
         kind="stream",
         service="kinect",
+        users=("perception",),
         doc="uint16 mm depth 480x640 with camera info, up to 30 Hz",
         message=DepthFrame,
         congestion="drop",
@@ -131,6 +133,7 @@ KINECT_INFO = register(
         template="{robot}/kinect[/{instance}]/info",
         kind="queryable",
         service="kinect",
+        users=("calibration",),
         doc="intrinsics, field of view, noise model, renderer",
         message=KinectInfo,
     )

@@ -17,6 +17,7 @@ import zenoh
 from bus_schema import keys
 from bus_schema.codec import encode
 from bus_schema.header import Header, Message
+from services.common import stats
 
 log = logging.getLogger("afford.bus")
 
@@ -128,11 +129,13 @@ class StreamPublisher:
         """Build ``message_type(header=..., **fields)``, publish it and return it."""
         message = self.message_type(header=self.header(sim_time), **fields)
         self._pub.put(encode(message))
+        stats.published(self.key)
         return message
 
     def publish_message(self, message: Message) -> None:
         """Publish a message built by the caller (its header from ``header()``)."""
         self._pub.put(encode(message))
+        stats.published(self.key)
 
     def has_subscribers(self) -> bool:
         """True while some subscriber on the bus matches this key (Zenoh matching status),

@@ -22,6 +22,7 @@ from bus_schema import keys
 from bus_schema.header import Message
 from bus_schema.registry import Port
 from bus_schema.rpc import Request
+from services.common import stats
 from services.common.bus import StreamPublisher, close_session, declare_alive, open_session
 from services.common.config import ServiceConfig
 from services.common.rpc import Handler, RpcServer
@@ -89,10 +90,12 @@ class Node:
         return pub
 
     def guarded(self, key: str, callback: Callable[[zenoh.Sample], Any]):
-        """``callback`` wrapped so that it can never raise into Zenoh's thread (logged)."""
+        """``callback`` wrapped so that it can never raise into Zenoh's thread (logged), and
+        its samples counted for ``stats``."""
 
         def safe(sample: zenoh.Sample) -> None:
             try:
+                stats.received(str(sample.key_expr), sample.payload.to_bytes())
                 callback(sample)
             except Exception:
                 self.log.exception("%s: subscriber callback failed", key)

@@ -22,7 +22,18 @@ import zenoh
 from bus_schema.codec import Codec, encode, error_bytes
 from bus_schema.errors import Error, RequestError
 from bus_schema.registry import Port
-from bus_schema.rpc import Help, HelpReply, Ping, Pong, Request, describe_op, op_name
+from bus_schema.rpc import (
+    Help,
+    HelpReply,
+    Ping,
+    Pong,
+    Request,
+    Stats,
+    StatsReply,
+    describe_op,
+    op_name,
+)
+from services.common import stats
 
 Handler = Callable[[Any], Any]
 
@@ -56,7 +67,11 @@ class RpcServer:
         self.service = service
         self.instance = instance
         self.errors = dict(errors or {})
-        self.handlers: dict[type[Request], Handler] = {Help: self._help, Ping: self._ping}
+        self.handlers: dict[type[Request], Handler] = {
+            Help: self._help,
+            Ping: self._ping,
+            Stats: self._stats,
+        }
         self.handlers.update(handlers)
         missing = set(port.ops) - set(self.handlers)
         extra = set(self.handlers) - set(port.ops)
@@ -105,6 +120,7 @@ class RpcServer:
         with self._stats_lock:
             self.requests += 1
             self.failures += error is not None
+        stats.answered(time.perf_counter() - started, error is not None)
         if error is not None:
             log.info("%s: %s [%s] %s", self.key, error.code, error.field, error.message)
             return error_bytes(error)
@@ -129,6 +145,9 @@ class RpcServer:
             time=time.monotonic(),
             payload=request.payload,
         )
+
+    def _stats(self, _: Stats) -> StatsReply:
+        return stats.snapshot(self.service, self.instance)
 
     def undeclare(self) -> None:
         """Stop taking queries, then let the ones in flight finish."""

@@ -117,7 +117,7 @@ def test_domain_exceptions_map_to_codes_and_bugs_to_internal(bus, echo):
 def test_help_lists_ops_and_request_fields(bus, echo):
     reply = call(bus, ECHO, {"op": "help"})
     ops = {op["op"]: op for op in reply["ops"]}
-    assert set(ops) == {"echo", "rendezvous", "fail", "help", "ping"}
+    assert set(ops) == {"echo", "rendezvous", "fail", "help", "ping", "stats"}
     fields = {f["name"]: f for f in ops["echo"]["fields"]}
     assert fields["text"]["required"] and fields["text"]["type"] == "str"
     assert not fields["values"]["required"]

@@ -141,11 +141,11 @@ def test_keys_follow_the_yarp_like_convention():
         keys.alive("sim*")
 
 
-def test_every_registered_rpc_port_answers_help_and_ping():
+def test_every_registered_rpc_port_answers_help_ping_and_stats():
     ports = all_ports()
     assert {"alive", "router.rpc"} <= {p.name for p in ports}
     router = get("router.rpc")
-    assert {"help", "ping", "info"} == set(router.op_names())
+    assert {"help", "ping", "stats", "info"} == set(router.op_names())
 
 
 def test_seq_tracker_counts_gaps_per_source():

@@ -1,0 +1,81 @@
+"""Process-wide traffic counters, answered by every RPC port's ``stats`` op (``afford top``).
+
+Publishers count what they send, guarded subscribers what they receive and what the
+header sequence numbers say was lost on the way, RPC servers their requests and the time
+spent answering. One set per process: a service is one process.
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+import time
+
+import msgspec
+import psutil
+
+from bus_schema.header import Header, SeqTracker
+from bus_schema.rpc import StatsReply
+
+_STARTED = time.monotonic()
+_lock = threading.Lock()
+_published: dict[str, int] = {}
+_received: dict[str, int] = {}
+_trackers: dict[str, SeqTracker] = {}
+_rpc = {"requests": 0, "failures": 0, "seconds": 0.0, "max_ms": 0.0}
+
+
+class _HeaderOnly(msgspec.Struct):
+    """A message's header alone (msgspec skips the other fields, a frame's bytes too)."""
+
+    header: Header
+
+
+_header_decoder = msgspec.msgpack.Decoder(_HeaderOnly)
+
+
+def published(key: str) -> None:
+    with _lock:
+        _published[key] = _published.get(key, 0) + 1
+
+
+def received(key: str, payload: bytes) -> None:
+    """Count one sample on ``key``; if it carries a header, track its sequence number."""
+    try:
+        header = _header_decoder.decode(payload).header
+    except (msgspec.DecodeError, msgspec.ValidationError):
+        header = None
+    with _lock:
+        _received[key] = _received.get(key, 0) + 1
+        if header is not None:
+            _trackers.setdefault(key, SeqTracker()).update(header.source, header.seq)
+
+
+def answered(seconds: float, failed: bool) -> None:
+    with _lock:
+        _rpc["requests"] += 1
+        _rpc["failures"] += failed
+        _rpc["seconds"] += seconds
+        _rpc["max_ms"] = max(_rpc["max_ms"], 1e3 * seconds)
+
+
+def snapshot(service: str, instance: str) -> StatsReply:
+    process = psutil.Process(os.getpid())
+    cpu = process.cpu_times()
+    with _lock:
+        return StatsReply(
+            service=service,
+            instance=instance,
+            pid=os.getpid(),
+            uptime=time.monotonic() - _STARTED,
+            cpu_seconds=cpu.user + cpu.system,
+            rss_mb=process.memory_info().rss / 2**20,
+            threads=process.num_threads(),
+            rpc_requests=int(_rpc["requests"]),
+            rpc_failures=int(_rpc["failures"]),
+            rpc_seconds=float(_rpc["seconds"]),
+            rpc_max_ms=float(_rpc["max_ms"]),
+            published=dict(_published),
+            received=dict(_received),
+            lost={key: tracker.lost for key, tracker in _trackers.items()},
+        )
