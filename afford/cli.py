@@ -4,7 +4,8 @@ Stack: up [SERVICE...], down, status, logs [-f] SERVICE, run (the main job).
 Experiment: collect [--full], export CSV/Parquet, learn (Table 4.1 + concepts), novel,
        report (HTML).
 Bus:   list, ping SERVICE, wait SERVICE, read KEY, write KEY JSON, rpc KEY JSON|help, get KEY,
-       ports, graph (services and keys), top (rates, latency, CPU per service).
+       ports, graph (services and keys), top (rates, latency, CPU per service),
+       record KEYS -o FILE.mcap, replay FILE.mcap [--speed X] [--replace SERVICES].
 The router endpoint comes from ``--router`` or ``AFFORD_ROUTER`` (tcp/127.0.0.1:7447).
 """
 
@@ -16,7 +17,7 @@ import sys
 from pathlib import Path
 
 from afford import collect as collect_cli
-from afford import demo, introspect, novel, report, stack, tools
+from afford import demo, introspect, novel, record, report, stack, tools
 from afford.launcher import LauncherConfig
 from bus_schema import keys
 from services.common.bus import alive_instances, close_session, open_session
@@ -119,6 +120,17 @@ def build_parser() -> argparse.ArgumentParser:
     )
     get.add_argument("key")
     sub.add_parser("ports", help="every port with its message types, from bus_schema")
+    record = sub.add_parser("record", help="write bus traffic on KEYS to an MCAP file")
+    record.add_argument("keys", nargs="+", help="key expressions (wildcards allowed)")
+    record.add_argument("-o", "--output", type=Path, required=True, help="the .mcap file")
+    record.add_argument("--duration", type=float, default=0.0, help="seconds (0: until Ctrl-C)")
+    record.add_argument("-n", "--count", type=int, default=0, help="messages (0: no limit)")
+    replay = sub.add_parser("replay", help="republish an MCAP recording on its keys")
+    replay.add_argument("file", type=Path)
+    replay.add_argument("--speed", type=float, default=1.0, help="2: twice as fast; 0: at once")
+    replay.add_argument(
+        "--replace", help="play only these services' ports, e.g. simulator,kinect (default: all)"
+    )
     graph = sub.add_parser("graph", help="live services and the keys between them (Mermaid)")
     graph.add_argument("-o", "--output", type=Path, help="write to a file (.html: a web page)")
     top = sub.add_parser(
@@ -238,6 +250,19 @@ def with_session(args: argparse.Namespace, config: LauncherConfig) -> int:
             return tools.cmd_ask(session, config.robot, " ".join(args.text), args.timeout)
         if args.command == "get":
             return tools.cmd_get(session, args.key, args.timeout)
+        if args.command == "record":
+            return record.cmd_record(
+                session,
+                config.robot,
+                config.router,
+                args.keys,
+                args.output,
+                args.duration,
+                args.count,
+            )
+        if args.command == "replay":
+            replace = set(args.replace.split(",")) if args.replace else None
+            return record.cmd_replay(session, config.robot, args.file, args.speed, replace)
         if args.command == "graph":
             return introspect.cmd_graph(session, config.robot, args.output)
         if args.command == "top":

@@ -7,12 +7,17 @@ Reads ``icub/kinect[/<i>]/depth`` and ``icub/calibration[/<i>]/transform``; publ
 from __future__ import annotations
 
 import dataclasses
+import os
 import sys
 
-from services.common.config import ServiceConfig, load_config
-from services.common.node import run_service
-from services.perception.pipeline import Settings
-from services.perception.service import Perception
+# One OpenMP thread, set before open3d loads: on 2 cores two threads were slower than one
+# (benchmarks/bench_perception.py), and a parallel RANSAC is not repeatable frame by frame.
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+from services.common.config import ServiceConfig, load_config  # noqa: E402
+from services.common.node import run_service  # noqa: E402
+from services.perception.pipeline import Settings  # noqa: E402
+from services.perception.service import Perception  # noqa: E402
 
 
 @dataclasses.dataclass(frozen=True)

@@ -38,6 +38,7 @@ class Settings:
     neighbours: int = 24
     samples: int = 200  # surface features at up to this many points per object
     pixel_stride: int = 2  # every 2nd row and column: 3-4 mm apart at 1 m, finer than the voxels
+    seed: int = 0  # the table's RANSAC: the same frame gives the same objects
 
 
 @dataclasses.dataclass
@@ -62,9 +63,38 @@ def cloud(
     return cam @ camera_to_robot[:3, :3].T + camera_to_robot[:3, 3]
 
 
+def table_plane(
+    points: np.ndarray, distance: float, iterations: int, seed: int
+) -> tuple[float, float, float, float]:
+    """The dominant plane (a, b, c, d; unit normal, ax + by + cz + d = 0): RANSAC over
+    ``iterations`` random point triples (Fischler & Bolles 1981), all scored at once on
+    600 random points, then a least-squares fit (SVD) to the winner's inliers within
+    ``distance`` m among all the points.
+
+    Not open3d's segment_plane: its parallel RANSAC gave planes that differed by ~1e-5 m
+    between runs on the same frame, and a replayed recording must give the live output.
+    """
+    rng = np.random.default_rng(seed)
+    p0, p1, p2 = (points[i] for i in rng.integers(0, len(points), size=(3, iterations)))
+    normals = np.cross(p1 - p0, p2 - p0)
+    length = np.linalg.norm(normals, axis=1)
+    keep = length > 1e-12
+    normals = normals[keep] / length[keep, None]
+    offsets = -np.sum(normals * p0[keep], axis=1)
+    scored = points[rng.integers(0, len(points), size=min(len(points), 600))]
+    votes = (np.abs(scored @ normals.T + offsets) < distance).sum(axis=0)
+    winner = int(np.argmax(votes))
+    best = np.abs(points @ normals[winner] + offsets[winner]) < distance
+    centre = points[best].mean(axis=0)
+    normal = np.linalg.svd(points[best] - centre, full_matrices=False)[2][2]
+    return (*normal.tolist(), float(-normal @ centre))
+
+
 def oriented_box(points: np.ndarray, table_z: float) -> np.ndarray:
     """(x, y, z, theta, dim_x, dim_y, dim_z): the footprint's orientation theta (rad, in
-    [-pi/2, pi/2)), visible extents along its axes (dim_x along theta), height from the table.
+    [-pi/2, pi/2)), visible extents along its axes (dim_x along theta; from the 0.5th to
+    the 99.5th percentile, so that a few noisy edge points do not widen it), height from
+    the table.
 
     theta: the orientation of the smallest rectangle around the footprint's convex hull
     (rotating calipers; Freeman & Shapira 1975), turned to the footprint's principal axis
@@ -81,7 +111,7 @@ def oriented_box(points: np.ndarray, table_z: float) -> np.ndarray:
     theta = (theta + np.pi / 2) % np.pi - np.pi / 2
     rot = np.array([[np.cos(theta), np.sin(theta)], [-np.sin(theta), np.cos(theta)]])
     local = (xy - centre) @ rot.T
-    lo, hi = local.min(axis=0), local.max(axis=0)
+    lo, hi = np.percentile(local, [0.5, 99.5], axis=0)  # a few noisy edge points ignored
     mid = centre + ((lo + hi) / 2) @ rot
     height = float(points[:, 2].max() - table_z)
     return np.array([mid[0], mid[1], table_z + height / 2, theta, *(hi - lo), height])
@@ -244,11 +274,10 @@ def detect(
     lap("cloud")
     if len(pcd.points) < 3 * s.cluster_min_points:
         return [], times
-    plane, _ = pcd.segment_plane(s.plane_distance, ransac_n=3, num_iterations=100)
-    a, b, c, d = plane
+    pts = np.asarray(pcd.points)
+    a, b, c, d = table_plane(pts, s.plane_distance, 100, s.seed)
     if c < 0:
         a, b, c, d = -a, -b, -c, -d
-    pts = np.asarray(pcd.points)
     height = (pts @ np.array([a, b, c]) + d) / np.linalg.norm([a, b, c])
     above = pts[height > s.above_plane]
     lap("plane")
