@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import logging
+import os
 import threading
 import time
 from typing import Any
@@ -24,9 +25,24 @@ log = logging.getLogger("afford.bus")
 _CONGESTION = {"block": zenoh.CongestionControl.BLOCK, "drop": zenoh.CongestionControl.DROP}
 
 
+def base_config() -> zenoh.Config:
+    """The Zenoh config every session starts from: the JSON5 file named by
+    ``AFFORD_ZENOH_CONFIG`` (TLS, access control, anything Zenoh takes), else Zenoh's
+    defaults; with ``AFFORD_ZENOH_USER`` / ``AFFORD_ZENOH_PASSWORD``, the credentials this
+    process authenticates with (a router checks them against its dictionary file)."""
+    path = os.environ.get("AFFORD_ZENOH_CONFIG", "")
+    conf = zenoh.Config.from_file(path) if path else zenoh.Config()
+    user = os.environ.get("AFFORD_ZENOH_USER", "")
+    if user:
+        conf.insert_json5("transport/auth/usrpwd/user", json.dumps(user))
+        password = os.environ.get("AFFORD_ZENOH_PASSWORD", "")
+        conf.insert_json5("transport/auth/usrpwd/password", json.dumps(password))
+    return conf
+
+
 def client_config(router: str) -> zenoh.Config:
     """Client-mode config that connects to ``router`` only (multicast scouting off)."""
-    conf = zenoh.Config()
+    conf = base_config()
     conf.insert_json5("mode", json.dumps("client"))
     conf.insert_json5("connect/endpoints", json.dumps([router]))
     conf.insert_json5("scouting/multicast/enabled", "false")
@@ -35,7 +51,7 @@ def client_config(router: str) -> zenoh.Config:
 
 def router_config(listen: list[str]) -> zenoh.Config:
     """Router-mode config listening on ``listen`` (multicast scouting off)."""
-    conf = zenoh.Config()
+    conf = base_config()
     conf.insert_json5("mode", json.dumps("router"))
     conf.insert_json5("listen/endpoints", json.dumps(listen))
     conf.insert_json5("scouting/multicast/enabled", "false")
