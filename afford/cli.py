@@ -5,7 +5,8 @@ Experiment: collect [--full], export CSV/Parquet, learn (Table 4.1 + concepts), 
        report (HTML).
 Bus:   list, ping SERVICE, wait SERVICE, read KEY, write KEY JSON, rpc KEY JSON|help, get KEY,
        ports, graph (services and keys), top (rates, latency, CPU per service),
-       record KEYS -o FILE.mcap, replay FILE.mcap [--speed X] [--replace SERVICES].
+       record KEYS -o FILE.mcap, replay FILE.mcap [--speed X] [--replace SERVICES],
+       view -o FILE.rrd (a 3-D view for the Rerun viewer).
 The router endpoint comes from ``--router`` or ``AFFORD_ROUTER`` (tcp/127.0.0.1:7447).
 """
 
@@ -17,7 +18,7 @@ import sys
 from pathlib import Path
 
 from afford import collect as collect_cli
-from afford import demo, introspect, novel, record, report, stack, tools
+from afford import demo, introspect, novel, record, report, stack, tools, view
 from afford.launcher import LauncherConfig
 from bus_schema import keys
 from services.common.bus import alive_instances, close_session, open_session
@@ -131,6 +132,10 @@ def build_parser() -> argparse.ArgumentParser:
     replay.add_argument(
         "--replace", help="play only these services' ports, e.g. simulator,kinect (default: all)"
     )
+    view = sub.add_parser("view", help="a 3-D view (cloud, boxes, hands) saved for Rerun")
+    view.add_argument("-o", "--output", type=Path, default=Path("view.rrd"))
+    view.add_argument("--duration", type=float, default=10.0, help="seconds (0: until Ctrl-C)")
+    view.add_argument("--frames", type=int, default=0, help="point clouds (0: no limit)")
     graph = sub.add_parser("graph", help="live services and the keys between them (Mermaid)")
     graph.add_argument("-o", "--output", type=Path, help="write to a file (.html: a web page)")
     top = sub.add_parser(
@@ -263,6 +268,8 @@ def with_session(args: argparse.Namespace, config: LauncherConfig) -> int:
         if args.command == "replay":
             replace = set(args.replace.split(",")) if args.replace else None
             return record.cmd_replay(session, config.robot, args.file, args.speed, replace)
+        if args.command == "view":
+            return view.cmd_view(session, config.robot, args.output, args.duration, args.frames)
         if args.command == "graph":
             return introspect.cmd_graph(session, config.robot, args.output)
         if args.command == "top":
