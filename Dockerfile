@@ -1,6 +1,7 @@
 # One image for every service; compose.yaml picks the command.
 # BASE_IMAGE: python:3.11-slim by default; where no registry is reachable, a Debian
-# bookworm base made locally (debootstrap + docker import) with python3.11 installed.
+# bookworm base made locally (debootstrap + docker import) with python3.11 installed:
+# deploy/docker-build.sh does that, the wheelhouse and the build.
 # WHEELHOUSE: a folder of wheels built on the host (pip wheel -w wheelhouse .); when it
 # holds wheels, pip installs from it alone (--no-index), the way an offline lab would.
 ARG BASE_IMAGE=python:3.11-slim
@@ -13,9 +14,11 @@ ENV PYTHONUNBUFFERED=1 \
 
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
-      libusb-1.0-0 libegl1 libgl1-mesa-dri libgomp1 \
+      libusb-1.0-0 libegl1 libgl1 libgl1-mesa-dri libgomp1 \
  && rm -rf /var/lib/apt/lists/* \
- && (command -v python >/dev/null || ln -s "$(command -v python3)" /usr/local/bin/python)
+ && python3 -m venv /opt/venv
+# a virtual environment: Debian's own python3 refuses pip installs (PEP 668)
+ENV PATH=/opt/venv/bin:$PATH
 
 WORKDIR /app
 COPY ${WHEELHOUSE}/ /wheelhouse/
@@ -26,10 +29,10 @@ COPY sim ./sim
 COPY afford ./afford
 COPY compose.yaml ./
 RUN if ls /wheelhouse/*.whl >/dev/null 2>&1; then \
-      python3 -m pip install --no-index --find-links /wheelhouse . ; \
+      pip install --no-index --find-links /wheelhouse . ; \
     else \
-      python3 -m pip install . ; \
+      pip install . ; \
     fi \
  && rm -rf /wheelhouse /root/.cache
 VOLUME /data
-CMD ["python3", "-m", "services.router"]
+CMD ["python", "-m", "services.router"]

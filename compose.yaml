@@ -4,6 +4,9 @@
 # so all traffic stays on loopback and the same endpoints work in both modes.
 # Services labelled afford.worker make up one simulator worker: `afford up --workers N`
 # runs N copies of each, as instances w1..wN (AFFORD_INSTANCE), found by liveliness.
+# In Docker: AFFORD_INSTANCE=auto docker-compose up --scale simulator=N --scale kinect=N
+# --scale calibration=N --scale perception=N (replicas name and pair themselves:
+# services/common/instance.py).
 
 x-service: &service
   image: afford:latest
@@ -43,6 +46,7 @@ services:
     environment:
       <<: *env
       AFFORD_SEED: ${AFFORD_SEED:-0}
+      AFFORD_INSTANCE: ${AFFORD_INSTANCE:-}
     depends_on:
       router:
         condition: service_healthy
@@ -58,6 +62,9 @@ services:
     labels:
       afford.worker: "true"
     command: ["python", "-m", "services.kinect"]
+    environment:
+      <<: *env
+      AFFORD_INSTANCE: ${AFFORD_INSTANCE:-}
     depends_on:
       simulator:
         condition: service_healthy
@@ -73,6 +80,9 @@ services:
     labels:
       afford.worker: "true"
     command: ["python", "-m", "services.calibration"]
+    environment:
+      <<: *env
+      AFFORD_INSTANCE: ${AFFORD_INSTANCE:-}
     depends_on:
       kinect:
         condition: service_healthy
@@ -91,6 +101,7 @@ services:
     environment:
       <<: *env
       OMP_NUM_THREADS: "1"
+      AFFORD_INSTANCE: ${AFFORD_INSTANCE:-}
     depends_on:
       calibration:
         condition: service_healthy

@@ -18,7 +18,7 @@ import sys
 from pathlib import Path
 
 from afford import collect as collect_cli
-from afford import demo, introspect, novel, record, report, stack, tools, view
+from afford import demo, introspect, novel, report, stack, tools
 from afford.launcher import LauncherConfig
 from bus_schema import keys
 from services.common.bus import alive_instances, close_session, open_session
@@ -256,6 +256,8 @@ def with_session(args: argparse.Namespace, config: LauncherConfig) -> int:
         if args.command == "get":
             return tools.cmd_get(session, args.key, args.timeout)
         if args.command == "record":
+            from afford import record  # mcap: loaded only by the commands that use it
+
             return record.cmd_record(
                 session,
                 config.robot,
@@ -266,9 +268,13 @@ def with_session(args: argparse.Namespace, config: LauncherConfig) -> int:
                 args.count,
             )
         if args.command == "replay":
+            from afford import record
+
             replace = set(args.replace.split(",")) if args.replace else None
             return record.cmd_replay(session, config.robot, args.file, args.speed, replace)
         if args.command == "view":
+            from afford import view  # rerun and open3d: slow to import, only for this
+
             return view.cmd_view(session, config.robot, args.output, args.duration, args.frames)
         if args.command == "graph":
             return introspect.cmd_graph(session, config.robot, args.output)

@@ -22,7 +22,7 @@ from bus_schema import keys
 from bus_schema.header import Message
 from bus_schema.registry import Port
 from bus_schema.rpc import Request
-from services.common import stats
+from services.common import instance, stats
 from services.common.bus import StreamPublisher, close_session, declare_alive, open_session
 from services.common.config import ServiceConfig
 from services.common.rpc import Handler, RpcServer
@@ -159,7 +159,10 @@ def run_service(
         session = open_session(config.router, attempts=20)
     else:
         session = open_bus()
+    config, claim = instance.resolve(session, service, config)
     node = Node(service, config, session)
+    if claim is not None:
+        node.on_close(claim.undeclare)
     closed_in_time = True
     try:
         build(node)

@@ -124,14 +124,11 @@ def _min_area_angle(xy: np.ndarray, fallback: float) -> float:
         return fallback
     edges = np.diff(np.vstack([hull, hull[:1]]), axis=0)
     angles = np.arctan2(edges[:, 1], edges[:, 0]) % (np.pi / 2)
-    best, best_area = fallback, np.inf
-    for angle in angles:
-        c, s = np.cos(angle), np.sin(angle)
-        local = hull @ np.array([[c, -s], [s, c]])
-        area = np.prod(local.max(axis=0) - local.min(axis=0))
-        if area < best_area:
-            best, best_area = float(angle), area
-    return best
+    c, s = np.cos(angles), np.sin(angles)  # the hull turned by each edge's angle at once
+    u = hull[:, :1] * c + hull[:, 1:] * s
+    v = -hull[:, :1] * s + hull[:, 1:] * c
+    area = np.ptp(u, axis=0) * np.ptp(v, axis=0)
+    return float(angles[int(np.argmin(area))]) if len(angles) else fallback
 
 
 def attach_fragments(

@@ -1,0 +1,145 @@
+"""The stack in Docker, for real: start the engine if it is not running (and stop what was
+started), build the image with deploy/docker-build.sh (a debootstrap base, a host
+wheelhouse), bring compose.yaml up (host network: everything stays on loopback), run a
+behavior through the simulator and a perception snapshot over the bus from the host, scale
+the worker to 2 (AFFORD_INSTANCE=auto), take it down.
+
+Opt-in (``AFFORD_DOCKER_TESTS=1``, as root): the first build takes ~10 minutes here
+(debootstrap, a 550 MB wheelhouse), more than the suite's CI budget allows; later runs
+reuse the base image, the wheels and Docker's layer cache.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+
+from services.common.bus import alive_instances, close_session, open_session
+from services.common.client import call
+from tests.procs import REPO, free_port
+
+pytestmark = [
+    pytest.mark.timeout(1800),
+    pytest.mark.skipif(
+        os.environ.get("AFFORD_DOCKER_TESTS") != "1",
+        reason="opt-in: AFFORD_DOCKER_TESTS=1 (builds the image: ~10 min the first time)",
+    ),
+]
+
+SOCKET = "unix:///var/run/docker.sock"
+
+
+def engine_up() -> bool:
+    return subprocess.run(["docker", "info"], capture_output=True, timeout=30).returncode == 0
+
+
+@pytest.fixture(scope="module")
+def engine(tmp_path_factory):
+    """A running Docker engine; one this fixture started is stopped after."""
+    if engine_up():
+        yield None
+        return
+    assert shutil.which("dockerd"), "no Docker engine installed"
+    root = Path("/var/lib/docker-afford")
+    root.mkdir(parents=True, exist_ok=True)
+    log = tmp_path_factory.mktemp("dockerd") / "dockerd.log"
+    with open(log, "wb") as out:
+        proc = subprocess.Popen(
+            ["dockerd", "--data-root", str(root), "--host", SOCKET],
+            stdout=out,
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
+        )
+    try:
+        deadline = time.monotonic() + 60
+        while not engine_up():
+            assert proc.poll() is None and time.monotonic() < deadline, log.read_text()
+            time.sleep(0.5)
+        yield proc
+    finally:
+        proc.terminate()
+        proc.wait(60)
+
+
+def compose(env, *args, timeout=600) -> str:
+    done = subprocess.run(
+        ["docker-compose", "-f", str(REPO / "compose.yaml"), *args],
+        cwd=REPO,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+    assert done.returncode == 0, done.stdout + done.stderr
+    return done.stdout + done.stderr
+
+
+def wait_for(session, want: dict[str, int], timeout: float = 240) -> dict[str, set[str]]:
+    """Until each service in ``want`` has that many live instances."""
+    deadline = time.monotonic() + timeout
+    while True:
+        found: dict[str, set[str]] = {}
+        for service, instance in alive_instances(session):
+            found.setdefault(service, set()).add(instance)
+        if all(len(found.get(s, ())) >= n for s, n in want.items()):
+            return found
+        assert time.monotonic() < deadline, (want, found)
+        time.sleep(1.0)
+
+
+def test_compose_up_behavior_snapshot_scale_down(engine, tmp_path):
+    build = subprocess.run(
+        ["bash", str(REPO / "deploy" / "docker-build.sh")],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=1500,
+    )
+    assert build.returncode == 0, build.stdout[-3000:] + build.stderr[-3000:]
+    port = free_port()
+    endpoint = f"tcp/127.0.0.1:{port}"
+    env = dict(
+        os.environ,
+        COMPOSE_PROJECT_NAME=f"afford{port}",
+        AFFORD_ROUTER=endpoint,
+        AFFORD_ROUTER_LISTEN=endpoint,
+        AFFORD_DATA_DIR=str(tmp_path),
+        AFFORD_INSTANCE="",
+    )
+    try:
+        compose(env, "up", "-d", "--no-build")
+        session = open_session(endpoint, attempts=120)
+        try:
+            services = ("router", "simulator", "kinect", "calibration", "perception")
+            wait_for(session, dict.fromkeys(services, 1))
+            sim = "icub/sim/rpc"
+            calibrated = call(session, "icub/calibration/rpc", {"op": "calibrate"}, timeout=180)
+            assert calibrated["rms"] < 0.01  # first: the arm sweeps the table while calibrating
+            call(session, sim, {"op": "reset", "seed": 0})
+            box = call(session, sim, {"op": "spawn", "name": "box-cube", "x": -0.3, "y": 0.1})
+            call(session, sim, {"op": "settle", "max_time": 2.0})
+            snap = call(session, "icub/perception/rpc", {"op": "snapshot"}, timeout=60)
+            seen = [o for o in snap["objects"] if o["presence"] > 0]
+            assert len(seen) == 1 and abs(seen[0]["box"][1] - 0.1) < 0.01
+            act = {"op": "act", "behavior": "push-left", "object": box["object"]["id"]}
+            acted = call(session, sim, act, timeout=120)
+            assert acted["effect"] == "moved-left" and acted["samples"]["shape"][0] > 10
+
+            env["AFFORD_INSTANCE"] = "auto"
+            scale = ["--scale", "simulator=2", "--scale", "kinect=2"]
+            scale += ["--scale", "calibration=2", "--scale", "perception=2"]
+            compose(env, "up", "-d", "--no-build", *scale)
+            found = wait_for(session, dict.fromkeys(("simulator", "kinect", "perception"), 2))
+            assert "main" in found["simulator"] and found["kinect"] == found["simulator"]
+            for name in found["simulator"]:
+                key = sim if name == "main" else f"icub/sim/{name}/rpc"
+                assert call(session, key, {"op": "ping"})["instance"] == name
+        finally:
+            close_session(session, 2.0)
+    finally:
+        compose(env, "down", "--timeout", "20")

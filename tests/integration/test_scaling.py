@@ -1,0 +1,64 @@
+"""AFFORD_INSTANCE=auto: identical replicas (as `docker compose up --scale` starts them)
+become whole workers: simulators take main and fresh names, each Kinect and perception
+pairs with a simulator that has none of its kind."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+
+from services.common.bus import alive_instances
+from services.common.client import call
+from tests.conftest import STOP_TIMEOUT, _started
+from tests.procs import Proc
+
+pytestmark = pytest.mark.timeout(300)
+
+
+def instances(bus, service: str) -> set[str]:
+    return {i for s, i in alive_instances(bus) if s == service}
+
+
+def wait_count(bus, service: str, n: int, timeout: float = 90) -> set[str]:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        found = instances(bus, service)
+        if len(found) >= n:
+            return found
+        time.sleep(0.3)
+    raise AssertionError(f"{n} {service} instances not up in {timeout} s: {found}")
+
+
+def test_replicas_with_auto_instances_pair_into_workers(router, bus):
+    procs = []
+    try:
+        env = dict(router.env, AFFORD_INSTANCE="auto", AFFORD_RATE_HZ="2")
+        for module in ("services.simulator", "services.simulator"):
+            procs.append(Proc.module(module, env))
+        sims = wait_count(bus, "simulator", 2)
+        for module in ("services.kinect", "services.kinect", "services.perception"):
+            procs.append(Proc.module(module, env))
+        procs.append(Proc.module("services.perception", env))  # started at once: they race
+        _started.extend(procs)
+        kinects = wait_count(bus, "kinect", 2)
+        perceptions = wait_count(bus, "perception", 2)
+        assert "main" in sims and len(sims) == 2
+        assert kinects == sims and perceptions == sims  # one of each per simulator
+        other = (sims - {"main"}).pop()
+        assert other.startswith("s") and len(other) == 7
+        for name in sims:  # each answers on its worker's keys
+            key = "icub/kinect/rpc" if name == "main" else f"icub/kinect/{name}/rpc"
+            assert call(bus, key, {"op": "ping"})["instance"] == name
+        time.sleep(1.0)
+        assert instances(bus, "simulator") == sims  # nobody renamed itself afterwards
+    finally:
+        failures = []
+        for proc in reversed(procs):
+            code = proc.terminate(STOP_TIMEOUT)
+            if proc in _started:
+                _started.remove(proc)
+            if code != 0:
+                failures.append(proc.report())
+            proc.discard()
+        assert not failures, "\n".join(failures)
