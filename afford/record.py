@@ -35,6 +35,7 @@ from mcap.reader import make_reader
 from mcap.writer import Writer
 
 from bus_schema import registry
+from bus_schema.header import peek_header
 from services.common.bus import declare_alive
 
 REPO = Path(__file__).resolve().parents[1]
@@ -145,12 +146,8 @@ class Recorder:
             return 0
         while item is not None:
             key, data, stamp = item
-            published = stamp
-            try:  # the publisher's own stamp, where the message has a header
-                header = msgspec.msgpack.decode(data, type=_Stamped).header
-                published = int(header.stamp * 1e9)
-            except (msgspec.DecodeError, msgspec.ValidationError):
-                pass
+            header = peek_header(data)  # the publisher's own stamp, where there is a header
+            published = int(header.stamp * 1e9) if header is not None else stamp
             count = self.counts.get(key, 0)
             self.writer.add_message(self._channel(key), stamp, data, published, sequence=count)
             self.counts[key] = count + 1
@@ -167,14 +164,6 @@ class Recorder:
         self.write_pending(0.0)
         self.writer.finish()
         self._file.close()
-
-
-class _Header(msgspec.Struct):
-    stamp: float
-
-
-class _Stamped(msgspec.Struct):
-    header: _Header
 
 
 def cmd_record(

@@ -38,6 +38,24 @@ class Message(msgspec.Struct, frozen=True, kw_only=True):
     VERSION = 1
 
 
+class _Enveloped(msgspec.Struct):
+    """A published message seen for its header alone (msgspec skips the other fields)."""
+
+    header: Header
+
+
+_envelope = msgspec.msgpack.Decoder(_Enveloped)
+
+
+def peek_header(payload: bytes) -> Header | None:
+    """The header of an encoded message without decoding the rest (a frame's bytes are
+    skipped, not copied); None when the payload has no valid header."""
+    try:
+        return _envelope.decode(payload).header
+    except (msgspec.DecodeError, msgspec.ValidationError):
+        return None
+
+
 class SeqTracker:
     """Counts messages received and lost per publisher from header sequence numbers."""
 

@@ -11,10 +11,9 @@ import os
 import threading
 import time
 
-import msgspec
 import psutil
 
-from bus_schema.header import Header, SeqTracker
+from bus_schema.header import SeqTracker, peek_header
 from bus_schema.rpc import StatsReply
 
 _STARTED = time.monotonic()
@@ -25,15 +24,6 @@ _trackers: dict[str, SeqTracker] = {}
 _rpc = {"requests": 0, "failures": 0, "seconds": 0.0, "max_ms": 0.0}
 
 
-class _HeaderOnly(msgspec.Struct):
-    """A message's header alone (msgspec skips the other fields, a frame's bytes too)."""
-
-    header: Header
-
-
-_header_decoder = msgspec.msgpack.Decoder(_HeaderOnly)
-
-
 def published(key: str) -> None:
     with _lock:
         _published[key] = _published.get(key, 0) + 1
@@ -41,10 +31,7 @@ def published(key: str) -> None:
 
 def received(key: str, payload: bytes) -> None:
     """Count one sample on ``key``; if it carries a header, track its sequence number."""
-    try:
-        header = _header_decoder.decode(payload).header
-    except (msgspec.DecodeError, msgspec.ValidationError):
-        header = None
+    header = peek_header(payload)
     with _lock:
         _received[key] = _received.get(key, 0) + 1
         if header is not None:
