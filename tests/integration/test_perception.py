@@ -119,13 +119,15 @@ def test_bad_requests_and_no_calibration(bus, stack):
 def test_an_id_survives_the_hand_passing_in_front(bus, stack):
     call(bus, CAL, {"op": "calibrate"}, timeout=120)
     place(bus, [("box-cube", -0.28, 0.12, 0.0)])
-    first = call(bus, PER, {"op": "snapshot"}, timeout=60)["objects"]
+    settled = call(bus, SIM, {"op": "state"})["sim_time"]  # a frame that shows the box
+    first = call(bus, PER, {"op": "snapshot", "min_sim_time": settled}, timeout=60)["objects"]
     box_id = nearest(first, (-0.28, 0.12))["id"]
     # the right hand above the table between the camera (x = -1.0) and the box, then away
     call(bus, SIM, {"op": "reach", "hand": "r", "x": -0.40, "y": 0.12, "z": 0.07})
     during = call(bus, PER, {"op": "snapshot"}, timeout=60)["objects"]
     call(bus, SIM, {"op": "reach", "hand": "r", "x": -0.22, "y": 0.30, "z": 0.15})
-    after = call(bus, PER, {"op": "snapshot"}, timeout=60)["objects"]
+    moved = call(bus, SIM, {"op": "state"})["sim_time"]
+    after = call(bus, PER, {"op": "snapshot", "min_sim_time": moved}, timeout=60)["objects"]
     ids_after = {o["id"]: o for o in after}
     assert ids_after[box_id]["presence"] == 1.0
     assert abs(ids_after[box_id]["box"][1] - 0.12) < 0.01
