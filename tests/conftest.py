@@ -127,6 +127,17 @@ class Services:
             )
         return proc
 
+    def start_stack(self, data, kinect_hz: int = 5) -> None:
+        """The eight services of the whole stack, with ``data`` as their data folder."""
+        self.start("services.simulator", "simulator", timeout=60)
+        self.start("services.kinect", "kinect", timeout=60, AFFORD_RATE_HZ=kinect_hz)
+        self.start("services.calibration", "calibration", timeout=60, AFFORD_DATA_DIR=data)
+        self.start("services.perception", "perception", timeout=60)
+        self.start("services.affordance", "affordance", AFFORD_DATA_DIR=data)
+        self.start("services.concept", "concept", AFFORD_DATA_DIR=data)
+        self.start("services.planner", "planner")
+        self.start("services.language", "language")
+
     def stop_all(self) -> list[str]:
         """Stop every process (SIGTERM, then SIGKILL); the failures to exit 0 on SIGTERM."""
         failures = []

@@ -86,14 +86,7 @@ def stack(module_router, module_bus, tmp_path_factory):
     data = tmp_path_factory.mktemp("fuzz")
     services = Services(module_router, module_bus)
     try:
-        services.start("services.simulator", "simulator", timeout=60)
-        services.start("services.kinect", "kinect", timeout=60, AFFORD_RATE_HZ=2)
-        services.start("services.calibration", "calibration", timeout=60, AFFORD_DATA_DIR=data)
-        services.start("services.perception", "perception", timeout=60)
-        services.start("services.affordance", "affordance", AFFORD_DATA_DIR=data)
-        services.start("services.concept", "concept", AFFORD_DATA_DIR=data)
-        services.start("services.planner", "planner")
-        services.start("services.language", "language")
+        services.start_stack(data, kinect_hz=2)
         procs = {p.name: p for p in services.procs}
         procs["router"] = module_router.proc
         warm_up(module_bus)
