@@ -72,6 +72,7 @@ class Arm:
         self.q_cmd = self.measured()
         self.touches: list[Touch] = []
         self._steps = 0
+        self._last_touch = 0  # world step of the last logged touch
 
     def _all_positions(self) -> list[float]:
         """Angles of every movable joint of the robot (one pybullet call)."""
@@ -150,9 +151,10 @@ class Arm:
         start, _ = self.tool_pose()
         length = float(np.linalg.norm(goal - start))
         duration = length / speed
-        t0 = self.world.time
-        while self.world.time - t0 < min(duration + 0.5, timeout):
-            frac = min(1.0, (self.world.time - t0) / duration) if duration > 0 else 1.0
+        s0, limit = self.world.steps, round(min(duration + 0.5, timeout) / DT)
+        while self.world.steps - s0 < limit:
+            elapsed = (self.world.steps - s0) * DT
+            frac = min(1.0, elapsed / duration) if duration > 0 else 1.0
             self.tick(start + frac * (goal - start), orn)
             if stop_on_touch is not None and self.touching(stop_on_touch):
                 return float(np.linalg.norm(goal - self.tool_pose()[0])), True
@@ -228,7 +230,8 @@ class Arm:
         total = sum(forces.values())
         if forces:
             link = max(forces, key=forces.get)
-            if not self.touches or self.world.time - self.touches[-1].time > 0.1:
+            if not self.touches or self.world.steps - self._last_touch > round(0.1 / DT):
                 self.touches.append(Touch(self.world.time, link, total))
+                self._last_touch = self.world.steps
             return True
         return False

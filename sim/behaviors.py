@@ -16,7 +16,7 @@ import pybullet as pb
 from bus_schema.sim import BEHAVIORS
 from sim.arm import FINGERS_DOWN, FINGERS_FORWARD, Arm, Touch
 from sim.robot_model import FINGER
-from sim.world import TABLE_TOP, TABLE_X, World
+from sim.world import DT, TABLE_TOP, TABLE_X, World
 
 PUSH_DISTANCE = 0.20  # m, thesis 3.1.2
 PARK = (-0.10, 0.36, 0.25)  # m: where the hand waits after a push (y on its own side)
@@ -73,12 +73,12 @@ def act(world: World, oid: int, behavior: str, hand: str | None = None, on_sampl
     body = world.get(oid).body
     hand = hand or nearer_hand(world, oid)
     result = Result(behavior, oid, hand)
-    start = world.time
+    start = world.steps  # times below count whole steps from here: exact at any clock
 
     def sample() -> None:
         arm.touching(body)  # touch sensing at 30 Hz through the whole behavior
         pos, orn = world.pose(oid)
-        result.samples.append((world.time - start, *pos.tolist(), *orn.tolist()))
+        result.samples.append(((world.steps - start) * DT, *pos.tolist(), *orn.tolist()))
         if on_sample is not None:
             on_sample()
 
@@ -91,8 +91,8 @@ def act(world: World, oid: int, behavior: str, hand: str | None = None, on_sampl
     else:
         _side_grasp(world, arm, oid, body, result)
     result.touched = result.touched or bool(arm.touches)
-    result.touches = [Touch(t.time - start, t.link, t.force) for t in arm.touches]
-    result.duration = world.time - start
+    result.touches = [Touch(round(t.time / DT - start) * DT, t.link, t.force) for t in arm.touches]
+    result.duration = (world.steps - start) * DT
     return result
 
 

@@ -44,14 +44,18 @@ class World:
         self.gui = gui
         self.bodies: dict[int, Body] = {}
         self.scenery_colors: dict[str, list[float]] = {}
-        self.time = 0.0
+        self.steps = 0  # physics steps since the world was made: the sim clock
         self.robot = -1
         self.reset(seed)
 
     # --- set-up -----------------------------------------------------------------------
 
     def reset(self, seed: int = 0) -> None:
-        """Empty the world, rebuild the table and robot; seed the world's random stream."""
+        """Empty the world, rebuild the table and robot; seed the world's random stream.
+
+        The sim clock keeps counting: sim time never goes back, so whoever waits for "a
+        Kinect frame of sim time >= t" after a reset is never served one from before it.
+        Every loop counts whole steps, so the clock's offset changes nothing in the physics."""
         pb.resetSimulation(physicsClientId=self.client)
         pb.setPhysicsEngineParameter(
             fixedTimeStep=DT,
@@ -62,7 +66,6 @@ class World:
         pb.setGravity(0, 0, -9.81, physicsClientId=self.client)
         self.rng = np.random.default_rng(seed)
         self.seed = seed
-        self.time = 0.0
         self.bodies.clear()
         self._next_id = 1
         self._scenery: list[tuple[str, int, tuple[float, float, float]]] = []
@@ -173,18 +176,23 @@ class World:
 
     # --- stepping ---------------------------------------------------------------------
 
+    @property
+    def time(self) -> float:
+        """Sim time (s): whole physics steps times DT."""
+        return self.steps * DT
+
     def step(self, n: int = 1) -> None:
         for _ in range(n):
             pb.stepSimulation(physicsClientId=self.client)
-            self.time += DT
+            self.steps += 1
 
     def settle(self, max_time: float = 2.0, speed: float = 0.005, tick=None) -> float:
         """Step until every object is nearly still (or ``max_time`` s); returns time taken.
 
         tick: a function that makes one physics step (a behavior's, which also samples).
         """
-        start = self.time
-        while self.time - start < max_time:
+        start, limit = self.steps, round(max_time / DT)
+        while self.steps - start < limit:
             for _ in range(8):  # check for stillness every 8 steps
                 tick() if tick is not None else self.step()
             moving = False
@@ -195,7 +203,7 @@ class World:
                     break
             if not moving:
                 break
-        return self.time - start
+        return (self.steps - start) * DT
 
     def joint_angles(self) -> dict[str, float]:
         """Angle (rad; m for the finger slides) of every movable joint, by name."""
