@@ -36,11 +36,10 @@ from mcap.writer import Writer
 
 from bus_schema import registry
 from bus_schema.header import peek_header
-from services.common.bus import declare_alive
+from services.common.bus import CONGESTION, declare_alive
 
 REPO = Path(__file__).resolve().parents[1]
 MANIFEST = "afford.manifest"
-_CONGESTION = {"block": zenoh.CongestionControl.BLOCK, "drop": zenoh.CongestionControl.DROP}
 
 
 def port_of(key: str) -> registry.Port | None:
@@ -262,7 +261,7 @@ def cmd_replay(
     publishers = {
         m.key: session.declare_publisher(
             m.key,
-            congestion_control=_CONGESTION.get(m.congestion, zenoh.CongestionControl.BLOCK),
+            congestion_control=CONGESTION.get(m.congestion, zenoh.CongestionControl.BLOCK),
             reliability=zenoh.Reliability.RELIABLE,
         )
         for m in messages

@@ -23,7 +23,7 @@ from bus_schema import keys
 from services.calibration.markers import Kinematics
 from services.common.client import get_latched
 from services.perception.pipeline import Settings, cloud
-from services.perception.service import depth_array
+from services.perception.service import depth_array, transform_matrix
 from sim.robot_model import write_if_stale
 
 HANDS = ("led_r_hand", "led_l_hand")
@@ -55,8 +55,7 @@ class Viewer:
     def transform(self) -> np.ndarray | None:
         if self._transform is None:
             message = get_latched(self.session, keys.calibration_transform(self.robot))
-            if message and message.get("valid"):
-                self._transform = np.array(message["camera_to_robot"], dtype=float).reshape(4, 4)
+            self._transform = transform_matrix(message)
         return self._transform
 
     def on_sample(self, kind: str):

@@ -111,7 +111,13 @@ class Services:
         self.procs: list[Proc] = []
 
     def start(
-        self, module: str, service: str, instance: str | None = None, timeout: float = 30.0, **env
+        self,
+        module: str,
+        service: str,
+        instance: str | None = None,
+        timeout: float = 30.0,
+        wait: bool = True,
+        **env,
     ) -> Proc:
         full_env = dict(self.router.env)
         if instance:
@@ -121,7 +127,7 @@ class Services:
         _started.append(proc)
         self.procs.append(proc)
         token = keys.alive(service, instance)
-        if not wait_alive(self.bus, token, timeout):
+        if wait and not wait_alive(self.bus, token, timeout):
             raise AssertionError(
                 f"{module} showed no token {token} within {timeout} s\n{proc.report()}"
             )

@@ -22,7 +22,7 @@ from services.common import stats
 
 log = logging.getLogger("afford.bus")
 
-_CONGESTION = {"block": zenoh.CongestionControl.BLOCK, "drop": zenoh.CongestionControl.DROP}
+CONGESTION = {"block": zenoh.CongestionControl.BLOCK, "drop": zenoh.CongestionControl.DROP}
 
 
 def base_config() -> zenoh.Config:
@@ -130,7 +130,7 @@ class StreamPublisher:
         self._lock = threading.Lock()
         self._pub = session.declare_publisher(
             key,
-            congestion_control=_CONGESTION[congestion],
+            congestion_control=CONGESTION[congestion],
             reliability=zenoh.Reliability.RELIABLE,
         )
 

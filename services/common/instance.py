@@ -19,6 +19,7 @@ import time
 
 import zenoh
 
+from services.common.bus import alive_instances
 from services.common.config import ServiceConfig
 
 AUTO = "auto"
@@ -26,17 +27,13 @@ SETTLE = 0.5  # seconds for concurrent claims to be seen by everyone
 log = logging.getLogger("afford.instance")
 
 
-def _names(session: zenoh.Session, key: str, depth: int) -> list[str]:
-    """The ``depth``-th segment of every live token under ``key``."""
-    found = set()
-    for reply in session.liveliness().get(key, timeout=1.0):
-        if reply.ok is not None:
-            found.add(str(reply.ok.key_expr).split("/")[depth])
-    return sorted(found)
-
-
 def _claims(session: zenoh.Session, robot: str, service: str, name: str) -> list[str]:
-    return _names(session, f"{robot}/claim/{service}/{name}/*", 4)
+    """The nonces of the live claims on ``name``."""
+    found = set()
+    for reply in session.liveliness().get(f"{robot}/claim/{service}/{name}/*", timeout=1.0):
+        if reply.ok is not None:
+            found.add(str(reply.ok.key_expr).rsplit("/", 1)[1])
+    return sorted(found)
 
 
 def _try(session: zenoh.Session, robot: str, service: str, name: str, taken: set[str]):
@@ -60,11 +57,12 @@ def resolve(session: zenoh.Session, service: str, config: ServiceConfig, timeout
     robot = config.robot
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
-        taken = set(_names(session, f"{robot}/alive/{service}/*", 3))
+        alive = alive_instances(session, robot, timeout=1.0)
+        taken = {i for s, i in alive if s == service}
         if service == "simulator":
             candidates = ["main", f"s{os.urandom(3).hex()}"]
         else:  # pair with a simulator that has none of this service yet
-            candidates = _names(session, f"{robot}/alive/simulator/*", 3)
+            candidates = [i for s, i in alive if s == "simulator"]
         for name in candidates:
             token = _try(session, robot, service, name, taken)
             if token is not None:

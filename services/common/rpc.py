@@ -9,7 +9,6 @@ a domain exception gets its own code; anything else ``internal``, logged with tr
 from __future__ import annotations
 
 import logging
-import threading
 import time
 from collections.abc import Callable, Mapping
 from concurrent.futures import ThreadPoolExecutor
@@ -81,9 +80,6 @@ class RpcServer:
                 f"handlers without registered op {[op_name(t) for t in extra]}"
             )
         self.codec: Codec[Request] = Codec(reduce(or_, port.ops))
-        self.requests = 0
-        self.failures = 0
-        self._stats_lock = threading.Lock()
         self._pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix=f"rpc-{service}")
         self._queryable = session.declare_queryable(key, self._on_query, complete=True)
         log.info("serving %s (%s)", key, ", ".join(port.op_names()))
@@ -117,9 +113,6 @@ class RpcServer:
             error = exc.to_error()
         except Exception as exc:
             error = self._map_exception(exc)
-        with self._stats_lock:
-            self.requests += 1
-            self.failures += error is not None
         stats.answered(time.perf_counter() - started, error is not None)
         if error is not None:
             log.info("%s: %s [%s] %s", self.key, error.code, error.field, error.message)

@@ -1,10 +1,12 @@
 """From one depth frame to objects with oriented boxes and feature vectors (thesis 3.1.4).
 
 depth + intrinsics -> point cloud (camera frame) -> robot frame (the calibration transform)
--> workspace crop -> 8 mm voxel grid -> table plane by RANSAC, removed -> clusters of the
-points above it (DBSCAN) -> clusters larger than a hand-or-arm threshold dropped -> per
-object: an oriented box (PCA about the vertical), normals, curvatures, the feature vector.
-Geometry with open3d (voxels, RANSAC, DBSCAN, normals); neighbour lists from scipy's KD-tree.
+-> workspace crop -> 8 mm voxel grid -> table plane by a seeded RANSAC, removed -> clusters
+of the points above it (DBSCAN) -> clusters larger than a hand-or-arm threshold dropped ->
+per object: an oriented box (the footprint's smallest rectangle; a ball's or an upright
+round object's centre from its shape), normals, curvatures, the feature vector.
+Geometry with open3d (voxels, DBSCAN, normals); the table's RANSAC in numpy (repeatable
+frame by frame); neighbour lists from scipy's KD-tree.
 """
 
 from __future__ import annotations
@@ -124,9 +126,7 @@ def _min_area_angle(xy: np.ndarray, fallback: float) -> float:
         return fallback
     edges = np.diff(np.vstack([hull, hull[:1]]), axis=0)
     angles = np.arctan2(edges[:, 1], edges[:, 0]) % (np.pi / 2)
-    c, s = np.cos(angles), np.sin(angles)  # the hull turned by each edge's angle at once
-    u = hull[:, :1] * c + hull[:, 1:] * s
-    v = -hull[:, :1] * s + hull[:, 1:] * c
+    u, v = _turned(hull, angles)  # the hull turned by each edge's angle at once
     area = np.ptp(u, axis=0) * np.ptp(v, axis=0)
     return float(angles[int(np.argmin(area))]) if len(angles) else fallback
 
@@ -168,15 +168,12 @@ def fit_sphere(points: np.ndarray, normals: np.ndarray) -> np.ndarray | None:
     span at least r in height (a ball shows most of its height; the flat top of a low box
     fits a wide, shallow cap whose normals all point up).
 
-    Algebraic least squares: |p|^2 = 2 c.p + (r^2 - |c|^2) is linear in c and the constant.
+    The sphere by algebraic least squares (``_kasa``).
     """
-    design = np.c_[2 * points, np.ones(len(points))]
-    sol, *_ = np.linalg.lstsq(design, (points**2).sum(axis=1), rcond=None)
-    centre = sol[:3]
-    radius2 = sol[3] + centre @ centre
-    if radius2 <= 0:
+    fit = _kasa(points)
+    if fit is None:
         return None
-    radius = float(np.sqrt(radius2))
+    centre, radius = fit
     residual = np.sqrt(np.mean((np.linalg.norm(points - centre, axis=1) - radius) ** 2))
     if radius > 0.15 or residual > 0.002 + 0.05 * radius:
         return None
@@ -212,12 +209,10 @@ def fit_upright_cylinder(points: np.ndarray, normals: np.ndarray) -> np.ndarray 
     for _ in range(12):  # until the inliers stay the same
         if inlier.sum() < 12:
             return None
-        design = np.c_[2 * xy[inlier], np.ones(inlier.sum())]
-        sol, *_ = np.linalg.lstsq(design, (xy[inlier] ** 2).sum(axis=1), rcond=None)
-        centre, radius2 = sol[:2], sol[2] + sol[:2] @ sol[:2]
-        if radius2 <= 0:
+        fit = _kasa(xy[inlier])
+        if fit is None:
             return None
-        radius = float(np.sqrt(radius2))
+        centre, radius = fit
         distance = np.linalg.norm(xy - centre, axis=1)
         previous, inlier = inlier, np.abs(distance - radius) < 0.003 + 0.03 * radius
         if np.array_equal(inlier, previous):
@@ -234,14 +229,28 @@ def fit_upright_cylinder(points: np.ndarray, normals: np.ndarray) -> np.ndarray 
     return np.array([*centre, radius])
 
 
+def _turned(xy: np.ndarray, angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Footprint coordinates along the axes at each angle: (points, angles) arrays u, v."""
+    c, s = np.cos(angles), np.sin(angles)
+    return xy[:, :1] * c + xy[:, 1:] * s, -xy[:, :1] * s + xy[:, 1:] * c
+
+
+def _kasa(points: np.ndarray) -> tuple[np.ndarray, float] | None:
+    """Centre and radius of the circle (2-D) or sphere (3-D) through ``points`` by
+    algebraic least squares (Kasa 1976): |p|^2 = 2 c.p + (r^2 - |c|^2) is linear in c and
+    the constant; None when the fit has no real radius."""
+    design = np.c_[2 * points, np.ones(len(points))]
+    sol, *_ = np.linalg.lstsq(design, (points**2).sum(axis=1), rcond=None)
+    centre = sol[:-1]
+    radius2 = sol[-1] + centre @ centre
+    return (centre, float(np.sqrt(radius2))) if radius2 > 0 else None
+
+
 def _rectangle_rms(xy: np.ndarray) -> float:
     """The rms distance of footprint points to the nearest side of their bounding rectangle,
     at the orientation (1 degree steps) where it is least. (The smallest-area rectangle
     will not do: an L of two faces has a triangular hull, whose smallest rectangles tie.)"""
-    angles = np.radians(np.arange(90))
-    c, s = np.cos(angles), np.sin(angles)
-    u = xy[:, :1] * c + xy[:, 1:] * s  # (points, angles): coordinate along each axis
-    v = -xy[:, :1] * s + xy[:, 1:] * c
+    u, v = _turned(xy, np.radians(np.arange(90)))
     to_side = np.minimum.reduce([u - u.min(0), u.max(0) - u, v - v.min(0), v.max(0) - v])
     return float(np.sqrt((to_side**2).mean(axis=0)).min())
 

@@ -38,6 +38,17 @@ def depth_array(frame: dict, field: str = "depth") -> np.ndarray:
     return np.frombuffer(d["data"], "<u2").reshape(SHAPE)
 
 
+def transform_matrix(message: dict | None) -> np.ndarray | None:
+    """The 4x4 camera-to-robot matrix of a decoded calibration Transform, or None when
+    there is none, it is not valid, or it is not 16 finite numbers."""
+    if not message or not message.get("valid"):
+        return None
+    matrix = np.array(message.get("camera_to_robot", []), dtype=float)
+    if matrix.size != 16 or not np.isfinite(matrix).all():
+        return None
+    return matrix.reshape(4, 4)
+
+
 class Perception:
     def __init__(self, node: Node, settings: Settings, lazy: bool = True):
         self.node = node
@@ -75,12 +86,12 @@ class Perception:
         self._set_transform(msgspec.msgpack.decode(sample.payload.to_bytes()))
 
     def _set_transform(self, message: dict) -> None:
-        matrix = np.array(message.get("camera_to_robot", []), dtype=float)
-        if not message.get("valid") or matrix.size != 16 or not np.isfinite(matrix).all():
+        matrix = transform_matrix(message)
+        if matrix is None:
             self.node.log.warning("%s: ignoring an invalid transform", self.transform_key)
             return
         with self.lock:
-            self.transform = matrix.reshape(4, 4)
+            self.transform = matrix
 
     def _fetch_transform(self) -> None:
         transform = get_latched(self.node.session, self.transform_key)

@@ -5,6 +5,7 @@ interaction stored exactly once."""
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -72,6 +73,17 @@ def check_run(path: Path, run: str, expected: int) -> None:
     assert all(item.samples.shape[1] == 8 for item in items)
 
 
+@contextlib.contextmanager
+def collecting(afford: Afford, run: str, objects: int):
+    """`afford collect` running in the background; killed on the way out if still running."""
+    proc = start_collect(afford, run, objects)
+    try:
+        yield proc
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+
+
 def finish(proc: subprocess.Popen) -> str:
     out, _ = proc.communicate(timeout=600)
     assert proc.returncode == 0, out
@@ -81,16 +93,12 @@ def finish(proc: subprocess.Popen) -> str:
 def test_each_service_killed_in_turn_is_restarted_and_nothing_is_lost(launched):
     afford, data = launched
     path = data / "experience.sqlite"
-    proc = start_collect(afford, "f", objects=5)  # 30 interactions
-    try:
+    with collecting(afford, "f", objects=5) as proc:  # 30 interactions
         count = wait_stored(path, "f", 2)
         for service in SERVICES:
             kill_and_wait_restart(afford, service)
             count = wait_stored(path, "f", count + 2)
         out = finish(proc)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
     assert "stored 30 interactions in run f (0 were there already" in out, out
     check_run(path, "f", 30)
     restarts = {s: afford.state()["services"][s]["restarts"] for s in SERVICES}
@@ -103,15 +111,11 @@ def test_each_service_killed_in_turn_is_restarted_and_nothing_is_lost(launched):
 def test_the_router_killed_mid_run_is_restarted_and_every_client_reconnects(launched):
     afford, data = launched
     path = data / "experience.sqlite"
-    proc = start_collect(afford, "r", objects=2)  # 12 interactions
-    try:
+    with collecting(afford, "r", objects=2) as proc:  # 12 interactions
         count = wait_stored(path, "r", 2)
         kill_and_wait_restart(afford, "router")
         wait_stored(path, "r", count + 2)
         out = finish(proc)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
     assert "stored 12 interactions in run r (0 were there already" in out, out
     check_run(path, "r", 12)
     listed = afford("list")  # every service's token is back on the new router

@@ -10,8 +10,7 @@ import pytest
 
 from services.common.bus import alive_instances
 from services.common.client import call
-from tests.conftest import STOP_TIMEOUT, _started
-from tests.procs import Proc
+from tests.conftest import Services
 
 pytestmark = pytest.mark.timeout(300)
 
@@ -31,16 +30,14 @@ def wait_count(bus, service: str, n: int, timeout: float = 90) -> set[str]:
 
 
 def test_replicas_with_auto_instances_pair_into_workers(router, bus):
-    procs = []
+    services = Services(router, bus)  # names are chosen by the replicas: nothing to wait for
     try:
-        env = dict(router.env, AFFORD_INSTANCE="auto", AFFORD_RATE_HZ="2")
-        for module in ("services.simulator", "services.simulator"):
-            procs.append(Proc.module(module, env))
+        env = {"AFFORD_INSTANCE": "auto", "AFFORD_RATE_HZ": "2"}
+        for _ in range(2):
+            services.start("services.simulator", "simulator", wait=False, **env)
         sims = wait_count(bus, "simulator", 2)
-        for module in ("services.kinect", "services.kinect", "services.perception"):
-            procs.append(Proc.module(module, env))
-        procs.append(Proc.module("services.perception", env))  # started at once: they race
-        _started.extend(procs)
+        for service in ("kinect", "kinect", "perception", "perception"):  # at once: they race
+            services.start(f"services.{service}", service, wait=False, **env)
         kinects = wait_count(bus, "kinect", 2)
         perceptions = wait_count(bus, "perception", 2)
         assert "main" in sims and len(sims) == 2
@@ -53,12 +50,5 @@ def test_replicas_with_auto_instances_pair_into_workers(router, bus):
         time.sleep(1.0)
         assert instances(bus, "simulator") == sims  # nobody renamed itself afterwards
     finally:
-        failures = []
-        for proc in reversed(procs):
-            code = proc.terminate(STOP_TIMEOUT)
-            if proc in _started:
-                _started.remove(proc)
-            if code != 0:
-                failures.append(proc.report())
-            proc.discard()
+        failures = services.stop_all()
         assert not failures, "\n".join(failures)
