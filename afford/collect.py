@@ -138,11 +138,15 @@ def cmd_learn(session: zenoh.Session, config, run: str = "", seeds: int = 3) -> 
     for seed in range(seeds):
         request = {"op": "evaluate", "folds": 5, "seed": seed, "run": trained["run"]}
         reply = call(session, key, request, timeout=1800)
-        print(f"Table 4.1, fold seed {seed}")
-        print(f"{'behavior':<13} {'samples':>7} {'avg %':>6} {'max %':>6} {'min %':>6}")
+        grouped = call(session, key, {**request, "by_object": True}, timeout=1800)
+        print(f"Table 4.1, fold seed {seed} (by object: folds grouped by object)")
+        header = f"{'behavior':<13} {'samples':>7} {'avg %':>6} {'max %':>6} {'min %':>6}"
+        print(f"{header} {'by object %':>11}")
         for behavior, row in reply["behaviors"].items():
             stats = f"{row['avg']:>6.1f} {row['max']:>6.1f} {row['min']:>6.1f}"
-            print(f"{behavior:<13} {row['samples']:>7} {stats}")
+            strict = grouped["behaviors"].get(behavior, {}).get("avg")
+            strict_text = f"{strict:>11.1f}" if strict is not None else f"{'–':>11}"
+            print(f"{behavior:<13} {row['samples']:>7} {stats} {strict_text}")
         for behavior, why in reply.get("skipped", {}).items():
             print(f"{behavior:<13} not evaluated: {why}")
     request = {

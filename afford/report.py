@@ -92,36 +92,58 @@ class Report:
         if not evals:
             self.section("Table 4.1: effect prediction", "<p>No evaluation yet.</p>")
             return
+        grouped = newest_group(self.models, "evaluation-object")
+        ablation = newest_group(self.models, "evaluation-geometry")
+        ceiling_path = self.data / "label_repeatability.json"
+        ceiling = json.loads(ceiling_path.read_text()) if ceiling_path.exists() else None
         rows = []
         for b in BEHAVIORS:
             runs = [e["behaviors"].get(b) for e in evals if b in e["behaviors"]]
             if not runs:
-                rows.append([b, "not evaluated", "", "", "", "", ""])
+                rows.append([b, "not evaluated"] + [""] * 8)
                 continue
             t = thesis.get(b, {})
+            labels = evals[0].get("labels", {}).get(b, {})
+            total = sum(labels.values()) or 1
+            top = ", ".join(
+                f"{k} {100 * v / total:.0f}"
+                for k, v in sorted(labels.items(), key=lambda kv: -kv[1])
+            )
+            by_object = [e["behaviors"][b]["avg"] for e in grouped if b in e["behaviors"]]
             rows.append(
                 [
                     b,
                     runs[0]["samples"],
+                    top or "–",
                     mean_sd([r["avg"] for r in runs]),
                     mean_sd([r["max"] for r in runs]),
                     mean_sd([r["min"] for r in runs]),
+                    mean_sd(by_object),
+                    f"{ceiling['repeatability'][b]:.1f}" if ceiling else "–",
                     f"{t.get('avg')}/{t.get('max')}/{t.get('min')}",
-                    "yes" if np.mean([r["avg"] for r in runs]) >= 90 else "no",
+                    "yes" if np.mean([r["avg"] for r in runs]) >= t.get("avg", 90) else "no",
                 ]
             )
-        ablation = newest_group(self.models, "evaluation-geometry")
         if ablation:
             for row in rows:
                 runs = [e["behaviors"].get(row[0]) for e in ablation if row[0] in e["behaviors"]]
                 row.append(mean_sd([r["avg"] for r in runs]) if runs else "–")
         seeds = ", ".join(str(e["seed"]) for e in evals)
+        note = (
+            f"ceiling: label repeatability, {ceiling['placements']} placements nudged "
+            f"{'4 ways' if ceiling['directions'] == 4 else 'once'} "
+            "(benchmarks/bench_labels.py --json data/label_repeatability.json)"
+            if ceiling
+            else "ceiling: run benchmarks/bench_labels.py --json data/label_repeatability.json"
+        )
         table = table_html(
-            ["behavior", "samples", "avg %", "max %", "min %", "thesis avg/max/min", ">= 90 %"]
+            ["behavior", "samples", "labels %", "avg %", "max %", "min %", "by object, avg %",
+             "ceiling %", "thesis avg/max/min", ">= thesis"]
             + (["pose + size only, avg %"] if ablation else []),
             rows,
-            f"5-fold stratified CV, mean ± sd over fold seeds {seeds}",
-        )
+            f"5-fold stratified CV, mean ± sd over fold seeds {seeds}; by object: folds grouped "
+            f"by object (objects never seen in training); {note}",
+        )  # fmt: skip
         import matplotlib.pyplot as plt
 
         first = evals[0]

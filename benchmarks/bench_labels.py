@@ -1,18 +1,23 @@
 """How repeatable is the tutor's label? The ceiling on Table 4.1's accuracy.
 
-    python benchmarks/bench_labels.py [--placements 60] [--seed 1]
+    python benchmarks/bench_labels.py [--placements 60] [--seed 1] [--directions 1|4]
+                                      [--uniform] [--json PATH]
 
-For a seeded sample of the experiment's placements, every behavior is run twice in the
-bare simulator (no Kinect): at the placement, and with the object moved 5 mm in x and -y
-and turned 0.05 rad, about what perception's pose error is. A learner that sees the
-object only through perception cannot do better, on average, than the share of
-placements whose label survives that nudge. Prints that share per behavior, the label
-counts, and the wall time.
+For a seeded sample of the experiment's placements, every behavior is run in the bare
+simulator (no Kinect) at the placement and with the object nudged by about perception's
+pose error: 5 mm in x and -y and 0.05 rad (``--directions 1``, the default), or 5 mm and
+0.05 rad each way along x and along y (``--directions 4``: the label must survive all
+four). A learner that sees the object only through perception cannot do better, on average,
+than the share of placements whose label survives. ``--uniform`` draws the placements
+uniformly over the table in front of the robot instead (no workspace margins): how much
+the margins matter. Prints that share per behavior, the label counts, the flips and the
+wall time; ``--json`` also writes them (the report shows them beside Table 4.1).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import time
 from collections import Counter
@@ -22,24 +27,48 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from sim.behaviors import BEHAVIORS  # noqa: E402
+from bus_schema.sim import BEHAVIORS  # noqa: E402
 from sim.objects import load_catalogue  # noqa: E402
-from sim.placements import placements  # noqa: E402
+from sim.placements import Placement, placements  # noqa: E402
 from sim.survey import interaction  # noqa: E402
 from sim.world import World  # noqa: E402
 
-NUDGE = (0.005, -0.005, 0.05)  # m, m, rad
+NUDGES = {
+    1: [(0.005, -0.005, 0.05)],  # m, m, rad
+    4: [(0.005, 0.0, 0.05), (-0.005, 0.0, -0.05), (0.0, 0.005, 0.05), (0.0, -0.005, -0.05)],
+}
+UNIFORM_X = (-0.62, -0.18)  # m: the table in front of the robot, near edge to far
+UNIFORM_Y = (-0.30, 0.30)
+
+
+def sample(args, catalogue) -> list[Placement]:
+    rng = np.random.default_rng(args.seed)
+    if args.uniform:
+        names = sorted(catalogue)
+        return [
+            Placement(
+                names[k % len(names)],
+                k,
+                float(rng.uniform(*UNIFORM_X)),
+                float(rng.uniform(*UNIFORM_Y)),
+                float(rng.uniform(-np.pi / 2, np.pi / 2)),
+            )
+            for k in range(args.placements)
+        ]
+    every = placements(catalogue, 0)
+    return [every[k] for k in rng.choice(len(every), args.placements, replace=False)]
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--placements", type=int, default=60)
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--directions", type=int, choices=sorted(NUDGES), default=1)
+    parser.add_argument("--uniform", action="store_true", help="no workspace margins")
+    parser.add_argument("--json", type=Path, help="also write the figures here")
     args = parser.parse_args()
     catalogue = load_catalogue()
-    every = placements(catalogue, 0)
-    rng = np.random.default_rng(args.seed)
-    chosen = [every[k] for k in rng.choice(len(every), args.placements, replace=False)]
+    chosen = sample(args, catalogue)
     world = World(seed=0)
     same = {b: 0 for b in BEHAVIORS}
     labels = {b: Counter() for b in BEHAVIORS}
@@ -49,23 +78,40 @@ def main() -> int:
         spec = catalogue[p.name]
         for behavior in BEHAVIORS:
             a, _, _ = interaction(world, spec, p.x, p.y, behavior, 0, p.yaw)
-            dx, dy, dyaw = NUDGE
-            b, _, _ = interaction(world, spec, p.x + dx, p.y + dy, behavior, 0, p.yaw + dyaw)
-            same[behavior] += a == b
+            others = [
+                interaction(world, spec, p.x + dx, p.y + dy, behavior, 0, p.yaw + dyaw)[0]
+                for dx, dy, dyaw in NUDGES[args.directions]
+            ]
+            same[behavior] += all(b == a for b in others)
             labels[behavior][a] += 1
-            if a != b:
-                flips[(behavior, *sorted((a, b)))] += 1
+            for b in others:
+                if b != a:
+                    flips[(behavior, p.name, *sorted((a, b)))] += 1
     wall = time.perf_counter() - started
     world.close()
+    n = len(chosen)
+    shares = {b: 100 * same[b] / n for b in BEHAVIORS}
     for behavior in BEHAVIORS:
-        share = 100 * same[behavior] / len(chosen)
         counts = " ".join(f"{k}:{v}" for k, v in labels[behavior].most_common())
-        print(f"label_repeatability_{behavior} {share:.0f} % ({counts})")
-    mean = 100 * sum(same.values()) / (len(chosen) * len(BEHAVIORS))
-    print(f"label_repeatability_mean {mean:.0f} %")
-    for (behavior, a, b), n in flips.most_common(8):
-        print(f"flip {behavior} {a}<->{b} {n} placements")
-    print(f"wall {wall:.0f} s for {2 * len(chosen) * len(BEHAVIORS)} interactions")
+        print(f"label_repeatability_{behavior} {shares[behavior]:.1f} % ({counts})")
+    mean = sum(shares.values()) / len(shares)
+    print(f"label_repeatability_mean {mean:.1f} %")
+    for (behavior, name, a, b), k in flips.most_common(12):
+        print(f"flip {behavior} {name} {a}<->{b} {k}")
+    interactions = n * len(BEHAVIORS) * (1 + len(NUDGES[args.directions]))
+    print(f"wall {wall:.0f} s for {interactions} interactions ({interactions / wall:.1f}/s)")
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        doc = {
+            "placements": n,
+            "seed": args.seed,
+            "directions": args.directions,
+            "uniform": args.uniform,
+            "repeatability": shares,
+            "labels": {b: dict(labels[b]) for b in BEHAVIORS},
+            "flips": [[*k, v] for k, v in flips.most_common()],
+        }
+        args.json.write_text(json.dumps(doc, indent=1) + "\n")
     return 0
 
 

@@ -28,12 +28,15 @@ class TrainReply(Reply):
 
 
 class Evaluate(Request, tag="evaluate"):
-    """Stratified k-fold accuracy per behavior (thesis Table 4.1: avg, max, min), in %."""
+    """Stratified k-fold accuracy per behavior (thesis Table 4.1: avg, max, min), in %.
+    ``by_object``: folds grouped by object, so that every test object is one the
+    predictor never saw (the stricter figure)."""
 
     run: str = ""
     folds: int = 5
     seed: int = 0
     selection: str = "relief"
+    by_object: bool = False
 
 
 class FoldStats(Reply):

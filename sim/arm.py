@@ -1,11 +1,13 @@
 """Cartesian control of one iCub-like arm: resolved-rate IK, the hand, touch sensing.
 
-The hand's tool point follows a straight line at a set speed. At 60 Hz the controller
-takes the Jacobian of the torso + arm chain from pybullet at the measured joint angles and
-moves the joint targets by a damped least-squares step toward the next waypoint
-(Wampler 1986; Buss 2004, "Introduction to inverse kinematics with Jacobian transpose,
-pseudoinverse and damped least squares methods"). Joint limits clip the targets, so a
-point outside the workspace is simply not reached, and the move reports its error.
+Behaviors move the arm along paths planned beforehand by ``sim.reach`` (joint angles at
+waypoints of straight lines): ``follow`` commands them at a set speed of the hand, the
+joints' position motors carry them out, so the arm does what the dry run checked whatever
+the load on it (the physics only adds the motors' lag). ``move`` is the same controller
+closed on a target: at 60 Hz the commanded angles take a damped least-squares step toward
+the next point of a straight line (``Reach.step``, on the commanded angles). Joint limits
+clip the angles, so a point outside the workspace is simply not reached, and the move
+reports its error.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from collections.abc import Callable
 import numpy as np
 import pybullet as pb
 
+from sim.reach import Line
 from sim.robot_model import ARM_JOINTS, HAND_APERTURE, TORSO_JOINTS
 from sim.world import DT, World
 
@@ -24,18 +27,13 @@ SAMPLE_HZ = 30.0  # recorded samples (and state messages) per second of sim time
 CONTROL_EVERY = max(1, round(1.0 / (CONTROL_HZ * DT)))  # physics steps per IK update
 SAMPLE_EVERY = max(1, round(1.0 / (SAMPLE_HZ * DT)))  # physics steps per sample
 TOUCH_GAP = 0.001  # m: a hand link this close to the object touches it (skin contact)
-DAMPING = 0.05
-ROT_WEIGHT = 0.3  # metres per radian when mixing position and orientation errors
 
 #: Tool orientations (x, y, z, w): fingers down (top grasp, pushes); fingers forward (side grasp).
 FINGERS_DOWN = (0.0, 0.0, 0.0, 1.0)
 FINGERS_FORWARD = tuple(pb.getQuaternionFromEuler((0.0, np.pi / 2, 0.0)))
-#: The posture the servo's null-space term pulls toward (torso 2 + arm 7 joints, rad):
-#: elbow bent, hand over the near table with fingers down.
-READY = np.array([0.0, 0.0, 0.9, 0.0, 0.0, 0.5, 0.0, -1.4, 0.0])
-#: Where a behavior starts: the hand raised over the near table, off to its side (m).
+#: Where ``ready`` raises the hand to (m; right arm, the left mirrors y).
 READY_TOOL = (-0.22, 0.18, 0.12)
-POSTURE_GAIN = 0.05
+JOINT_SPEED = 1.5  # rad/s of the fastest joint in a posture change
 
 
 @dataclasses.dataclass
@@ -94,34 +92,13 @@ class Arm:
         )
         return np.array(st[4]), np.array(st[5])
 
-    def _jacobian(self, q_all: list[float]) -> np.ndarray:
-        zeros = [0.0] * len(q_all)
-        lin, ang = pb.calculateJacobian(
-            self.world.robot,
-            self.tool,
-            [0, 0, 0],
-            q_all,
-            zeros,
-            zeros,
-            physicsClientId=self.world.client,
-        )
-        return np.vstack(
-            [np.array(lin)[:, self.columns], ROT_WEIGHT * np.array(ang)[:, self.columns]]
-        )
+    def command_pose(self) -> tuple[np.ndarray, tuple]:
+        """Where the tool is commanded to be: the kinematics at the commanded angles."""
+        return self.world.reach.tool(self.side, self.q_cmd)
 
     def _servo(self, target: np.ndarray, orn) -> None:
-        pos, cur = self.tool_pose()
-        diff = pb.getDifferenceQuaternion(tuple(cur), tuple(orn))
-        axis, angle = pb.getAxisAngleFromQuaternion(diff)
-        if angle > np.pi:
-            angle -= 2 * np.pi
-        error = np.concatenate([target - pos, ROT_WEIGHT * np.array(axis) * angle])
-        q_all = self._all_positions()
-        jac = self._jacobian(q_all)
-        pinv = jac.T @ np.linalg.inv(jac @ jac.T + DAMPING**2 * np.eye(6))
-        q = np.array(q_all)[self.columns]
-        null = (np.eye(len(q)) - pinv @ jac) @ (POSTURE_GAIN * (READY - q))
-        self.command(q + pinv @ error + null)
+        q, _, _ = self.world.reach.step(self.side, self.q_cmd, target, orn)
+        self.command(q)
 
     def tick(self, target: np.ndarray | None = None, orn=None) -> None:
         """One physics step; the IK servo every CONTROL_EVERY steps, a sample every SAMPLE_EVERY."""
@@ -148,7 +125,7 @@ class Arm:
         Returns (remaining distance to the goal in m, whether it stopped on touch).
         """
         goal = np.asarray(goal, dtype=float)
-        start, _ = self.tool_pose()
+        start, _ = self.command_pose()
         length = float(np.linalg.norm(goal - start))
         duration = length / speed
         s0, limit = self.world.steps, round(min(duration + 0.5, timeout) / DT)
@@ -157,17 +134,53 @@ class Arm:
             frac = min(1.0, elapsed / duration) if duration > 0 else 1.0
             self.tick(start + frac * (goal - start), orn)
             if stop_on_touch is not None and self.touching(stop_on_touch):
+                self.command(self.measured())  # stop where the hand is, not press on
                 return float(np.linalg.norm(goal - self.tool_pose()[0])), True
             if frac >= 1.0 and np.linalg.norm(goal - self.tool_pose()[0]) < tolerance:
                 break
         return float(np.linalg.norm(goal - self.tool_pose()[0])), False
 
     def ready(self, seconds: float = 0.5) -> None:
-        """Raise the hand to READY_TOOL (fingers down), the start of every behavior."""
+        """Raise the hand to READY_TOOL (fingers down): where a ``move`` toward a target
+        starts (the simulator's ``reach``)."""
         x, y, z = READY_TOOL
         target = np.array([x, y if self.side == "r" else -y, z])
         for _ in range(int(round(seconds / DT))):
             self.tick(target, FINGERS_DOWN)
+
+    def posture(self, q, speed: float = JOINT_SPEED) -> None:
+        """Move every joint in a straight line of angles to ``q`` (rad), the fastest at
+        ``speed`` rad/s (at least 0.2 s)."""
+        start, goal = self.q_cmd.copy(), np.clip(np.asarray(q, dtype=float), self.lower, self.upper)
+        steps = max(int(round(0.2 / DT)), int(np.ceil(np.abs(goal - start).max() / speed / DT)))
+        for k in range(steps):
+            if k % CONTROL_EVERY == 0:
+                self.command(start + min(1.0, (k + CONTROL_EVERY) / steps) * (goal - start))
+            self.tick()
+        self.command(goal)
+
+    def follow(self, line: Line, speed: float, stop_on_touch: int | None = None) -> int:
+        """Carry out a planned line at ``speed`` m/s of the hand: the commanded angles run
+        through the line's waypoints, interpolated at 60 Hz. Returns how many waypoints
+        were passed: fewer than the line has when the hand touched body ``stop_on_touch``
+        (the joints then stop where they are)."""
+        q, point = self.q_cmd.copy(), self.command_pose()[0]
+        for index, (q_next, p_next) in enumerate(zip(line.qs, line.points, strict=True)):
+            steps = max(CONTROL_EVERY, int(round(np.linalg.norm(p_next - point) / speed / DT)))
+            for k in range(steps):
+                if k % CONTROL_EVERY == 0:
+                    self.command(q + min(1.0, (k + CONTROL_EVERY) / steps) * (q_next - q))
+                self.tick()
+                if stop_on_touch is not None and self.touching(stop_on_touch):
+                    self.command(self.measured())
+                    return index
+            q, point = q_next, p_next
+        self.command(q)
+        return len(line.qs)
+
+    def park(self) -> None:
+        """To the parked posture: the hand raised high beside the body (``PARK_TOOL``)."""
+        self.posture(self.world.reach.park(self.side))
 
     def joint_targets(self, q, seconds: float) -> None:
         """Command joint angles ``q`` (rad) and hold them for ``seconds``."""

@@ -1,9 +1,30 @@
 """The six behaviors of thesis 3.1.2, closed-loop on the object's current pose.
 
-Pushes: the hand nearer the object goes to it, then moves 20 cm in the push direction.
-Pull: the hand reaches behind the object and draws it 20 cm toward the robot. Grasps: the
-hand approaches until it touches the object (or reaches it), closes, and lifts. Nothing here
-decides an outcome: the effect is whatever the physics makes of the motion.
+Each behavior is planned before the arm moves, then carried out; nothing here reads the
+tutor's label or a learner's score, and nothing decides an outcome: the effect is whatever
+the physics makes of the motion. What the plan does decide, so that the same object at
+nearly the same place gets the same motion:
+
+- **Reach** (thesis 3.2, footnote 1 of 3.4.1: what the robot cannot reach does not change).
+  Every point of the path is checked first by a dry run of the arm's IK (``sim.reach``);
+  when no hand reaches it, the arm stays still and ``Result.reason`` says why.
+- **The hand.** Pushes (3.1.2: "the hand of iCub that is closer to the object is selected")
+  take the hand that can carry the push furthest with reach to spare and, of two that
+  can, the one further from its limits (the smaller orientation error in the dry run);
+  on a tie, the hand on the side the push comes from (a push to the right starts at the
+  object's left, where the left arm is; push-forward and pull: the nearer hand). Grasps
+  take the nearer hand that reaches, else the other. So reach decides an outcome only
+  where no hand can act.
+- **Pushes** move the closed hand at one height (half the object's height, within the
+  pads' reach of the table) along the line through the object's centre, 20 cm in the push
+  direction (3.1.2), shortened where the arm's reach or the table's edge ends first; a push
+  too short to move the object clearly is not started.
+- **Grasps** (3.1.2: the hand moves to the object until it touches it, then closes): the
+  hand closes around the object only where it fits between the open pads with a clearance
+  on each side (3.4.1, footnote 1: "iCub cannot properly grasp objects larger than its
+  hand"); a closed hand holds what it closed on (``World.hold``) through the lift. An object
+  too wide for the hand is touched (the hand comes down on it, or against it, and stops)
+  and left in place.
 """
 
 from __future__ import annotations
@@ -14,22 +35,40 @@ import numpy as np
 import pybullet as pb
 
 from bus_schema.sim import BEHAVIORS
-from sim.arm import FINGERS_DOWN, FINGERS_FORWARD, Arm, Touch
-from sim.robot_model import FINGER
-from sim.world import DT, TABLE_TOP, TABLE_X, World
+from sim.arm import FINGERS_DOWN, FINGERS_FORWARD, SAMPLE_EVERY, Arm, Touch
+from sim.objects import footprint_extents
+from sim.reach import POSITION_TOLERANCE, VIA_TOLERANCE, Line
+from sim.robot_model import FINGER, HAND_APERTURE
+from sim.world import DT, TABLE_TOP, TABLE_X, TABLE_Y, World
 
 PUSH_DISTANCE = 0.20  # m, thesis 3.1.2
-PARK = (-0.10, 0.36, 0.25)  # m: where the hand waits after a push (y on its own side)
+STILL = 0.5  # s the pose series runs on when the arm stays still (nothing to reach)
+MIN_SHIFT = 0.08  # m: a push that would move the object less than this is not started
+RESERVE = 0.03  # m of reach a push keeps beyond its end (the arm is softest at its limits)
+PUSH_TOP = 0.06  # m above the table: the highest a push is made
 PUSH_CLEARANCE = 0.05  # m from the object's side to the fist's centre as it comes down
 PULL_MARGIN = 0.08  # m: a pulled object stops this far from the table's near edge
+EDGE_MARGIN = 0.10  # m: a pushed object stops this far from the table's other edges
 LIFT = 0.12  # m a grasped object is lifted
-REACH_TOLERANCE = 0.03  # m: an approach that ends further than this did not reach
+LIFT_MIN = 0.06  # m: or as high as the arm reaches there, if that is at least this
+GRIP_CLEARANCE = 0.0075  # m between each open pad and the object, at least, to grasp it
+GRASP_WIDTH = HAND_APERTURE - 2 * GRIP_CLEARANCE  # m: the widest object the hand grasps
+PUSH_TURN = 0.35  # rad: orientation error a fist may have (its pads still push flat)
+GRASP_TURN = 0.15  # rad: orientation error a grasping hand may have
 TRAVEL_SPEED = 0.8  # m/s of the hand in free space
 APPROACH_SPEED = 0.4  # m/s down to the approach point of a grasp (it stops on touch)
 FIST_DESCENT = 0.2  # m/s down beside an object to push it (gently: a touch, not a blow)
-PUSH_SPEED = 0.25  # m/s while pushing or pulling
+PUSH_SPEED = 0.15  # m/s while pushing or pulling (slowly: the outcome is the push, not a blow)
 GRASP_SPEED = 0.2  # m/s closing in (side grasp) and lifting
-VIA = 0.015  # m: how close the hand must pass a via point
+VIA_OVER = 0.055  # m above an object's top where the hand travels over it
+VIA_HEIGHT = 0.10  # m above the table, at least, where the hand comes over an object
+VIA_BESIDE = 0.04  # m above a push's approach point where the fist comes down from
+PRE_HEIGHT = 0.16  # m (robot frame, 21 cm above the table): the highest a way in starts
+FIST_MARGIN = 0.035  # m a posture move keeps the fist's tool point from an object
+HAND_MARGIN = 0.065  # m, the same for the open hand (the pads stand 5 cm out)
+WRIST_MARGIN = 0.04  # m, the same for the wrist
+ARM_MARGIN = 0.01  # m the upper arm and forearm keep from an object (only the hand touches)
+SWEEP_END = 0.04  # m: how near the move's end the check stops (the end is planned)
 # Directions in the robot frame (x backward, y right): left is -y, forward is -x.
 DIRECTIONS = {
     "push-left": (0.0, -1.0),
@@ -46,7 +85,8 @@ class Result:
     Times (touches, samples) are sim seconds from the start of the behavior.
     samples: rows (t, x, y, z, qx, qy, qz, qw), sim time from the start of the behavior.
     reached: the hand got to the approach point; touched: the hand touched the object;
-    closed_on_object: the fingers stopped on something (grasps only).
+    closed_on_object: the hand closed on the object and holds it (grasps only).
+    reason: why the behavior did less than its whole motion (empty when it did it all).
     """
 
     behavior: str
@@ -66,139 +106,439 @@ def nearer_hand(world: World, oid: int) -> str:
     return "r" if world.pose(oid)[0][1] >= 0 else "l"
 
 
+def _hands(first: str, only: str | None) -> tuple[str, ...]:
+    if only is not None:
+        return (only,)
+    return (first, "l" if first == "r" else "r")
+
+
+@dataclasses.dataclass
+class _Plan:
+    """A behavior's path, planned by the dry run: the hand, its orientation, its way in from
+    the parked posture to over the approach point (``_Way``) and the planned lines
+    (``sim.reach.Line``) by name: ``down`` (to the object, or before it), ``in`` (side
+    grasp: up to it), ``push`` and ``lift``. ``hand`` is empty when no hand can do it."""
+
+    hand: str
+    orn: tuple
+    way: _Way | None = None
+    lines: dict[str, Line] = dataclasses.field(default_factory=dict)
+    grasp: bool = True
+    travel: float = 0.0
+    reason: str = ""
+
+
 def act(world: World, oid: int, behavior: str, hand: str | None = None, on_sample=None) -> Result:
-    """Run one behavior on object ``oid``; returns its Result (the world is left as it ends)."""
+    """Run one behavior on object ``oid``; returns its Result (the world is left as it ends).
+
+    ``hand`` ('r' or 'l') forces that hand; by default the plan picks it (module docstring).
+    A held object is let go of (and left to settle) first."""
     if behavior not in BEHAVIORS:
         raise ValueError(f"behavior must be one of {BEHAVIORS}, got {behavior!r}")
+    if hand not in (None, "r", "l"):
+        raise ValueError(f"hand must be 'r', 'l' or None, got {hand!r}")
     body = world.get(oid).body
-    hand = hand or nearer_hand(world, oid)
-    result = Result(behavior, oid, hand)
+    if world.release() is not None:
+        world.settle(1.0)
+    plan = make_plan(world, oid, behavior, hand)
+    result = Result(behavior, oid, plan.hand or hand or nearer_hand(world, oid), reason=plan.reason)
     start = world.steps  # times below count whole steps from here: exact at any clock
+    arm: Arm | None = None
 
     def sample() -> None:
-        arm.touching(body)  # touch sensing at 30 Hz through the whole behavior
+        if arm is not None:
+            arm.touching(body)  # touch sensing at 30 Hz through the whole behavior
         pos, orn = world.pose(oid)
         result.samples.append(((world.steps - start) * DT, *pos.tolist(), *orn.tolist()))
         if on_sample is not None:
             on_sample()
 
-    arm = Arm(world, hand, sample)
     sample()
+    if not plan.hand:  # out of reach: the arm stays still; the time course goes on a while
+        for k in range(1, round(STILL / DT) + 1):
+            world.step()
+            if k % SAMPLE_EVERY == 0:
+                sample()
+        result.duration = (world.steps - start) * DT
+        return result
+    for side in ("r", "l"):  # the plan starts from the parked arms (a reset parks them)
+        other = Arm(world, side, sample)
+        if np.abs(other.q_cmd - world.reach.park(side)).max() > 0.02:
+            other.park()
+    arm = Arm(world, plan.hand, sample)
+    # pushes with a fist (an open hand would straddle a narrow object)
+    arm.grip(behavior in DIRECTIONS, seconds=0.2)
+    arm.posture(plan.way.q_in)
+    if plan.way.pre is not None:
+        arm.follow(plan.way.pre, TRAVEL_SPEED / 2)
     if behavior in DIRECTIONS:
-        _push(world, arm, oid, body, np.array(DIRECTIONS[behavior]), result)
-    elif behavior == "top-grasp":
-        _top_grasp(world, arm, oid, body, result)
+        _push(world, arm, plan, result)
+    elif plan.grasp:
+        _grasp(world, arm, oid, body, plan, result)
     else:
-        _side_grasp(world, arm, oid, body, result)
+        _touch(arm, body, plan, result)
     result.touched = result.touched or bool(arm.touches)
     result.touches = [Touch(round(t.time / DT - start) * DT, t.link, t.force) for t in arm.touches]
     result.duration = (world.steps - start) * DT
     return result
 
 
-def _approach(arm: Arm, above, at, orn, result: Result, body: int, fist: bool = False) -> bool:
-    """From the ready pose, travel at the height of ``above`` to over the approach point,
-    then down to it; False (and the reason) if out of reach. ``fist``: close the hand first
-    (pushes: an open hand would straddle a narrow object)."""
-    arm.grip(fist, seconds=0.2 if fist else 0.05)
-    arm.ready()
-    tool, _ = arm.tool_pose()
-    arm.move((tool[0], tool[1], above[2]), orn, speed=TRAVEL_SPEED, tolerance=VIA)
-    arm.move(above, orn, speed=TRAVEL_SPEED, tolerance=VIA)
-    speed = FIST_DESCENT if fist else APPROACH_SPEED
-    miss, touched = arm.move(at, orn, speed=speed, stop_on_touch=body)
-    if miss > REACH_TOLERANCE and not touched:
-        result.reason = f"approach point out of reach by {miss:.3f} m"
-        arm.move(above, orn, speed=TRAVEL_SPEED, tolerance=VIA)
-        _park(arm)
-        return False
-    result.reached = True
+# --- planning ---------------------------------------------------------------------------
+
+
+def make_plan(world: World, oid: int, behavior: str, hand: str | None = None) -> _Plan:
+    """The dry-run plan of ``behavior`` on object ``oid`` as it is now (the arm does not
+    move): its ``hand`` is empty when no hand can act, ``reason`` says why."""
+    if behavior in DIRECTIONS:
+        return _plan_push(world, oid, np.array(DIRECTIONS[behavior]), hand)
+    if behavior == "top-grasp":
+        return _plan_top_grasp(world, oid, hand)
+    if behavior == "side-grasp":
+        return _plan_side_grasp(world, oid, hand)
+    raise ValueError(f"behavior must be one of {BEHAVIORS}, got {behavior!r}")
+
+
+def _push_room(pos, half, d) -> float:
+    """How far (m) the object can go along ``d`` and stay clear of the table's edge."""
+    if d[0] > 0:
+        return (TABLE_X[1] - PULL_MARGIN) - (pos[0] + half[0])
+    if d[0] < 0:
+        return (pos[0] - half[0]) - (TABLE_X[0] + EDGE_MARGIN)
+    if d[1] > 0:
+        return (TABLE_Y[1] - EDGE_MARGIN) - (pos[1] + half[1])
+    return (pos[1] - half[1]) - (TABLE_Y[0] + EDGE_MARGIN)
+
+
+def push_height(top: float) -> float:
+    """The fist's height (m, robot frame) for an object whose top is at ``top``: half the
+    object's height, with the pads clear of the table, and at most ``PUSH_TOP`` above it
+    (where the arm still reaches far enough along the table)."""
+    return TABLE_TOP + float(np.clip(0.5 * (top - TABLE_TOP), 0.026, PUSH_TOP))
+
+
+def _crosses(a, b, lo, hi) -> bool:
+    """Whether the segment a -> b (x, y) passes through the rectangle [lo, hi] (x, y)."""
+    t0, t1 = 0.0, 1.0
+    for k in (0, 1):
+        step = b[k] - a[k]
+        for edge, sign in ((lo[k], -1.0), (hi[k], 1.0)):
+            p, q = sign * step, sign * (edge - a[k])
+            if abs(p) < 1e-12:
+                if q < 0:
+                    return False
+                continue
+            t = q / p
+            if p < 0:
+                t0 = max(t0, t)
+            else:
+                t1 = min(t1, t)
+            if t0 > t1:
+                return False
     return True
 
 
-def _retreat(arm: Arm, d: np.ndarray) -> None:
-    """After a push or pull: back off the object 3 cm, up above every object, then out to
-    the arm's own side, where the hand stays (``PARK``) instead of going home: the way
-    home (the arm hanging beside the torso) sweeps the space in front of the body, where a
-    pulled object lies, and knocked it off the table; lifting from against the object
-    could hook a rim and lift it."""
-    tool, _ = arm.tool_pose()
-    back = tool - 0.03 * np.array([d[0], d[1], 0.0])
-    arm.move(back, FINGERS_DOWN, speed=PUSH_SPEED, tolerance=VIA)
-    _park(arm)
-
-
-def _park(arm: Arm) -> None:
-    """Up to the parking height, then out to the arm's own side (see ``_retreat``)."""
-    tool, _ = arm.tool_pose()
-    arm.move((tool[0], tool[1], max(tool[2], PARK[2])), FINGERS_DOWN, speed=GRASP_SPEED,
-             tolerance=VIA)  # fmt: skip
-    side = 1.0 if arm.side == "r" else -1.0
-    arm.move((PARK[0], side * PARK[1], PARK[2]), FINGERS_DOWN, speed=GRASP_SPEED, tolerance=VIA)
-
-
-def _push(world: World, arm: Arm, oid: int, body: int, d: np.ndarray, result: Result) -> None:
+def _footprint_box(world: World, oid: int) -> tuple[np.ndarray, np.ndarray]:
+    """The axis-aligned rectangle (x, y; m) around the object's footprint."""
     pos, _ = world.pose(oid)
-    lo, hi = world.aabb(oid)
-    half = (hi - lo) / 2
-    lateral = abs(d[1]) > 0
-    # the closed hand (a fist) is 2.5 cm across the pads and 2 cm deep
-    clearance = (half[1] if lateral else half[0]) + PUSH_CLEARANCE
-    height = TABLE_TOP + float(
-        np.clip(0.5 * (hi[2] - TABLE_TOP), 0.026, 0.07)
-    )  # pads clear the table
-    at = np.array([pos[0] - d[0] * clearance, pos[1] - d[1] * clearance, height])
-    above = at + np.array([0.0, 0.0, max(hi[2] + 0.05, 0.08) - height])
-    if not _approach(arm, above, at, FINGERS_DOWN, result, body, fist=True):
-        return
-    travel = PUSH_DISTANCE
-    if d[0] > 0:  # a pull stops with the object in front of the body, still on the table
-        gap = clearance - half[0]  # the hand meets the object after this much travel
-        room = (TABLE_X[1] - PULL_MARGIN) - (pos[0] + half[0])
-        travel = float(np.clip(room + gap, gap, PUSH_DISTANCE))
-    end = at + travel * np.array([d[0], d[1], 0.0])
-    miss, _ = arm.move(end, FINGERS_DOWN, speed=PUSH_SPEED)
-    if miss > REACH_TOLERANCE:
-        result.reason = f"push stopped {miss:.3f} m short of its end (workspace limit)"
-    _retreat(arm, d)
+    half = np.array([_width_across(world, oid, 0.0), _width_across(world, oid, np.pi / 2)]) / 2
+    return pos[:2] - half, pos[:2] + half
+
+
+@dataclasses.dataclass
+class _Way:
+    """How the hand comes in from its parked posture: a posture move to ``q_in``, then, when
+    ``pre`` is set, the line ``pre`` down to the via point; ``via``/``q_via``: the point over
+    (or beside) the object the hand comes down from, and the joint angles there."""
+
+    via: np.ndarray
+    q_via: np.ndarray
+    q_in: np.ndarray
+    pre: Line | None = None
+
+
+def _object_box(world: World, oid: int) -> tuple[np.ndarray, np.ndarray]:
+    """The object's box (m): its footprint rectangle, from the table to its top."""
+    lo_xy, hi_xy = _footprint_box(world, oid)
+    top = world.aabb(oid)[1][2]
+    return np.array([*lo_xy, TABLE_TOP]), np.array([*hi_xy, top])
+
+
+def _arm_clear(world: World, side: str, q, box) -> bool:
+    """Whether the upper arm and forearm at ``q`` keep ``ARM_MARGIN`` (plus their radius)
+    from the object's box: only the hand may touch the object."""
+    lo, hi = box
+    points = world.reach.arm_points(side, q)
+    gaps = np.linalg.norm(points - np.clip(points, lo, hi), axis=1)
+    return bool(np.all(gaps > 0.028 + ARM_MARGIN))
+
+
+def _line_clear(world: World, side: str, line: Line, box) -> bool:
+    return all(_arm_clear(world, side, q, box) for q in line.qs)
+
+
+def _sweep_clear(world: World, side: str, q_from, q_to, oid: int, margin: float) -> bool:
+    """Whether a posture move from ``q_from`` to ``q_to`` keeps the hand and wrist
+    ``margin`` m clear of the object (its footprint, up to its top and a little over), and
+    the arm clear of it (``_arm_clear``), checked at twelve points of the move; the move's
+    end, which the plan puts beside or over the object, is exempt for the hand within
+    ``SWEEP_END`` of it."""
+    lo, hi = _footprint_box(world, oid)
+    box = _object_box(world, oid)
+    top = box[1][2] + 0.03
+    end, _ = world.reach.tool(side, q_to)
+    for f in np.linspace(0.0, 1.0, 13)[1:]:
+        q = q_from + f * (q_to - q_from)
+        if not _arm_clear(world, side, q, box):
+            return False
+        tool, orn = world.reach.tool(side, q)
+        wrist = tool + np.array(pb.getMatrixFromQuaternion(orn)).reshape(3, 3)[:, 2] * 0.0725
+        for point, room in ((tool, margin), (wrist, WRIST_MARGIN)):
+            if np.linalg.norm(point - end) < SWEEP_END:
+                continue
+            gap = np.linalg.norm(point[:2] - np.clip(point[:2], lo, hi))
+            if gap < room and point[2] < top:
+                return False
+    return True
+
+
+def _via(world: World, side: str, oid: int, point, orn, over: bool, margin: float) -> _Way | None:
+    """How the hand gets over (or beside) ``point`` to come down to it; None when it cannot.
+    Over the object (``over=True``: a top grasp) the hand comes down from ``VIA_OVER`` above
+    its top (at least ``VIA_HEIGHT`` above the table), else from as high as it reaches with
+    the pads still clear of the top. Beside it (``over=False``) it comes down from
+    ``VIA_BESIDE`` above the point, or higher if it must. The posture move from the parked
+    arm goes straight there when it keeps clear of the object (``_sweep_clear``), else to a
+    point higher above the via, and down from there. ``margin``: how far (m) the hand's
+    tool point keeps from the object on the way (the fist is narrower than the open hand)."""
+    _, hi = world.aabb(oid)
+    want = max(hi[2] + VIA_OVER, TABLE_TOP + VIA_HEIGHT)
+    if over:
+        heights = np.arange(want, hi[2] + FINGER / 2 + 0.01 - 1e-9, -0.02)
+    else:
+        heights = np.arange(point[2] + VIA_BESIDE, want + 1e-9, 0.02)
+    park = world.reach.park(side)
+    for z in heights:
+        via = np.array([point[0], point[1], z])
+        solution = world.reach.solve(side, via, orn)
+        if not solution.passes():
+            continue
+        if _sweep_clear(world, side, park, solution.q, oid, margin):
+            return _Way(via, solution.q, solution.q)
+        for z_pre in np.arange(PRE_HEIGHT, z + 0.04 - 1e-9, -0.02):
+            pre = world.reach.solve(side, (point[0], point[1], z_pre), orn)
+            if pre.passes() and _sweep_clear(world, side, park, pre.q, oid, margin):
+                down = world.reach.line(side, pre.q, via, orn)
+                if down.end.passes():
+                    return _Way(via, down.end.q, pre.q, down)
+    return None
+
+
+def _plan_push(world: World, oid: int, d: np.ndarray, only: str | None) -> _Plan:
+    pos, _ = world.pose(oid)
+    _, hi = world.aabb(oid)
+    half = np.array([_width_across(world, oid, 0.0), _width_across(world, oid, np.pi / 2)]) / 2
+    along = half[1] if d[1] != 0 else half[0]
+    clearance = along + PUSH_CLEARANCE
+    at = np.array([pos[0] - d[0] * clearance, pos[1] - d[1] * clearance, push_height(hi[2])])
+    longest = float(min(PUSH_DISTANCE, _push_room(pos, half, d) + PUSH_CLEARANCE))
+    shortest = PUSH_CLEARANCE + MIN_SHIFT
+    if longest < shortest:
+        return _Plan("", FINGERS_DOWN, reason="no room on the table to push it")
+    if d[1] != 0:  # the hand on the side the push comes from first
+        first = "l" if d[1] > 0 else "r"
+    else:
+        first = nearer_hand(world, oid)
+    best = _Plan("", FINGERS_DOWN)
+    best_key = (0.0, 0.0)
+    failure = "approach point out of reach of both hands (or only through the object)"
+    reach = world.reach
+    direction = np.array([d[0], d[1], 0.0])
+    box = _object_box(world, oid)
+    for side in _hands(first, only):
+        way = _via(world, side, oid, at, FINGERS_DOWN, False, FIST_MARGIN)
+        if way is None:
+            continue
+        down = reach.line(side, way.q_via, at, FINGERS_DOWN)
+        if not down.end.reached(PUSH_TURN) or not _line_clear(world, side, down, box):
+            continue
+        failure = "push out of reach: no hand can move the object far enough"
+        push = reach.line(side, down.end.q, at + (longest + RESERVE) * direction, FINGERS_DOWN)
+        count = 0  # waypoints passed in a row
+        while count < len(push.errors) and push.errors[count] < VIA_TOLERANCE:
+            count += 1
+        reached = [k for k in range(count) if push.errors[k] < POSITION_TOLERANCE]
+        if not reached:
+            continue
+        gone = [float(np.dot(p - at, direction)) for p in push.points]
+        limit = min(longest, gone[reached[-1]] - RESERVE) + 1e-9
+        keep = [k for k in reached if gone[k] <= limit]
+        if not keep or gone[keep[-1]] < shortest - 1e-9:
+            continue
+        line = push.upto(keep[-1] + 1)
+        travel, strain = gone[keep[-1]], max(line.turns)
+        key = (round(travel, 2), -round(strain, 2))
+        if not best.hand or key > best_key:
+            lines = {"down": down, "push": line}
+            best = _Plan(side, FINGERS_DOWN, way, lines, True, travel)
+            best_key = key
+    if not best.hand:
+        best.reason = failure
+    elif best.travel < longest - 0.02:
+        best.reason = f"push shortened to {best.travel:.2f} m by the arm's reach"
+    elif longest < PUSH_DISTANCE:
+        best.reason = f"push shortened to {best.travel:.2f} m by the table's edge"
+    return best
+
+
+def _grip_yaw(world: World, oid: int) -> float:
+    """Tool yaw (rad) for a top grasp, the pads closing along the tool's y: across a box's
+    narrow side, or across either side that fits the hand, whichever needs the hand turned
+    least (a two-pad hand is the same turned half a turn); across a mug away from its
+    handle; other round objects are the same from any side."""
+    spec = world.get(oid).spec
+    _, orn = world.pose(oid)
+    yaw = pb.getEulerFromQuaternion(orn)[2]
+    if spec.shape == "box":
+        sides = [(spec.size[1], yaw), (spec.size[0], yaw - np.pi / 2)]  # (width, tool yaw)
+        fits = [t for w, t in sides if w <= GRASP_WIDTH] or [min(sides)[1]]
+        return min((_half_turn(t) for t in fits), key=abs)
+    if spec.shape == "cup" and spec.handle:
+        return _half_turn(yaw)
+    return 0.0
+
+
+def _half_turn(angle: float) -> float:
+    return float((angle + np.pi / 2) % np.pi - np.pi / 2)
+
+
+def _width_across(world: World, oid: int, angle: float) -> float:
+    """The object's footprint width (m) along ``angle``, or for a grasp's check twice its
+    larger reach from the centre (the hand centres on the object, so a mug's handle must
+    fit inside one open pad)."""
+    return 2 * max(_extents(world, oid, angle))
+
+
+def _extents(world: World, oid: int, angle: float) -> tuple[float, float]:
+    spec = world.get(oid).spec
+    _, orn = world.pose(oid)
+    yaw = pb.getEulerFromQuaternion(orn)[2]
+    return footprint_extents(spec, yaw, angle, world.aabb(oid))
+
+
+def _plan_grasp(world, oid, only, points, orn, width) -> _Plan:
+    """The first hand (nearer first) whose dry run gets over (or before) the object, to it,
+    and for a grasp up with it."""
+    grasp = width <= GRASP_WIDTH
+    entry = points.get("start", points["at"])
+    reach = world.reach
+    box = _object_box(world, oid)
+    for side in _hands(nearer_hand(world, oid), only):
+        way = _via(world, side, oid, entry, orn, "start" not in points, HAND_MARGIN)
+        if way is None:
+            continue
+        lines = {"down": reach.line(side, way.q_via, entry, orn)}
+        if not lines["down"].end.reached(GRASP_TURN) or not _line_clear(
+            world, side, lines["down"], box
+        ):
+            continue
+        if "start" in points:
+            lines["in"] = reach.line(side, lines["down"].end.q, points["at"], orn)
+            if not lines["in"].end.reached(GRASP_TURN) or not _line_clear(
+                world, side, lines["in"], box
+            ):
+                continue
+        if grasp:  # up LIFT, or as far as the arm reaches if that is at least LIFT_MIN
+            last = lines.get("in", lines["down"]).end.q
+            lift = reach.line(side, last, points["lift"], orn)
+            count = 0
+            while count < len(lift.errors) and lift.errors[count] < VIA_TOLERANCE:
+                count += 1
+            if count == 0 or lift.points[count - 1][2] - points["at"][2] < LIFT_MIN - 1e-9:
+                continue
+            lines["lift"] = lift.upto(count)
+        reason = "" if grasp else f"too wide for the hand ({width:.3f} m): a touch only"
+        return _Plan(side, orn, way, lines, grasp, reason=reason)
+    return _Plan(
+        "",
+        orn,
+        grasp=grasp,
+        reason="grasp point out of reach of both hands (or only through the object)",
+    )
+
+
+def _plan_top_grasp(world: World, oid: int, only: str | None) -> _Plan:
+    pos, _ = world.pose(oid)
+    _, hi = world.aabb(oid)
+    yaw = _grip_yaw(world, oid)
+    orn = tuple(pb.getQuaternionFromEuler((0.0, 0.0, yaw)))
+    width = _width_across(world, oid, yaw + np.pi / 2)  # the pads close along the tool's y
+    at = np.array([pos[0], pos[1], max(TABLE_TOP + 0.03, hi[2] - 0.03)])
+    points = {"at": at, "lift": at + np.array([0.0, 0.0, LIFT])}
+    return _plan_grasp(world, oid, only, points, orn, width)
+
+
+def _plan_side_grasp(world: World, oid: int, only: str | None) -> _Plan:
+    pos, _ = world.pose(oid)
+    _, hi = world.aabb(oid)
+    height = TABLE_TOP + float(np.clip(0.5 * (hi[2] - TABLE_TOP), 0.025, 0.06))
+    depth = _width_across(world, oid, 0.0) / 2
+    start = np.array([pos[0] + depth + FINGER / 2 + 0.04, pos[1], height])
+    centre = np.array([pos[0], pos[1], height])
+    width = _width_across(world, oid, np.pi / 2)  # from the front, the pads close along y
+    points = {"start": start, "at": centre, "lift": centre + [0.0, 0.0, LIFT]}
+    return _plan_grasp(world, oid, only, points, FINGERS_FORWARD, width)
+
+
+# --- carrying out -----------------------------------------------------------------------
+
+
+def _push(world: World, arm: Arm, plan: _Plan, result: Result) -> None:
+    """Down beside the object, the push, then back the way the hand came (an object that
+    moved, moved away from it) and up to the parked posture. Lifting or sweeping from
+    against the object could hook a rim or knock it over."""
+    arm.follow(plan.lines["down"], FIST_DESCENT)
+    result.reached = True
+    arm.follow(plan.lines["push"], PUSH_SPEED)
+    arm.follow(plan.lines["push"].back(), TRAVEL_SPEED / 2)
+    arm.follow(plan.lines["down"].back(), TRAVEL_SPEED / 2)
+    _home(arm, plan)
     world.settle(1.0, tick=arm.tick)  # the time course goes on while the object comes to rest
 
 
-def _grasp_finish(world: World, arm: Arm, oid: int, body: int, result: Result, orn) -> None:
+def _grasp(world: World, arm: Arm, oid: int, body: int, plan: _Plan, result: Result) -> None:
+    """To the object (stopping on touch), close, hold what the pads closed on, lift."""
+    if "in" in plan.lines:  # side grasp: down in front of the object, then in to it
+        arm.follow(plan.lines["down"], APPROACH_SPEED)
+        arm.follow(plan.lines["in"], GRASP_SPEED, stop_on_touch=body)
+    else:
+        arm.follow(plan.lines["down"], APPROACH_SPEED, stop_on_touch=body)
+    result.reached = True
     arm.grip(True, seconds=0.4)
-    result.closed_on_object = arm.aperture() > 0.004 and bool(arm.contact_force(body))
-    tool, _ = arm.tool_pose()
-    arm.move(tool + np.array([0.0, 0.0, LIFT]), orn, speed=GRASP_SPEED, tolerance=VIA)
+    pads = arm.contact_force(body)
+    result.closed_on_object = "thumb" in pads and "fingers" in pads
+    if result.closed_on_object:
+        world.hold(oid, arm.tool)
+    arm.follow(plan.lines["lift"], GRASP_SPEED)
     arm.hold(0.2)
 
 
-def _top_grasp(world: World, arm: Arm, oid: int, body: int, result: Result) -> None:
-    pos, orn = world.pose(oid)
-    lo, hi = world.aabb(oid)
-    spec = world.get(oid).spec
-    yaw = pb.getEulerFromQuaternion(orn)[2]
-    if spec.shape == "box" and spec.size[0] < spec.size[1]:
-        yaw -= np.pi / 2  # close across the box's narrow side
-    elif spec.shape != "box":
-        yaw = 0.0
-    yaw = (yaw + np.pi / 2) % np.pi - np.pi / 2
-    tool_orn = pb.getQuaternionFromEuler((0.0, 0.0, yaw))
-    grasp_z = max(TABLE_TOP + 0.03, hi[2] - 0.03)
-    at = np.array([pos[0], pos[1], grasp_z])
-    above = np.array([pos[0], pos[1], max(hi[2] + FINGER / 2 + 0.03, 0.08)])
-    if not _approach(arm, above, at, tool_orn, result, body):
-        return
-    _grasp_finish(world, arm, oid, body, result, tool_orn)
+def _touch(arm: Arm, body: int, plan: _Plan, result: Result) -> None:
+    """The grasp's approach on an object too wide for the hand: to the object, stopping on
+    touching it, and back the way the hand came without closing."""
+    if "in" in plan.lines:
+        arm.follow(plan.lines["down"], APPROACH_SPEED)
+        passed = arm.follow(plan.lines["in"], GRASP_SPEED, stop_on_touch=body)
+        arm.follow(plan.lines["in"].back(passed), GRASP_SPEED)
+        arm.follow(plan.lines["down"].back(), TRAVEL_SPEED / 2)
+    else:
+        passed = arm.follow(plan.lines["down"], APPROACH_SPEED, stop_on_touch=body)
+        arm.follow(plan.lines["down"].back(passed), TRAVEL_SPEED / 2)
+    result.reached = True
+    _home(arm, plan)
 
 
-def _side_grasp(world: World, arm: Arm, oid: int, body: int, result: Result) -> None:
-    pos, _ = world.pose(oid)
-    lo, hi = world.aabb(oid)
-    height = TABLE_TOP + float(np.clip(0.5 * (hi[2] - TABLE_TOP), 0.025, 0.06))
-    start = np.array([hi[0] + FINGER / 2 + 0.03, pos[1], height])
-    above = start + np.array([0.0, 0.0, max(hi[2] + 0.05, 0.08) - height])
-    if not _approach(arm, above, start, FINGERS_FORWARD, result, body):
-        return
-    centre = np.array([pos[0], pos[1], height])
-    arm.move(centre, FINGERS_FORWARD, speed=GRASP_SPEED, stop_on_touch=body)
-    _grasp_finish(world, arm, oid, body, result, FINGERS_FORWARD)
+def _home(arm: Arm, plan: _Plan) -> None:
+    """From the via point back the way the hand came in, to the parked posture."""
+    if plan.way.pre is not None:
+        arm.follow(plan.way.pre.back(), TRAVEL_SPEED / 2)
+    arm.park()

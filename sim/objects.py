@@ -135,6 +135,38 @@ def adjectives(spec: ObjectSpec) -> dict[str, str]:
     }
 
 
+HANDLE_REACH = 0.022  # m a cup's handle stands out from its wall (to the bar's inner face)
+HANDLE_BAR = 0.005  # m, half the handle bar's thickness
+
+
+def footprint_extents(spec: ObjectSpec, yaw: float, angle: float, aabb=None) -> tuple[float, float]:
+    """How far (m) the object's footprint reaches from its centre along the horizontal
+    direction ``angle`` (rad, robot frame) and against it, when it stands upright with
+    ``yaw``: a mug's handle makes the two differ. Meshes and URDFs: from their world
+    ``aabb`` (lo, hi), the same both ways."""
+    rel = angle - yaw
+    if spec.shape == "box":
+        half = (spec.size[0] * abs(math.cos(rel)) + spec.size[1] * abs(math.sin(rel))) / 2
+        return float(half), float(half)
+    if spec.shape in ("cylinder", "sphere") or (spec.shape == "cup" and not spec.handle):
+        return spec.radius, spec.radius
+    if spec.shape == "cup":
+        outer = spec.radius + HANDLE_REACH + HANDLE_BAR  # the handle points along +x
+        along = outer * math.cos(rel) + HANDLE_BAR * abs(math.sin(rel))
+        against = -outer * math.cos(rel) + HANDLE_BAR * abs(math.sin(rel))
+        return max(spec.radius, along), max(spec.radius, against)
+    if aabb is None:
+        raise ValueError(f"a {spec.shape} object's extents need its aabb")
+    lo, hi = aabb
+    half = (abs(math.cos(angle)) * (hi[0] - lo[0]) + abs(math.sin(angle)) * (hi[1] - lo[1])) / 2
+    return float(half), float(half)
+
+
+def footprint_width(spec: ObjectSpec, yaw: float, angle: float, aabb=None) -> float:
+    """Width (m) of the footprint along ``angle`` (see ``footprint_extents``)."""
+    return sum(footprint_extents(spec, yaw, angle, aabb))
+
+
 def parts(spec: ObjectSpec) -> list[Part]:
     """Primitive parts of a catalogue or primitive object, in its body frame (origin at
     the centre of its bounding box)."""
@@ -168,10 +200,10 @@ def _cup_parts(spec: ObjectSpec) -> list[Part]:
             )
         )
     if spec.handle:
-        reach = 0.022
+        reach = HANDLE_REACH
         for dz in (-h / 4, h / 4):
             out.append(Part("box", (reach / 2, 0.006, 0.005), (r + reach / 2, 0.0, dz)))
-        out.append(Part("box", (0.005, 0.006, h / 4 + 0.005), (r + reach, 0.0, 0.0)))
+        out.append(Part("box", (HANDLE_BAR, 0.006, h / 4 + 0.005), (r + reach, 0.0, 0.0)))
     return out
 
 

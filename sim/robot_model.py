@@ -26,7 +26,7 @@ UPPER_ARM = 0.152
 FOREARM = 0.137
 PALM = 0.05
 FINGER = 0.045
-HAND_APERTURE = 0.08  # metres between thumb and finger pads, fully open
+HAND_APERTURE = 0.10  # metres between thumb and finger pads, fully open
 
 #: LED markers (VisualEyez stand-ins, thesis 3.1.4): name -> (parent link, position in the
 #: parent's frame (m), colour). Visual only (they never touch anything); each a distinct

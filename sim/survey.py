@@ -13,9 +13,8 @@ import sys
 import time
 from collections import Counter
 
-from bus_schema.sim import EFFECTS
-from sim import tutor
-from sim.behaviors import BEHAVIORS, act
+from bus_schema.sim import BEHAVIORS, EFFECTS
+from sim.interaction import perform
 from sim.objects import load_catalogue
 from sim.world import World
 
@@ -27,17 +26,8 @@ def interaction(
     world.reset(seed)
     oid = world.spawn(spec, x, y, yaw)
     world.settle(1.0)
-    p0, o0 = world.pose(oid)
-    result = act(world, oid, behavior)
-    if "grasp" not in behavior:  # a grasped object stays in the hand
-        world.settle(1.0)
-    p1, o1 = world.pose(oid)
-    grasp = "grasp" in behavior
-    is_ball = spec.shape == "sphere"
-    label = tutor.label(
-        p0, o0, p1, o1, is_ball=is_ball, grasp=grasp, in_hand=result.closed_on_object
-    )
-    return label, result, p1 - p0
+    outcome = perform(world, oid, behavior)
+    return outcome.label, outcome.result, outcome.moved
 
 
 def main() -> int:

@@ -1,15 +1,28 @@
 """The effect tutor: one of the thesis's 8 effect labels from ground truth before and after.
 
-The rules, checked in this order (positions in the robot frame: x backward, y right):
-1. disappeared: the object is off the table (outside its top, or below it).
-2. grasped: a grasp ended with the object at least GRASP_LIFT above where it was and in
-   contact with the hand.
-3. knocked: the object's up axis turned more than KNOCK_TILT (it fell over). Balls are
-   never knocked: any orientation of a ball is the same ball.
+The labels are the thesis's (3.2): moved-left, moved-right, moved-forward, pulled, grasped,
+knocked, disappeared, no-change; no-change is "the applied behavior could not generate any
+notable change on the object" (footnote 1 of 3.4.1). The rules, checked in this order
+(positions in the robot frame: x backward, y right):
+
+1. disappeared: the object is off the table (outside its top, or below it): gone from the
+   robot's view of the table (3.1.4, object presence).
+2. grasped: a grasp ended with the object held by the hand and lifted at least GRASP_LIFT
+   (the behaviors lift 12 cm: the margin is 9 cm).
+3. knocked: the object's up axis turned more than KNOCK_TILT: it fell over (a fallen object
+   turns about 90 degrees, one that rocks back stays within about 10). Balls are never
+   knocked: any orientation of a ball is the same ball.
 4. moved-left / moved-right / moved-forward / pulled: the centre moved at least MOVE_MIN
-   on the table; the label is the dominant direction (left: -y, right: +y, forward: -x,
-   pulled: +x).
+   across the table. MOVE_MIN is ten times perception's largest position error (3.4 mm,
+   ``benchmarks/bench_perception_accuracy.py``) and several times what a touch of the hand
+   nudges an object (under 1 cm), and half of what the smallest push that is started moves
+   an object (8 cm, ``sim.behaviors.MIN_SHIFT``). The label is the axis the centre moved
+   further along (left: -y, right: +y, forward: -x, pulled: +x); the behaviors push along
+   the line through the object's centre, so a moved object's larger component is many
+   times its smaller one, far from the diagonal where the two would tie.
 5. no-change otherwise (out of reach, too large for the hand, or barely moved).
+
+The thresholds were fixed from these physical margins before any accuracy was measured.
 """
 
 from __future__ import annotations
@@ -19,7 +32,7 @@ import pybullet as pb
 
 from sim.world import TABLE_TOP, TABLE_X, TABLE_Y
 
-MOVE_MIN = 0.02  # m
+MOVE_MIN = 0.04  # m
 KNOCK_TILT = np.radians(40.0)
 GRASP_LIFT = 0.03  # m
 

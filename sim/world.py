@@ -17,6 +17,7 @@ import pybullet as pb
 from bus_schema.sim import TABLE_TOP, TABLE_X, TABLE_Y  # the contract's table: goals use it
 from sim import robot_model
 from sim.objects import ObjectSpec, create_body
+from sim.reach import Reach
 
 DT = 1.0 / 240.0
 FLOOR_Z = -0.60
@@ -46,6 +47,8 @@ class World:
         self.scenery_colors: dict[str, list[float]] = {}
         self.steps = 0  # physics steps since the world was made: the sim clock
         self.robot = -1
+        self._reach: Reach | None = None
+        self.held: tuple[int, int] | None = None  # (object id, constraint id) in a hand
         self.reset(seed)
 
     # --- set-up -----------------------------------------------------------------------
@@ -67,6 +70,7 @@ class World:
         self.rng = np.random.default_rng(seed)
         self.seed = seed
         self.bodies.clear()
+        self.held = None  # resetSimulation removed the constraint with everything else
         self._next_id = 1
         self._scenery: list[tuple[str, int, tuple[float, float, float]]] = []
         floor_at = (0.0, 0.0, FLOOR_Z - 0.01)
@@ -74,7 +78,9 @@ class World:
         tx, ty = sum(TABLE_X) / 2, sum(TABLE_Y) / 2
         size = (TABLE_X[1] - TABLE_X[0], TABLE_Y[1] - TABLE_Y[0], 0.03)
         self.table = self._box_body("table", size, (tx, ty, TABLE_TOP - 0.015), "0.62 0.45 0.3 1")
-        pb.changeDynamics(self.table, -1, lateralFriction=0.5, physicsClientId=self.client)
+        # a cloth-covered table: with an object's own 0.6 (pybullet multiplies the two), an
+        # object slides on it at a friction coefficient of 0.6
+        pb.changeDynamics(self.table, -1, lateralFriction=1.0, physicsClientId=self.client)
         robot_model.write_if_stale()
         self.robot = pb.loadURDF(
             str(robot_model.URDF),
@@ -92,13 +98,27 @@ class World:
             for name, j in self.joints.items()
             if pb.getJointInfo(self.robot, j, physicsClientId=self.client)[2] != pb.JOINT_FIXED
         ]
+        self._park_arms()
         for pad in ("r_thumb", "r_fingers", "l_thumb", "l_fingers"):
             pb.changeDynamics(
                 self.robot,
                 self.joints[f"{pad}_slide"],
-                lateralFriction=1.5,
+                lateralFriction=1.0,
                 physicsClientId=self.client,
             )
+
+    def _park_arms(self) -> None:
+        """Both arms start parked, raised beside the body (``Reach.park``), the motors
+        holding them there."""
+        for side in ("r", "l"):
+            chain = self.reach.chains[side][0][len(robot_model.TORSO_JOINTS) :]
+            q = self.reach.park(side)[len(robot_model.TORSO_JOINTS) :]
+            for joint, angle in zip(chain, q, strict=True):
+                pb.resetJointState(self.robot, joint, float(angle), physicsClientId=self.client)
+            pb.setJointMotorControlArray(
+                self.robot, chain, pb.POSITION_CONTROL, targetPositions=[float(a) for a in q],
+                forces=[80.0] * len(chain), physicsClientId=self.client,
+            )  # fmt: skip
 
     def _box_body(self, name: str, size, pos, color: str) -> int:
         """A static box (mass 0) that belongs to the scenery."""
@@ -148,6 +168,8 @@ class World:
         """Move an object (upright, at rest) to (x, y) on the table with ``yaw``: what a
         person moving it by hand would do."""
         body = self.get(oid).body
+        if self.held is not None and self.held[0] == oid:
+            self.release()
         orn = pb.getQuaternionFromEuler((0.0, 0.0, yaw))
         pb.resetBasePositionAndOrientation(body, (x, y, 0.5), orn, physicsClientId=self.client)
         lo, _ = pb.getAABB(body, physicsClientId=self.client)
@@ -156,6 +178,8 @@ class World:
         pb.resetBaseVelocity(body, (0, 0, 0), (0, 0, 0), physicsClientId=self.client)
 
     def remove(self, oid: int) -> None:
+        if self.held is not None and self.held[0] == oid:
+            self.release()
         pb.removeBody(self.get(oid).body, physicsClientId=self.client)
         del self.bodies[oid]
 
@@ -173,6 +197,48 @@ class World:
     def aabb(self, oid: int) -> tuple[np.ndarray, np.ndarray]:
         lo, hi = pb.getAABB(self.get(oid).body, physicsClientId=self.client)
         return np.array(lo), np.array(hi)
+
+    # --- the hand's hold ---------------------------------------------------------------
+
+    def hold(self, oid: int, link: int) -> None:
+        """Fix object ``oid`` to the robot's link ``link`` where it is now: a closed hand
+        holds what it closed on, without slipping (thesis 3.1.2: the grasp closes the hand
+        on the object). ``release`` lets go."""
+        self.release()
+        body = self.get(oid).body
+        c = self.client
+        state = pb.getLinkState(self.robot, link, computeForwardKinematics=True, physicsClientId=c)
+        obj_pos, obj_orn = pb.getBasePositionAndOrientation(body, physicsClientId=c)
+        inv_pos, inv_orn = pb.invertTransform(state[4], state[5])
+        rel_pos, rel_orn = pb.multiplyTransforms(inv_pos, inv_orn, obj_pos, obj_orn)
+        # the link frame is the link's centre of mass frame in pybullet's constraint API
+        com_pos, com_orn = state[2], state[3]
+        inv_com = pb.invertTransform(com_pos, com_orn)
+        frame_pos, frame_orn = pb.multiplyTransforms(*inv_com, rel_pos, rel_orn)
+        cid = pb.createConstraint(
+            self.robot, link, body, -1, pb.JOINT_FIXED, (0, 0, 0),
+            parentFramePosition=frame_pos, childFramePosition=(0, 0, 0),
+            parentFrameOrientation=frame_orn, childFrameOrientation=(0, 0, 0, 1),
+            physicsClientId=c,
+        )  # fmt: skip
+        pb.changeConstraint(cid, maxForce=200.0, physicsClientId=c)
+        self.held = (oid, cid)
+
+    def release(self) -> int | None:
+        """Let go of a held object; returns its id (None if the hand held nothing)."""
+        if self.held is None:
+            return None
+        oid, cid = self.held
+        pb.removeConstraint(cid, physicsClientId=self.client)
+        self.held = None
+        return oid
+
+    @property
+    def reach(self) -> Reach:
+        """The IK dry run (``sim.reach``), made on first use."""
+        if self._reach is None:
+            self._reach = Reach()
+        return self._reach
 
     # --- stepping ---------------------------------------------------------------------
 
@@ -217,5 +283,7 @@ class World:
         return inside and z > TABLE_TOP - 0.02
 
     def close(self) -> None:
+        if self._reach is not None:
+            self._reach.close()
         if pb.isConnected(self.client):
             pb.disconnect(self.client)

@@ -1,10 +1,15 @@
 """Affordance learning (thesis 3.3): per behavior, ReliefF -> the features of positive
 weight -> an SVM with probability estimates predicting the effect label.
 
-ReliefF from skrebate (Urbanowicz et al. 2018); the SVM is scikit-learn's SVC (LibSVM, as
-in the thesis) in a pipeline with standardisation, its C and gamma chosen by an inner
-stratified cross-validation. Affordance vectors (thesis 3.4.2): A48 = for each behavior the
-8 effect probabilities of its SVM; A8 = for each effect the maximum over behaviors.
+ReliefF from skrebate (Urbanowicz et al. 2018) ranks the features of the training data; the
+SVM is scikit-learn's SVC (LibSVM, as in the thesis) in a pipeline with standardisation.
+How many of the ReliefF-ranked features of positive weight to keep (the thesis keeps all of
+them; most of ours are noisy histogram bins), C and gamma are chosen together by an inner
+stratified cross-validation on the training data alone (``KEEP``, ``GRID``); the ranking is
+computed once on the training data and reused by the inner folds. A prediction is the SVM's
+own decision; its probability estimates (Platt scaling) give the affordance vectors
+(thesis 3.4.2): A48 = for each behavior the 8 effect probabilities of its SVM; A8 = for
+each effect the maximum over behaviors.
 """
 
 from __future__ import annotations
@@ -13,7 +18,8 @@ import dataclasses
 import warnings
 
 import numpy as np
-from sklearn.model_selection import GridSearchCV, StratifiedKFold
+from sklearn.base import clone
+from sklearn.model_selection import GridSearchCV, StratifiedGroupKFold, StratifiedKFold
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
@@ -28,7 +34,8 @@ warnings.filterwarnings(
 
 EFFECTS = ("moved-left", "moved-right", "moved-forward", "pulled", "grasped", "knocked",
            "disappeared", "no-change")  # fmt: skip
-GRID = {"svc__C": [1.0, 10.0, 100.0], "svc__gamma": ["scale", 0.01, 0.1]}
+GRID = {"svc__C": [1.0, 10.0, 100.0, 1000.0], "svc__gamma": ["scale", 0.01, 0.1, 1.0]}
+KEEP = (8, 16, 32, None)  # the top-k ReliefF features tried (None: every positive weight)
 
 
 @dataclasses.dataclass
@@ -40,6 +47,13 @@ class BehaviorModel:
     pipeline: object | None
     constant: str | None = None
     params: dict = dataclasses.field(default_factory=dict)
+
+    def predict(self, features: np.ndarray) -> np.ndarray:
+        """The SVM's decision for each row: N effect labels."""
+        features = np.atleast_2d(features)
+        if self.pipeline is None:
+            return np.array([self.constant] * len(features))
+        return self.pipeline.predict(features[:, self.selected])
 
     def probabilities(self, features: np.ndarray) -> np.ndarray:
         """N x 8 effect probabilities in EFFECTS order."""
@@ -54,13 +68,21 @@ class BehaviorModel:
         return out
 
 
-def relief_selection(x: np.ndarray, y: np.ndarray, neighbours: int = 10) -> np.ndarray:
-    """Indices of the features whose ReliefF weight is > 0 (all of them if none is)."""
+def relief_ranking(x: np.ndarray, y: np.ndarray, neighbours: int = 10) -> np.ndarray:
+    """Indices of the features whose ReliefF weight is > 0, the heaviest first (all the
+    varying ones if none is)."""
     varying = np.flatnonzero(x.std(axis=0) > 0)
     relief = ReliefF(n_neighbors=min(neighbours, len(x) - 1), n_jobs=1)
     relief.fit(x[:, varying], y)
-    chosen = varying[relief.feature_importances_ > 0]
+    weights = relief.feature_importances_
+    order = np.argsort(-weights, kind="stable")
+    chosen = varying[order[weights[order] > 0]]
     return chosen if chosen.size else varying
+
+
+def relief_selection(x: np.ndarray, y: np.ndarray, neighbours: int = 10) -> np.ndarray:
+    """Indices of the features whose ReliefF weight is > 0 (thesis 3.3), in index order."""
+    return np.sort(relief_ranking(x, y, neighbours))
 
 
 #: Feature selections: the thesis's ReliefF (weight > 0); every feature; the box pose and
@@ -70,8 +92,9 @@ GEOMETRY = ("pos_x", "pos_y", "pos_z", "theta", "dim_x", "dim_y", "dim_z")
 
 
 def select_features(x: np.ndarray, y: np.ndarray, selection: str) -> np.ndarray:
+    """The candidate features, in the order the keep counts take them from."""
     if selection == "relief":
-        return relief_selection(x, y)
+        return relief_ranking(x, y)
     if selection == "all":
         return np.arange(x.shape[1])
     if selection == "geometry":
@@ -84,24 +107,31 @@ def select_features(x: np.ndarray, y: np.ndarray, selection: str) -> np.ndarray:
 def fit_behavior(
     x: np.ndarray, y: np.ndarray, seed: int = 0, selection: str = "relief"
 ) -> BehaviorModel:
-    """The selected features (ReliefF by default), then the SVM with C and gamma chosen by
-    inner cross-validation."""
+    """The candidate features (ReliefF's ranking by default), then the number of them to
+    keep (ReliefF only), C and gamma by inner cross-validation on this data, then the SVM
+    with probability estimates refitted on all of it."""
     labels, counts = np.unique(y, return_counts=True)
     if len(labels) == 1:
         return BehaviorModel(selected=np.arange(x.shape[1]), pipeline=None, constant=str(labels[0]))
-    selected = select_features(x, y, selection)
-    pipeline = make_pipeline(StandardScaler(), SVC(probability=True, random_state=seed))
+    ranked = select_features(x, y, selection)
+    keeps = [k for k in KEEP if k is None or k < len(ranked)] if selection == "relief" else [None]
+    pipeline = make_pipeline(StandardScaler(), SVC(random_state=seed))
     folds = int(min(3, counts.min()))
+    best, best_score, params = (None, {}), -1.0, {}
     if folds >= 2:
-        search = GridSearchCV(
-            pipeline, GRID, cv=StratifiedKFold(folds, shuffle=True, random_state=seed)
-        )
-        search.fit(x[:, selected], y)
-        pipeline, params = search.best_estimator_, search.best_params_
-    else:  # a class with one example: no inner folds, default parameters
-        pipeline.fit(x[:, selected], y)
-        params = {}
-    return BehaviorModel(selected=selected, pipeline=pipeline, params=params)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)
+            for keep in keeps:
+                columns = ranked[:keep]
+                cv = StratifiedKFold(folds, shuffle=True, random_state=seed)
+                search = GridSearchCV(pipeline, GRID, cv=cv).fit(x[:, columns], y)
+                if search.best_score_ > best_score + 1e-12:
+                    best, best_score = (keep, search.best_params_), search.best_score_
+        params = {**best[1], "keep": best[0] if best[0] is not None else len(ranked)}
+    selected = np.sort(ranked[: best[0]])
+    final = clone(pipeline).set_params(**best[1], svc__probability=True)
+    final.fit(x[:, selected], y)
+    return BehaviorModel(selected=selected, pipeline=final, params=params)
 
 
 def cross_validate(
@@ -111,22 +141,30 @@ def cross_validate(
     seed: int = 0,
     predictions: list | None = None,
     selection: str = "relief",
+    groups: np.ndarray | None = None,
 ) -> list[float]:
-    """Accuracy of each outer fold (stratified); ReliefF and the SVM refitted in every fold.
+    """Accuracy of each outer fold (stratified); ReliefF, the keep count, C and gamma and
+    the SVM chosen and refitted on each fold's training data alone.
 
     Thesis Table 4.1 uses 5 folds; with fewer examples of the largest class than folds,
     as many folds as it has (a rarer class then misses some folds, as scikit-learn warns).
-    ``predictions``, when given, receives each sample's out-of-fold prediction (in order)."""
+    ``groups`` (one name per sample, the object's): folds grouped by it, so that no object
+    of a test fold was seen in training. ``predictions``, when given, receives each
+    sample's out-of-fold prediction (in order)."""
     _, counts = np.unique(y, return_counts=True)
-    splitter = StratifiedKFold(int(min(folds, counts.max())), shuffle=True, random_state=seed)
-    scores = []
+    n = int(min(folds, counts.max()))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)
-        splits = list(splitter.split(x, y))
+        if groups is None:
+            splits = list(StratifiedKFold(n, shuffle=True, random_state=seed).split(x, y))
+        else:
+            splitter = StratifiedGroupKFold(folds, shuffle=True, random_state=seed)
+            splits = list(splitter.split(x, y, groups))
+    scores = []
     out = np.empty(len(y), dtype=object)
     for train, test in splits:
         model = fit_behavior(x[train], y[train], seed, selection)
-        predicted = np.array(EFFECTS)[model.probabilities(x[test]).argmax(axis=1)]
+        predicted = model.predict(x[test])
         out[test] = predicted
         scores.append(float(np.mean(predicted == y[test])))
     if predictions is not None:

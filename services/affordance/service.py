@@ -39,6 +39,30 @@ def confusion_matrix(truth: list[str], predicted: list[str]) -> list[list[int]]:
     return matrix.tolist()
 
 
+def training_data(items) -> tuple[dict[str, tuple], str]:
+    """Per behavior (features, labels, object names) of the interactions, and a hash of
+    what the learners see. A learner sees what perception saw and the tutor's label, and
+    nothing else: the features are each interaction's ``before`` vector (the perception
+    layout); no ground-truth field (``truth``: poses, noun, adjectives, reach) reaches it.
+    Interactions whose object perception never saw are left out."""
+    by_behavior: dict[str, tuple[list, list, list]] = {b: ([], [], []) for b in BEHAVIORS}
+    digest = hashlib.sha256()
+    for item in items:
+        if item.truth.get("unseen"):  # perception never saw the object: no features
+            continue
+        by_behavior[item.behavior][0].append(item.before)
+        by_behavior[item.behavior][1].append(item.label)
+        by_behavior[item.behavior][2].append(item.object)
+        digest.update(item.before.tobytes() + item.label.encode())
+    data = {b: (np.array(x), np.array(y), np.array(o)) for b, (x, y, o) in by_behavior.items() if x}
+    return data, digest.hexdigest()[:16]
+
+
+def label_counts(y: np.ndarray) -> dict[str, int]:
+    labels, counts = np.unique(y, return_counts=True)
+    return {str(k): int(v) for k, v in zip(labels, counts, strict=True)}
+
+
 class Affordance:
     def __init__(self, node: Node):
         self.node = node
@@ -88,22 +112,14 @@ class Affordance:
             store.close()
         if not items:
             raise RequestError(f"run {run!r} has no interactions yet", code="not_ready")
-        by_behavior: dict[str, tuple[list, list]] = {b: ([], []) for b in BEHAVIORS}
-        digest = hashlib.sha256()
-        for item in items:
-            if item.truth.get("unseen"):  # perception never saw the object: no features
-                continue
-            by_behavior[item.behavior][0].append(item.before)
-            by_behavior[item.behavior][1].append(item.label)
-            digest.update(item.before.tobytes() + item.label.encode())
-        data = {b: (np.array(x), np.array(y)) for b, (x, y) in by_behavior.items() if x}
-        return run, data, digest.hexdigest()[:16]
+        data, digest = training_data(items)
+        return run, data, digest
 
     def handle_train(self, req: msg.Train) -> msg.TrainReply:
         started = time.perf_counter()
         self._check_selection(req.selection)
         run, data, data_hash = self._data(req.run)
-        models = {b: fit_behavior(x, y, req.seed, req.selection) for b, (x, y) in data.items()}
+        models = {b: fit_behavior(x, y, req.seed, req.selection) for b, (x, y, _) in data.items()}
         meta = {
             "file": f"affordance-{data_hash}.pkl",
             "run": run,
@@ -153,7 +169,7 @@ class Affordance:
         self._check_selection(req.selection)
         run, data, data_hash = self._data(req.run)
         out, skipped, confusion = {}, {}, {}
-        for behavior, (x, y) in data.items():
+        for behavior, (x, y, objects) in data.items():
             _, counts = np.unique(y, return_counts=True)
             if counts.max() < 2:
                 skipped[behavior] = f"{len(y)} interactions, no effect seen twice: nothing to fold"
@@ -163,7 +179,10 @@ class Affordance:
                 scores = [1.0]  # one effect only: every prediction is right
                 predicted = [str(v) for v in y]
             else:
-                scores = cross_validate(x, y, req.folds, req.seed, predicted, req.selection)
+                groups = objects if req.by_object else None
+                scores = cross_validate(
+                    x, y, req.folds, req.seed, predicted, req.selection, groups=groups
+                )
             pct = [100.0 * s for s in scores]
             out[behavior] = msg.FoldStats(
                 avg=float(np.mean(pct)), max=max(pct), min=min(pct), folds=pct, samples=len(y)
@@ -176,6 +195,8 @@ class Affordance:
             "folds": req.folds,
             "seed": req.seed,
             "selection": req.selection,
+            "by_object": req.by_object,
+            "labels": {b: label_counts(y) for b, (_, y, _) in data.items()},
             "seconds": time.perf_counter() - started,
             "behaviors": {b: msgspec.to_builtins(s) for b, s in out.items()},
             "skipped": skipped,
@@ -183,7 +204,9 @@ class Affordance:
             "effects": list(EFFECTS),
         }
         self.models_dir.mkdir(parents=True, exist_ok=True)
-        tag = "" if req.selection == "relief" else f"-{req.selection}"
+        tag = ("" if req.selection == "relief" else f"-{req.selection}") + (
+            "-object" if req.by_object else ""
+        )
         path = self.models_dir / f"evaluation{tag}-{data_hash}-seed{req.seed}.json"
         tmp = path.with_suffix(".json.tmp")
         tmp.write_text(json.dumps(record, indent=1))

@@ -18,9 +18,8 @@ from bus_schema.codec import encode
 from bus_schema.errors import BadRequest, NotFound
 from services.common.node import Node
 from services.simulator.scene import scene_bodies
-from sim import tutor
 from sim.arm import FINGERS_DOWN, Arm
-from sim.behaviors import act
+from sim.interaction import perform
 from sim.objects import ObjectSpec, SpecError, adjectives, load_catalogue
 from sim.placements import placements
 from sim.world import TABLE_X, TABLE_Y, UnknownObject, World
@@ -190,29 +189,15 @@ class Simulator:
             raise BadRequest(f"`hand` must be 'r', 'l' or empty, got {req.hand!r}", "hand")
         with self.lock:
             oid = self._object(req.object)
-            spec = self.world.get(oid).spec
-            p0, o0 = self.world.pose(oid)
-            result = act(self.world, oid, req.behavior, req.hand or None, self.publish_state)
-            grasp = "grasp" in req.behavior
-            if not grasp:  # a grasped object stays in the hand
-                self.world.settle(1.0)
-            p1, o1 = self.world.pose(oid)
-            effect = tutor.label(
-                p0,
-                o0,
-                p1,
-                o1,
-                is_ball=spec.shape == "sphere",
-                grasp=grasp,
-                in_hand=result.closed_on_object,
-            )
+            outcome = perform(self.world, oid, req.behavior, req.hand or None, self.publish_state)
+            result, (p0, o0), (p1, o1) = outcome.result, outcome.before, outcome.after
             self.publish_state()
         samples = np.array(result.samples, dtype=np.float64).reshape(-1, 8)
         return msg.ActReply(
             behavior=req.behavior,
             object=oid,
             hand=result.hand,
-            effect=effect,
+            effect=outcome.label,
             reached=result.reached,
             touched=result.touched,
             closed_on_object=result.closed_on_object,

@@ -60,7 +60,7 @@ def test_snapshot_finds_every_object_with_boxes_near_the_truth(bus, stack):
     assert msgpack.unpackb(reply.ok.payload.to_bytes())["names"] == LAYOUT
 
 
-def test_ids_stay_through_a_push_and_a_ball_rolled_off_is_absent(bus, stack):
+def test_ids_stay_through_a_push_and_a_ball_taken_away_is_absent(bus, stack):
     call(bus, CAL, {"op": "calibrate"}, timeout=120)
     _, spawned = place(
         bus,
@@ -86,9 +86,7 @@ def test_ids_stay_through_a_push_and_a_ball_rolled_off_is_absent(bus, stack):
         call(
             bus, SIM, {"op": "act", "behavior": "push-left", "object": spawned[0]["id"]}, timeout=60
         )
-        call(
-            bus, SIM, {"op": "act", "behavior": "push-left", "object": spawned[1]["id"]}, timeout=60
-        )
+        call(bus, SIM, {"op": "remove", "object": spawned[1]["id"]})  # gone from the table
         time.sleep(1.0)
     finally:
         sub.undeclare()

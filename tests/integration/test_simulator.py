@@ -43,7 +43,7 @@ def error_of(bus, request: dict) -> dict:
         ("box-cube", -0.28, 0.10, "pull", "pulled"),
         ("box-cube", -0.28, 0.10, "top-grasp", "grasped"),
         ("cylinder-pole", -0.28, 0.10, "push-left", "knocked"),
-        ("ball-tennis", -0.28, -0.25, "push-left", "disappeared"),
+        ("ball-tennis", -0.28, -0.25, "push-left", "no-change"),
         ("box-wide-flat", -0.28, 0.10, "top-grasp", "no-change"),
         ("box-cube", -0.60, 0.10, "push-left", "no-change"),
     ],
@@ -57,6 +57,8 @@ def test_each_effect_label_over_the_bus(bus, sim, name, x, y, behavior, effect):
     assert rows[0, 0] == 0.0 and reply["duration"] - 1 / 30 <= rows[-1, 0] <= reply["duration"]
     if x < -0.5:
         assert not reply["reached"] and "out of reach" in reply["reason"]
+    elif y < -0.2:  # the push would take the ball off the table's edge: not started
+        assert not reply["reached"] and "no room on the table" in reply["reason"]
     else:
         assert reply["reached"] and reply["touched"] and reply["touches"]
 

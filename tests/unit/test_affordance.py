@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -68,3 +70,54 @@ def test_feature_selections():
     assert len(fit_behavior(x, y, selection="all").selected) == len(LAYOUT)
     with pytest.raises(ValueError, match="selection"):
         fit_behavior(x, y, selection="magic")
+
+
+def test_the_number_of_ranked_features_is_chosen_inside_the_training_data():
+    """Two features decide, 60 are noise: the inner cross-validation keeps few of the
+    ReliefF ranking, and the held-out accuracy holds."""
+    rng = np.random.default_rng(3)
+    x = rng.normal(size=(200, 62))
+    y = np.where(x[:, 7] + x[:, 40] > 0, "moved-left", "no-change")
+    model = fit_behavior(x[:150], y[:150], seed=0)
+    assert model.params["keep"] <= 16 and {7, 40} <= set(model.selected.tolist())
+    assert np.mean(model.predict(x[150:]) == y[150:]) > 0.85
+    assert set(model.params) == {"keep", "svc__C", "svc__gamma"}
+
+
+def test_folds_grouped_by_object_never_test_on_a_seen_object():
+    """Each object's label is a coin toss remembered by its own feature value: plain folds
+    recognise the object, folds grouped by object cannot."""
+    rng = np.random.default_rng(0)
+    objects = np.repeat([f"obj{k}" for k in range(20)], 8)
+    codes = {f"obj{k}": rng.normal(size=6) for k in range(20)}
+    label = {name: ("grasped" if k % 2 else "no-change") for k, name in enumerate(codes)}
+    x = np.stack([codes[o] + 0.05 * rng.normal(size=6) for o in objects])
+    y = np.array([label[o] for o in objects])
+    plain = np.mean(cross_validate(x, y, folds=5, seed=0))
+    grouped = np.mean(cross_validate(x, y, folds=5, seed=0, groups=objects))
+    assert plain > 0.9 and grouped < 0.75
+
+
+def test_the_learners_see_perceptions_features_and_nothing_of_the_truth():
+    from services.affordance.service import training_data
+    from services.affordance.store import Interaction
+
+    rng = np.random.default_rng(0)
+
+    def item(k: int, truth: dict) -> Interaction:
+        features = rng.normal(size=len(LAYOUT))
+        return Interaction(run="r", object=f"o{k % 3}", placement=k, behavior="push-left",
+                           seed=k, label="moved-left" if k % 2 else "no-change",
+                           before=features, after=features, truth=truth,
+                           samples=np.zeros((1, 8)))  # fmt: skip
+
+    items = [
+        item(k, {"before": {"pos": [0.1 * k, 0, 0]}, "reached": bool(k % 2)}) for k in range(6)
+    ]
+    data, digest = training_data(items)
+    x, y, objects = data["push-left"]
+    assert x.shape == (6, len(LAYOUT)) and np.array_equal(x, [i.before for i in items])
+    poisoned = [dataclasses.replace(i, truth={"reached": "x", "noun": "ball"}) for i in items]
+    assert training_data(poisoned)[1] == digest  # the truth changes nothing they see
+    unseen = [*items, item(9, {"unseen": True})]
+    assert len(training_data(unseen)[0]["push-left"][1]) == 6

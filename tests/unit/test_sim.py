@@ -6,6 +6,7 @@ watching would call the effect what the tutor calls it.
 
 from __future__ import annotations
 
+import json
 from collections import Counter
 
 import numpy as np
@@ -14,7 +15,7 @@ import pytest
 
 from sim.behaviors import BEHAVIORS, act
 from sim.objects import ObjectSpec, adjectives, load_catalogue, parts
-from sim.placements import TOTAL, placements
+from sim.placements import SHIPPED, TOTAL, clear, fingerprint, placement, placements
 from sim.robot_model import HAND_APERTURE
 from sim.survey import interaction as interact
 from sim.world import World
@@ -69,7 +70,7 @@ def test_robot_has_a_torso_two_seven_dof_arms_and_hands(world):
     assert {"torso_yaw", "torso_pitch", "l_elbow", "r_thumb_slide", "l_fingers_slide"} <= set(
         world.joints
     )
-    assert 0.06 < HAND_APERTURE < 0.1  # about an iCub hand
+    assert 0.06 < HAND_APERTURE <= 0.1  # about an iCub hand
 
 
 def test_placements_give_the_thesis_set_size_with_some_out_of_reach():
@@ -77,7 +78,22 @@ def test_placements_give_the_thesis_set_size_with_some_out_of_reach():
     assert len(ps) == TOTAL == 413
     assert set(Counter(p.name for p in ps).values()) <= {11, 12}
     assert 0 < sum(not p.reachable for p in ps) < 0.25 * TOTAL
-    assert placements(CATALOGUE, seed=0) == ps and placements(CATALOGUE, seed=1) != ps
+    assert placements(CATALOGUE, seed=0) == ps
+
+
+def test_the_shipped_placements_are_current_and_clear(world):
+    """The shipped set was made by today's code and catalogue, and a sample of it is
+    clear: the same plans at the neighbours (inside), or no plan at all (beyond)."""
+    doc = json.loads(SHIPPED.read_text())
+    assert doc["fingerprint"] == fingerprint(), "stale: run `python -m sim.placements`"
+    ps = placements(CATALOGUE, seed=0)
+    rng = np.random.default_rng(0)
+    far = [p for p in ps if not p.reachable]
+    for p in [ps[k] for k in rng.choice(len(ps), 3, replace=False)] + far[:1]:
+        assert clear(world, CATALOGUE[p.name], p.x, p.y, p.yaw, far=not p.reachable), p
+        assert placement(world, CATALOGUE[p.name], 0, ps.index(p), p.index) == p
+    other = placement(world, CATALOGUE[ps[5].name], 1, 5, ps[5].index)
+    assert other != ps[5]  # another seed, another placement
 
 
 @pytest.mark.parametrize(
@@ -110,23 +126,68 @@ def test_a_tall_thin_cylinder_pushed_is_knocked(world):
     assert label == "knocked"
 
 
-def test_a_ball_pushed_near_the_edge_rolls_off_and_disappears(world):
+def test_a_push_that_would_take_the_object_off_the_table_is_not_started(world):
     label, result, moved = interact(world, CATALOGUE["ball-tennis"], -0.28, -0.25, "push-left")
-    assert label == "disappeared" and result.touched
-    assert moved[2] < -0.1  # it fell off the table
+    assert label == "no-change" and "no room on the table" in result.reason
+    assert not result.touched and np.linalg.norm(moved) < 0.005
 
 
-def test_a_wide_box_top_grasped_is_no_change(world):
+def test_a_wide_box_top_grasped_is_touched_and_left_in_place(world):
     label, result, moved = interact(world, CATALOGUE["box-wide-flat"], -0.28, 0.10, "top-grasp")
-    assert label == "no-change"
-    assert result.touched and abs(moved[2]) < 0.01
+    assert label == "no-change" and "too wide for the hand" in result.reason
+    assert result.touched and not result.closed_on_object
+    assert np.linalg.norm(moved) < 0.01
 
 
-def test_an_out_of_reach_object_is_no_change_and_the_behavior_says_so(world):
+def test_an_out_of_reach_object_is_no_change_and_the_arm_stays_still(world):
+    world.reset(0)
+    oid = world.spawn(CATALOGUE["box-cube"], -0.60, 0.10)
+    world.settle(1.0)
+    joints = world.joint_angles()
+    for behavior in BEHAVIORS:
+        result = act(world, oid, behavior)
+        assert not result.reached and (
+            "out of reach" in result.reason or "no room" in result.reason
+        )
+        now = world.joint_angles()  # the dry run said no: the arm did not move
+        assert max(abs(now[k] - joints[k]) for k in joints) < 0.01, behavior
+        assert len(result.samples) > 10  # the time course still runs a while
     label, result, moved = interact(world, CATALOGUE["box-cube"], -0.60, 0.10, "push-left")
-    assert label == "no-change"
-    assert not result.reached and "out of reach" in result.reason
-    assert np.linalg.norm(moved) < 0.005
+    assert label == "no-change" and np.linalg.norm(moved) < 0.005
+
+
+def test_a_grasp_closes_on_the_object_and_holds_it_through_the_lift(world):
+    world.reset(0)
+    oid = world.spawn(CATALOGUE["cylinder-can"], -0.30, 0.05, 0.3)
+    world.settle(1.0)
+    z0 = world.pose(oid)[0][2]
+    result = act(world, oid, "top-grasp")
+    assert result.closed_on_object and world.held is not None and world.held[0] == oid
+    assert world.pose(oid)[0][2] - z0 > 0.06  # lifted, not slipped
+    world.step(240)  # a second later it is still in the hand
+    assert world.pose(oid)[0][2] - z0 > 0.06
+    act(world, oid, "push-left")  # the next behavior lets go first
+    assert world.held is None
+
+
+def test_a_push_takes_a_hand_that_can_reach_when_the_nearer_one_cannot(world):
+    """An object left of the midline pushed right: the left hand approaches from its left
+    and pushes it over to the right; reach decides only where no hand can act."""
+    label, result, moved = interact(world, CATALOGUE["box-cube-small"], -0.30, -0.10, "push-right")
+    assert label == "moved-right" and moved[1] > 0.10
+    assert result.hand in ("l", "r") and "out of reach" not in result.reason
+
+
+@pytest.mark.parametrize(("name", "x", "y", "yaw"), [("box-brick", -0.32, 0.04, 0.2),
+                                                      ("cup-mug", -0.30, -0.05, 0.5)])  # fmt: skip
+def test_the_same_placement_nudged_each_way_gets_the_same_labels(world, name, x, y, yaw):
+    for behavior in BEHAVIORS:
+        labels = {
+            interact(world, CATALOGUE[name], x + dx, y + dy, behavior, 0, yaw + dyaw)[0]
+            for dx, dy, dyaw in ((0, 0, 0), (0.005, 0, 0.05), (-0.005, 0, -0.05), (0, 0.005, 0.05),
+                                 (0, -0.005, -0.05))
+        }  # fmt: skip
+        assert len(labels) == 1, (behavior, labels)
 
 
 def test_result_carries_a_30hz_pose_time_series(world):
