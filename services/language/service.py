@@ -92,6 +92,8 @@ class Language:
         self.noun_model, self.adjective_model = noun_model, adjective_model
         self.lock = threading.Lock()
         self.it: int | None = None  # the object "it" refers to
+        self._seen_key: tuple = ()
+        self._seen_features: dict[int, np.ndarray] = {}
         node.rpc(msg.LANGUAGE_RPC, {msg.Ask: self.handle_ask})
 
     # --- the table ----------------------------------------------------------------------
@@ -102,20 +104,40 @@ class Language:
         except RpcError as exc:
             raise Refusal(f"I cannot ask {key}: {exc.message}") from None
 
+    def _looks(self, objects: list[dict]) -> dict[int, np.ndarray]:
+        """Perception's feature vector of each object on the table (by simulator id), from
+        a fresh snapshot; while the table is unchanged since the last look (the same
+        objects at the same poses), the features of that look, so that questions about an
+        unchanged table get the same answers (and no new snapshot)."""
+        key = tuple(
+            (o["id"], o["name"], *np.round(o["pose"]["pos"], 4), *np.round(o["pose"]["orn"], 4))
+            for o in objects
+        )
+        with self.lock:
+            if key == self._seen_key:
+                return self._seen_features
+        snap = self._call(self.perception, {"op": "snapshot", "frames": 1}, timeout=60)
+        present = [o for o in snap["objects"] if o["presence"] > 0]
+        features = {}
+        for obj in objects:
+            x, y = obj["pose"]["pos"][:2]
+            if present:
+                near = min(present, key=lambda o: np.hypot(o["box"][0] - x, o["box"][1] - y))
+                if np.hypot(near["box"][0] - x, near["box"][1] - y) < 0.10:
+                    features[obj["id"]] = np.array(near["features"])
+        with self.lock:
+            self._seen_key, self._seen_features = key, features
+        return features
+
     def scene(self) -> list[Seen]:
         objects = [o for o in self._call(self.sim, {"op": "objects"})["objects"] if o["on_table"]]
         if not objects:
             return []
-        snap = self._call(self.perception, {"op": "snapshot", "frames": 1}, timeout=60)
-        present = [o for o in snap["objects"] if o["presence"] > 0]
+        looks = self._looks(objects)
         out = []
         for obj in objects:
             x, y = obj["pose"]["pos"][:2]
-            seen = Seen(obj["id"], (x, y), None)
-            if present:
-                near = min(present, key=lambda o: np.hypot(o["box"][0] - x, o["box"][1] - y))
-                if np.hypot(near["box"][0] - x, near["box"][1] - y) < 0.10:
-                    seen.features = np.array(near["features"])
+            seen = Seen(obj["id"], (x, y), looks.get(obj["id"]))
             if seen.features is not None:
                 answer = self._call(
                     self.concept, {"op": "classify", "features": seen.features.tolist()}

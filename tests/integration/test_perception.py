@@ -123,7 +123,8 @@ def test_an_id_survives_the_hand_passing_in_front(bus, stack):
     # the right hand above the table between the camera (x = -1.0) and the box, then away
     call(bus, SIM, {"op": "reach", "hand": "r", "x": -0.40, "y": 0.12, "z": 0.07})
     during = call(bus, PER, {"op": "snapshot"}, timeout=60)["objects"]
-    call(bus, SIM, {"op": "reach", "hand": "r", "x": -0.22, "y": 0.30, "z": 0.15})
+    # away: raised high beside the body (above what perception takes for an object)
+    call(bus, SIM, {"op": "reach", "hand": "r", "x": -0.15, "y": 0.30, "z": 0.25})
     moved = call(bus, SIM, {"op": "state"})["sim_time"]
     after = call(bus, PER, {"op": "snapshot", "min_sim_time": moved}, timeout=60)["objects"]
     ids_after = {o["id"]: o for o in after}
