@@ -179,7 +179,7 @@ class Arm:
         return len(line.qs)
 
     def park(self) -> None:
-        """To the parked posture: the hand raised high beside the body (``PARK_TOOL``)."""
+        """To the parked posture: the hand raised high beside the body (``sim.reach.PARK``)."""
         self.posture(self.world.reach.park(self.side))
 
     def joint_targets(self, q, seconds: float) -> None:

@@ -216,31 +216,15 @@ def push_height(top: float) -> float:
     return TABLE_TOP + float(np.clip(0.5 * (top - TABLE_TOP), 0.026, PUSH_TOP))
 
 
-def _crosses(a, b, lo, hi) -> bool:
-    """Whether the segment a -> b (x, y) passes through the rectangle [lo, hi] (x, y)."""
-    t0, t1 = 0.0, 1.0
-    for k in (0, 1):
-        step = b[k] - a[k]
-        for edge, sign in ((lo[k], -1.0), (hi[k], 1.0)):
-            p, q = sign * step, sign * (edge - a[k])
-            if abs(p) < 1e-12:
-                if q < 0:
-                    return False
-                continue
-            t = q / p
-            if p < 0:
-                t0 = max(t0, t)
-            else:
-                t1 = min(t1, t)
-            if t0 > t1:
-                return False
-    return True
+def _half_extents(world: World, oid: int) -> np.ndarray:
+    """Half the object's footprint along x and along y (m; its larger reach each way)."""
+    return np.array([_width_across(world, oid, 0.0), _width_across(world, oid, np.pi / 2)]) / 2
 
 
 def _footprint_box(world: World, oid: int) -> tuple[np.ndarray, np.ndarray]:
     """The axis-aligned rectangle (x, y; m) around the object's footprint."""
     pos, _ = world.pose(oid)
-    half = np.array([_width_across(world, oid, 0.0), _width_across(world, oid, np.pi / 2)]) / 2
+    half = _half_extents(world, oid)
     return pos[:2] - half, pos[:2] + half
 
 
@@ -336,7 +320,7 @@ def _via(world: World, side: str, oid: int, point, orn, over: bool, margin: floa
 def _plan_push(world: World, oid: int, d: np.ndarray, only: str | None) -> _Plan:
     pos, _ = world.pose(oid)
     _, hi = world.aabb(oid)
-    half = np.array([_width_across(world, oid, 0.0), _width_across(world, oid, np.pi / 2)]) / 2
+    half = _half_extents(world, oid)
     along = half[1] if d[1] != 0 else half[0]
     clearance = along + PUSH_CLEARANCE
     at = np.array([pos[0] - d[0] * clearance, pos[1] - d[1] * clearance, push_height(hi[2])])
