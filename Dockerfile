@@ -24,6 +24,7 @@ WORKDIR /app
 COPY ${WHEELHOUSE}/ /wheelhouse/
 COPY pyproject.toml README.md ./
 COPY bus_schema ./bus_schema
+COPY core ./core
 COPY services ./services
 COPY sim ./sim
 COPY afford ./afford

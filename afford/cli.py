@@ -156,7 +156,12 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         print(f"afford: {exc}", file=sys.stderr)
         return 2
-    return dispatch(args, config)
+    try:
+        return dispatch(args, config)
+    except BrokenPipeError:  # the reader went away (`afford rpc ... | head`): stop quietly
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # so the interpreter's last flush is quiet too
+        return 141  # what a shell reports for SIGPIPE
 
 
 def dispatch(args: argparse.Namespace, config: LauncherConfig) -> int:

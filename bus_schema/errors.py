@@ -92,3 +92,8 @@ class RpcError(Exception):
     @property
     def field(self) -> str:
         return self.error.field
+
+    @property
+    def message(self) -> str:
+        """The error's own words, without the code and key (what a user is told)."""
+        return self.error.message

@@ -1,8 +1,8 @@
 """Affordance learning (thesis 3.3): per behavior, ReliefF -> the features of positive
 weight -> an SVM with probability estimates predicting the effect label.
 
-ReliefF from skrebate (Urbanowicz et al. 2018) ranks the features of the training data; the
-SVM is scikit-learn's SVC (LibSVM, as in the thesis) in a pipeline with standardisation.
+ReliefF (``core.relief``: skrebate's weights, vectorised) ranks the features of the training
+data; the SVM is scikit-learn's SVC (LibSVM, as in the thesis) in a pipeline with standardisation.
 How many of the ReliefF-ranked features of positive weight to keep (the thesis keeps all of
 them; most of ours are noisy histogram bins), C and gamma are chosen together by an inner
 stratified cross-validation on the training data alone (``KEEP``, ``GRID``); the ranking is
@@ -23,7 +23,8 @@ from sklearn.model_selection import GridSearchCV, StratifiedGroupKFold, Stratifi
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
-from skrebate import ReliefF
+
+from core import relief
 
 # LibSVM's probabilities (Platt scaling) are the thesis's; scikit-learn 1.9 deprecates the
 # flag in favour of CalibratedClassifierCV (pinned < 1.11 until that is weighed): say it
@@ -68,23 +69,6 @@ class BehaviorModel:
         return out
 
 
-def relief_ranking(x: np.ndarray, y: np.ndarray, neighbours: int = 10) -> np.ndarray:
-    """Indices of the features whose ReliefF weight is > 0, the heaviest first (all the
-    varying ones if none is)."""
-    varying = np.flatnonzero(x.std(axis=0) > 0)
-    relief = ReliefF(n_neighbors=min(neighbours, len(x) - 1), n_jobs=1)
-    relief.fit(x[:, varying], y)
-    weights = relief.feature_importances_
-    order = np.argsort(-weights, kind="stable")
-    chosen = varying[order[weights[order] > 0]]
-    return chosen if chosen.size else varying
-
-
-def relief_selection(x: np.ndarray, y: np.ndarray, neighbours: int = 10) -> np.ndarray:
-    """Indices of the features whose ReliefF weight is > 0 (thesis 3.3), in index order."""
-    return np.sort(relief_ranking(x, y, neighbours))
-
-
 #: Feature selections: the thesis's ReliefF (weight > 0); every feature; the box pose and
 #: dimensions only (an ablation: what the object's place and size alone predict).
 SELECTIONS = ("relief", "all", "geometry")
@@ -94,7 +78,7 @@ GEOMETRY = ("pos_x", "pos_y", "pos_z", "theta", "dim_x", "dim_y", "dim_z")
 def select_features(x: np.ndarray, y: np.ndarray, selection: str) -> np.ndarray:
     """The candidate features, in the order the keep counts take them from."""
     if selection == "relief":
-        return relief_ranking(x, y)
+        return relief.ranking(x, y)
     if selection == "all":
         return np.arange(x.shape[1])
     if selection == "geometry":

@@ -24,13 +24,22 @@ import time
 from collections.abc import Callable
 
 import numpy as np
+from joblib import Parallel, delayed
 from sklearn.model_selection import StratifiedKFold
 
 from bus_schema.sim import EFFECTS
-from services.affordance.model import relief_selection
+from core import relief
 from services.concept import distances, prototypes, som, words
 
 Affordances = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+
+def _parallel(calls: list) -> list:
+    """Run independent seeded jobs (``delayed`` calls) in worker processes, one per core:
+    each is seeded on its own, so the results are those of running them in turn."""
+    if words.JOBS == 1 or len(calls) == 1:
+        return [f(*a, **k) for f, a, k in calls]
+    return Parallel(n_jobs=min(words.JOBS, len(calls)), backend="loky")(calls)
 
 
 @dataclasses.dataclass
@@ -123,27 +132,26 @@ def som_inputs(effects: np.ndarray, labels: np.ndarray, presence: int, language:
 
 def learn_verbs(effects, labels, presence: int, *, trials: int, epochs: int, seed: int):
     truth = np.array([EFFECTS.index(lab) for lab in labels])
+    jobs = []
+    for language in (True, False):  # Types I-III, then Type-0 (the same maps, no language)
+        x = som_inputs(effects, labels, presence, language=language)
+        for kind in som.KINDS:
+            jobs.append(delayed(som.best_of_trials)(
+                kind, x, truth, n_labels=len(EFFECTS), discrete=(presence,), language=language,
+                trials=trials, epochs=epochs, seed=seed,
+            ))  # fmt: skip
+    results = _parallel(jobs)
     out, maps = {}, {}
-    for kind in som.KINDS:
-        x = som_inputs(effects, labels, presence, language=True)
-        best, score, scores = som.best_of_trials(
-            kind, x, truth, n_labels=len(EFFECTS), discrete=(presence,),
-            trials=trials, epochs=epochs, seed=seed,
-        )  # fmt: skip
+    x = som_inputs(effects, labels, presence, language=True)
+    for kind, (best, score, scores) in zip(som.KINDS, results[:3], strict=True):
         out[f"Type-{kind}"] = {
             "accuracy": 100 * score,
             "effect_only": 100 * som.accuracy(best, x, truth, use_language=False),
             "trials": [100 * s for s in scores],
         }
         maps[f"Type-{kind}"] = best
-    type0 = []
-    for kind in som.KINDS:
-        x = som_inputs(effects, labels, presence, language=False)
-        _, score, scores = som.best_of_trials(
-            kind, x, truth, n_labels=len(EFFECTS), discrete=(presence,), language=False,
-            trials=trials, epochs=epochs, seed=seed,
-        )  # fmt: skip
-        type0.append((score, kind, scores))
+    type0 = [(score, kind, scores) for kind, (_, score, scores) in zip(som.KINDS, results[3:],
+                                                                        strict=True)]  # fmt: skip
     score, kind, scores = max(type0)
     out["Type-0"] = {"accuracy": 100 * score, "kind": kind, "trials": [100 * s for s in scores]}
     return out, maps
@@ -154,13 +162,16 @@ def svl_cross_validate_fast(effects, labels, folds: int, seed: int) -> list[floa
     multi-class SVM, C and gamma by an inner search; stratified ``folds``-fold accuracy.
     Predictions only, so no probability calibration."""
     labels = np.asarray(labels)
-    scores = []
     splitter = StratifiedKFold(folds, shuffle=True, random_state=seed)
-    for train, test in splitter.split(effects, labels):
-        selected = relief_selection(effects[train], labels[train])
-        model = words.fit_svm(effects[train][:, selected], labels[train], seed, probability=False)
-        scores.append(float(np.mean(model.predict(effects[test][:, selected]) == labels[test])))
-    return scores
+    jobs = [delayed(_svl_fold)(effects, labels, train, test, seed)
+            for train, test in splitter.split(effects, labels)]  # fmt: skip
+    return _parallel(jobs)
+
+
+def _svl_fold(effects, labels, train, test, seed: int) -> float:
+    selected = relief.selection(effects[train], labels[train])
+    model = words.fit_svm(effects[train][:, selected], labels[train], seed, probability=False)
+    return float(np.mean(model.predict(effects[test][:, selected]) == labels[test]))
 
 
 def distance_accuracy(effects, labels, names, *, folds: int, seed: int) -> dict[str, float]:
@@ -180,6 +191,13 @@ def distance_accuracy(effects, labels, names, *, folds: int, seed: int) -> dict[
     return {k: 100 * v / len(labels) for k, v in right.items()}
 
 
+def _word_model(x, y, groups, folds: int, seed: int):
+    """One word model: its stratified and by-object CV scores, and the model fitted on all."""
+    scores = words.cross_validate(x, y, folds=folds, seed=seed)
+    grouped = words.cross_validate(x, y, groups=groups, folds=folds, seed=seed)
+    return scores, grouped, words.fit_svm(x, y, seed)
+
+
 def learn_words(instances: list[Instance], scale: Scale, *, folds: int, seed: int):
     """Fitted adjective and noun models, their CV accuracy, and their prototypes."""
     inputs = {
@@ -191,6 +209,7 @@ def learn_words(instances: list[Instance], scale: Scale, *, folds: int, seed: in
     models, accuracy = {}, {}
     targets = {pair: np.array([i.adjectives[pair] for i in instances]) for pair in words.PAIRS}
     targets["noun"] = np.array([i.noun for i in instances])
+    jobs, keys = [], []
     for target, y in targets.items():
         for source, x in inputs.items():
             name = words.model_name(source, target)
@@ -198,16 +217,17 @@ def learn_words(instances: list[Instance], scale: Scale, *, folds: int, seed: in
             if len(set(y)) < 2:  # a small preset may hold one side of a pair only
                 accuracy[key] = {"model": name, "target": target, "skipped": f"only {y[0]!r}"}
                 continue
-            scores = words.cross_validate(x, y, folds=folds, seed=seed)
-            grouped = words.cross_validate(x, y, groups=groups, folds=folds, seed=seed)
-            accuracy[key] = {
-                "model": name,
-                "target": target,
-                "avg": 100 * float(np.mean(scores)),
-                "folds": [100 * s for s in scores],
-                "by_object": 100 * float(np.mean(grouped)),
-            }
-            models[key] = words.fit_svm(x, y, seed)
+            keys.append((key, name, target))
+            jobs.append(delayed(_word_model)(x, y, groups, folds, seed))
+    for (key, name, target), (scores, grouped, model) in zip(keys, _parallel(jobs), strict=True):
+        accuracy[key] = {
+            "model": name,
+            "target": target,
+            "avg": 100 * float(np.mean(scores)),
+            "folds": [100 * s for s in scores],
+            "by_object": 100 * float(np.mean(grouped)),
+        }
+        models[key] = model
     adjective_protos = {}
     for source in ("A48", "A8"):  # every adjective seen, over the instances it names
         values = np.concatenate([inputs[source]] * len(words.PAIRS))

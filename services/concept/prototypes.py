@@ -2,9 +2,9 @@
 
 For each category (an effect, an adjective or a noun) the mean and variance of every
 feature over its members are computed; the (mean, variance) points of all features of all
-categories are clustered with RGNG (MDL picks the count; the best of several seeded trials
-by MDL); each cluster is named from its centre by a fixed rule, and every feature of every
-category takes its cluster's symbol.
+categories are clustered with RGNG (into as many clusters as Algorithm 1 names,
+``CLUSTERS``; the best of several seeded trials by MDL); each cluster is named from its
+centre by a fixed rule, and every feature of every category takes its cluster's symbol.
 
 The thesis named the clusters by hand. Our rule, on a cluster centre (mean, s: standard
 deviation) measured in units of each feature's noise (see ``build``), ``small`` = 2 units:
@@ -36,6 +36,16 @@ TABLE_COLUMNS = {
     "size_xyz": ("dim_x", "dim_y", "dim_z"),
     "presence": ("presence",),
 }
+
+
+#: RGNG nodes per kind, as Algorithm 1 names them: four clusters for effects ('0', '+', '-',
+#: '*'; here on the size of the change, so '+' and '-' share one and the fourth is free),
+#: three for adjectives and nouns. The thesis found these counts "naturally"; on our data
+#: RGNG's MDL prefers two for effects (unchanged vs the rest), and that lumped consistent
+#: moves with inconsistent ones: moved-left's y was '*' and d_mm could not tell it from
+#: moved-right. With four, Table 4.2's physics signs hold (y '-' for moved-left, '+' for
+#: moved-right, x '-' for moved-forward, '+' for pulled).
+CLUSTERS = {"effect": 4, "adjective": 3, "noun": 3}
 
 
 def symbol(mean: float, var: float, kind: str, small: float) -> str:
@@ -111,6 +121,7 @@ def build(
     trials: int = 3,
     seed: int = 0,
     max_nodes: int = 6,
+    clusters: int | None = None,
 ) -> Prototypes:
     """Prototypes of every category present in ``labels`` (kind: effect, adjective, noun).
 
@@ -120,7 +131,8 @@ def build(
     jitters by a few per cent frame to frame, a position by millimetres). ``noise``
     defaults, for effects, to the spread of each feature over the no-change category (what
     perception alone does to a still object), and otherwise to the median spread of all
-    points. ``small`` is the threshold of the naming rule in those units."""
+    points. ``small`` is the threshold of the naming rule in those units. ``clusters``: how
+    many RGNG nodes (default ``CLUSTERS[kind]``; 0: MDL chooses up to ``max_nodes``)."""
     if kind not in ("effect", "adjective", "noun"):
         raise ValueError(f"kind must be effect, adjective or noun, got {kind!r}")
     categories = sorted({str(v) for v in labels})
@@ -143,7 +155,12 @@ def build(
     signed = means / noise
     magnitude = np.abs(signed) if kind == "effect" else signed
     points = _compress(np.column_stack([magnitude.ravel(), (spread / noise).ravel()]))
-    results = [rgng(points, max_nodes=max_nodes, seed=seed * 100 + t) for t in range(trials)]
+    k = CLUSTERS[kind] if clusters is None else clusters
+    results = [
+        rgng(points, min_nodes=min(k, max_nodes), max_nodes=max_nodes if k == 0 else k,
+             seed=seed * 100 + t)
+        for t in range(trials)
+    ]  # fmt: skip
     best = min(results, key=lambda r: r.mdl[r.k])
     centres = _expand(best.centres)
     names_of = [symbol(c[0], c[1] ** 2, kind, small) for c in centres]

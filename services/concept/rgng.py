@@ -117,7 +117,7 @@ def rgng(
             edges = {e: age for e, age in edges.items() if age <= max_age}
         centres = _robust_lloyd(z, np.array(nodes))
         nodes = [c.copy() for c in centres]
-        if len(nodes) >= min_nodes:
+        if len(nodes) >= min(min_nodes, max_nodes):  # too few distinct points: what there is
             sizes[len(nodes)] = centres
         if len(nodes) >= max_nodes:
             break

@@ -6,8 +6,8 @@ features (the language and the presence change) use the discrete distance of Eq.
 0 when equal, 1 otherwise.
 
 - priming: there are as many nodes as effect labels, on a ``rows x cols`` grid, and every
-  node starts with a unique language value (a random permutation); other weights are
-  uniform in [0, 1].
+  node starts with a unique language value (a random permutation); its other weights start
+  at an input of that label (``SOM.initialise``: the thesis says nothing of them).
 - activation of node i (the winner has the smallest):
   Type-I   A = |sum_j (v_j - w_ij)|            (Eq. 3.1; the thesis prints the signed sum,
                                                 whose minimum is not the closest node, so
@@ -19,7 +19,8 @@ features (the language and the presence change) use the discrete distance of Eq.
   Type-I y = exp(-beta_i / (2 sqrt(n))) (Eq. 3.2, n nodes); Types II, III
   y = exp(-beta_i^2 / s_n^2) (Eq. 3.4), s_n shrinking linearly over the epochs.
 - update: dw_ij = alpha (v_j - w_ij) y_i with alpha = 0.1 (Eq. 3.6) on continuous weights;
-  a discrete weight of node i becomes the value it has won most often (Eq. 3.8).
+  a discrete weight of node i becomes the value it has won most often (Eq. 3.8), counted
+  over each epoch's wins (``SOM.fit`` says why).
 - Type-0: the same maps without the language feature; the best of the three is kept.
 
 A map's category for an input is the language weight of its winner. ``accuracy`` compares
@@ -69,29 +70,31 @@ class SOM:
         grid = np.array([(i // self.cols, i % self.cols) for i in range(n)], dtype=float)
         self._grid = np.linalg.norm(grid[:, None, :] - grid[None, :, :], axis=2)
         self._continuous = np.array([j for j in range(width) if j not in self._discrete], dtype=int)
+        self._discrete_idx = np.array(self._discrete, dtype=int)
 
     # --- distances --------------------------------------------------------------------
 
-    def _differences(self, v: np.ndarray) -> np.ndarray:
-        """n_nodes x width: v - w on continuous features, the discrete distance elsewhere."""
-        diff = v[None, :] - self.weights
-        for j in self._discrete:
-            diff[:, j] = (self.weights[:, j] != v[j]).astype(float)
-        return diff
+    def _activation(self, dc: np.ndarray, dd: np.ndarray) -> np.ndarray:
+        """Activations from the continuous differences ``dc`` (v - w) and the discrete
+        distances ``dd`` (0 or 1), both n_nodes x their features."""
+        if self.kind == "I":
+            return np.abs(dc.sum(axis=1) + dd.sum(axis=1))
+        if self.kind == "II":
+            return np.einsum("ij,ij->i", dc, dc) + dd.sum(axis=1)
+        f = dc.shape[1] + dd.shape[1]  # Type-III: Minkowski of order f, computed stably
+        a = np.abs(dc)
+        top = np.maximum(a.max(axis=1, initial=0.0), dd.max(axis=1, initial=0.0))
+        top[top == 0] = 1.0
+        total = ((a / top[:, None]) ** f).sum(axis=1) + ((dd / top[:, None]) ** f).sum(axis=1)
+        return top * total ** (1.0 / f)
 
     def activation(self, v: np.ndarray, use_language: bool = True) -> np.ndarray:
-        diff = self._differences(v)
+        disc = self._discrete_idx
         if self.language and not use_language:
-            diff = diff[:, :-1]
-        if self.kind == "I":
-            return np.abs(diff.sum(axis=1))
-        if self.kind == "II":
-            return (diff**2).sum(axis=1)
-        f = diff.shape[1]  # Type-III: Minkowski of order f, computed stably in logs
-        a = np.abs(diff)
-        top = a.max(axis=1, keepdims=True)
-        top[top == 0] = 1.0
-        return top[:, 0] * ((a / top) ** f).sum(axis=1) ** (1.0 / f)
+            disc = disc[disc != self.n_features]
+        dc = v[self._continuous][None, :] - self.weights[:, self._continuous]
+        dd = (self.weights[:, disc] != v[disc]).astype(float)
+        return self._activation(dc, dd)
 
     def winner(self, v: np.ndarray, use_language: bool = True) -> int:
         return int(np.argmin(self.activation(v, use_language)))
@@ -104,22 +107,69 @@ class SOM:
 
     # --- learning ---------------------------------------------------------------------
 
-    def fit(self, inputs: np.ndarray, epochs: int = 20) -> SOM:
-        """Train on ``inputs`` (N x width, language last when ``language``)."""
+    def initialise(self, inputs: np.ndarray) -> SOM:
+        """Start every node at an input (thesis 3.4.1 primes the language weight only; the
+        other weights start here at the data rather than uniform in [0, 1], which for
+        effects centred on 0.5 put every node far from every input, so the first winners
+        were chosen by the language term alone and dragged across the map). A node primed
+        with a label starts at an input of that label when the data has one, else at any
+        input; the presence weight is that input's (mostly 0: nothing appeared or
+        vanished), no longer a random 0 or 1 that only half the nodes could ever match."""
+        rng = np.random.default_rng(self.seed + 2)
+        for i in range(self.n_labels):
+            pool = np.arange(len(inputs))
+            if self.language:
+                mine = np.flatnonzero(inputs[:, -1] == self.weights[i, -1])
+                pool = mine if mine.size else pool
+            row = inputs[rng.choice(pool)]
+            keep = self.weights[i, -1] if self.language else None
+            self.weights[i] = row
+            if self.language:
+                self.weights[i, -1] = keep
+        return self
+
+    def fit(self, inputs: np.ndarray, epochs: int = 20, init: bool = True) -> SOM:
+        """Train on ``inputs`` (N x width, language last when ``language``); ``init``
+        starts the nodes at the data first (see ``initialise``).
+
+        Eq. 3.8 (a discrete weight is the value its node has won most often) is applied
+        at the end of each epoch over that epoch's wins: counted from the first input, the
+        winners chosen while the map was still unordered outvoted the settled map for
+        good and could leave a label with no node; counted per epoch, the last epoch (the
+        smallest neighbourhood) decides. A node that won nothing keeps its value."""
+        if init:
+            self.initialise(inputs)
         rng = np.random.default_rng(self.seed + 1)
         start = max(self.rows, self.cols) / 2.0
+        cont, disc = self._continuous, self._discrete_idx
+        # the loop works on the continuous and discrete columns apart (views, no copies)
+        order = np.concatenate([cont, disc])
+        weights = np.ascontiguousarray(self.weights[:, order])
+        data = np.ascontiguousarray(inputs[:, order], dtype=float)
+        nc = len(cont)
+        wc, wd = weights[:, :nc], weights[:, nc:]
+        xc, xd = data[:, :nc], data[:, nc:]
+        wins = np.empty(len(inputs), dtype=int)
         for epoch in range(epochs):
             s_n = start + (0.5 - start) * epoch / max(1, epochs - 1)
+            rate = self.alpha * np.array([self.neighbourhood(i, s_n) for i in range(self.n_labels)])
             for k in rng.permutation(len(inputs)):
-                v = inputs[k]
-                win = self.winner(v)
-                y = self.neighbourhood(win, s_n)
-                cont = self._continuous
-                self.weights[:, cont] += self.alpha * (v[cont] - self.weights[:, cont]) * y[:, None]
-                for j in self._discrete:  # Eq. 3.8: the value this node wins most often
-                    tally = self.counts[win].setdefault(j, {})
-                    tally[v[j]] = tally.get(v[j], 0) + 1
-                    self.weights[win, j] = max(tally, key=tally.get)
+                dc = xc[k] - wc
+                win = int(np.argmin(self._activation(dc, (wd != xd[k]).astype(float))))
+                wins[k] = win
+                wc += rate[win][:, None] * dc  # Eq. 3.6: dw = alpha (v - w) y
+            for node in range(self.n_labels):  # Eq. 3.8 over the epoch just ended
+                mine = xd[wins == node]
+                if not len(mine):
+                    continue
+                self.counts[node] = {}
+                for col, j in enumerate(disc):
+                    values, votes = np.unique(mine[:, col], return_counts=True)
+                    wd[node, col] = values[np.argmax(votes)]
+                    self.counts[node][int(j)] = dict(
+                        zip(values.tolist(), votes.tolist(), strict=True)
+                    )
+        self.weights[:, order] = weights
         return self
 
     def categories(self, inputs: np.ndarray, use_language: bool = True) -> np.ndarray:

@@ -15,9 +15,11 @@ stricter figure, grouped by object so no object is in both training and test fol
 
 from __future__ import annotations
 
+import os
 import warnings
 
 import numpy as np
+from joblib import parallel_config
 from sklearn.model_selection import GridSearchCV, GroupKFold, StratifiedKFold
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
@@ -34,6 +36,9 @@ PAIRS = ("edgy-round", "short-tall", "thin-thick")
 NOUNS = ("ball", "box", "cup", "cylinder")
 INPUTS = {"A48": "a48", "A8": "a8", "S": "appearance"}
 GRID = {"svc__C": [1.0, 10.0, 100.0], "svc__gamma": ["scale", 0.1]}
+#: the inner search's fits run in threads (LibSVM releases the GIL while it trains), one per
+#: core: the same models, sooner
+JOBS = max(1, min(4, os.cpu_count() or 1))
 
 
 def model_name(inputs: str, target: str) -> str:
@@ -54,9 +59,9 @@ def fit_svm(x: np.ndarray, y: np.ndarray, seed: int = 0, probability: bool = Tru
     if folds < 2:
         return pipeline.fit(x, y)
     search = GridSearchCV(
-        pipeline, GRID, cv=StratifiedKFold(folds, shuffle=True, random_state=seed)
+        pipeline, GRID, cv=StratifiedKFold(folds, shuffle=True, random_state=seed), n_jobs=JOBS
     )
-    with warnings.catch_warnings():
+    with warnings.catch_warnings(), parallel_config(backend="threading"):
         warnings.simplefilter("ignore", UserWarning)
         search.fit(x, y)
     return search.best_estimator_

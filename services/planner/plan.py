@@ -41,6 +41,7 @@ class Prototypes:
     variances: np.ndarray  # C x F raw-unit variance
     consistent: np.ndarray  # C x F bool, not '*'
     members: list[np.ndarray]  # per category, its instances' raw effect vectors
+    floor: np.ndarray | None = None  # per feature, the variance floor in raw units
 
     def index(self, effect: str) -> int:
         return self.categories.index(effect)
@@ -82,12 +83,18 @@ class Plan:
 def effect_distance(
     kind: str, f: np.ndarray, protos: Prototypes, j: int, compare: np.ndarray
 ) -> float:
-    """d(f, E_j) over the compared features (thesis Eq. 3.11-3.13)."""
-    if kind == "d_mm":
-        mask = compare & protos.consistent[j]
-        return distances.mahalanobis(f, protos.means[j], protos.variances[j], mask)
-    if kind == "d_pm":
-        return distances.mahalanobis(f, protos.means[j], protos.variances[j], compare)
+    """d(f, E_j) over the compared features (thesis Eq. 3.11-3.13; the Gaussian form and
+    the '*' features' background are ``services.concept.distances``'s)."""
+    if kind in ("d_mm", "d_pm"):
+        floor = protos.floor if protos.floor is not None else distances.VARIANCE_FLOOR
+        own = distances.gaussian_terms(f, protos.means[j], protos.variances[j], floor)
+        if kind == "d_mm":
+            counts = [len(m) for m in protos.members]
+            bg = distances.gaussian_terms(
+                f, *distances.background(protos.means, protos.variances, counts), floor
+            )
+            own = np.where(protos.consistent[j], own, bg)
+        return float(own[compare].sum())
     if kind == "d_e":
         members = protos.members[j][:, compare]
         return float(np.min(np.linalg.norm(members - f[compare], axis=1)))

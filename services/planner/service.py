@@ -74,8 +74,9 @@ class Planner:
             members.append(np.array(p["members"]).reshape(-1, len(span)) * span)
             names = p["features"]
         protos = planning.Prototypes(
-            order, np.array(means), np.array(variances), np.array(consistent), members
-        )
+            order, np.array(means), np.array(variances), np.array(consistent), members,
+            floor=planning.distances.VARIANCE_FLOOR * span**2,  # the concept's floor, raw units
+        )  # fmt: skip
         with self.lock:
             self._protos = (categories["model"], protos, names)
         return protos, names

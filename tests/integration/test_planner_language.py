@@ -86,8 +86,10 @@ def test_execute_replans_when_the_object_is_moved_by_hand(stack):
         message = msgpack.unpackb(sample.payload.to_bytes())
         events.append(message)
         if message["step"] == 1 and not message["done"] and not moved.is_set():
-            moved.set()  # the surprise: someone moves the object during the pause
-            call(stack, SIM, {"op": "place", "object": oid, "x": -0.36, "y": 0.08})
+            moved.set()  # the surprise: someone moves the object during the pause, 10 cm
+            # behind where it started (the goal is 15 cm ahead), so it is far from wherever
+            # the first step took it and from the goal, whatever that step did
+            call(stack, SIM, {"op": "place", "object": oid, "x": -0.36, "y": -0.15})
 
     sub = stack.declare_subscriber("icub/planner/progress", on_progress)
     try:

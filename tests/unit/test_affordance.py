@@ -7,13 +7,13 @@ import dataclasses
 import numpy as np
 import pytest
 
+from core.relief import selection as relief_selection
 from services.affordance.model import (
     EFFECTS,
     GEOMETRY,
     affordance_vectors,
     cross_validate,
     fit_behavior,
-    relief_selection,
 )
 from services.perception.features import LAYOUT
 

@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from bus_schema import keys
 from bus_schema.arrays import DTYPES, NDArray, decode_array, encode_array
 from bus_schema.codec import Codec, find_nonfinite
-from bus_schema.errors import BadRequest, Error, RequestError
+from bus_schema.errors import BadRequest, Error, RequestError, RpcError
 from bus_schema.header import SeqTracker
 from bus_schema.registry import all_ports, get
 from bus_schema.rpc import Help, Ping, Request, describe_op
@@ -156,3 +156,9 @@ def test_seq_tracker_counts_gaps_per_source():
     assert tracker.update("kinect/w2", 12) == 1
     assert tracker.update("kinect/main", 0) == 0  # the publisher restarted
     assert (tracker.received, tracker.lost) == (8, 3)
+
+
+def test_rpc_error_carries_code_field_and_message():
+    exc = RpcError(Error(code="not_ready", field="model", message="nothing learned yet"), "k/rpc")
+    assert (exc.code, exc.field, exc.message) == ("not_ready", "model", "nothing learned yet")
+    assert str(exc) == "not_ready [model] from k/rpc: nothing learned yet"

@@ -53,7 +53,8 @@ def test_update_rule_and_neighbourhoods():
     m.kind = "I"
     assert m.neighbourhood(0, 1.0) == pytest.approx(np.exp(-np.arange(4) / (2 * np.sqrt(4))))
     m.kind = "II"
-    m.fit(np.array([[1.0]]), epochs=1)  # one input: dw = alpha (v - w) y, s_n = 2 (4 x 1 grid)
+    # one input: dw = alpha (v - w) y, s_n = 2 (4 x 1 grid)
+    m.fit(np.array([[1.0]]), epochs=1, init=False)
     expected = 0.1 * np.exp(-np.array([0, 1, 4, 9]) / 4.0)
     assert m.weights[:, 0] == pytest.approx(expected)
 
@@ -63,8 +64,49 @@ def test_language_weight_is_the_value_won_most():
     m.weights[:] = [[0.0, 0.0], [1.0, 1.0]]
     inputs = np.array([[0.0, 1.0], [0.0, 1.0], [0.0, 0.0]])
     m.alpha = 0.0  # weights stay: node 0 wins every input, twice with label 1
-    m.fit(inputs, epochs=1)
+    m.fit(inputs, epochs=1, init=False)
     assert m.weights[0, -1] == 1
+    assert m.weights[1, -1] == 1  # node 1 won nothing: it keeps its value
+
+
+def test_nodes_start_at_the_data_presence_included():
+    rng = np.random.default_rng(0)
+    x = np.column_stack([0.5 + 0.01 * rng.normal(size=(40, 3)), np.zeros(40), np.arange(40) % 4])
+    m = som.SOM("II", n_labels=4, n_features=4, discrete=(3,), seed=1).initialise(x)
+    assert (m.weights[:, 3] == 0).all()  # every input's presence change is 0: so is every node's
+    assert np.abs(m.weights[:, :3] - 0.5).max() < 0.05  # at an input, not uniform in [0, 1]
+    for node in range(4):  # at an input of its own label
+        assert any((x[x[:, -1] == m.weights[node, -1]] == m.weights[node]).all(axis=1))
+
+
+def synthetic_effects(seed, n=1200, f=40, k=8):
+    """Effect-like data whose categories are known: no-change 40 %, seven changes of 2-3
+    features each by +/- 0.4, half the features noisy like histograms, the last category's
+    presence change -1 (it vanished); continuous columns shifted to [0, 1] as the SOM sees."""
+    rng = np.random.default_rng(seed)
+    y = rng.choice(k, size=n, p=[0.4] + [0.6 / (k - 1)] * (k - 1))
+    centres = np.zeros((k, f))
+    for c in range(1, k):
+        idx = rng.choice(f, 3, replace=False)
+        centres[c, idx] = rng.choice([-0.4, 0.4], 3)
+    x = centres[y] + rng.normal(0, 0.05, (n, f))
+    x[:, f // 2 :] += rng.normal(0, 0.15, (n, f - f // 2))
+    x = np.clip((x + 1) / 2, 0, 1)
+    x[:, 0] = -(y == k - 1).astype(float)
+    return np.column_stack([x, y]), y
+
+
+@pytest.mark.parametrize("kind", ["II", "III"])
+def test_every_label_keeps_a_node_on_separable_effects(kind):
+    # before the data start and the per-epoch count, this probe gave Type-III 67-92 % and
+    # Type-II 92-100 %: early winners relabelled nodes and a category lost its node
+    for seed in range(3):
+        x, y = synthetic_effects(seed)
+        best, score, _ = som.best_of_trials(
+            kind, x, y, n_labels=8, discrete=(0,), trials=2, epochs=10, seed=seed
+        )
+        assert score == 1.0
+        assert sorted(best.weights[:, -1]) == list(range(8))
 
 
 def test_language_feature_makes_categories_match_the_labels():
@@ -164,10 +206,15 @@ def test_the_three_distances_on_known_values():
     means = np.array([[0.0, 0.0], [1.0, 1.0]])
     variances = np.array([[1.0, 4.0], [0.25, 1.0]])
     f = np.array([1.0, 2.0])
-    d_pm = distances.distances(f, "d_pm", means, variances)
-    assert d_pm == pytest.approx([1.0 + 1.0, 0.0 + 1.0])
-    mask = np.array([[True, False], [False, True]])  # drop the '*' features
-    assert distances.distances(f, "d_mm", means, variances, mask) == pytest.approx([1.0, 1.0])
+    d_pm = distances.distances(f, "d_pm", means, variances)  # sum of z^2 + log s
+    assert d_pm == pytest.approx([1.0 + 1.0 + np.log(4.0), 0.0 + 1.0 + np.log(0.25)])
+    mask = np.array([[True, False], [False, True]])  # the '*' features: the background
+    mu, var = distances.background(means, variances)
+    assert mu == pytest.approx([0.5, 0.5]) and var == pytest.approx([0.625 + 0.25, 2.5 + 0.25])
+    bg = (f - mu) ** 2 / var + np.log(var)
+    assert distances.distances(f, "d_mm", means, variances, mask) == pytest.approx(
+        [1.0 + bg[1], bg[0] + 1.0]
+    )
     members = [np.array([[0.0, 0.0], [1.0, 2.0]]), np.array([[3.0, 2.0]])]
     assert distances.distances(f, "d_e", means, variances, members=members) == pytest.approx(
         [0.0, 2.0]
@@ -177,17 +224,41 @@ def test_the_three_distances_on_known_values():
 
 
 def test_modified_mahalanobis_ignores_inconsistent_features():
-    """An instance of 'left' whose noisy feature is far off: d_pm is pulled by it, d_mm
-    (which skips the '*' feature) still finds 'left'."""
+    """An instance of 'left' whose noisy features are far off: d_mm (which scores the '*'
+    features under the background) still finds 'left'."""
     x, y = effect_data()
     p = prototypes.build(x, y, NAMES, "effect", seed=0)
     f = np.array([0.0] * G + [-0.5] * G + [0.0] * G + [0.9, -0.9] * (G // 2))
     k_pm, _ = distances.nearest(f, "d_pm", p.means, p.variances)
-    k, d = distances.nearest(f, "d_mm", p.means, p.variances, p.symbols != "*")
+    k, _ = distances.nearest(f, "d_mm", p.means, p.variances, p.symbols != "*")
     assert p.categories[k] == "left"
-    assert d[p.categories.index("left")] < 1.0
-    assert p.categories[k_pm] == "left"  # here d_pm agrees; the noise costs it, though:
-    assert distances.distances(f, "d_pm", p.means, p.variances)[k] > d[k]
+    assert p.categories[k_pm] == "left"  # here d_pm agrees
+
+
+def test_distances_compare_categories_with_different_numbers_of_star_features():
+    """Two categories: 'wide' is '*' on 18 of 20 features (a knocked object: anything
+    goes; still on the other two), 'slide' moves feature 0 by +0.3 and is consistent
+    everywhere. A clear slide, judged by the bare sum of z^2 over each category's
+    consistent features, went to 'wide' (two terms against twenty); the Gaussian distances
+    keep it a slide."""
+    rng = np.random.default_rng(0)
+    slide = rng.normal(0, 0.01, (200, 20))
+    slide[:, 0] += 0.3
+    wide = rng.normal(0, 0.3, (200, 20))
+    wide[:, 10:12] = rng.normal(0, 0.01, (200, 2))
+    means = np.array([slide.mean(0), wide.mean(0)])
+    variances = np.array([slide.var(0), wide.var(0)])
+    consistent = np.array([[True] * 20, [False] * 10 + [True, True] + [False] * 8])
+    probe = rng.normal(0, 0.01, 20)
+    probe[0] += 0.3
+    bare = [
+        ((probe - m) ** 2 / v)[c].sum()
+        for m, v, c in zip(means, variances, consistent, strict=True)
+    ]
+    assert np.argmin(bare) == 1  # the old rule's mistake, on this data
+    for kind in ("d_mm", "d_pm"):
+        k, _ = distances.nearest(probe, kind, means, variances, consistent, [slide, wide])
+        assert k == 0, kind
 
 
 # --- words ----------------------------------------------------------------------------------
@@ -202,3 +273,35 @@ def test_word_svm_learns_a_separable_adjective_and_names_its_models():
     assert label == "tall" and confidence > 0.5 and set(proba) == {"short", "tall"}
     assert words.model_name("A48", "edgy-round") == "A48-AL"
     assert words.model_name("S", "noun") == "SNL"
+
+
+def test_consistent_moves_keep_their_sign_beside_inconsistent_effects():
+    """Effect-like data in the proportions of a run: a move's y changes by 26 % of the range
+    with a spread of 3-6 % (and 6 histogram bins by 10 %), a knocked object's by anything;
+    20 histogram bins jitter. With
+    Algorithm 1's four clusters the moves are '-' / '+' on y and knocked is '*'. (On the
+    thesis-size run RGNG's MDL chose two clusters and merged the moves with the inconsistent
+    changes: ``prototypes.CLUSTERS``.)"""
+    rng = np.random.default_rng(0)
+    names = ["x", "y"] + [f"h{k}" for k in range(20)]
+    blocks, labels = [], []
+    for label, n, y_mean, y_sd, x_sd in (
+        ("no-change", 400, 0.0, 0.001, 0.003),
+        ("left", 150, -0.26, 0.03, 0.05),
+        ("right", 150, 0.26, 0.06, 0.07),
+        ("knocked", 40, 0.0, 0.19, 0.1),
+    ):
+        v = rng.normal(0, 0.1 if label == "knocked" else 0.01, (n, 22))  # a fallen object's
+        v[:, 0] = rng.normal(0.5 if label == "knocked" else 0.0, x_sd, n)  # surfaces all change
+        v[:, 1] = rng.normal(y_mean, y_sd, n)
+        if label in ("left", "right"):  # a slid object shows the camera another face
+            v[:, 2:8] += np.sign(y_mean) * 0.1
+        blocks.append(v)
+        labels += [label] * n
+    p = prototypes.build(np.vstack(blocks), np.array(labels), names, "effect", seed=0)
+    assert p.clusters.k == prototypes.CLUSTERS["effect"] == 4
+    y = names.index("y")
+    assert p.symbols[p.categories.index("left"), y] == "-"
+    assert p.symbols[p.categories.index("right"), y] == "+"
+    assert p.symbols[p.categories.index("knocked"), y] == "*"
+    assert p.symbols[p.categories.index("no-change"), y] == "0"
