@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import zenoh
 
-from afford.novel import first_worker
+from afford.novel import calibrated_worker
 from bus_schema import keys
 from bus_schema.errors import RpcError
 from services.common.client import call
@@ -49,7 +49,7 @@ def _line(reply: dict) -> str:
 
 
 def cmd_demo(session: zenoh.Session, config, goals: int, seed: int) -> int:
-    robot, instance = config.robot, first_worker(session, config)
+    robot, instance = config.robot, calibrated_worker(session, config)
     print(
         f"Fig. 4.3: {FIG_4_3['object']} from {FIG_4_3['start']} to {FIG_4_3['goal']} "
         "(thesis: push-right then push-forward with d_mm; d_pm and d_e fail)"

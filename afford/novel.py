@@ -95,8 +95,18 @@ def first_worker(session: zenoh.Session, config) -> str | None:
     return live[0] if live else None
 
 
+def calibrated_worker(session: zenoh.Session, config) -> str | None:
+    """``first_worker``, its Kinect calibrated first (perception refuses to see without a
+    calibration, and a stack just brought up has none): a few seconds."""
+    instance = first_worker(session, config)
+    key = keys.calibration_rpc(config.robot, instance)
+    rms = call(session, key, {"op": "calibrate"}, timeout=180)["rms"]
+    print(f"calibrated the Kinect of {instance or 'main'}: rms {1000 * rms:.1f} mm")
+    return instance
+
+
 def cmd_novel(session: zenoh.Session, config) -> int:
-    objects = classify_novel(session, config.robot, first_worker(session, config))
+    objects = classify_novel(session, config.robot, calibrated_worker(session, config))
     path = Path(config.data_dir) / "novel.json"
     tmp = path.with_suffix(".json.tmp")
     tmp.write_text(json.dumps({"objects": objects}, indent=1))

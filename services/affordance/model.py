@@ -24,7 +24,7 @@ from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 
-from core import relief
+from core import parallel, relief
 
 # LibSVM's probabilities (Platt scaling) are the thesis's; scikit-learn 1.9 deprecates the
 # flag in favour of CalibratedClassifierCV (pinned < 1.11 until that is weighed): say it
@@ -89,11 +89,16 @@ def select_features(x: np.ndarray, y: np.ndarray, selection: str) -> np.ndarray:
 
 
 def fit_behavior(
-    x: np.ndarray, y: np.ndarray, seed: int = 0, selection: str = "relief"
+    x: np.ndarray,
+    y: np.ndarray,
+    seed: int = 0,
+    selection: str = "relief",
+    probability: bool = True,
 ) -> BehaviorModel:
     """The candidate features (ReliefF's ranking by default), then the number of them to
     keep (ReliefF only), C and gamma by inner cross-validation on this data, then the SVM
-    with probability estimates refitted on all of it."""
+    refitted on all of it, with probability estimates unless ``probability`` is off (a
+    prediction is the SVM's decision either way; Platt scaling costs five more fits)."""
     labels, counts = np.unique(y, return_counts=True)
     if len(labels) == 1:
         return BehaviorModel(selected=np.arange(x.shape[1]), pipeline=None, constant=str(labels[0]))
@@ -113,7 +118,7 @@ def fit_behavior(
                     best, best_score = (keep, search.best_params_), search.best_score_
         params = {**best[1], "keep": best[0] if best[0] is not None else len(ranked)}
     selected = np.sort(ranked[: best[0]])
-    final = clone(pipeline).set_params(**best[1], svc__probability=True)
+    final = clone(pipeline).set_params(**best[1], svc__probability=probability)
     final.fit(x[:, selected], y)
     return BehaviorModel(selected=selected, pipeline=final, params=params)
 
@@ -144,16 +149,21 @@ def cross_validate(
         else:
             splitter = StratifiedGroupKFold(folds, shuffle=True, random_state=seed)
             splits = list(splitter.split(x, y, groups))
+    jobs = [parallel.delayed(_fold)(x, y, train, test, seed, selection) for train, test in splits]
     scores = []
     out = np.empty(len(y), dtype=object)
-    for train, test in splits:
-        model = fit_behavior(x[train], y[train], seed, selection)
-        predicted = model.predict(x[test])
+    for (_, test), predicted in zip(splits, parallel.run(jobs), strict=True):
         out[test] = predicted
         scores.append(float(np.mean(predicted == y[test])))
     if predictions is not None:
         predictions.extend(str(p) for p in out)
     return scores
+
+
+def _fold(x, y, train, test, seed: int, selection: str) -> np.ndarray:
+    """One outer fold: fit on ``train`` alone, predict ``test``."""
+    model = fit_behavior(x[train], y[train], seed, selection, probability=False)
+    return model.predict(x[test])
 
 
 def affordance_vectors(models: dict[str, BehaviorModel], features: np.ndarray):

@@ -24,22 +24,14 @@ import time
 from collections.abc import Callable
 
 import numpy as np
-from joblib import Parallel, delayed
 from sklearn.model_selection import StratifiedKFold
 
 from bus_schema.sim import EFFECTS
-from core import relief
+from core import parallel, relief
+from core.parallel import delayed
 from services.concept import distances, prototypes, som, words
 
 Affordances = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
-
-
-def _parallel(calls: list) -> list:
-    """Run independent seeded jobs (``delayed`` calls) in worker processes, one per core:
-    each is seeded on its own, so the results are those of running them in turn."""
-    if words.JOBS == 1 or len(calls) == 1:
-        return [f(*a, **k) for f, a, k in calls]
-    return Parallel(n_jobs=min(words.JOBS, len(calls)), backend="loky")(calls)
 
 
 @dataclasses.dataclass
@@ -140,7 +132,7 @@ def learn_verbs(effects, labels, presence: int, *, trials: int, epochs: int, see
                 kind, x, truth, n_labels=len(EFFECTS), discrete=(presence,), language=language,
                 trials=trials, epochs=epochs, seed=seed,
             ))  # fmt: skip
-    results = _parallel(jobs)
+    results = parallel.run(jobs)
     out, maps = {}, {}
     x = som_inputs(effects, labels, presence, language=True)
     for kind, (best, score, scores) in zip(som.KINDS, results[:3], strict=True):
@@ -165,7 +157,7 @@ def svl_cross_validate_fast(effects, labels, folds: int, seed: int) -> list[floa
     splitter = StratifiedKFold(folds, shuffle=True, random_state=seed)
     jobs = [delayed(_svl_fold)(effects, labels, train, test, seed)
             for train, test in splitter.split(effects, labels)]  # fmt: skip
-    return _parallel(jobs)
+    return parallel.run(jobs)
 
 
 def _svl_fold(effects, labels, train, test, seed: int) -> float:
@@ -219,7 +211,7 @@ def learn_words(instances: list[Instance], scale: Scale, *, folds: int, seed: in
                 continue
             keys.append((key, name, target))
             jobs.append(delayed(_word_model)(x, y, groups, folds, seed))
-    for (key, name, target), (scores, grouped, model) in zip(keys, _parallel(jobs), strict=True):
+    for (key, name, target), (scores, grouped, model) in zip(keys, parallel.run(jobs), strict=True):
         accuracy[key] = {
             "model": name,
             "target": target,

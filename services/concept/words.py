@@ -15,7 +15,6 @@ stricter figure, grouped by object so no object is in both training and test fol
 
 from __future__ import annotations
 
-import os
 import warnings
 
 import numpy as np
@@ -24,6 +23,8 @@ from sklearn.model_selection import GridSearchCV, GroupKFold, StratifiedKFold
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
+
+from core import parallel
 
 # LibSVM's probabilities (Platt scaling) are the thesis's; scikit-learn 1.9 deprecates the
 # flag in favour of CalibratedClassifierCV (pinned < 1.11 until that is weighed): say it
@@ -38,7 +39,6 @@ INPUTS = {"A48": "a48", "A8": "a8", "S": "appearance"}
 GRID = {"svc__C": [1.0, 10.0, 100.0], "svc__gamma": ["scale", 0.1]}
 #: the inner search's fits run in threads (LibSVM releases the GIL while it trains), one per
 #: core: the same models, sooner
-JOBS = max(1, min(4, os.cpu_count() or 1))
 
 
 def model_name(inputs: str, target: str) -> str:
@@ -59,7 +59,10 @@ def fit_svm(x: np.ndarray, y: np.ndarray, seed: int = 0, probability: bool = Tru
     if folds < 2:
         return pipeline.fit(x, y)
     search = GridSearchCV(
-        pipeline, GRID, cv=StratifiedKFold(folds, shuffle=True, random_state=seed), n_jobs=JOBS
+        pipeline,
+        GRID,
+        cv=StratifiedKFold(folds, shuffle=True, random_state=seed),
+        n_jobs=parallel.JOBS,
     )
     with warnings.catch_warnings(), parallel_config(backend="threading"):
         warnings.simplefilter("ignore", UserWarning)
