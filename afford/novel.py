@@ -97,11 +97,16 @@ def first_worker(session: zenoh.Session, config) -> str | None:
 
 def calibrated_worker(session: zenoh.Session, config) -> str | None:
     """``first_worker``, its Kinect calibrated first (perception refuses to see without a
-    calibration, and a stack just brought up has none): a few seconds."""
+    calibration, and a stack just brought up has none): a few seconds. The scene is reset
+    first (arms parked, the table empty), as the experiment calibrates: an arm left where
+    a behavior ended, or an object before the markers, gave a 15 cm rms fit."""
     instance = first_worker(session, config)
+    call(session, keys.sim_rpc(config.robot, instance), {"op": "reset", "seed": 0})
     key = keys.calibration_rpc(config.robot, instance)
     rms = call(session, key, {"op": "calibrate"}, timeout=180)["rms"]
     print(f"calibrated the Kinect of {instance or 'main'}: rms {1000 * rms:.1f} mm")
+    if rms > 0.01:
+        raise RuntimeError(f"the Kinect's calibration is off (rms {1000 * rms:.0f} mm > 10 mm)")
     return instance
 
 

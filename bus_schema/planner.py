@@ -66,11 +66,14 @@ class PlanReply(Reply):
 
 
 class Execute(PlanRequest, tag="execute"):
-    """Plan, then run the plan in the simulator step by step, perceiving each effect;
-    re-plan (at most ``max_replans`` times) when an observed effect is not the planned one
-    or the object is not where the plan predicted. pause: seconds between steps (to watch,
-    or to move the object by hand). Progress goes out on icub/planner/progress. The other
-    fields are plan's."""
+    """Plan, then run the plan in the simulator step by step, perceiving the object after
+    each; stop as soon as the goal holds; re-plan from what is seen (at most ``max_replans``
+    times, 10 behaviors in all) when the object ends further from the predicted place than
+    twice the effect's spread (3 cm at least), was moved during a pause, or the plan ran out
+    short of the goal (for an effect goal: when the observed effect is not the planned one).
+    Each step also reports the observed effect's category (the thesis's check). pause:
+    seconds between steps (to watch, or to move the object by hand). Progress goes out on
+    icub/planner/progress. The other fields are plan's."""
 
     max_replans: int = 3
     pause: float = 0.0

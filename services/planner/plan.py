@@ -14,6 +14,12 @@ node, the needed change f = goal - state (on the goal's features still comparabl
 the effects by the chosen distance d(f, E_j) (Algorithm 2 picks the nearest); the
 ``beam`` nearest are expanded. The first node whose remaining change is within
 ``threshold`` ends the search (shallowest plan; ties go to the likelier one).
+
+Pruning: the effects are ranked on the goal's features only (the other 131 would ask for
+no change and let histogram noise choose); a position goal never takes grasped, knocked or
+disappeared (the object does not end on the table); a predicted state outside ``bounds``
+(the table) is dropped; a state within half the tolerance of one already reached (on the
+goal's features) is not expanded again, so a push left then right is not a step towards anything.
 """
 
 from __future__ import annotations
@@ -101,6 +107,14 @@ def effect_distance(
     raise ValueError(f"distance must be one of {distances.DISTANCES}, got {kind!r}")
 
 
+def _seen(goal: Goal, seen: list[np.ndarray], state: np.ndarray) -> bool:
+    """Whether a state already reached lies within half the goal's tolerance of ``state``
+    on every goal feature (to the goal they are the same place)."""
+    near = goal.tolerance / 2 if goal.tolerance is not None else 0.005
+    here = state[goal.features]
+    return any(bool(np.all(np.abs(here - other) <= near)) for other in seen)
+
+
 def _needed(goal: Goal, state: np.ndarray, size: int) -> np.ndarray:
     f = np.zeros(size)
     f[goal.features] = goal.values - state[goal.features]
@@ -108,15 +122,21 @@ def _needed(goal: Goal, state: np.ndarray, size: int) -> np.ndarray:
 
 
 def _remaining(goal: Goal, state: np.ndarray, compare: np.ndarray) -> tuple[float, bool]:
-    """(norm of what is left on the goal's comparable features, within tolerance)."""
+    """(norm of what is left on the goal's comparable features, whether the goal holds).
+    A goal feature hidden by '*' (no longer predictable) is never counted as reached."""
     if goal.features.size == 0:
         return 0.0, False
     usable = compare[goal.features]
-    left = np.abs(goal.values - state[goal.features])[usable]
     if not usable.any():
         return float("inf"), False
-    tol = goal.tolerance[usable] if goal.tolerance is not None else None
-    return float(np.linalg.norm(left)), bool(tol is not None and np.all(left <= tol))
+    left = np.abs(goal.values - state[goal.features])
+    tol = goal.tolerance if goal.tolerance is not None else np.zeros_like(left)
+    return float(np.linalg.norm(left[usable])), bool(usable.all() and np.all(left <= tol))
+
+
+#: effects that cannot take an object to a place on the table (it ends in the hand, on its
+#: side, or out of sight): never steps towards a position goal
+NOT_FOR_POSITION = ("grasped", "knocked", "disappeared")
 
 
 def plan(
@@ -130,6 +150,7 @@ def plan(
     beam: int = 3,
     min_probability: float = 0.2,
     threshold: float = 0.04,
+    bounds: dict[int, tuple[float, float]] | None = None,
 ) -> Plan:
     """Search a sequence of behaviors taking ``state`` to ``goal`` (module docstring)."""
     if distance not in distances.DISTANCES:
@@ -147,15 +168,21 @@ def plan(
     if already:
         return Plan(True, [], best_left, 0, "the goal holds already")
     counter = itertools.count()
+    on_goal = np.zeros(size, dtype=bool)
+    on_goal[goal.features] = True
+    seen = [start[0][goal.features]]
     for _depth in range(max_depth):
         children = []
         for node_state, compare, steps in frontier:
             expanded += 1
             probabilities = predict(node_state)
             f = _needed(goal, node_state, size)
+            rank_on = compare & on_goal  # the effects are ranked on what the goal names
             options = []
             for j, effect in enumerate(protos.categories):
                 if effect in NEVER_PLANNED and effect != goal.effect:
+                    continue
+                if not goal.effect and effect in NOT_FOR_POSITION:
                     continue
                 column = EFFECTS.index(effect)
                 behavior, p = max(
@@ -166,18 +193,28 @@ def plan(
                 if goal.effect:
                     d = 0.0 if effect == goal.effect else 1.0
                 else:
-                    d = effect_distance(distance, f, protos, j, compare)
+                    d = effect_distance(distance, f, protos, j, rank_on)
                 options.append((d, -p, next(counter), j, effect, behavior, p))
             options.sort()
             for d, _, _, j, effect, behavior, p in options[:beam]:
                 mean = protos.means[j]
                 if distance == "d_mm":
-                    keep = protos.consistent[j]
+                    # Fig. 3.11 drops the features E_j marks '*' from later comparisons; on
+                    # the goal's own features the mean stays the best guess (else a move
+                    # that is '*' on x, as the thesis's moved-right, would leave x unknown
+                    # for good), and execution checks it against where the object went
+                    keep = protos.consistent[j] | on_goal
                     nxt = node_state + np.where(keep, mean, 0.0)
                     nxt_compare = compare & keep
                 else:
                     nxt = node_state + mean
                     nxt_compare = compare
+                if bounds and any(not lo <= nxt[i] <= hi for i, (lo, hi) in bounds.items()):
+                    continue  # the object would leave the table (or the arm's reach)
+                if goal.features.size:
+                    if _seen(goal, seen, nxt):
+                        continue  # a place already reached by a shorter or likelier path
+                    seen.append(nxt[goal.features])
                 path = steps + [Step(behavior, effect, p, float(d), nxt)]
                 if goal.effect:
                     if effect == goal.effect:

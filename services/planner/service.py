@@ -26,7 +26,8 @@ from services.common.node import Node
 from services.planner import plan as planning
 
 POSITION = ("pos_x", "pos_y", "pos_z")
-SURPRISE = 0.03  # m: the object this far from where the plan said is a surprise
+SURPRISE = 0.03  # m: the least miss (or move by hand) that counts as a surprise
+MAX_STEPS = 10  # behaviors one execute runs at most, re-plans included
 
 
 class Planner:
@@ -187,7 +188,17 @@ class Planner:
             max_depth=req.max_depth,
             beam=req.beam,
             min_probability=req.min_probability,
+            bounds=self._table_bounds(),
         )
+
+    def _table_bounds(self) -> dict[int, tuple[float, float]]:
+        """The table as bounds on the position features: a plan that would push the object
+        off it is pruned (the object would fall, out of sight)."""
+        with self.lock:
+            names = self._protos[2] if self._protos is not None else []
+        if "pos_x" not in names or "pos_y" not in names:
+            return {}
+        return {names.index("pos_x"): TABLE_X, names.index("pos_y"): TABLE_Y}
 
     @staticmethod
     def _position(state: np.ndarray, names: list[str]) -> list[float]:
@@ -249,9 +260,13 @@ class Planner:
                 final=self._position(state, names),
                 reason=result.reason,
             )
-        reason = ""
+        reason, executed = "", 0
         while queue:
+            if executed >= MAX_STEPS:
+                reason = f"stopped after {MAX_STEPS} steps"
+                break
             step = queue.pop(0)
+            executed += 1
             act = self._call(
                 self.sim, {"op": "act", "behavior": step.behavior, "object": obj["id"]}, timeout=120
             )
@@ -259,6 +274,8 @@ class Planner:
             obj = self.target(obj["id"])
             after = self.perceive(obj, t1)
             seen_after = after if after is not None else np.zeros_like(state)
+            # the thesis's check (the observed effect's category), reported beside the step;
+            # the step itself is judged by where the object went
             category = self._call(
                 self.concept,
                 {
@@ -293,13 +310,21 @@ class Planner:
                 reason = "the object is out of sight"
                 break
             state = after
-            if goal.effect and observed == goal.effect:
-                queue = []
-                break
+            if self._reached(goal, state, trace):
+                break  # the goal holds: the rest of the plan is not needed
+            if goal.effect:
+                off_course = observed != step.effect
+            else:
+                miss = float(np.linalg.norm(state[goal.features] - step.state[goal.features]))
+                off_course = miss > self._bound(protos, step.effect, goal)
+            surprised_by_hand = False
             if req.pause:
                 time.sleep(req.pause)
+                # a fresh look: frames rendered after this settle (one from before the pause
+                # would show the object where the step left it, whatever happened since)
+                t2 = self._call(self.sim, {"op": "settle", "max_time": 2.0})["sim_time"]
                 obj = self.target(obj["id"])
-                moved = self.perceive(obj)
+                moved = self.perceive(obj, t2)
                 if moved is not None:
                     shift = (
                         np.linalg.norm(moved[goal.features] - state[goal.features])
@@ -308,14 +333,11 @@ class Planner:
                     )
                     surprised_by_hand = shift > SURPRISE
                     state = moved
-                else:
-                    surprised_by_hand = False
-            else:
-                surprised_by_hand = False
-            # a surprise: the effect was not the planned one, the object was moved, or the
-            # plan is done and the goal does not hold (the effect fell short of its mean)
-            ran_out = not queue and not self._reached(goal, state, trace)
-            if observed != step.effect or surprised_by_hand or ran_out:
+                    if self._reached(goal, state, trace):
+                        break
+            # re-plan from what is seen when the object is not where the step said (further
+            # than that effect's own spread), was moved, or the plan is done short of the goal
+            if off_course or surprised_by_hand or not queue:
                 if replans >= req.max_replans:
                     reason = f"gave up after {replans} re-plans"
                     break
@@ -348,6 +370,14 @@ class Planner:
             final=self._position(state, names),
             reason=reason,
         )
+
+    @staticmethod
+    def _bound(protos: planning.Prototypes, effect: str, goal: planning.Goal) -> float:
+        """How far from its predicted place an object may end after ``effect`` and still be
+        on plan: twice the effect's own spread on the goal's features (its prototype's
+        variances), at least ``SURPRISE``."""
+        var = protos.variances[protos.index(effect)][goal.features]
+        return max(SURPRISE, 2.0 * float(np.sqrt(var.sum())))
 
     @staticmethod
     def _reached(goal: planning.Goal, state: np.ndarray, trace) -> bool:

@@ -87,8 +87,8 @@ def test_execute_replans_when_the_object_is_moved_by_hand(stack):
         events.append(message)
         if message["step"] == 1 and not message["done"] and not moved.is_set():
             moved.set()  # the surprise: someone moves the object during the pause, 10 cm
-            # behind where it started (the goal is 15 cm ahead), so it is far from wherever
-            # the first step took it and from the goal, whatever that step did
+            # behind where it started (the goal is 30 cm ahead: two pushes, so the goal does
+            # not hold after the first), far from wherever the first step took it
             call(stack, SIM, {"op": "place", "object": oid, "x": -0.36, "y": -0.15})
 
     sub = stack.declare_subscriber("icub/planner/progress", on_progress)
@@ -98,11 +98,10 @@ def test_execute_replans_when_the_object_is_moved_by_hand(stack):
             PLAN,
             {
                 "op": "execute",
-                # d_pm: on this small preset every position feature of moved-right is still
-                # inconsistent ('*'), so d_mm can never confirm a position goal; the full
-                # run's prototypes are what d_mm is for (see the planner benchmark)
+                # d_pm: this small preset's prototypes mark most features of every move '*',
+                # which d_mm leaves out of the ranking; the re-plan is what is tested here
                 "distance": "d_pm",
-                "goal": {"kind": "offset", "dy": 0.15, "tolerance": 0.06},
+                "goal": {"kind": "offset", "dy": 0.30, "tolerance": 0.06},
                 "pause": 2.0,
                 "max_replans": 2,
                 "min_probability": 0.05,
@@ -117,7 +116,7 @@ def test_execute_replans_when_the_object_is_moved_by_hand(stack):
     first = reply["steps"][0]
     assert first["planned"] and first["observed"] and first["label"]
     if len(reply["steps"]) > 1:
-        assert reply["steps"][1]["replanned"]
+        assert reply["steps"][1]["replanned"], reply
         assert reply["steps"][1]["before"][0] == pytest.approx(-0.36, abs=0.03)
     assert events[-1]["done"] and events[-1]["success"] == reply["success"]
     assert reply["success"] or reply["reason"]

@@ -112,3 +112,39 @@ def test_bad_arguments():
         planning.plan(start, goal_at(0, 0), protos, predict, distance="d_x")
     with pytest.raises(ValueError, match="max_depth"):
         planning.plan(start, goal_at(0, 0), protos, predict, max_depth=6)
+
+
+def test_predicted_states_off_the_table_are_pruned():
+    protos, predict = world()
+    start = np.array([-0.3, 0.0, 0.0, 1.0])
+    on_table = planning.plan(start, goal_at(-0.5, 0.2), protos, predict, bounds={X: (-0.55, 0.0)})
+    assert on_table.found
+    beyond = planning.plan(start, goal_at(-0.5, 0.2), protos, predict, bounds={X: (-0.45, 0.0)})
+    assert not beyond.found  # the goal lies where the object would fall off
+    assert all(s.state[X] >= -0.45 for s in beyond.steps)
+
+
+def test_a_position_goal_never_takes_an_effect_that_leaves_the_table():
+    protos, predict = world()
+    j = protos.index("grasped")  # a grasp that (in this world) also carries the object 20 cm
+    protos.means[j, X] = -0.2  # forward, as the push does, and likelier
+
+    def surer_grasp(state):
+        out = predict(state)
+        out["top-grasp"] = out["top-grasp"] * 0 + np.eye(len(EFFECTS))[EFFECTS.index("grasped")]
+        return out
+
+    start = np.array([-0.3, 0.0, 0.0, 1.0])
+    result = planning.plan(start, goal_at(-0.5, 0.0), protos, surer_grasp)
+    assert result.found and [s.behavior for s in result.steps] == ["push-forward"]
+
+
+def test_a_state_reached_before_is_not_expanded_again():
+    protos, predict = world()
+    # 5 cm away: no push (20 cm each) gets within 4 cm; a push and its opposite return to a
+    # state already seen, so the search runs out of new states instead of circling
+    result = planning.plan(np.array([-0.3, 0.0, 0.0, 1.0]), goal_at(-0.3, 0.05), protos, predict)
+    assert not result.found
+    # beam 3 over 4 moves: 1 + 3 + 9 + ... nodes without merging; the distinct places on a
+    # 20 cm grid within 5 steps that the beam visits are far fewer
+    assert result.expanded < 1 + 3 + 9 + 27 + 81

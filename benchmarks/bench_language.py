@@ -1,0 +1,69 @@
+"""How long the language service takes to answer, on a fresh and on an unchanged scene.
+
+    afford up && python benchmarks/bench_language.py [--repeats 10]
+
+Needs a stack with learned models (`afford collect`, `afford learn`). Three catalogue
+objects are put on the table; each question is asked once on the new scene (perception
+looks at the table: a snapshot) and then ``repeats`` times on the unchanged scene (the
+service reuses its last look). Prints the seconds of each as ``name value unit`` lines
+(the median of the repeats, and their maximum).
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from afford.launcher import LauncherConfig  # noqa: E402
+from afford.novel import calibrated_worker  # noqa: E402
+from bus_schema import keys  # noqa: E402
+from services.common.bus import close_session, open_session  # noqa: E402
+from services.common.client import call  # noqa: E402
+from services.common.config import load_config  # noqa: E402
+
+SCENE = (("box-cube", -0.30, -0.15), ("ball-tennis", -0.30, 0.0), ("cylinder-can", -0.30, 0.15))
+QUESTIONS = ("what is object 1?", "is object 2 round?", "which objects can be pushed left?")
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=10)
+    args = parser.parse_args()
+    config = load_config(LauncherConfig, "launcher")
+    session = open_session(config.router)
+    try:
+        instance = calibrated_worker(session, config)
+        sim = keys.sim_rpc(config.robot, instance)
+        language = keys.language_rpc(config.robot)
+        call(session, sim, {"op": "reset", "seed": 0})
+        for name, x, y in SCENE:
+            call(session, sim, {"op": "spawn", "name": name, "x": x, "y": y})
+        call(session, sim, {"op": "settle", "max_time": 2.0})
+        for question in QUESTIONS:
+            started = time.perf_counter()
+            first = call(session, language, {"op": "ask", "text": question}, timeout=120)
+            fresh = time.perf_counter() - started
+            times = []
+            for _ in range(args.repeats):
+                started = time.perf_counter()
+                again = call(session, language, {"op": "ask", "text": question}, timeout=120)
+                times.append(time.perf_counter() - started)
+                if again["answer"] != first["answer"]:
+                    print(f"answer changed on an unchanged scene: {question!r}", file=sys.stderr)
+                    return 1
+            tag = question.split()[0] + "_" + question.split()[-1].strip("?")
+            print(f"ask_{tag}_fresh_scene {fresh:.3f} s ({first['status']}: {first['answer']!r})")
+            print(f"ask_{tag}_unchanged_median {statistics.median(times):.3f} s")
+            print(f"ask_{tag}_unchanged_max {max(times):.3f} s")
+    finally:
+        close_session(session, config.close_timeout)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,150 @@
+"""Plan success on goals reachable by construction (thesis 3.6, 4.4), over the bus.
+
+    afford up && python benchmarks/bench_plan_success.py [--goals 50] [--seed 0]
+
+Needs a stack with learned models (`afford collect --full && afford learn`). Each goal is
+made by the robot itself: a seeded placement of the experiment (one an arm reaches), 1-3
+seeded random pushes or pulls run in the simulator, and the object's true end position is
+the goal (kept only when it lies more than the tolerance, 6 cm, from the start and the
+object is still on the table). Then the object is put back where it started and the
+planner executes the goal with each distance (d_mm, d_pm, d_e; the same goals for all),
+re-planning from what perception sees. Success: the perceived final position within the
+tolerance. Prints, per distance, the success count with its 95 % Wilson interval, the
+steps and re-plans per success, and the failure reasons, as ``name value`` lines; and,
+beside them, the random goals of `afford demo --goals` are what a user draws by hand (not
+all reachable: see the README).
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import sys
+from pathlib import Path
+
+import numpy as np
+from scipy.stats import binomtest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from afford.demo import DISTANCES  # noqa: E402
+from afford.launcher import LauncherConfig  # noqa: E402
+from afford.novel import calibrated_worker  # noqa: E402
+from bus_schema import keys  # noqa: E402
+from bus_schema.errors import RpcError  # noqa: E402
+from services.common.bus import close_session, open_session  # noqa: E402
+from services.common.client import call  # noqa: E402
+from services.common.config import load_config  # noqa: E402
+
+MOVES = ("push-left", "push-right", "push-forward", "pull")
+TOLERANCE = 0.06
+
+
+def _place(session, sim, perception, entry) -> int:
+    call(session, sim, {"op": "reset", "seed": 0})
+    call(session, perception, {"op": "reset_tracks"})
+    spawned = call(
+        session,
+        sim,
+        {
+            "op": "spawn",
+            "name": entry["name"],
+            "x": entry["x"],
+            "y": entry["y"],
+            "yaw": entry["yaw"],
+        },
+    )
+    call(session, sim, {"op": "settle", "max_time": 2.0})
+    return spawned["object"]["id"]
+
+
+def _position(session, sim, oid):
+    objects = call(session, sim, {"op": "objects"})["objects"]
+    obj = next(o for o in objects if o["id"] == oid)
+    return obj["on_table"], np.array(obj["pose"]["pos"][:2])
+
+
+def make_goal(session, sim, perception, entry, rng):
+    """(behaviors run, goal position) or None when the moves left no usable goal."""
+    oid = _place(session, sim, perception, entry)
+    _, start = _position(session, sim, oid)
+    moves = [str(m) for m in rng.choice(MOVES, size=int(rng.integers(1, 4)))]
+    for behavior in moves:
+        call(session, sim, {"op": "act", "behavior": behavior, "object": oid}, timeout=120)
+        call(session, sim, {"op": "settle", "max_time": 2.0})
+    on_table, end = _position(session, sim, oid)
+    if not on_table or np.linalg.norm(end - start) <= TOLERANCE:
+        return None
+    return moves, start, end
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--goals", type=int, default=50)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    config = load_config(LauncherConfig, "launcher")
+    session = open_session(config.router)
+    try:
+        instance = calibrated_worker(session, config)
+        robot = config.robot
+        sim, perception = keys.sim_rpc(robot, instance), keys.perception_rpc(robot, instance)
+        placements = [
+            p
+            for p in call(session, sim, {"op": "placements", "seed": 0})["placements"]
+            if p["reachable"]
+        ]
+        rng = np.random.default_rng(args.seed)
+        goals = []
+        while len(goals) < args.goals:
+            entry = placements[int(rng.integers(len(placements)))]
+            made = make_goal(session, sim, perception, entry, rng)
+            if made is not None:
+                goals.append((entry, *made))
+        results = {d: [] for d in DISTANCES}
+        for k, (entry, moves, _start, end) in enumerate(goals):
+            for distance in DISTANCES:
+                oid = _place(session, sim, perception, entry)
+                request = {
+                    "op": "execute",
+                    "object": oid,
+                    "distance": distance,
+                    "goal": {"kind": "position", "x": float(end[0]), "y": float(end[1]),
+                             "tolerance": TOLERANCE},
+                }  # fmt: skip
+                try:
+                    reply = call(session, keys.planner_rpc(robot), request, timeout=900)
+                except RpcError as exc:
+                    reply = {"success": False, "steps": [], "replans": 0, "reason": str(exc)}
+                results[distance].append(reply)
+                steps = " -> ".join(s["behavior"] for s in reply["steps"]) or "no step"
+                verdict = "reached" if reply["success"] else f"failed: {reply['reason']}"
+                print(
+                    f"goal {k + 1:>2} {entry['name']:<20} made by {'+'.join(moves)}: "
+                    f"{distance}: {steps}; {verdict}",
+                    flush=True,
+                )
+        n = len(goals)
+        for distance in DISTANCES:
+            wins = [r for r in results[distance] if r["success"]]
+            ci = binomtest(len(wins), n).proportion_ci(0.95, method="wilson")
+            steps = np.mean([len(r["steps"]) for r in wins]) if wins else float("nan")
+            replans = np.mean([r["replans"] for r in wins]) if wins else float("nan")
+            reasons = collections.Counter(
+                r["reason"].split(":")[0].split(" (")[0]
+                for r in results[distance]
+                if not r["success"]
+            )
+            print(
+                f"reachable_{distance} {len(wins)}/{n} ({100 * len(wins) / n:.0f} %, 95 % Wilson "
+                f"{100 * ci.low:.0f}-{100 * ci.high:.0f} %) steps/success {steps:.2f} "
+                f"re-plans/success {replans:.2f}"
+            )
+            print(f"reachable_{distance}_failures {dict(reasons)}")
+    finally:
+        close_session(session, config.close_timeout)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
