@@ -17,6 +17,7 @@ learning can run on recorded data without them.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import queue
@@ -26,6 +27,7 @@ import socket
 import subprocess
 import threading
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -210,26 +212,41 @@ class Recorded:
     data: bytes
 
 
-def read(path: Path) -> tuple[dict[str, str], list[Recorded]]:
-    """A recording's manifest and its messages in log-time order."""
+def _recorded(channel, message) -> Recorded:
+    return Recorded(
+        key=channel.topic,
+        kind=channel.metadata.get("kind", "unknown"),
+        service=channel.metadata.get("service", ""),
+        congestion=channel.metadata.get("congestion", "block"),
+        log_time=message.log_time,
+        data=message.data,
+    )
+
+
+def recorded_manifest(path: Path) -> dict[str, str]:
+    """A recording's run manifest (empty when it has none)."""
     with open(path, "rb") as handle:
-        reader = make_reader(handle)
-        info = {}
-        for record in reader.iter_metadata():
+        for record in make_reader(handle).iter_metadata():
             if record.name == MANIFEST:
-                info = dict(record.metadata)
-        messages = [
-            Recorded(
-                key=channel.topic,
-                kind=channel.metadata.get("kind", "unknown"),
-                service=channel.metadata.get("service", ""),
-                congestion=channel.metadata.get("congestion", "block"),
-                log_time=message.log_time,
-                data=message.data,
-            )
-            for _, channel, message in reader.iter_messages(log_time_order=True)
-        ]
-    return info, messages
+                return dict(record.metadata)
+    return {}
+
+
+def stream(path: Path, services: set[str] | None = None) -> Iterator[Recorded]:
+    """A recording's messages in log-time order, one at a time (mcap reads it chunk by
+    chunk: memory stays flat whatever the file's length); only those of ``services``
+    when given."""
+    with open(path, "rb") as handle:
+        for _, channel, message in make_reader(handle).iter_messages(log_time_order=True):
+            if services and channel.metadata.get("service", "") not in services:
+                continue
+            yield _recorded(channel, message)
+
+
+def read(path: Path) -> tuple[dict[str, str], list[Recorded]]:
+    """A recording's manifest and all its messages in log-time order (small files: tests,
+    notebooks; replay streams instead)."""
+    return recorded_manifest(path), list(stream(path))
 
 
 def cmd_replay(
@@ -239,45 +256,48 @@ def cmd_replay(
     speed: float,
     replace: set[str] | None,
 ) -> int:
-    """Republish a recording (see the module's doc)."""
+    """Republish a recording (see the module's doc), streaming it: a first pass notes each
+    key's kind and congestion and each queryable's first value, the second publishes."""
     if not path.exists():
         print(f"afford replay: no such file {path}")
         return 2
     if speed < 0:
         print("afford replay: --speed must be >= 0 (0: as fast as possible)")
         return 2
-    info, messages = read(path)
-    if replace:
-        messages = [m for m in messages if m.service in replace]
-    if not messages:
+    info = recorded_manifest(path)
+    ports: dict[str, Recorded] = {}  # key -> its first message (the data only for queryables)
+    total, start_log = 0, None
+    for m in stream(path, replace):
+        total += 1
+        start_log = m.log_time if start_log is None else start_log
+        if m.key not in ports:
+            ports[m.key] = m if m.kind == "queryable" else dataclasses.replace(m, data=b"")
+    if not total:
         print(f"afford replay: nothing to replay in {path} (replace: {sorted(replace or [])})")
         return 1
-    latest: dict[str, bytes] = {}
-    declared = []
-    for m in messages:
-        if m.kind == "queryable" and m.key not in latest:
-            latest[m.key] = m.data
-            declared.append(session.declare_queryable(m.key, _serve(latest, m.key), complete=True))
+    latest = {k: m.data for k, m in ports.items() if m.kind == "queryable"}
+    declared = [
+        session.declare_queryable(key, _serve(latest, key), complete=True) for key in latest
+    ]
     publishers = {
-        m.key: session.declare_publisher(
-            m.key,
+        key: session.declare_publisher(
+            key,
             congestion_control=CONGESTION.get(m.congestion, zenoh.CongestionControl.BLOCK),
             reliability=zenoh.Reliability.RELIABLE,
         )
-        for m in messages
+        for key, m in ports.items()
         if m.kind != "queryable"
     }
     token = declare_alive(session, "replay", None, robot)
     print(
         f"replaying {path} ({info.get('started', '?')}, commit {info.get('git_commit', '?')[:8]})"
-        f": {len(messages)} messages on {len(set(m.key for m in messages))} keys",
+        f": {total} messages on {len(ports)} keys",
         flush=True,
     )
     counts: dict[str, int] = {}
-    start_log = messages[0].log_time
     start_wall = time.monotonic()
     try:
-        for m in messages:
+        for m in stream(path, replace):
             if m.kind == "queryable":
                 latest[m.key] = m.data
                 continue

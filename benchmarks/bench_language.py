@@ -3,10 +3,10 @@
     afford up && python benchmarks/bench_language.py [--repeats 10]
 
 Needs a stack with learned models (`afford collect`, `afford learn`). Three catalogue
-objects are put on the table; each question is asked once on the new scene (perception
-looks at the table: a snapshot) and then ``repeats`` times on the unchanged scene (the
-service reuses its last look). Prints the seconds of each as ``name value unit`` lines
-(the median of the repeats, and their maximum).
+objects are put on the table; each question is asked once on a changed scene (object 1
+moved a few mm: perception looks at the table, a snapshot) and then ``repeats`` times on
+the unchanged scene (the service reuses its last look). Prints the seconds of each as
+``name value unit`` lines (the median of the repeats, and their maximum).
 """
 
 from __future__ import annotations
@@ -27,7 +27,11 @@ from services.common.client import call  # noqa: E402
 from services.common.config import load_config  # noqa: E402
 
 SCENE = (("box-cube", -0.30, -0.15), ("ball-tennis", -0.30, 0.0), ("cylinder-can", -0.30, 0.15))
-QUESTIONS = ("what is object 1?", "is object 2 round?", "which objects can be pushed left?")
+QUESTIONS = (
+    "what is object 1?",
+    "which objects are round?",
+    "what happens if i push object 3 left?",
+)
 
 
 def main() -> int:
@@ -44,7 +48,12 @@ def main() -> int:
         for name, x, y in SCENE:
             call(session, sim, {"op": "spawn", "name": name, "x": x, "y": y})
         call(session, sim, {"op": "settle", "max_time": 2.0})
-        for question in QUESTIONS:
+        for k, question in enumerate(QUESTIONS):
+            # a new scene for the first ask: object 1 moved by a few mm (the service keys its
+            # last look on the objects' poses)
+            call(session, sim, {"op": "place", "object": 1, "x": -0.30 + 0.003 * (k + 1),
+                                "y": SCENE[0][2]})  # fmt: skip
+            call(session, sim, {"op": "settle", "max_time": 2.0})
             started = time.perf_counter()
             first = call(session, language, {"op": "ask", "text": question}, timeout=120)
             fresh = time.perf_counter() - started
@@ -56,7 +65,7 @@ def main() -> int:
                 if again["answer"] != first["answer"]:
                     print(f"answer changed on an unchanged scene: {question!r}", file=sys.stderr)
                     return 1
-            tag = question.split()[0] + "_" + question.split()[-1].strip("?")
+            tag = "_".join(question.strip("?").split()[:2] + question.strip("?").split()[-1:])
             print(f"ask_{tag}_fresh_scene {fresh:.3f} s ({first['status']}: {first['answer']!r})")
             print(f"ask_{tag}_unchanged_median {statistics.median(times):.3f} s")
             print(f"ask_{tag}_unchanged_max {max(times):.3f} s")

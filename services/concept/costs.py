@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-from services.concept import distances
+from core import distances
 
 
 def measure(

@@ -27,9 +27,9 @@ import numpy as np
 from sklearn.model_selection import StratifiedKFold
 
 from bus_schema.sim import EFFECTS
-from core import parallel, relief
+from core import distances, parallel, relief
 from core.parallel import delayed
-from services.concept import distances, prototypes, som, words
+from services.concept import prototypes, som, words
 
 Affordances = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 

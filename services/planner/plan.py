@@ -31,7 +31,7 @@ from collections.abc import Callable
 import numpy as np
 
 from bus_schema.sim import EFFECTS
-from services.concept import distances
+from core import distances
 
 #: behavior -> 8 effect probabilities (EFFECTS order) for a raw feature vector
 Predictor = Callable[[np.ndarray], dict[str, np.ndarray]]

@@ -1,7 +1,7 @@
 """`afford record` and `afford replay` on the real services: Kinect frames and perception's
 output recorded live; then the simulator and the Kinect are stopped, the frames replayed in
 their place, and perception's output on the replayed frames is the live output, frame by
-frame."""
+frame; and a recording larger than replay's memory bound is streamed."""
 
 from __future__ import annotations
 
@@ -99,3 +99,39 @@ def test_perception_on_replayed_frames_equals_the_live_output(router, bus, start
         for (box, features), (box2, features2) in zip(recorded[seq], again[seq], strict=True):
             np.testing.assert_allclose(box2, box, rtol=0, atol=1e-9)
             np.testing.assert_allclose(features2, features, rtol=0, atol=1e-9)
+
+
+def test_replay_streams_a_recording_larger_than_its_memory_bound(router, tmp_path):
+    """400 MB of 1 MB frames: replay keeps one chunk at a time, not the file (it loaded
+    every message before: its memory grew by the file's size)."""
+    import psutil
+    from mcap.writer import Writer
+
+    path, frame, count = tmp_path / "big.mcap", 1 << 20, 400
+    rng = np.random.default_rng(0)
+    payload = rng.integers(0, 255, frame, dtype=np.uint8).tobytes()  # incompressible
+    with open(path, "wb") as handle:
+        writer = Writer(handle)
+        writer.start(profile="afford", library="test")
+        meta = {"kind": "publisher", "service": "kinect", "congestion": "drop"}
+        channel = writer.register_channel("icub/kinect/depth", "msgpack", 0, meta)
+        for k in range(count):
+            writer.add_message(channel, k * 10**7, payload, k * 10**7, sequence=k)
+        writer.finish()
+    assert path.stat().st_size > count * frame
+    replay = afford(router, "replay", str(path), "--speed", "0", wait=False)
+    peak = 0
+    try:
+        proc = psutil.Process(replay.pid)
+        while replay.poll() is None:
+            try:
+                peak = max(peak, proc.memory_info().rss)
+            except psutil.NoSuchProcess:
+                break
+        out, _ = replay.communicate(timeout=120)
+    finally:
+        if replay.poll() is None:
+            replay.kill()
+    assert replay.returncode == 0, out
+    assert f"replayed {count} messages" in out
+    assert peak < 300 * 2**20, f"replay peaked at {peak / 2**20:.0f} MB for a 400 MB file"

@@ -6,7 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from services.concept import distances, prototypes, som, words
+from core import distances
+from services.concept import prototypes, som, words
 from services.concept.rgng import description_length, rgng
 
 
