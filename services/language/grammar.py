@@ -4,15 +4,23 @@ Vocabulary: the nouns and adjectives it learned (thesis 3.4.2-3.4.3), its behavi
 (push, pull, grasp), the effect words (move left/right/forward, come closer, fall over,
 disappear, be grasped), references ("object 2", "it", "the tall box"), and "then".
 
-Forms (case and final punctuation ignored; clauses joined by "then"):
+Forms (case and punctuation ignored; clauses joined by "then", "and", "and then", "after
+that", "next"), each with the paraphrases the grammar takes over the same vocabulary
+(``tests/unit/test_language.py`` holds five or more per form):
 
-    what is object 2 / what is it / what is the tall box
-    is the cylinder tall
-    which objects are round / which objects are boxes
-    what happens if i push the ball left
-    what can i do to make the box move forward
-    push the tall box left / pull it / grasp the thin cylinder / top grasp object 1
-    move the cup left then forward
+    what is object 2 / what's it / tell me what the tall box is / what kind of object is it
+    is the cylinder tall / is object 2 tall or not / tell me whether it is tall
+    which objects are round / which ones are round / what objects are boxes
+    what happens if i push the ball left / what would happen if you pushed it to the left
+    what can i do to make the box move forward / how can i make it move away
+    push the tall box left / could you push the tall one to the left please / pull it
+    grasp the thin cylinder / top grasp object 1 / pick up the ball
+    move the cup left then forward / make it move to the left and after that away
+
+Directions: left, right, forward, back (backward, closer), "to the left", "towards the
+right", "away (from you)" = forward, "towards you" / "closer to you" = back (the robot's
+own frame: "me" is no place it knows). "the tall one / thing / object" refers by adjectives
+alone. Verbs also in the past and third person (pushed, pulls, grabbed, picked up).
 
 ``parse`` returns the clauses as ``Meaning`` objects, or raises ``UnknownWords`` (naming
 them and the known words) or ``NotUnderstood`` (words all known, sentence not a form).
@@ -33,14 +41,19 @@ DIRECTIONS = {"left": "left", "right": "right", "forward": "forward", "back": "b
 #: effect words of "what can I do to make X ..." -> effect label
 OUTCOMES = {
     ("move", "left"): "moved-left", ("move", "right"): "moved-right",
-    ("move", "forward"): "moved-forward", ("move", "back"): "pulled",
+    ("move", "forward"): "moved-forward", ("move", "away"): "moved-forward",
+    ("move", "back"): "pulled",
     ("come", "closer"): "pulled", ("fall", "over"): "knocked", ("fall",): "knocked",
     ("disappear",): "disappeared", ("be", "grasped"): "grasped",
 }  # fmt: skip
-FILLER = ("the", "a", "an", "please", "can", "you", "i", "do", "to", "make", "if", "what",
-          "is", "are", "which", "objects", "happens", "object", "it", "then", "and", "up",
-          "top", "side", "be", "come", "fall", "over", "disappear", "grasped", "move", "push",
-          "pull", "grasp", "grab", "pick")  # fmt: skip
+FILLER = ("the", "a", "an", "please", "can", "could", "would", "should", "must", "will",
+          "you", "i", "we", "me", "do", "to", "make", "if", "when", "whether", "what", "whats",
+          "how", "tell", "is", "are", "which", "objects", "ones", "things", "thing", "one",
+          "happens", "happen", "object", "number", "kind", "sort", "type", "of", "or", "not",
+          "it", "then", "and", "after", "that", "next", "up", "top", "side", "be", "come",
+          "fall", "over", "disappear", "grasped", "move", "moves", "push", "pushed", "pushes",
+          "pull", "pulled", "pulls", "grasp", "grab", "grabbed", "pick", "picked", "towards",
+          "toward", "away", "from")  # fmt: skip
 
 
 def _alternatives(words) -> str:
@@ -48,37 +61,55 @@ def _alternatives(words) -> str:
 
 
 GRAMMAR = rf"""
-start: clause (_THEN clause)*
+start: clause (_then clause)*
 ?clause: what_is | is_adj | which | what_happens | what_can | act | move
 
-what_is: "what" ("is" | "are") ref
-is_adj: ("is" | "are") ref ADJ
-which: "which" "objects" "are" (ADJ | PLURAL | NOUN)
-what_happens: "what" "happens" "if" "i" action
-what_can: "what" "can" "i" "do" "to" ("make" ref outcome | GRASPV ref)
-act: "please"? ("can" "you")? action
-move: "please"? "move" ref dirs
+what_is: _what ("is" | "are") ref
+       | "whats" ref
+       | _ask? "tell" "me" _what ref ("is" | "are")
+       | _what ("kind" | "sort" | "type") "of" ("object" | "thing") ("is" | "are") ref
+is_adj: ("is" | "are") ref ADJ ("or" "not")?
+      | _ask? "tell" "me" ("if" | "whether") ref ("is" | "are") ADJ
+      | ref ("is" | "are") ADJ
+which: ("which" | "what") _set? ("are" | "is") ("the"? ADJ _set? | PLURAL)
+what_happens: _what ("happens" | "will" "happen" | "would" "happen") ("if" | "when") _subj action
+what_can: _what ("can" | "should" | "must") "i" "do" "to" ("make" ref outcome | GRASPV ref)
+        | "how" ("can" | "do" | "should") "i" ("make" ref outcome | GRASPV ref)
+act: _ask? action "please"?
+move: _ask? ("move" ref dirs | "make" ref "move" dirs) "please"?
 
-action: PUSH ref DIR? -> push
+_what: "what"
+_set: "objects" | "ones" | "things" | "of" "the" ("objects" | "things")
+_subj: "i" | "you" | "we"
+_ask: "please" | ("can" | "could" | "would") "you" "please"?
+_then: "then" | "and" "then" | "and" | "after" "that" | "and" "after" "that" | "next"
+
+action: PUSH ref dir? -> push
       | PULL ref -> pull
       | GRASP_KIND? GRASPV ref -> grasp
-dirs: DIR (_THEN? DIR)*
+dirs: dir (_then? dir)*
+dir: DIR -> dir_word
+   | ("to" | "towards" | "toward") "the" DIR -> dir_word
+   | ("towards" | "toward") "you" -> dir_back
+   | "closer" "to" "you" -> dir_back
+   | "away" ("from" "you")? -> dir_away
 outcome: OUTWORD+
 
-ref: "object" INT -> ref_number
+ref: "the"? "object" "number"? INT -> ref_number
    | "it" -> ref_it
-   | ("the" | "a" | "an") ADJ* NOUN -> ref_description
+   | ("the" | "a" | "an") ADJ* (NOUN | GENERIC) -> ref_description
 
-_THEN: "then" | "and" "then" | "and"
-PUSH: "push"
-PULL: "pull"
-GRASPV: "grasp" | "grab" | "pick" " up"
+PUSH: "push" | "pushed" | "pushes"
+PULL: "pull" | "pulled" | "pulls"
+GRASPV: "grasp" | "grasped" | "grab" | "grabbed" | "pick" " up" | "picked" " up"
 GRASP_KIND: "top" | "side"
+GENERIC: "thing" | "one" | "object"
 NOUN: {_alternatives(NOUNS)}
 PLURAL: {_alternatives(PLURALS)}
 ADJ: {_alternatives(ADJECTIVES)}
 DIR: {_alternatives(DIRECTIONS)}
-OUTWORD: "move" | "come" | "fall" | "over" | "disappear" | "be" | "grasped" | DIR
+OUTWORD: "move" | "moves" | "come" | "fall" | "over" | "disappear" | "be" | "grasped" | "away"
+       | DIR
 
 %import common.INT
 %import common.WS
@@ -100,7 +131,7 @@ class Ref:
             return f"object {self.number}"
         if self.it:
             return "it"
-        return " ".join(("the", *self.adjectives, self.noun))
+        return " ".join(("the", *self.adjectives, self.noun or "one"))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -144,7 +175,7 @@ KNOWN = set(NOUNS) | set(PLURALS) | set(ADJECTIVES) | set(DIRECTIONS) | set(FILL
 
 
 def normalise(text: str) -> str:
-    text = text.lower().replace("-", " ")
+    text = text.lower().replace("-", " ").replace("\u2019", "'").replace("what's", "whats")
     text = re.sub(r"[?!.,;:]", " ", text)
     return " ".join(text.split())
 
@@ -162,11 +193,12 @@ class _ToMeaning(Transformer):
 
     def ref_description(self, items):
         words = [str(t) for t in items]
-        return Ref(noun=words[-1], adjectives=tuple(words[:-1]))
+        noun = "" if items[-1].type == "GENERIC" else words[-1]  # "the tall one": any noun
+        return Ref(noun=noun, adjectives=tuple(words[:-1]))
 
     def push(self, items):
         ref = items[1]
-        direction = DIRECTIONS[str(items[2])] if len(items) > 2 else ""
+        direction = items[2] if len(items) > 2 else ""
         behavior = {"left": "push-left", "right": "push-right", "forward": "push-forward",
                     "back": "pull", "": "push"}[direction]  # fmt: skip
         return ("action", behavior, ref)
@@ -180,11 +212,21 @@ class _ToMeaning(Transformer):
         )
         return ("action", f"{kind}-grasp" if kind else "grasp", items[-1])
 
+    def dir_word(self, items):
+        return DIRECTIONS[str(items[0])]
+
+    def dir_back(self, _):  # towards the robot: what a pull does
+        return "back"
+
+    def dir_away(self, _):  # away from the robot
+        return "forward"
+
     def dirs(self, items):
-        return tuple(DIRECTIONS[str(t)] for t in items)
+        return tuple(items)
 
     def outcome(self, items):
         words = tuple(DIRECTIONS.get(str(t), str(t)) for t in items)
+        words = tuple("move" if w == "moves" else w for w in words)
         if words not in OUTCOMES:
             raise NotUnderstood(f"I do not know the effect {' '.join(words)!r}")
         return OUTCOMES[words]

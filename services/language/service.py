@@ -164,14 +164,16 @@ class Language:
             if not found:
                 raise Refusal("I do not know what 'it' is: name an object first.")
             return found[0]
-        found = [s for s in scene if s.noun[0] == ref.noun]
+        found = [s for s in scene if not ref.noun or s.noun[0] == ref.noun]  # "the tall one"
         found = [s for s in found if all(s.has(a) for a in ref.adjectives)]
         if not found:
             seen = "; ".join(s.description() for s in scene) or "nothing"
-            raise Refusal(f"I see no {' '.join([*ref.adjectives, ref.noun])}. I see: {seen}.")
+            raise Refusal(
+                f"I see no {' '.join([*ref.adjectives, ref.noun or 'one'])}. I see: {seen}."
+            )
         if len(found) > 1:
             options = "; ".join(s.description() for s in found)
-            raise Clarify(f"Which {ref.noun} do you mean: {options}?")
+            raise Clarify(f"Which {ref.noun or 'one'} do you mean: {options}?")
         return self._remember(found[0])
 
     def _remember(self, seen: Seen) -> Seen:

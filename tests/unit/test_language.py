@@ -1,0 +1,113 @@
+"""The language service's grammar on the forms it knows and their paraphrases: each
+paraphrase must mean exactly what the plain form means (the same ``Meaning``)."""
+
+from __future__ import annotations
+
+import pytest
+
+from services.language import grammar
+
+PARAPHRASES = {
+    "what is object 2": [
+        "what's object 2?",
+        "What is object number 2?",
+        "tell me what object 2 is",
+        "please tell me what the object 2 is",
+        "what kind of object is object 2",
+        "what sort of thing is object 2?",
+    ],
+    "is the cylinder tall": [
+        "Is the cylinder tall?",
+        "is the cylinder tall or not",
+        "tell me whether the cylinder is tall",
+        "can you tell me if the cylinder is tall",
+        "the cylinder is tall?",
+    ],
+    "which objects are round": [
+        "which ones are round?",
+        "which are round",
+        "what objects are round",
+        "which of the objects are round",
+        "which things are the round ones",
+    ],
+    "which objects are boxes": [
+        "which ones are boxes",
+        "which are boxes?",
+        "what objects are boxes",
+        "which of the things are boxes",
+        "what things are boxes",
+    ],
+    "what happens if i push the ball left": [
+        "What happens if you push the ball to the left?",
+        "what would happen if i pushed the ball left",
+        "what will happen when you push the ball towards the left",
+        "what happens when we push the ball left",
+        "what would happen if you pushed the ball to the left?",
+    ],
+    "what can i do to make the box move forward": [
+        "how can i make the box move forward",
+        "what should i do to make the box move away",
+        "how do i make the box move forward?",
+        "what must i do to make the box moves forward",
+        "how should i make the box move away",
+    ],
+    "push the tall box left": [
+        "please push the tall box to the left",
+        "can you push the tall box left please",
+        "could you push the tall box towards the left?",
+        "would you please push the tall box left",
+        "push the tall box to the left, please",
+    ],
+    "pick up the ball": [
+        "grasp the ball",
+        "grab the ball",
+        "please grab the ball",
+        "could you pick up the ball?",
+        "can you grasp the ball please",
+    ],
+    "move the cup left then forward": [
+        "move the cup left and then forward",
+        "move the cup to the left and then away",
+        "please move the cup left, after that forward",
+        "make the cup move left then away from you",
+        "could you move the cup to the left and forward?",
+        "move the cup left next forward",
+    ],
+}
+
+
+@pytest.mark.parametrize("plain", list(PARAPHRASES))
+def test_every_paraphrase_means_what_the_plain_form_means(plain):
+    meaning = grammar.parse(plain)
+    assert len(PARAPHRASES[plain]) >= 5
+    for text in PARAPHRASES[plain]:
+        assert grammar.parse(text) == meaning, text
+
+
+def test_the_meanings_of_the_plain_forms():
+    box = grammar.Ref(noun="box", adjectives=("tall",))
+    assert grammar.parse("push the tall box left") == [
+        grammar.Meaning("act", ref=box, behavior="push-left")
+    ]
+    (move,) = grammar.parse("move the cup to the left then towards you")
+    assert move.kind == "move" and move.directions == ("left", "back")
+    (can,) = grammar.parse("how can i make it move away")
+    assert can.kind == "what_can" and can.effect == "moved-forward" and can.ref.it
+    (one,) = grammar.parse("push the tall one right")
+    assert one.ref == grammar.Ref(noun="", adjectives=("tall",)) and one.ref.words() == (
+        "the tall one"
+    )
+    assert [m.kind for m in grammar.parse("what is it and then push it left")] == [
+        "what_is",
+        "act",
+    ]
+
+
+def test_unknown_words_are_named_and_known_words_out_of_form_refused():
+    with pytest.raises(grammar.UnknownWords) as exc:
+        grammar.parse("push the ball sideways")
+    assert exc.value.words == ["sideways"]
+    with pytest.raises(grammar.NotUnderstood):
+        grammar.parse("ball the push left")
+    with pytest.raises(grammar.NotUnderstood):
+        grammar.parse("move the cup towards me")  # the speaker's place is not known
