@@ -9,10 +9,11 @@ the goal (kept only when it lies more than the tolerance, 6 cm, from the start a
 object is still on the table). Then the object is put back where it started and the
 planner executes the goal with each distance (d_mm, d_pm, d_e; the same goals for all),
 re-planning from what perception sees. Success: the perceived final position within the
-tolerance. Prints, per distance, the success count with its 95 % Wilson interval, the
-steps and re-plans per success, and the failure reasons, as ``name value`` lines; and,
-beside them, the random goals of `afford demo --goals` are what a user draws by hand (not
-all reachable: see the README).
+tolerance. An ablation: d_mm open loop (the first plan run to its end, no re-plan).
+Prints, per run, the success count with its 95 % Wilson interval, the steps and re-plans
+per success, the failure reasons, and how often the planned effect, the tutor's label and
+the observed effect's category agree over the executed steps, as ``name value`` lines. The
+random goals of `afford demo --goals` are another matter: not all reachable (README).
 """
 
 from __future__ import annotations
@@ -101,14 +102,16 @@ def main() -> int:
             made = make_goal(session, sim, perception, entry, rng)
             if made is not None:
                 goals.append((entry, *made))
-        results = {d: [] for d in DISTANCES}
+        runs = [(d, 3) for d in DISTANCES] + [("d_mm", 0)]  # the last: open loop (no re-plan)
+        results = {run: [] for run in runs}
         for k, (entry, moves, _start, end) in enumerate(goals):
-            for distance in DISTANCES:
+            for distance, max_replans in runs:
                 oid = _place(session, sim, perception, entry)
                 request = {
                     "op": "execute",
                     "object": oid,
                     "distance": distance,
+                    "max_replans": max_replans,
                     "goal": {"kind": "position", "x": float(end[0]), "y": float(end[1]),
                              "tolerance": TOLERANCE},
                 }  # fmt: skip
@@ -116,31 +119,40 @@ def main() -> int:
                     reply = call(session, keys.planner_rpc(robot), request, timeout=900)
                 except RpcError as exc:
                     reply = {"success": False, "steps": [], "replans": 0, "reason": str(exc)}
-                results[distance].append(reply)
+                results[(distance, max_replans)].append(reply)
                 steps = " -> ".join(s["behavior"] for s in reply["steps"]) or "no step"
                 verdict = "reached" if reply["success"] else f"failed: {reply['reason']}"
                 print(
                     f"goal {k + 1:>2} {entry['name']:<20} made by {'+'.join(moves)}: "
-                    f"{distance}: {steps}; {verdict}",
+                    f"{distance}{'' if max_replans else ' open loop'}: {steps}; {verdict}",
                     flush=True,
                 )
         n = len(goals)
-        for distance in DISTANCES:
-            wins = [r for r in results[distance] if r["success"]]
+        for distance, max_replans in runs:
+            name = f"reachable_{distance}" + ("" if max_replans else "_open_loop")
+            mine = results[(distance, max_replans)]
+            wins = [r for r in mine if r["success"]]
             ci = binomtest(len(wins), n).proportion_ci(0.95, method="wilson")
             steps = np.mean([len(r["steps"]) for r in wins]) if wins else float("nan")
             replans = np.mean([r["replans"] for r in wins]) if wins else float("nan")
             reasons = collections.Counter(
-                r["reason"].split(":")[0].split(" (")[0]
-                for r in results[distance]
-                if not r["success"]
+                r["reason"].split(":")[0].split(" (")[0] for r in mine if not r["success"]
             )
             print(
-                f"reachable_{distance} {len(wins)}/{n} ({100 * len(wins) / n:.0f} %, 95 % Wilson "
+                f"{name} {len(wins)}/{n} ({100 * len(wins) / n:.0f} %, 95 % Wilson "
                 f"{100 * ci.low:.0f}-{100 * ci.high:.0f} %) steps/success {steps:.2f} "
                 f"re-plans/success {replans:.2f}"
             )
-            print(f"reachable_{distance}_failures {dict(reasons)}")
+            print(f"{name}_failures {dict(reasons)}")
+            executed = [s for r in mine for s in r["steps"]]
+            if executed:  # planned effect vs the tutor's label vs the observed category
+                agree = {
+                    "planned=tutor": np.mean([s["planned"] == s["label"] for s in executed]),
+                    "observed=tutor": np.mean([s["observed"] == s["label"] for s in executed]),
+                    "planned=observed": np.mean([s["planned"] == s["observed"] for s in executed]),
+                }
+                text = " ".join(f"{k} {100 * v:.0f} %" for k, v in agree.items())
+                print(f"{name}_labels {len(executed)} steps: {text}")
     finally:
         close_session(session, config.close_timeout)
     return 0

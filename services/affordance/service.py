@@ -28,6 +28,7 @@ from services.affordance.model import (
     fit_behavior,
 )
 from services.affordance.store import ExperienceStore, default_path
+from services.common.models import load_newest
 from services.common.node import Node
 
 
@@ -84,12 +85,11 @@ class Affordance:
         )
 
     def _load_newest(self) -> None:
-        metas = sorted(self.models_dir.glob("affordance-*.json"), key=lambda p: p.stat().st_mtime)
-        if metas:
-            meta = json.loads(metas[-1].read_text())
-            with open(self.models_dir / meta["file"], "rb") as handle:
-                self.models = pickle.load(handle)
-            self.meta = meta
+        models, meta, self.load_problem = load_newest(
+            self.models_dir, "affordance-*.json", dict, self.node.log
+        )
+        if models is not None:
+            self.models, self.meta = models, meta
 
     def _data(self, run: str):
         if not self.store_path.exists():
@@ -217,7 +217,10 @@ class Affordance:
         with self.lock:
             models = self.models
         if models is None:
-            raise RequestError('no trained model yet: send {"op": "train"}', code="not_ready")
+            why = f" ({self.load_problem})" if self.load_problem else ""
+            raise RequestError(
+                f'no trained model yet: send {{"op": "train"}}{why}', code="not_ready"
+            )
         size = self.meta["features"]
         if len(req.features) != size:
             raise BadRequest(
@@ -236,7 +239,8 @@ class Affordance:
         with self.lock:
             meta = self.meta
         if not meta:
-            raise RequestError("no trained model yet", code="not_ready")
+            why = f" ({self.load_problem})" if self.load_problem else ""
+            raise RequestError(f"no trained model yet{why}", code="not_ready")
         return msg.InfoReply(
             model=meta["file"],
             run=meta["run"],

@@ -23,6 +23,7 @@ from bus_schema.errors import BadRequest, NotFound, RequestError, RpcError
 from bus_schema.sim import BEHAVIORS
 from services.affordance.store import ExperienceStore, default_path
 from services.common.client import call
+from services.common.models import load_newest
 from services.common.node import Node
 from services.concept import learn as learner
 from services.concept.prototypes import TABLE_COLUMNS
@@ -54,18 +55,20 @@ class Concept:
         )
 
     def _load_newest(self) -> None:
-        metas = sorted(self.models_dir.glob("concept-*.json"), key=lambda p: p.stat().st_mtime)
-        if metas:
-            meta = json.loads(metas[-1].read_text())
-            with open(self.models_dir / meta["file"], "rb") as handle:
-                self.model = pickle.load(handle)
-            self.meta = meta
+        model, meta, self.load_problem = load_newest(
+            self.models_dir, "concept-*.json", learner.ConceptModel, self.node.log
+        )
+        if model is not None:
+            self.model, self.meta = model, meta
 
     def _current(self) -> learner.ConceptModel:
         with self.lock:
             model = self.model
         if model is None:
-            raise RequestError('no concepts learned yet: send {"op": "learn"}', code="not_ready")
+            why = f" ({self.load_problem})" if self.load_problem else ""
+            raise RequestError(
+                f'no concepts learned yet: send {{"op": "learn"}}{why}', code="not_ready"
+            )
         return model
 
     def _affordances(self, features: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -80,3 +80,36 @@ def test_no_model_yet_then_train_evaluate_predict(bus, affordance, tmp_path):
         with pytest.raises(RpcError) as info:
             call(bus, AFF, request, timeout=60)
         assert info.value.field == field, request
+
+
+@pytest.mark.parametrize("service", ["affordance", "concept"])
+@pytest.mark.parametrize("bad", ["corrupt", "foreign"])
+def test_a_bad_saved_model_is_refused_by_name_and_the_service_serves(
+    bus, start_service, tmp_path, service, bad
+):
+    """A truncated pickle, or one holding something else, beside its record: the service
+    starts, says which file it skipped and why, and trains or learns anew."""
+    import json
+    import pickle
+
+    models = tmp_path / "models"
+    models.mkdir()
+    whole = pickle.dumps({"a": list(range(100))})
+    payload = whole[: len(whole) // 2] if bad == "corrupt" else pickle.dumps(["not", "a model"])
+    (models / f"{service}-bad.pkl").write_bytes(payload)
+    (models / f"{service}-bad.json").write_text(json.dumps({"file": f"{service}-bad.pkl"}))
+    start_service(f"services.{service}", service, AFFORD_DATA_DIR=tmp_path)
+    key = f"icub/{service}/rpc"
+    request = {"op": "predict", "features": [0.0] * len(LAYOUT)}
+    if service == "concept":
+        request = {"op": "categories"}
+    with pytest.raises(RpcError) as info:
+        call(bus, key, request)
+    assert info.value.code == "not_ready"
+    assert (
+        f"{service}-bad.pkl" in info.value.message and "could not be loaded" in info.value.message
+    )
+    assert ("holds a list" in info.value.message) == (bad == "foreign")
+    if service == "affordance":  # and it still trains
+        fill(tmp_path / "experience.sqlite")
+        assert call(bus, key, {"op": "train"}, timeout=120)["samples"]
