@@ -265,9 +265,11 @@ class Report:
         parts = [table_html(["distance", "5-fold categorisation accuracy %"], rows)]
         parts.append(
             "<p>The thesis reports distances for the instances of its planning figure (Table "
-            "4.3), not an accuracy; the planner's note compares plans per distance.</p>"
+            "4.3), not an accuracy; the table below does the same for one instance of each "
+            "category (the member nearest its category's mean), left out of the exemplars.</p>"
         )
         if model is not None:
+            parts.append(self._instance_distances(model))
             from services.concept.costs import measure
 
             p = model.effect_prototypes
@@ -292,6 +294,36 @@ class Report:
             )  # fmt: skip
             parts += [table, self.figure(fig, "costs", "Categorisation time as categories grow")]
         self.section("Distances (3.5, 4.6)", *parts)
+
+    @staticmethod
+    def _instance_distances(model) -> str:
+        """Table 4.3's layout: for one instance of each effect category (its member nearest
+        the category mean), the distance to every category under d_mm, d_pm and d_e; the
+        nearest category marked (the instance itself is left out of the exemplars)."""
+        from core import distances
+
+        p = model.effect_prototypes
+        mask = p.symbols != "*"
+        rows = []
+        for c in p.categories:
+            members = model.members[c]
+            k = int(np.argmin(np.linalg.norm(members - p.means[p.categories.index(c)], axis=1)))
+            f = members[k]
+            others = [model.members[o] if o != c else np.delete(members, k, axis=0)
+                      for o in p.categories]  # fmt: skip
+            if any(len(m) == 0 for m in others):
+                continue  # a category of one member: no exemplar left for d_e
+            for kind in distances.DISTANCES:
+                d = distances.distances(f, kind, p.means, p.variances, mask, others)
+                best = int(np.argmin(d))
+                cells = [f"{v:.1f} \u25c0" if j == best else f"{v:.1f}" for j, v in enumerate(d)]
+                rows.append([f"a {c}", kind, *cells])
+        return table_html(
+            ["instance", "distance", *p.categories],
+            rows,
+            "Distances of one instance of each category to every category (Table 4.3's "
+            "layout; smaller is nearer; \u25c0: the category it is put in)",
+        )
 
     # --- the page ---------------------------------------------------------------------
 

@@ -122,4 +122,8 @@ def report(learned, tmp_path):
     for png in ("labels.png", "confusion.png", "som.png", "prototypes.png", "costs.png"):
         assert (tmp_path / "report" / png).stat().st_size > 1000
     assert "99.9" in page  # the thesis's Type-II figure beside ours
+    # Table 4.3's layout: one instance per category, each distance marks exactly one nearest
+    table = page.split("Table 4.3&#x27;s layout")[1].split("</table>")[0]
+    rows = table.split("<tr>")[2:]
+    assert rows and all(row.count("\u25c0") == 1 for row in rows)
     assert np.isfinite(float(page.split("Type-II</td><td>")[1].split("<")[0].split()[0]))
