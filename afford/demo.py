@@ -24,22 +24,35 @@ FIG_4_3 = {"object": "box-cube", "start": (-0.26, -0.08), "goal": (-0.46, 0.12)}
 DISTANCES = ("d_mm", "d_pm", "d_e")
 
 
-def _trial(session, robot, instance, name, start, goal, distance, tolerance=0.06) -> dict:
+def place_alone(session, robot, instance, name, x, y, yaw=0.0) -> int:
+    """A fresh table (arms parked, perception's tracks cleared) with one catalogue object
+    at (x, y, yaw), settled; returns its id."""
     sim = keys.sim_rpc(robot, instance)
     call(session, sim, {"op": "reset", "seed": 0})
     call(session, keys.perception_rpc(robot, instance), {"op": "reset_tracks"})
-    oid = call(session, sim, {"op": "spawn", "name": name, "x": start[0], "y": start[1]})
+    spawned = call(session, sim, {"op": "spawn", "name": name, "x": x, "y": y, "yaw": yaw})
     call(session, sim, {"op": "settle", "max_time": 2.0})
+    return spawned["object"]["id"]
+
+
+def execute(session, robot, oid, goal, distance, tolerance=0.06, max_replans=3) -> dict:
+    """The planner's execute to the position ``goal``; a refusal reads as a failed reply."""
     request = {
         "op": "execute",
-        "object": oid["object"]["id"],
+        "object": oid,
         "distance": distance,
+        "max_replans": max_replans,
         "goal": {"kind": "position", "x": goal[0], "y": goal[1], "tolerance": tolerance},
     }
     try:
         return call(session, keys.planner_rpc(robot), request, timeout=900)
     except RpcError as exc:
         return {"success": False, "steps": [], "replans": 0, "reason": str(exc)}
+
+
+def _trial(session, robot, instance, name, start, goal, distance) -> dict:
+    oid = place_alone(session, robot, instance, name, start[0], start[1])
+    return execute(session, robot, oid, goal, distance)
 
 
 def _line(reply: dict) -> str:

@@ -28,11 +28,10 @@ from scipy.stats import binomtest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from afford.demo import DISTANCES  # noqa: E402
+from afford.demo import DISTANCES, execute, place_alone  # noqa: E402
 from afford.launcher import LauncherConfig  # noqa: E402
 from afford.novel import calibrated_worker  # noqa: E402
 from bus_schema import keys  # noqa: E402
-from bus_schema.errors import RpcError  # noqa: E402
 from services.common.bus import close_session, open_session  # noqa: E402
 from services.common.client import call  # noqa: E402
 from services.common.config import load_config  # noqa: E402
@@ -41,33 +40,22 @@ MOVES = ("push-left", "push-right", "push-forward", "pull")
 TOLERANCE = 0.06
 
 
-def _place(session, sim, perception, entry) -> int:
-    call(session, sim, {"op": "reset", "seed": 0})
-    call(session, perception, {"op": "reset_tracks"})
-    spawned = call(
-        session,
-        sim,
-        {
-            "op": "spawn",
-            "name": entry["name"],
-            "x": entry["x"],
-            "y": entry["y"],
-            "yaw": entry["yaw"],
-        },
-    )
-    call(session, sim, {"op": "settle", "max_time": 2.0})
-    return spawned["object"]["id"]
-
-
 def _position(session, sim, oid):
     objects = call(session, sim, {"op": "objects"})["objects"]
     obj = next(o for o in objects if o["id"] == oid)
     return obj["on_table"], np.array(obj["pose"]["pos"][:2])
 
 
-def make_goal(session, sim, perception, entry, rng):
+def _place(session, robot, instance, entry) -> int:
+    return place_alone(
+        session, robot, instance, entry["name"], entry["x"], entry["y"], entry["yaw"]
+    )
+
+
+def make_goal(session, robot, instance, entry, rng):
     """(behaviors run, goal position) or None when the moves left no usable goal."""
-    oid = _place(session, sim, perception, entry)
+    sim = keys.sim_rpc(robot, instance)
+    oid = _place(session, robot, instance, entry)
     _, start = _position(session, sim, oid)
     moves = [str(m) for m in rng.choice(MOVES, size=int(rng.integers(1, 4)))]
     for behavior in moves:
@@ -89,7 +77,7 @@ def main() -> int:
     try:
         instance = calibrated_worker(session, config)
         robot = config.robot
-        sim, perception = keys.sim_rpc(robot, instance), keys.perception_rpc(robot, instance)
+        sim = keys.sim_rpc(robot, instance)
         placements = [
             p
             for p in call(session, sim, {"op": "placements", "seed": 0})["placements"]
@@ -99,26 +87,16 @@ def main() -> int:
         goals = []
         while len(goals) < args.goals:
             entry = placements[int(rng.integers(len(placements)))]
-            made = make_goal(session, sim, perception, entry, rng)
+            made = make_goal(session, robot, instance, entry, rng)
             if made is not None:
                 goals.append((entry, *made))
         runs = [(d, 3) for d in DISTANCES] + [("d_mm", 0)]  # the last: open loop (no re-plan)
         results = {run: [] for run in runs}
         for k, (entry, moves, _start, end) in enumerate(goals):
             for distance, max_replans in runs:
-                oid = _place(session, sim, perception, entry)
-                request = {
-                    "op": "execute",
-                    "object": oid,
-                    "distance": distance,
-                    "max_replans": max_replans,
-                    "goal": {"kind": "position", "x": float(end[0]), "y": float(end[1]),
-                             "tolerance": TOLERANCE},
-                }  # fmt: skip
-                try:
-                    reply = call(session, keys.planner_rpc(robot), request, timeout=900)
-                except RpcError as exc:
-                    reply = {"success": False, "steps": [], "replans": 0, "reason": str(exc)}
+                oid = _place(session, robot, instance, entry)
+                goal = (float(end[0]), float(end[1]))
+                reply = execute(session, robot, oid, goal, distance, TOLERANCE, max_replans)
                 results[(distance, max_replans)].append(reply)
                 steps = " -> ".join(s["behavior"] for s in reply["steps"]) or "no step"
                 verdict = "reached" if reply["success"] else f"failed: {reply['reason']}"

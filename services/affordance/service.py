@@ -28,7 +28,7 @@ from services.affordance.model import (
     fit_behavior,
 )
 from services.affordance.store import ExperienceStore, default_path
-from services.common.models import load_newest
+from services.common.models import load_newest, why_not
 from services.common.node import Node
 
 
@@ -217,7 +217,7 @@ class Affordance:
         with self.lock:
             models = self.models
         if models is None:
-            why = f" ({self.load_problem})" if self.load_problem else ""
+            why = why_not(self.load_problem)
             raise RequestError(
                 f'no trained model yet: send {{"op": "train"}}{why}', code="not_ready"
             )
@@ -239,7 +239,7 @@ class Affordance:
         with self.lock:
             meta = self.meta
         if not meta:
-            why = f" ({self.load_problem})" if self.load_problem else ""
+            why = why_not(self.load_problem)
             raise RequestError(f"no trained model yet{why}", code="not_ready")
         return msg.InfoReply(
             model=meta["file"],

@@ -35,3 +35,8 @@ def load_newest(folder: Path, pattern: str, kind: type, log: logging.Logger):
             log.warning("skipping the saved model %s: %s", name, why)
             problem = problem or f"the saved model {name} could not be loaded: {why}"
     return None, {}, problem
+
+
+def why_not(problem: str) -> str:
+    """The clause a ``not_ready`` answer adds when a saved model was skipped ("" if none)."""
+    return f" ({problem})" if problem else ""

@@ -142,9 +142,8 @@ def learn_verbs(effects, labels, presence: int, *, trials: int, epochs: int, see
             "trials": [100 * s for s in scores],
         }
         maps[f"Type-{kind}"] = best
-    type0 = [(score, kind, scores) for kind, (_, score, scores) in zip(som.KINDS, results[3:],
-                                                                        strict=True)]  # fmt: skip
-    score, kind, scores = max(type0)
+    type0 = zip(som.KINDS, results[3:], strict=True)
+    score, kind, scores = max((score, kind, scores) for kind, (_, score, scores) in type0)
     out["Type-0"] = {"accuracy": 100 * score, "kind": kind, "trials": [100 * s for s in scores]}
     return out, maps
 

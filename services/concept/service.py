@@ -23,7 +23,7 @@ from bus_schema.errors import BadRequest, NotFound, RequestError, RpcError
 from bus_schema.sim import BEHAVIORS
 from services.affordance.store import ExperienceStore, default_path
 from services.common.client import call
-from services.common.models import load_newest
+from services.common.models import load_newest, why_not
 from services.common.node import Node
 from services.concept import learn as learner
 from services.concept.prototypes import TABLE_COLUMNS
@@ -65,7 +65,7 @@ class Concept:
         with self.lock:
             model = self.model
         if model is None:
-            why = f" ({self.load_problem})" if self.load_problem else ""
+            why = why_not(self.load_problem)
             raise RequestError(
                 f'no concepts learned yet: send {{"op": "learn"}}{why}', code="not_ready"
             )

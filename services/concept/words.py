@@ -18,13 +18,10 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
-from joblib import parallel_config
 from sklearn.model_selection import GridSearchCV, GroupKFold, StratifiedKFold
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
-
-from core import parallel
 
 # LibSVM's probabilities (Platt scaling) are the thesis's; scikit-learn 1.9 deprecates the
 # flag in favour of CalibratedClassifierCV (pinned < 1.11 until that is weighed): say it
@@ -37,8 +34,6 @@ PAIRS = ("edgy-round", "short-tall", "thin-thick")
 NOUNS = ("ball", "box", "cup", "cylinder")
 INPUTS = {"A48": "a48", "A8": "a8", "S": "appearance"}
 GRID = {"svc__C": [1.0, 10.0, 100.0], "svc__gamma": ["scale", 0.1]}
-#: the inner search's fits run in threads (LibSVM releases the GIL while it trains), one per
-#: core: the same models, sooner
 
 
 def model_name(inputs: str, target: str) -> str:
@@ -59,12 +54,9 @@ def fit_svm(x: np.ndarray, y: np.ndarray, seed: int = 0, probability: bool = Tru
     if folds < 2:
         return pipeline.fit(x, y)
     search = GridSearchCV(
-        pipeline,
-        GRID,
-        cv=StratifiedKFold(folds, shuffle=True, random_state=seed),
-        n_jobs=parallel.JOBS,
+        pipeline, GRID, cv=StratifiedKFold(folds, shuffle=True, random_state=seed)
     )
-    with warnings.catch_warnings(), parallel_config(backend="threading"):
+    with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)
         search.fit(x, y)
     return search.best_estimator_

@@ -10,7 +10,7 @@ behavior the affordance SVMs give the highest probability of producing it on the
 is not available there.
 
 Search: breadth first over effect sequences up to ``max_depth`` (5, as the thesis). At a
-node, the needed change f = goal - state (on the goal's features still comparable) ranks
+node, the needed change f = goal - state (on the goal's features) ranks
 the effects by the chosen distance d(f, E_j) (Algorithm 2 picks the nearest); the
 ``beam`` nearest are expanded. The first node whose remaining change is within
 ``threshold`` ends the search (shallowest plan; ties go to the likelier one).
@@ -19,12 +19,14 @@ Pruning: the effects are ranked on the goal's features only (the other 131 would
 no change and let histogram noise choose); a position goal never takes grasped, knocked or
 disappeared (the object does not end on the table); a predicted state outside ``bounds``
 (the table) is dropped; a state within half the tolerance of one already reached (on the
-goal's features) is not expanded again, so a push left then right is not a step towards anything.
+goal's features) is not expanded again, so a push left then right is not a step towards
+anything.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import itertools
 from collections.abc import Callable
 
@@ -51,6 +53,12 @@ class Prototypes:
 
     def index(self, effect: str) -> int:
         return self.categories.index(effect)
+
+    @functools.cached_property
+    def background(self) -> tuple[np.ndarray, np.ndarray]:
+        """Every category's members pooled (mean, variance): d_mm scores '*' features
+        under it. Computed once per prototype set, not per search node."""
+        return distances.background(self.means, self.variances, [len(m) for m in self.members])
 
 
 @dataclasses.dataclass
@@ -90,15 +98,12 @@ def effect_distance(
     kind: str, f: np.ndarray, protos: Prototypes, j: int, compare: np.ndarray
 ) -> float:
     """d(f, E_j) over the compared features (thesis Eq. 3.11-3.13; the Gaussian form and
-    the '*' features' background are ``services.concept.distances``'s)."""
+    the '*' features' background are ``core.distances``'s)."""
     if kind in ("d_mm", "d_pm"):
         floor = protos.floor if protos.floor is not None else distances.VARIANCE_FLOOR
         own = distances.gaussian_terms(f, protos.means[j], protos.variances[j], floor)
         if kind == "d_mm":
-            counts = [len(m) for m in protos.members]
-            bg = distances.gaussian_terms(
-                f, *distances.background(protos.means, protos.variances, counts), floor
-            )
+            bg = distances.gaussian_terms(f, *protos.background, floor)
             own = np.where(protos.consistent[j], own, bg)
         return float(own[compare].sum())
     if kind == "d_e":
@@ -121,17 +126,14 @@ def _needed(goal: Goal, state: np.ndarray, size: int) -> np.ndarray:
     return f
 
 
-def _remaining(goal: Goal, state: np.ndarray, compare: np.ndarray) -> tuple[float, bool]:
-    """(norm of what is left on the goal's comparable features, whether the goal holds).
-    A goal feature hidden by '*' (no longer predictable) is never counted as reached."""
+def _remaining(goal: Goal, state: np.ndarray) -> tuple[float, bool]:
+    """(norm of what is left on the goal's features, whether the goal holds). Every goal
+    feature is predicted at every step (see ``plan``), so none is ever skipped here."""
     if goal.features.size == 0:
         return 0.0, False
-    usable = compare[goal.features]
-    if not usable.any():
-        return float("inf"), False
     left = np.abs(goal.values - state[goal.features])
     tol = goal.tolerance if goal.tolerance is not None else np.zeros_like(left)
-    return float(np.linalg.norm(left[usable])), bool(usable.all() and np.all(left <= tol))
+    return float(np.linalg.norm(left)), bool(np.all(left <= tol))
 
 
 #: effects that cannot take an object to a place on the table (it ends in the hand, on its
@@ -160,24 +162,23 @@ def plan(
     if goal.tolerance is None and goal.features.size:
         goal = dataclasses.replace(goal, tolerance=np.full(goal.features.size, threshold))
     size = len(state)
-    start = (np.asarray(state, dtype=float), np.ones(size, dtype=bool), [])
-    frontier = [start]
+    start = np.asarray(state, dtype=float)
+    frontier: list[tuple[np.ndarray, list[Step]]] = [(start, [])]
     expanded = 0
-    best_left, already = _remaining(goal, start[0], start[1])
+    best_left, already = _remaining(goal, start)
     best_steps: list[Step] = []
     if already:
         return Plan(True, [], best_left, 0, "the goal holds already")
     counter = itertools.count()
     on_goal = np.zeros(size, dtype=bool)
     on_goal[goal.features] = True
-    seen = [start[0][goal.features]]
+    seen = [start[goal.features]]
     for _depth in range(max_depth):
         children = []
-        for node_state, compare, steps in frontier:
+        for node_state, steps in frontier:
             expanded += 1
             probabilities = predict(node_state)
             f = _needed(goal, node_state, size)
-            rank_on = compare & on_goal  # the effects are ranked on what the goal names
             options = []
             for j, effect in enumerate(protos.categories):
                 if effect in NEVER_PLANNED and effect != goal.effect:
@@ -193,22 +194,22 @@ def plan(
                 if goal.effect:
                     d = 0.0 if effect == goal.effect else 1.0
                 else:
-                    d = effect_distance(distance, f, protos, j, rank_on)
+                    d = effect_distance(distance, f, protos, j, on_goal)  # what the goal names
                 options.append((d, -p, next(counter), j, effect, behavior, p))
             options.sort()
             for d, _, _, j, effect, behavior, p in options[:beam]:
                 mean = protos.means[j]
                 if distance == "d_mm":
-                    # Fig. 3.11 drops the features E_j marks '*' from later comparisons; on
-                    # the goal's own features the mean stays the best guess (else a move
-                    # that is '*' on x, as the thesis's moved-right, would leave x unknown
-                    # for good), and execution checks it against where the object went
+                    # Fig. 3.11: the features E_j marks '*' are not predicted (the search
+                    # compares only the goal's features, so they drop out of every later
+                    # comparison); on the goal's own features the mean stays the best guess
+                    # (else a move that is '*' on x, as the thesis's moved-right, would
+                    # leave x unknown for good), and execution checks it against where the
+                    # object went
                     keep = protos.consistent[j] | on_goal
                     nxt = node_state + np.where(keep, mean, 0.0)
-                    nxt_compare = compare & keep
                 else:
                     nxt = node_state + mean
-                    nxt_compare = compare
                 if bounds and any(not lo <= nxt[i] <= hi for i, (lo, hi) in bounds.items()):
                     continue  # the object would leave the table (or the arm's reach)
                 if goal.features.size:
@@ -220,12 +221,12 @@ def plan(
                     if effect == goal.effect:
                         return Plan(True, path, 0.0, expanded)
                 else:
-                    left, done = _remaining(goal, nxt, nxt_compare)
+                    left, done = _remaining(goal, nxt)
                     if done:
                         return Plan(True, path, left, expanded)
                     if left < best_left:
                         best_left, best_steps = left, path
-                children.append((nxt, nxt_compare, path))
+                children.append((nxt, path))
         if not children:
             break
         frontier = children
