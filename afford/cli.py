@@ -20,8 +20,8 @@ from pathlib import Path
 from afford import collect as collect_cli
 from afford import demo, introspect, novel, report, stack, tools
 from afford.launcher import LauncherConfig
-from bus_schema import keys
 from services.common.bus import alive_instances, close_session, open_session
+from services.common.client import Client
 from services.common.config import load_config
 
 
@@ -116,6 +116,11 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--seed", type=int, default=0)
     report = sub.add_parser("report", help="regenerate the thesis's tables and figures (HTML)")
     report.add_argument("-o", "--output", help="folder (default: <data dir>/report)")
+    report.add_argument(
+        "--models",
+        action="append",
+        help="a folder of result files (repeat for each host's; default: <data dir>/models)",
+    )
     get = sub.add_parser(
         "get", parents=[timed], help="print what a queryable serves (latched state)"
     )
@@ -188,10 +193,6 @@ def dispatch(args: argparse.Namespace, config: LauncherConfig) -> int:
         return code
     if args.command == "ports":
         return tools.cmd_ports(config.robot)
-    if args.command == "export":
-        return collect_cli.cmd_export(config, args)
-    if args.command == "report":
-        return report.cmd_report(config, args)
     return with_session(args, config)
 
 
@@ -213,12 +214,13 @@ def _run_steps(config: LauncherConfig, full: bool) -> int:
             if code == 0 and "concept" in services:
                 code = novel.cmd_novel(session, config)
             if code == 0:
-                code = report.cmd_report(config, argparse.Namespace(output=None))
+                code = report.cmd_report(session, config, argparse.Namespace(output=None))
             return code
         if "calibration" in services:
             print("calibrating the Kinect against the robot's LED markers ...")
-            request = '{"op": "calibrate"}'
-            return tools.cmd_rpc(session, keys.calibration_rpc(config.robot), request, timeout=120)
+            reply = Client(session, config.robot).calibration.calibrate(timeout=120)
+            print(f"calibrated: rms {1000 * reply.rms:.1f} mm from {reply.markers} markers")
+            return 0
         return 0
     finally:
         close_session(session, config.close_timeout)
@@ -248,6 +250,10 @@ def with_session(args: argparse.Namespace, config: LauncherConfig) -> int:
             return tools.cmd_read(session, args.key, args.envelope, args.count)
         if args.command == "write":
             return tools.cmd_write(session, args.key, args.json, source=f"cli/{os.getpid()}")
+        if args.command == "export":
+            return collect_cli.cmd_export(session, config, args)
+        if args.command == "report":
+            return report.cmd_report(session, config, args)
         if args.command == "collect":
             return collect_cli.cmd_collect(session, config, args)
         if args.command == "learn":

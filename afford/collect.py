@@ -5,15 +5,18 @@ from __future__ import annotations
 import os
 import sys
 
+import msgspec
 import zenoh
 
 from bus_schema import keys
+from bus_schema.errors import RpcError
 from bus_schema.experiment import Progress as ProgressMsg
-from services.affordance.store import ExperienceStore, default_path
+from core.experience import write_csv, write_parquet
+from core.features import LAYOUT
 from services.common.bus import StreamPublisher, alive_instances
-from services.common.client import call
+from services.common.client import Client
+from services.common.experience import iter_run
 from services.experiment.collect import Worker, collect, plan, workers
-from services.perception.features import LAYOUT
 
 
 def preset_objects(catalogue: list[dict], n: int) -> list[str]:
@@ -21,8 +24,8 @@ def preset_objects(catalogue: list[dict], n: int) -> list[str]:
     cylinder, another ball, ...), each noun's objects by name, so that even a small preset
     has every noun the noun learners need."""
     by_noun: dict[str, list[str]] = {}
-    for entry in sorted(catalogue, key=lambda e: e["name"]):
-        by_noun.setdefault(entry["noun"], []).append(entry["name"])
+    for entry in sorted(catalogue, key=lambda e: e.name):
+        by_noun.setdefault(entry.noun, []).append(entry.name)
     order = []
     for k in range(max(len(v) for v in by_noun.values())):
         order += [names[k] for _, names in sorted(by_noun.items()) if k < len(names)]
@@ -37,11 +40,11 @@ def cmd_collect(session: zenoh.Session, config, args) -> int:
             file=sys.stderr,
         )
         return 1
-    first = keys.sim_rpc(config.robot, instances[0])
-    placements = call(session, first, {"op": "placements", "seed": args.seed})["placements"]
+    client = Client(session, config.robot)
+    first = client.of(instances[0]).sim
+    placements = msgspec.to_builtins(first.placements(seed=args.seed).placements)
     if not args.full:
-        catalogue = call(session, first, {"op": "catalogue"})["objects"]
-        names = preset_objects(catalogue, args.objects)
+        names = preset_objects(first.catalogue().objects, args.objects)
         chosen = []
         for name in names:
             mine = [p for p in placements if p["name"] == name and p["reachable"]]
@@ -49,15 +52,20 @@ def cmd_collect(session: zenoh.Session, config, args) -> int:
         placements = chosen
     tasks = plan(placements, args.seed)
     run = args.run or f"seed{args.seed}-{'full' if args.full else 'quick'}"
-    store = ExperienceStore(default_path(config.data_dir))
-    store.start_run(run, LAYOUT, {"seed": args.seed, "full": args.full, "frames": args.frames})
+    settings = {"seed": args.seed, "full": args.full, "frames": args.frames}
+    try:
+        client.affordance.begin_run(run=run, layout=LAYOUT, config=settings)
+        store = client.affordance.runs().store
+    except RpcError as exc:
+        print(f"afford collect: the affordance service keeps the store: {exc}", file=sys.stderr)
+        return 1
     print(
         f"run {run}: {len(tasks)} interactions on {len(instances)} worker(s) "
-        f"{[i or 'main' for i in instances]}; store {store.path}",
+        f"{[i or 'main' for i in instances]}; store {store} (affordance service)",
         file=sys.stderr,
     )
     for instance in instances:
-        rms = Worker(session, instance, config.robot, args.frames).calibrate()
+        rms = Worker(client, instance, args.frames).calibrate()
         print(f"calibrated {instance or 'main'}: rms {1000 * rms:.1f} mm", file=sys.stderr)
 
     stream = StreamPublisher(
@@ -85,19 +93,9 @@ def cmd_collect(session: zenoh.Session, config, args) -> int:
         publish(progress)
 
     try:
-        progress = collect(
-            session,
-            store,
-            run,
-            tasks,
-            instances,
-            robot=config.robot,
-            frames=args.frames,
-            on_progress=show,
-        )
+        progress = collect(client, run, tasks, instances, frames=args.frames, on_progress=show)
     except RuntimeError as exc:  # no worker made progress for too long: stop, resumable
         print(f"\nafford collect: {exc}\nrun the same command again to resume", file=sys.stderr)
-        store.close()
         return 1
     finally:
         print(file=sys.stderr)
@@ -105,25 +103,29 @@ def cmd_collect(session: zenoh.Session, config, args) -> int:
     stream.undeclare()
     for line in progress.abandoned:
         print(f"abandoned after repeated errors: {line}", file=sys.stderr)
+    count = next(r.count for r in client.affordance.runs().runs if r.run == run)
     print(
-        f"stored {store.count(run)} interactions in run {run} "
+        f"stored {count} interactions in run {run} "
         f"({progress.skipped} were there already, {progress.failed} retried after an error, "
         f"{progress.unseen} not seen by perception)"
     )
-    store.close()
     return 1 if progress.abandoned else 0
 
 
-def cmd_export(config, args) -> int:
-    store = ExperienceStore(default_path(config.data_dir))
-    run = args.run or (store.runs() or [None])[-1]
-    if run is None:
-        print("the store has no runs yet (`afford collect`)", file=sys.stderr)
+def cmd_export(session: zenoh.Session, config, args) -> int:
+    """Fetch a run from the affordance service (the store's owner) and write it to CSV or,
+    for a ``.parquet`` name, Parquet (with the pose series)."""
+    client = Client(session, config.robot)
+    parquet = str(args.output).endswith(".parquet")
+    try:
+        run, layout, items = iter_run(client.affordance, args.run, samples=parquet)
+        if parquet:
+            n = write_parquet(run, layout, items, args.output)
+        else:
+            n = write_csv(layout, items, args.output)
+    except RpcError as exc:
+        print(f"afford export: {exc.message}", file=sys.stderr)
         return 1
-    if str(args.output).endswith(".parquet"):
-        n = store.export_parquet(run, args.output)
-    else:
-        n = store.export_csv(run, args.output)
     print(f"exported {n} interactions of run {run} to {args.output}")
     return 0
 
@@ -132,51 +134,42 @@ def cmd_learn(session: zenoh.Session, config, run: str = "", seeds: int = 3) -> 
     """Train the affordance predictors on a run (default: the newest), print Table 4.1 for
     each of ``seeds`` fold seeds, then, when a concept service is up, learn the concepts
     with each seed (seed 0 last, so it is the model served) and print their figures."""
-    key = keys.affordance_rpc(config.robot)
-    trained = call(session, key, {"op": "train", "run": run}, timeout=1800)
-    print(f"trained {trained['model']} on run {trained['run']} in {trained['seconds']:.1f} s")
+    client = Client(session, config.robot, timeout=1800)
+    affordance = client.affordance
+    trained = affordance.train(run=run)
+    print(f"trained {trained.model} on run {trained.run} in {trained.seconds:.1f} s")
     for seed in range(seeds):
-        request = {"op": "evaluate", "folds": 5, "seed": seed, "run": trained["run"]}
-        reply = call(session, key, request, timeout=1800)
-        grouped = call(session, key, {**request, "by_object": True}, timeout=1800)
+        reply = affordance.evaluate(folds=5, seed=seed, run=trained.run)
+        grouped = affordance.evaluate(folds=5, seed=seed, run=trained.run, by_object=True)
         print(f"Table 4.1, fold seed {seed} (by object: folds grouped by object)")
         header = f"{'behavior':<13} {'samples':>7} {'avg %':>6} {'max %':>6} {'min %':>6}"
         print(f"{header} {'by object %':>11}")
-        for behavior, row in reply["behaviors"].items():
-            stats = f"{row['avg']:>6.1f} {row['max']:>6.1f} {row['min']:>6.1f}"
-            strict = grouped["behaviors"].get(behavior, {}).get("avg")
-            strict_text = f"{strict:>11.1f}" if strict is not None else f"{'–':>11}"
-            print(f"{behavior:<13} {row['samples']:>7} {stats} {strict_text}")
-        for behavior, why in reply.get("skipped", {}).items():
+        for behavior, row in reply.behaviors.items():
+            stats = f"{row.avg:>6.1f} {row.max:>6.1f} {row.min:>6.1f}"
+            strict = grouped.behaviors.get(behavior)
+            strict_text = f"{strict.avg:>11.1f}" if strict is not None else f"{'–':>11}"
+            print(f"{behavior:<13} {row.samples:>7} {stats} {strict_text}")
+        for behavior, why in reply.skipped.items():
             print(f"{behavior:<13} not evaluated: {why}")
-    request = {
-        "op": "evaluate",
-        "folds": 5,
-        "seed": 0,
-        "run": trained["run"],
-        "selection": "geometry",
-    }
-    reply = call(session, key, request, timeout=1800)
+    reply = affordance.evaluate(folds=5, seed=0, run=trained.run, selection="geometry")
     print(
         "ablation, the box pose and size only (fold seed 0): "
-        + " ".join(f"{b} {r['avg']:.1f}" for b, r in reply["behaviors"].items())
+        + " ".join(f"{b} {r.avg:.1f}" for b, r in reply.behaviors.items())
     )
     alive = {service for service, _ in alive_instances(session, config.robot)}
     if "concept" not in alive:
         print("no concept service up: concepts not learned")
         return 0
-    concept = keys.concept_rpc(config.robot)
     for seed in reversed(range(seeds)):
-        request = {"op": "learn", "seed": seed, "run": trained["run"]}
-        learned = call(session, concept, request, timeout=3600)
-        soms = " ".join(f"{k} {v['accuracy']:.1f}" for k, v in learned["soms"].items())
+        learned = client.concept.learn(seed=seed, run=trained.run, timeout=3600)
+        soms = " ".join(f"{k} {v['accuracy']:.1f}" for k, v in learned.soms.items())
         words = " ".join(
             f"{v['model']}:{v['target']} {v['avg']:.0f}"
-            for v in learned["words"].values()
+            for v in learned.words.values()
             if "avg" in v
         )
-        dist = " ".join(f"{k} {v:.1f}" for k, v in learned["distance_accuracy"].items())
-        print(f"concepts, seed {seed}: SOM % {soms}; SVL {learned['svl']['avg']:.1f}")
+        dist = " ".join(f"{k} {v:.1f}" for k, v in learned.distance_accuracy.items())
+        print(f"concepts, seed {seed}: SOM % {soms}; SVL {learned.svl['avg']:.1f}")
         print(f"  distances % {dist}")
         print(f"  words % {words}")
     return 0

@@ -12,40 +12,39 @@ the goal's tolerance. Prints one line per trial and the success rate per distanc
 
 from __future__ import annotations
 
+import msgspec
 import numpy as np
 import zenoh
 
 from afford.novel import calibrated_worker
-from bus_schema import keys
 from bus_schema.errors import RpcError
-from services.common.client import call
+from bus_schema.planner import Goal
+from core.distances import DISTANCES
+from services.common.client import Client
 
 FIG_4_3 = {"object": "box-cube", "start": (-0.26, -0.08), "goal": (-0.46, 0.12)}
-DISTANCES = ("d_mm", "d_pm", "d_e")
 
 
 def place_alone(session, robot, instance, name, x, y, yaw=0.0) -> int:
     """A fresh table (arms parked, perception's tracks cleared) with one catalogue object
     at (x, y, yaw), settled; returns its id."""
-    sim = keys.sim_rpc(robot, instance)
-    call(session, sim, {"op": "reset", "seed": 0})
-    call(session, keys.perception_rpc(robot, instance), {"op": "reset_tracks"})
-    spawned = call(session, sim, {"op": "spawn", "name": name, "x": x, "y": y, "yaw": yaw})
-    call(session, sim, {"op": "settle", "max_time": 2.0})
-    return spawned["object"]["id"]
+    bus = Client(session, robot, instance)
+    bus.sim.reset(seed=0)
+    bus.perception.reset_tracks()
+    spawned = bus.sim.spawn(name=name, x=x, y=y, yaw=yaw)
+    bus.sim.settle(max_time=2.0)
+    return spawned.object.id
 
 
 def execute(session, robot, oid, goal, distance, tolerance=0.06, max_replans=3) -> dict:
     """The planner's execute to the position ``goal``; a refusal reads as a failed reply."""
-    request = {
-        "op": "execute",
-        "object": oid,
-        "distance": distance,
-        "max_replans": max_replans,
-        "goal": {"kind": "position", "x": goal[0], "y": goal[1], "tolerance": tolerance},
-    }
+    planner = Client(session, robot).planner
+    target = Goal(kind="position", x=goal[0], y=goal[1], tolerance=tolerance)
     try:
-        return call(session, keys.planner_rpc(robot), request, timeout=900)
+        reply = planner.execute(
+            object=oid, distance=distance, max_replans=max_replans, goal=target, timeout=900
+        )
+        return msgspec.to_builtins(reply)
     except RpcError as exc:
         return {"success": False, "steps": [], "replans": 0, "reason": str(exc)}
 
@@ -74,10 +73,7 @@ def cmd_demo(session: zenoh.Session, config, goals: int, seed: int) -> int:
         print(f"  {distance}: {_line(reply)}")
     if goals <= 0:
         return 0
-    names = [
-        o["name"]
-        for o in call(session, keys.sim_rpc(robot, instance), {"op": "catalogue"})["objects"]
-    ]
+    names = [o.name for o in Client(session, robot, instance).sim.catalogue().objects]
     rng = np.random.default_rng(seed)
     trials = []
     for _ in range(goals):

@@ -20,7 +20,7 @@ import zenoh
 
 from bus_schema import keys, registry
 from bus_schema.errors import RpcError
-from bus_schema.rpc import StatsReply
+from bus_schema.rpc import Stats, StatsReply
 from services.common.bus import alive_instances
 from services.common.client import call
 
@@ -109,7 +109,7 @@ def poll(session: zenoh.Session, robot: str, timeout: float) -> dict[str, tuple]
         key = keys.rpc(service, robot, instance)
         started = time.perf_counter()
         try:
-            reply = call(session, key, {"op": "stats"}, StatsReply, timeout=timeout)
+            reply = call(session, key, Stats(), StatsReply, timeout=timeout)
         except RpcError:
             continue  # an instance going down between the token and the call
         out[f"{service}/{instance}"] = (reply, 1e3 * (time.perf_counter() - started))

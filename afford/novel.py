@@ -12,11 +12,11 @@ import json
 import sys
 from pathlib import Path
 
-import numpy as np
+import msgspec
 import zenoh
 
-from bus_schema import keys
-from services.common.client import call
+from core.matching import nearest
+from services.common.client import Client
 from services.experiment.collect import workers
 
 NOVEL = [
@@ -47,30 +47,25 @@ def mesh_object() -> dict | None:
 
 
 def classify_novel(session: zenoh.Session, robot: str, instance: str | None = None) -> list:
-    sim = keys.sim_rpc(robot, instance)
-    perception = keys.perception_rpc(robot, instance)
-    concept = keys.concept_rpc(robot)
+    bus = Client(session, robot, instance)
     objects = list(NOVEL)
     mesh = mesh_object()
     if mesh is not None:
         objects.append(mesh)
     out = []
     for k, spec in enumerate(objects):
-        call(session, sim, {"op": "reset", "seed": 1000 + k})
-        call(session, perception, {"op": "reset_tracks"})
+        bus.sim.reset(seed=1000 + k)
+        bus.perception.reset_tracks()
         request = {key: value for key, value in spec.items() if key != "label"}
-        request.update(op="spawn", x=-0.30, y=0.0, yaw=0.3)
-        spawned = call(session, sim, request)["object"]
-        t0 = call(session, sim, {"op": "settle", "max_time": 2.0})["sim_time"]
-        snap = call(session, perception, {"op": "snapshot", "frames": 2, "min_sim_time": t0},
-                    timeout=120)["objects"]  # fmt: skip
-        present = [o for o in snap if o["presence"] > 0]
-        if not present:
+        request.update(x=-0.30, y=0.0, yaw=0.3)
+        spawned = msgspec.to_builtins(bus.sim.spawn(**request).object)
+        t0 = bus.sim.settle(max_time=2.0).sim_time
+        snap = bus.perception.snapshot(frames=2, min_sim_time=t0, timeout=120).objects
+        seen = nearest([o for o in snap if o.presence > 0], (-0.30, 0.0), within=None)
+        if seen is None:
             print(f"novel object {spec['label']}: not seen by perception", file=sys.stderr)
             continue
-        seen = min(present, key=lambda o: np.hypot(o["box"][0] + 0.30, o["box"][1]))
-        answer = call(session, concept, {"op": "classify", "features": seen["features"]},
-                      timeout=60)  # fmt: skip
+        answer = msgspec.to_builtins(bus.concept.classify(features=seen.features, timeout=60))
         out.append(
             {
                 "name": spec["label"],
@@ -101,9 +96,9 @@ def calibrated_worker(session: zenoh.Session, config) -> str | None:
     first (arms parked, the table empty), as the experiment calibrates: an arm left where
     a behavior ended, or an object before the markers, gave a 15 cm rms fit."""
     instance = first_worker(session, config)
-    call(session, keys.sim_rpc(config.robot, instance), {"op": "reset", "seed": 0})
-    key = keys.calibration_rpc(config.robot, instance)
-    rms = call(session, key, {"op": "calibrate"}, timeout=180)["rms"]
+    bus = Client(session, config.robot, instance)
+    bus.sim.reset(seed=0)
+    rms = bus.calibration.calibrate(timeout=180).rms
     print(f"calibrated the Kinect of {instance or 'main'}: rms {1000 * rms:.1f} mm")
     if rms > 0.01:
         raise RuntimeError(f"the Kinect's calibration is off (rms {1000 * rms:.0f} mm > 10 mm)")

@@ -1,6 +1,8 @@
 """``afford report``: the thesis's tables regenerated from a stored run, beside its numbers.
 
-Reads the data folder only (no bus): the experience store, the newest affordance
+Reads the run's interactions from the affordance service (the store's owner, over the
+bus) and result files from the models folders (``--models``, default the data folder's
+``models/``; on two hosts, name both services' folders): the newest affordance
 evaluations (``models/evaluation-<hash>-seed<k>.json``, Table 4.1 with one file per
 seed), the concept results of the same run (``models/concept-<hash>-seed<k>.json``), the
 concept model itself (for the SOM map and the cost curves), and, when the main job made
@@ -21,16 +23,19 @@ import numpy as np
 
 from afford import report_words
 from afford.report_html import mean_sd, newest_group, table_html
+from bus_schema.errors import RpcError
 from bus_schema.sim import BEHAVIORS, EFFECTS
-from services.affordance.store import ExperienceStore, default_path
+from services.common.client import Client
+from services.common.experience import iter_run
 
 THESIS = Path(__file__).with_name("data") / "thesis_figures.json"
 
 
 class Report:
-    def __init__(self, data_dir: Path, out: Path):
+    def __init__(self, data_dir: Path, out: Path, client: Client, models: list[Path] | None = None):
         self.data = Path(data_dir)
-        self.models = self.data / "models"
+        self.client = client
+        self.models = [Path(m) for m in models] if models else [self.data / "models"]
         self.out = Path(out)
         self.out.mkdir(parents=True, exist_ok=True)
         self.thesis = json.loads(THESIS.read_text())
@@ -328,24 +333,17 @@ class Report:
     # --- the page ---------------------------------------------------------------------
 
     def build(self) -> Path:
-        store_path = default_path(self.data)
-        if not store_path.exists():
-            raise FileNotFoundError(f"no experience store at {store_path}: run `afford collect`")
-        store = ExperienceStore(store_path)
+        concepts = newest_group(self.models, "concept")
         try:
-            runs = store.runs()
-            if not runs:
-                raise FileNotFoundError("the store has no runs: run `afford collect`")
-            concepts = newest_group(self.models, "concept")
-            run = concepts[0]["run"] if concepts else runs[-1]
-            items = list(store.interactions(run))
-        finally:
-            store.close()
+            run, _, items = iter_run(self.client.affordance, concepts[0]["run"] if concepts else "")
+            items = list(items)
+        except RpcError as exc:  # no store, no run, or no affordance service up
+            raise FileNotFoundError(exc.message) from None
         self.data_set(run, items)
         self.table_4_1()
         model = None
         if concepts:
-            with open(self.models / concepts[0]["file"], "rb") as handle:
+            with open(Path(concepts[0]["_dir"]) / concepts[0]["file"], "rb") as handle:
                 model = pickle.load(handle)
             self.verbs(concepts, model)
             self.table_4_2(concepts, model)
@@ -370,13 +368,14 @@ class Report:
         return index
 
 
-def cmd_report(config, args) -> int:
+def cmd_report(session, config, args) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
     out = Path(args.output or Path(config.data_dir) / "report")
+    models = getattr(args, "models", None)
     try:
-        index = Report(Path(config.data_dir), out).build()
+        index = Report(Path(config.data_dir), out, Client(session, config.robot), models).build()
     except FileNotFoundError as exc:
         print(f"afford report: {exc}")
         return 1

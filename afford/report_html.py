@@ -10,16 +10,21 @@ from pathlib import Path
 import numpy as np
 
 
-def newest_group(models: Path, prefix: str) -> list[dict]:
-    """The files ``<prefix>-<hash>-seed<k>.json`` of the newest hash, one per seed."""
+def newest_group(models: Path | list[Path], prefix: str) -> list[dict]:
+    """The files ``<prefix>-<hash>-seed<k>.json`` of the newest hash, one per seed, found
+    in any of the ``models`` folders; each record gets ``_dir``, the folder it came from."""
     pattern = re.compile(rf"^{re.escape(prefix)}-[0-9a-f]{{16}}-seed\d+\.json$")
-    files = [p for p in models.glob(f"{prefix}-*-seed*.json") if pattern.match(p.name)]
+    folders = [models] if isinstance(models, Path) else models
+    files = [
+        p for folder in folders for p in folder.glob(f"{prefix}-*-seed*.json")
+        if pattern.match(p.name)
+    ]  # fmt: skip
     files.sort(key=lambda p: p.stat().st_mtime)
     if not files:
         return []
     newest = files[-1].name.rsplit("-seed", 1)[0]
     group = [p for p in files if p.name.rsplit("-seed", 1)[0] == newest]
-    return [json.loads(p.read_text()) for p in sorted(group)]
+    return [{**json.loads(p.read_text()), "_dir": str(p.parent)} for p in sorted(group)]
 
 
 def mean_sd(values: list[float]) -> str:

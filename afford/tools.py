@@ -23,8 +23,9 @@ from bus_schema.arrays import DTYPES, is_array_map
 from bus_schema.codec import encode
 from bus_schema.errors import RpcError
 from bus_schema.header import SeqTracker
+from bus_schema.rpc import Help, Ping
 from services.common.bus import alive_instances
-from services.common.client import call, call_raw, get_latched
+from services.common.client import Client, call, call_raw, get_latched
 
 
 def to_json(value: Any, envelope: bool = False) -> str:
@@ -105,7 +106,7 @@ def cmd_ping(
     """Round trips to a service's RPC port (``ping`` op); ``rate`` pings flat out for 3 s."""
     service, instance = _service_instance(target)
     key = keys.rpc(service, robot, instance)
-    request = encode({"op": "ping"})
+    request = encode(Ping())
     times: list[float] = []
     deadline = time.monotonic() + 3.0
     n = 0
@@ -134,13 +135,14 @@ def cmd_ping(
 
 def cmd_rpc(session: zenoh.Session, key: str, text: str, timeout: float) -> int:
     """Send one request (JSON, or ``help``), print the reply; exit 1 on an Error reply."""
-    request = {"op": "help"} if text.strip() == "help" else parse_json(text)
+    wants_help = text.strip() == "help"
+    request = Help() if wants_help else parse_json(text)
     try:
         reply = call(session, key, request, timeout=timeout)
     except RpcError as exc:
         print(json.dumps({"error": msgspec.to_builtins(exc.error)}))
         return 1
-    if request == {"op": "help"} and isinstance(reply, dict) and "ops" in reply:
+    if (wants_help or request == msgspec.to_builtins(Help())) and "ops" in reply:
         print(format_help(reply))
     else:
         print(to_json(reply, envelope=True))
@@ -248,14 +250,9 @@ def cmd_ports(robot: str) -> int:
 def cmd_ask(session: zenoh.Session, robot: str, text: str, timeout: float) -> int:
     """Print the language service's answer to ``text``; exit 0 when it was understood."""
     try:
-        reply = call(
-            session,
-            keys.language_rpc(robot),
-            {"op": "ask", "text": text},
-            timeout=max(timeout, 600.0),
-        )
+        reply = Client(session, robot).language.ask(text=text, timeout=max(timeout, 600.0))
     except RpcError as exc:
         print(f"afford ask: {exc}", file=sys.stderr)
         return 1
-    print(reply["answer"])
-    return 0 if reply["status"] in ("ok", "ambiguous") else 2
+    print(reply.answer)
+    return 0 if reply.status in ("ok", "ambiguous") else 2

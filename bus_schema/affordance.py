@@ -1,9 +1,113 @@
-"""Messages of the affordance service: train, evaluate (Table 4.1), predict (A48, A8), info."""
+"""Messages of the affordance service: the experience store it owns (begin_run, record,
+runs, keys, interactions), train, evaluate (Table 4.1), predict (A48, A8), info."""
 
 from __future__ import annotations
 
+from typing import Annotated, Literal
+
+import msgspec
+
+from bus_schema.arrays import NDArray
 from bus_schema.registry import Port, register
 from bus_schema.rpc import Reply, Request
+from bus_schema.sim import EFFECTS, Behavior
+
+#: Feature selections of ``train`` and ``evaluate``: the thesis's ReliefF weight > 0, every
+#: feature, or the box pose and size only (an ablation).
+SELECTIONS = ("relief", "all", "geometry")
+Selection = Literal[SELECTIONS]
+
+#: A run's name: what ``afford collect --run`` takes (letters, digits, ``-_.``).
+RunName = Annotated[str, msgspec.Meta(pattern=r"^[A-Za-z0-9_.-]{0,64}$")]
+
+
+class InteractionRecord(Reply):
+    """One interaction as the store keeps it (thesis 3.2): its key (object, placement,
+    behavior, seed), the tutor's label, the features before and after (the run's layout
+    order), ground truth (poses, flags, noun, adjectives; never a learner's input) and
+    the object's pose series during the behavior (N x 8 float64: t, x, y, z, qx, qy, qz, qw;
+    empty unless asked for)."""
+
+    object: str
+    placement: int
+    behavior: Behavior
+    seed: int
+    label: Literal[EFFECTS]
+    before: list[float]
+    after: list[float]
+    truth: dict
+    samples: NDArray
+
+
+class BeginRun(Request, tag="begin_run"):
+    """Declare a run and its feature layout (a second call must give the same layout);
+    config: the collection's settings, kept with the run."""
+
+    run: Annotated[str, msgspec.Meta(pattern=r"^[A-Za-z0-9_.-]{1,64}$")]
+    layout: Annotated[list[str], msgspec.Meta(min_length=1)]
+    config: dict = {}
+
+
+class RunInfo(Reply):
+    run: str
+    created: float
+    config: dict
+    features: int
+    count: int
+
+
+class Record(Request, tag="record"):
+    """Store one interaction in its own transaction; recording a key that is already
+    stored changes nothing (``stored`` false), so a re-run never duplicates."""
+
+    run: Annotated[str, msgspec.Meta(pattern=r"^[A-Za-z0-9_.-]{1,64}$")]
+    interaction: InteractionRecord
+
+
+class RecordReply(Reply):
+    stored: bool
+    count: int
+
+
+class Runs(Request, tag="runs"):
+    """The store's runs, oldest first, with their sizes."""
+
+
+class RunsReply(Reply):
+    store: str
+    runs: list[RunInfo]
+
+
+class Keys(Request, tag="keys"):
+    """The (object, placement, behavior, seed) keys already stored for a run (what a
+    resumed collection skips)."""
+
+    run: RunName = ""
+
+
+class KeysReply(Reply):
+    run: str
+    keys: list[tuple[str, int, str, int]]
+
+
+class Interactions(Request, tag="interactions"):
+    """A run's interactions in key order, ``limit`` from ``offset`` (default run: the
+    newest); ``next`` is the offset of the next chunk, -1 after the last one.
+    samples: include the pose series (large: ~5 kB per interaction)."""
+
+    run: RunName = ""
+    offset: Annotated[int, msgspec.Meta(ge=0)] = 0
+    limit: Annotated[int, msgspec.Meta(ge=1, le=2000)] = 500
+    samples: bool = False
+
+
+class InteractionsReply(Reply):
+    run: str
+    layout: list[str]
+    total: int
+    offset: int
+    next: int
+    items: list[InteractionRecord]
 
 
 class Train(Request, tag="train"):
@@ -11,9 +115,9 @@ class Train(Request, tag="train"):
     selection: ``relief`` (the thesis: ReliefF weight > 0), ``all``, or ``geometry`` (the
     box pose and dimensions only, an ablation)."""
 
-    run: str = ""
+    run: RunName = ""
     seed: int = 0
-    selection: str = "relief"
+    selection: Selection = "relief"
 
 
 class TrainReply(Reply):
@@ -32,10 +136,10 @@ class Evaluate(Request, tag="evaluate"):
     ``by_object``: folds grouped by object, so that every test object is one the
     predictor never saw (the stricter figure)."""
 
-    run: str = ""
-    folds: int = 5
+    run: RunName = ""
+    folds: Annotated[int, msgspec.Meta(ge=2, le=20)] = 5
     seed: int = 0
-    selection: str = "relief"
+    selection: Selection = "relief"
     by_object: bool = False
 
 
@@ -86,8 +190,19 @@ AFFORDANCE_RPC = register(
         template="{robot}/affordance/rpc",
         kind="rpc",
         service="affordance",
-        users=("concept", "planner", "language"),
-        doc="per-behavior effect predictors: train, evaluate, predict (A48, A8), info",
-        ops={Train: TrainReply, Evaluate: EvaluateReply, Predict: PredictReply, Info: InfoReply},
+        users=("experiment", "concept", "planner", "language"),
+        doc="the experience store (begin_run, record, runs, keys, interactions) and the "
+        "per-behavior effect predictors: train, evaluate, predict (A48, A8), info",
+        ops={
+            BeginRun: RunInfo,
+            Record: RecordReply,
+            Runs: RunsReply,
+            Keys: KeysReply,
+            Interactions: InteractionsReply,
+            Train: TrainReply,
+            Evaluate: EvaluateReply,
+            Predict: PredictReply,
+            Info: InfoReply,
+        },
     )
 )

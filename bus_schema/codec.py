@@ -50,7 +50,7 @@ class Codec(Generic[T]):
         try:
             value = self._decoder.decode(data)
         except msgspec.ValidationError as exc:
-            raise bad_request_from(exc) from None
+            raise bad_request_from(exc, self.type) from None
         except msgspec.DecodeError as exc:
             raise BadRequest(f"not valid MessagePack: {exc}", field="payload") from None
         if self.finite:
@@ -61,8 +61,9 @@ class Codec(Generic[T]):
         return value
 
 
-def bad_request_from(exc: msgspec.ValidationError) -> BadRequest:
-    """Turn msgspec's ``... - at `$.a.b[2]``` message into a BadRequest naming ``a.b[2]``."""
+def bad_request_from(exc: msgspec.ValidationError, type_: Any = None) -> BadRequest:
+    """Turn msgspec's ``... - at `$.a.b[2]``` message into a BadRequest naming ``a.b[2]``;
+    a value outside a ``Literal`` gets the allowed values (looked up in ``type_``)."""
     text = str(exc)
     path = ""
     match = _AT.search(text)
@@ -81,8 +82,38 @@ def bad_request_from(exc: msgspec.ValidationError) -> BadRequest:
     elif path == "" and text.startswith("Expected `object`"):
         text = f"a request must be a map with an `op` field: {text}"
         path = "payload"
+    if text.startswith("Invalid enum value") and type_ is not None:
+        allowed = _literal_at(type_, path)
+        if allowed:
+            text += f"; allowed: {', '.join(repr(v) for v in allowed)}"
     field = path or "payload"
     return BadRequest(f"`{field}`: {text}" if not text.startswith("`") else text, field=field)
+
+
+def _literal_at(type_: Any, path: str) -> tuple | None:
+    """The values of the ``Literal`` at ``path`` (``goal.kind``) in a Struct type or a union
+    of them (list indices skipped), or None."""
+    import types as pytypes
+    import typing
+
+    union = typing.get_origin(type_) in (typing.Union, pytypes.UnionType)
+    types = list(typing.get_args(type_)) if union else [type_]
+    for name in re.sub(r"\[\d+\]", "", path).split("."):
+        found = []
+        for tp in types:
+            while typing.get_origin(tp) in (typing.Annotated, list):
+                tp = typing.get_args(tp)[0]
+            if isinstance(tp, type) and issubclass(tp, msgspec.Struct):
+                for info in msgspec.structs.fields(tp):
+                    if info.encode_name == name:
+                        found.append(info.type)
+        types = found
+    for tp in types:
+        while typing.get_origin(tp) is typing.Annotated:
+            tp = typing.get_args(tp)[0]
+        if typing.get_origin(tp) is typing.Literal:
+            return typing.get_args(tp)
+    return None
 
 
 def find_nonfinite(value: Any, path: str = "") -> tuple[str, float] | None:

@@ -2,11 +2,17 @@
 
 from __future__ import annotations
 
+from typing import Annotated, Literal
+
+import msgspec
+
 from bus_schema.registry import Port, register
 from bus_schema.rpc import Reply, Request
+from core.distances import DISTANCES
 
-DISTANCES = ("d_mm", "d_pm", "d_e")
 PROTOTYPE_KINDS = ("effect", "adjective", "noun")
+#: A distance of thesis 3.5 (core.distances).
+Distance = Literal[DISTANCES]
 
 
 class Learn(Request, tag="learn"):
@@ -16,8 +22,8 @@ class Learn(Request, tag="learn"):
 
     run: str = ""
     seed: int = 0
-    trials: int = 3
-    epochs: int = 10
+    trials: Annotated[int, msgspec.Meta(ge=1, le=50)] = 3
+    epochs: Annotated[int, msgspec.Meta(ge=1, le=200)] = 10
 
 
 class LearnReply(Reply):
@@ -60,9 +66,9 @@ class Prototype(Request, tag="prototype"):
     per-feature means and variances. source: A48 or A8 for adjectives; members: also the
     effect category's instances (for exemplar distances)."""
 
-    kind: str
+    kind: Literal[PROTOTYPE_KINDS]
     name: str
-    source: str = "A48"
+    source: Literal["A48", "A8"] = "A48"
     members: bool = False
 
 
@@ -107,7 +113,7 @@ class Categorise(Request, tag="categorise"):
     under a distance: d_mm (modified Mahalanobis), d_pm (pure), d_e (exemplar)."""
 
     effect: list[float]
-    distance: str = "d_mm"
+    distance: Distance = "d_mm"
 
 
 class CategoriseReply(Reply):

@@ -1,10 +1,14 @@
 """Messages of the perception service: tracked objects with their feature vectors.
 
 Boxes and poses are in the robot base frame (m, rad). ``features`` follow the layout served
-on ``icub/perception[/<i>]/layout`` (a name per slot; see services/perception/features.py).
+on ``icub/perception[/<i>]/layout`` (a name per slot; see core/features.py).
 """
 
 from __future__ import annotations
+
+from typing import Annotated
+
+import msgspec
 
 from bus_schema.header import Message
 from bus_schema.registry import Port, register
@@ -42,7 +46,7 @@ class Snapshot(Request, tag="snapshot"):
     """The objects of a settled scene: ``frames`` Kinect frames of sim time >=
     ``min_sim_time`` (-1: now), features averaged per object."""
 
-    frames: int = 1
+    frames: Annotated[int, msgspec.Meta(ge=1, le=30)] = 1
     min_sim_time: float = -1.0
 
 

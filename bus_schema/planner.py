@@ -2,11 +2,18 @@
 
 from __future__ import annotations
 
+from typing import Annotated, Literal
+
+import msgspec
+
+from bus_schema.concept import Distance
 from bus_schema.header import Message
 from bus_schema.registry import Port, register
 from bus_schema.rpc import Reply, Request
 
 GOAL_KINDS = ("position", "offset", "effect")
+#: How close (m) a position goal must be reached.
+Tolerance = Annotated[float, msgspec.Meta(ge=0.005, le=0.2)]
 
 
 class Goal(Reply):
@@ -18,13 +25,13 @@ class Goal(Reply):
     close a position must come.
     """
 
-    kind: str
+    kind: Literal[GOAL_KINDS]
     x: float = 0.0
     y: float = 0.0
     dx: float = 0.0
     dy: float = 0.0
     effect: str = ""
-    tolerance: float = 0.04
+    tolerance: Tolerance = 0.04
 
 
 class PlanRequest(Request, tag="plan"):
@@ -35,11 +42,11 @@ class PlanRequest(Request, tag="plan"):
     with at least this probability is not available."""
 
     goal: Goal
-    distance: str = "d_mm"
+    distance: Distance = "d_mm"
     object: int = 0
-    max_depth: int = 5
-    beam: int = 3
-    min_probability: float = 0.2
+    max_depth: Annotated[int, msgspec.Meta(ge=1, le=5)] = 5
+    beam: Annotated[int, msgspec.Meta(ge=1, le=8)] = 3
+    min_probability: Annotated[float, msgspec.Meta(gt=0, le=1)] = 0.2
 
 
 class PlannedStep(Reply):
@@ -75,8 +82,8 @@ class Execute(PlanRequest, tag="execute"):
     seconds between steps (to watch, or to move the object by hand). Progress goes out on
     icub/planner/progress. The other fields are plan's."""
 
-    max_replans: int = 3
-    pause: float = 0.0
+    max_replans: Annotated[int, msgspec.Meta(ge=0, le=10)] = 3
+    pause: Annotated[float, msgspec.Meta(ge=0, le=30)] = 0.0
 
 
 class TraceStep(Reply):

@@ -8,6 +8,8 @@ module), ``ping`` and ``stats`` (its process's traffic and load, for ``afford to
 
 from __future__ import annotations
 
+import typing
+
 import msgspec
 
 
@@ -96,9 +98,16 @@ def op_name(request_type: type[Request]) -> str:
 
 
 def describe_op(request_type: type[Request], reply_type: type) -> OpDoc:
-    """Help entry of one op: its fields with types and defaults, and the reply type."""
-    fields = []
-    for info in msgspec.structs.fields(request_type):
+    """Help entry of one op: its fields with types, allowed values and defaults (a nested
+    Struct's fields follow it as ``goal.kind``, ``goal.tolerance``), and the reply type."""
+    doc = " ".join((request_type.__doc__ or "").split())
+    fields = _field_docs(request_type, "")
+    return OpDoc(op=op_name(request_type), doc=doc, fields=fields, reply=reply_type.__name__)
+
+
+def _field_docs(struct_type: type, prefix: str) -> list[FieldDoc]:
+    out = []
+    for info in msgspec.structs.fields(struct_type):
         required = info.default is msgspec.NODEFAULT and info.default_factory is msgspec.NODEFAULT
         default = (
             ""
@@ -107,20 +116,48 @@ def describe_op(request_type: type[Request], reply_type: type) -> OpDoc:
                 info.default if info.default is not msgspec.NODEFAULT else info.default_factory()
             )
         )
-        fields.append(
-            FieldDoc(
-                name=info.encode_name, type=type_name(info.type), required=required, default=default
-            )
+        name = prefix + info.encode_name
+        out.append(
+            FieldDoc(name=name, type=type_name(info.type), required=required, default=default)
         )
-    doc = " ".join((request_type.__doc__ or "").split())
-    return OpDoc(op=op_name(request_type), doc=doc, fields=fields, reply=reply_type.__name__)
+        if isinstance(info.type, type) and issubclass(info.type, msgspec.Struct):
+            out += _field_docs(info.type, name + ".")
+    return out
 
 
 def type_name(tp: object) -> str:
-    """A short readable name for a field type (``list[float]``, ``str | None``)."""
+    """A short readable name for a field type with its allowed values: ``list[float]``,
+    ``int in [1, 5]``, ``float in (0, 30]``, ``'r' | 'l'``, ``str | None``."""
+    origin = typing.get_origin(tp)
+    if origin is typing.Literal:
+        return " | ".join(repr(v) for v in typing.get_args(tp))
+    if origin is typing.Annotated:
+        base, *metas = typing.get_args(tp)
+        text = type_name(base)
+        for meta in metas:
+            if isinstance(meta, msgspec.Meta):
+                text += _bounds(meta)
+        return text
     if isinstance(tp, type):
         return tp.__name__
     text = str(tp).replace("typing.", "")
     for prefix in ("bus_schema.", "msgspec."):
         text = text.replace(prefix, "")
     return text
+
+
+def _bounds(meta: msgspec.Meta) -> str:
+    parts = []
+    low = meta.ge if meta.ge is not None else meta.gt
+    high = meta.le if meta.le is not None else meta.lt
+    if low is not None or high is not None:
+        left = "[" if meta.ge is not None else "("
+        right = "]" if meta.le is not None else ")"
+        lo = "-inf" if low is None else f"{low:g}"
+        hi = "inf" if high is None else f"{high:g}"
+        parts.append(f" in {left}{lo}, {hi}{right}")
+    if meta.pattern is not None:
+        parts.append(f" matching {meta.pattern}")
+    if meta.min_length is not None or meta.max_length is not None:
+        parts.append(f" of length {meta.min_length or 0}..{meta.max_length or 'any'}")
+    return "".join(parts)

@@ -6,6 +6,10 @@ z up), metres; orientations are quaternions (x, y, z, w); times are sim seconds.
 
 from __future__ import annotations
 
+from typing import Annotated, Literal
+
+import msgspec
+
 from bus_schema.arrays import NDArray
 from bus_schema.header import Message
 from bus_schema.registry import Port, register
@@ -21,6 +25,8 @@ EFFECTS = (
     "moved-left", "moved-right", "moved-forward", "pulled", "grasped", "knocked",
     "disappeared", "no-change",
 )  # fmt: skip
+#: The behavior names, as the contract checks them.
+Behavior = Literal[BEHAVIORS]
 
 
 class Pose(Reply):
@@ -99,22 +105,22 @@ class Act(Request, tag="act"):
     """Run a behavior on an object; hand 'r' or 'l' (default: the nearer one). The reply
     carries the flags, touch events, the pose time series and the tutor's effect label."""
 
-    behavior: str
+    behavior: Behavior
     object: int
-    hand: str = ""
+    hand: Literal["", "r", "l"] = ""
 
 
 class Settle(Request, tag="settle"):
     """Step the physics until every object is still, at most ``max_time`` s of sim time."""
 
-    max_time: float = 2.0
+    max_time: Annotated[float, msgspec.Meta(gt=0, le=30)] = 2.0
 
 
 class Reach(Request, tag="reach"):
     """Move one hand's tool point to (x, y, z) m, fingers down (the calibration's poses).
     The hand stays there until the next behavior."""
 
-    hand: str
+    hand: Literal["r", "l"]
     x: float
     y: float
     z: float
@@ -135,7 +141,7 @@ class Placements(Request, tag="placements"):
     """The experiment's placements of the catalogue objects (thesis: 413), seeded."""
 
     seed: int = 0
-    total: int = 413
+    total: Annotated[int, msgspec.Meta(ge=1, le=10000)] = 413
 
 
 # --- replies ----------------------------------------------------------------------------

@@ -6,6 +6,10 @@ optical frame is x right, y down, z forward (pixels: u right, v down).
 
 from __future__ import annotations
 
+from typing import Annotated
+
+import msgspec
+
 from bus_schema.arrays import NDArray
 from bus_schema.header import Message
 from bus_schema.registry import Port, register
@@ -66,11 +70,11 @@ class KinectInfo(Reply):
 
 class Grab(Request, tag="grab"):
     """One frame of the scene at sim time >= ``min_sim_time`` (s; -1: the latest state),
-    waiting up to ``timeout`` s for the simulator's state to get there."""
+    waiting up to ``wait`` s for the simulator's state to get there."""
 
     min_sim_time: float = -1.0
     noise: bool = True
-    timeout: float = 5.0
+    wait: Annotated[float, msgspec.Meta(gt=0, le=60)] = 5.0
 
 
 class GrabReply(Reply):

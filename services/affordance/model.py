@@ -24,6 +24,7 @@ from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 
+from bus_schema.affordance import SELECTIONS
 from core import parallel, relief
 
 # LibSVM's probabilities (Platt scaling) are the thesis's; scikit-learn 1.9 deprecates the
@@ -69,9 +70,8 @@ class BehaviorModel:
         return out
 
 
-#: Feature selections: the thesis's ReliefF (weight > 0); every feature; the box pose and
-#: dimensions only (an ablation: what the object's place and size alone predict).
-SELECTIONS = ("relief", "all", "geometry")
+#: The ablation's features: the box pose and dimensions only (what the object's place and
+#: size alone predict). The selections themselves are the contract's (bus_schema.affordance).
 GEOMETRY = ("pos_x", "pos_y", "pos_z", "theta", "dim_x", "dim_y", "dim_z")
 
 
@@ -82,7 +82,7 @@ def select_features(x: np.ndarray, y: np.ndarray, selection: str) -> np.ndarray:
     if selection == "all":
         return np.arange(x.shape[1])
     if selection == "geometry":
-        from services.perception.features import LAYOUT
+        from core.features import LAYOUT
 
         return np.array([LAYOUT.index(n) for n in GEOMETRY])
     raise ValueError(f"selection must be one of {SELECTIONS}, got {selection!r}")

@@ -1,4 +1,8 @@
-"""Affordance ports -> the store and the per-behavior models.
+"""Affordance ports -> the experience store and the per-behavior models.
+
+The service owns the experience store (``<data_dir>/experience.sqlite``): the collector
+records through ``record``, and every reader (the concept service, the report, ``afford
+export``) fetches runs in chunks with ``interactions``; no other process opens the file.
 
 Models are versioned files in ``<data_dir>/models/``: ``affordance-<data hash>.pkl`` (the
 fitted predictors) beside a ``.json`` with the run, the data hash, the parameters, the
@@ -22,12 +26,12 @@ from bus_schema.errors import BadRequest, NotFound, RequestError
 from bus_schema.sim import BEHAVIORS
 from services.affordance.model import (
     EFFECTS,
-    SELECTIONS,
     affordance_vectors,
     cross_validate,
     fit_behavior,
 )
 from services.affordance.store import ExperienceStore, default_path
+from services.common.experience import from_record, to_record
 from services.common.models import load_newest, why_not
 from services.common.node import Node
 
@@ -71,12 +75,19 @@ class Affordance:
         self.store_path = default_path(data)
         self.models_dir = data / "models"
         self.lock = threading.Lock()
+        self.store = ExperienceStore(self.store_path)
+        self.store_lock = threading.Lock()  # one connection, one request at a time
         self.models: dict | None = None
         self.meta: dict = {}
         self._load_newest()
         node.rpc(
             msg.AFFORDANCE_RPC,
             {
+                msg.BeginRun: self.handle_begin_run,
+                msg.Record: self.handle_record,
+                msg.Runs: self.handle_runs,
+                msg.Keys: self.handle_keys,
+                msg.Interactions: self.handle_interactions,
                 msg.Train: self.handle_train,
                 msg.Evaluate: self.handle_evaluate,
                 msg.Predict: self.handle_predict,
@@ -91,23 +102,74 @@ class Affordance:
         if models is not None:
             self.models, self.meta = models, meta
 
-    def _data(self, run: str):
-        if not self.store_path.exists():
+    # --- the experience store ------------------------------------------------------------
+
+    def _run(self, store: ExperienceStore, run: str) -> str:
+        """``run``, or the newest when empty; not_ready / not_found say what to do."""
+        runs = store.runs()
+        if not runs:
             raise RequestError(
-                f"no experience store at {self.store_path}: `afford collect` first",
+                f"the experience store ({self.store_path}) has no runs: `afford collect` first",
                 code="not_ready",
             )
-        store = ExperienceStore(self.store_path)
+        run = run or runs[-1]
+        if run not in runs:
+            raise NotFound(f"no run {run!r}; runs: {runs}", field="run")
+        return run
+
+    def handle_begin_run(self, req: msg.BeginRun) -> msg.RunInfo:
+        with self.store_lock:
+            try:
+                self.store.start_run(req.run, req.layout, req.config)
+            except ValueError as exc:  # the run exists with another layout
+                raise RequestError(str(exc), field="layout", code="conflict") from None
+            return msg.RunInfo(**self.store.info(req.run))
+
+    def handle_record(self, req: msg.Record) -> msg.RecordReply:
+        item = from_record(req.run, req.interaction)
+        with self.store_lock:
+            if req.run not in self.store.runs():
+                raise NotFound(f"no run {req.run!r}: begin_run first", field="run")
+            try:
+                stored = self.store.record(item)
+            except ValueError as exc:  # a feature vector of the wrong length
+                raise BadRequest(str(exc), field="interaction") from None
+            return msg.RecordReply(stored=stored, count=self.store.count(req.run))
+
+    def handle_runs(self, _: msg.Runs) -> msg.RunsReply:
+        with self.store_lock:
+            runs = [msg.RunInfo(**self.store.info(r)) for r in self.store.runs()]
+        return msg.RunsReply(store=str(self.store_path), runs=runs)
+
+    def handle_keys(self, req: msg.Keys) -> msg.KeysReply:
+        with self.store_lock:
+            run = self._run(self.store, req.run)
+            done = sorted(self.store.done(run))
+        return msg.KeysReply(run=run, keys=[k[1:] for k in done])
+
+    def handle_interactions(self, req: msg.Interactions) -> msg.InteractionsReply:
+        with self.store_lock:
+            run = self._run(self.store, req.run)
+            total = self.store.count(run)
+            layout = self.store.layout(run)
+            items = list(self.store.interactions(run, req.offset, req.limit, req.samples))
+        end = req.offset + len(items)
+        return msg.InteractionsReply(
+            run=run,
+            layout=layout,
+            total=total,
+            offset=req.offset,
+            next=end if end < total else -1,
+            items=[to_record(i) for i in items],
+        )
+
+    # --- the predictors ---------------------------------------------------------------------
+
+    def _data(self, run: str):
+        store = ExperienceStore(self.store_path)  # a reader of its own (WAL): no lock held
         try:
-            runs = store.runs()
-            if not runs:
-                raise RequestError(
-                    "the store has no runs: `afford collect` first", code="not_ready"
-                )
-            run = run or runs[-1]
-            if run not in runs:
-                raise NotFound(f"no run {run!r}; runs: {runs}", field="run")
-            items = list(store.interactions(run))
+            run = self._run(store, run)
+            items = list(store.interactions(run, samples=False))
         finally:
             store.close()
         if not items:
@@ -117,7 +179,6 @@ class Affordance:
 
     def handle_train(self, req: msg.Train) -> msg.TrainReply:
         started = time.perf_counter()
-        self._check_selection(req.selection)
         run, data, data_hash = self._data(req.run)
         models = {b: fit_behavior(x, y, req.seed, req.selection) for b, (x, y, _) in data.items()}
         meta = {
@@ -155,18 +216,8 @@ class Affordance:
             seconds=time.perf_counter() - started,
         )
 
-    @staticmethod
-    def _check_selection(selection: str) -> None:
-        if selection not in SELECTIONS:
-            raise BadRequest(
-                f"`selection` must be one of {SELECTIONS}, got {selection!r}", "selection"
-            )
-
     def handle_evaluate(self, req: msg.Evaluate) -> msg.EvaluateReply:
-        if not 2 <= req.folds <= 20:
-            raise BadRequest(f"`folds` must be in [2, 20], got {req.folds}", "folds")
         started = time.perf_counter()
-        self._check_selection(req.selection)
         run, data, data_hash = self._data(req.run)
         out, skipped, confusion = {}, {}, {}
         for behavior, (x, y, objects) in data.items():
@@ -219,7 +270,8 @@ class Affordance:
         if models is None:
             why = why_not(self.load_problem)
             raise RequestError(
-                f'no trained model yet: send {{"op": "train"}}{why}', code="not_ready"
+                f"no trained model yet: the `train` op (`afford learn`) makes one{why}",
+                code="not_ready",
             )
         size = self.meta["features"]
         if len(req.features) != size:

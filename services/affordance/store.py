@@ -10,8 +10,6 @@ is stored once per run, so an export names every column.
 
 from __future__ import annotations
 
-import csv
-import dataclasses
 import json
 import sqlite3
 import time
@@ -19,6 +17,8 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
+
+from core.experience import Interaction, write_csv, write_parquet
 
 
 def default_path(data_dir: str | Path) -> Path:
@@ -48,32 +48,6 @@ CREATE TABLE IF NOT EXISTS interactions (
     PRIMARY KEY (run, object, placement, behavior, seed)
 );
 """
-
-
-@dataclasses.dataclass(frozen=True)
-class Interaction:
-    """One interaction of the experiment (thesis 3.2): the entity's features before and
-    after a behavior, the tutor's label, ground truth, and the pose time series."""
-
-    run: str
-    object: str
-    placement: int
-    behavior: str
-    seed: int
-    label: str
-    before: np.ndarray
-    after: np.ndarray
-    truth: dict
-    samples: np.ndarray
-
-    @property
-    def key(self) -> tuple[str, str, int, str, int]:
-        return (self.run, self.object, self.placement, self.behavior, self.seed)
-
-    @property
-    def effect(self) -> np.ndarray:
-        """f = o' - o (thesis 3.2): after minus before, per feature."""
-        return self.after - self.before
 
 
 def _blob(array: np.ndarray) -> bytes:
@@ -149,11 +123,17 @@ class ExperienceStore:
             "SELECT COUNT(*) FROM interactions WHERE run = ?", (run,)
         ).fetchone()[0]
 
-    def interactions(self, run: str) -> Iterator[Interaction]:
+    def interactions(
+        self, run: str, offset: int = 0, limit: int = -1, samples: bool = True
+    ) -> Iterator[Interaction]:
+        """The run's interactions in key order, ``limit`` of them (-1: all) from ``offset``;
+        without ``samples`` the pose series is left empty (what most readers want)."""
+        series = "samples" if samples else "x''"
         rows = self.db.execute(
-            "SELECT run, object, placement, behavior, seed, label, before, after, truth, samples"
-            " FROM interactions WHERE run = ? ORDER BY object, placement, behavior, seed",
-            (run,),
+            "SELECT run, object, placement, behavior, seed, label, before, after, truth, "
+            f"{series} FROM interactions WHERE run = ?"
+            " ORDER BY object, placement, behavior, seed LIMIT ? OFFSET ?",
+            (run, limit, offset),
         )
         for r in rows:
             samples = np.frombuffer(r[9], "<f8")
@@ -170,56 +150,23 @@ class ExperienceStore:
                 samples=samples.reshape(-1, 8),
             )
 
+    def info(self, run: str) -> dict:
+        """A run's created time, config and size."""
+        row = self.db.execute(
+            "SELECT created, config, layout FROM runs WHERE run = ?", (run,)
+        ).fetchone()
+        if row is None:
+            raise KeyError(f"no run {run!r}; runs: {self.runs()}")
+        return {
+            "run": run,
+            "created": row[0],
+            "config": json.loads(row[1]),
+            "features": len(json.loads(row[2])),
+            "count": self.count(run),
+        }
+
     def export_csv(self, run: str, path: str | Path) -> int:
-        """One row per interaction: keys, label, features before/after/effect by name."""
-        names = self.layout(run)
-        header = ["run", "object", "placement", "behavior", "seed", "effect_label"]
-        header += [f"before.{n}" for n in names] + [f"after.{n}" for n in names]
-        header += [f"effect.{n}" for n in names]
-        n = 0
-        with open(path, "w", newline="") as handle:
-            writer = csv.writer(handle)
-            writer.writerow(header)
-            for item in self.interactions(run):
-                writer.writerow([*item.key, item.label, *item.before, *item.after, *item.effect])
-                n += 1
-        return n
+        return write_csv(self.layout(run), self.interactions(run), path)
 
     def export_parquet(self, run: str, path: str | Path) -> int:
-        """The run as one Parquet table, a row per interaction, in the shape of the public
-        affordance data sets: ``object``, ``action``, ``effect`` first, then the keys, the
-        noun and adjectives, the features before/after/effect by name, the ground-truth
-        poses and the pose time series during the behavior (``samples``: rows of
-        t, x, y, z, qx, qy, qz, qw, flattened; what adverbs will be learned from).
-        """
-        import pyarrow as pa
-        import pyarrow.parquet as pq
-
-        names = self.layout(run)
-        items = list(self.interactions(run))
-        columns: dict[str, list] = {
-            "object": [i.object for i in items],
-            "action": [i.behavior for i in items],
-            "effect": [i.label for i in items],
-            "run": [i.run for i in items],
-            "placement": [i.placement for i in items],
-            "seed": [i.seed for i in items],
-            "noun": [i.truth.get("noun", "") for i in items],
-            "adjectives": [json.dumps(i.truth.get("adjectives", {})) for i in items],
-        }
-        for prefix, vectors in (
-            ("before", [i.before for i in items]),
-            ("after", [i.after for i in items]),
-            ("effect", [i.effect for i in items]),
-        ):
-            matrix = np.array(vectors).reshape(len(items), len(names))
-            for k, name in enumerate(names):
-                columns[f"{prefix}.{name}"] = matrix[:, k]
-        for when in ("before", "after"):
-            for field in ("pos", "orn"):
-                columns[f"truth.{when}.{field}"] = [i.truth.get(when, {}).get(field) for i in items]
-        columns["samples"] = [i.samples.ravel().tolist() for i in items]
-        table = pa.table(columns)
-        table = table.replace_schema_metadata({"layout": json.dumps(names), "run": run})
-        pq.write_table(table, path)
-        return len(items)
+        return write_parquet(run, self.layout(run), self.interactions(run), path)

@@ -13,16 +13,15 @@ import json
 import time
 from pathlib import Path
 
-import msgspec
 import numpy as np
 
 from bus_schema import calibration as msg
 from bus_schema import keys
-from bus_schema.arrays import NDArray, decode_array
+from bus_schema.arrays import decode_array
 from bus_schema.codec import encode
-from bus_schema.errors import BadRequest, RequestError, RpcError
+from bus_schema.errors import BadRequest, RequestError
 from services.calibration.markers import Kinematics, detect, robust_fit
-from services.common.client import call, get_latched
+from services.common.client import Client, get_latched, relay
 from services.common.node import Node
 from sim.robot_model import MARKER_RADIUS, MARKERS, URDF
 
@@ -31,17 +30,12 @@ _RIGHT = [[-0.22, 0.18, 0.12], [-0.30, 0.10, 0.05], [-0.26, 0.24, 0.02], [-0.34,
 DEFAULT_POSES = [[0, *p] for p in _RIGHT] + [[1, x, -y, z] for x, y, z in _RIGHT]
 
 
-def _array(value: dict, field: str) -> np.ndarray:
-    """A decoded frame's array through the contract's checks (dtype, byte count)."""
-    return decode_array(msgspec.convert(value, NDArray), field)
-
-
 class Calibration:
     def __init__(self, node: Node):
         self.node = node
         robot, instance = node.config.robot, node.config.instance
-        self.sim_rpc = keys.sim_rpc(robot, instance)
-        self.kinect_rpc = keys.kinect_rpc(robot, instance)
+        bus = Client(node.session, robot, instance, errors=relay)
+        self.sim, self.kinect = bus.sim, bus.kinect
         self.kinect_info = keys.kinect_info(robot, instance)
         self.kinematics = Kinematics(str(URDF), list(MARKERS))
         node.on_close(self.kinematics.close)
@@ -76,20 +70,18 @@ class Calibration:
         intrinsics = self._query(self.kinect_info)["info"]
         camera, robot, seen = [], [], {m: 0 for m in MARKERS}
         for hand, x, y, z in poses:
-            self._call(
-                self.sim_rpc, {"op": "reach", "hand": "rl"[int(hand)], "x": x, "y": y, "z": z}
-            )
-            state = self._call(self.sim_rpc, {"op": "state"})
-            frame = self._call(self.kinect_rpc, {"op": "grab", "min_sim_time": state["sim_time"]})
+            self.sim.reach(hand="rl"[int(hand)], x=x, y=y, z=z)
+            state = self.sim.state()
+            frame = self.kinect.grab(min_sim_time=state.sim_time)
             colors = {name: rgb for name, (_, _, rgb) in MARKERS.items()}
             found = detect(
-                _array(frame["rgb"], "rgb"),
-                _array(frame["depth"], "depth"),
+                decode_array(frame.rgb, "rgb", dtype="uint8"),
+                decode_array(frame.depth, "depth", dtype="uint16"),
                 colors,
                 intrinsics,
                 MARKER_RADIUS,
             )
-            truth = self.kinematics.markers(state["joints"])
+            truth = self.kinematics.markers(state.joints)
             for name, point in found.items():
                 camera.append(point)
                 robot.append(truth[name])
@@ -126,10 +118,3 @@ class Calibration:
         if value is None:
             raise RequestError(f"nothing is served on {key}; is the Kinect up?", code="unavailable")
         return value
-
-    def _call(self, key: str, request: dict) -> dict:
-        """An RPC to another service; its failure is this request's ``unavailable``."""
-        try:
-            return call(self.node.session, key, request, timeout=30.0)
-        except RpcError as exc:
-            raise RequestError(f"{key}: {exc}", code="unavailable") from None

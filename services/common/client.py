@@ -1,14 +1,20 @@
-"""Calling RPC ports: one request map out, one reply map back, Error replies raised."""
+"""Calling RPC ports: the typed ``Client`` (every op of the contract as a method that
+returns its reply Struct) and the plain ``call`` under it; Error replies are raised as
+``RpcError`` (code, field, message)."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any, TypeVar
 
 import msgspec
 import zenoh
 
+from bus_schema import keys, registry
 from bus_schema.codec import encode
-from bus_schema.errors import Error, RpcError
+from bus_schema.errors import Error, RequestError, RpcError
+from bus_schema.rpc import op_name
+from services.common.bus import close_session, open_session
 
 T = TypeVar("T")
 
@@ -57,3 +63,147 @@ def call(
     if reply_type is None:
         return reply
     return msgspec.convert(reply, reply_type)
+
+
+def relay(exc: RpcError) -> RequestError:
+    """A dependency's Error reply as this service's own: ``not_ready`` and ``not_found``
+    pass through with their field (the user has something to do, or named something that
+    is not there), anything else is ``unavailable``; the message names the port."""
+    code = exc.code if exc.code in ("not_ready", "not_found") else "unavailable"
+    return RequestError(f"{exc.key}: {exc.error.message}", code=code, field=exc.field)
+
+
+class Op:
+    """One operation of a port, called with the request's fields as keywords.
+
+    ``timeout`` (seconds) is the one keyword that is not a request field; the reply comes
+    back as the op's reply Struct, an Error reply as RpcError (code, field, message).
+    """
+
+    def __init__(self, port: PortClient, request_type: type, reply_type: type):
+        self.port = port
+        self.request_type = request_type
+        self.reply_type = reply_type
+        self.__doc__ = request_type.__doc__
+
+    def __call__(self, *, timeout: float | None = None, **fields: Any) -> Any:
+        try:
+            request = self.request_type(**fields)
+        except TypeError as exc:  # an unknown or missing field: name it as the wire would
+            raise RpcError(
+                Error(code="bad_request", message=f"{self.request_type.__name__}: {exc}"),
+                self.port.key,
+            ) from None
+        try:
+            return call(
+                self.port.session,
+                self.port.key,
+                request,
+                self.reply_type,
+                timeout=self.port.timeout if timeout is None else timeout,
+            )
+        except RpcError as exc:
+            if self.port.errors is None:
+                raise
+            raise self.port.errors(exc) from None
+
+    def __repr__(self) -> str:
+        return f"<op {self.port.key} {self.request_type.__struct_config__.tag}>"
+
+
+class PortClient:
+    """The ops of one RPC port as methods: ``port.act(behavior="push-left", object=1)``."""
+
+    def __init__(
+        self,
+        session: zenoh.Session,
+        key: str,
+        port: Any,
+        timeout: float,
+        errors: Callable[[RpcError], Exception] | None = None,
+    ):
+        self.session = session
+        self.key = key
+        self.port = port
+        self.timeout = timeout
+        self.errors = errors
+        self.ops = {op_name(q): Op(self, q, r) for q, r in port.ops.items()}
+
+    def __getattr__(self, name: str) -> Op:
+        ops = self.__dict__.get("ops", {})
+        if name in ops:
+            return ops[name]
+        raise AttributeError(f"{self.key} has no op {name!r}; ops: {sorted(ops)}")
+
+    def __dir__(self) -> list[str]:
+        return [*super().__dir__(), *self.ops]
+
+
+class Client:
+    """Every RPC port of the contract (``bus_schema``'s registry) as typed calls.
+
+    ``Client(session)`` or ``Client("tcp/127.0.0.1:7447")`` (opens and owns a session);
+    ``client.sim.act(behavior="push-left", object=1)`` returns an ``ActReply``;
+    ``client.of("1").sim`` is worker 1's simulator (the ports with an instance segment).
+    Attribute names are the ports' names before ``.rpc``: router, sim, kinect, calibration,
+    perception, affordance, concept, planner, language. ``errors``: what an RpcError is
+    turned into (a service passes ``relay``, so a dependency's failure is its own reply).
+    """
+
+    def __init__(
+        self,
+        session: zenoh.Session | str,
+        robot: str = "",
+        instance: str | None = None,
+        timeout: float = 30.0,
+        errors: Callable[[RpcError], Exception] | None = None,
+    ):
+        self._owned = isinstance(session, str)
+        if isinstance(session, str):
+            session = open_session(session)
+        self.session = session
+        self.robot = robot or keys.ROBOT
+        self.instance = instance or None
+        self.timeout = timeout
+        self.errors = errors
+        self._ports: dict[tuple[str, str | None], PortClient] = {}
+
+    def port(self, name: str, instance: str | None = None) -> PortClient:
+        """The RPC port ``name`` (``sim`` or ``sim.rpc``) of ``instance`` (default: this
+        client's)."""
+        name = name.removesuffix(".rpc")
+        inst = self.instance if instance is None else (instance or None)
+        cached = self._ports.get((name, inst))
+        if cached is not None:
+            return cached
+        port = registry.get(f"{name}.rpc")
+        template = port.template.replace("{robot}", self.robot)
+        if "[/{instance}]" in template:
+            template = template.replace("[/{instance}]", f"/{inst}" if inst else "")
+        elif inst:
+            raise ValueError(f"{port.name} has no instances (it serves every worker)")
+        client = PortClient(self.session, template, port, self.timeout, self.errors)
+        self._ports[(name, inst)] = client
+        return client
+
+    def __getattr__(self, name: str) -> PortClient:
+        if name.startswith("_"):
+            raise AttributeError(name)
+        try:
+            return self.port(name)
+        except KeyError:
+            raise AttributeError(f"no RPC port {name}.rpc in the contract") from None
+
+    def of(self, instance: str | None) -> Client:
+        """The same client for another worker instance ('' or None: the main one)."""
+        return Client(self.session, self.robot, instance, self.timeout, self.errors)
+
+    def close(self) -> None:
+        if self._owned:
+            close_session(self.session, 5.0)
+
+    def __enter__(self) -> Client:
+        return self
+
+    def __exit__(self, *_: object) -> None:
+        self.close()

@@ -106,7 +106,10 @@ class RpcServer:
         error: Error | None = None
         try:
             if not payload:
-                raise RequestError('empty request; send a map like {"op": "help"}', field="payload")
+                raise RequestError(
+                    "empty request; send a map whose `op` names an operation (`help` lists them)",
+                    field="payload",
+                )
             request = self.codec.decode(payload)
             reply = encode(self.handlers[type(request)](request))
         except RequestError as exc:

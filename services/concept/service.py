@@ -1,7 +1,7 @@
 """Concept ports -> the learner (services.concept.learn) and its saved model.
 
-``learn`` reads a run from the experience store and asks the affordance service (over the
-bus) for every noun instance's A48 and A8 vectors; the model goes to
+``learn`` fetches a run's interactions from the affordance service (the experience store's
+owner, over the bus) and asks it for every noun instance's A48 and A8 vectors; the model goes to
 ``<data_dir>/models/concept-<run hash>-seed<k>.pkl`` beside a ``.json`` with every figure the
 report prints. The newest model is loaded at start.
 """
@@ -18,27 +18,23 @@ from pathlib import Path
 import numpy as np
 
 from bus_schema import concept as msg
-from bus_schema import keys
 from bus_schema.errors import BadRequest, NotFound, RequestError, RpcError
 from bus_schema.sim import BEHAVIORS
-from services.affordance.store import ExperienceStore, default_path
-from services.common.client import call
+from core.vocabulary import PAIR_OF as ADJECTIVES
+from services.common.client import Client
+from services.common.experience import iter_run
 from services.common.models import load_newest, why_not
 from services.common.node import Node
 from services.concept import learn as learner
 from services.concept.prototypes import TABLE_COLUMNS
-from services.concept.words import PAIRS
-
-ADJECTIVES = {word: pair for pair in PAIRS for word in pair.split("-")}
 
 
 class Concept:
     def __init__(self, node: Node):
         self.node = node
         data = Path(node.config.data_dir)
-        self.store_path = default_path(data)
         self.models_dir = data / "models"
-        self.affordance_rpc = keys.affordance_rpc(node.config.robot)
+        self.affordance = Client(node.session, node.config.robot).affordance
         self.lock = threading.Lock()
         self.model: learner.ConceptModel | None = None
         self.meta: dict = {}
@@ -67,24 +63,20 @@ class Concept:
         if model is None:
             why = why_not(self.load_problem)
             raise RequestError(
-                f'no concepts learned yet: send {{"op": "learn"}}{why}', code="not_ready"
+                f"no concepts learned yet: the `learn` op (`afford learn`) makes them{why}",
+                code="not_ready",
             )
         return model
 
     def _affordances(self, features: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         try:
-            reply = call(
-                self.node.session,
-                self.affordance_rpc,
-                {"op": "predict", "features": [float(v) for v in features]},
-                timeout=30,
-            )
+            reply = self.affordance.predict(features=[float(v) for v in features])
         except RpcError as exc:
             raise RequestError(
-                f"{self.affordance_rpc}: {exc} (train the affordance predictors first)",
+                f"{exc} (train the affordance predictors first)",
                 code="not_ready" if exc.code == "not_ready" else "unavailable",
             ) from None
-        return np.array(reply["a48"]), np.array(reply["a8"])
+        return np.array(reply.a48), np.array(reply.a8)
 
     def _features(self, values: list[float], field: str) -> np.ndarray:
         model = self._current()
@@ -99,22 +91,16 @@ class Concept:
     # --- handlers -----------------------------------------------------------------------
 
     def handle_learn(self, req: msg.Learn) -> msg.LearnReply:
-        if not 1 <= req.trials <= 50:
-            raise BadRequest(f"`trials` must be in [1, 50], got {req.trials}", "trials")
-        if not 1 <= req.epochs <= 200:
-            raise BadRequest(f"`epochs` must be in [1, 200], got {req.epochs}", "epochs")
-        if not self.store_path.exists():
-            raise RequestError(f"no experience store at {self.store_path}", code="not_ready")
-        store = ExperienceStore(self.store_path)
         try:
-            runs = store.runs()
-            run = req.run or (runs[-1] if runs else "")
-            if run not in runs:
-                raise NotFound(f"no run {run!r}; runs: {runs}", field="run")
-            names = store.layout(run)
-            items = list(store.interactions(run))
-        finally:
-            store.close()
+            run, names, fetched = iter_run(self.affordance, req.run)
+            items = list(fetched)
+        except RpcError as exc:  # no store or run there, or no affordance service up
+            code = exc.code if exc.code in ("not_ready", "not_found") else "unavailable"
+            raise RequestError(
+                f"the experience store is the affordance service's: {exc}",
+                field="run" if exc.code == "not_found" else "",
+                code=code,
+            ) from None
         digest = hashlib.sha256(run.encode())
         for item in items:
             digest.update(item.before.tobytes() + item.after.tobytes() + item.label.encode())
@@ -181,17 +167,13 @@ class Concept:
 
     def handle_prototype(self, req: msg.Prototype) -> msg.PrototypeReply:
         model = self._current()
-        if req.kind not in msg.PROTOTYPE_KINDS:
-            raise BadRequest(
-                f"`kind` must be one of {msg.PROTOTYPE_KINDS}, got {req.kind!r}", "kind"
-            )
         if req.kind == "effect":
             protos, columns = model.effect_prototypes, TABLE_COLUMNS
         elif req.kind == "noun":
             protos, columns = model.noun_prototypes, TABLE_COLUMNS
         else:
             if req.source not in model.adjective_prototypes:
-                raise BadRequest(f"`source` must be A48 or A8, got {req.source!r}", "source")
+                raise NotFound(f"no {req.source} adjective prototypes in the model", "source")
             protos, columns = model.adjective_prototypes[req.source], None
             if req.name not in ADJECTIVES:
                 raise NotFound(
@@ -233,10 +215,6 @@ class Concept:
         )
 
     def handle_categorise(self, req: msg.Categorise) -> msg.CategoriseReply:
-        if req.distance not in msg.DISTANCES:
-            raise BadRequest(
-                f"`distance` must be one of {msg.DISTANCES}, got {req.distance!r}", "distance"
-            )
         model = self._current()
         effect = self._features(req.effect, "effect")
         category, dist = model.categorise(effect, req.distance)

@@ -23,6 +23,8 @@ from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 
+from core.vocabulary import PAIRS  # noqa: F401  (the pairs learned here)
+
 # LibSVM's probabilities (Platt scaling) are the thesis's; scikit-learn 1.9 deprecates the
 # flag in favour of CalibratedClassifierCV (pinned < 1.11 until that is weighed): say it
 # once in the README, not on every fit in the services' logs.
@@ -30,7 +32,6 @@ warnings.filterwarnings(
     "ignore", message="The `probability` parameter was deprecated", category=FutureWarning
 )
 
-PAIRS = ("edgy-round", "short-tall", "thin-thick")
 NOUNS = ("ball", "box", "cup", "cylinder")
 INPUTS = {"A48": "a48", "A8": "a8", "S": "appearance"}
 GRID = {"svc__C": [1.0, 10.0, 100.0], "svc__gamma": ["scale", 0.1]}

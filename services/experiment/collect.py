@@ -3,8 +3,9 @@
 A worker is one simulator instance with its own Kinect, calibration and perception (found
 by liveliness). For each planned (object, placement, behavior): reset the world (seeded),
 spawn the object, settle, perceive it (snapshot: before), act, settle, perceive it again
-(after), take the simulator's tutor label, and store the interaction. Keys already in the
-store are skipped, so an interrupted run resumes where it stopped.
+(after), take the simulator's tutor label, and record the interaction with the affordance
+service (the store's owner). Keys already stored are skipped, so an interrupted run resumes
+where it stopped.
 """
 
 from __future__ import annotations
@@ -16,15 +17,19 @@ import time
 from collections import Counter
 from collections.abc import Callable
 
+import msgspec
 import numpy as np
 import zenoh
 
 from bus_schema import keys
+from bus_schema.arrays import decode_array
 from bus_schema.errors import RpcError
 from bus_schema.sim import BEHAVIORS
-from services.affordance.store import ExperienceStore, Interaction
+from core.experience import Interaction
+from core.matching import nearest
 from services.common.bus import alive_instances
-from services.common.client import call
+from services.common.client import Client
+from services.common.experience import to_record
 
 
 @dataclasses.dataclass(frozen=True)
@@ -100,110 +105,91 @@ def workers(session: zenoh.Session, robot: str = keys.ROBOT) -> list[str | None]
 
 
 class Worker:
-    """Runs tasks on one instance."""
+    """Runs tasks on one instance (its simulator, perception and calibration)."""
 
-    def __init__(self, session: zenoh.Session, instance: str | None, robot: str, frames: int):
-        self.session = session
-        self.sim = keys.sim_rpc(robot, instance)
-        self.perception = keys.perception_rpc(robot, instance)
-        self.calibration = keys.calibration_rpc(robot, instance)
+    def __init__(self, client: Client, instance: str | None, frames: int):
+        self.bus = client.of(instance)
         self.frames = frames
 
     def calibrate(self) -> float:
-        return call(self.session, self.calibration, {"op": "calibrate"}, timeout=180)["rms"]
+        return self.bus.calibration.calibrate(timeout=180).rms
 
     def _object_features(self, sim_time: float, near: tuple[float, float], track: int | None):
-        snap = call(
-            self.session,
-            self.perception,
-            {"op": "snapshot", "frames": self.frames, "min_sim_time": sim_time},
-            timeout=120,
-        )
-        objects = snap["objects"]
+        snap = self.bus.perception.snapshot(frames=self.frames, min_sim_time=sim_time, timeout=120)
         if track is not None:  # the same object after the behavior; None if it is gone
-            return next((o for o in objects if o["id"] == track), None)
-        present = [o for o in objects if o["presence"] > 0]
-        if not present:
-            return None
-        return min(present, key=lambda o: np.hypot(o["box"][0] - near[0], o["box"][1] - near[1]))
+            return next((o for o in snap.objects if o.id == track), None)
+        present = [o for o in snap.objects if o.presence > 0]
+        return nearest(present, near, within=None)
 
     def run(self, task: Task, run: str, size: int) -> Interaction:
         """One interaction. When perception does not see the object before the behavior
         (twice), the interaction is still carried out and stored, its features all zero and
         ``truth["unseen"]`` set, so the run stays complete; learners leave it out."""
-        call(self.session, self.sim, {"op": "reset", "seed": task.seed})
-        call(self.session, self.perception, {"op": "reset_tracks"})
-        spawned = call(
-            self.session,
-            self.sim,
-            {"op": "spawn", "name": task.object, "x": task.x, "y": task.y, "yaw": task.yaw},
-        )["object"]
-        t0 = call(self.session, self.sim, {"op": "settle", "max_time": 2.0})["sim_time"]
+        sim = self.bus.sim
+        sim.reset(seed=task.seed)
+        self.bus.perception.reset_tracks()
+        spawned = sim.spawn(name=task.object, x=task.x, y=task.y, yaw=task.yaw).object
+        t0 = sim.settle(max_time=2.0).sim_time
         before = self._object_features(t0, (task.x, task.y), None)
         if before is None:  # not seen: look once more before giving up on this one
             before = self._object_features(t0, (task.x, task.y), None)
-        act = call(
-            self.session,
-            self.sim,
-            {"op": "act", "behavior": task.behavior, "object": spawned["id"]},
-            timeout=120,
-        )
-        t1 = call(self.session, self.sim, {"op": "settle", "max_time": 2.0})["sim_time"]
+        act = sim.act(behavior=task.behavior, object=spawned.id, timeout=120)
+        t1 = sim.settle(max_time=2.0).sim_time
         after = None
         if before is not None:
-            after = self._object_features(t1, (task.x, task.y), before["id"])
+            after = self._object_features(t1, (task.x, task.y), before.id)
         zeros = np.zeros(size)
-        samples = act["samples"]
         truth = {
-            "before": act["before"],
-            "after": act["after"],
-            "reached": act["reached"],
-            "touched": act["touched"],
-            "reason": act["reason"],
-            "adjectives": spawned["adjectives"],
-            "noun": spawned["noun"],
+            "before": msgspec.to_builtins(act.before),
+            "after": msgspec.to_builtins(act.after),
+            "reached": act.reached,
+            "touched": act.touched,
+            "reason": act.reason,
+            "adjectives": dict(spawned.adjectives),
+            "noun": spawned.noun,
             "unseen": before is None,
         }
+        samples = decode_array(act.samples, "samples", dtype="float64", shape=(None, 8))
         return Interaction(
             run=run,
             object=task.object,
             placement=task.placement,
             behavior=task.behavior,
             seed=task.seed,
-            label=act["effect"],
-            before=zeros if before is None else np.array(before["features"]),
-            after=zeros if after is None else np.array(after["features"]),
+            label=act.effect,
+            before=zeros if before is None else np.array(before.features),
+            after=zeros if after is None else np.array(after.features),
             truth=truth,
-            samples=np.frombuffer(samples["data"], "<f8").reshape(samples["shape"]),
+            samples=np.array(samples),
         )
 
 
 def collect(
-    session: zenoh.Session,
-    store: ExperienceStore,
+    client: Client,
     run: str,
     tasks: list[Task],
     instances: list[str | None],
     *,
-    robot: str = keys.ROBOT,
     frames: int = 2,
     on_progress: Callable[[Progress], None] | None = None,
     patience: float = 120.0,
     max_attempts: int = 5,
 ) -> Progress:
-    """Run the tasks not yet stored over the instances in parallel; returns the progress.
+    """Run the tasks not yet stored over the instances in parallel, recording each
+    interaction through the affordance service (which owns the store); returns the progress.
 
     A task whose worker fails (a service restarting, a timeout) goes back in the queue and
     that worker backs off (0.5 s doubling to 8 s); the run gives up, raising RuntimeError,
     only when no worker has stored anything for ``patience`` seconds. A task that fails
     ``max_attempts`` times is abandoned (listed in ``progress.abandoned``, not stored). What
     was stored stays stored: the same call again resumes."""
-    done = store.done(run)
-    size = len(store.layout(run))
+    affordance = client.affordance  # the store's owner
+    done = {tuple(k) for k in affordance.keys(run=run, timeout=60).keys}
+    size = next(r.features for r in affordance.runs().runs if r.run == run)
     progress = Progress(total=len(tasks))
     todo: queue.Queue = queue.Queue()
     for task in tasks:
-        if (run, task.object, task.placement, task.behavior, task.seed) in done:
+        if (task.object, task.placement, task.behavior, task.seed) in done:
             progress.done += 1
             progress.skipped += 1
         else:
@@ -214,7 +200,7 @@ def collect(
     last_success = [time.monotonic()]
 
     def loop(instance: str | None) -> None:
-        worker = Worker(session, instance, robot, frames)
+        worker = Worker(client, instance, frames)
         failures = 0  # in a row, on this worker
         while True:
             try:
@@ -223,7 +209,8 @@ def collect(
                 return
             try:
                 item = worker.run(task, run, size)
-            except RpcError as exc:  # the worker's services are down or restarting
+                affordance.record(run=run, interaction=to_record(item), timeout=60)
+            except RpcError as exc:  # the worker's or the store's service is down or restarting
                 with lock:
                     progress.failed += 1
                     errors.append(exc)
@@ -242,7 +229,6 @@ def collect(
                 continue
             failures = 0
             with lock:
-                store.record(item)
                 last_success[0] = time.monotonic()
                 progress.labels[item.label] += 1
                 progress.unseen += item.truth["unseen"]

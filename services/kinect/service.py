@@ -237,7 +237,7 @@ class Kinect:
                 future.set_exception(
                     RequestError(
                         f"the simulator's state reached sim time {self.mirror.sim_time:.3f} s, "
-                        f"not {req.min_sim_time} s, within {req.timeout} s",
+                        f"not {req.min_sim_time} s, within {req.wait} s",
                         field="min_sim_time",
                         code="timeout",
                     )
@@ -250,12 +250,10 @@ class Kinect:
     # --- handlers -----------------------------------------------------------------------
 
     def handle_grab(self, req: msg.Grab) -> msg.GrabReply:
-        if not 0 < req.timeout <= 60:
-            raise BadRequest(f"`timeout` must be in (0, 60] s, got {req.timeout}", "timeout")
         future: Future = Future()
         with self.lock:
-            self.grabs.append((req, future, time.monotonic() + req.timeout))
-        return future.result(timeout=req.timeout + 10.0)
+            self.grabs.append((req, future, time.monotonic() + req.wait))
+        return future.result(timeout=req.wait + 10.0)
 
     def handle_move(self, req: msg.MoveCamera) -> msg.MoveCameraReply:
         for name, value in (("eye", req.eye), ("target", req.target)):

@@ -12,18 +12,19 @@ from __future__ import annotations
 import dataclasses
 import threading
 
+import msgspec
 import numpy as np
 
-from bus_schema import keys
 from bus_schema import language as msg
 from bus_schema.errors import RpcError
+from bus_schema.planner import Goal
 from bus_schema.sim import BEHAVIORS, EFFECTS
-from services.common.client import call
+from core.matching import nearest
+from core.vocabulary import PAIR_OF, PAIRS
+from services.common.client import Client
 from services.common.node import Node
 from services.language import grammar
 
-PAIRS = ("edgy-round", "short-tall", "thin-thick")
-PAIR_OF = {word: pair for pair in PAIRS for word in pair.split("-")}
 EFFECT_WORDS = {
     "moved-left": "move left",
     "moved-right": "move right",
@@ -80,15 +81,19 @@ def percent(p: float) -> str:
     return f"{100 * p:.0f} %"
 
 
+def refuse(exc: RpcError) -> Exception:
+    """A dependency's failure, told to the user as the robot's own refusal."""
+    return Refusal(f"I cannot ask {exc.key}: {exc.message}")
+
+
 class Language:
     def __init__(self, node: Node, noun_model: str = "A48-NL", adjective_model: str = "A48-AL"):
         self.node = node
         robot, instance = node.config.robot, node.config.worker_instance
-        self.sim = keys.sim_rpc(robot, instance)
-        self.perception = keys.perception_rpc(robot, instance)
-        self.concept = keys.concept_rpc(robot)
-        self.affordance = keys.affordance_rpc(robot)
-        self.planner = keys.planner_rpc(robot)
+        bus = Client(node.session, robot, instance, errors=refuse)
+        self.sim, self.perception = bus.sim, bus.perception
+        self.concept, self.affordance = bus.concept, bus.affordance
+        self.planner = Client(node.session, robot).planner  # its errors are told, not raised
         self.noun_model, self.adjective_model = noun_model, adjective_model
         self.lock = threading.Lock()
         self.it: int | None = None  # the object "it" refers to
@@ -98,50 +103,41 @@ class Language:
 
     # --- the table ----------------------------------------------------------------------
 
-    def _call(self, key: str, request: dict, timeout: float = 30.0) -> dict:
-        try:
-            return call(self.node.session, key, request, timeout=timeout)
-        except RpcError as exc:
-            raise Refusal(f"I cannot ask {key}: {exc.message}") from None
-
     def _looks(self, objects: list[dict]) -> dict[int, np.ndarray]:
         """Perception's feature vector of each object on the table (by simulator id), from
         a fresh snapshot; while the table is unchanged since the last look (the same
         objects at the same poses), the features of that look, so that questions about an
         unchanged table get the same answers (and no new snapshot)."""
         key = tuple(
-            (o["id"], o["name"], *np.round(o["pose"]["pos"], 4), *np.round(o["pose"]["orn"], 4))
-            for o in objects
+            (o.id, o.name, *np.round(o.pose.pos, 4), *np.round(o.pose.orn, 4)) for o in objects
         )
         with self.lock:
             if key == self._seen_key:
                 return self._seen_features
-        snap = self._call(self.perception, {"op": "snapshot", "frames": 1}, timeout=60)
-        present = [o for o in snap["objects"] if o["presence"] > 0]
+        snap = self.perception.snapshot(frames=1, timeout=60)
+        present = [o for o in snap.objects if o.presence > 0]
         features = {}
         for obj in objects:
-            x, y = obj["pose"]["pos"][:2]
-            if present:
-                near = min(present, key=lambda o: np.hypot(o["box"][0] - x, o["box"][1] - y))
-                if np.hypot(near["box"][0] - x, near["box"][1] - y) < 0.10:
-                    features[obj["id"]] = np.array(near["features"])
+            near = nearest(present, obj.pose.pos)
+            if near is not None:
+                features[obj.id] = np.array(near.features)
         with self.lock:
             self._seen_key, self._seen_features = key, features
         return features
 
     def scene(self) -> list[Seen]:
-        objects = [o for o in self._call(self.sim, {"op": "objects"})["objects"] if o["on_table"]]
+        objects = [o for o in self.sim.objects().objects if o.on_table]
         if not objects:
             return []
         looks = self._looks(objects)
         out = []
         for obj in objects:
-            x, y = obj["pose"]["pos"][:2]
-            seen = Seen(obj["id"], (x, y), looks.get(obj["id"]))
+            x, y = obj.pose.pos[:2]
+            seen = Seen(obj.id, (x, y), looks.get(obj.id))
             if seen.features is not None:
-                answer = self._call(
-                    self.concept, {"op": "classify", "features": seen.features.tolist()}
-                )["targets"]
+                answer = msgspec.to_builtins(
+                    self.concept.classify(features=seen.features.tolist()).targets
+                )
                 guess = answer.get("noun", {}).get(self.noun_model)
                 if guess:
                     seen.noun = (guess["label"], guess["confidence"])
@@ -188,8 +184,8 @@ class Language:
 
     def effects(self, seen: Seen) -> dict[str, np.ndarray]:
         features = self._needs_features(seen)
-        reply = self._call(self.affordance, {"op": "predict", "features": features.tolist()})
-        return {b: np.array(p) for b, p in reply["behaviors"].items()}
+        reply = self.affordance.predict(features=features.tolist())
+        return {b: np.array(p) for b, p in reply.behaviors.items()}
 
     # --- answers ------------------------------------------------------------------------
 
@@ -281,17 +277,12 @@ class Language:
 
     def _plan_effect(self, seen: Seen, effect: str) -> str:
         try:
-            reply = call(
-                self.node.session,
-                self.planner,
-                {"op": "plan", "object": seen.id, "goal": {"kind": "effect", "effect": effect}},
-                timeout=60,
-            )
+            reply = self.planner.plan(object=seen.id, goal=Goal(kind="effect", effect=effect))
         except RpcError:
             return ""
-        if not reply["found"]:
+        if not reply.found:
             return ""
-        return " then ".join(s["behavior"] for s in reply["steps"])
+        return " then ".join(s.behavior for s in reply.steps)
 
     def act(self, seen: Seen, behavior: str) -> str:
         if behavior == "push":
@@ -302,32 +293,26 @@ class Language:
             behavior = max(("top-grasp", "side-grasp"), key=lambda b: per[b][column])
         if behavior not in BEHAVIORS:
             raise Refusal(f"I cannot {behavior}.")
-        result = self._call(
-            self.sim, {"op": "act", "behavior": behavior, "object": seen.id}, timeout=120
-        )
-        self._call(self.sim, {"op": "settle", "max_time": 2.0})
-        return f"I did {behavior} on object {seen.id}: {PAST[result['effect']]}."
+        result = self.sim.act(behavior=behavior, object=seen.id, timeout=120)
+        self.sim.settle(max_time=2.0)
+        return f"I did {behavior} on object {seen.id}: {PAST[result.effect]}."
 
     def move(self, seen: Seen, directions: tuple[str, ...]) -> str:
         lines = []
         for direction in directions:
             dx, dy = OFFSETS[direction]
-            request = {
-                "op": "execute",
-                "object": seen.id,
-                "goal": {"kind": "offset", "dx": dx, "dy": dy, "tolerance": 0.06},
-            }
+            goal = Goal(kind="offset", dx=dx, dy=dy, tolerance=0.06)
             try:
-                reply = call(self.node.session, self.planner, request, timeout=600)
+                reply = self.planner.execute(object=seen.id, goal=goal, timeout=600)
             except RpcError as exc:
                 lines.append(f"I could not move object {seen.id} {direction}: {exc.message}")
                 break
-            steps = " then ".join(s["behavior"] for s in reply["steps"]) or "nothing"
-            if reply["success"]:
+            steps = " then ".join(s.behavior for s in reply.steps) or "nothing"
+            if reply.success:
                 lines.append(f"moved object {seen.id} {direction} ({steps})")
             else:
                 lines.append(
-                    f"tried to move object {seen.id} {direction} ({steps}) but {reply['reason']}"
+                    f"tried to move object {seen.id} {direction} ({steps}) but {reply.reason}"
                 )
                 break
         return "I " + "; then I ".join(lines) + "."

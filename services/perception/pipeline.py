@@ -18,7 +18,7 @@ import numpy as np
 import open3d as o3d
 from scipy.spatial import ConvexHull, QhullError, cKDTree
 
-from services.perception.features import feature_vector
+from core.features import feature_vector
 
 
 @dataclasses.dataclass(frozen=True)

@@ -15,11 +15,12 @@ import numpy as np
 
 from bus_schema import keys
 from bus_schema import perception as msg
+from bus_schema.arrays import decode_array
 from bus_schema.codec import encode
-from bus_schema.errors import BadRequest, RequestError, RpcError
-from services.common.client import call, get_latched
+from bus_schema.errors import BadRequest, RequestError
+from core.features import LAYOUT, absent
+from services.common.client import Client, get_latched, relay
 from services.common.node import Node
-from services.perception.features import LAYOUT, absent
 from services.perception.pipeline import Detection, Settings, detect
 from services.perception.tracker import Tracker
 
@@ -57,7 +58,7 @@ class Perception:
         self.tracker = Tracker()
         self.lock = threading.Lock()  # the tracker and the transform
         robot, instance = node.config.robot, node.config.instance
-        self.kinect_rpc = keys.kinect_rpc(robot, instance)
+        self.kinect = Client(node.session, robot, instance, errors=relay).kinect
         self.transform_key = keys.calibration_transform(robot, instance)
         self.transform: np.ndarray | None = None
         self._frame: dict | None = None
@@ -181,24 +182,15 @@ class Perception:
     # --- handlers -----------------------------------------------------------------------
 
     def handle_snapshot(self, req: msg.Snapshot) -> msg.SnapshotReply:
-        if not 1 <= req.frames <= 30:
-            raise BadRequest(f"`frames` must be in [1, 30], got {req.frames}", "frames")
         sums: dict[int, np.ndarray] = {}
         boxes: dict[int, np.ndarray] = {}
         seen: dict[int, int] = {}
         sim_time = -1.0
         for _ in range(req.frames):
-            try:
-                frame = call(
-                    self.node.session,
-                    self.kinect_rpc,
-                    {"op": "grab", "min_sim_time": req.min_sim_time},
-                    timeout=30.0,
-                )
-            except RpcError as exc:
-                raise RequestError(f"{self.kinect_rpc}: {exc}", code="unavailable") from None
-            sim_time = frame["sim_time"]
-            detections, _ = self.process(depth_array(frame), frame["info"])
+            frame = self.kinect.grab(min_sim_time=req.min_sim_time)
+            sim_time = frame.sim_time
+            depth = decode_array(frame.depth, "depth", dtype="uint16", shape=SHAPE)
+            detections, _ = self.process(depth, msgspec.structs.asdict(frame.info))
             for obj in self._track(detections):
                 seen.setdefault(obj.id, 0)
                 if obj.presence > 0:

@@ -18,10 +18,10 @@ import numpy as np
 
 from bus_schema import keys
 from bus_schema import planner as msg
-from bus_schema.concept import DISTANCES
-from bus_schema.errors import BadRequest, NotFound, RequestError, RpcError
-from bus_schema.sim import EFFECTS, TABLE_X, TABLE_Y
-from services.common.client import call
+from bus_schema.errors import BadRequest, NotFound, RequestError
+from bus_schema.sim import EFFECTS, TABLE_X, TABLE_Y, ObjectInfo
+from core.matching import nearest
+from services.common.client import Client, relay
 from services.common.node import Node
 from services.planner import plan as planning
 
@@ -34,10 +34,9 @@ class Planner:
     def __init__(self, node: Node):
         self.node = node
         robot, instance = node.config.robot, node.config.worker_instance
-        self.sim = keys.sim_rpc(robot, instance)
-        self.perception = keys.perception_rpc(robot, instance)
-        self.concept = keys.concept_rpc(robot)
-        self.affordance = keys.affordance_rpc(robot)
+        bus = Client(node.session, robot, instance, errors=relay)
+        self.sim, self.perception = bus.sim, bus.perception
+        self.concept, self.affordance = bus.concept, bus.affordance
         self.lock = threading.Lock()
         self._protos: tuple[str, planning.Prototypes, list[str]] | None = None
         self._requests = itertools.count(1)
@@ -48,93 +47,63 @@ class Planner:
 
     # --- what the other services know ---------------------------------------------------
 
-    def _call(self, key: str, request: dict, timeout: float = 30.0) -> dict:
-        try:
-            return call(self.node.session, key, request, timeout=timeout)
-        except RpcError as exc:
-            code = exc.code if exc.code in ("not_ready", "not_found") else "unavailable"
-            raise RequestError(f"{key}: {exc}", code=code, field=exc.field) from None
-
     def prototypes(self) -> tuple[planning.Prototypes, list[str]]:
         """The effect prototypes in raw units, cached per concept model."""
-        categories = self._call(self.concept, {"op": "categories"})
+        categories = self.concept.categories()
         with self.lock:
-            if self._protos is not None and self._protos[0] == categories["model"]:
+            if self._protos is not None and self._protos[0] == categories.model:
                 return self._protos[1], self._protos[2]
         means, variances, consistent, members, names = [], [], [], [], []
-        order = [c["name"] for c in categories["categories"]]
+        order = [c.name for c in categories.categories]
         for name in order:
-            p = self._call(
-                self.concept,
-                {"op": "prototype", "kind": "effect", "name": name, "members": True},
-            )
-            span = np.array(p["span"])
-            means.append(np.array(p["means"]) * span)
-            variances.append(np.array(p["variances"]) * span**2)
-            consistent.append(np.array([c != "*" for c in p["string"]]))
-            members.append(np.array(p["members"]).reshape(-1, len(span)) * span)
-            names = p["features"]
+            p = self.concept.prototype(kind="effect", name=name, members=True)
+            span = np.array(p.span)
+            means.append(np.array(p.means) * span)
+            variances.append(np.array(p.variances) * span**2)
+            consistent.append(np.array([c != "*" for c in p.string]))
+            members.append(np.array(p.members).reshape(-1, len(span)) * span)
+            names = p.features
         protos = planning.Prototypes(
             order, np.array(means), np.array(variances), np.array(consistent), members,
             floor=planning.distances.VARIANCE_FLOOR * span**2,  # the concept's floor, raw units
         )  # fmt: skip
         with self.lock:
-            self._protos = (categories["model"], protos, names)
+            self._protos = (categories.model, protos, names)
         return protos, names
 
     def predict(self, features: np.ndarray) -> dict[str, np.ndarray]:
-        reply = self._call(
-            self.affordance, {"op": "predict", "features": [float(v) for v in features]}
-        )
-        return {b: np.array(p) for b, p in reply["behaviors"].items()}
+        reply = self.affordance.predict(features=[float(v) for v in features])
+        return {b: np.array(p) for b, p in reply.behaviors.items()}
 
-    def target(self, object_id: int) -> dict:
-        objects = self._call(self.sim, {"op": "objects"})["objects"]
-        on_table = [o for o in objects if o["on_table"]]
+    def target(self, object_id: int) -> ObjectInfo:
+        objects = self.sim.objects().objects
+        on_table = [o for o in objects if o.on_table]
         if object_id == 0:
             if len(on_table) != 1:
                 raise BadRequest(
                     f"`object` is needed: {len(on_table)} objects are on the table "
-                    f"(ids {[o['id'] for o in on_table]})",
+                    f"(ids {[o.id for o in on_table]})",
                     "object",
                 )
             return on_table[0]
-        found = [o for o in objects if o["id"] == object_id]
+        found = [o for o in objects if o.id == object_id]
         if not found:
             raise NotFound(
-                f"no object {object_id}; objects: {[o['id'] for o in objects]}", field="object"
+                f"no object {object_id}; objects: {[o.id for o in objects]}", field="object"
             )
         return found[0]
 
-    def perceive(self, obj: dict, sim_time: float = 0.0) -> np.ndarray | None:
+    def perceive(self, obj: ObjectInfo, sim_time: float = 0.0) -> np.ndarray | None:
         """The perceived features of ``obj`` (the tracked object nearest its true position),
         or None when perception does not see it."""
-        snap = self._call(
-            self.perception,
-            {"op": "snapshot", "frames": 2, "min_sim_time": sim_time},
-            timeout=60,
-        )
-        present = [o for o in snap["objects"] if o["presence"] > 0]
-        if not present:
-            return None
-        x, y = obj["pose"]["pos"][:2]
-        seen = min(present, key=lambda o: np.hypot(o["box"][0] - x, o["box"][1] - y))
-        if np.hypot(seen["box"][0] - x, seen["box"][1] - y) > 0.10:
-            return None  # what perception sees there is something else
-        return np.array(seen["features"])
+        snap = self.perception.snapshot(frames=2, min_sim_time=sim_time, timeout=60)
+        present = [o for o in snap.objects if o.presence > 0]
+        seen = nearest(present, obj.pose.pos)  # None: what is seen there is something else
+        return None if seen is None else np.array(seen.features)
 
     # --- goals --------------------------------------------------------------------------
 
     def goal(self, spec: msg.Goal, state: np.ndarray, names: list[str]) -> planning.Goal:
-        if spec.kind not in msg.GOAL_KINDS:
-            raise BadRequest(
-                f"`goal.kind` must be one of {msg.GOAL_KINDS}, got {spec.kind!r}", "goal.kind"
-            )
-        if not 0.005 <= spec.tolerance <= 0.2:
-            raise BadRequest(
-                f"`goal.tolerance` must be in [0.005, 0.2] m, got {spec.tolerance}",
-                "goal.tolerance",
-            )
         if spec.kind == "effect":
             if spec.effect not in EFFECTS:
                 raise NotFound(
@@ -157,21 +126,6 @@ class Planner:
             values=np.array([x, y]),
             tolerance=np.full(2, spec.tolerance),
         )
-
-    def _check(self, req) -> None:
-        if req.distance not in DISTANCES:
-            raise BadRequest(
-                f"`distance` must be one of {DISTANCES}, got {req.distance!r}", "distance"
-            )
-        if not 1 <= req.max_depth <= 5:
-            raise BadRequest(f"`max_depth` must be in [1, 5], got {req.max_depth}", "max_depth")
-        if not 1 <= req.beam <= 8:
-            raise BadRequest(f"`beam` must be in [1, 8], got {req.beam}", "beam")
-        if not 0 < req.min_probability <= 1:
-            raise BadRequest(
-                f"`min_probability` must be in (0, 1], got {req.min_probability}",
-                "min_probability",
-            )
 
     def _plan(self, req, state: np.ndarray):
         protos, names = self.prototypes()
@@ -207,12 +161,11 @@ class Planner:
     # --- handlers -----------------------------------------------------------------------
 
     def handle_plan(self, req: msg.PlanRequest) -> msg.PlanReply:
-        self._check(req)
         obj = self.target(req.object)
         state = self.perceive(obj)
         if state is None:
             raise RequestError(
-                f"perception does not see object {obj['id']}", code="not_found", field="object"
+                f"perception does not see object {obj.id}", code="not_found", field="object"
             )
         result, _, names, _ = self._plan(req, state)
         return msg.PlanReply(
@@ -235,19 +188,12 @@ class Planner:
         )
 
     def handle_execute(self, req: msg.Execute) -> msg.ExecuteReply:
-        self._check(req)
-        if not 0 <= req.max_replans <= 10:
-            raise BadRequest(
-                f"`max_replans` must be in [0, 10], got {req.max_replans}", "max_replans"
-            )
-        if not 0 <= req.pause <= 30:
-            raise BadRequest(f"`pause` must be in [0, 30] s, got {req.pause}", "pause")
         request_id = next(self._requests)
         obj = self.target(req.object)
         state = self.perceive(obj)
         if state is None:
             raise RequestError(
-                f"perception does not see object {obj['id']}", code="not_found", field="object"
+                f"perception does not see object {obj.id}", code="not_found", field="object"
             )
         result, goal, names, protos = self._plan(req, state)
         trace: list[msg.TraceStep] = []
@@ -267,30 +213,23 @@ class Planner:
                 break
             step = queue.pop(0)
             executed += 1
-            act = self._call(
-                self.sim, {"op": "act", "behavior": step.behavior, "object": obj["id"]}, timeout=120
-            )
-            t1 = self._call(self.sim, {"op": "settle", "max_time": 2.0})["sim_time"]
-            obj = self.target(obj["id"])
+            act = self.sim.act(behavior=step.behavior, object=obj.id, timeout=120)
+            t1 = self.sim.settle(max_time=2.0).sim_time
+            obj = self.target(obj.id)
             after = self.perceive(obj, t1)
             seen_after = after if after is not None else np.zeros_like(state)
             # the thesis's check (the observed effect's category), reported beside the step;
             # the step itself is judged by where the object went
-            category = self._call(
-                self.concept,
-                {
-                    "op": "categorise",
-                    "distance": req.distance,
-                    "effect": (seen_after - state).tolist(),
-                },
+            category = self.concept.categorise(
+                distance=req.distance, effect=(seen_after - state).tolist()
             )
-            observed = category["category"]
+            observed = category.category
             trace.append(
                 msg.TraceStep(
                     behavior=step.behavior,
                     planned=step.effect,
                     observed=observed,
-                    label=act["effect"],
+                    label=act.effect,
                     predicted=self._position(step.state, names),
                     before=self._position(state, names),
                     after=self._position(seen_after, names),
@@ -322,8 +261,8 @@ class Planner:
                 time.sleep(req.pause)
                 # a fresh look: frames rendered after this settle (one from before the pause
                 # would show the object where the step left it, whatever happened since)
-                t2 = self._call(self.sim, {"op": "settle", "max_time": 2.0})["sim_time"]
-                obj = self.target(obj["id"])
+                t2 = self.sim.settle(max_time=2.0).sim_time
+                obj = self.target(obj.id)
                 moved = self.perceive(obj, t2)
                 if moved is not None:
                     shift = (

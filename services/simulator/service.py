@@ -142,7 +142,7 @@ class Simulator:
         if req.name:
             if req.name not in self.catalogue:
                 raise NotFound(
-                    f'no catalogue object {req.name!r}; send {{"op": "catalogue"}} to list them',
+                    f"no catalogue object {req.name!r}; the `catalogue` op lists them",
                     field="name",
                 )
             return self.catalogue[req.name]
@@ -181,12 +181,6 @@ class Simulator:
             )
 
     def handle_act(self, req: msg.Act) -> msg.ActReply:
-        if req.behavior not in msg.BEHAVIORS:
-            raise BadRequest(
-                f"`behavior` must be one of {list(msg.BEHAVIORS)}, got {req.behavior!r}", "behavior"
-            )
-        if req.hand not in ("", "r", "l"):
-            raise BadRequest(f"`hand` must be 'r', 'l' or empty, got {req.hand!r}", "hand")
         with self.lock:
             oid = self._object(req.object)
             outcome = perform(self.world, oid, req.behavior, req.hand or None, self.publish_state)
@@ -212,15 +206,11 @@ class Simulator:
         )
 
     def handle_settle(self, req: msg.Settle) -> msg.SettleReply:
-        if not 0 < req.max_time <= 30:
-            raise BadRequest(f"`max_time` must be in (0, 30] s, got {req.max_time}", "max_time")
         with self.lock:
             took = self.world.settle(req.max_time)
             return msg.SettleReply(took=took, sim_time=self.world.time)
 
     def handle_reach(self, req: msg.Reach) -> msg.ReachReply:
-        if req.hand not in ("r", "l"):
-            raise BadRequest(f"`hand` must be 'r' or 'l', got {req.hand!r}", "hand")
         with self.lock:
             arm = Arm(self.world, req.hand, self.publish_state)
             arm.ready()
@@ -248,8 +238,6 @@ class Simulator:
         )
 
     def handle_placements(self, req: msg.Placements) -> msg.PlacementsReply:
-        if not 1 <= req.total <= 10_000:
-            raise BadRequest(f"`total` must be in [1, 10000], got {req.total}", "total")
         return msg.PlacementsReply(
             placements=[
                 msg.PlacementEntry(

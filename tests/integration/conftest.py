@@ -16,5 +16,6 @@ def stack(start_service, router, tmp_path):
     start_service("services.kinect", "kinect", timeout=60, AFFORD_RATE_HZ=5)
     start_service("services.calibration", "calibration", timeout=60, **env)
     start_service("services.perception", "perception", timeout=60)
+    start_service("services.affordance", "affordance", timeout=60, **env)  # keeps the store
     full_env = dict(os.environ, PYTHONPATH=str(REPO), AFFORD_DATA_DIR=str(tmp_path), **router.env)
     return full_env, tmp_path / "experience.sqlite", sim

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from bus_schema.errors import RpcError
+from core.features import LAYOUT
 from services.affordance.store import ExperienceStore, Interaction
 from services.common.client import call
-from services.perception.features import LAYOUT
 
 AFF = "icub/affordance/rpc"
 HEIGHT = LAYOUT.index("dim_z")
@@ -113,3 +113,68 @@ def test_a_bad_saved_model_is_refused_by_name_and_the_service_serves(
     if service == "affordance":  # and it still trains
         fill(tmp_path / "experience.sqlite")
         assert call(bus, key, {"op": "train"}, timeout=120)["samples"]
+
+
+def test_the_store_is_served_over_the_bus(bus, affordance, tmp_path):
+    """The experience store behind the affordance port: a run declared, interactions
+    recorded once whatever the retries, listed, and read back in chunks; bad records refused
+    by field with nothing stored."""
+    from bus_schema.affordance import InteractionRecord
+    from bus_schema.arrays import encode_array
+    from services.common.client import Client
+    from services.common.experience import iter_run
+
+    store = Client(bus).affordance
+    with pytest.raises(RpcError) as info:  # an empty store: say what to do
+        store.interactions()
+    assert info.value.code == "not_ready" and "afford collect" in info.value.message
+    info_reply = store.begin_run(run="bus", layout=LAYOUT, config={"seed": 3})
+    assert info_reply.count == 0 and info_reply.features == len(LAYOUT)
+    assert store.begin_run(run="bus", layout=LAYOUT).config == {"seed": 3}  # a second call
+
+    def record(i: int, behavior: str = "push-left", size: int = len(LAYOUT)):
+        before = np.full(size, float(i))
+        return InteractionRecord(
+            object=f"obj{i}", placement=0, behavior=behavior, seed=i, label="moved-left",
+            before=before.tolist(), after=(before + 1).tolist(), truth={"noun": "box"},
+            samples=encode_array(np.arange(16, dtype=float).reshape(2, 8)),
+        )  # fmt: skip
+
+    for i in range(7):
+        assert store.record(run="bus", interaction=record(i)).stored
+    again = store.record(run="bus", interaction=record(3))  # a retried record: no duplicate
+    assert not again.stored and again.count == 7
+    assert sorted(store.keys(run="bus").keys) == [(f"obj{i}", 0, "push-left", i) for i in range(7)]
+    (run,) = store.runs().runs
+    assert run.run == "bus" and run.count == 7
+    name, layout, items = iter_run(store, chunk=3, samples=True)  # 3 chunks
+    items = list(items)
+    assert (
+        name == "bus"
+        and layout == LAYOUT
+        and [i.object for i in items] == [f"obj{i}" for i in range(7)]
+    )
+    assert items[2].after[0] == 3.0 and items[2].effect[5] == 1.0
+    assert items[0].samples.shape == (2, 8) and items[0].truth == {"noun": "box"}
+    assert list(iter_run(store)[2])[0].samples.shape == (0, 8)  # no series unless asked
+    for call_, field, code in (
+        (lambda: store.record(run="nope", interaction=record(9)), "run", "not_found"),
+        (
+            lambda: store.record(run="bus", interaction=record(9, size=5)),
+            "interaction",
+            "bad_request",
+        ),
+        (
+            lambda: store.record(run="bus", interaction=record(9, "kick")),
+            "interaction.behavior",
+            "bad_request",
+        ),
+        (lambda: store.begin_run(run="bus", layout=["x"]), "layout", "conflict"),
+        (lambda: store.begin_run(run="../etc", layout=LAYOUT), "run", "bad_request"),
+        (lambda: store.interactions(limit=0), "limit", "bad_request"),
+        (lambda: store.interactions(run="nope"), "run", "not_found"),
+    ):
+        with pytest.raises(RpcError) as info:
+            call_()
+        assert (info.value.field, info.value.code) == (field, code), info.value
+    assert store.runs().runs[0].count == 7  # nothing stored by the refused ones

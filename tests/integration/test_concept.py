@@ -10,7 +10,7 @@ from afford.report import Report
 from bus_schema.errors import RpcError
 from bus_schema.sim import EFFECTS
 from services.affordance.store import ExperienceStore
-from services.common.client import call
+from services.common.client import Client, call
 from tests.integration.experiment import collect
 
 AFF = "icub/affordance/rpc"
@@ -22,31 +22,39 @@ pytestmark = pytest.mark.timeout(600)
 
 @pytest.fixture
 def learned(stack, start_service, bus):
+    """As on three hosts: the affordance service's data folder holds the store, the concept
+    service and the CLI each have a folder of their own; they meet only on the bus."""
     env, path, _ = stack
-    collect(env, "--run", "c", "--objects", "4", "--placements", "2")  # a ball, box, cup, cylinder
-    start_service("services.affordance", "affordance", AFFORD_DATA_DIR=path.parent)
-    start_service("services.concept", "concept", AFFORD_DATA_DIR=path.parent)
+    cli_dir, concept_dir = path.parent / "cli-host", path.parent / "concept-host"
+    cli_env = dict(env, AFFORD_DATA_DIR=str(cli_dir))
+    collect(
+        cli_env, "--run", "c", "--objects", "4", "--placements", "2"
+    )  # ball, box, cup, cylinder
+    assert not (cli_dir / "experience.sqlite").exists()  # the collector records over the bus
+    start_service("services.concept", "concept", AFFORD_DATA_DIR=concept_dir)
     with pytest.raises(RpcError) as info:  # nothing learned yet
         call(bus, CON, {"op": "categories"})
     assert info.value.code == "not_ready"
     call(bus, AFF, {"op": "train"}, timeout=300)
     call(bus, AFF, {"op": "evaluate"}, timeout=300)
     reply = call(bus, CON, {"op": "learn", "trials": 2, "epochs": 5}, timeout=600)
-    store = ExperienceStore(path)
+    assert (concept_dir / "models" / reply["model"]).exists()
+    assert not (concept_dir / "experience.sqlite").exists()
+    store = ExperienceStore(path)  # the test reads the affordance host's file to check
     items = [i for i in store.interactions("c") if not i.truth["unseen"]]
     store.close()
-    return reply, items, path.parent
+    return reply, items, path.parent, concept_dir
 
 
 def test_learn_ask_refuse_and_report(learned, bus, tmp_path):
     """One collected preset serves every check (collecting costs ~40 s)."""
     ask(learned, bus)
     refuse(learned, bus)
-    report(learned, tmp_path)
+    report(learned, bus, tmp_path)
 
 
 def ask(learned, bus):
-    reply, items, data_dir = learned
+    reply, items, _, data_dir = learned
     assert reply["run"] == "c" and reply["counts"]["interactions"] == len(items)
     assert set(reply["soms"]) == {"Type-0", "Type-I", "Type-II", "Type-III"}
     for result in reply["soms"].values():
@@ -89,7 +97,7 @@ def ask(learned, bus):
 
 
 def refuse(learned, bus):
-    _, items, _ = learned
+    _, items, _, _ = learned
     n = len(items[0].before)
     cases = [
         ({"op": "classify", "features": [0.0] * (n - 1)}, "features"),
@@ -110,12 +118,13 @@ def refuse(learned, bus):
     assert call(bus, CON, {"op": "ping"})  # still serving
 
 
-def report(learned, tmp_path):
+def report(learned, bus, tmp_path):
     import matplotlib
 
     matplotlib.use("Agg")
-    _, _, data_dir = learned
-    index = Report(data_dir, tmp_path / "report").build()
+    _, items, affordance_dir, concept_dir = learned
+    models = [affordance_dir / "models", concept_dir / "models"]  # each host's result files
+    index = Report(tmp_path, tmp_path / "report", Client(bus), models).build()
     page = index.read_text()
     for title in ("Table 4.1", "Verb categories", "Table 4.2", "Table 4.4", "Table 4.8"):
         assert title in page

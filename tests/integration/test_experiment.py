@@ -96,7 +96,6 @@ def test_progress_stream_then_train_and_evaluate_over_the_bus(stack, start_servi
     assert sum(last["labels"].values()) == n and last["workers"] == ["main"]
     assert last["header"]["schema"] == "experiment.Progress"
 
-    start_service("services.affordance", "affordance", AFFORD_DATA_DIR=path.parent)
     trained = call(bus, "icub/affordance/rpc", {"op": "train", "run": "p"}, timeout=120)
     assert trained["samples"] == {b: 6 for b in BEHAVIORS}
     assert (path.parent / "models" / trained["model"]).exists()

@@ -78,10 +78,10 @@ def test_info_and_stream_with_sequence_numbers(bus, stack):
             time.sleep(0.05)
         # bad requests in the middle of the stream
         for request, field in (
-            ({"op": "grab", "timeout": 0}, "timeout"),
+            ({"op": "grab", "wait": 0}, "wait"),
             ({"op": "move_camera", "eye": [0, 0], "target": [0, 0, 0]}, "eye"),
             ({"op": "move_camera", "eye": [0, 0, float("nan")], "target": [0, 0, 0]}, "eye[2]"),
-            ({"op": "grab", "min_sim_time": 1e9, "timeout": 0.5}, "min_sim_time"),
+            ({"op": "grab", "min_sim_time": 1e9, "wait": 0.5}, "min_sim_time"),
         ):
             with pytest.raises(RpcError) as err:
                 call(bus, KINECT, request)

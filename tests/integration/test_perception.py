@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from bus_schema.errors import RpcError
+from core.features import LAYOUT
 from services.common.client import call
-from services.perception.features import LAYOUT
 
 SIM, CAL, PER = "icub/sim/rpc", "icub/calibration/rpc", "icub/perception/rpc"
 SCENE = [("box-cube", -0.30, 0.12, 0.3), ("ball-large", -0.35, -0.15, 0.0),

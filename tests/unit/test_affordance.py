@@ -7,6 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from core.features import LAYOUT
 from core.relief import selection as relief_selection
 from services.affordance.model import (
     EFFECTS,
@@ -15,7 +16,6 @@ from services.affordance.model import (
     cross_validate,
     fit_behavior,
 )
-from services.perception.features import LAYOUT
 
 
 def pushes(n: int = 60, seed: int = 0):

@@ -9,7 +9,7 @@ import pytest
 from scipy.spatial import cKDTree
 
 from bus_schema.errors import BadRequest
-from services.perception.features import (
+from core.features import (
     LAYOUT,
     RANGES,
     SIZE,

@@ -1,6 +1,7 @@
 """The registry's ``users`` of each port (what `afford graph` draws) against the code: a
-service that calls ``keys.<port>(...)`` of another service's port must be a declared user
-of it, and a declared user must use it."""
+service that calls ``keys.<port>(...)`` of another service's port, or one of its ops through
+the typed client (``sim.act(...)``, ``self.affordance.predict(...)``), must be a declared
+user of it, and a declared user must use it."""
 
 from __future__ import annotations
 
@@ -10,18 +11,22 @@ from bus_schema import registry
 from tests.procs import REPO
 
 CALL = re.compile(r"keys\.([a-z]+)_([a-z]+)\(")
+OP = re.compile(r"\b([a-z]+)\.([a-z_]+)\(")
 
 
 def used_by_code() -> dict[str, set[str]]:
     """port name -> the services whose package calls its key function."""
     owners = {port.name: port.service for port in registry.all_ports()}
+    ops = {p.name: set(p.op_names()) for p in registry.all_ports() if p.kind == "rpc"}
     used: dict[str, set[str]] = {}
     for package in (REPO / "services").iterdir():
         if not (package / "__init__.py").exists() or package.name == "common":
             continue
         for source in package.glob("*.py"):
-            for segment, port in CALL.findall(source.read_text()):
-                name = f"{segment}.{port}"
+            text = source.read_text()
+            names = [f"{segment}.{port}" for segment, port in CALL.findall(text)]
+            names += [f"{p}.rpc" for p, op in OP.findall(text) if op in ops.get(f"{p}.rpc", ())]
+            for name in names:
                 if name in owners and owners[name] != package.name:
                     used.setdefault(name, set()).add(package.name)
     return used

@@ -25,3 +25,29 @@ def test_the_import_rules_hold():
     out = subprocess.run([str(lint)], cwd=REPO, capture_output=True, text=True)
     assert out.returncode == 0, out.stdout + out.stderr
     assert "0 broken" in out.stdout
+
+
+def _lint_with(tmp_path: Path, module: str, line: str) -> subprocess.CompletedProcess:
+    """lint-imports over a copy of the tree with ``line`` planted at the top of ``module``."""
+    import shutil
+
+    for package in ("afford", "bus_schema", "core", "services", "sim"):
+        shutil.copytree(
+            REPO / package, tmp_path / package, ignore=shutil.ignore_patterns("__pycache__")
+        )
+    shutil.copy(REPO / "pyproject.toml", tmp_path / "pyproject.toml")
+    target = tmp_path / (module.replace(".", "/") + ".py")
+    target.write_text(line + "\n" + target.read_text())
+    lint = Path(sys.executable).parent / "lint-imports"
+    env = {"PATH": "/usr/bin:/bin", "PYTHONPATH": str(tmp_path)}
+    return subprocess.run(
+        [str(lint), "--no-cache"], cwd=tmp_path, capture_output=True, text=True, env=env
+    )
+
+
+def test_the_import_rules_fail_on_a_planted_violation(tmp_path):
+    # a service importing another's module: the independence contract must break
+    out = _lint_with(tmp_path, "services.planner.plan", "import services.concept.som  # noqa")
+    assert out.returncode != 0, out.stdout + out.stderr
+    assert "no service imports another" in out.stdout and "BROKEN" in out.stdout
+    assert "services.planner.plan -> services.concept.som" in out.stdout
