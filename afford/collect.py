@@ -118,7 +118,7 @@ def cmd_export(session: zenoh.Session, config, args) -> int:
     client = Client(session, config.robot)
     parquet = str(args.output).endswith(".parquet")
     try:
-        run, layout, items = iter_run(client.affordance, args.run, samples=parquet)
+        run, layout, items = iter_run(client.affordance, args.run or "", samples=parquet)
         if parquet:
             n = write_parquet(run, layout, items, args.output)
         else:

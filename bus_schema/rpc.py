@@ -120,7 +120,8 @@ def _field_docs(struct_type: type, prefix: str) -> list[FieldDoc]:
         out.append(
             FieldDoc(name=name, type=type_name(info.type), required=required, default=default)
         )
-        if isinstance(info.type, type) and issubclass(info.type, msgspec.Struct):
+        nested = isinstance(info.type, type) and issubclass(info.type, msgspec.Struct)
+        if nested and info.type.__name__ != "NDArray":  # an array's fields say nothing new
             out += _field_docs(info.type, name + ".")
     return out
 
