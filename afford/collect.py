@@ -42,7 +42,8 @@ def cmd_collect(session: zenoh.Session, config, args) -> int:
         return 1
     client = Client(session, config.robot)
     first = client.of(instances[0]).sim
-    placements = msgspec.to_builtins(first.placements(seed=args.seed).placements)
+    # computed (minutes) when the shipped set is stale for the code, else read at once
+    placements = msgspec.to_builtins(first.placements(seed=args.seed, timeout=900).placements)
     if not args.full:
         names = preset_objects(first.catalogue().objects, args.objects)
         chosen = []

@@ -18,7 +18,7 @@ import zenoh
 
 from afford.novel import calibrated_worker
 from bus_schema.errors import RpcError
-from bus_schema.planner import Goal
+from bus_schema.planner import PositionGoal
 from core.distances import DISTANCES
 from services.common.client import Client
 
@@ -39,7 +39,7 @@ def place_alone(session, robot, instance, name, x, y, yaw=0.0) -> int:
 def execute(session, robot, oid, goal, distance, tolerance=0.06, max_replans=3) -> dict:
     """The planner's execute to the position ``goal``; a refusal reads as a failed reply."""
     planner = Client(session, robot).planner
-    target = Goal(kind="position", x=goal[0], y=goal[1], tolerance=tolerance)
+    target = PositionGoal(x=goal[0], y=goal[1], tolerance=tolerance)
     try:
         reply = planner.execute(
             object=oid, distance=distance, max_replans=max_replans, goal=target, timeout=900

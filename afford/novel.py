@@ -15,6 +15,7 @@ from pathlib import Path
 import msgspec
 import zenoh
 
+from bus_schema.sim import Body
 from core.matching import nearest
 from services.common.client import Client
 from services.experiment.collect import workers
@@ -56,9 +57,9 @@ def classify_novel(session: zenoh.Session, robot: str, instance: str | None = No
     for k, spec in enumerate(objects):
         bus.sim.reset(seed=1000 + k)
         bus.perception.reset_tracks()
-        request = {key: value for key, value in spec.items() if key != "label"}
-        request.update(x=-0.30, y=0.0, yaw=0.3)
-        spawned = msgspec.to_builtins(bus.sim.spawn(**request).object)
+        body = msgspec.convert({k: v for k, v in spec.items() if k != "label"}, Body)
+        spawned = msgspec.to_builtins(bus.sim.spawn(x=-0.30, y=0.0, yaw=0.3, body=body).object)
+        request = {"x": -0.30, "y": 0.0, "yaw": 0.3, "body": msgspec.to_builtins(body)}
         t0 = bus.sim.settle(max_time=2.0).sim_time
         snap = bus.perception.snapshot(frames=2, min_sim_time=t0, timeout=120).objects
         seen = nearest([o for o in snap if o.presence > 0], (-0.30, 0.0), within=None)

@@ -22,8 +22,8 @@ import zenoh
 from bus_schema import keys
 from services.calibration.markers import Kinematics
 from services.common.client import get_latched
+from services.perception.frames import depth_array, transform_matrix
 from services.perception.pipeline import Settings, cloud
-from services.perception.service import depth_array, transform_matrix
 from sim.robot_model import write_if_stale
 
 HANDS = ("led_r_hand", "led_l_hand")

@@ -82,7 +82,7 @@ def bad_request_from(exc: msgspec.ValidationError, type_: Any = None) -> BadRequ
     elif path == "" and text.startswith("Expected `object`"):
         text = f"a request must be a map with an `op` field: {text}"
         path = "payload"
-    if text.startswith("Invalid enum value") and type_ is not None:
+    if text.startswith(("Invalid enum value", "Invalid value")) and type_ is not None:
         allowed = _literal_at(type_, path)
         if allowed:
             text += f"; allowed: {', '.join(repr(v) for v in allowed)}"
@@ -90,29 +90,49 @@ def bad_request_from(exc: msgspec.ValidationError, type_: Any = None) -> BadRequ
     return BadRequest(f"`{field}`: {text}" if not text.startswith("`") else text, field=field)
 
 
-def _literal_at(type_: Any, path: str) -> tuple | None:
-    """The values of the ``Literal`` at ``path`` (``goal.kind``) in a Struct type or a union
-    of them (list indices skipped), or None."""
+def _members(tp: Any) -> list:
+    """A type with its Annotated, list and union layers taken off: the types inside."""
     import types as pytypes
     import typing
 
-    union = typing.get_origin(type_) in (typing.Union, pytypes.UnionType)
-    types = list(typing.get_args(type_)) if union else [type_]
-    for name in re.sub(r"\[\d+\]", "", path).split("."):
-        found = []
-        for tp in types:
-            while typing.get_origin(tp) in (typing.Annotated, list):
-                tp = typing.get_args(tp)[0]
-            if isinstance(tp, type) and issubclass(tp, msgspec.Struct):
-                for info in msgspec.structs.fields(tp):
-                    if info.encode_name == name:
-                        found.append(info.type)
-        types = found
-    for tp in types:
-        while typing.get_origin(tp) is typing.Annotated:
-            tp = typing.get_args(tp)[0]
-        if typing.get_origin(tp) is typing.Literal:
-            return typing.get_args(tp)
+    origin = typing.get_origin(tp)
+    if origin in (typing.Annotated, list):
+        return _members(typing.get_args(tp)[0])
+    if origin in (typing.Union, pytypes.UnionType):
+        return [m for arg in typing.get_args(tp) for m in _members(arg)]
+    return [tp]
+
+
+def _literal_at(type_: Any, path: str) -> tuple | None:
+    """The allowed values at ``path`` (``goal.kind``) in a Struct type or a union of them
+    (list indices skipped): a ``Literal``'s values, or a tagged union's tags; or None."""
+    import typing
+
+    types = _members(type_)
+    *parents, last = re.sub(r"\[\d+\]", "", path).split(".")
+    for name in parents:
+        types = [
+            m
+            for tp in types
+            if isinstance(tp, type) and issubclass(tp, msgspec.Struct)
+            for info in msgspec.structs.fields(tp)
+            if info.encode_name == name
+            for m in _members(info.type)
+        ]
+    structs = [tp for tp in types if isinstance(tp, type) and issubclass(tp, msgspec.Struct)]
+    tags = tuple(
+        dict.fromkeys(  # in order, once each (two ops may share a goal type)
+            tp.__struct_config__.tag for tp in structs if tp.__struct_config__.tag_field == last
+        )
+    )
+    if tags:
+        return tags
+    for tp in structs:
+        for info in msgspec.structs.fields(tp):
+            if info.encode_name == last:
+                for m in _members(info.type):
+                    if typing.get_origin(m) is typing.Literal:
+                        return typing.get_args(m)
     return None
 
 

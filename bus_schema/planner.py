@@ -10,28 +10,42 @@ from bus_schema.concept import Distance
 from bus_schema.header import Message
 from bus_schema.registry import Port, register
 from bus_schema.rpc import Reply, Request
+from bus_schema.sim import EFFECTS
 
-GOAL_KINDS = ("position", "offset", "effect")
 #: How close (m) a position goal must be reached.
 Tolerance = Annotated[float, msgspec.Meta(ge=0.005, le=0.2)]
 
 
-class Goal(Reply):
-    """What the object should become.
+class _Goal(Reply, tag_field="kind"):
+    """What the object should become: one of the goal kinds, tagged by ``kind``."""
 
-    position: its centre at (x, y) on the table (m, robot frame); offset: moved by (dx, dy)
-    from where it is now (m; "20 cm to the left" is dy = -0.2); effect: a named effect
-    brought about (``grasped``, ``knocked``, ``disappeared``, ...). tolerance (m): how
-    close a position must come.
-    """
 
-    kind: Literal[GOAL_KINDS]
-    x: float = 0.0
-    y: float = 0.0
+class PositionGoal(_Goal, tag="position"):
+    """Its centre at (x, y) on the table (m, robot frame), within ``tolerance`` m."""
+
+    x: float
+    y: float
+    tolerance: Tolerance = 0.04
+
+
+class OffsetGoal(_Goal, tag="offset"):
+    """Moved by (dx, dy) m from where it is now ("20 cm to the left" is dy = -0.2)."""
+
     dx: float = 0.0
     dy: float = 0.0
-    effect: str = ""
     tolerance: Tolerance = 0.04
+
+
+class EffectGoal(_Goal, tag="effect"):
+    """A named effect brought about (``grasped``, ``knocked``, ``disappeared``, ...)."""
+
+    effect: Literal[EFFECTS]
+
+
+#: A goal on the wire: ``{"kind": "position", "x": ..., "y": ...}``, ``{"kind": "offset",
+#: "dy": -0.2}`` or ``{"kind": "effect", "effect": "grasped"}``.
+Goal = PositionGoal | OffsetGoal | EffectGoal
+GOAL_KINDS = ("position", "offset", "effect")
 
 
 class PlanRequest(Request, tag="plan"):

@@ -8,6 +8,7 @@ module), ``ping`` and ``stats`` (its process's traffic and load, for ``afford to
 
 from __future__ import annotations
 
+import types
 import typing
 
 import msgspec
@@ -123,7 +124,27 @@ def _field_docs(struct_type: type, prefix: str) -> list[FieldDoc]:
         nested = isinstance(info.type, type) and issubclass(info.type, msgspec.Struct)
         if nested and info.type.__name__ != "NDArray":  # an array's fields say nothing new
             out += _field_docs(info.type, name + ".")
+        members = _tagged(info.type)  # a tagged union: its tag, then each kind's own fields
+        if members:
+            tag_field = members[0].__struct_config__.tag_field
+            tags = " | ".join(repr(m.__struct_config__.tag) for m in members)
+            out.append(FieldDoc(name=f"{name}.{tag_field}", type=tags, required=True))
+        for member in members:
+            config = member.__struct_config__
+            out += _field_docs(member, f"{name}[{config.tag_field}={config.tag}].")
     return out
+
+
+def _tagged(tp: object) -> list[type]:
+    """The members of a tagged union of Structs (empty for anything else)."""
+    if typing.get_origin(tp) not in (typing.Union, types.UnionType):
+        return []
+    members = list(typing.get_args(tp))
+    if all(isinstance(m, type) and issubclass(m, msgspec.Struct) for m in members) and all(
+        m.__struct_config__.tag_field for m in members
+    ):
+        return members
+    return []
 
 
 def type_name(tp: object) -> str:
@@ -132,6 +153,8 @@ def type_name(tp: object) -> str:
     origin = typing.get_origin(tp)
     if origin is typing.Literal:
         return " | ".join(repr(v) for v in typing.get_args(tp))
+    if origin in (typing.Union, types.UnionType):
+        return " | ".join(type_name(arg) for arg in typing.get_args(tp))
     if origin is typing.Annotated:
         base, *metas = typing.get_args(tp)
         text = type_name(base)

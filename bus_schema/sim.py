@@ -27,6 +27,10 @@ EFFECTS = (
 )  # fmt: skip
 #: The behavior names, as the contract checks them.
 Behavior = Literal[BEHAVIORS]
+#: The shapes a custom object may have (``spawn``); each one's own fields are in Spawn's doc.
+#: The same as ``sim.objects.SHAPES`` (a test keeps them equal: that module's code is part of
+#: the shipped placements' fingerprint, and importing the contract there would stale them).
+SHAPES = ("box", "cylinder", "sphere", "cup", "mesh", "urdf")
 
 
 class Pose(Reply):
@@ -57,25 +61,71 @@ class Reset(Request, tag="reset"):
     seed: int = 0
 
 
+Radius = Annotated[float, msgspec.Meta(gt=0, le=0.5)]  # m
+Height = Annotated[float, msgspec.Meta(gt=0, le=1.0)]  # m
+Scale = Annotated[float, msgspec.Meta(gt=0, le=10)]
+
+
+class _Body(Reply, tag_field="shape", forbid_unknown_fields=True):
+    """A custom object, tagged by ``shape``: mass (kg), friction, colour 'r g b a'."""
+
+    mass: Annotated[float, msgspec.Meta(gt=0, le=20)] = 0.1
+    friction: Annotated[float, msgspec.Meta(ge=0, le=5)] = 0.6
+    color: str = "0.7 0.7 0.7 1"
+
+
+class BoxBody(_Body, tag="box", kw_only=True):
+    """A box: size (x, y, z) m."""
+
+    size: Annotated[
+        list[Annotated[float, msgspec.Meta(gt=0, le=1.0)]], msgspec.Meta(min_length=3, max_length=3)
+    ]
+
+
+class CylinderBody(_Body, tag="cylinder", kw_only=True):
+    radius: Radius
+    height: Height
+
+
+class SphereBody(_Body, tag="sphere", kw_only=True):
+    radius: Radius
+
+
+class CupBody(_Body, tag="cup", kw_only=True):
+    """An open cup (a hollow cylinder), with a handle or not."""
+
+    radius: Radius
+    height: Height
+    handle: bool = False
+
+
+class MeshBody(_Body, tag="mesh", kw_only=True):
+    """An OBJ or STL file (a path on the simulator's host), scaled."""
+
+    path: str
+    scale: Scale = 1.0
+
+
+class UrdfBody(_Body, tag="urdf", kw_only=True):
+    """A URDF file (a path on the simulator's host), scaled."""
+
+    path: str
+    scale: Scale = 1.0
+
+
+#: A custom object on the wire: ``{"shape": "box", "size": [0.05, 0.05, 0.1]}``, ...
+Body = BoxBody | CylinderBody | SphereBody | CupBody | MeshBody | UrdfBody
+
+
 class Spawn(Request, tag="spawn"):
-    """Put an object on the table at (x, y) with yaw (rad): a catalogue object by ``name``,
-    or a custom one by ``shape`` (box: size; cylinder/cup: radius, height, handle; sphere:
-    radius; mesh: path to an OBJ/STL + scale; urdf: path + scale) with mass (kg)."""
+    """Put an object on the table at (x, y) m with yaw (rad): a catalogue object by
+    ``name`` (the ``catalogue`` op lists them), or a custom ``body`` (tagged by its shape)."""
 
     x: float
     y: float
     yaw: float = 0.0
     name: str = ""
-    shape: str = ""
-    size: list[float] = []
-    radius: float = 0.0
-    height: float = 0.0
-    handle: bool = False
-    path: str = ""
-    scale: float = 1.0
-    mass: float = 0.1
-    friction: float = 0.6
-    color: str = "0.7 0.7 0.7 1"
+    body: Body | None = None
 
 
 class Place(Request, tag="place"):

@@ -16,38 +16,17 @@ import numpy as np
 from bus_schema import keys
 from bus_schema import perception as msg
 from bus_schema.arrays import decode_array
-from bus_schema.codec import encode
-from bus_schema.errors import BadRequest, RequestError
+from bus_schema.codec import Codec, encode
+from bus_schema.errors import RequestError
+from bus_schema.vision import DepthFrame
 from core.features import LAYOUT, absent
 from services.common.client import Client, get_latched, relay
 from services.common.node import Node
+from services.perception.frames import SHAPE, transform_matrix
 from services.perception.pipeline import Detection, Settings, detect
 from services.perception.tracker import Tracker
 
-SHAPE = (480, 640)
-
-
-def depth_array(frame: dict, field: str = "depth") -> np.ndarray:
-    """A depth map of a decoded frame; BadRequest naming the field when it is not 480x640."""
-    d = frame[field]
-    if d.get("dtype") != "uint16" or list(d.get("shape", [])) != list(SHAPE):
-        raise BadRequest(
-            f"`{field}` must be uint16 {SHAPE}, got {d.get('dtype')} {d.get('shape')}", field
-        )
-    if len(d["data"]) != SHAPE[0] * SHAPE[1] * 2:
-        raise BadRequest(f"`{field}.data` has {len(d['data'])} bytes", f"{field}.data")
-    return np.frombuffer(d["data"], "<u2").reshape(SHAPE)
-
-
-def transform_matrix(message: dict | None) -> np.ndarray | None:
-    """The 4x4 camera-to-robot matrix of a decoded calibration Transform, or None when
-    there is none, it is not valid, or it is not 16 finite numbers."""
-    if not message or not message.get("valid"):
-        return None
-    matrix = np.array(message.get("camera_to_robot", []), dtype=float)
-    if matrix.size != 16 or not np.isfinite(matrix).all():
-        return None
-    return matrix.reshape(4, 4)
+DEPTH_FRAME: Codec[DepthFrame] = Codec(DepthFrame)
 
 
 class Perception:
@@ -102,7 +81,7 @@ class Perception:
     def on_depth(self, sample) -> None:
         if self._frame is not None:
             self._skipped += 1
-        self._frame = msgspec.msgpack.decode(sample.payload.to_bytes())
+        self._frame = sample.payload.to_bytes()  # decoded (and checked) by the worker thread
         self._wake.set()
 
     # --- processing ---------------------------------------------------------------------
@@ -158,16 +137,16 @@ class Perception:
             if frame is None:
                 continue
             try:
-                depth = depth_array(frame)
-                detections, _ = self.process(depth, frame["info"])
+                decoded = DEPTH_FRAME.decode(frame)  # the contract's type: names a bad field
+                depth = decode_array(decoded.depth, "depth", dtype="uint16", shape=SHAPE)
+                detections, _ = self.process(depth, msgspec.structs.asdict(decoded.info))
             except RequestError as exc:
                 self.bad_frames += 1
                 self.node.log.debug("frame skipped: %s", exc)
                 continue
-            header = frame["header"]
             self.pub.publish(
-                sim_time=header["sim_time"],
-                frame_seq=header["seq"],
+                sim_time=decoded.header.sim_time,
+                frame_seq=decoded.header.seq,
                 skipped=skipped,
                 objects=self._track(detections),
             )

@@ -3,9 +3,9 @@
 Everything the planner knows comes from other services at request time: the effect
 prototypes (and, for d_e, their members) from the concept service, behavior effect
 probabilities from the affordance service, the object's features from a perception
-snapshot, the object's pose and the table from the simulator. Execution runs each step
-through the simulator (act, settle), perceives the effect, categorises it with the
-concept service, and re-plans on a surprise.
+snapshot, the object's pose and the table from the simulator. Execution is
+``services.planner.execute`` (bus-free) over ``_BusWorld``: each step through the simulator
+(act, settle), perceived, categorised by the concept service, re-planned on a surprise.
 """
 
 from __future__ import annotations
@@ -19,15 +19,14 @@ import numpy as np
 from bus_schema import keys
 from bus_schema import planner as msg
 from bus_schema.errors import BadRequest, NotFound, RequestError
-from bus_schema.sim import EFFECTS, TABLE_X, TABLE_Y, ObjectInfo
+from bus_schema.sim import TABLE_X, TABLE_Y, ObjectInfo
 from core.matching import nearest
 from services.common.client import Client, relay
 from services.common.node import Node
+from services.planner import execute as execution
 from services.planner import plan as planning
 
 POSITION = ("pos_x", "pos_y", "pos_z")
-SURPRISE = 0.03  # m: the least miss (or move by hand) that counts as a surprise
-MAX_STEPS = 10  # behaviors one execute runs at most, re-plans included
 
 
 class Planner:
@@ -104,14 +103,10 @@ class Planner:
     # --- goals --------------------------------------------------------------------------
 
     def goal(self, spec: msg.Goal, state: np.ndarray, names: list[str]) -> planning.Goal:
-        if spec.kind == "effect":
-            if spec.effect not in EFFECTS:
-                raise NotFound(
-                    f"unknown effect {spec.effect!r}; effects: {list(EFFECTS)}", field="goal.effect"
-                )
+        if isinstance(spec, msg.EffectGoal):
             return planning.Goal(effect=spec.effect)
         ix, iy = names.index("pos_x"), names.index("pos_y")
-        if spec.kind == "position":
+        if isinstance(spec, msg.PositionGoal):
             x, y = spec.x, spec.y
         else:
             x, y = state[ix] + spec.dx, state[iy] + spec.dy
@@ -196,8 +191,6 @@ class Planner:
                 f"perception does not see object {obj.id}", code="not_found", field="object"
             )
         result, goal, names, protos = self._plan(req, state)
-        trace: list[msg.TraceStep] = []
-        replans, queue, replanned = 0, list(result.steps), False
         if not result.found:
             return msg.ExecuteReply(
                 success=False,
@@ -206,121 +199,82 @@ class Planner:
                 final=self._position(state, names),
                 reason=result.reason,
             )
-        reason, executed = "", 0
-        while queue:
-            if executed >= MAX_STEPS:
-                reason = f"stopped after {MAX_STEPS} steps"
-                break
-            step = queue.pop(0)
-            executed += 1
-            act = self.sim.act(behavior=step.behavior, object=obj.id, timeout=120)
-            t1 = self.sim.settle(max_time=2.0).sim_time
-            obj = self.target(obj.id)
-            after = self.perceive(obj, t1)
-            seen_after = after if after is not None else np.zeros_like(state)
-            # the thesis's check (the observed effect's category), reported beside the step;
-            # the step itself is judged by where the object went
-            category = self.concept.categorise(
-                distance=req.distance, effect=(seen_after - state).tolist()
-            )
-            observed = category.category
-            trace.append(
-                msg.TraceStep(
-                    behavior=step.behavior,
-                    planned=step.effect,
-                    observed=observed,
-                    label=act.effect,
-                    predicted=self._position(step.state, names),
-                    before=self._position(state, names),
-                    after=self._position(seen_after, names),
-                    replanned=replanned,
-                )
-            )
+        count = itertools.count(1)
+
+        def tell(step: execution.Executed) -> None:
             self.progress.publish(
                 request=request_id,
-                step=len(trace),
+                step=next(count),
                 behavior=step.behavior,
-                planned=step.effect,
-                observed=observed,
-                replanned=replanned,
+                planned=step.planned,
+                observed=step.observed,
+                replanned=step.replanned,
             )
-            replanned = False
-            if after is None:
-                reason = "the object is out of sight"
-                break
-            state = after
-            if self._reached(goal, state, trace):
-                break  # the goal holds: the rest of the plan is not needed
-            if goal.effect:
-                off_course = observed != step.effect
-            else:
-                miss = float(np.linalg.norm(state[goal.features] - step.state[goal.features]))
-                off_course = miss > self._bound(protos, step.effect, goal)
-            surprised_by_hand = False
-            if req.pause:
-                time.sleep(req.pause)
-                # a fresh look: frames rendered after this settle (one from before the pause
-                # would show the object where the step left it, whatever happened since)
-                t2 = self.sim.settle(max_time=2.0).sim_time
-                obj = self.target(obj.id)
-                moved = self.perceive(obj, t2)
-                if moved is not None:
-                    shift = (
-                        np.linalg.norm(moved[goal.features] - state[goal.features])
-                        if goal.features.size
-                        else 0.0
-                    )
-                    surprised_by_hand = shift > SURPRISE
-                    state = moved
-                    if self._reached(goal, state, trace):
-                        break
-            # re-plan from what is seen when the object is not where the step said (further
-            # than that effect's own spread), was moved, or the plan is done short of the goal
-            if off_course or surprised_by_hand or not queue:
-                if replans >= req.max_replans:
-                    reason = f"gave up after {replans} re-plans"
-                    break
-                replans += 1
-                again = self._search(req, state, goal, protos)
-                if again.found and not again.steps:
-                    queue = []
-                    break
-                if not again.found:
-                    reason = f"re-plan failed: {again.reason}"
-                    break
-                queue, replanned = list(again.steps), True
-        success = self._reached(goal, state, trace)
-        if not success and not reason:
-            reason = "the plan ran out before the goal held"
+
+        outcome = execution.execute(
+            _BusWorld(self, obj.id, req.distance),
+            state,
+            goal,
+            protos,
+            result,
+            lambda seen: self._search(req, seen, goal, protos),
+            max_replans=req.max_replans,
+            pause=req.pause,
+            on_step=tell,
+        )
         self.progress.publish(
             request=request_id,
-            step=len(trace),
+            step=len(outcome.steps),
             behavior="",
             planned="",
             observed="",
             replanned=False,
             done=True,
-            success=success,
+            success=outcome.success,
         )
         return msg.ExecuteReply(
-            success=success,
-            steps=trace,
-            replans=replans,
-            final=self._position(state, names),
-            reason=reason,
+            success=outcome.success,
+            steps=[
+                msg.TraceStep(
+                    behavior=e.behavior,
+                    planned=e.planned,
+                    observed=e.observed,
+                    label=e.label,
+                    predicted=self._position(e.predicted, names),
+                    before=self._position(e.before, names),
+                    after=self._position(e.after, names),
+                    replanned=e.replanned,
+                )
+                for e in outcome.steps
+            ],
+            replans=outcome.replans,
+            final=self._position(outcome.final, names),
+            reason=outcome.reason,
         )
 
-    @staticmethod
-    def _bound(protos: planning.Prototypes, effect: str, goal: planning.Goal) -> float:
-        """How far from its predicted place an object may end after ``effect`` and still be
-        on plan: twice the effect's own spread on the goal's features (its prototype's
-        variances), at least ``SURPRISE``."""
-        var = protos.variances[protos.index(effect)][goal.features]
-        return max(SURPRISE, 2.0 * float(np.sqrt(var.sum())))
 
-    @staticmethod
-    def _reached(goal: planning.Goal, state: np.ndarray, trace) -> bool:
-        if goal.effect:
-            return bool(trace) and trace[-1].observed == goal.effect
-        left = np.abs(goal.values - state[goal.features])
-        return bool(np.all(left <= goal.tolerance))
+class _BusWorld:
+    """``execute``'s world over the bus: the simulator acts and settles, perception looks
+    (the tracked object nearest the simulator's pose), the concept service categorises."""
+
+    def __init__(self, planner: Planner, object_id: int, distance: str):
+        self.planner, self.object_id, self.distance = planner, object_id, distance
+
+    def _look(self) -> np.ndarray | None:
+        # frames rendered after this settle: one from before would show a stale table
+        sim_time = self.planner.sim.settle(max_time=2.0).sim_time
+        return self.planner.perceive(self.planner.target(self.object_id), sim_time)
+
+    def act(self, behavior: str) -> tuple[str, np.ndarray | None]:
+        label = self.planner.sim.act(behavior=behavior, object=self.object_id, timeout=120).effect
+        return label, self._look()
+
+    def look(self) -> np.ndarray | None:
+        return self._look()
+
+    def categorise(self, effect: np.ndarray) -> str:
+        reply = self.planner.concept.categorise(distance=self.distance, effect=effect.tolist())
+        return reply.category
+
+    def wait(self, seconds: float) -> None:
+        time.sleep(seconds)

@@ -7,9 +7,9 @@ thread (30 Hz of wall time) when no request holds the world.
 
 from __future__ import annotations
 
-import dataclasses
 import threading
 
+import msgspec
 import numpy as np
 
 from bus_schema import sim as msg
@@ -137,8 +137,8 @@ class Simulator:
             raise BadRequest(f"`y` must be on the table, in {list(TABLE_Y)} m, got {y}", "y")
 
     def _spec(self, req: msg.Spawn) -> ObjectSpec:
-        if bool(req.name) == bool(req.shape):
-            raise BadRequest("give either `name` (a catalogue object) or `shape`", "name")
+        if bool(req.name) == (req.body is not None):
+            raise BadRequest("give either `name` (a catalogue object) or `body`", "name")
         if req.name:
             if req.name not in self.catalogue:
                 raise NotFound(
@@ -146,16 +146,14 @@ class Simulator:
                     field="name",
                 )
             return self.catalogue[req.name]
-        size = tuple(req.size) if req.size else (0.0, 0.0, 0.0)
-        if len(size) != 3:
-            raise BadRequest(f"`size` must be 3 numbers (x, y, z) m, got {list(size)}", "size")
-        fields = {f.name for f in dataclasses.fields(ObjectSpec)} - {"name", "noun", "size"}
+        body = msgspec.structs.asdict(req.body)  # the contract checked each shape's fields
+        shape = req.body.__struct_config__.tag
+        if "size" in body:
+            body["size"] = tuple(body["size"])
         try:
-            return ObjectSpec(
-                name=f"custom-{req.shape}", size=size, **{f: getattr(req, f) for f in fields}
-            )
-        except SpecError as exc:
-            raise BadRequest(str(exc), field=exc.field) from None
+            return ObjectSpec(name=f"custom-{shape}", shape=shape, **body)
+        except SpecError as exc:  # what the contract cannot know: a path that is not there
+            raise BadRequest(str(exc), field=f"body.{exc.field}") from None
 
     def handle_remove(self, req: msg.Remove) -> msg.ObjectsReply:
         with self.lock:

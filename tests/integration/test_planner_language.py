@@ -144,7 +144,7 @@ def test_planner_refuses_impossible_and_bad_goals(stack):
         call(
             stack,
             PLAN,
-            {"op": "plan", "object": 1, "goal": {"kind": "position", "x": float("nan")}},
+            {"op": "plan", "object": 1, "goal": {"kind": "position", "x": float("nan"), "y": 0.0}},
         )
     assert info.value.code == "bad_request"
 

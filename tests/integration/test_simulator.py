@@ -22,7 +22,7 @@ def sim(start_service):
 
 def spawn_and_act(bus, key, behavior, x, y, name="", **custom):
     call(bus, key, {"op": "reset", "seed": 0})
-    request = {"op": "spawn", "x": x, "y": y, **({"name": name} if name else custom)}
+    request = {"op": "spawn", "x": x, "y": y, **({"name": name} if name else {"body": custom})}
     oid = call(bus, key, request)["object"]["id"]
     call(bus, key, {"op": "settle", "max_time": 1.0})
     return call(bus, key, {"op": "act", "behavior": behavior, "object": oid}, timeout=60)
@@ -101,19 +101,35 @@ def test_bad_requests_name_the_problem_and_the_service_keeps_serving(bus, sim):
         ({"op": "spawn", "name": "box-cube", "x": -0.3, "y": float("nan")}, "bad_request", "y"),
         ({"op": "spawn", "name": "teapot", "x": -0.3, "y": 0.0}, "not_found", "name"),
         (
-            {"op": "spawn", "name": "box-cube", "shape": "box", "x": -0.3, "y": 0.0},
+            {
+                "op": "spawn",
+                "name": "box-cube",
+                "body": {"shape": "box", "size": [0.1, 0.1, 0.1]},
+                "x": -0.3,
+                "y": 0.0,
+            },
             "bad_request",
             "name",
         ),
         (
-            {"op": "spawn", "shape": "mesh", "path": "/nope.obj", "x": -0.3, "y": 0.0},
+            {"op": "spawn", "body": {"shape": "mesh", "path": "/nope.obj"}, "x": -0.3, "y": 0.0},
             "bad_request",
-            "path",
+            "body.path",
         ),
         (
-            {"op": "spawn", "shape": "box", "size": [0.1, 0.1], "x": -0.3, "y": 0.0},
+            {"op": "spawn", "body": {"shape": "box", "size": [0.1, 0.1]}, "x": -0.3, "y": 0.0},
             "bad_request",
-            "size",
+            "body.size",
+        ),
+        (
+            {"op": "spawn", "body": {"shape": "cone", "radius": 0.1}, "x": -0.3, "y": 0.0},
+            "bad_request",
+            "body.shape",
+        ),
+        (
+            {"op": "spawn", "body": {"shape": "sphere", "radius": -1}, "x": -0.3, "y": 0.0},
+            "bad_request",
+            "body.radius",
         ),
         ({"op": "remove", "object": 42}, "not_found", "object"),
         ({"op": "settle", "max_time": -1}, "bad_request", "max_time"),

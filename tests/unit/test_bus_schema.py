@@ -162,3 +162,38 @@ def test_rpc_error_carries_code_field_and_message():
     exc = RpcError(Error(code="not_ready", field="model", message="nothing learned yet"), "k/rpc")
     assert (exc.code, exc.field, exc.message) == ("not_ready", "model", "nothing learned yet")
     assert str(exc) == "not_ready [model] from k/rpc: nothing learned yet"
+
+
+def test_the_contract_carries_the_valid_values_and_help_prints_them():
+    from functools import reduce
+    from operator import or_
+
+    from bus_schema import planner
+
+    fields = {f.name: f for f in describe_op(planner.Execute, planner.ExecuteReply).fields}
+    assert fields["max_depth"].type == "int in [1, 5]"
+    assert fields["min_probability"].type == "float in (0, 1]"
+    assert fields["distance"].type == "'d_mm' | 'd_pm' | 'd_e'"
+    assert fields["goal.kind"].type == "'position' | 'offset' | 'effect'"
+    assert fields["goal[kind=position].tolerance"].type == "float in [0.005, 0.2]"
+    assert "'grasped'" in fields["goal[kind=effect].effect"].type
+    codec = Codec(reduce(or_, planner.PLANNER_RPC.ops))
+    for request, field, words in (
+        ({"op": "plan", "goal": {"kind": "teleport"}}, "goal.kind", "'position', 'offset'"),
+        ({"op": "plan", "goal": {"kind": "effect", "effect": "fly"}}, "goal.effect", "'pulled'"),
+        ({"op": "plan", "goal": {"kind": "offset"}, "distance": "d"}, "distance", "'d_pm'"),
+        ({"op": "plan", "goal": {"kind": "offset", "tolerance": 1}}, "goal.tolerance", "<= 0.2"),
+        ({"op": "execute", "goal": {"kind": "offset"}, "pause": -1}, "pause", ">= 0"),
+    ):
+        with pytest.raises(BadRequest) as info:
+            codec.decode(msgpack.packb(request))
+        assert info.value.field == field and words in info.value.message, info.value.message
+    goal = codec.decode(msgpack.packb({"op": "plan", "goal": {"kind": "offset", "dy": 0.2}})).goal
+    assert isinstance(goal, planner.OffsetGoal) and goal.dy == 0.2 and goal.tolerance == 0.04
+
+
+def test_the_contracts_shapes_are_the_simulators():
+    from bus_schema import sim as contract
+    from sim import objects
+
+    assert contract.SHAPES == objects.SHAPES

@@ -17,6 +17,7 @@ from core.features import (
     feature_vector,
     shape_index,
 )
+from services.perception.frames import depth_array
 from services.perception.pipeline import (
     Settings,
     attach_fragments,
@@ -25,7 +26,6 @@ from services.perception.pipeline import (
     fit_upright_cylinder,
     oriented_box,
 )
-from services.perception.service import depth_array
 from services.perception.tracker import Tracker
 
 

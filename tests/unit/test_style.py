@@ -7,6 +7,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from tests.procs import REPO
 
 
@@ -45,9 +47,32 @@ def _lint_with(tmp_path: Path, module: str, line: str) -> subprocess.CompletedPr
     )
 
 
-def test_the_import_rules_fail_on_a_planted_violation(tmp_path):
-    # a service importing another's module: the independence contract must break
-    out = _lint_with(tmp_path, "services.planner.plan", "import services.concept.som  # noqa")
+@pytest.mark.parametrize(
+    "module, line, contract, chain",
+    [
+        (  # a service importing another's module
+            "services.planner.plan",
+            "import services.concept.som  # noqa",
+            "no service imports another",
+            "services.planner.plan -> services.concept.som",
+        ),
+        (  # the CLI reaching into a service's handlers
+            "afford.demo",
+            "import services.planner.service  # noqa",
+            "the CLI reaches a service only over the bus",
+            "afford.demo -> services.planner.service",
+        ),
+        (  # the shared maths opening the bus
+            "core.matching",
+            "import zenoh  # noqa",
+            "core is bus-free",
+            "core.matching -> zenoh",
+        ),
+    ],
+)
+def test_the_import_rules_fail_on_a_planted_violation(tmp_path, module, line, contract, chain):
+    out = _lint_with(tmp_path, module, line)
     assert out.returncode != 0, out.stdout + out.stderr
-    assert "no service imports another" in out.stdout and "BROKEN" in out.stdout
-    assert "services.planner.plan -> services.concept.som" in out.stdout
+    broken = out.stdout.split(contract)[1].split("\n")[0:3]
+    assert any("BROKEN" in part for part in broken), out.stdout
+    assert chain in out.stdout

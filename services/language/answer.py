@@ -1,0 +1,286 @@
+"""Answering a parsed question about the table (bus-free): resolve the object meant, then
+say what it is, whether it has an adjective, what a behavior would do to it, what makes an
+effect happen, or do it (a behavior, a move in steps).
+
+What the robot knows and does comes through a small protocol (``Robot``: the affordance
+predictions, a behavior done, a move planned and carried out, an effect planned); the
+language service implements it over the bus, the unit tests over a fake table. The table
+itself comes in as ``Seen`` objects (what perception sees, what the concept service calls
+them).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from typing import Protocol
+
+import numpy as np
+
+from bus_schema.sim import BEHAVIORS, EFFECTS
+from core.vocabulary import PAIR_OF, PAIRS
+from services.language import grammar
+
+EFFECT_WORDS = {
+    "moved-left": "move left",
+    "moved-right": "move right",
+    "moved-forward": "move forward",
+    "pulled": "come closer",
+    "grasped": "be grasped",
+    "knocked": "fall over",
+    "disappeared": "disappear",
+    "no-change": "not change",
+}
+PAST = {
+    "moved-left": "it moved left",
+    "moved-right": "it moved right",
+    "moved-forward": "it moved forward",
+    "pulled": "it came closer",
+    "grasped": "I got it",
+    "knocked": "it fell over",
+    "disappeared": "it is gone",
+    "no-change": "nothing changed",
+}
+STEP = 0.20  # m: "move it left" moves it this far
+OFFSETS = {"left": (0.0, -STEP), "right": (0.0, STEP), "forward": (-STEP, 0.0), "back": (STEP, 0.0)}
+
+
+@dataclasses.dataclass
+class Seen:
+    """An object on the table as the robot knows it."""
+
+    id: int
+    position: tuple[float, float]
+    features: np.ndarray | None
+    noun: tuple[str, float] = ("thing", 0.0)
+    adjectives: dict[str, tuple[str, float]] = dataclasses.field(default_factory=dict)
+
+    def description(self) -> str:
+        words = [self.adjectives[p][0] for p in PAIRS if p in self.adjectives] + [self.noun[0]]
+        article = "an" if words[0][0] in "aeiou" else "a"
+        return f"object {self.id} ({article} {' '.join(words)})"
+
+    def has(self, adjective: str) -> bool:
+        pair = PAIR_OF[adjective]
+        return pair in self.adjectives and self.adjectives[pair][0] == adjective
+
+
+class Clarify(Exception):
+    """The sentence needs an answer from the user first (an ambiguous reference, say)."""
+
+
+class Refusal(Exception):
+    """Nothing to do: say why (no such object, nothing learned yet ...)."""
+
+
+def percent(p: float) -> str:
+    return f"{100 * p:.0f} %"
+
+
+class Robot(Protocol):
+    def effects(self, features: np.ndarray) -> dict[str, np.ndarray]:
+        """Per behavior, the probabilities of the 8 effects (``EFFECTS`` order)."""
+
+    def do(self, behavior: str, object_id: int) -> str:
+        """Run a behavior on the object and let it settle: the effect label."""
+
+    def move(self, object_id: int, dx: float, dy: float) -> tuple[bool, list[str], str]:
+        """Move the object by (dx, dy) m in steps: success, behaviors done, why not.
+        Raises Refusal when it cannot even start."""
+
+    def plan_effect(self, object_id: int, effect: str) -> list[str]:
+        """Behaviors that bring ``effect`` about in steps; empty when none does."""
+
+
+class Answerer:
+    """Answers meanings about a scene; remembers the object "it" refers to."""
+
+    def __init__(self, robot: Robot):
+        self.robot = robot
+        self.it: int | None = None
+
+    def resolve(self, ref: grammar.Ref, scene: list[Seen]) -> Seen:
+        if ref.number is not None:
+            found = [s for s in scene if s.id == ref.number]
+            if not found:
+                ids = ", ".join(str(s.id) for s in scene) or "none"
+                raise Refusal(f"There is no object {ref.number} on the table (objects: {ids}).")
+            return self._remember(found[0])
+        if ref.it:
+            found = [s for s in scene if s.id == self.it]
+            if not found:
+                raise Refusal("I do not know what 'it' is: name an object first.")
+            return found[0]
+        found = [s for s in scene if not ref.noun or s.noun[0] == ref.noun]  # "the tall one"
+        found = [s for s in found if all(s.has(a) for a in ref.adjectives)]
+        if not found:
+            seen = "; ".join(s.description() for s in scene) or "nothing"
+            raise Refusal(
+                f"I see no {' '.join([*ref.adjectives, ref.noun or 'one'])}. I see: {seen}."
+            )
+        if len(found) > 1:
+            options = "; ".join(s.description() for s in found)
+            raise Clarify(f"Which {ref.noun or 'one'} do you mean: {options}?")
+        return self._remember(found[0])
+
+    def _remember(self, seen: Seen) -> Seen:
+        self.it = seen.id
+        return seen
+
+    def _needs_features(self, seen: Seen) -> np.ndarray:
+        if seen.features is None:
+            raise Refusal(f"I cannot see object {seen.id} from here.")
+        return seen.features
+
+    def effects(self, seen: Seen) -> dict[str, np.ndarray]:
+        return self.robot.effects(self._needs_features(seen))
+
+    # --- answers ------------------------------------------------------------------------
+
+    def answer(self, meaning: grammar.Meaning, scene: list[Seen]) -> str:
+        kind = meaning.kind
+        if kind == "which":
+            if meaning.adjective:
+                hits = [s for s in scene if s.has(meaning.adjective)]
+                word = meaning.adjective
+                conf = [s.adjectives[PAIR_OF[word]][1] for s in hits]
+            else:
+                hits = [s for s in scene if s.noun[0] == meaning.noun]
+                word = f"{meaning.noun}es" if meaning.noun == "box" else f"{meaning.noun}s"
+                conf = [s.noun[1] for s in hits]
+            if not hits:
+                return f"None of the objects on the table is {word}."
+            listed = ", ".join(
+                f"object {s.id} ({percent(c)})" for s, c in zip(hits, conf, strict=True)
+            )
+            return f"{'These are' if len(hits) > 1 else 'This is'} {word}: {listed}."
+        seen = self.resolve(meaning.ref, scene)
+        if kind == "what_is":
+            self._needs_features(seen)
+            parts = [f"{seen.noun[0]} {percent(seen.noun[1])}"]
+            parts += [
+                f"{seen.adjectives[p][0]} {percent(seen.adjectives[p][1])}"
+                for p in PAIRS
+                if p in seen.adjectives
+            ]
+            return (
+                f"Object {seen.id} is {seen.description()[len(f'object {seen.id} (') : -1]} "
+                f"({', '.join(parts)})."
+            )
+        if kind == "is_adj":
+            self._needs_features(seen)
+            pair = PAIR_OF[meaning.adjective]
+            if pair not in seen.adjectives:
+                raise Refusal(f"I have not learned {pair} yet.")
+            label, conf = seen.adjectives[pair]
+            yes = label == meaning.adjective
+            return f"{'Yes' if yes else 'No'}: object {seen.id} is {label} ({percent(conf)})."
+        if kind == "what_happens":
+            per = self.effects(seen)
+            behaviors = self._behaviors(meaning.behavior)
+            lines = []
+            for b in behaviors:
+                p = per[b]
+                order = np.argsort(p)[::-1]
+                first, second = order[0], order[1]
+                text = (
+                    f"if I {b} object {seen.id}, it will most likely "
+                    f"{EFFECT_WORDS[EFFECTS[first]]} ({percent(p[first])})"
+                )
+                if p[second] >= 0.1:
+                    text += f", or {EFFECT_WORDS[EFFECTS[second]]} ({percent(p[second])})"
+                lines.append(text)
+            text = "; ".join(lines)
+            return text[0].upper() + text[1:] + "."
+        if kind == "what_can":
+            per = self.effects(seen)
+            column = EFFECTS.index(meaning.effect)
+            ranked = sorted(((float(p[column]), b) for b, p in per.items()), reverse=True)
+            p, b = ranked[0]
+            goal = EFFECT_WORDS[meaning.effect]
+            if p >= 0.3:
+                also = [f"{b2} ({percent(p2)})" for p2, b2 in ranked[1:3] if p2 >= 0.2]
+                more = f"; {', '.join(also)} might too" if also else ""
+                return f"To make object {seen.id} {goal}, {b} it ({percent(p)}){more}."
+            planned = " then ".join(self.robot.plan_effect(seen.id, meaning.effect))
+            if planned:
+                return (
+                    f"No single behavior makes object {seen.id} {goal} (best: {b}, "
+                    f"{percent(p)}), but in steps: {planned}."
+                )
+            return f"Nothing I can do makes object {seen.id} {goal} (best: {b}, {percent(p)})."
+        if kind == "act":
+            return self.act(seen, meaning.behavior)
+        if kind == "move":
+            return self.move(seen, meaning.directions)
+        raise Refusal(f"I cannot answer a {kind} yet.")
+
+    @staticmethod
+    def _behaviors(word: str) -> list[str]:
+        if word == "push":
+            return ["push-left", "push-right", "push-forward"]
+        if word == "grasp":
+            return ["top-grasp", "side-grasp"]
+        return [word]
+
+    def act(self, seen: Seen, behavior: str) -> str:
+        if behavior == "push":
+            raise Clarify(f"Which way shall I push object {seen.id}: left, right or forward?")
+        if behavior == "grasp":
+            per = self.effects(seen)
+            column = EFFECTS.index("grasped")
+            behavior = max(("top-grasp", "side-grasp"), key=lambda b: per[b][column])
+        if behavior not in BEHAVIORS:
+            raise Refusal(f"I cannot {behavior}.")
+        effect = self.robot.do(behavior, seen.id)
+        return f"I did {behavior} on object {seen.id}: {PAST[effect]}."
+
+    def move(self, seen: Seen, directions: tuple[str, ...]) -> str:
+        lines = []
+        for direction in directions:
+            dx, dy = OFFSETS[direction]
+            try:
+                success, behaviors, why = self.robot.move(seen.id, dx, dy)
+            except Refusal as exc:
+                lines.append(f"could not move object {seen.id} {direction}: {exc}")
+                break
+            steps = " then ".join(behaviors) or "nothing"
+            if success:
+                lines.append(f"moved object {seen.id} {direction} ({steps})")
+            else:
+                lines.append(f"tried to move object {seen.id} {direction} ({steps}) but {why}")
+                break
+        return "I " + "; then I ".join(lines) + "."
+
+    def ask(
+        self, meanings: list[grammar.Meaning], scene: Callable[[], list[Seen]]
+    ) -> tuple[str, str, list[tuple[grammar.Meaning, str, str]]]:
+        """Answer each clause in turn over the table ``scene()`` returns (looked at again
+        after an act or a move); stops at the first clause that is refused or needs an
+        answer first. Returns the answer, its status and (meaning, status, text) per clause."""
+        table = scene()
+        answers, clauses, status = [], [], "ok"
+        for meaning in meanings:
+            try:
+                text, clause_status = self.answer(meaning, table), "ok"
+            except Clarify as exc:
+                text, clause_status = str(exc), "ambiguous"
+            except Refusal as exc:
+                text, clause_status = str(exc), "refused"
+            answers.append(text)
+            clauses.append((meaning, clause_status, text))
+            if clause_status != "ok":
+                status = clause_status
+                break  # later clauses may depend on this one ("then push it")
+            if meaning.kind in ("act", "move"):
+                table = scene()  # the table changed
+        return " ".join(answers), status, clauses
+
+
+def meaning_map(meaning: grammar.Meaning) -> dict:
+    out = {k: v for k, v in dataclasses.asdict(meaning).items() if v not in ("", (), None)}
+    if meaning.ref is not None:
+        out["ref"] = meaning.ref.words()
+    if "directions" in out:
+        out["directions"] = list(out["directions"])
+    return out

@@ -1,0 +1,163 @@
+"""Carrying a plan out (thesis 3.5, Algorithm 2's execution), bus-free.
+
+The loop acts, looks, and judges each step by where the object went: a step is on plan
+while the object ends within ``bound`` of the place the step predicted (twice that
+effect's own spread, at least ``SURPRISE``); otherwise, when a pause shows the object moved
+by hand, or when the plan runs out short of the goal, it re-plans from what it sees. It
+stops as soon as the goal holds, after ``max_replans`` re-plans or ``MAX_STEPS`` behaviors.
+The thesis's own check, the observed effect's category, is reported beside each step (and
+is the judge for an effect goal, which has no place).
+
+The world is a small protocol (``World``): the service implements it over the bus
+(simulator, perception, concept), the unit tests over a fake table.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from typing import Protocol
+
+import numpy as np
+
+from services.planner.plan import Goal, Plan, Prototypes, Step
+
+SURPRISE = 0.03  # m: the least miss (or move by hand) that counts as a surprise
+MAX_STEPS = 10  # behaviors one execute runs at most, re-plans included
+
+
+class World(Protocol):
+    def act(self, behavior: str) -> tuple[str, np.ndarray | None]:
+        """Run ``behavior`` on the object, let it settle, look: the tutor's label of what
+        happened (reported, never used to judge) and the object's perceived features
+        (None when it is out of sight)."""
+
+    def look(self) -> np.ndarray | None:
+        """A fresh look after a pause (frames from after it): the features, or None."""
+
+    def categorise(self, effect: np.ndarray) -> str:
+        """The effect category of an observed effect (after - before)."""
+
+    def wait(self, seconds: float) -> None:
+        """Let ``seconds`` pass (someone may move the object meanwhile)."""
+
+
+@dataclasses.dataclass
+class Executed:
+    """One behavior carried out: what was planned and observed, the states around it."""
+
+    behavior: str
+    planned: str
+    observed: str
+    label: str
+    predicted: np.ndarray
+    before: np.ndarray
+    after: np.ndarray
+    replanned: bool
+
+
+@dataclasses.dataclass
+class Outcome:
+    success: bool
+    steps: list[Executed]
+    replans: int
+    final: np.ndarray
+    reason: str = ""
+
+
+def bound(protos: Prototypes, effect: str, goal: Goal) -> float:
+    """How far from its predicted place an object may end after ``effect`` and still be on
+    plan: twice the effect's own spread on the goal's features, at least ``SURPRISE``."""
+    var = protos.variances[protos.index(effect)][goal.features]
+    return max(SURPRISE, 2.0 * float(np.sqrt(var.sum())))
+
+
+def reached(goal: Goal, state: np.ndarray, steps: list[Executed]) -> bool:
+    if goal.effect:
+        return bool(steps) and steps[-1].observed == goal.effect
+    left = np.abs(goal.values - state[goal.features])
+    return bool(np.all(left <= goal.tolerance))
+
+
+def execute(
+    world: World,
+    state: np.ndarray,
+    goal: Goal,
+    protos: Prototypes,
+    first: Plan,
+    search: Callable[[np.ndarray], Plan],
+    *,
+    max_replans: int = 3,
+    pause: float = 0.0,
+    on_step: Callable[[Executed], None] | None = None,
+) -> Outcome:
+    """Carry out ``first`` (a found plan from ``state``) in ``world``; ``search(state)``
+    plans again from a perceived state. ``on_step`` hears of each behavior as it is done."""
+    steps: list[Executed] = []
+    replans, queue, replanned = 0, list(first.steps), False
+    reason = ""
+    while queue:
+        if len(steps) >= MAX_STEPS:
+            reason = f"stopped after {MAX_STEPS} steps"
+            break
+        step: Step = queue.pop(0)
+        label, after = world.act(step.behavior)
+        seen_after = after if after is not None else np.zeros_like(state)
+        done = Executed(
+            behavior=step.behavior,
+            planned=step.effect,
+            observed=world.categorise(seen_after - state),
+            label=label,
+            predicted=step.state,
+            before=state,
+            after=seen_after,
+            replanned=replanned,
+        )
+        steps.append(done)
+        if on_step is not None:
+            on_step(done)
+        replanned = False
+        if after is None:
+            reason = "the object is out of sight"
+            break
+        state = after
+        if reached(goal, state, steps):
+            break  # the goal holds: the rest of the plan is not needed
+        if goal.effect:
+            off_course = done.observed != step.effect
+        else:
+            miss = float(np.linalg.norm(state[goal.features] - step.state[goal.features]))
+            off_course = miss > bound(protos, step.effect, goal)
+        moved_by_hand = False
+        if pause:
+            world.wait(pause)
+            moved = world.look()
+            if moved is not None:
+                shift = (
+                    np.linalg.norm(moved[goal.features] - state[goal.features])
+                    if goal.features.size
+                    else 0.0
+                )
+                moved_by_hand = shift > SURPRISE
+                state = moved
+                if reached(goal, state, steps):
+                    break
+        # re-plan from what is seen when the object is not where the step said, was moved,
+        # or the plan is done short of the goal
+        if off_course or moved_by_hand or not queue:
+            if replans >= max_replans:
+                reason = f"gave up after {replans} re-plans"
+                break
+            replans += 1
+            again = search(state)
+            if again.found and not again.steps:
+                queue = []
+                break
+            if not again.found:
+                reason = f"re-plan failed: {again.reason}"
+                break
+            queue, replanned = list(again.steps), True
+    success = reached(goal, state, steps)
+    if not success and not reason:
+        reason = "the plan ran out before the goal held"
+    return Outcome(success=success, steps=steps, replans=replans, final=state, reason=reason)

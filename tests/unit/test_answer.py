@@ -1,0 +1,130 @@
+"""The language service's answers (services/language/answer.py) over a fake robot and a
+fixed table: no bus, no simulator, the real grammar."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from bus_schema.sim import BEHAVIORS, EFFECTS
+from services.language import grammar
+from services.language.answer import Answerer, Refusal, Seen
+
+FALLS = EFFECTS.index("knocked")
+
+
+class FakeRobot:
+    """Pushes knock object 2 (the tall one) over; nothing else happens to anything."""
+
+    def __init__(self, move=(True, ["push-left", "push-left"], ""), plan=()):
+        self.done: list[tuple[str, int]] = []
+        self.moves: list[tuple[int, float, float]] = []
+        self.move_reply = move
+        self.plan = list(plan)
+
+    def effects(self, features):
+        tall = features[0] > 0.5
+        out = {}
+        for b in BEHAVIORS:
+            p = np.full(len(EFFECTS), 0.02)
+            p[FALLS if tall and b.startswith("push") else EFFECTS.index("no-change")] = 0.86
+            if tall and b == "push-left":  # the surest way to knock it over
+                p[FALLS], p[EFFECTS.index("no-change")] = 0.9, 0.0
+            out[b] = p
+        return out
+
+    def do(self, behavior, object_id):
+        self.done.append((behavior, object_id))
+        return "knocked" if object_id == 2 else "no-change"
+
+    def move(self, object_id, dx, dy):
+        self.moves.append((object_id, dx, dy))
+        if self.move_reply is None:
+            raise Refusal("the planner has no concepts yet")
+        return self.move_reply
+
+    def plan_effect(self, object_id, effect):
+        return self.plan
+
+
+def table():
+    return [
+        Seen(1, (-0.3, -0.1), np.array([0.0]), ("box", 0.9), {"short-tall": ("short", 0.8)}),
+        Seen(2, (-0.3, 0.1), np.array([1.0]), ("box", 0.7), {"short-tall": ("tall", 0.95)}),
+        Seen(3, (-0.4, 0.0), None),  # on the table, not seen by perception
+    ]
+
+
+def ask(answerer, text, scene=table):
+    return answerer.ask(grammar.parse(text), scene)
+
+
+def test_what_an_object_is_with_the_confidences():
+    answer, status, _ = ask(Answerer(FakeRobot()), "what is object 1?")
+    assert status == "ok"
+    assert answer == "Object 1 is a short box (box 90 %, short 80 %)."
+
+
+def test_which_objects_have_an_adjective():
+    answer, status, _ = ask(Answerer(FakeRobot()), "which objects are tall?")
+    assert status == "ok" and answer == "This is tall: object 2 (95 %)."
+
+
+def test_an_ambiguous_reference_asks_back_and_stops_the_sentence():
+    robot = FakeRobot()
+    answer, status, clauses = ask(Answerer(robot), "push the box left and then pull it")
+    assert status == "ambiguous" and answer.startswith("Which box do you mean")
+    assert len(clauses) == 1 and robot.done == []  # nothing done on a guess
+
+
+def test_it_is_the_last_object_named_and_the_table_is_looked_at_again_after_an_act():
+    robot, looks = FakeRobot(), []
+
+    def scene():
+        looks.append(1)
+        return table()
+
+    answerer = Answerer(robot)
+    answer, status, clauses = ask(answerer, "push the tall box left then pull it", scene)
+    assert status == "ok", answer
+    assert robot.done == [("push-left", 2), ("pull", 2)]
+    assert "it fell over" in answer and len(looks) == 3
+
+
+def test_what_a_behavior_would_do_is_the_predicted_effect():
+    answer, _, _ = ask(Answerer(FakeRobot()), "what happens if I push object 2 left?")
+    assert answer == "If I push-left object 2, it will most likely fall over (90 %)."
+
+
+def test_how_to_make_an_effect_happen_names_the_best_behavior_or_a_plan():
+    answer, _, _ = ask(Answerer(FakeRobot()), "how can I make object 2 fall over?")
+    assert answer == (
+        "To make object 2 fall over, push-left it (90 %); push-right (86 %), "
+        "push-forward (86 %) might too."
+    )
+    robot = FakeRobot(plan=["push-left", "pull"])
+    answer, _, _ = ask(Answerer(robot), "how can I make object 1 fall over?")
+    assert "in steps: push-left then pull" in answer
+    answer, _, _ = ask(Answerer(FakeRobot()), "how can I make object 1 fall over?")
+    assert answer.startswith("Nothing I can do makes object 1 fall over")
+
+
+def test_a_move_is_planned_in_steps_and_a_failure_says_why():
+    robot = FakeRobot()
+    answer, status, _ = ask(Answerer(robot), "move object 1 to the left")
+    assert status == "ok" and robot.moves == [(1, 0.0, -0.20)]
+    assert answer == "I moved object 1 left (push-left then push-left)."
+    robot = FakeRobot(move=(False, ["push-left"], "the object is out of sight"))
+    answer, _, _ = ask(Answerer(robot), "move object 1 to the left")
+    assert answer == ("I tried to move object 1 left (push-left) but the object is out of sight.")
+    answer, _, _ = ask(Answerer(FakeRobot(move=None)), "move object 1 to the left")
+    assert answer == "I could not move object 1 left: the planner has no concepts yet."
+
+
+def test_refusals_name_what_is_missing():
+    answerer = Answerer(FakeRobot())
+    answer, status, _ = ask(answerer, "what is object 3?")
+    assert status == "refused" and answer == "I cannot see object 3 from here."
+    answer, status, _ = ask(answerer, "what is object 9?")
+    assert status == "refused" and "There is no object 9" in answer
+    answer, status, _ = ask(Answerer(FakeRobot()), "push it left")
+    assert status == "refused" and "what 'it' is" in answer
