@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+from typing import Annotated
+
+import msgspec
+
 from bus_schema.header import Message
 from bus_schema.registry import Port, register
 from bus_schema.rpc import Reply, Request
@@ -26,9 +30,12 @@ class Transform(Message):
 class Calibrate(Request, tag="calibrate"):
     """Move the hands through ``poses`` (each [hand, x, y, z]: hand 0 right, 1 left; m,
     robot frame; empty: the default set), find the LED markers in Kinect frames and fit
-    the rigid camera-to-robot transform (Kabsch)."""
+    the rigid camera-to-robot transform (Kabsch). A fit whose rms residual exceeds
+    ``max_rms`` (m) is refused and the previous calibration kept: an object in front of the
+    markers, or an arm left mid-behavior, gives a wrong fit that would mislead perception."""
 
     poses: list[list[float]] = []
+    max_rms: Annotated[float, msgspec.Meta(gt=0, le=1)] = 0.01
 
 
 class CalibrateReply(Reply):

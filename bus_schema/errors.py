@@ -18,6 +18,8 @@ CODES: dict[str, str] = {
     "not_ready": "the service is not in a state to answer yet (no model trained, no calibration)",
     "conflict": "the request conflicts with the current state (already running, duplicate id)",
     "timeout": "a dependency did not answer in time",
+    "storage": "the service could not keep what it was given (a full disk, a refused store); "
+    "nothing of the request was stored",
     "unavailable": "no service answered on the key",
     "internal": "an unexpected failure inside the service; it is logged with its traceback",
 }

@@ -30,7 +30,7 @@ from services.affordance.model import (
     cross_validate,
     fit_behavior,
 )
-from services.affordance.store import ExperienceStore, default_path
+from services.affordance.store import ExperienceStore, StoreError, StoreFull, default_path
 from services.common.experience import from_record, to_record
 from services.common.models import load_newest, why_not
 from services.common.node import Node
@@ -75,8 +75,16 @@ class Affordance:
         self.store_path = default_path(data)
         self.models_dir = data / "models"
         self.lock = threading.Lock()
-        self.store = ExperienceStore(self.store_path)
         self.store_lock = threading.Lock()  # one connection, one request at a time
+        self.store: ExperienceStore | None = None
+        self.store_problem = ""
+        try:
+            self.store = ExperienceStore(self.store_path, getattr(node.config, "store_max_mb", 0.0))
+        except StoreError as exc:  # serve anyway: every store op says what is wrong
+            self.store_problem = str(exc)
+            node.log.error("experience store refused: %s", exc)
+        else:
+            node.on_close(self.store.close)
         self.models: dict | None = None
         self.meta: dict = {}
         self._load_newest()
@@ -104,6 +112,13 @@ class Affordance:
 
     # --- the experience store ------------------------------------------------------------
 
+    def _store(self) -> ExperienceStore:
+        if self.store is None:
+            raise RequestError(
+                f"the experience store cannot be used: {self.store_problem}", code="storage"
+            )
+        return self.store
+
     def _run(self, store: ExperienceStore, run: str) -> str:
         """``run``, or the newest when empty; not_ready / not_found say what to do."""
         runs = store.runs()
@@ -119,40 +134,49 @@ class Affordance:
 
     def handle_begin_run(self, req: msg.BeginRun) -> msg.RunInfo:
         with self.store_lock:
+            store = self._store()
             try:
-                self.store.start_run(req.run, req.layout, req.config)
+                store.start_run(req.run, req.layout, req.config)
             except ValueError as exc:  # the run exists with another layout
                 raise RequestError(str(exc), field="layout", code="conflict") from None
-            return msg.RunInfo(**self.store.info(req.run))
+            except StoreFull as exc:
+                raise RequestError(str(exc), code="storage") from None
+            return msg.RunInfo(**store.info(req.run))
 
     def handle_record(self, req: msg.Record) -> msg.RecordReply:
         item = from_record(req.run, req.interaction)
         with self.store_lock:
-            if req.run not in self.store.runs():
+            store = self._store()
+            if req.run not in store.runs():
                 raise NotFound(f"no run {req.run!r}: begin_run first", field="run")
             try:
-                stored = self.store.record(item)
+                stored = store.record(item)
             except ValueError as exc:  # a feature vector of the wrong length
                 raise BadRequest(str(exc), field="interaction") from None
-            return msg.RecordReply(stored=stored, count=self.store.count(req.run))
+            except StoreFull as exc:
+                raise RequestError(str(exc), code="storage") from None
+            return msg.RecordReply(stored=stored, count=store.count(req.run))
 
     def handle_runs(self, _: msg.Runs) -> msg.RunsReply:
         with self.store_lock:
-            runs = [msg.RunInfo(**self.store.info(r)) for r in self.store.runs()]
+            store = self._store()
+            runs = [msg.RunInfo(**store.info(r)) for r in store.runs()]
         return msg.RunsReply(store=str(self.store_path), runs=runs)
 
     def handle_keys(self, req: msg.Keys) -> msg.KeysReply:
         with self.store_lock:
-            run = self._run(self.store, req.run)
-            done = sorted(self.store.done(run))
+            store = self._store()
+            run = self._run(store, req.run)
+            done = sorted(store.done(run))
         return msg.KeysReply(run=run, keys=[k[1:] for k in done])
 
     def handle_interactions(self, req: msg.Interactions) -> msg.InteractionsReply:
         with self.store_lock:
-            run = self._run(self.store, req.run)
-            total = self.store.count(run)
-            layout = self.store.layout(run)
-            items = list(self.store.interactions(run, req.offset, req.limit, req.samples))
+            store = self._store()
+            run = self._run(store, req.run)
+            total = store.count(run)
+            layout = store.layout(run)
+            items = list(store.interactions(run, req.offset, req.limit, req.samples))
         end = req.offset + len(items)
         return msg.InteractionsReply(
             run=run,
@@ -166,6 +190,7 @@ class Affordance:
     # --- the predictors ---------------------------------------------------------------------
 
     def _data(self, run: str):
+        self._store()  # refused at start: say why
         store = ExperienceStore(self.store_path)  # a reader of its own (WAL): no lock held
         try:
             run = self._run(store, run)
@@ -173,7 +198,10 @@ class Affordance:
         finally:
             store.close()
         if not items:
-            raise RequestError(f"run {run!r} has no interactions yet", code="not_ready")
+            raise RequestError(
+                f"run {run!r} has no interactions yet: `afford collect --run {run}` records them",
+                code="not_ready",
+            )
         data, digest = training_data(items)
         return run, data, digest
 

@@ -6,6 +6,12 @@ by skipping the keys it already has. Each interaction is written in its own tran
 (WAL journal): a crash loses at most the interaction in flight. Feature vectors and the
 pose time series are stored as little-endian float64 blobs; the feature layout (slot names)
 is stored once per run, so an export names every column.
+
+The file carries its schema version (SQLite's ``user_version``): a store from before
+versioning (the same tables, version 0) is stamped, one written by a newer version or a file
+that is not a store is refused with ``StoreError`` naming it. A write that does not fit (a
+full disk, or the optional size cap) raises ``StoreFull`` and stores nothing of that
+interaction: every row committed before it stays.
 """
 
 from __future__ import annotations
@@ -19,6 +25,17 @@ from pathlib import Path
 import numpy as np
 
 from core.experience import Interaction, write_csv, write_parquet
+
+#: The schema this code reads and writes (``PRAGMA user_version``).
+SCHEMA_VERSION = 1
+
+
+class StoreError(Exception):
+    """The store cannot be used as it is (not a store, a newer schema, a broken file)."""
+
+
+class StoreFull(StoreError):
+    """A write did not fit: the disk (or the size cap) is full; nothing of it was stored."""
 
 
 def default_path(data_dir: str | Path) -> Path:
@@ -55,13 +72,44 @@ def _blob(array: np.ndarray) -> bytes:
 
 
 class ExperienceStore:
-    def __init__(self, path: str | Path):
+    """The store in one SQLite file; ``max_mb`` > 0 caps its size (a shared disk)."""
+
+    def __init__(self, path: str | Path, max_mb: float = 0.0):
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.db = sqlite3.connect(self.path, timeout=30.0, check_same_thread=False)
+        try:
+            self._open(max_mb)
+        except sqlite3.DatabaseError as exc:  # not an SQLite file at all, or a broken one
+            self.db.close()
+            raise StoreError(f"{self.path} is not an experience store: {exc}") from None
+        except StoreError:
+            self.db.close()
+            raise
+
+    def _open(self, max_mb: float) -> None:
+        version = self.db.execute("PRAGMA user_version").fetchone()[0]
+        tables = {
+            r[0] for r in self.db.execute("SELECT name FROM sqlite_master WHERE type='table'")
+        }
+        if version > SCHEMA_VERSION:
+            raise StoreError(
+                f"{self.path} has store schema {version}; this afford reads {SCHEMA_VERSION}: "
+                "use a newer afford, or another data folder"
+            )
+        if version == 0 and tables and not {"runs", "interactions"} <= tables:
+            raise StoreError(
+                f"{self.path} is an SQLite file but not an experience store "
+                f"(tables: {sorted(tables)})"
+            )
         self.db.execute("PRAGMA journal_mode=WAL")
         self.db.execute("PRAGMA synchronous=NORMAL")
         self.db.executescript(SCHEMA)
+        if version == 0:  # new, or from before versioning (the same tables): stamp it
+            self.db.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
+        if max_mb > 0:
+            page = self.db.execute("PRAGMA page_size").fetchone()[0]
+            self.db.execute(f"PRAGMA max_page_count = {max(1, int(max_mb * 2**20 / page))}")
 
     def close(self) -> None:
         self.db.close()
@@ -94,19 +142,28 @@ class ExperienceStore:
         for name, vector in (("before", item.before), ("after", item.after)):
             if len(vector) != size:
                 raise ValueError(f"`{name}` has {len(vector)} features; the layout has {size}")
-        with self.db:
-            cursor = self.db.execute(
-                "INSERT OR IGNORE INTO interactions VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                (
-                    *item.key,
-                    item.label,
-                    _blob(item.before),
-                    _blob(item.after),
-                    json.dumps(item.truth),
-                    _blob(item.samples),
-                    time.time(),
-                ),
-            )
+        try:
+            with self.db:  # one transaction: committed whole, or rolled back whole
+                cursor = self.db.execute(
+                    "INSERT OR IGNORE INTO interactions VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                    (
+                        *item.key,
+                        item.label,
+                        _blob(item.before),
+                        _blob(item.after),
+                        json.dumps(item.truth),
+                        _blob(item.samples),
+                        time.time(),
+                    ),
+                )
+        except sqlite3.OperationalError as exc:
+            if "full" in str(exc):  # SQLITE_FULL: the disk, or max_page_count
+                raise StoreFull(
+                    f"the experience store {self.path} is full ({exc}); this interaction was "
+                    "not stored, every one before it was: free space and run the same command "
+                    "again to resume"
+                ) from None
+            raise
         return cursor.rowcount == 1
 
     def done(self, run: str) -> set[tuple[str, str, int, str, int]]:

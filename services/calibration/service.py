@@ -91,6 +91,14 @@ class Calibration:
                 f"only {len(camera)} marker sightings; the fit needs 3", code="unreachable"
             )
         transform, rms, rejected = robust_fit(np.array(camera), np.array(robot))
+        if rms > req.max_rms:
+            raise RequestError(
+                f"the fit's rms residual is {1000 * rms:.0f} mm (> {1000 * req.max_rms:.0f} mm): "
+                "something hides or mimics the markers; clear the table and park the arms "
+                "(the simulator's `reset`), then calibrate again. The previous calibration "
+                "is kept.",
+                code="unreachable",
+            )
         self.current = {
             "camera_to_robot": transform.ravel().tolist(),
             "rms": rms,

@@ -243,7 +243,9 @@ def learn(
     seconds: dict[str, float] = {}
     items = [i for i in items if not i.truth.get("unseen")]
     if len(items) < 2 * folds:
-        raise ValueError(f"{len(items)} interactions: too few to learn concepts from")
+        raise ValueError(
+            f"{len(items)} interactions: too few to learn concepts from (`afford collect` more)"
+        )
     scale = Scale.fit(np.vstack([np.vstack([i.before for i in items]),
                                  np.vstack([i.after for i in items])]))  # fmt: skip
     effects = np.array([scale.effect(i.effect) for i in items])

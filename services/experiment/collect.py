@@ -180,7 +180,8 @@ def collect(
 
     A task whose worker fails (a service restarting, a timeout) goes back in the queue and
     that worker backs off (0.5 s doubling to 8 s); the run gives up, raising RuntimeError,
-    only when no worker has stored anything for ``patience`` seconds. A task that fails
+    only when no worker has stored anything for ``patience`` seconds, or at once when the
+    store cannot keep what it is given (``storage``: a full disk). A task that fails
     ``max_attempts`` times is abandoned (listed in ``progress.abandoned``, not stored). What
     was stored stays stored: the same call again resumes."""
     affordance = client.affordance  # the store's owner
@@ -198,11 +199,14 @@ def collect(
     errors: list[BaseException] = []
     attempts: Counter = Counter()
     last_success = [time.monotonic()]
+    full: list[RpcError] = []  # the store refused to keep anything more: every worker stops
 
     def loop(instance: str | None) -> None:
         worker = Worker(client, instance, frames)
         failures = 0  # in a row, on this worker
         while True:
+            if full:
+                return
             try:
                 task = todo.get_nowait()
             except queue.Empty:
@@ -211,6 +215,9 @@ def collect(
                 item = worker.run(task, run, size)
                 affordance.record(run=run, interaction=to_record(item), timeout=60)
             except RpcError as exc:  # the worker's or the store's service is down or restarting
+                if exc.code == "storage":
+                    full.append(exc)
+                    return
                 with lock:
                     progress.failed += 1
                     errors.append(exc)
@@ -241,6 +248,8 @@ def collect(
         thread.start()
     for thread in threads:
         thread.join()
+    if full:
+        raise RuntimeError(f"the store stopped the collection: {full[0].message}")
     if not todo.empty():
         raise RuntimeError(
             f"collection stopped with {todo.qsize()} tasks left, nothing stored for "

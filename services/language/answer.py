@@ -258,7 +258,10 @@ class Answerer:
         """Answer each clause in turn over the table ``scene()`` returns (looked at again
         after an act or a move); stops at the first clause that is refused or needs an
         answer first. Returns the answer, its status and (meaning, status, text) per clause."""
-        table = scene()
+        try:
+            table = scene()
+        except Refusal as exc:  # the table cannot be seen or named (nothing learned yet)
+            return str(exc), "refused", []
         answers, clauses, status = [], [], "ok"
         for meaning in meanings:
             try:
@@ -273,7 +276,12 @@ class Answerer:
                 status = clause_status
                 break  # later clauses may depend on this one ("then push it")
             if meaning.kind in ("act", "move"):
-                table = scene()  # the table changed
+                try:
+                    table = scene()  # the table changed
+                except Refusal as exc:
+                    answers.append(str(exc))
+                    status = "refused"
+                    break
         return " ".join(answers), status, clauses
 
 

@@ -109,3 +109,32 @@ def test_progress_stream_then_train_and_evaluate_over_the_bus(stack, start_servi
     reply = call(bus, "icub/affordance/rpc", {"op": "predict", "features": item.before.tolist()})
     assert len(reply["a48"]) == 48 and len(reply["a8"]) == 8
     assert abs(sum(reply["behaviors"]["pull"]) - 1.0) < 1e-6
+
+
+def test_a_full_store_stops_the_collection_and_loses_no_committed_row(
+    start_service, router, tmp_path
+):
+    """The affordance service's store capped (as a full disk): the collector stops at the
+    first refused record with the store's reason, every stored row is whole, and the same
+    command resumes once there is room."""
+    from tests.integration.conftest import start_worker_stack
+
+    env, path, _, affordance = start_worker_stack(
+        start_service, router, tmp_path, AFFORD_STORE_MAX_MB=0.1
+    )
+    proc = collect(env, "--run", "f", "--objects", "2", wait=False)  # 12 interactions
+    out, err = proc.communicate(timeout=300)
+    assert proc.returncode == 1, out + err
+    assert "the store stopped the collection" in err and "is full" in err, err
+    kept = stored(path, "f")
+    assert 0 < kept < 12, kept
+    store = ExperienceStore(path)
+    rows = list(store.interactions("f"))
+    store.close()
+    assert len(rows) == kept and all(r.samples.shape[1] == 8 for r in rows)
+
+    assert affordance.terminate() == 0  # room again: the service without the cap
+    start_service("services.affordance", "affordance", timeout=60, AFFORD_DATA_DIR=tmp_path)
+    text = collect(env, "--run", "f", "--objects", "2")
+    assert f"({kept} were there already" in text, text
+    assert stored(path, "f") == 12

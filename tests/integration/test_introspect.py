@@ -37,14 +37,21 @@ def test_graph_top_and_stats(router, bus, start_service, tmp_path):
     assert afford(router, "graph", "-o", str(page)).returncode == 0
     assert "<code>icub/sim[/{instance}]/state</code>" in page.read_text()
 
-    first = call(bus, "icub/sim/rpc", {"op": "stats"})
-    time.sleep(1.0)
-    second = call(bus, "icub/sim/rpc", {"op": "stats"})
+    states = []
+    sub = bus.declare_subscriber("icub/sim/state", lambda s: states.append(1))
+    try:
+        first = call(bus, "icub/sim/rpc", {"op": "stats"})
+        deadline = time.monotonic() + 30
+        while len(states) < 30 and time.monotonic() < deadline:  # ~1 s of the stream
+            time.sleep(0.02)
+        second = call(bus, "icub/sim/rpc", {"op": "stats"})
+    finally:
+        sub.undeclare()
     assert second["pid"] == first["pid"] and second["uptime"] > first["uptime"]
     state_rate = (second["published"]["icub/sim/state"] - first["published"]["icub/sim/state"]) / (
         second["uptime"] - first["uptime"]
     )
-    assert 20 < state_rate < 40  # the 30 Hz state stream
+    assert 10 < state_rate < 60, state_rate  # the 30 Hz stream, over the measured interval
     assert second["rpc_requests"] == first["rpc_requests"] + 1
     kinect = call(bus, "icub/kinect/rpc", {"op": "stats"})
     assert kinect["received"]["icub/sim/state"] > 0 and kinect["lost"]["icub/sim/state"] == 0

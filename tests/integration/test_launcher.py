@@ -125,12 +125,16 @@ def test_read_write_ping_wait(afford):
     received = []
     sub = session.declare_subscriber("demo/cmd", lambda s: received.append(s.payload.to_bytes()))
     try:
-        time.sleep(0.3)  # let the subscription reach the router before publishing
-        wrote = afford("write", "demo/cmd", '{"speed": 0.5}')
-        assert wrote.returncode == 0, wrote.stderr
-        deadline = time.monotonic() + 5
-        while not received and time.monotonic() < deadline:
-            time.sleep(0.05)
+        # a publication made before the router knows the subscription is not routed: write
+        # until one arrives (the event), not after a fixed wait
+        for _ in range(10):
+            wrote = afford("write", "demo/cmd", '{"speed": 0.5}')
+            assert wrote.returncode == 0, wrote.stderr
+            deadline = time.monotonic() + 2
+            while not received and time.monotonic() < deadline:
+                time.sleep(0.05)
+            if received:
+                break
     finally:
         sub.undeclare()
         close_session(session, 2.0)

@@ -144,10 +144,17 @@ def test_an_unwatched_stack_renders_only_what_snapshots_grab(bus, stack):
     subscription and the Kinect renders no stream frames; a subscriber brings both back."""
     call(bus, CAL, {"op": "calibrate"}, timeout=120)
     place(bus, SCENE[:1])
-    time.sleep(1.0)  # perception's poll notices the table has no listener
-    idle = renders(bus)
+    # perception's poll notices the objects stream has no listener and drops its depth
+    # subscription: the Kinect's render count stops (waited for, however busy the machine)
+    idle, deadline = renders(bus), time.monotonic() + 30
+    while time.monotonic() < deadline:
+        time.sleep(0.5)
+        now = renders(bus)
+        if now == idle:
+            break
+        idle = now
     time.sleep(1.5)
-    assert renders(bus) == idle  # no stream frames rendered
+    assert renders(bus) == idle  # and stays stopped: no stream frames rendered
     call(bus, PER, {"op": "snapshot", "frames": 1})
     assert renders(bus) == idle + 1  # a snapshot grabs (and renders) exactly one frame
     got = []

@@ -12,6 +12,7 @@ import msgpack
 import pytest
 
 from bus_schema.errors import RpcError
+from core.features import LAYOUT
 from services.common.client import call
 from tests.conftest import Services
 from tests.integration.experiment import collect
@@ -24,6 +25,69 @@ SIM, PLAN, LANG = "icub/sim/rpc", "icub/planner/rpc", "icub/language/rpc"
 pytestmark = pytest.mark.timeout(900)
 
 
+# What every state of the stack answers to a valid request of every op (the every-state
+# test below): filled in while the module's stack is built.
+STATES: dict[str, dict[tuple[str, str], tuple[str, str]]] = {}
+
+
+def every_op(bus, learn: bool = False) -> dict[tuple[str, str], tuple[str, str]]:
+    """A valid request to every op of every RPC port, on a table with one box: (port, op)
+    -> ("ok", "") or (error code, message). ``learn``: train and learn too (only where
+    they cannot succeed: they would replace the models the later tests use)."""
+    out = {}
+
+    def send(key: str, request: dict) -> None:
+        try:
+            call(bus, key, request, timeout=600)
+            out[(key, request["op"])] = ("ok", "")
+        except RpcError as exc:
+            out[(key, request["op"])] = (exc.code, exc.message)
+
+    call(bus, SIM, {"op": "reset", "seed": 5})
+    send("icub/calibration/rpc", {"op": "calibrate"})  # on a clear table, arms parked
+    oid = call(bus, SIM, {"op": "spawn", "name": "box-cube", "x": -0.30, "y": 0.0})["object"]["id"]
+    call(bus, SIM, {"op": "settle", "max_time": 2.0})
+    n = len(LAYOUT)
+    offset = {"kind": "offset", "dy": 0.05}
+    requests = {
+        "icub/router/rpc": [{"op": "info"}],
+        SIM: [
+            {"op": "objects"}, {"op": "state"}, {"op": "catalogue"}, {"op": "placements"},
+            {"op": "place", "object": oid, "x": -0.30, "y": 0.02},
+            {"op": "act", "behavior": "push-left", "object": oid}, {"op": "settle"},
+            {"op": "reach", "hand": "r", "x": -0.30, "y": 0.15, "z": 0.10},
+        ],
+        "icub/kinect/rpc": [
+            {"op": "grab"},
+            {"op": "move_camera", "eye": [-1.0, 0.0, 0.45], "target": [-0.3, 0.0, -0.05]},
+        ],
+        "icub/calibration/rpc": [],
+        "icub/perception/rpc": [{"op": "snapshot", "frames": 1}, {"op": "reset_tracks"}],
+        "icub/affordance/rpc": [
+            {"op": "runs"}, {"op": "keys"}, {"op": "interactions", "limit": 5}, {"op": "info"},
+            {"op": "predict", "features": [0.0] * n}, {"op": "evaluate", "folds": 2},
+            {"op": "begin_run", "run": "p", "layout": LAYOUT},
+            {"op": "record", "run": "nope", "interaction": {
+                "object": "box-cube", "placement": 0, "behavior": "pull", "seed": 0,
+                "label": "pulled", "before": [0.0] * n, "after": [0.0] * n, "truth": {},
+                "samples": {"dtype": "float64", "shape": [0, 8], "data": b""}}},
+            *([{"op": "train"}] if learn else []),
+        ],
+        "icub/concept/rpc": [
+            {"op": "categories"}, {"op": "prototype", "kind": "effect", "name": "moved-left"},
+            {"op": "classify", "features": [0.0] * n}, {"op": "categorise", "effect": [0.0] * n},
+            *([{"op": "learn", "trials": 1, "epochs": 1}] if learn else []),
+        ],
+        PLAN: [{"op": "plan", "goal": offset}, {"op": "execute", "goal": offset, "max_replans": 0}],
+        LANG: [{"op": "ask", "text": "what is object 1?"}],
+    }  # fmt: skip
+    for key, ops in requests.items():
+        for request in [*ops, {"op": "help"}, {"op": "ping"}, {"op": "stats"}]:
+            send(key, request)
+    call(bus, SIM, {"op": "reset", "seed": 5})
+    return out
+
+
 @pytest.fixture(scope="module")
 def stack(module_router, module_bus, tmp_path_factory):
     data = tmp_path_factory.mktemp("pipeline")
@@ -31,13 +95,40 @@ def stack(module_router, module_bus, tmp_path_factory):
     try:
         services.start_stack(data)
         env = dict(os.environ, PYTHONPATH=str(REPO), AFFORD_DATA_DIR=str(data), **module_router.env)
+        STATES["fresh"] = every_op(module_bus, learn=True)  # an empty data folder
         collect(env, "--run", "p", "--objects", "4", "--placements", "2")
+        STATES["collected"] = every_op(module_bus)  # nothing learned yet
         call(module_bus, "icub/affordance/rpc", {"op": "train"}, timeout=600)
         call(module_bus, "icub/concept/rpc", {"op": "learn", "trials": 2, "epochs": 5}, timeout=900)
+        STATES["learned"] = every_op(module_bus)
         yield module_bus
     finally:
         failures = services.stop_all()
         assert not failures, "\n".join(failures)
+
+
+def test_every_op_answers_clearly_in_every_state(stack):
+    """Fresh, collected, learned: no reply is ever ``internal``; each refusal says what is
+    missing and which command or op provides it; once learned every op answers."""
+    hints = ("afford ", "`", "calibrat", "collect", "learn", "train")
+    for state, replies in STATES.items():
+        assert len(replies) >= 40, (state, len(replies))
+        for (key, op), (code, message) in replies.items():
+            where = f"{state}: {key} {op}: {code}: {message}"
+            assert code != "internal", where
+            if code == "not_ready":
+                assert any(h in message for h in hints), where
+            if (key, op) != ("icub/affordance/rpc", "record"):  # to an unknown run, on purpose
+                assert code != "not_found" or state != "learned", where
+    fresh, collected, learned = (STATES[s] for s in ("fresh", "collected", "learned"))
+    assert fresh[("icub/affordance/rpc", "train")][0] == "not_ready"  # nothing collected
+    assert fresh[("icub/concept/rpc", "learn")][0] == "not_ready"
+    assert fresh[("icub/concept/rpc", "categories")][0] == "not_ready"
+    assert collected[("icub/affordance/rpc", "keys")][0] == "ok"
+    assert collected[("icub/concept/rpc", "classify")][0] == "not_ready"  # not learned yet
+    assert learned[("icub/affordance/rpc", "record")][0] == "not_found"  # the run "nope"
+    not_ok = {k: v for k, v in learned.items() if v[0] != "ok" and k[1] != "record"}
+    assert not not_ok, not_ok
 
 
 def table(bus, *objects):

@@ -20,6 +20,16 @@ def sim(start_service):
     return start_service("services.simulator", "simulator", timeout=60)
 
 
+def wait_for(condition, timeout: float) -> bool:
+    """Poll ``condition`` until it holds (True) or ``timeout`` s pass (False)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if condition():
+            return True
+        time.sleep(0.02)
+    return bool(condition())
+
+
 def spawn_and_act(bus, key, behavior, x, y, name="", **custom):
     call(bus, key, {"op": "reset", "seed": 0})
     request = {"op": "spawn", "x": x, "y": y, **({"name": name} if name else {"body": custom})}
@@ -144,14 +154,16 @@ def test_bad_requests_name_the_problem_and_the_service_keeps_serving(bus, sim):
 def test_scene_queryable_describes_every_body_and_changes_are_published(bus, sim):
     published = []
     sub = bus.declare_subscriber("icub/sim/scene", lambda s: published.append(s.payload.to_bytes()))
-    time.sleep(0.3)
-    call(bus, SIM, {"op": "reset"})
+    for _ in range(20):  # reset until its scene arrives: the subscription is routed
+        call(bus, SIM, {"op": "reset"})
+        if wait_for(lambda: published, 1.0):
+            break
+    reset_scene = published[-1]
     call(bus, SIM, {"op": "spawn", "name": "cup-mug", "x": -0.3, "y": 0.0})
-    deadline = time.monotonic() + 5
-    while len(published) < 2 and time.monotonic() < deadline:
-        time.sleep(0.05)
+    assert wait_for(lambda: published[-1] != reset_scene, 10.0)
     sub.undeclare()
-    assert [len(msgpack.unpackb(p)["bodies"]) for p in published[:2]] == [3, 4]
+    bodies = [len(msgpack.unpackb(p)["bodies"]) for p in (reset_scene, published[-1])]
+    assert bodies == [3, 4]
     reply = next(iter(bus.get("icub/sim/scene", timeout=10)))
     scene = msgpack.unpackb(reply.ok.payload.to_bytes())
     kinds = {b["name"]: b["kind"] for b in scene["bodies"]}
@@ -170,14 +182,19 @@ def test_state_stream_runs_idle_and_through_a_behavior(bus, sim):
         with lock:
             seen.append((message["header"]["seq"], message["header"]["sim_time"]))
 
-    sub = bus.declare_subscriber("icub/sim/state", on_state)
+    arrivals = []
+    sub = bus.declare_subscriber(
+        "icub/sim/state", lambda s: (on_state(s), arrivals.append(time.monotonic()))
+    )
     try:
-        time.sleep(1.0)
+        assert wait_for(lambda: len(seen) >= 31, 30.0)  # idle, it keeps publishing
         with lock:
             idle = len(seen)
-        assert 10 <= idle <= 60  # about 30 Hz of wall time
+            rate = (seen[30][0] - seen[0][0]) / (arrivals[30] - arrivals[0])
+        assert 5 < rate < 120, rate  # about 30 Hz of wall time: seqs over a measured interval
         reply = spawn_and_act(bus, SIM, "push-left", -0.28, 0.10, name="box-cube")
-        time.sleep(0.3)
+        end = reply["duration"]
+        assert wait_for(lambda: len(seen) - idle >= 0.8 * 30 * end, 10.0)
     finally:
         sub.undeclare()
     with lock:

@@ -128,3 +128,11 @@ def test_refusals_name_what_is_missing():
     assert status == "refused" and "There is no object 9" in answer
     answer, status, _ = ask(Answerer(FakeRobot()), "push it left")
     assert status == "refused" and "what 'it' is" in answer
+
+
+def test_a_table_that_cannot_be_named_is_a_refusal_not_a_failure():
+    def scene():
+        raise Refusal("I cannot ask icub/concept/rpc: no concepts learned yet")
+
+    answer, status, clauses = ask(Answerer(FakeRobot()), "what is object 1?", scene)
+    assert (status, clauses) == ("refused", []) and "no concepts learned yet" in answer

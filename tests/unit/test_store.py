@@ -121,3 +121,75 @@ def test_kill_9_while_writing_loses_at_most_the_row_in_flight(tmp_path):
     for p in range(len(placements) + 5):  # resuming adds exactly the missing ones
         store.record(item("box", p, "pull"))
     assert store.count("r1") == len(placements) + 5
+
+
+def test_the_schema_version_is_stamped_and_an_unversioned_store_is_migrated(tmp_path):
+    import sqlite3
+
+    from services.affordance.store import SCHEMA_VERSION
+
+    path = tmp_path / "exp.sqlite"
+    store = ExperienceStore(path)
+    store.start_run("r1", LAYOUT)
+    store.record(item("box-cube", 0, "push-left"))
+    store.close()
+    db = sqlite3.connect(path)
+    assert db.execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION
+    db.execute("PRAGMA user_version = 0")  # as a store written before versioning
+    db.commit()
+    db.close()
+    store = ExperienceStore(path)  # stamped again, nothing lost
+    assert store.count("r1") == 1
+    store.close()
+    assert sqlite3.connect(path).execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION
+
+
+@pytest.mark.parametrize("kind", ["newer", "foreign", "not_sqlite"])
+def test_a_store_it_cannot_read_is_refused_by_name(tmp_path, kind):
+    import sqlite3
+
+    from services.affordance.store import StoreError
+
+    path = tmp_path / "exp.sqlite"
+    if kind == "not_sqlite":
+        path.write_bytes(b"this is a text file, not a database\n" * 200)
+    else:
+        db = sqlite3.connect(path)
+        if kind == "newer":
+            db.execute("CREATE TABLE runs (run TEXT)")
+            db.execute("PRAGMA user_version = 99")
+        else:
+            db.execute("CREATE TABLE songs (title TEXT)")
+        db.commit()
+        db.close()
+    before = path.read_bytes()
+    with pytest.raises(StoreError) as info:
+        ExperienceStore(path)
+    assert str(path) in str(info.value)
+    assert {"newer": "schema 99", "foreign": "songs", "not_sqlite": "not an experience store"}[
+        kind
+    ] in str(info.value)
+    assert path.read_bytes() == before  # refused, not rewritten
+
+
+def test_a_full_store_refuses_the_write_and_keeps_every_row_before_it(tmp_path):
+    from services.affordance.store import StoreFull
+
+    path = tmp_path / "exp.sqlite"
+    store = ExperienceStore(path, max_mb=0.06)  # about 15 pages of 4 kB
+    store.start_run("r1", LAYOUT)
+    stored = 0
+    with pytest.raises(StoreFull, match="is full") as info:
+        for placement in range(10_000):
+            big = item("box-cube", placement, "push-left")
+            big = Interaction(**{**big.__dict__, "samples": np.zeros((60, 8))})  # ~4 kB
+            store.record(big)
+            stored += 1
+    assert "resume" in str(info.value) and 3 < stored < 100
+    assert store.count("r1") == stored  # the refused one rolled back whole
+    store.close()
+    store = ExperienceStore(path)  # no cap: it resumes
+    assert store.count("r1") == stored
+    assert len(list(store.interactions("r1"))) == stored  # every row reads back
+    assert store.record(item("box-cube", 99_999, "pull"))
+    store.close()
