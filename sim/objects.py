@@ -207,13 +207,22 @@ def _cup_parts(spec: ObjectSpec) -> list[Part]:
     return out
 
 
-def create_body(client: int, spec: ObjectSpec, pos, orn) -> int:
-    """Create the pybullet body of ``spec`` at ``pos``/``orn``; returns the body id."""
+def create_body(client: int, spec: ObjectSpec, pos, orn, shapes: dict | None = None) -> int:
+    """Create the pybullet body of ``spec`` at ``pos``/``orn``; returns the body id.
+
+    ``shapes``: the world's cache of collision and visual shapes per spec (cleared when the
+    world is reset). pybullet keeps a removed body's shapes, so a world that spawns and
+    removes without a reset grew ~5.6 MB per 1,000 bodies; a body of a spec seen before now
+    reuses its shapes, and the first body after a reset is built exactly as before."""
     if spec.shape == "urdf":
         body = pb.loadURDF(spec.path, pos, orn, globalScaling=spec.scale, physicsClientId=client)
     else:
-        shape_parts = parts(spec)
-        col, vis = _shape_arrays(client, shape_parts, spec.rgba)
+        cached = shapes.get(spec) if shapes is not None else None
+        if cached is None:
+            cached = _shape_arrays(client, parts(spec), spec.rgba)
+            if shapes is not None:
+                shapes[spec] = cached
+        col, vis = cached
         body = pb.createMultiBody(
             baseMass=spec.mass,
             baseCollisionShapeIndex=col,

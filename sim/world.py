@@ -70,6 +70,7 @@ class World:
         self.rng = np.random.default_rng(seed)
         self.seed = seed
         self.bodies.clear()
+        self.shapes: dict = {}  # per spec, its (collision, visual) shapes: freed by the reset
         self.held = None  # resetSimulation removed the constraint with everything else
         self._next_id = 1
         self._scenery: list[tuple[str, int, tuple[float, float, float]]] = []
@@ -152,7 +153,7 @@ class World:
         orn = pb.getQuaternionFromEuler((0.0, 0.0, yaw))
         if z is None:
             z = TABLE_TOP + spec.extents[2] / 2 + 0.001 if spec.extents[2] > 0 else TABLE_TOP + 0.2
-        body = create_body(self.client, spec, (x, y, z), orn)
+        body = create_body(self.client, spec, (x, y, z), orn, self.shapes)
         if spec.extents[2] == 0:  # a mesh or URDF of unknown size: drop it onto the table
             lo, _ = pb.getAABB(body, physicsClientId=self.client)
             pos, _ = pb.getBasePositionAndOrientation(body, physicsClientId=self.client)
