@@ -8,6 +8,7 @@ import sys
 import msgspec
 import zenoh
 
+from afford.progress import Reporter
 from bus_schema import keys
 from bus_schema.errors import RpcError
 from bus_schema.experiment import Progress as ProgressMsg
@@ -89,17 +90,19 @@ def cmd_collect(session: zenoh.Session, config, args) -> int:
             finished=finished,
         )
 
+    bar = Reporter(len(tasks), f"collect {run}")
+
     def show(progress) -> None:
-        print("\r" + progress.line(), end="", file=sys.stderr, flush=True)
+        bar.update(progress.done, progress.summary())
         publish(progress)
 
     try:
         progress = collect(client, run, tasks, instances, frames=args.frames, on_progress=show)
     except RuntimeError as exc:  # no worker made progress for too long: stop, resumable
-        print(f"\nafford collect: {exc}\nrun the same command again to resume", file=sys.stderr)
+        bar.close()
+        print(f"afford collect: {exc}\nrun the same command again to resume", file=sys.stderr)
         return 1
-    finally:
-        print(file=sys.stderr)
+    bar.close()
     publish(progress, finished=True)
     stream.undeclare()
     for line in progress.abandoned:

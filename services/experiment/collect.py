@@ -65,16 +65,11 @@ class Progress:
         """Seconds left at the current rate; -1 while the rate is unknown."""
         return (self.total - self.done) / self.rate if self.rate > 0 else -1.0
 
-    def line(self) -> str:
-        eta = self.eta
-        eta_text = f"{eta:5.0f} s" if eta >= 0 else "    ? s"
-        width = 30
-        filled = int(width * self.done / max(1, self.total))
+    def summary(self) -> str:
+        """Rate, time left and label counts (what a progress bar shows beside the count)."""
+        eta = f"{self.eta:.0f} s" if self.eta >= 0 else "? s"
         labels = " ".join(f"{k}:{v}" for k, v in sorted(self.labels.items()))
-        return (
-            f"[{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total} "
-            f"{self.rate:4.1f}/s ETA {eta_text} {labels}"
-        )
+        return f"{self.rate:.1f}/s, ETA {eta}, {labels}"
 
 
 def plan(placements: list[dict], seed: int) -> list[Task]:

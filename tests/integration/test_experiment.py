@@ -55,7 +55,7 @@ def test_quick_collect_then_kill_9_and_resume_stores_each_interaction_once(stack
     assert "(6 were there already" in again
 
 
-def test_simulator_killed_mid_run_is_waited_for_and_nothing_is_lost(stack, start_service):
+def test_simulator_killed_mid_run_is_waited_for_and_nothing_is_lost(stack, start_service, bus):
     """kill -9 of the simulator worker while `afford collect` runs; a new simulator comes up
     (as the launcher would restart it); the same collection goes on and completes with
     every planned interaction stored exactly once."""
@@ -64,7 +64,10 @@ def test_simulator_killed_mid_run_is_waited_for_and_nothing_is_lost(stack, start
     wait_stored(path, "k", 2)
     os.kill(sim.popen.pid, signal.SIGKILL)
     sim.popen.wait(10)
-    time.sleep(1.0)  # the collector now meets a missing simulator
+    deadline = time.monotonic() + 30  # the router drops the dead one's token: it is gone
+    while any(r.ok for r in bus.liveliness().get("icub/alive/simulator/main", timeout=1.0)):
+        assert time.monotonic() < deadline, "the killed simulator's token stayed"
+        time.sleep(0.05)
     start_service("services.simulator", "simulator", timeout=60)
     out, err = proc.communicate(timeout=300)
     assert proc.returncode == 0, out + err

@@ -16,3 +16,18 @@ def test_output_into_a_closed_pipe_ends_quietly():
     assert done.returncode == 0
     assert len(done.stdout.splitlines()) == 1
     assert "Traceback" not in done.stderr and "BrokenPipe" not in done.stderr, done.stderr
+
+
+def test_progress_off_a_terminal_is_a_line_now_and_then_not_carriage_returns():
+    import io
+
+    from afford.progress import Reporter
+
+    out = io.StringIO()  # not a terminal: a log file, CI
+    bar = Reporter(500, "collect r", every=3600, stream=out)
+    for done in range(1, 501):
+        bar.update(done, f"{done / 10:.1f}/s")
+    bar.close()
+    lines = out.getvalue().splitlines()
+    assert "\r" not in out.getvalue()
+    assert lines == ["collect r: 1/500 0.1/s", "collect r: 500/500 50.0/s"]
