@@ -99,10 +99,10 @@ def cmd_collect(session: zenoh.Session, config, args) -> int:
     try:
         progress = collect(client, run, tasks, instances, frames=args.frames, on_progress=show)
     except RuntimeError as exc:  # no worker made progress for too long: stop, resumable
-        bar.close()
         print(f"afford collect: {exc}\nrun the same command again to resume", file=sys.stderr)
         return 1
-    bar.close()
+    finally:
+        bar.close()
     publish(progress, finished=True)
     stream.undeclare()
     for line in progress.abandoned:

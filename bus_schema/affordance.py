@@ -17,7 +17,9 @@ from bus_schema.sim import EFFECTS, Behavior
 SELECTIONS = ("relief", "all", "geometry")
 Selection = Literal[SELECTIONS]
 
-#: A run's name: what ``afford collect --run`` takes (letters, digits, ``-_.``).
+#: A run's name: what ``afford collect --run`` takes (letters, digits, ``-_.``); where it
+#: may be left out (``RunName``) the empty name means the newest run.
+NewRunName = Annotated[str, msgspec.Meta(pattern=r"^[A-Za-z0-9_.-]{1,64}$")]
 RunName = Annotated[str, msgspec.Meta(pattern=r"^[A-Za-z0-9_.-]{0,64}$")]
 
 
@@ -43,7 +45,7 @@ class BeginRun(Request, tag="begin_run"):
     """Declare a run and its feature layout (a second call must give the same layout);
     config: the collection's settings, kept with the run."""
 
-    run: Annotated[str, msgspec.Meta(pattern=r"^[A-Za-z0-9_.-]{1,64}$")]
+    run: NewRunName
     layout: Annotated[list[str], msgspec.Meta(min_length=1)]
     config: dict = {}
 
@@ -60,7 +62,7 @@ class Record(Request, tag="record"):
     """Store one interaction in its own transaction; recording a key that is already
     stored changes nothing (``stored`` false), so a re-run never duplicates."""
 
-    run: Annotated[str, msgspec.Meta(pattern=r"^[A-Za-z0-9_.-]{1,64}$")]
+    run: NewRunName
     interaction: InteractionRecord
 
 

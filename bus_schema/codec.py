@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import math
 import re
+import types as pytypes
+import typing
 from typing import Any, Generic, TypeVar
 
 import msgspec
@@ -92,9 +94,6 @@ def bad_request_from(exc: msgspec.ValidationError, type_: Any = None) -> BadRequ
 
 def _members(tp: Any) -> list:
     """A type with its Annotated, list and union layers taken off: the types inside."""
-    import types as pytypes
-    import typing
-
     origin = typing.get_origin(tp)
     if origin in (typing.Annotated, list):
         return _members(typing.get_args(tp)[0])
@@ -106,8 +105,6 @@ def _members(tp: Any) -> list:
 def _literal_at(type_: Any, path: str) -> tuple | None:
     """The allowed values at ``path`` (``goal.kind``) in a Struct type or a union of them
     (list indices skipped): a ``Literal``'s values, or a tagged union's tags; or None."""
-    import typing
-
     types = _members(type_)
     *parents, last = re.sub(r"\[\d+\]", "", path).split(".")
     for name in parents:

@@ -147,10 +147,10 @@ class Affordance:
         item = from_record(req.run, req.interaction)
         with self.store_lock:
             store = self._store()
-            if req.run not in store.runs():
-                raise NotFound(f"no run {req.run!r}: begin_run first", field="run")
             try:
-                stored = store.record(item)
+                stored = store.record(item)  # looks the run's layout up: KeyError if none
+            except KeyError:
+                raise NotFound(f"no run {req.run!r}: begin_run first", field="run") from None
             except ValueError as exc:  # a feature vector of the wrong length
                 raise BadRequest(str(exc), field="interaction") from None
             except StoreFull as exc:

@@ -3,7 +3,7 @@ and reading a whole run from the affordance service in chunks."""
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 
 import numpy as np
 
@@ -47,23 +47,18 @@ def iter_run(
     run: str = "",
     samples: bool = False,
     chunk: int = 500,
-    progress: Callable[[int, int], None] | None = None,
 ) -> tuple[str, list[str], Iterator[Interaction]]:
     """A run of the store through the affordance port (``Client.affordance``): its name
     (the newest when ``run`` is empty), its feature layout, and its interactions, fetched
-    ``chunk`` at a time as the iterator is consumed. ``progress(done, total)`` after each
-    chunk. Raises RpcError (not_ready / not_found) as the service answers."""
+    ``chunk`` at a time as the iterator is consumed. Raises RpcError (not_ready /
+    not_found) as the service answers."""
     first = affordance.interactions(run=run, offset=0, limit=chunk, samples=samples, timeout=120)
 
     def items() -> Iterator[Interaction]:
         reply = first
-        done = 0
         while True:
             for record in reply.items:
                 yield from_record(reply.run, record)
-            done += len(reply.items)
-            if progress is not None:
-                progress(done, reply.total)
             if reply.next < 0 or not reply.items:
                 return
             reply = affordance.interactions(

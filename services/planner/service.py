@@ -155,13 +155,18 @@ class Planner:
 
     # --- handlers -----------------------------------------------------------------------
 
-    def handle_plan(self, req: msg.PlanRequest) -> msg.PlanReply:
+    def _start(self, req) -> tuple[ObjectInfo, np.ndarray]:
+        """The object a request names and its perceived state (not_found when unseen)."""
         obj = self.target(req.object)
         state = self.perceive(obj)
         if state is None:
             raise RequestError(
                 f"perception does not see object {obj.id}", code="not_found", field="object"
             )
+        return obj, state
+
+    def handle_plan(self, req: msg.PlanRequest) -> msg.PlanReply:
+        _, state = self._start(req)
         result, _, names, _ = self._plan(req, state)
         return msg.PlanReply(
             found=result.found,
@@ -184,12 +189,7 @@ class Planner:
 
     def handle_execute(self, req: msg.Execute) -> msg.ExecuteReply:
         request_id = next(self._requests)
-        obj = self.target(req.object)
-        state = self.perceive(obj)
-        if state is None:
-            raise RequestError(
-                f"perception does not see object {obj.id}", code="not_found", field="object"
-            )
+        obj, state = self._start(req)
         result, goal, names, protos = self._plan(req, state)
         if not result.found:
             return msg.ExecuteReply(
