@@ -113,6 +113,14 @@ def cmd_collect(session: zenoh.Session, config, args) -> int:
         f"({progress.skipped} were there already, {progress.failed} retried after an error, "
         f"{progress.unseen} not seen by perception)"
     )
+    timed = progress.latency()
+    if timed:
+        print("RPC latency of the collection, ms (op: calls p50 p99 max):", file=sys.stderr)
+        for op, t in timed.items():
+            print(
+                f"  {op:<22} {t['n']:>6} {t['p50']:>8.1f} {t['p99']:>8.1f} {t['max']:>8.1f}",
+                file=sys.stderr,
+            )
     return 1 if progress.abandoned else 0
 
 

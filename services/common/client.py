@@ -4,6 +4,7 @@ returns its reply Struct) and the plain ``call`` under it; Error replies are rai
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from typing import Any, TypeVar
 
@@ -17,6 +18,7 @@ from bus_schema.rpc import op_name
 from services.common.bus import close_session, open_session
 
 T = TypeVar("T")
+Observer = Callable[[str, float, "str | None"], None]  # (op, seconds, error code or None)
 
 
 def call_raw(session: zenoh.Session, key: str, payload: bytes, timeout: float = 10.0) -> bytes:
@@ -94,8 +96,10 @@ class Op:
                 Error(code="bad_request", message=f"{self.request_type.__name__}: {exc}"),
                 self.port.key,
             ) from None
+        observer = self.port.observer
+        started = time.perf_counter()
         try:
-            return call(
+            reply = call(
                 self.port.session,
                 self.port.key,
                 request,
@@ -103,9 +107,19 @@ class Op:
                 timeout=self.port.timeout if timeout is None else timeout,
             )
         except RpcError as exc:
+            if observer is not None:
+                observer(self.name, time.perf_counter() - started, exc.code)
             if self.port.errors is None:
                 raise
             raise self.port.errors(exc) from None
+        if observer is not None:
+            observer(self.name, time.perf_counter() - started, None)
+        return reply
+
+    @property
+    def name(self) -> str:
+        """``port.op`` without the instance: ``sim.act``, ``affordance.record``."""
+        return f"{self.port.port.name.removesuffix('.rpc')}.{op_name(self.request_type)}"
 
     def __repr__(self) -> str:
         return f"<op {self.port.key} {self.request_type.__struct_config__.tag}>"
@@ -121,12 +135,14 @@ class PortClient:
         port: Any,
         timeout: float,
         errors: Callable[[RpcError], Exception] | None = None,
+        observer: Observer | None = None,
     ):
         self.session = session
         self.key = key
         self.port = port
         self.timeout = timeout
         self.errors = errors
+        self.observer = observer
         self.ops = {op_name(q): Op(self, q, r) for q, r in port.ops.items()}
 
     def __getattr__(self, name: str) -> Op:
@@ -148,6 +164,8 @@ class Client:
     Attribute names are the ports' names before ``.rpc``: router, sim, kinect, calibration,
     perception, affordance, concept, planner, language. ``errors``: what an RpcError is
     turned into (a service passes ``relay``, so a dependency's failure is its own reply).
+    ``observer(op, seconds, error_code)`` is told of every call (error_code None when it
+    succeeded): the collector's latency figures.
     """
 
     def __init__(
@@ -157,6 +175,7 @@ class Client:
         instance: str | None = None,
         timeout: float = 30.0,
         errors: Callable[[RpcError], Exception] | None = None,
+        observer: Observer | None = None,
     ):
         self._owned = isinstance(session, str)
         if isinstance(session, str):
@@ -166,6 +185,7 @@ class Client:
         self.instance = instance or None
         self.timeout = timeout
         self.errors = errors
+        self.observer = observer
         self._ports: dict[tuple[str, str | None], PortClient] = {}
 
     def port(self, name: str, instance: str | None = None) -> PortClient:
@@ -182,7 +202,7 @@ class Client:
             template = template.replace("[/{instance}]", f"/{inst}" if inst else "")
         elif inst:
             raise ValueError(f"{port.name} has no instances (it serves every worker)")
-        client = PortClient(self.session, template, port, self.timeout, self.errors)
+        client = PortClient(self.session, template, port, self.timeout, self.errors, self.observer)
         self._ports[(name, inst)] = client
         return client
 
@@ -196,7 +216,11 @@ class Client:
 
     def of(self, instance: str | None) -> Client:
         """The same client for another worker instance ('' or None: the main one)."""
-        return Client(self.session, self.robot, instance, self.timeout, self.errors)
+        return Client(self.session, self.robot, instance, self.timeout, self.errors, self.observer)
+
+    def observed(self, observer: Observer) -> Client:
+        """The same client (same session), telling ``observer`` of every call."""
+        return Client(self.session, self.robot, self.instance, self.timeout, self.errors, observer)
 
     def close(self) -> None:
         if self._owned:

@@ -53,6 +53,24 @@ class Progress:
     abandoned: list = dataclasses.field(default_factory=list)  # tasks that failed every try
     labels: Counter = dataclasses.field(default_factory=Counter)
     started: float = dataclasses.field(default_factory=time.monotonic)
+    calls: dict = dataclasses.field(default_factory=dict)  # op -> seconds of each call
+
+    def observe(self, op: str, seconds: float, error: str | None) -> None:
+        """The client's observer: every RPC the collection makes, timed."""
+        self.calls.setdefault(op, []).append(seconds)
+
+    def latency(self) -> dict[str, dict[str, float]]:
+        """Per op (``sim.act``, ``perception.snapshot``, ...): calls and p50/p99/max in ms."""
+        out = {}
+        for op, times in sorted(self.calls.items()):
+            ms = 1e3 * np.asarray(times)
+            out[op] = {
+                "n": len(ms),
+                "p50": float(np.percentile(ms, 50)),
+                "p99": float(np.percentile(ms, 99)),
+                "max": float(ms.max()),
+            }
+        return out
 
     @property
     def rate(self) -> float:
@@ -179,10 +197,11 @@ def collect(
     store cannot keep what it is given (``storage``: a full disk). A task that fails
     ``max_attempts`` times is abandoned (listed in ``progress.abandoned``, not stored). What
     was stored stays stored: the same call again resumes."""
+    progress = Progress(total=len(tasks))
+    client = client.observed(progress.observe)  # every call of the collection timed
     affordance = client.affordance  # the store's owner
     done = {tuple(k) for k in affordance.keys(run=run, timeout=60).keys}
     size = next(r.features for r in affordance.runs().runs if r.run == run)
-    progress = Progress(total=len(tasks))
     todo: queue.Queue = queue.Queue()
     for task in tasks:
         if (task.object, task.placement, task.behavior, task.seed) in done:

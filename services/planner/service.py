@@ -78,6 +78,11 @@ class Planner:
         objects = self.sim.objects().objects
         on_table = [o for o in objects if o.on_table]
         if object_id == 0:
+            if not on_table:
+                raise NotFound(
+                    "no object is on the table (the simulator's spawn op puts one there)",
+                    field="object",
+                )
             if len(on_table) != 1:
                 raise BadRequest(
                     f"`object` is needed: {len(on_table)} objects are on the table "

@@ -87,7 +87,13 @@ def test_ids_stay_through_a_push_and_a_ball_taken_away_is_absent(bus, stack):
             bus, SIM, {"op": "act", "behavior": "push-left", "object": spawned[0]["id"]}, timeout=60
         )
         call(bus, SIM, {"op": "remove", "object": spawned[1]["id"]})  # gone from the table
-        time.sleep(1.0)
+        removed = call(bus, SIM, {"op": "state"})["sim_time"]
+        deadline = time.monotonic() + 60  # until the stream shows a frame after the removal
+        while time.monotonic() < deadline:
+            with lock:
+                if any(m["header"]["sim_time"] >= removed for m in seen_during):
+                    break
+            time.sleep(0.05)
     finally:
         sub.undeclare()
     settled = call(bus, SIM, {"op": "state"})["sim_time"]
@@ -102,7 +108,8 @@ def test_ids_stay_through_a_push_and_a_ball_taken_away_is_absent(bus, stack):
     )  # pushed left, same id
     assert after[can_id]["presence"] == 1.0  # untouched, same id
     assert after[ball_id]["presence"] == 0.0 and not any(after[ball_id]["features"])
-    assert seen_during and all(m["header"]["schema"] == "perception.Objects" for m in seen_during)
+    assert any(m["header"]["sim_time"] >= removed for m in seen_during), "no frame streamed"
+    assert all(m["header"]["schema"] == "perception.Objects" for m in seen_during)
 
 
 def test_bad_requests_and_no_calibration(bus, stack):

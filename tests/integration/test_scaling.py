@@ -7,6 +7,7 @@ from __future__ import annotations
 import time
 
 import pytest
+import zenoh
 
 from services.common.bus import alive_instances
 from services.common.client import call
@@ -31,6 +32,11 @@ def wait_count(bus, service: str, n: int, timeout: float = 90) -> set[str]:
 
 def test_replicas_with_auto_instances_pair_into_workers(router, bus):
     services = Services(router, bus)  # names are chosen by the replicas: nothing to wait for
+    gone: list[str] = []  # every token undeclared while the test runs (a rename drops one)
+    watch = bus.liveliness().declare_subscriber(
+        "icub/alive/**",
+        lambda s: gone.append(str(s.key_expr)) if s.kind == zenoh.SampleKind.DELETE else None,
+    )
     try:
         env = {"AFFORD_INSTANCE": "auto", "AFFORD_RATE_HZ": "2"}
         for _ in range(2):
@@ -47,8 +53,9 @@ def test_replicas_with_auto_instances_pair_into_workers(router, bus):
         for name in sims:  # each answers on its worker's keys
             key = "icub/kinect/rpc" if name == "main" else f"icub/kinect/{name}/rpc"
             assert call(bus, key, {"op": "ping"})["instance"] == name
-        time.sleep(1.0)
         assert instances(bus, "simulator") == sims  # nobody renamed itself afterwards
+        assert gone == [], gone  # nor on the way: no token was given up
     finally:
+        watch.undeclare()
         failures = services.stop_all()
         assert not failures, "\n".join(failures)
