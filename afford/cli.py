@@ -1,12 +1,16 @@
+# PYTHON_ARGCOMPLETE_OK  (argcomplete's global completion finds the marker here)
 """``afford``: bring the stack up and down, and watch and poke its ports (the YARP tools).
 
-Stack: up [SERVICE...], down, status, logs [-f] SERVICE, run (the main job).
+Stack: up [SERVICE...], down, status, restart SERVICE, logs [SERVICE...] [--tail N] [-f],
+       run (the main job).
 Experiment: collect [--full], export CSV/Parquet, learn (Table 4.1 + concepts), novel,
        report (HTML).
-Bus:   list, ping SERVICE, wait SERVICE, read KEY, write KEY JSON, rpc KEY JSON|help, get KEY,
-       ports, graph (services and keys), top (rates, latency, CPU per service),
-       record KEYS -o FILE.mcap, replay FILE.mcap [--speed X] [--replace SERVICES],
+Bus:   list, ping SERVICE, wait SERVICE, read KEY [--field PATH], write KEY JSON [--rate HZ],
+       hz KEY, rpc KEY JSON|help, get KEY, ports, graph (services and keys), top (rates,
+       latency, CPU per service), record KEYS -o FILE.mcap, bag info FILE.mcap,
+       replay FILE.mcap [--speed X] [--keys ...] [--start S] [--loop] [--replace SERVICES],
        view -o FILE.rrd (a 3-D view for the Rerun viewer).
+Shell: completion bash|zsh|fish (tab completion), --version.
 The router endpoint comes from ``--router`` or ``AFFORD_ROUTER`` (tcp/127.0.0.1:7447).
 """
 
@@ -25,15 +29,80 @@ from services.common.client import Client
 from services.common.config import load_config
 
 
+def version() -> str:
+    from importlib.metadata import PackageNotFoundError
+    from importlib.metadata import version as installed
+
+    from afford.record import _git_commit
+
+    try:
+        number = installed("afford")
+    except PackageNotFoundError:
+        number = "not installed"
+    return f"afford {number} (commit {_git_commit()[:12]}, Python {sys.version.split()[0]})"
+
+
+class _Version(argparse.Action):
+    def __init__(self, option_strings, dest, **kw):
+        super().__init__(option_strings, dest, nargs=0, **kw)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(version())
+        parser.exit()
+
+
+def _service_names(prefix: str, parsed_args: argparse.Namespace, **_) -> list[str]:
+    """Tab completion of service names: those of the running stack, else the compose
+    file's."""
+    config = load_config(LauncherConfig, "launcher")
+    state = stack.read_state(config)
+    if state:
+        names = list(state["services"])
+    else:
+        from afford.compose import load_compose
+
+        names = [spec.name for spec in load_compose(stack.default_compose())]
+    return [n for n in names if n.startswith(prefix)]
+
+
+def _key_names(prefix: str, **_) -> list[str]:
+    """Tab completion of keys: every port's key of the contract (robot icub)."""
+    from bus_schema import registry
+
+    found = set()
+    for port in registry.all_ports():
+        template = port.template.replace("{robot}", os.environ.get("AFFORD_ROBOT", "icub"))
+        found.add(template.replace("[/{instance}]", ""))
+    return sorted(k for k in found if k.startswith(prefix))
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="afford", description=__doc__.split("\n")[0])
     parser.add_argument("--router", help="Zenoh router endpoint (default: $AFFORD_ROUTER)")
+    parser.add_argument(
+        "--version", action=_Version, help="the package version, commit and Python; exit"
+    )
     timed = argparse.ArgumentParser(add_help=False)
     timed.add_argument("--timeout", type=float, default=10.0, help="seconds to wait (default 10)")
+    listing = argparse.ArgumentParser(add_help=False)
+    listing.add_argument("--json", action="store_true", help="one JSON document, for scripts")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    up = sub.add_parser("up", help="start the router and services from compose.yaml")
-    up.add_argument("services", nargs="*", help="only these (and what they depend on)")
+    def local(name: str, func, **kw) -> argparse.ArgumentParser:
+        command = sub.add_parser(name, **kw)
+        command.set_defaults(func=func, bus=False)
+        return command
+
+    def on_bus(name: str, func, **kw) -> argparse.ArgumentParser:
+        command = sub.add_parser(name, **kw)
+        command.set_defaults(func=func, bus=True)
+        return command
+
+    # --- the stack -----------------------------------------------------------------------
+    up = local("up", _up, help="start the router and services from compose.yaml")
+    up.add_argument(
+        "services", nargs="*", help="only these (and what they depend on)"
+    ).completer = _service_names
     up.add_argument("-f", "--file", help="compose file (default: compose.yaml)")
     up.add_argument("--foreground", action="store_true", help="stay attached; Ctrl-C stops")
     up.add_argument(
@@ -43,116 +112,228 @@ def build_parser() -> argparse.ArgumentParser:
         help="simulator workers (each with its own Kinect, "
         "calibration and perception: instances w1..wN; default 1, the unscaled instance)",
     )
-    sub.add_parser("down", help="stop every service started by `afford up`")
-    sub.add_parser("status", help="state of the services started by `afford up`")
-    logs = sub.add_parser("logs", help="print a service's log")
-    logs.add_argument("service")
-    logs.add_argument("-f", "--follow", action="store_true")
-    run = sub.add_parser(
-        "run", help="the main job: bring the stack up, show its health, take it down"
+    local("down", lambda a, c: stack.cmd_down(c), help="stop every service `afford up` started")
+    local(
+        "status",
+        lambda a, c: stack.cmd_status(c, a.json),
+        parents=[listing],
+        help="state of the services started by `afford up`",
     )
+    restart = local(
+        "restart",
+        lambda a, c: stack.cmd_restart(c, a.service, a.timeout),
+        help="stop one service of the stack and start it again (a new pid)",
+    )
+    restart.add_argument("service").completer = _service_names
+    restart.add_argument("--timeout", type=float, default=90.0, help="seconds (default 90)")
+    logs = local(
+        "logs",
+        lambda a, c: stack.cmd_logs(c, a.services, a.follow, a.tail),
+        help="print services' logs (every service's when none is named)",
+    )
+    logs.add_argument("services", nargs="*").completer = _service_names
+    logs.add_argument("-f", "--follow", action="store_true", help="keep printing new lines")
+    logs.add_argument("-n", "--tail", type=int, help="only the last N lines of each")
+    run = local("run", _run, help="the main job: bring the stack up, show its health, take it down")
     run.add_argument("-f", "--file", help="compose file (default: compose.yaml)")
     run.add_argument("--full", action="store_true", help="collect the thesis-size set")
     run.add_argument("--workers", type=int, default=1, help="simulator workers (default 1)")
+    local(
+        "ports",
+        lambda a, c: tools.cmd_ports(c.robot, a.json),
+        parents=[listing],
+        help="every port with its message types, from bus_schema",
+    )
+    completion = local(
+        "completion",
+        _completion,
+        help='print the shell\'s tab-completion script: eval "$(afford completion bash)"',
+    )
+    completion.add_argument("shell", nargs="?", default="bash", choices=["bash", "zsh", "fish"])
+    bag = sub.add_parser("bag", help="what a recording holds (bag info FILE.mcap)")
+    bag_sub = bag.add_subparsers(dest="bag_command", required=True, metavar="COMMAND")
+    bag_info = bag_sub.add_parser(
+        "info", parents=[listing], help="keys, counts, rates, duration and manifest"
+    )
+    bag_info.add_argument("file", type=Path)
+    bag_info.set_defaults(func=_bag_info, bus=False)
 
-    sub.add_parser(
-        "list", parents=[timed], help="live services and instances (like `yarp name list`)"
+    # --- the bus tools -------------------------------------------------------------------
+    on_bus(
+        "list",
+        lambda a, c, s: tools.cmd_list(s, c.robot, a.json),
+        parents=[timed, listing],
+        help="live services and instances (like `yarp name list`)",
     )
-    ping = sub.add_parser(
-        "ping", parents=[timed], help="round trips to SERVICE[/INSTANCE]'s RPC port"
+    ping = on_bus(
+        "ping",
+        lambda a, c, s: tools.cmd_ping(s, c.robot, a.service, a.count, a.rate, a.timeout),
+        parents=[timed],
+        help="round trips to SERVICE[/INSTANCE]'s RPC port",
     )
-    ping.add_argument("service")
+    ping.add_argument("service").completer = _service_names
     ping.add_argument("-n", "--count", type=int, default=3)
     ping.add_argument("--rate", action="store_true", help="ping flat out for 3 s, print the rate")
-    wait = sub.add_parser(
-        "wait", parents=[timed], help="wait for SERVICE[/INSTANCE]'s liveliness token"
+    wait = on_bus(
+        "wait",
+        lambda a, c, s: tools.cmd_wait(s, c.robot, a.service, a.timeout),
+        parents=[timed],
+        help="wait for SERVICE[/INSTANCE]'s liveliness token",
     )
-    wait.add_argument("service")
-    read = sub.add_parser(
-        "read", parents=[timed], help="print messages on KEY as one-line JSON (like `yarp read`)"
+    wait.add_argument("service").completer = _service_names
+    read = on_bus(
+        "read",
+        lambda a, c, s: tools.cmd_read(s, a.key, a.envelope, a.count, a.field),
+        parents=[timed],
+        help="print messages on KEY as one-line JSON (like `yarp read`, `ros2 topic echo`)",
     )
-    read.add_argument("key")
+    read.add_argument("key").completer = _key_names
     read.add_argument("--envelope", action="store_true", help="show headers (seq, time, drops)")
     read.add_argument("-n", "--count", type=int, help="stop after N messages")
-    write = sub.add_parser(
-        "write", parents=[timed], help="publish one JSON message on KEY (like `yarp write`)"
+    read.add_argument("--field", default="", help="only this field, a dotted path: header.seq")
+    write = on_bus(
+        "write",
+        lambda a, c, s: tools.cmd_write(s, a.key, a.json, f"cli/{os.getpid()}", a.rate, a.count),
+        parents=[timed],
+        help="publish a JSON message on KEY, once or at a rate (like `yarp write`)",
     )
-    write.add_argument("key")
+    write.add_argument("key").completer = _key_names
     write.add_argument("json")
-    rpc = sub.add_parser(
-        "rpc", parents=[timed], help="send one request to an RPC port (like `yarp rpc`)"
+    write.add_argument("--rate", type=float, default=0.0, help="Hz (default: once)")
+    write.add_argument(
+        "-n", "--count", type=int, default=0, help="messages at --rate (0: until Ctrl-C)"
     )
-    rpc.add_argument("key")
+    hz = on_bus(
+        "hz",
+        lambda a, c, s: _hz(a, s),
+        parents=[timed, listing],
+        help="the rate of KEY's messages, their jitter and losses (like `ros2 topic hz`)",
+    )
+    hz.add_argument("key").completer = _key_names
+    hz.add_argument("--window", type=int, default=100, help="latest arrivals used (100)")
+    hz.add_argument("-n", "--count", type=int, default=0, help="reports (0: until Ctrl-C)")
+    hz.add_argument("--interval", type=float, default=1.0, help="seconds between reports")
+    rpc = on_bus(
+        "rpc",
+        lambda a, c, s: tools.cmd_rpc(s, a.key, a.json, a.timeout),
+        parents=[timed],
+        help="send one request to an RPC port (like `yarp rpc`)",
+    )
+    rpc.add_argument("key").completer = _key_names
     rpc.add_argument("json", help="request map as JSON, or `help`")
-    collect = sub.add_parser("collect", parents=[timed], help="run the experiment into the store")
+    get = on_bus(
+        "get",
+        lambda a, c, s: tools.cmd_get(s, a.key, a.timeout),
+        parents=[timed],
+        help="print what a queryable serves (latched state)",
+    )
+    get.add_argument("key").completer = _key_names
+    record = on_bus("record", _record, help="write bus traffic on KEYS to an MCAP file")
+    record.add_argument(
+        "keys", nargs="+", help="key expressions (wildcards allowed)"
+    ).completer = _key_names
+    record.add_argument("-o", "--output", type=Path, required=True, help="the .mcap file")
+    record.add_argument("--duration", type=float, default=0.0, help="seconds (0: until Ctrl-C)")
+    record.add_argument("-n", "--count", type=int, default=0, help="messages (0: no limit)")
+    replay = on_bus("replay", _replay, help="republish an MCAP recording on its keys")
+    replay.add_argument("file", type=Path)
+    replay.add_argument("--speed", type=float, default=1.0, help="2: twice as fast; 0: at once")
+    replay.add_argument(
+        "--replace", help="play only these services' ports, e.g. simulator,kinect (default: all)"
+    )
+    replay.add_argument(
+        "--keys", nargs="+", help="only keys matching these expressions"
+    ).completer = _key_names
+    replay.add_argument("--start", type=float, default=0.0, help="from S seconds in")
+    replay.add_argument("--loop", action="store_true", help="from the start again, until Ctrl-C")
+    view = on_bus("view", _view, help="a 3-D view (cloud, boxes, hands) saved for Rerun")
+    view.add_argument("-o", "--output", type=Path, default=Path("view.rrd"))
+    view.add_argument("--duration", type=float, default=10.0, help="seconds (0: until Ctrl-C)")
+    view.add_argument("--frames", type=int, default=0, help="point clouds (0: no limit)")
+    graph = on_bus(
+        "graph",
+        lambda a, c, s: introspect.cmd_graph(s, c.robot, a.output),
+        help="live services and the keys between them (Mermaid)",
+    )
+    graph.add_argument("-o", "--output", type=Path, help="write to a file (.html: a web page)")
+    top = on_bus(
+        "top",
+        lambda a, c, s: introspect.cmd_top(s, c.robot, a.interval, a.count, a.timeout),
+        parents=[timed],
+        help="per service: CPU, memory, message rates, RPC latency",
+    )
+    top.add_argument("--interval", type=float, default=2.0, help="seconds between rows")
+    top.add_argument("-n", "--count", type=int, default=0, help="tables to print (0: forever)")
+
+    # --- the experiment ------------------------------------------------------------------
+    collect = on_bus(
+        "collect",
+        lambda a, c, s: collect_cli.cmd_collect(s, c, a),
+        parents=[timed],
+        help="run the experiment into the store",
+    )
     collect.add_argument("--run", help="run name (default: seed<N>-quick or -full)")
     collect.add_argument("--seed", type=int, default=0)
     collect.add_argument("--objects", type=int, default=2, help="quick preset: first N objects")
     collect.add_argument("--placements", type=int, default=1, help="quick preset: per object")
     collect.add_argument("--full", action="store_true", help="the thesis-size set (413 x 6)")
     collect.add_argument("--frames", type=int, default=2, help="Kinect frames per snapshot")
-    export = sub.add_parser("export", help="write a run of the store to CSV or Parquet")
+    export = on_bus(
+        "export",
+        lambda a, c, s: collect_cli.cmd_export(s, c, a),
+        help="write a run of the store to CSV or Parquet",
+    )
     export.add_argument("output", help="file name; .parquet writes Parquet, else CSV")
     export.add_argument("--run", help="run name (default: the newest)")
-    learn = sub.add_parser(
-        "learn", help="train and evaluate the affordance predictors, then learn the concepts"
+    learn = on_bus(
+        "learn",
+        lambda a, c, s: collect_cli.cmd_learn(s, c, a.run, a.seeds),
+        help="train and evaluate the affordance predictors, then learn the concepts",
     )
     learn.add_argument("--run", default="", help="run name (default: the newest)")
     learn.add_argument("--seeds", type=int, default=3, help="fold/SOM seeds (default 3)")
-    sub.add_parser("novel", help="classify objects the models never saw (Tables 4.7, 4.9)")
-    ask = sub.add_parser(
+    on_bus(
+        "novel",
+        lambda a, c, s: novel.cmd_novel(s, c),
+        help="classify objects the models never saw (Tables 4.7, 4.9)",
+    )
+    ask = on_bus(
         "ask",
+        lambda a, c, s: tools.cmd_ask(s, c.robot, " ".join(a.text), a.timeout),
         parents=[timed],
-        help="ask the robot a question or give it a "
-        'command in English: afford ask "what is object 1?"',
+        help='ask the robot a question or give it a command in English: afford ask "what is '
+        'object 1?"',
     )
     ask.add_argument("text", nargs="+")
-    demo = sub.add_parser(
+    demo_cmd = on_bus(
         "demo",
+        lambda a, c, s: demo.cmd_demo(s, c, a.goals, a.seed),
         help="Fig. 4.3 planned and executed with each distance; "
         "--goals N: success rates over N random goals",
     )
-    demo.add_argument("--goals", type=int, default=0)
-    demo.add_argument("--seed", type=int, default=0)
-    report = sub.add_parser("report", help="regenerate the thesis's tables and figures (HTML)")
-    report.add_argument("-o", "--output", help="folder (default: <data dir>/report)")
-    report.add_argument(
+    demo_cmd.add_argument("--goals", type=int, default=0)
+    demo_cmd.add_argument("--seed", type=int, default=0)
+    report_cmd = on_bus(
+        "report",
+        lambda a, c, s: report.cmd_report(s, c, a),
+        help="regenerate the thesis's tables and figures (HTML)",
+    )
+    report_cmd.add_argument("-o", "--output", help="folder (default: <data dir>/report)")
+    report_cmd.add_argument(
         "--models",
         action="append",
         help="a folder of result files (repeat for each host's; default: <data dir>/models)",
     )
-    get = sub.add_parser(
-        "get", parents=[timed], help="print what a queryable serves (latched state)"
-    )
-    get.add_argument("key")
-    sub.add_parser("ports", help="every port with its message types, from bus_schema")
-    record = sub.add_parser("record", help="write bus traffic on KEYS to an MCAP file")
-    record.add_argument("keys", nargs="+", help="key expressions (wildcards allowed)")
-    record.add_argument("-o", "--output", type=Path, required=True, help="the .mcap file")
-    record.add_argument("--duration", type=float, default=0.0, help="seconds (0: until Ctrl-C)")
-    record.add_argument("-n", "--count", type=int, default=0, help="messages (0: no limit)")
-    replay = sub.add_parser("replay", help="republish an MCAP recording on its keys")
-    replay.add_argument("file", type=Path)
-    replay.add_argument("--speed", type=float, default=1.0, help="2: twice as fast; 0: at once")
-    replay.add_argument(
-        "--replace", help="play only these services' ports, e.g. simulator,kinect (default: all)"
-    )
-    view = sub.add_parser("view", help="a 3-D view (cloud, boxes, hands) saved for Rerun")
-    view.add_argument("-o", "--output", type=Path, default=Path("view.rrd"))
-    view.add_argument("--duration", type=float, default=10.0, help="seconds (0: until Ctrl-C)")
-    view.add_argument("--frames", type=int, default=0, help="point clouds (0: no limit)")
-    graph = sub.add_parser("graph", help="live services and the keys between them (Mermaid)")
-    graph.add_argument("-o", "--output", type=Path, help="write to a file (.html: a web page)")
-    top = sub.add_parser(
-        "top", parents=[timed], help="per service: CPU, memory, message rates, RPC latency"
-    )
-    top.add_argument("--interval", type=float, default=2.0, help="seconds between rows")
-    top.add_argument("-n", "--count", type=int, default=0, help="tables to print (0: forever)")
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    if "_ARGCOMPLETE" in os.environ:  # the shell asks for completions: answer and exit
+        import argcomplete
+
+        argcomplete.autocomplete(parser)
+    args = parser.parse_args(argv)
     if args.router:
         os.environ["AFFORD_ROUTER"] = args.router
         os.environ.setdefault("AFFORD_ROUTER_LISTEN", args.router)
@@ -162,38 +343,95 @@ def main(argv: list[str] | None = None) -> int:
         print(f"afford: {exc}", file=sys.stderr)
         return 2
     try:
-        return dispatch(args, config)
+        if not args.bus:
+            return args.func(args, config)
+        return with_session(args, config)
     except BrokenPipeError:  # the reader went away (`afford rpc ... | head`): stop quietly
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())  # so the interpreter's last flush is quiet too
         return 141  # what a shell reports for SIGPIPE
 
 
-def dispatch(args: argparse.Namespace, config: LauncherConfig) -> int:
-    if args.command == "up":
-        return stack.cmd_up(config, _compose(args), args.services, args.foreground, args.workers)
-    if args.command == "down":
-        return stack.cmd_down(config)
-    if args.command == "status":
-        return stack.cmd_status(config)
-    if args.command == "logs":
-        return stack.cmd_logs(config, args.service, args.follow)
-    if args.command == "run":
-        code = stack.cmd_up(config, _compose(args), [], foreground=False, workers=args.workers)
-        try:
-            if code == 0:
-                code = stack.cmd_status(config)
-            if code == 0:
-                code = _run_steps(config, args.full)
-        except Exception as exc:  # a failed step still takes the stack down
-            print(f"afford run: {type(exc).__name__}: {exc}", file=sys.stderr)
-            code = 1
-        finally:
-            code = max(code, stack.cmd_down(config))
-        return code
-    if args.command == "ports":
-        return tools.cmd_ports(config.robot)
-    return with_session(args, config)
+def with_session(args: argparse.Namespace, config: LauncherConfig) -> int:
+    """Bus tools: open a client session, run the tool, close the session."""
+    try:
+        session = open_session(config.router)
+    except Exception as exc:
+        print(f"afford: {exc}", file=sys.stderr)
+        return 1
+    try:
+        return args.func(args, config, session)
+    finally:
+        close_session(session, config.close_timeout)
+
+
+# --- commands with more than one line ---------------------------------------------------
+
+
+def _up(args: argparse.Namespace, config: LauncherConfig) -> int:
+    return stack.cmd_up(config, _compose(args), args.services, args.foreground, args.workers)
+
+
+def _run(args: argparse.Namespace, config: LauncherConfig) -> int:
+    code = stack.cmd_up(config, _compose(args), [], foreground=False, workers=args.workers)
+    try:
+        if code == 0:
+            code = stack.cmd_status(config)
+        if code == 0:
+            code = _run_steps(config, args.full)
+    except Exception as exc:  # a failed step still takes the stack down
+        print(f"afford run: {type(exc).__name__}: {exc}", file=sys.stderr)
+        code = 1
+    finally:
+        code = max(code, stack.cmd_down(config))
+    return code
+
+
+def _completion(args: argparse.Namespace, config: LauncherConfig) -> int:
+    import argcomplete
+
+    print(argcomplete.shellcode(["afford"], shell=args.shell))
+    return 0
+
+
+def _bag_info(args: argparse.Namespace, config: LauncherConfig) -> int:
+    from afford.bag import cmd_bag_info  # mcap: loaded only by the commands that use it
+
+    return cmd_bag_info(args.file, args.json)
+
+
+def _hz(args: argparse.Namespace, session) -> int:
+    from afford.hz import cmd_hz
+
+    if args.window < 2 or args.interval <= 0:
+        print("afford hz: --window must be >= 2 and --interval > 0", file=sys.stderr)
+        return 2
+    return cmd_hz(
+        session, args.key, args.window, args.count, args.interval, args.json, args.timeout
+    )
+
+
+def _record(args: argparse.Namespace, config: LauncherConfig, session) -> int:
+    from afford import record
+
+    return record.cmd_record(
+        session, config.robot, config.router, args.keys, args.output, args.duration, args.count
+    )
+
+
+def _replay(args: argparse.Namespace, config: LauncherConfig, session) -> int:
+    from afford import record
+
+    replace = set(args.replace.split(",")) if args.replace else None
+    return record.cmd_replay(
+        session, config.robot, args.file, args.speed, replace, args.keys, args.start, args.loop
+    )
+
+
+def _view(args: argparse.Namespace, config: LauncherConfig, session) -> int:
+    from afford import view  # rerun and open3d: slow to import, only for this
+
+    return view.cmd_view(session, config.robot, args.output, args.duration, args.frames)
 
 
 def _run_steps(config: LauncherConfig, full: bool) -> int:
@@ -228,76 +466,6 @@ def _run_steps(config: LauncherConfig, full: bool) -> int:
 
 def _compose(args: argparse.Namespace):
     return args.file or stack.default_compose()
-
-
-def with_session(args: argparse.Namespace, config: LauncherConfig) -> int:
-    """Bus tools: open a client session, run the tool, close the session."""
-    try:
-        session = open_session(config.router)
-    except Exception as exc:
-        print(f"afford: {exc}", file=sys.stderr)
-        return 1
-    try:
-        if args.command == "list":
-            return tools.cmd_list(session, config.robot)
-        if args.command == "ping":
-            return tools.cmd_ping(
-                session, config.robot, args.service, args.count, args.rate, args.timeout
-            )
-        if args.command == "wait":
-            return tools.cmd_wait(session, config.robot, args.service, args.timeout)
-        if args.command == "read":
-            return tools.cmd_read(session, args.key, args.envelope, args.count)
-        if args.command == "write":
-            return tools.cmd_write(session, args.key, args.json, source=f"cli/{os.getpid()}")
-        if args.command == "export":
-            return collect_cli.cmd_export(session, config, args)
-        if args.command == "report":
-            return report.cmd_report(session, config, args)
-        if args.command == "collect":
-            return collect_cli.cmd_collect(session, config, args)
-        if args.command == "learn":
-            return collect_cli.cmd_learn(session, config, args.run, args.seeds)
-        if args.command == "novel":
-            return novel.cmd_novel(session, config)
-        if args.command == "demo":
-            return demo.cmd_demo(session, config, args.goals, args.seed)
-        if args.command == "ask":
-            return tools.cmd_ask(session, config.robot, " ".join(args.text), args.timeout)
-        if args.command == "get":
-            return tools.cmd_get(session, args.key, args.timeout)
-        if args.command == "record":
-            from afford import record  # mcap: loaded only by the commands that use it
-
-            return record.cmd_record(
-                session,
-                config.robot,
-                config.router,
-                args.keys,
-                args.output,
-                args.duration,
-                args.count,
-            )
-        if args.command == "replay":
-            from afford import record
-
-            replace = set(args.replace.split(",")) if args.replace else None
-            return record.cmd_replay(session, config.robot, args.file, args.speed, replace)
-        if args.command == "view":
-            from afford import view  # rerun and open3d: slow to import, only for this
-
-            return view.cmd_view(session, config.robot, args.output, args.duration, args.frames)
-        if args.command == "graph":
-            return introspect.cmd_graph(session, config.robot, args.output)
-        if args.command == "top":
-            return introspect.cmd_top(
-                session, config.robot, args.interval, args.count, args.timeout
-            )
-        if args.command == "rpc":
-            return tools.cmd_rpc(session, args.key, args.json, args.timeout)
-        raise AssertionError(f"unhandled command {args.command}")
-    finally:
-        close_session(session, config.close_timeout)
 
 
 if __name__ == "__main__":

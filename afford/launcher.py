@@ -219,14 +219,32 @@ class Supervisor:
         return True
 
     def watch(self) -> None:
-        """Restart dead services by policy until asked to stop."""
+        """Restart dead services by policy, and those ``afford restart`` asks for, until
+        asked to stop."""
         while not self.stopping.wait(0.1):
+            self._restart_requested()
             now = time.monotonic()
             changed = False
             for proc in self.procs:
                 changed |= self._tick(proc, now)
             if changed:
                 self.write_state()
+
+    def _restart_requested(self) -> None:
+        """``afford restart NAME`` leaves ``run/requests/NAME.restart``: stop that service
+        gracefully and start it again (not counted as a failure restart)."""
+        for request in sorted((self.run_dir / "requests").glob("*.restart")):
+            request.unlink(missing_ok=True)
+            proc = next((p for p in self.procs if p.spec.label == request.stem), None)
+            if proc is None:
+                log.warning("restart asked for %s: no such service", request.stem)
+                continue
+            log.info("restarting %s (asked for)", proc.spec.label)
+            self.stop_proc(proc)
+            deadline = time.monotonic() + self.config.stop_timeout
+            while self.is_alive(proc) and time.monotonic() < deadline:  # the old token's
+                time.sleep(0.05)  # going, so that the new process's is the one seen
+            self.spawn(proc)
 
     def _tick(self, proc: Proc, now: float) -> bool:
         if proc.status == "restarting":

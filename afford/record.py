@@ -232,14 +232,24 @@ def recorded_manifest(path: Path) -> dict[str, str]:
     return {}
 
 
-def stream(path: Path, services: set[str] | None = None) -> Iterator[Recorded]:
+def stream(
+    path: Path, services: set[str] | None = None, keys: list[str] | None = None
+) -> Iterator[Recorded]:
     """A recording's messages in log-time order, one at a time (mcap reads it chunk by
-    chunk: memory stays flat whatever the file's length); only those of ``services``
-    when given."""
+    chunk: memory stays flat whatever the file's length); only those of ``services``, and
+    on keys matching one of the key expressions ``keys``, when given."""
+    exprs = [zenoh.KeyExpr(k) for k in keys or []]
+    wanted: dict[str, bool] = {}
     with open(path, "rb") as handle:
         for _, channel, message in make_reader(handle).iter_messages(log_time_order=True):
             if services and channel.metadata.get("service", "") not in services:
                 continue
+            if exprs:
+                if channel.topic not in wanted:
+                    key = zenoh.KeyExpr(channel.topic)
+                    wanted[channel.topic] = any(key.intersects(e) for e in exprs)
+                if not wanted[channel.topic]:
+                    continue
             yield _recorded(channel, message)
 
 
@@ -255,26 +265,33 @@ def cmd_replay(
     path: Path,
     speed: float,
     replace: set[str] | None,
+    keys: list[str] | None = None,
+    start: float = 0.0,
+    loop: bool = False,
 ) -> int:
     """Republish a recording (see the module's doc), streaming it: a first pass notes each
-    key's kind and congestion and each queryable's first value, the second publishes."""
+    key's kind and congestion and each queryable's first value, the second publishes.
+    ``keys``: only keys matching these expressions; ``start``: from this many seconds into
+    the recording; ``loop``: again from ``start`` after the end, until Ctrl-C."""
     if not path.exists():
         print(f"afford replay: no such file {path}")
         return 2
-    if speed < 0:
-        print("afford replay: --speed must be >= 0 (0: as fast as possible)")
+    if speed < 0 or start < 0:
+        print("afford replay: --speed and --start must be >= 0 (speed 0: as fast as possible)")
         return 2
     info = recorded_manifest(path)
     ports: dict[str, Recorded] = {}  # key -> its first message (the data only for queryables)
-    total, start_log = 0, None
-    for m in stream(path, replace):
+    total, first_log = 0, None
+    for m in stream(path, replace, keys):
         total += 1
-        start_log = m.log_time if start_log is None else start_log
+        first_log = m.log_time if first_log is None else first_log
         if m.key not in ports:
             ports[m.key] = m if m.kind == "queryable" else dataclasses.replace(m, data=b"")
     if not total:
-        print(f"afford replay: nothing to replay in {path} (replace: {sorted(replace or [])})")
+        chosen = f"replace: {sorted(replace or [])}, keys: {keys or []}"
+        print(f"afford replay: nothing to replay in {path} ({chosen})")
         return 1
+    start_log = first_log + int(start * 1e9)
     latest = {k: m.data for k, m in ports.items() if m.kind == "queryable"}
     declared = [
         session.declare_queryable(key, _serve(latest, key), complete=True) for key in latest
@@ -295,19 +312,28 @@ def cmd_replay(
         flush=True,
     )
     counts: dict[str, int] = {}
-    start_wall = time.monotonic()
+    began = time.monotonic()
+    passes = 0
     try:
-        for m in stream(path, replace):
-            if m.kind == "queryable":
-                latest[m.key] = m.data
-                continue
-            if speed > 0:
-                due = start_wall + (m.log_time - start_log) / 1e9 / speed
-                delay = due - time.monotonic()
-                if delay > 0:
-                    time.sleep(delay)
-            publishers[m.key].put(m.data)
-            counts[m.key] = counts.get(m.key, 0) + 1
+        while passes == 0 or loop:
+            passes += 1
+            start_wall = time.monotonic()
+            for m in stream(path, replace, keys):
+                if m.kind == "queryable":
+                    latest[m.key] = m.data
+                    continue
+                if m.log_time < start_log:
+                    continue
+                if speed > 0:
+                    due = start_wall + (m.log_time - start_log) / 1e9 / speed
+                    delay = due - time.monotonic()
+                    if delay > 0:
+                        time.sleep(delay)
+                publishers[m.key].put(m.data)
+                counts[m.key] = counts.get(m.key, 0) + 1
+            if loop and not counts:
+                print(f"afford replay: nothing after {start:g} s in {path}")
+                return 1
     except KeyboardInterrupt:
         pass
     finally:
@@ -318,7 +344,8 @@ def cmd_replay(
         token.undeclare()
     for key, n in sorted(counts.items()):
         print(f"{key:<40} {n:>7} messages")
-    print(f"replayed {sum(counts.values())} messages in {time.monotonic() - start_wall:.1f} s")
+    took = time.monotonic() - began
+    print(f"replayed {sum(counts.values())} messages in {took:.1f} s ({passes} pass(es))")
     return 0
 
 

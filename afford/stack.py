@@ -119,13 +119,15 @@ def print_status(state: dict | None) -> None:
         print(f"{name:<14} {status:<11} {pid:>7} {restarts:>8} {uptime:>8}  {token}")
 
 
-def cmd_status(config: LauncherConfig) -> int:
+def cmd_status(config: LauncherConfig, as_json: bool = False) -> int:
     state = read_state(config)
     pid = launcher_pid(config)
-    print(
-        f"launcher: {'running, pid ' + str(pid) if pid else 'not running'}; router {config.router}"
-    )
-    print_status(state)
+    if as_json:
+        print(json.dumps({**(state or {}), "launcher_pid": pid, "router": config.router}))
+    else:
+        running = f"running, pid {pid}" if pid else "not running"
+        print(f"launcher: {running}; router {config.router}")
+        print_status(state)
     if pid is None or not state:
         return 1
     return 0 if all(s["status"] == "up" for s in state["services"].values()) else 1
@@ -155,23 +157,86 @@ def cmd_down(config: LauncherConfig) -> int:
     return 1
 
 
-def cmd_logs(config: LauncherConfig, service: str, follow: bool) -> int:
-    path = config.run_dir / "logs" / f"{service}.log"
-    if not path.exists():
-        known = sorted(p.stem for p in (config.run_dir / "logs").glob("*.log"))
-        print(f"no log for {service!r} in {path.parent}; logs: {known}")
-        return 1
+def _log_files(config: LauncherConfig) -> dict[str, Path]:
+    """Each service's log, by the name ``afford status`` shows, in start order."""
+    folder = config.run_dir / "logs"
+    state = read_state(config) or {}
+    names = list(state.get("services", {}))
+    names += sorted(p.stem for p in folder.glob("*.log") if p.stem not in names)
+    return {n: folder / f"{n}.log" for n in names if (folder / f"{n}.log").exists()}
+
+
+def _tail(path: Path, n: int | None) -> tuple[list[str], int]:
+    """The last ``n`` lines of a file (all when None) and the offset after them."""
     with open(path, errors="replace") as handle:
-        sys.stdout.write(handle.read())
-        sys.stdout.flush()
-        try:
-            while follow:
-                line = handle.readline()
-                if line:
-                    sys.stdout.write(line)
-                    sys.stdout.flush()
-                else:
-                    time.sleep(0.2)
-        except KeyboardInterrupt:
-            return 0
+        lines = handle.readlines()
+        return (lines if n is None else lines[-n:] if n > 0 else []), handle.tell()
+
+
+def cmd_logs(
+    config: LauncherConfig, services: list[str], follow: bool, tail: int | None = None
+) -> int:
+    """Print services' logs (all of them when none is named), each line prefixed with its
+    service when there are several (as ``docker compose logs`` does); ``tail``: only the
+    last N lines of each; ``follow``: keep printing what is appended until Ctrl-C."""
+    files = _log_files(config)
+    if not files:
+        print(f"no logs in {config.run_dir / 'logs'} (the stack was never started here?)")
+        return 1
+    unknown = [s for s in services if s not in files]
+    if unknown:
+        print(f"no log for {', '.join(unknown)}; logs: {', '.join(files)}", file=sys.stderr)
+        return 1
+    chosen = {name: files[name] for name in (services or files)}
+    width = max(map(len, chosen)) if len(chosen) > 1 else 0
+    offsets = {}
+    for name, path in chosen.items():
+        lines, offsets[name] = _tail(path, tail)
+        for line in lines:
+            sys.stdout.write(f"{name:<{width}} | {line}" if width else line)
+    sys.stdout.flush()
+    try:
+        while follow:
+            wrote = False
+            for name, path in chosen.items():
+                with open(path, errors="replace") as handle:
+                    handle.seek(offsets[name])
+                    for line in handle:
+                        sys.stdout.write(f"{name:<{width}} | {line}" if width else line)
+                        wrote = True
+                    offsets[name] = handle.tell()
+            sys.stdout.flush()
+            if not wrote:
+                time.sleep(0.2)
+    except KeyboardInterrupt:
+        return 0
     return 0
+
+
+def cmd_restart(config: LauncherConfig, service: str, timeout: float) -> int:
+    """Ask the launcher to restart one service (stop it gracefully, start it again, as
+    ``docker compose restart`` does) and wait until it is up with a new pid."""
+    state = read_state(config)
+    if launcher_pid(config) is None or not state:
+        print("the stack is not up (`afford up` first)", file=sys.stderr)
+        return 1
+    if service not in state["services"]:
+        known = ", ".join(state["services"])
+        print(f"no service {service!r} in the stack; services: {known}", file=sys.stderr)
+        return 1
+    old = state["services"][service]["pid"]
+    requests = config.run_dir / "requests"
+    requests.mkdir(exist_ok=True)
+    (requests / f"{service}.restart").touch()
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        info = (read_state(config) or state)["services"][service]
+        if info["status"] == "up" and info["pid"] not in (None, old):
+            print(f"restarted {service}: pid {old} -> {info['pid']}")
+            return 0
+        if info["status"] == "failed":
+            print(f"{service} failed to start again; `afford logs {service}`", file=sys.stderr)
+            return 1
+        time.sleep(0.1)
+    print(f"{service} was not up again within {timeout:g} s", file=sys.stderr)
+    return 1

@@ -67,9 +67,13 @@ def parse_json(text: str) -> Any:
         raise SystemExit(f"afford: not valid JSON ({exc}): {text}") from None
 
 
-def cmd_list(session: zenoh.Session, robot: str) -> int:
+def cmd_list(session: zenoh.Session, robot: str, as_json: bool = False) -> int:
     """Like ``yarp name list``: every live service instance, from liveliness tokens."""
     found = alive_instances(session, robot)
+    if as_json:
+        rows = [{"service": s, "instance": i, "token": keys.alive(s, i, robot)} for s, i in found]
+        print(json.dumps(rows))
+        return 0 if found else 1
     if not found:
         print("no live services (is the stack up? `afford up`)")
         return 1
@@ -172,32 +176,84 @@ def format_help(reply: dict) -> str:
     return "\n".join(lines)
 
 
-def cmd_write(session: zenoh.Session, key: str, text: str, source: str) -> int:
-    """Publish one JSON message (reliable, BLOCK), with a header if it has none."""
+def cmd_write(
+    session: zenoh.Session,
+    key: str,
+    text: str,
+    source: str,
+    rate: float = 0.0,
+    count: int = 0,
+) -> int:
+    """Publish a JSON message (reliable, BLOCK) with a header if it has none: once, or at
+    ``rate`` Hz (``count`` messages, 0: until Ctrl-C), the header's seq counting up."""
     message = parse_json(text)
-    if isinstance(message, dict) and "header" not in message:
-        message = {
-            "header": {
-                "schema": "cli.write",
-                "version": 1,
-                "seq": 0,
-                "stamp": time.time(),
-                "source": source,
-                "sim_time": -1.0,
-            },
-            **message,
-        }
-    session.put(
-        key,
-        encode(message),
-        congestion_control=zenoh.CongestionControl.BLOCK,
-    )
-    print(f"published on {key}")
+    if rate < 0 or count < 0:
+        print("afford write: --rate and --count must be >= 0", file=sys.stderr)
+        return 2
+    stamped = isinstance(message, dict) and "header" not in message
+    publisher = session.declare_publisher(key, congestion_control=zenoh.CongestionControl.BLOCK)
+    total = count if count else (0 if rate else 1)
+    sent = 0
+    started = time.monotonic()
+    try:
+        while total == 0 or sent < total:
+            if stamped:
+                header = {
+                    "schema": "cli.write",
+                    "version": 1,
+                    "seq": sent,
+                    "stamp": time.time(),
+                    "source": source,
+                    "sim_time": -1.0,
+                }
+                message = {**message, "header": header}
+            publisher.put(encode(message))
+            sent += 1
+            if rate:  # on a fixed schedule: a late message does not delay the next ones
+                delay = started + sent / rate - time.monotonic()
+                if delay > 0:
+                    time.sleep(delay)
+    except KeyboardInterrupt:
+        print()
+    finally:
+        publisher.undeclare()
+    print(f"published {sent} message{'s' * (sent != 1)} on {key}")
     return 0
 
 
-def cmd_read(session: zenoh.Session, key: str, envelope: bool, count: int | None) -> int:
-    """Print each message on ``key`` as one-line JSON until Ctrl-C (or ``count`` messages).
+def field_of(value: Any, path: str) -> Any:
+    """``value``'s field at a dotted ``path`` (``objects.0.box``, ``header.seq``); raises
+    KeyError naming the part that is not there."""
+    for part in path.split(".") if path else []:
+        if isinstance(value, dict) and part in value:
+            value = value[part]
+        elif (
+            isinstance(value, list)
+            and part.lstrip("-").isdigit()
+            and -len(value) <= int(part) < len(value)
+        ):
+            value = value[int(part)]
+        else:
+            have = (
+                sorted(map(str, value))
+                if isinstance(value, dict)
+                else f"{len(value)} items"
+                if isinstance(value, list)
+                else type(value).__name__
+            )
+            raise KeyError(f"no {part!r} in {path!r} (there: {have})")
+    return value
+
+
+def cmd_read(
+    session: zenoh.Session,
+    key: str,
+    envelope: bool,
+    count: int | None,
+    field: str = "",
+) -> int:
+    """Print each message on ``key`` as one-line JSON until Ctrl-C (or ``count`` messages);
+    ``field``: only that field of each (a dotted path).
 
     Drops are counted from header sequence numbers per publisher and reported at the end.
     """
@@ -205,6 +261,7 @@ def cmd_read(session: zenoh.Session, key: str, envelope: bool, count: int | None
     done = threading.Event()
     lock = threading.Lock()
     printed = [0]
+    bad_field: list[str] = []
 
     def on_sample(sample: zenoh.Sample) -> None:
         try:
@@ -217,10 +274,20 @@ def cmd_read(session: zenoh.Session, key: str, envelope: bool, count: int | None
             if isinstance(header, dict) and "seq" in header:
                 with lock:
                     gap = tracker.update(str(header.get("source")), int(header["seq"]))
-            line = to_json(value, envelope)
+            if field:
+                try:
+                    value = field_of(value, field)
+                except KeyError as exc:
+                    with lock:
+                        bad_field.append(f"{sample.key_expr}: {exc.args[0]}")
+                    done.set()
+                    return
+            line = to_json(value, envelope or bool(field))
             if envelope:
                 line = json.dumps({"key": str(sample.key_expr), "lost_before": gap}) + " " + line
         with lock:
+            if done.is_set():
+                return
             print(line, flush=True)
             printed[0] += 1
             if count is not None and printed[0] >= count:
@@ -234,13 +301,30 @@ def cmd_read(session: zenoh.Session, key: str, envelope: bool, count: int | None
         print()
     finally:
         sub.undeclare()
+    if bad_field:
+        print(f"afford read: {bad_field[0]}", file=sys.stderr)
+        return 2
     print(f"# {printed[0]} messages, {tracker.lost} lost", file=sys.stderr)
     return 0
 
 
-def cmd_ports(robot: str) -> int:
+def cmd_ports(robot: str, as_json: bool = False) -> int:
     """Every registered port with its kind, key and message types, from bus_schema."""
-    for port in sorted(registry.all_ports(), key=lambda p: p.template):
+    ports = sorted(registry.all_ports(), key=lambda p: p.template)
+    if as_json:
+        rows = [
+            {
+                "key": p.template.replace("{robot}", robot),
+                "kind": p.kind,
+                "service": p.service,
+                "types": p.type_names(),
+                "doc": p.doc,
+            }
+            for p in ports
+        ]
+        print(json.dumps(rows))
+        return 0
+    for port in ports:
         template = port.template.replace("{robot}", robot)
         print(f"{template:<40} {port.kind:<10} {port.service:<12} {port.type_names()}")
         print(f"{'':<40} {port.doc}")

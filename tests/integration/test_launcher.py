@@ -167,3 +167,65 @@ def test_run_brings_the_stack_up_shows_health_and_takes_it_down(afford):
     assert "icub/alive/echo/main" in run.stdout
     assert "stack stopped" in run.stdout
     assert all(s["status"] == "stopped" for s in afford.state()["services"].values())
+
+
+def test_hz_write_at_a_rate_read_a_field_restart_logs_and_json(afford):
+    """The ROS 2 user's daily verbs on a running stack: ``hz`` (the echo service ticks at
+    20 Hz; a writer at 25 Hz), ``write --rate``, ``read --field``, ``restart`` (a new pid),
+    ``logs --tail`` of every service, and ``--json`` listings."""
+    assert afford("up").returncode == 0
+    hz = afford("hz", "icub/echo/ticks", "--json", "-n", "3")
+    assert hz.returncode == 0, hz.stderr
+    reports = [json.loads(line) for line in hz.stdout.splitlines()]
+    assert len(reports) == 3 and 16 <= reports[-1]["rate"] <= 24, reports
+    assert reports[-1]["lost"] == 0 and reports[-1]["window"] >= 2
+
+    writer = subprocess.Popen(
+        [sys.executable, "-m", "afford.cli", "write", "demo/rate", '{"v": 1}', "--rate", "25"],
+        cwd=REPO,
+        env=afford.env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    try:
+        hz = afford("hz", "demo/rate", "--json", "-n", "3", "--timeout", "30")
+    finally:
+        writer.send_signal(signal.SIGINT)  # Ctrl-C: the writer says what it sent and stops
+        out, _ = writer.communicate(timeout=30)
+    assert hz.returncode == 0, hz.stderr
+    last = json.loads(hz.stdout.splitlines()[-1])
+    assert 20 <= last["rate"] <= 30 and last["lost"] == 0, last  # within 20 % of 25 Hz
+    assert writer.returncode == 0 and "messages on demo/rate" in out, out
+    quiet = afford("hz", "demo/nobody", "-n", "1", "--timeout", "2")
+    assert quiet.returncode == 1 and "no messages on demo/nobody" in quiet.stderr
+
+    read = afford("read", "icub/echo/ticks", "--field", "header.seq", "-n", "3")
+    assert read.returncode == 0, read.stderr
+    seqs = [int(v) for v in read.stdout.split()]
+    assert len(seqs) == 3 and seqs[2] - seqs[0] == 2
+    bad = afford("read", "icub/echo/ticks", "--field", "header.nope", "-n", "1")
+    assert bad.returncode == 2 and "no 'nope' in 'header.nope'" in bad.stderr, bad.stderr
+
+    old = afford.state()["services"]["echo"]["pid"]
+    restarted = afford("restart", "echo")
+    assert restarted.returncode == 0, restarted.stdout + restarted.stderr
+    echo = afford.state()["services"]["echo"]
+    assert echo["status"] == "up" and echo["pid"] != old and echo["restarts"] == 0, echo
+    with pytest.raises(ProcessLookupError):
+        os.kill(old, 0)
+    assert afford("wait", "echo", "--timeout", "10").returncode == 0
+    unknown = afford("restart", "nosuch")
+    assert unknown.returncode == 1 and "no service 'nosuch'" in unknown.stderr
+
+    logs = afford("logs", "--tail", "2")
+    assert logs.returncode == 0, logs.stderr
+    prefixes = [line.split(" | ", 1)[0].strip() for line in logs.stdout.splitlines()]
+    assert set(prefixes) == {"router", "echo"} and prefixes.count("echo") == 2, logs.stdout
+    echo_log = afford("logs", "echo").stdout
+    assert echo_log.count("--- start") == 2  # the first start and the restart
+
+    status = json.loads(afford("status", "--json").stdout)
+    assert status["services"]["echo"]["status"] == "up" and status["launcher_pid"]
+    listed = json.loads(afford("list", "--json").stdout)
+    assert {"service": "echo", "instance": "main", "token": "icub/alive/echo/main"} in listed

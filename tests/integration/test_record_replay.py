@@ -5,9 +5,13 @@ frame; and a recording larger than replay's memory bound is streamed."""
 
 from __future__ import annotations
 
+import json
 import os
+import signal
 import subprocess
 import sys
+import threading
+import time
 
 import msgpack
 import numpy as np
@@ -77,6 +81,13 @@ def test_perception_on_replayed_frames_equals_the_live_output(router, bus, start
     assert [m.kind for m in messages if m.key == "icub/kinect/info"] == ["queryable"]
     recorded = objects_by_frame(live)
     assert len(recorded) >= 8 and all(len(objs) == 2 for objs in recorded.values())
+    bag = json.loads(afford(router, "bag", "info", str(live), "--json"))
+    counts = {k: sum(m.key == k for m in messages) for k in keys}
+    assert {k["key"]: k["count"] for k in bag["keys"]} == counts  # what was recorded
+    assert bag["messages"] == len(messages) and bag["manifest"] == info and bag["summary"]
+    times = [m.log_time for m in messages]
+    assert bag["duration"] == pytest.approx((max(times) - min(times)) / 1e9)
+    assert "icub/kinect/depth" in afford(router, "bag", "info", str(live))
 
     for proc in (kinect, sim):  # no simulator, no Kinect: only the recording
         assert proc.terminate(10) == 0
@@ -135,3 +146,80 @@ def test_replay_streams_a_recording_larger_than_its_memory_bound(router, tmp_pat
     assert replay.returncode == 0, out
     assert f"replayed {count} messages" in out
     assert peak < 300 * 2**20, f"replay peaked at {peak / 2**20:.0f} MB for a 400 MB file"
+
+
+def synthetic(path, keys=("icub/a/x", "icub/b/y"), count=100, step_ns=10**7):
+    """A recording of ``count`` messages 10 ms apart on each key, seq in the payload."""
+    from mcap.writer import Writer
+
+    with open(path, "wb") as handle:
+        writer = Writer(handle, chunk_size=1024)  # many chunks: a cut file keeps most
+        writer.start(profile="afford", library="test")
+        meta = {"kind": "publisher", "service": "test", "congestion": "block"}
+        channels = [writer.register_channel(k, "msgpack", 0, meta) for k in keys]
+        for i in range(count):
+            for channel in channels:
+                data = msgpack.packb({"i": i})
+                writer.add_message(channel, i * step_ns, data, i * step_ns, sequence=i)
+        writer.finish()
+
+
+def test_replay_keys_start_loop_and_bag_info_of_a_cut_recording(router, bus, tmp_path):
+    path = tmp_path / "two.mcap"
+    synthetic(path)
+    got: dict[str, list[int]] = {}
+    lock = threading.Lock()
+
+    def on_sample(sample):
+        with lock:
+            got.setdefault(str(sample.key_expr), []).append(
+                msgpack.unpackb(sample.payload.to_bytes())["i"]
+            )
+
+    sub = bus.declare_subscriber("icub/**", on_sample)
+    try:
+        out = afford(router, "replay", str(path), "--speed", "0", "--keys", "icub/a/*")
+        assert "replayed 100 messages" in out
+        with lock:
+            assert got == {"icub/a/x": list(range(100))}  # only the key asked for, in order
+            got.clear()
+        afford(router, "replay", str(path), "--speed", "0", "--start", "0.5")
+        with lock:  # from 0.5 s in: messages 50..99 of each key
+            assert got == {"icub/a/x": list(range(50, 100)), "icub/b/y": list(range(50, 100))}
+            got.clear()
+        looping = afford(router, "replay", str(path), "--keys", "icub/b/y", "--loop", wait=False)
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:  # one second of messages per pass: wait for 3
+            with lock:
+                if len(got.get("icub/b/y", [])) >= 250:
+                    break
+            time.sleep(0.05)
+        looping.send_signal(signal.SIGINT)
+        text, _ = looping.communicate(timeout=30)
+        assert looping.returncode == 0, text
+        with lock:
+            seen = got["icub/b/y"]
+        assert seen[:200] == list(range(100)) * 2 and "icub/a/x" not in got  # again and again
+    finally:
+        sub.undeclare()
+
+    info = json.loads(afford(router, "bag", "info", str(path), "--json"))
+    assert [(k["key"], k["count"]) for k in info["keys"]] == [("icub/a/x", 100), ("icub/b/y", 100)]
+    assert info["duration"] == pytest.approx(0.99) and info["keys"][0]["rate"] == pytest.approx(
+        100 / 0.99
+    )
+    cut = tmp_path / "cut.mcap"  # the recorder killed: no summary, no footer
+    whole = path.read_bytes()
+    cut.write_bytes(whole[: int(0.6 * len(whole))])
+    info = json.loads(afford(router, "bag", "info", str(cut), "--json"))
+    assert info["summary"] is False and 50 < info["messages"] < 200, info  # to the cut
+    junk = tmp_path / "junk.mcap"
+    junk.write_bytes(b"not a recording")
+    bad = subprocess.run(
+        [sys.executable, "-m", "afford.cli", "bag", "info", str(junk)],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert bad.returncode == 2 and "not a readable MCAP file" in bad.stderr

@@ -31,3 +31,49 @@ def test_progress_off_a_terminal_is_a_line_now_and_then_not_carriage_returns():
     lines = out.getvalue().splitlines()
     assert "\r" not in out.getvalue()
     assert lines == ["collect r: 1/500 0.1/s", "collect r: 500/500 50.0/s"]
+
+
+def _complete(line: str, tmp_path: Path) -> list[str]:
+    """What the shell's tab completion offers after ``line`` (argcomplete's protocol: the
+    command line in COMP_LINE, the answer written to a file)."""
+    import os
+
+    out = tmp_path / "completions"
+    env = dict(
+        os.environ,
+        _ARGCOMPLETE="1",
+        COMP_LINE=line,
+        COMP_POINT=str(len(line)),
+        _ARGCOMPLETE_IFS=" ",
+        _ARGCOMPLETE_STDOUT_FILENAME=str(out),
+        AFFORD_DATA_DIR=str(tmp_path),  # no stack here: service names come from compose.yaml
+    )
+    afford = Path(sys.executable).parent / "afford"
+    done = subprocess.run([str(afford)], env=env, capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    return out.read_text().split()
+
+
+def test_tab_completion_offers_commands_services_and_keys(tmp_path):
+    assert _complete("afford re", tmp_path) == ["restart", "read", "record", "replay", "report"]
+    services = _complete("afford restart ", tmp_path)
+    assert {"simulator", "kinect", "perception", "planner", "language"} <= set(services)
+    assert "icub/kinect/depth" in _complete("afford hz icub/kinect/", tmp_path)
+    script = subprocess.run(
+        [sys.executable, "-m", "afford.cli", "completion", "bash"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert script.returncode == 0 and "complete " in script.stdout and "afford" in script.stdout
+
+
+def test_version_names_the_package_and_the_commit():
+    done = subprocess.run(
+        [sys.executable, "-m", "afford.cli", "--version"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith("afford 0.") and "commit " in done.stdout
