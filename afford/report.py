@@ -21,14 +21,14 @@ from pathlib import Path
 
 import numpy as np
 
-from afford import report_words
+from afford import report_extras, report_words
 from afford.report_html import mean_sd, newest_group, table_html
 from bus_schema.errors import RpcError
 from bus_schema.sim import BEHAVIORS, EFFECTS
 from services.common.client import Client
 from services.common.experience import iter_run
 
-THESIS = Path(__file__).with_name("data") / "thesis_figures.json"
+THESIS = Path(__file__).with_name("assets") / "thesis_figures.json"
 
 
 class Report:
@@ -46,6 +46,9 @@ class Report:
 
     def section(self, title: str, *parts: str) -> None:
         self.sections.append(f"<h2>{html.escape(title)}</h2>" + "".join(parts))
+
+    def table(self, headers: list[str], rows: list[list], caption: str = "") -> str:
+        return table_html(headers, rows, caption)
 
     def figure(self, fig, name: str, caption: str) -> str:
         path = self.out / f"{name}.png"
@@ -150,24 +153,34 @@ class Report:
             f"by object (objects never seen in training); {note}",
         )  # fmt: skip
         import matplotlib.pyplot as plt
+        from sklearn.metrics import ConfusionMatrixDisplay
 
-        first = evals[0]
-        fig, axes = plt.subplots(2, 3, figsize=(13, 8))
+        fig, axes = plt.subplots(2, 3, figsize=(14, 9))
         for ax, b in zip(axes.ravel(), BEHAVIORS, strict=True):
-            matrix = np.array(first["confusion"].get(b, np.zeros((8, 8))))
-            ax.imshow(matrix, cmap="Blues")
-            for (i, j), v in np.ndenumerate(matrix):
-                if v:
-                    ax.text(j, i, int(v), ha="center", va="center", fontsize=7)
-            ax.set_title(b, fontsize=9)
-            ax.set_xticks(range(8), [e[:7] for e in EFFECTS], rotation=60, fontsize=6)
-            ax.set_yticks(range(8), [e[:7] for e in EFFECTS], fontsize=6)
-        fig.supxlabel("predicted")
-        fig.supylabel("tutor's label")
+            counts = sum(np.array(e["confusion"].get(b, np.zeros((8, 8))), float) for e in evals)
+            seen = counts.sum(axis=1) > 0  # the labels this behavior gave at all
+            shown = [k for k, e in enumerate(EFFECTS) if seen[k] or counts[:, k].sum() > 0]
+            matrix = counts[np.ix_(shown, shown)]
+            rows_sum = matrix.sum(axis=1, keepdims=True)
+            share = np.divide(matrix, rows_sum, out=np.zeros_like(matrix), where=rows_sum > 0)
+            display = ConfusionMatrixDisplay(share, display_labels=[EFFECTS[k][:9] for k in shown])
+            display.plot(ax=ax, cmap="Blues", colorbar=False, values_format=".2f")
+            ax.set_title(f"{b} (n = {int(counts.sum())})", fontsize=9)
+            ax.tick_params(labelsize=6)
+            ax.set_xlabel("predicted", fontsize=7)
+            ax.set_ylabel("tutor's label", fontsize=7)
+            for text in display.text_.ravel():
+                text.set_fontsize(6)
+        fig.tight_layout()
         self.section(
             "Table 4.1: effect prediction per behavior",
             table,
-            self.figure(fig, "confusion", f"Out-of-fold confusion matrices (seed {first['seed']})"),
+            self.figure(
+                fig,
+                "confusion",
+                f"Out-of-fold confusion matrices, each row normalised to 1 (the share of the "
+                f"tutor's label predicted as each effect), counts summed over fold seeds {seeds}",
+            ),
         )
 
     def verbs(self, concepts: list[dict], model) -> None:
@@ -340,6 +353,8 @@ class Report:
         except RpcError as exc:  # no store, no run, or no affordance service up
             raise FileNotFoundError(exc.message) from None
         self.data_set(run, items)
+        report_extras.placement_map(self, items)
+        report_extras.relief_families(self, items)
         self.table_4_1()
         model = None
         if concepts:
@@ -353,6 +368,9 @@ class Report:
         else:
             self.section("Concepts", "<p>No concepts learned yet (`afford learn`).</p>")
         report_words.novel(self)
+        report_extras.kinect_frame(self)
+        config = next((r.config for r in self.client.affordance.runs().runs if r.run == run), {})
+        report_extras.provenance(self, run, config)
         page = (
             "<!doctype html><meta charset=utf-8><title>Affordance concepts report</title>"
             "<style>body{font-family:sans-serif;max-width:1300px;margin:auto}"
@@ -361,8 +379,9 @@ class Report:
             "caption{text-align:left;font-style:italic}</style>"
             "<h1>Learning verb, noun and adjective concepts from affordances</h1>"
             "<p>Our figures beside those of Yuruten (2012), regenerated from the stored run."
-            "</p>" + "".join(self.sections)
+            "</p>" + "".join(self.sections) + report_extras.IMAGE_CHECK
         )
+        page = report_extras.write_csvs(page, self.out)  # every table also as CSV
         index = self.out / "index.html"
         index.write_text(page)
         return index

@@ -44,10 +44,13 @@ class Layout(Message):
 
 class Snapshot(Request, tag="snapshot"):
     """The objects of a settled scene: ``frames`` Kinect frames of sim time >=
-    ``min_sim_time`` (-1: now), features averaged per object."""
+    ``min_sim_time`` (-1: now), features averaged per object. ``seed`` >= 0: frame k's noise
+    drawn from seed + k, so the same scene gives the same objects (-1: the Kinect's
+    running noise)."""
 
     frames: Annotated[int, msgspec.Meta(ge=1, le=30)] = 1
     min_sim_time: float = -1.0
+    seed: Annotated[int, msgspec.Meta(ge=-1, le=2**62)] = -1
 
 
 class SnapshotReply(Reply):

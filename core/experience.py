@@ -57,42 +57,61 @@ def write_csv(names: list[str], items: Iterable[Interaction], path: str | Path) 
     return n
 
 
-def write_parquet(
-    run: str, names: list[str], items: Iterable[Interaction], path: str | Path
-) -> int:
-    """The run as one Parquet table, a row per interaction, in the shape of the public
-    affordance data sets: ``object``, ``action``, ``effect`` first, then the keys, the
-    noun and adjectives, the features before/after/effect by name, the ground-truth
-    poses and the pose time series during the behavior (``samples``: rows of
-    t, x, y, z, qx, qy, qz, qw, flattened; what adverbs will be learned from).
-    """
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
+def table_columns(
+    names: list[str], items: Iterable[Interaction], samples: bool = True
+) -> dict[str, list | np.ndarray]:
+    """A run as columns, a row per interaction, in the shape of the public affordance data
+    sets: ``object``, ``action``, ``effect`` first, then the keys, the noun, one
+    ``adjective.<pair>`` column per adjective pair (``adjective.edgy-round``: edgy or
+    round), the perception flags (``unseen``: not seen before acting, features zero),
+    the behavior's outcome (``reached``, ``touched``, ``reason``), the features
+    before/after/effect by name, the ground-truth poses and, with ``samples``, the pose time
+    series during the behavior (rows of t, x, y, z, qx, qy, qz, qw, flattened). Parquet
+    export and ``afford.data.load_run`` both take these columns."""
     items = list(items)
-    columns: dict[str, list] = {
+    truths = [i.truth for i in items]
+    pairs = sorted({p for t in truths for p in t.get("adjectives", {})})
+    columns: dict[str, list | np.ndarray] = {
         "object": [i.object for i in items],
         "action": [i.behavior for i in items],
         "effect": [i.label for i in items],
         "run": [i.run for i in items],
-        "placement": [i.placement for i in items],
-        "seed": [i.seed for i in items],
-        "noun": [i.truth.get("noun", "") for i in items],
-        "adjectives": [json.dumps(i.truth.get("adjectives", {})) for i in items],
+        "placement": np.array([i.placement for i in items], dtype=np.int64),
+        "seed": np.array([i.seed for i in items], dtype=np.int64),
+        "noun": [t.get("noun", "") for t in truths],
     }
+    for pair in pairs:
+        columns[f"adjective.{pair}"] = [t.get("adjectives", {}).get(pair) for t in truths]
+    columns["unseen"] = np.array([bool(t.get("unseen", False)) for t in truths])
+    columns["reached"] = np.array([bool(t.get("reached", False)) for t in truths])
+    columns["touched"] = np.array([bool(t.get("touched", False)) for t in truths])
+    columns["reason"] = [str(t.get("reason", "")) for t in truths]
     for prefix, vectors in (
         ("before", [i.before for i in items]),
         ("after", [i.after for i in items]),
         ("effect", [i.effect for i in items]),
     ):
-        matrix = np.array(vectors).reshape(len(items), len(names))
+        matrix = np.array(vectors, dtype=np.float64).reshape(len(items), len(names))
         for k, name in enumerate(names):
             columns[f"{prefix}.{name}"] = matrix[:, k]
     for when in ("before", "after"):
         for field in ("pos", "orn"):
-            columns[f"truth.{when}.{field}"] = [i.truth.get(when, {}).get(field) for i in items]
-    columns["samples"] = [i.samples.ravel().tolist() for i in items]
+            columns[f"truth.{when}.{field}"] = [t.get(when, {}).get(field) for t in truths]
+    if samples:
+        columns["samples"] = [i.samples.ravel().tolist() for i in items]
+    return columns
+
+
+def write_parquet(
+    run: str, names: list[str], items: Iterable[Interaction], path: str | Path
+) -> int:
+    """The run as one Parquet table with ``table_columns``' columns (pose series included)
+    and the run's name and feature layout in the schema's metadata."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    columns = table_columns(names, items, samples=True)
     table = pa.table(columns)
     table = table.replace_schema_metadata({"layout": json.dumps(names), "run": run})
     pq.write_table(table, path)
-    return len(items)
+    return table.num_rows

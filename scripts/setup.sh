@@ -6,8 +6,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 # open3d needs libusb; pybullet's EGL renderer needs libegl1 + Mesa's drivers;
-# docker-compose (Debian's) checks compose.yaml offline in the tests.
-APT_PACKAGES=(libusb-1.0-0 libegl1 libgl1 libgl1-mesa-dri docker-compose)
+# docker-compose (Debian's) checks compose.yaml offline in the tests; headless chromium
+# loads the report in the tests (every image must decode).
+APT_PACKAGES=(libusb-1.0-0 libegl1 libgl1 libgl1-mesa-dri docker-compose chromium)
 missing=()
 for pkg in "${APT_PACKAGES[@]}"; do
   dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")

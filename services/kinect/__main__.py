@@ -11,6 +11,7 @@ import sys
 
 from services.common.config import ServiceConfig, load_config
 from services.common.node import run_service
+from services.kinect.model import EYE, TARGET
 from services.kinect.service import Kinect
 
 
@@ -20,8 +21,8 @@ class KinectConfig(ServiceConfig):
     the table from the robot, above it, looking at the workspace); rate_hz: stream rate;
     egl: try pybullet's EGL renderer first; seed: the noise's seed."""
 
-    camera_eye: str = "-1.0,0.0,0.45"
-    camera_target: str = "-0.3,0.0,-0.05"
+    camera_eye: str = ",".join(map(str, EYE))
+    camera_target: str = ",".join(map(str, TARGET))
     rate_hz: float = 30.0
     egl: bool = True
     seed: int = 0

@@ -112,6 +112,12 @@ class KinectModel:
         return np.stack([(u - self.cx) * z / self.fx, (v - self.cy) * z / self.fy, z], axis=-1)
 
 
+# Where the Kinect stands by default (m, robot frame): across the table from the robot,
+# above it, looking at the workspace.
+EYE = (-1.0, 0.0, 0.45)
+TARGET = (-0.3, 0.0, -0.05)
+
+
 def look_at(eye, target, up=(0.0, 0.0, 1.0)) -> np.ndarray:
     """4x4 pose of the camera's optical frame (x right, y down, z forward) in the robot
     frame, for a camera at ``eye`` looking at ``target`` (m)."""

@@ -135,13 +135,15 @@ class Kinect:
             renders=self.renders,
         )
 
-    def frame(self, noise: bool = True) -> tuple[float, np.ndarray, np.ndarray]:
-        """(sim time, depth uint16 mm, rgb) of the mirror now (render thread only)."""
+    def frame(self, noise: bool = True, seed: int = -1) -> tuple[float, np.ndarray, np.ndarray]:
+        """(sim time, depth uint16 mm, rgb) of the mirror now (render thread only); the
+        noise from ``seed`` when it is >= 0, else from the grabs' running generator."""
         with self.lock:
             pose = self.pose
         rgb, depth = self.mirror.render(pose)
         self.renders += 1
-        return self.mirror.sim_time, self.reading(depth, noise, self.grab_rng), rgb
+        rng = np.random.default_rng(seed) if seed >= 0 else self.grab_rng
+        return self.mirror.sim_time, self.reading(depth, noise, rng), rgb
 
     def reading(self, depth: np.ndarray, noise: bool, rng: np.random.Generator) -> np.ndarray:
         """Ideal depth (m) -> uint16 mm, through the Kinect model unless ``noise`` is off."""
@@ -224,7 +226,7 @@ class Kinect:
                 else:
                     keep.append((req, future, deadline))
             elif self.mirror.sim_time >= req.min_sim_time:
-                sim_time, depth, rgb = self.frame(req.noise)
+                sim_time, depth, rgb = self.frame(req.noise, req.seed)
                 future.set_result(
                     msg.GrabReply(
                         sim_time=sim_time,

@@ -165,8 +165,9 @@ class Perception:
         boxes: dict[int, np.ndarray] = {}
         seen: dict[int, int] = {}
         sim_time = -1.0
-        for _ in range(req.frames):
-            frame = self.kinect.grab(min_sim_time=req.min_sim_time)
+        for k in range(req.frames):
+            seed = req.seed + k if req.seed >= 0 else -1
+            frame = self.kinect.grab(min_sim_time=req.min_sim_time, seed=seed)
             sim_time = frame.sim_time
             depth = decode_array(frame.depth, "depth", dtype="uint16", shape=SHAPE)
             detections, _ = self.process(depth, msgspec.structs.asdict(frame.info))

@@ -128,11 +128,49 @@ def report(learned, bus, tmp_path):
     page = index.read_text()
     for title in ("Table 4.1", "Verb categories", "Table 4.2", "Table 4.4", "Table 4.8"):
         assert title in page
-    for png in ("labels.png", "confusion.png", "som.png", "prototypes.png", "costs.png"):
+    pngs = ("labels.png", "confusion.png", "som.png", "prototypes.png", "costs.png")
+    pngs += ("placements.png", "relief.png", "kinect.png")
+    for png in pngs:
         assert (tmp_path / "report" / png).stat().st_size > 1000
+    for title in ("Where each behavior was tried", "ReliefF by feature family", "Provenance"):
+        assert title in page
+    assert "box(es) drawn" in page and "0 box(es) drawn" not in page  # the Kinect frame's
+    images = page.count("<img ")
+    tables = page.count("</table>")
+    csvs = sorted(p.name for p in (tmp_path / "report").glob("table-*.csv"))
+    assert len(csvs) == tables and f'href="{csvs[-1]}"' in page  # every table as CSV
+    assert browser_check(index) == f"images {images}, broken 0: "
+    broken = tmp_path / "report" / "relief.png"  # a broken image is found
+    broken.write_bytes(b"\x89PNG\r\n\x1a\n" + bytes(range(256)) * 8)  # a header, then junk
+    assert browser_check(index) == f"images {images}, broken 1: relief.png"
     assert "99.9" in page  # the thesis's Type-II figure beside ours
     # Table 4.3's layout: one instance per category, each distance marks exactly one nearest
     table = page.split("Table 4.3&#x27;s layout")[1].split("</table>")[0]
     rows = table.split("<tr>")[2:]
     assert rows and all(row.count("\u25c0") == 1 for row in rows)
     assert np.isfinite(float(page.split("Type-II</td><td>")[1].split("<")[0].split()[0]))
+
+
+def browser_check(index) -> str:
+    """What headless Chromium (Debian's package) finds of the report's images once the page
+    has loaded (the page's own #image-check line), and a screenshot beside the page."""
+    import re
+    import shutil
+    import subprocess
+
+    chromium = shutil.which("chromium") or shutil.which("chromium-browser")
+    assert chromium, "chromium (Debian's package) is needed: scripts/setup.sh installs it"
+    flags = [chromium, "--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars"]
+    dom = subprocess.run(
+        [*flags, "--virtual-time-budget=15000", "--dump-dom", index.as_uri()],
+        capture_output=True, text=True, timeout=180,
+    )  # fmt: skip
+    found = re.search(r'id="image-check">([^<]*)<', dom.stdout)
+    assert found, dom.stdout[-500:] + dom.stderr[-2000:]
+    shot = index.parent / "screenshot.png"
+    subprocess.run(
+        [*flags, f"--screenshot={shot}", "--window-size=1300,2600", index.as_uri()],
+        capture_output=True, timeout=180,
+    )  # fmt: skip
+    assert shot.stat().st_size > 10_000, "no screenshot"
+    return found.group(1)

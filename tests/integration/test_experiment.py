@@ -80,7 +80,7 @@ def test_simulator_killed_mid_run_is_waited_for_and_nothing_is_lost(stack, start
     assert len(items) == 6 == len({i.key for i in items})
 
 
-def test_progress_stream_then_train_and_evaluate_over_the_bus(stack, start_service, bus):
+def test_progress_stream_then_train_and_evaluate_over_the_bus(stack, start_service, bus, router):
     env, path, _ = stack
     messages = []
     sub = bus.declare_subscriber(
@@ -98,6 +98,8 @@ def test_progress_stream_then_train_and_evaluate_over_the_bus(stack, start_servi
     assert last["finished"] and last["done"] == last["total"] == n and last["run"] == "p"
     assert sum(last["labels"].values()) == n and last["workers"] == ["main"]
     assert last["header"]["schema"] == "experiment.Progress"
+
+    check_load_run(router.endpoint, path, env, n)
 
     trained = call(bus, "icub/affordance/rpc", {"op": "train", "run": "p"}, timeout=120)
     assert trained["samples"] == {b: 6 for b in BEHAVIORS}
@@ -141,3 +143,51 @@ def test_a_full_store_stops_the_collection_and_loses_no_committed_row(
     text = collect(env, "--run", "f", "--objects", "2")
     assert f"({kept} were there already" in text, text
     assert stored(path, "f") == 12
+
+
+def check_load_run(endpoint: str, path, env, n: int) -> None:
+    """afford.data.load_run over the bus round-trips the stored run, and afford export's
+    Parquet reads back as the same DataFrame."""
+    import subprocess
+    import sys
+    from collections import Counter
+
+    import numpy as np
+    import pandas as pd
+
+    from afford.data import load_run, read_parquet
+    from tests.procs import REPO
+
+    frame = load_run(endpoint, "p")
+    store = ExperienceStore(path)
+    try:
+        items = {i.key[1:]: i for i in store.interactions("p")}
+    finally:
+        store.close()
+    assert len(frame) == n == len(items) and frame.attrs["run"] == "p"
+    assert Counter(frame["effect"]) == Counter(i.label for i in items.values())
+    assert frame["effect"].dtype == "category" and frame["before.pos_x"].dtype == np.float64
+    assert [c for c in frame.columns if c.startswith("adjective.")] == [
+        "adjective.edgy-round",
+        "adjective.short-tall",
+        "adjective.thin-thick",
+    ]
+    keys = list(
+        zip(frame["object"], frame["placement"], frame["action"], frame["seed"], strict=True)
+    )
+    slot = frame.attrs["layout"].index("pos_x")
+    stored = np.array([items[k].effect[slot] for k in keys])
+    assert np.array_equal(frame["effect.pos_x"].to_numpy(), stored)  # the store's, exactly
+    assert list(frame["noun"]) == [items[k].truth["noun"] for k in keys]
+
+    parquet = path.parent / "p.parquet"
+    done = subprocess.run(
+        [sys.executable, "-m", "afford.cli", "export", str(parquet), "--run", "p"],
+        cwd=REPO,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert done.returncode == 0, done.stdout + done.stderr
+    pd.testing.assert_frame_equal(read_parquet(parquet), load_run(endpoint, "p", samples=True))

@@ -103,3 +103,20 @@ def test_moving_the_camera_changes_what_it_sees(bus, stack):
     call(bus, KINECT, {"op": "move_camera", "eye": [-1.2, 0.3, 0.6], "target": [-0.3, 0.0, -0.05]})
     second = depth_of(call(bus, KINECT, {"op": "grab", "noise": False}))
     assert np.mean(np.abs(first - second) > 0.05) > 0.2
+
+
+def test_a_seeded_grab_repeats_its_noise_and_an_unseeded_one_does_not(bus, stack):
+    call(bus, SIM, {"op": "reset"})
+    call(bus, SIM, {"op": "spawn", "name": "box-cube", "x": -0.3, "y": 0.0})
+    now = call(bus, SIM, {"op": "settle", "max_time": 1.0})["sim_time"]
+    seeded = [
+        depth_of(call(bus, KINECT, {"op": "grab", "min_sim_time": now, "seed": s}))
+        for s in (7, 7, 8)
+    ]
+    assert np.array_equal(seeded[0], seeded[1])  # the same scene and seed: the same frame
+    assert not np.array_equal(seeded[0], seeded[2])
+    free = [depth_of(call(bus, KINECT, {"op": "grab", "min_sim_time": now})) for _ in range(2)]
+    assert not np.array_equal(free[0], free[1])  # the running generator: fresh noise
+    with pytest.raises(RpcError) as info:
+        call(bus, KINECT, {"op": "grab", "seed": -2})
+    assert info.value.field == "seed"
