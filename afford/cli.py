@@ -22,65 +22,17 @@ import sys
 from pathlib import Path
 
 from afford import collect as collect_cli
-from afford import demo, introspect, novel, report, stack, tools
+from afford import commands, demo, introspect, novel, report, stack, tools
 from afford.launcher import LauncherConfig
-from services.common.bus import alive_instances, close_session, open_session
-from services.common.client import Client
+from services.common.bus import close_session, open_session
 from services.common.config import load_config
-
-
-def version() -> str:
-    from importlib.metadata import PackageNotFoundError
-    from importlib.metadata import version as installed
-
-    from afford.record import _git_commit
-
-    try:
-        number = installed("afford")
-    except PackageNotFoundError:
-        number = "not installed"
-    return f"afford {number} (commit {_git_commit()[:12]}, Python {sys.version.split()[0]})"
-
-
-class _Version(argparse.Action):
-    def __init__(self, option_strings, dest, **kw):
-        super().__init__(option_strings, dest, nargs=0, **kw)
-
-    def __call__(self, parser, namespace, values, option_string=None):
-        print(version())
-        parser.exit()
-
-
-def _service_names(prefix: str, parsed_args: argparse.Namespace, **_) -> list[str]:
-    """Tab completion of service names: those of the running stack, else the compose
-    file's."""
-    config = load_config(LauncherConfig, "launcher")
-    state = stack.read_state(config)
-    if state:
-        names = list(state["services"])
-    else:
-        from afford.compose import load_compose
-
-        names = [spec.name for spec in load_compose(stack.default_compose())]
-    return [n for n in names if n.startswith(prefix)]
-
-
-def _key_names(prefix: str, **_) -> list[str]:
-    """Tab completion of keys: every port's key of the contract (robot icub)."""
-    from bus_schema import registry
-
-    found = set()
-    for port in registry.all_ports():
-        template = port.template.replace("{robot}", os.environ.get("AFFORD_ROBOT", "icub"))
-        found.add(template.replace("[/{instance}]", ""))
-    return sorted(k for k in found if k.startswith(prefix))
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="afford", description=__doc__.split("\n")[0])
     parser.add_argument("--router", help="Zenoh router endpoint (default: $AFFORD_ROUTER)")
     parser.add_argument(
-        "--version", action=_Version, help="the package version, commit and Python; exit"
+        "--version", action=commands.Version, help="the package version, commit and Python; exit"
     )
     timed = argparse.ArgumentParser(add_help=False)
     timed.add_argument("--timeout", type=float, default=10.0, help="seconds to wait (default 10)")
@@ -99,10 +51,10 @@ def build_parser() -> argparse.ArgumentParser:
         return command
 
     # --- the stack -----------------------------------------------------------------------
-    up = local("up", _up, help="start the router and services from compose.yaml")
+    up = local("up", commands.up, help="start the router and services from compose.yaml")
     up.add_argument(
         "services", nargs="*", help="only these (and what they depend on)"
-    ).completer = _service_names
+    ).completer = commands.service_names
     up.add_argument("-f", "--file", help="compose file (default: compose.yaml)")
     up.add_argument("--foreground", action="store_true", help="stay attached; Ctrl-C stops")
     up.add_argument(
@@ -124,17 +76,19 @@ def build_parser() -> argparse.ArgumentParser:
         lambda a, c: stack.cmd_restart(c, a.service, a.timeout),
         help="stop one service of the stack and start it again (a new pid)",
     )
-    restart.add_argument("service").completer = _service_names
+    restart.add_argument("service").completer = commands.service_names
     restart.add_argument("--timeout", type=float, default=90.0, help="seconds (default 90)")
     logs = local(
         "logs",
         lambda a, c: stack.cmd_logs(c, a.services, a.follow, a.tail),
         help="print services' logs (every service's when none is named)",
     )
-    logs.add_argument("services", nargs="*").completer = _service_names
+    logs.add_argument("services", nargs="*").completer = commands.service_names
     logs.add_argument("-f", "--follow", action="store_true", help="keep printing new lines")
     logs.add_argument("-n", "--tail", type=int, help="only the last N lines of each")
-    run = local("run", _run, help="the main job: bring the stack up, show its health, take it down")
+    run = local(
+        "run", commands.run, help="the main job: bring the stack up, show its health, take it down"
+    )
     run.add_argument("-f", "--file", help="compose file (default: compose.yaml)")
     run.add_argument("--full", action="store_true", help="collect the thesis-size set")
     run.add_argument("--workers", type=int, default=1, help="simulator workers (default 1)")
@@ -146,7 +100,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     completion = local(
         "completion",
-        _completion,
+        commands.completion,
         help='print the shell\'s tab-completion script: eval "$(afford completion bash)"',
     )
     completion.add_argument("shell", nargs="?", default="bash", choices=["bash", "zsh", "fish"])
@@ -156,7 +110,7 @@ def build_parser() -> argparse.ArgumentParser:
         "info", parents=[listing], help="keys, counts, rates, duration and manifest"
     )
     bag_info.add_argument("file", type=Path)
-    bag_info.set_defaults(func=_bag_info, bus=False)
+    bag_info.set_defaults(func=commands.bag_info, bus=False)
 
     # --- the bus tools -------------------------------------------------------------------
     on_bus(
@@ -171,7 +125,7 @@ def build_parser() -> argparse.ArgumentParser:
         parents=[timed],
         help="round trips to SERVICE[/INSTANCE]'s RPC port",
     )
-    ping.add_argument("service").completer = _service_names
+    ping.add_argument("service").completer = commands.service_names
     ping.add_argument("-n", "--count", type=int, default=3)
     ping.add_argument("--rate", action="store_true", help="ping flat out for 3 s, print the rate")
     wait = on_bus(
@@ -180,14 +134,14 @@ def build_parser() -> argparse.ArgumentParser:
         parents=[timed],
         help="wait for SERVICE[/INSTANCE]'s liveliness token",
     )
-    wait.add_argument("service").completer = _service_names
+    wait.add_argument("service").completer = commands.service_names
     read = on_bus(
         "read",
         lambda a, c, s: tools.cmd_read(s, a.key, a.envelope, a.count, a.field),
         parents=[timed],
         help="print messages on KEY as one-line JSON (like `yarp read`, `ros2 topic echo`)",
     )
-    read.add_argument("key").completer = _key_names
+    read.add_argument("key").completer = commands.key_names
     read.add_argument("--envelope", action="store_true", help="show headers (seq, time, drops)")
     read.add_argument("-n", "--count", type=int, help="stop after N messages")
     read.add_argument("--field", default="", help="only this field, a dotted path: header.seq")
@@ -197,7 +151,7 @@ def build_parser() -> argparse.ArgumentParser:
         parents=[timed],
         help="publish a JSON message on KEY, once or at a rate (like `yarp write`)",
     )
-    write.add_argument("key").completer = _key_names
+    write.add_argument("key").completer = commands.key_names
     write.add_argument("json")
     write.add_argument("--rate", type=float, default=0.0, help="Hz (default: once)")
     write.add_argument(
@@ -205,11 +159,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     hz = on_bus(
         "hz",
-        lambda a, c, s: _hz(a, s),
+        lambda a, c, s: commands.hz(a, s),
         parents=[timed, listing],
         help="the rate of KEY's messages, their jitter and losses (like `ros2 topic hz`)",
     )
-    hz.add_argument("key").completer = _key_names
+    hz.add_argument("key").completer = commands.key_names
     hz.add_argument("--window", type=int, default=100, help="latest arrivals used (100)")
     hz.add_argument("-n", "--count", type=int, default=0, help="reports (0: until Ctrl-C)")
     hz.add_argument("--interval", type=float, default=1.0, help="seconds between reports")
@@ -219,7 +173,7 @@ def build_parser() -> argparse.ArgumentParser:
         parents=[timed],
         help="send one request to an RPC port (like `yarp rpc`)",
     )
-    rpc.add_argument("key").completer = _key_names
+    rpc.add_argument("key").completer = commands.key_names
     rpc.add_argument("json", help="request map as JSON, or `help`")
     get = on_bus(
         "get",
@@ -227,15 +181,15 @@ def build_parser() -> argparse.ArgumentParser:
         parents=[timed],
         help="print what a queryable serves (latched state)",
     )
-    get.add_argument("key").completer = _key_names
-    record = on_bus("record", _record, help="write bus traffic on KEYS to an MCAP file")
+    get.add_argument("key").completer = commands.key_names
+    record = on_bus("record", commands.record, help="write bus traffic on KEYS to an MCAP file")
     record.add_argument(
         "keys", nargs="+", help="key expressions (wildcards allowed)"
-    ).completer = _key_names
+    ).completer = commands.key_names
     record.add_argument("-o", "--output", type=Path, required=True, help="the .mcap file")
     record.add_argument("--duration", type=float, default=0.0, help="seconds (0: until Ctrl-C)")
     record.add_argument("-n", "--count", type=int, default=0, help="messages (0: no limit)")
-    replay = on_bus("replay", _replay, help="republish an MCAP recording on its keys")
+    replay = on_bus("replay", commands.replay, help="republish an MCAP recording on its keys")
     replay.add_argument("file", type=Path)
     replay.add_argument("--speed", type=float, default=1.0, help="2: twice as fast; 0: at once")
     replay.add_argument(
@@ -243,10 +197,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     replay.add_argument(
         "--keys", nargs="+", help="only keys matching these expressions"
-    ).completer = _key_names
+    ).completer = commands.key_names
     replay.add_argument("--start", type=float, default=0.0, help="from S seconds in")
     replay.add_argument("--loop", action="store_true", help="from the start again, until Ctrl-C")
-    view = on_bus("view", _view, help="a 3-D view (cloud, boxes, hands) saved for Rerun")
+    view = on_bus("view", commands.view, help="a 3-D view (cloud, boxes, hands) saved for Rerun")
     view.add_argument("-o", "--output", type=Path, default=Path("view.rrd"))
     view.add_argument("--duration", type=float, default=10.0, help="seconds (0: until Ctrl-C)")
     view.add_argument("--frames", type=int, default=0, help="point clouds (0: no limit)")
@@ -363,109 +317,6 @@ def with_session(args: argparse.Namespace, config: LauncherConfig) -> int:
         return args.func(args, config, session)
     finally:
         close_session(session, config.close_timeout)
-
-
-# --- commands with more than one line ---------------------------------------------------
-
-
-def _up(args: argparse.Namespace, config: LauncherConfig) -> int:
-    return stack.cmd_up(config, _compose(args), args.services, args.foreground, args.workers)
-
-
-def _run(args: argparse.Namespace, config: LauncherConfig) -> int:
-    code = stack.cmd_up(config, _compose(args), [], foreground=False, workers=args.workers)
-    try:
-        if code == 0:
-            code = stack.cmd_status(config)
-        if code == 0:
-            code = _run_steps(config, args.full)
-    except Exception as exc:  # a failed step still takes the stack down
-        print(f"afford run: {type(exc).__name__}: {exc}", file=sys.stderr)
-        code = 1
-    finally:
-        code = max(code, stack.cmd_down(config))
-    return code
-
-
-def _completion(args: argparse.Namespace, config: LauncherConfig) -> int:
-    import argcomplete
-
-    print(argcomplete.shellcode(["afford"], shell=args.shell))
-    return 0
-
-
-def _bag_info(args: argparse.Namespace, config: LauncherConfig) -> int:
-    from afford.bag import cmd_bag_info  # mcap: loaded only by the commands that use it
-
-    return cmd_bag_info(args.file, args.json)
-
-
-def _hz(args: argparse.Namespace, session) -> int:
-    from afford.hz import cmd_hz
-
-    if args.window < 2 or args.interval <= 0:
-        print("afford hz: --window must be >= 2 and --interval > 0", file=sys.stderr)
-        return 2
-    return cmd_hz(
-        session, args.key, args.window, args.count, args.interval, args.json, args.timeout
-    )
-
-
-def _record(args: argparse.Namespace, config: LauncherConfig, session) -> int:
-    from afford import record
-
-    return record.cmd_record(
-        session, config.robot, config.router, args.keys, args.output, args.duration, args.count
-    )
-
-
-def _replay(args: argparse.Namespace, config: LauncherConfig, session) -> int:
-    from afford import record
-
-    replace = set(args.replace.split(",")) if args.replace else None
-    return record.cmd_replay(
-        session, config.robot, args.file, args.speed, replace, args.keys, args.start, args.loop
-    )
-
-
-def _view(args: argparse.Namespace, config: LauncherConfig, session) -> int:
-    from afford import view  # rerun and open3d: slow to import, only for this
-
-    return view.cmd_view(session, config.robot, args.output, args.duration, args.frames)
-
-
-def _run_steps(config: LauncherConfig, full: bool) -> int:
-    """The main job's steps on the running stack: collect the experiment (each worker is
-    calibrated first), train and evaluate the affordance predictors, learn the concepts,
-    classify the novel objects, and write the report; with no perception in the stack,
-    only calibrate the Kinect."""
-    session = open_session(config.router)
-    try:
-        services = {service for service, _ in alive_instances(session, config.robot)}
-        if {"simulator", "perception"} <= services:
-            preset = argparse.Namespace(
-                run=None, seed=0, objects=8, placements=2, full=full, frames=1
-            )
-            code = collect_cli.cmd_collect(session, config, preset)
-            if code == 0 and "affordance" in services:
-                code = collect_cli.cmd_learn(session, config)
-            if code == 0 and "concept" in services:
-                code = novel.cmd_novel(session, config)
-            if code == 0:
-                code = report.cmd_report(session, config, argparse.Namespace(output=None))
-            return code
-        if "calibration" in services:
-            print("calibrating the Kinect against the robot's LED markers ...")
-            reply = Client(session, config.robot).calibration.calibrate(timeout=120)
-            print(f"calibrated: rms {1000 * reply.rms:.1f} mm from {reply.markers} markers")
-            return 0
-        return 0
-    finally:
-        close_session(session, config.close_timeout)
-
-
-def _compose(args: argparse.Namespace):
-    return args.file or stack.default_compose()
 
 
 if __name__ == "__main__":

@@ -34,6 +34,7 @@ import numpy as np
 
 from bus_schema.sim import BEHAVIORS
 from core.features import LAYOUT
+from core.matching import nearest
 
 ENDS = frozenset({"grasped", "knocked", "disappeared"})  # the object is no longer on the table
 _RENDER = threading.local()  # the in-process backend's renderer, one per thread (EGL)
@@ -45,11 +46,14 @@ class InProcess:
     def __init__(self, frames: int = 1):
         from services.kinect.mirror import Mirror
         from services.kinect.model import EYE, TARGET, KinectModel, look_at
-        from services.perception.pipeline import Settings
+        from services.perception.pipeline import Settings, detect
+        from services.simulator.scene import scene_bodies
+        from sim.interaction import perform
         from sim.objects import load_catalogue
         from sim.placements import placements
         from sim.world import World
 
+        self.detect, self.scene_bodies, self.perform = detect, scene_bodies, perform
         self.catalogue = load_catalogue()
         self.entries = [
             {"name": p.name, "index": p.index, "x": p.x, "y": p.y, "yaw": p.yaw}
@@ -58,11 +62,10 @@ class InProcess:
         ]
         self.world = World(seed=0)
         self.model = KinectModel()
-        mirror = getattr(_RENDER, "mirror", None)
-        if mirror is None:  # one renderer per thread, kept until the process ends: closing a
-            # second EGL context in a process leaves the first rendering stale images
-            mirror = _RENDER.mirror = Mirror(self.model)
-        self.mirror = mirror
+        if getattr(_RENDER, "mirror", None) is None:  # one renderer per thread, kept until
+            # the process ends: closing a second EGL context leaves the first rendering stale
+            _RENDER.mirror, _RENDER.scene_of = Mirror(self.model), None
+        self.mirror = _RENDER.mirror
         self.camera = look_at(EYE, TARGET)
         m = self.model
         self.intrinsics = {"fx": m.fx, "fy": m.fy, "cx": m.cx, "cy": m.cy}
@@ -79,6 +82,7 @@ class InProcess:
         self.oid = self.world.spawn(spec, entry["x"], entry["y"], entry["yaw"])
         self.world.settle(2.0)
         self.near = (entry["x"], entry["y"])
+        _RENDER.scene_of = None  # new bodies: the renderer rebuilds before the next frame
         return self.observe()
 
     def observe(self) -> np.ndarray | None:
@@ -86,30 +90,29 @@ class InProcess:
         averaged over the frames; None when no frame shows it."""
         from msgspec import to_builtins
 
-        from services.perception.pipeline import detect
-        from services.simulator.scene import scene_bodies
-
-        sums, boxes, seen = np.zeros(len(LAYOUT)), np.zeros(7), 0
         world = self.world
-        self.mirror.rebuild({"bodies": to_builtins(scene_bodies(world))})
-        poses = [world.pose(oid) for oid in world.bodies]
+        if _RENDER.scene_of is not self:  # the bodies of this world (shared renderer)
+            self.mirror.rebuild({"bodies": to_builtins(self.scene_bodies(world))})
+            _RENDER.scene_of = self
+        poses = {oid: world.pose(oid) for oid in world.bodies}
         self.mirror.update(  # the poses and joint angles now, as the state stream carries them
             {
                 "objects": [
                     {"id": oid, "pos": p.tolist(), "orn": o.tolist()}
-                    for oid, (p, o) in zip(world.bodies, poses, strict=True)
+                    for oid, (p, o) in poses.items()
                 ],
                 "joints": world.joint_angles(),
                 "header": {"sim_time": world.time},
             }
         )
+        sums, boxes, seen = np.zeros(len(LAYOUT)), np.zeros(7), 0
         for _ in range(self.frames):
             _, depth = self.mirror.render(self.camera)
             reading = self.model.apply(depth, self.rng)
-            found, _ = detect(reading, self.intrinsics, self.camera, self.settings)
-            if not found:
+            found, _ = self.detect(reading, self.intrinsics, self.camera, self.settings)
+            best = nearest(found, self.near, within=None)
+            if best is None:
                 continue
-            best = min(found, key=lambda d: np.hypot(*(d.box[:2] - self.near)))
             sums += best.features
             boxes += best.box
             seen += 1
@@ -121,9 +124,7 @@ class InProcess:
         return features
 
     def act(self, behavior: str) -> tuple[np.ndarray | None, dict]:
-        from sim.interaction import perform
-
-        outcome = perform(self.world, self.oid, behavior)
+        outcome = self.perform(self.world, self.oid, behavior)
         self.world.settle(2.0)
         result = outcome.result
         info = {
@@ -136,52 +137,45 @@ class InProcess:
 
     def close(self) -> None:
         self.world.close()  # the renderer stays: the next environment of this thread reuses it
+        if _RENDER.scene_of is self:
+            _RENDER.scene_of = None
 
 
 class Bus:
-    """The running stack's simulator, perception and calibration (one worker)."""
+    """The running stack's simulator, perception and calibration (one worker), driven as
+    the collector drives them (``services.experiment.collect.Worker``)."""
 
     def __init__(self, client, instance: str | None = None, frames: int = 1):
         import msgspec
 
-        self.bus = client.of(instance)
-        self.frames = frames
+        from services.experiment.collect import Worker
+
+        self.worker = Worker(client, instance, frames)
+        self.sim = self.worker.bus.sim
         self.entries = [
             {k: p[k] for k in ("name", "index", "x", "y", "yaw")}
-            for p in msgspec.to_builtins(self.bus.sim.placements(timeout=900).placements)
+            for p in msgspec.to_builtins(self.sim.placements(timeout=900).placements)
             if p["reachable"]
         ]
-        self.bus.calibration.calibrate(timeout=180)  # perception sees nothing without it
+        self.worker.calibrate()  # perception sees nothing without it
         self.sim_id, self.track, self.seed = 0, None, 0
 
     def place(self, entry: dict, seed: int) -> np.ndarray | None:
-        from core.matching import nearest
-
-        sim = self.bus.sim
-        sim.reset(seed=seed)
-        self.bus.perception.reset_tracks()
-        spawned = sim.spawn(name=entry["name"], x=entry["x"], y=entry["y"], yaw=entry["yaw"])
-        self.sim_id = spawned.object.id
-        self.seed = seed
-        t0 = sim.settle(max_time=2.0).sim_time
-        snap = self._snapshot(t0)
-        present = [o for o in snap.objects if o.presence > 0]
-        seen = nearest(present, (entry["x"], entry["y"]), within=None)
+        spawned, t0 = self.worker.place(entry["name"], entry["x"], entry["y"], entry["yaw"], seed)
+        self.sim_id, self.seed = spawned.id, seed
+        seen = self.worker.perceive(t0, (entry["x"], entry["y"]), None, self._next_seed())
         self.track = None if seen is None else seen.id
         return None if seen is None else np.array(seen.features)
 
-    def _snapshot(self, sim_time: float):
+    def _next_seed(self) -> int:
         self.seed += 1_000  # each snapshot of the episode its own noise, the same every run
-        return self.bus.perception.snapshot(
-            frames=self.frames, min_sim_time=sim_time, seed=self.seed, timeout=120
-        )
+        return self.seed
 
     def act(self, behavior: str) -> tuple[np.ndarray | None, dict]:
-        sim = self.bus.sim
-        reply = sim.act(behavior=behavior, object=self.sim_id, timeout=120)
-        t1 = sim.settle(max_time=2.0).sim_time
         from bus_schema.arrays import decode_array
 
+        reply = self.sim.act(behavior=behavior, object=self.sim_id, timeout=120)
+        t1 = self.sim.settle(max_time=2.0).sim_time
         info = {
             "label": reply.effect,
             "samples": decode_array(reply.samples, "samples", dtype="float64", shape=(None, 8)),
@@ -190,7 +184,7 @@ class Bus:
         }
         if reply.effect in ENDS or self.track is None:
             return None, info
-        found = next((o for o in self._snapshot(t1).objects if o.id == self.track), None)
+        found = self.worker.perceive(t1, (0.0, 0.0), self.track, self._next_seed())
         if found is None or found.presence <= 0:
             return None, info
         return np.array(found.features), info

@@ -10,11 +10,10 @@ import sys
 import threading
 import time
 
-import msgspec
 import numpy as np
 import zenoh
 
-from bus_schema.header import SeqTracker
+from bus_schema.header import SeqTracker, peek_header
 
 
 class Rate:
@@ -27,16 +26,12 @@ class Rate:
         self.lock = threading.Lock()
 
     def add(self, payload: bytes, now: float) -> None:
-        try:
-            value = msgspec.msgpack.decode(payload)
-        except msgspec.DecodeError:
-            value = None
-        header = value.get("header") if isinstance(value, dict) else None
+        header = peek_header(payload)  # the header only: a frame's bytes are not decoded
         with self.lock:
             self.arrivals.append(now)
             self.total += 1
-            if isinstance(header, dict) and isinstance(header.get("seq"), int):
-                self.tracker.update(str(header.get("source")), header["seq"])
+            if header is not None:
+                self.tracker.update(header.source, header.seq)
 
     def report(self) -> dict | None:
         """Rate (Hz), gaps (min, max, std, ms) over the window; None before two arrivals."""

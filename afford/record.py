@@ -57,7 +57,8 @@ def port_of(key: str) -> registry.Port | None:
     return None
 
 
-def _git_commit() -> str:
+def git_commit() -> str:
+    """The checkout's HEAD commit ('unknown' outside a git checkout)."""
     try:
         out = subprocess.run(
             ["git", "rev-parse", "HEAD"], cwd=REPO, capture_output=True, text=True, timeout=5
@@ -77,7 +78,7 @@ def manifest(key_exprs: list[str], robot: str, router: str) -> dict[str, str]:
     settings = {k: v for k, v in os.environ.items() if k.startswith("AFFORD_")}
     return {
         "version": package,
-        "git_commit": _git_commit(),
+        "git_commit": git_commit(),
         "robot": robot,
         "router": router,
         "keys": json.dumps(key_exprs),

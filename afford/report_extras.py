@@ -9,7 +9,6 @@ import csv
 import html
 import os
 import platform
-import subprocess
 import sys
 import time
 from html.parser import HTMLParser
@@ -19,7 +18,6 @@ import numpy as np
 
 from bus_schema.sim import BEHAVIORS, EFFECTS
 
-REPO = Path(__file__).resolve().parents[1]
 FAMILIES = ("azimuth", "zenith", "curv_min", "curv_max", "shape_index", "box pose", "box size")
 PACKAGES = ("afford", "eclipse-zenoh", "pybullet", "open3d-cpu", "scikit-learn", "numpy", "scipy")
 # after load, the page writes what became of its images into #image-check (a browser test
@@ -129,6 +127,7 @@ def relief_families(report, items) -> None:
 
 def kinect_frame(report) -> None:
     """The Kinect's RGB frame now, with perception's boxes projected into it."""
+    from bus_schema import keys
     from bus_schema.arrays import decode_array
     from bus_schema.errors import RpcError
     from services.common.client import get_latched
@@ -140,7 +139,7 @@ def kinect_frame(report) -> None:
     except RpcError as exc:
         report.section("What the Kinect sees", f"<p>No frame: {html.escape(exc.message)}.</p>")
         return
-    transform = get_latched(client.session, f"{client.robot}/calibration/transform", 5.0)
+    transform = get_latched(client.session, keys.calibration_transform(client.robot), 5.0)
     rgb = decode_array(grab.rgb, "rgb", dtype="uint8", shape=(None, None, 3))
     import matplotlib.pyplot as plt
 
@@ -200,13 +199,9 @@ def provenance(report, run: str, config: dict) -> None:
         except PackageNotFoundError:
             return "not installed"
 
-    try:
-        commit = subprocess.run(
-            ["git", "describe", "--always", "--dirty", "--abbrev=12"],
-            cwd=REPO, capture_output=True, text=True, timeout=10,
-        ).stdout.strip() or "unknown"  # fmt: skip
-    except (OSError, subprocess.SubprocessError):
-        commit = "unknown"
+    from afford.record import git_commit
+
+    commit = git_commit()
     rows = [
         ["written", time.strftime("%Y-%m-%d %H:%M:%S %Z")],
         ["commit", commit],

@@ -127,8 +127,24 @@ class Worker:
     def calibrate(self) -> float:
         return self.bus.calibration.calibrate(timeout=180).rms
 
-    def _object_features(self, sim_time: float, near: tuple[float, float], track: int | None):
-        snap = self.bus.perception.snapshot(frames=self.frames, min_sim_time=sim_time, timeout=120)
+    def place(self, name: str, x: float, y: float, yaw: float, seed: int):
+        """A fresh world (seeded) with the object alone on the table, settled; perception's
+        tracks reset. Returns the simulator's object and the sim time it settled at."""
+        sim = self.bus.sim
+        sim.reset(seed=seed)
+        self.bus.perception.reset_tracks()
+        spawned = sim.spawn(name=name, x=x, y=y, yaw=yaw).object
+        return spawned, sim.settle(max_time=2.0).sim_time
+
+    def perceive(
+        self, sim_time: float, near: tuple[float, float], track: int | None, seed: int = -1
+    ):
+        """What perception sees of the object in a snapshot at ``sim_time`` or later: the
+        tracked object ``track``, or the seen object nearest ``near``; None when none is.
+        ``seed`` >= 0: a seeded (repeatable) snapshot."""
+        snap = self.bus.perception.snapshot(
+            frames=self.frames, min_sim_time=sim_time, seed=seed, timeout=120
+        )
         if track is not None:  # the same object after the behavior; None if it is gone
             return next((o for o in snap.objects if o.id == track), None)
         present = [o for o in snap.objects if o.presence > 0]
@@ -139,18 +155,15 @@ class Worker:
         (twice), the interaction is still carried out and stored, its features all zero and
         ``truth["unseen"]`` set, so the run stays complete; learners leave it out."""
         sim = self.bus.sim
-        sim.reset(seed=task.seed)
-        self.bus.perception.reset_tracks()
-        spawned = sim.spawn(name=task.object, x=task.x, y=task.y, yaw=task.yaw).object
-        t0 = sim.settle(max_time=2.0).sim_time
-        before = self._object_features(t0, (task.x, task.y), None)
+        spawned, t0 = self.place(task.object, task.x, task.y, task.yaw, task.seed)
+        before = self.perceive(t0, (task.x, task.y), None)
         if before is None:  # not seen: look once more before giving up on this one
-            before = self._object_features(t0, (task.x, task.y), None)
+            before = self.perceive(t0, (task.x, task.y), None)
         act = sim.act(behavior=task.behavior, object=spawned.id, timeout=120)
         t1 = sim.settle(max_time=2.0).sim_time
         after = None
         if before is not None:
-            after = self._object_features(t1, (task.x, task.y), before.id)
+            after = self.perceive(t1, (task.x, task.y), before.id)
         zeros = np.zeros(size)
         truth = {
             "before": msgspec.to_builtins(act.before),
