@@ -48,18 +48,19 @@ class Language:
 
     # --- the table ----------------------------------------------------------------------
 
-    def _looks(self, objects: list[dict]) -> dict[int, np.ndarray]:
+    def _looks(self, objects: list[dict], sim_time: float) -> dict[int, np.ndarray]:
         """Perception's feature vector of each object on the table (by simulator id), from
         a fresh snapshot; while the table is unchanged since the last look (the same
         objects at the same poses), the features of that look, so that questions about an
-        unchanged table get the same answers (and no new snapshot)."""
+        unchanged table get the same answers (and no new snapshot). The snapshot is of a frame
+        at ``sim_time`` or later: the Kinect's view of this table, not of the one before."""
         key = tuple(
             (o.id, o.name, *np.round(o.pose.pos, 4), *np.round(o.pose.orn, 4)) for o in objects
         )
         with self.lock:
             if key == self._seen_key:
                 return self._seen_features
-        snap = self.perception.snapshot(frames=1, timeout=60)
+        snap = self.perception.snapshot(frames=1, min_sim_time=sim_time, timeout=60)
         present = [o for o in snap.objects if o.presence > 0]
         features = {}
         for obj in objects:
@@ -71,10 +72,11 @@ class Language:
         return features
 
     def scene(self) -> list[Seen]:
-        objects = [o for o in self.sim.objects().objects if o.on_table]
+        reply = self.sim.objects()
+        objects = [o for o in reply.objects if o.on_table]
         if not objects:
             return []
-        looks = self._looks(objects)
+        looks = self._looks(objects, reply.sim_time)
         out = []
         for obj in objects:
             x, y = obj.pose.pos[:2]

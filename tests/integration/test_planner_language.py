@@ -246,7 +246,7 @@ def test_planner_refuses_impossible_and_bad_goals(stack):
 def test_questions(stack):
     table(stack, ("cylinder-can", -0.30, 0.0))
     what = ask(stack, "What is object 1?")
-    assert what["status"] == "ok" and what["answer"].startswith("Object 1 is")
+    assert what["status"] == "ok" and what["answer"].startswith("Object 1 is"), what
     assert "%" in what["answer"]
     noun = what["clauses"][0]["answer"].split("(")[1].split()[0]
     tall = ask(stack, "is object 1 tall?")
