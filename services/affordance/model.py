@@ -26,6 +26,7 @@ from sklearn.svm import SVC
 
 from bus_schema.affordance import SELECTIONS
 from core import parallel, relief
+from core.features import LAYOUT
 
 # LibSVM's probabilities (Platt scaling) are the thesis's; scikit-learn 1.9 deprecates the
 # flag in favour of CalibratedClassifierCV (pinned < 1.11 until that is weighed): say it
@@ -82,10 +83,36 @@ def select_features(x: np.ndarray, y: np.ndarray, selection: str) -> np.ndarray:
     if selection == "all":
         return np.arange(x.shape[1])
     if selection == "geometry":
-        from core.features import LAYOUT
-
         return np.array([LAYOUT.index(n) for n in GEOMETRY])
     raise ValueError(f"selection must be one of {SELECTIONS}, got {selection!r}")
+
+
+def candidates(
+    ranked: np.ndarray, selection: str, n_features: int = len(LAYOUT)
+) -> list[tuple[str, np.ndarray]]:
+    """The feature sets the inner cross-validation chooses from, each named.
+
+    ReliefF: its top-k for each k in ``KEEP``, and the same top-k with the box's pose and
+    size (``GEOMETRY``) put in whatever their rank. ReliefF weighs one feature at a time
+    against neighbours found over all 133, most of them surface histograms, so a
+    feature that matters only jointly with another (reach is a function of x and y
+    together) can rank low; whether the box belongs in is then the inner folds' choice.
+    Data of another width than perception's layout (``n_features``) has no box to put in.
+    The other selections are one set each."""
+    if selection != "relief":
+        return [(selection, ranked)]
+    geometry = np.array([LAYOUT.index(n) for n in GEOMETRY])
+    with_box = n_features == len(LAYOUT)
+    out = []
+    for keep in KEEP:
+        if keep is not None and keep >= len(ranked):
+            continue
+        top = ranked[:keep]
+        out.append((f"top{len(top)}", top))
+        if keep is not None and with_box:
+            extra = top[~np.isin(top, geometry)]
+            out.append((f"pose+size+top{len(top)}", np.concatenate([geometry, extra])))
+    return out
 
 
 def fit_behavior(
@@ -95,29 +122,28 @@ def fit_behavior(
     selection: str = "relief",
     probability: bool = True,
 ) -> BehaviorModel:
-    """The candidate features (ReliefF's ranking by default), then the number of them to
-    keep (ReliefF only), C and gamma by inner cross-validation on this data, then the SVM
+    """The candidate features (ReliefF's ranking by default), then which feature set to
+    keep (``candidates``), C and gamma by inner cross-validation on this data, then the SVM
     refitted on all of it, with probability estimates unless ``probability`` is off (a
     prediction is the SVM's decision either way; Platt scaling costs five more fits)."""
     labels, counts = np.unique(y, return_counts=True)
     if len(labels) == 1:
         return BehaviorModel(selected=np.arange(x.shape[1]), pipeline=None, constant=str(labels[0]))
     ranked = select_features(x, y, selection)
-    keeps = [k for k in KEEP if k is None or k < len(ranked)] if selection == "relief" else [None]
+    sets = candidates(ranked, selection, x.shape[1])
     pipeline = make_pipeline(StandardScaler(), SVC(random_state=seed))
     folds = int(min(3, counts.min()))
-    best, best_score, params = (None, {}), -1.0, {}
+    best, best_score, params = (sets[-1], {}), -1.0, {}
     if folds >= 2:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)
-            for keep in keeps:
-                columns = ranked[:keep]
+            for name, columns in sets:
                 cv = StratifiedKFold(folds, shuffle=True, random_state=seed)
                 search = GridSearchCV(pipeline, GRID, cv=cv).fit(x[:, columns], y)
                 if search.best_score_ > best_score + 1e-12:
-                    best, best_score = (keep, search.best_params_), search.best_score_
-        params = {**best[1], "keep": best[0] if best[0] is not None else len(ranked)}
-    selected = np.sort(ranked[: best[0]])
+                    best, best_score = ((name, columns), search.best_params_), search.best_score_
+        params = {**best[1], "features": best[0][0], "keep": len(best[0][1])}
+    selected = np.sort(best[0][1])
     final = clone(pipeline).set_params(**best[1], svc__probability=probability)
     final.fit(x[:, selected], y)
     return BehaviorModel(selected=selected, pipeline=final, params=params)

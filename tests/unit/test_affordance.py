@@ -7,12 +7,14 @@ import dataclasses
 import numpy as np
 import pytest
 
+from core import relief
 from core.features import LAYOUT
 from core.relief import selection as relief_selection
 from services.affordance.model import (
     EFFECTS,
     GEOMETRY,
     affordance_vectors,
+    candidates,
     cross_validate,
     fit_behavior,
 )
@@ -81,7 +83,22 @@ def test_the_number_of_ranked_features_is_chosen_inside_the_training_data():
     model = fit_behavior(x[:150], y[:150], seed=0)
     assert model.params["keep"] <= 16 and {7, 40} <= set(model.selected.tolist())
     assert np.mean(model.predict(x[150:]) == y[150:]) > 0.85
-    assert set(model.params) == {"keep", "svc__C", "svc__gamma"}
+    assert set(model.params) == {"features", "keep", "svc__C", "svc__gamma"}
+
+
+def test_the_box_is_a_candidate_when_reach_depends_on_x_and_y_together():
+    """The label is a disc of reach in (x, y), the other 126 features noise: ReliefF,
+    one feature at a time, need not rank x and y first, but the inner folds may choose
+    the ranking with the box's pose and size put in, and the held-out accuracy holds."""
+    rng = np.random.default_rng(5)
+    x = rng.normal(size=(300, len(LAYOUT)))
+    px, py = LAYOUT.index("pos_x"), LAYOUT.index("pos_y")
+    y = np.where(np.hypot(x[:, px], x[:, py]) < 1.1, "pulled", "no-change")
+    names = [name for name, _ in candidates(relief.ranking(x[:200], y[:200]), "relief")]
+    assert "pose+size+top8" in names and "top8" in names
+    model = fit_behavior(x[:200], y[:200], seed=0)
+    assert {px, py} <= set(model.selected.tolist())
+    assert np.mean(model.predict(x[200:]) == y[200:]) > 0.8
 
 
 def test_folds_grouped_by_object_never_test_on_a_seen_object():
