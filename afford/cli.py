@@ -232,6 +232,12 @@ def build_parser() -> argparse.ArgumentParser:
     collect.add_argument("--placements", type=int, default=1, help="quick preset: per object")
     collect.add_argument("--full", action="store_true", help="the thesis-size set (413 x 6)")
     collect.add_argument("--frames", type=int, default=2, help="Kinect frames per snapshot")
+    collect.add_argument(
+        "--profile",
+        type=Path,
+        metavar="FILE.json",
+        help="write where the time went (every service's stages, the client's calls)",
+    )
     export = on_bus(
         "export",
         lambda a, c, s: collect_cli.cmd_export(s, c, a),

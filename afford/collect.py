@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import os
 import sys
+import time
 
 import msgspec
 import zenoh
 
+from afford import introspect
+from afford import profile as profiling
 from afford.progress import Reporter
 from bus_schema import keys
 from bus_schema.errors import RpcError
@@ -96,6 +99,8 @@ def cmd_collect(session: zenoh.Session, config, args) -> int:
         bar.update(progress.done, progress.summary())
         publish(progress)
 
+    polled = introspect.poll(session, config.robot, 10.0) if args.profile else {}
+    started = time.monotonic()
     try:
         progress = collect(client, run, tasks, instances, frames=args.frames, on_progress=show)
     except RuntimeError as exc:  # no worker made progress for too long: stop, resumable
@@ -105,6 +110,16 @@ def cmd_collect(session: zenoh.Session, config, args) -> int:
         bar.close()
     publish(progress, finished=True)
     stream.undeclare()
+    if args.profile:
+        wall = time.monotonic() - started
+        services = profiling.service_delta(polled, introspect.poll(session, config.robot, 10.0))
+        stored = progress.done - progress.skipped
+        report = profiling.build(
+            wall, stored, len(instances), profiling.client_totals(progress.calls), services
+        )
+        profiling.write(report, args.profile)
+        print("\n".join(profiling.lines(report)), file=sys.stderr)
+        print(f"profile written to {args.profile}", file=sys.stderr)
     for line in progress.abandoned:
         print(f"abandoned after repeated errors: {line}", file=sys.stderr)
     count = next(r.count for r in client.affordance.runs().runs if r.run == run)

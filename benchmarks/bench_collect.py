@@ -4,11 +4,14 @@
     python benchmarks/bench_collect.py --full --workers 2     # the thesis-size set
 
 For each worker count: ``afford up --workers N`` in a fresh data folder on a free port,
-``afford collect`` of the preset (timed from the first stored interaction's start, i.e.
-after calibration), ``train`` on the affordance service (timed), then ``afford down``.
-The resident memory (VmRSS) of every service process is read at the start of the
-collection and at its end. Prints ``name value unit`` lines, then the speed-up of the
-largest worker count over one.
+``afford collect --profile`` of the preset (timed from just before the first interaction
+to the last, i.e. after calibration), ``train`` on the affordance service (timed), then
+``afford down``. The profile (``afford.profile``) says per interaction where the time went:
+the collector's time in each op, and each service's CPU and its stages (the simulator's
+physics, the Kinect's render and noise, perception's detection, every op's server time).
+The resident memory (VmRSS) of every service process is sampled every ``--every`` s from
+start to end. Prints ``name value unit`` lines, then the speed-up of the largest worker
+count over one.
 """
 
 from __future__ import annotations
@@ -20,12 +23,14 @@ import re
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
+from afford import profile as profiling  # noqa: E402
 from tests.procs import free_port  # noqa: E402
 
 
@@ -57,7 +62,19 @@ def rss_mib(data_dir: Path) -> dict[str, float]:
     return out
 
 
-def bench(workers: int, collect_args: list[str]) -> dict:
+def sample_rss(data_dir: Path, every: float, stop: threading.Event, out: list) -> None:
+    """Every ``every`` s until ``stop``: (seconds since start, {service: MiB})."""
+    started = time.monotonic()
+    while True:
+        try:
+            out.append((time.monotonic() - started, rss_mib(data_dir)))
+        except (FileNotFoundError, json.JSONDecodeError):
+            pass
+        if stop.wait(every):
+            return
+
+
+def bench(workers: int, collect_args: list[str], every: float) -> dict:
     data_dir = Path(tempfile.mkdtemp(prefix=f"bench-collect-{workers}-"))
     env = dict(
         os.environ,
@@ -66,31 +83,61 @@ def bench(workers: int, collect_args: list[str]) -> dict:
         AFFORD_LOG_LEVEL="WARNING",
     )
     afford(env, "up", "--workers", str(workers), timeout=600)
+    profile_path = data_dir / "profile.json"
+    samples: list = []
+    stop = threading.Event()
+    sampler = threading.Thread(target=sample_rss, args=(data_dir, every, stop, samples))
     try:
-        for k in range(1, workers + 1):  # calibrate outside the timed part
-            instance = [] if workers == 1 else [f"w{k}"]
-            key = "/".join(["icub", "calibration", *instance, "rpc"])
-            afford(env, "rpc", key, '{"op": "calibrate"}', "--timeout", "180")
-        start_rss = rss_mib(data_dir)
-        started = time.perf_counter()
-        out = afford(env, "collect", "--run", "bench", *collect_args)
-        collect_s = time.perf_counter() - started
-        end_rss = rss_mib(data_dir)
-        stored = int(re.search(r"stored (\d+) interactions", out).group(1))
+        sampler.start()
+        afford(env, "collect", "--run", "bench", "--profile", str(profile_path), *collect_args)
+        stop.set()
+        sampler.join()
+        profile = json.loads(profile_path.read_text())
         started = time.perf_counter()
         afford(env, "rpc", "icub/affordance/rpc", '{"op": "train"}', "--timeout", "1800")
         train_s = time.perf_counter() - started
     finally:
+        stop.set()
         afford(env, "down", timeout=120)
+    stored = profile["interactions"]
     return {
         "workers": workers,
         "stored": stored,
-        "collect_s": collect_s,
-        "per_min": 60 * stored / collect_s,
+        "collect_s": profile["wall_seconds"],
+        "per_min": 60 * stored / profile["wall_seconds"],
         "train_s": train_s,
-        "start_rss": start_rss,
-        "end_rss": end_rss,
+        "profile": profile,
+        "rss": samples,
+        "data_dir": str(data_dir),
     }
+
+
+def memory_lines(w: int, samples: list, stored: int, wall: float) -> list[str]:
+    """Summed and per-service resident memory: at the start, after the first 100
+    interactions (estimated from the mean rate), at the end; each service's growth."""
+    if not samples:
+        return [f"rss_{w}w none sampled"]
+    first, last = samples[0][1], samples[-1][1]
+    t100 = wall * min(100, stored) / max(stored, 1)
+    after100 = next((r for t, r in samples if t >= t100), last)
+    out = [
+        f"rss_{w}w_total_start {sum(first.values()):.0f} MiB",
+        f"rss_{w}w_total_after_100 {sum(after100.values()):.0f} MiB",
+        f"rss_{w}w_total_end {sum(last.values()):.0f} MiB",
+        f"rss_{w}w_samples {len(samples)} (every {samples[1][0] - samples[0][0]:.0f} s)"
+        if len(samples) > 1
+        else f"rss_{w}w_samples 1",
+    ]
+    for name in sorted(last):
+        base = after100.get(name, float("nan"))
+        peak = max(r.get(name, 0.0) for _, r in samples)
+        growth = 100 * (last[name] / base - 1)
+        out.append(
+            f"rss_{w}w_{name} {first.get(name, float('nan')):.0f} / {base:.0f} / "
+            f"{last[name]:.0f} MiB (start / after 100 / end; peak {peak:.0f}; "
+            f"{growth:+.1f} % since 100)"
+        )
+    return out
 
 
 def main() -> int:
@@ -98,8 +145,9 @@ def main() -> int:
     parser.add_argument("--objects", type=int, default=10)
     parser.add_argument("--placements", type=int, default=1)
     parser.add_argument("--full", action="store_true", help="the thesis-size set (413 x 6)")
-    parser.add_argument("--frames", type=int, default=1, help="Kinect frames per snapshot")
+    parser.add_argument("--frames", type=int, default=2, help="Kinect frames per snapshot")
     parser.add_argument("--workers", type=int, nargs="+", default=[1, 2])
+    parser.add_argument("--every", type=float, default=10.0, help="memory sample period, s")
     args = parser.parse_args()
     collect_args = ["--frames", str(args.frames)]
     if args.full:
@@ -108,20 +156,16 @@ def main() -> int:
         collect_args += ["--objects", str(args.objects), "--placements", str(args.placements)]
     results = []
     for workers in args.workers:
-        r = bench(workers, collect_args)
+        r = bench(workers, collect_args, args.every)
         results.append(r)
         w = r["workers"]
         print(f"collect_{w}w_interactions {r['stored']} count")
         print(f"collect_{w}w_wall {r['collect_s']:.1f} s")
         print(f"collect_{w}w_rate {r['per_min']:.1f} interactions/min")
         print(f"train_{w}w {r['train_s']:.1f} s")
-        total_start, total_end = sum(r["start_rss"].values()), sum(r["end_rss"].values())
-        print(f"rss_{w}w_total_start {total_start:.0f} MiB")
-        print(f"rss_{w}w_total_end {total_end:.0f} MiB")
-        for name in r["end_rss"]:
-            before = r["start_rss"].get(name, float("nan"))
-            growth = 100 * (r["end_rss"][name] / before - 1)
-            print(f"rss_{w}w_{name} {before:.0f} -> {r['end_rss'][name]:.0f} MiB ({growth:+.1f} %)")
+        print(f"profile_{w}w (per interaction; {r['data_dir']}/profile.json):")
+        print("\n".join("  " + line for line in profiling.lines(r["profile"])))
+        print("\n".join(memory_lines(w, r["rss"], r["stored"], r["collect_s"])), flush=True)
     if len(results) > 1:
         one = next((r for r in results if r["workers"] == 1), None)
         most = max(results, key=lambda r: r["workers"])

@@ -48,9 +48,18 @@ class Stats(Request, tag="stats"):
     received per key (and lost, from header sequence numbers), CPU seconds, memory."""
 
 
+class StageTime(msgspec.Struct, frozen=True, kw_only=True):
+    """How often a named stage of the process's work ran and the wall seconds it took."""
+
+    count: int
+    seconds: float
+
+
 class StatsReply(Reply):
     """Reply to stats: cumulative counters since the process started (rates are the
-    caller's to compute from two replies)."""
+    caller's to compute from two replies). ``stages``: the wall time of each named stage
+    of the work (``rpc:<op>`` for every answered op, and the service's own, such as the
+    Kinect's ``render``), the per-stage profile ``benchmarks/bench_collect.py`` prints."""
 
     service: str
     instance: str
@@ -66,6 +75,7 @@ class StatsReply(Reply):
     published: dict[str, int]
     received: dict[str, int]
     lost: dict[str, int]
+    stages: dict[str, StageTime] = {}
 
 
 class FieldDoc(msgspec.Struct, frozen=True, kw_only=True):

@@ -72,12 +72,14 @@ class Grab(Request, tag="grab"):
     """One frame of the scene at sim time >= ``min_sim_time`` (s; -1: the latest state),
     waiting up to ``wait`` s for the simulator's state to get there. ``seed`` >= 0 draws the
     frame's noise from that seed (the same scene and seed give the same frame); -1, the
-    Kinect's own running generator."""
+    Kinect's own running generator. ``rgb`` false: the reply's colour image is empty
+    (0 x 0 x 3), for a client that reads the depth alone (perception)."""
 
     min_sim_time: float = -1.0
     noise: bool = True
     wait: Annotated[float, msgspec.Meta(gt=0, le=60)] = 5.0
     seed: Annotated[int, msgspec.Meta(ge=-1, le=2**63 - 1)] = -1
+    rgb: bool = True
 
 
 class GrabReply(Reply):

@@ -104,6 +104,7 @@ class RpcServer:
         """Decode one request, run its handler, encode the reply (or the Error)."""
         started = time.perf_counter()
         error: Error | None = None
+        op = "undecoded"
         try:
             if not payload:
                 raise RequestError(
@@ -111,12 +112,15 @@ class RpcServer:
                     field="payload",
                 )
             request = self.codec.decode(payload)
+            op = type(request).__struct_config__.tag
             reply = encode(self.handlers[type(request)](request))
         except RequestError as exc:
             error = exc.to_error()
         except Exception as exc:
             error = self._map_exception(exc)
-        stats.answered(time.perf_counter() - started, error is not None)
+        seconds = time.perf_counter() - started
+        stats.answered(seconds, error is not None)
+        stats.add_stage(f"rpc:{op}", seconds)
         if error is not None:
             log.info("%s: %s [%s] %s", self.key, error.code, error.field, error.message)
             return error_bytes(error)

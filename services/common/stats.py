@@ -2,7 +2,10 @@
 
 Publishers count what they send, guarded subscribers what they receive and what the
 header sequence numbers say was lost on the way, RPC servers their requests and the time
-spent answering. One set per process: a service is one process.
+spent answering. Named stages (``stage``) add up the wall time of each part of the work:
+the RPC server times every op as ``rpc:<op>``, services time their inner steps (the
+Kinect's render and noise, perception's detection). One set per process: a service is
+one process.
 """
 
 from __future__ import annotations
@@ -10,11 +13,13 @@ from __future__ import annotations
 import os
 import threading
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 import psutil
 
 from bus_schema.header import SeqTracker, peek_header
-from bus_schema.rpc import StatsReply
+from bus_schema.rpc import StageTime, StatsReply
 
 _STARTED = time.monotonic()
 _lock = threading.Lock()
@@ -22,6 +27,7 @@ _published: dict[str, int] = {}
 _received: dict[str, int] = {}
 _trackers: dict[str, SeqTracker] = {}
 _rpc = {"requests": 0, "failures": 0, "seconds": 0.0, "max_ms": 0.0}
+_stages: dict[str, list] = {}  # name -> [count, seconds]
 
 
 def published(key: str) -> None:
@@ -46,6 +52,24 @@ def answered(seconds: float, failed: bool) -> None:
         _rpc["max_ms"] = max(_rpc["max_ms"], 1e3 * seconds)
 
 
+def add_stage(name: str, seconds: float) -> None:
+    """Count one run of stage ``name`` that took ``seconds``."""
+    with _lock:
+        entry = _stages.setdefault(name, [0, 0.0])
+        entry[0] += 1
+        entry[1] += seconds
+
+
+@contextmanager
+def stage(name: str) -> Iterator[None]:
+    """Time the block as one run of stage ``name`` (also when it raises)."""
+    started = time.perf_counter()
+    try:
+        yield
+    finally:
+        add_stage(name, time.perf_counter() - started)
+
+
 def snapshot(service: str, instance: str) -> StatsReply:
     process = psutil.Process(os.getpid())
     cpu = process.cpu_times()
@@ -65,4 +89,5 @@ def snapshot(service: str, instance: str) -> StatsReply:
             published=dict(_published),
             received=dict(_received),
             lost={key: tracker.lost for key, tracker in _trackers.items()},
+            stages={k: StageTime(count=c, seconds=t) for k, (c, t) in _stages.items()},
         )

@@ -9,6 +9,7 @@ from __future__ import annotations
 import queue
 import threading
 import time
+from collections import OrderedDict
 from concurrent.futures import Future
 
 import msgspec
@@ -19,12 +20,15 @@ from bus_schema import vision as msg
 from bus_schema.arrays import encode_array
 from bus_schema.codec import encode
 from bus_schema.errors import BadRequest, RequestError
+from services.common import stats
 from services.common.client import get_latched
 from services.common.node import Node
 from services.kinect.mirror import Mirror
 from services.kinect.model import KinectModel, look_at
 
 JITTER_MAPS = 16
+RENDER_CACHE = 4  # ideal image pairs kept by what they show (~3.4 MB each)
+NO_RGB = np.zeros((0, 0, 3), dtype=np.uint8)
 
 
 class Kinect:
@@ -47,10 +51,13 @@ class Kinect:
         self.pose = look_at(eye, target)
         self.eye, self.target = list(eye), list(target)
         self._scene: dict | None = None
-        self._state: dict | None = None
+        self._state: bytes | None = None  # the newest state message, decoded when used
+        self._synced: bytes | None = None  # the one the mirror was last brought to
+        self._wake = threading.Event()  # a grab came, or a state a pending grab may need
         self._scene_version = 0  # render thread only, with the cache of the last images
-        self._last_view: tuple | None = None
-        self._last_images: tuple[np.ndarray, np.ndarray] | None = None
+        self._applied: tuple | None = None
+        self._rendered: OrderedDict[tuple, tuple[np.ndarray, np.ndarray]] = OrderedDict()
+        self._bodies: list | None = None  # the scene the mirror was last rebuilt from
         self.renders = 0  # images actually rendered (the rest of the frames reused them)
         self.have_scene = threading.Event()
         robot, instance = node.config.robot, node.config.instance
@@ -85,9 +92,15 @@ class Kinect:
     def on_scene(self, sample) -> None:
         self._scene = msgspec.msgpack.decode(sample.payload.to_bytes())
         self.have_scene.set()
+        if self.grabs:
+            self._wake.set()
 
     def on_state(self, sample) -> None:
-        self._state = msgspec.msgpack.decode(sample.payload.to_bytes())
+        # kept as bytes: the render thread decodes only the newest (the simulator streams
+        # 30 Hz of sim time during a behavior; most states are overtaken before a render)
+        self._state = sample.payload.to_bytes()
+        if self.grabs:
+            self._wake.set()
 
     def _fetch_scene(self) -> None:
         """Ask the simulator's scene queryable (a late joiner's first scene)."""
@@ -98,15 +111,31 @@ class Kinect:
 
     def _sync(self) -> None:
         """Apply the newest scene and state to the mirror (render thread only)."""
-        state = self._state
+        raw = self._state
+        state = None
+        if raw is not None and raw is not self._synced:
+            state = msgspec.msgpack.decode(raw)
+            self._synced = raw
         if state is not None and any(o["id"] not in self.mirror.bodies for o in state["objects"]):
             self._fetch_scene()  # the state names a body the scene publication has not brought
         scene, self._scene = self._scene, None
+        if scene is not None and scene["bodies"] == self._bodies:
+            scene = None  # the same bodies again (a reset and the same spawn): keep them
         if scene is not None:
-            self.mirror.rebuild(scene)
+            self._bodies = scene["bodies"]
+            with stats.stage("rebuild"):
+                self.mirror.rebuild(scene)
             self._scene_version += 1
-        if state is not None and state["header"]["sim_time"] != self.mirror.sim_time:
-            self.mirror.update(state)
+            self._applied = None  # new bodies: the newest state goes on them
+            if state is None and raw is not None:
+                state = msgspec.msgpack.decode(raw)
+        if state is not None:
+            content = (state["objects"], state["joints"])
+            if content != self._applied:  # the idle stream repeats a still world's state
+                with stats.stage("sync"):
+                    self.mirror.update(state)
+                self._applied = content
+            self.mirror.sim_time = state["header"]["sim_time"]
 
     # --- outputs ------------------------------------------------------------------------
 
@@ -140,8 +169,7 @@ class Kinect:
         noise from ``seed`` when it is >= 0, else from the grabs' running generator."""
         with self.lock:
             pose = self.pose
-        rgb, depth = self.mirror.render(pose)
-        self.renders += 1
+        rgb, depth = self._images(pose)
         rng = np.random.default_rng(seed) if seed >= 0 else self.grab_rng
         return self.mirror.sim_time, self.reading(depth, noise, rng), rgb
 
@@ -149,7 +177,8 @@ class Kinect:
         """Ideal depth (m) -> uint16 mm, through the Kinect model unless ``noise`` is off."""
         if noise:
             jitter = self.jitters[int(rng.integers(len(self.jitters)))]
-            return self.model.apply(depth, rng, jitter)
+            with stats.stage("noise"):
+                return self.model.apply(depth, rng, jitter)
         m = self.model
         ok = np.isfinite(depth) & (depth >= m.min_range) & (depth <= m.max_range)
         return np.where(ok, np.round(depth * 1000), 0).astype(np.uint16)
@@ -191,26 +220,45 @@ class Kinect:
                 if self.node.stop.wait(0.2):
                     return
                 continue
-            self._sync()
+            watched = self.depth_pub.has_subscribers() or self.rgb_pub.has_subscribers()
+            if watched or self.grabs:  # else the scenes and states wait for the next grab:
+                self._sync()  # a reset's scene is then often overtaken by the spawn's
             self._serve_grabs()
-            if not (self.depth_pub.has_subscribers() or self.rgb_pub.has_subscribers()):
-                self.node.stop.wait(0.01)  # nobody watches the stream: render grabs only
+            if not watched:
+                self._wake.wait(0.01)  # nobody watches the stream: render grabs only
+                self._wake.clear()
                 continue
             if time.monotonic() < next_at:
                 self.node.stop.wait(min(0.005, next_at - time.monotonic()))
                 continue
             with self.lock:
                 pose = self.pose
-            # A scene that has not changed since the last frame looks the same: the ideal
-            # images are reused (the noise stage still draws fresh noise for each frame).
-            view = (self.mirror.sim_time, self._scene_version, np.asarray(pose).tobytes())
-            if view != self._last_view:
-                self._last_images = self.mirror.render(pose)
-                self._last_view = view
-                self.renders += 1
-            rgb, depth = self._last_images
+            rgb, depth = self._images(pose)
             self.rendered.put((self.mirror.sim_time, depth, rgb))  # waits while one is queued
             next_at = max(next_at + period, time.monotonic())
+
+    def _images(self, pose) -> tuple[np.ndarray, np.ndarray]:
+        """The ideal (rgb, depth) of the mirror seen from ``pose`` (render thread only). A
+        scene that has not changed since the last render looks the same: its images are
+        reused, by the stream and by grabs alike (the noise is drawn fresh for each frame,
+        so a snapshot's frames differ as a real camera's do)."""
+        objects, joints = self._applied or ((), {})
+        view = (
+            self._scene_version,
+            tuple((o["id"], *o["pos"], *o["orn"]) for o in objects),
+            tuple(sorted(joints.items())),
+            np.asarray(pose).tobytes(),
+        )
+        images = self._rendered.get(view)
+        if images is None:
+            with stats.stage("render"):
+                images = self.mirror.render(pose)
+            self.renders += 1
+            self._rendered[view] = images
+            while len(self._rendered) > RENDER_CACHE:
+                self._rendered.popitem(last=False)
+        self._rendered.move_to_end(view)
+        return images
 
     def _serve_grabs(self) -> None:
         """Answer each pending grab whose sim time the mirror has reached, or whose time is up."""
@@ -227,14 +275,14 @@ class Kinect:
                     keep.append((req, future, deadline))
             elif self.mirror.sim_time >= req.min_sim_time:
                 sim_time, depth, rgb = self.frame(req.noise, req.seed)
-                future.set_result(
-                    msg.GrabReply(
+                with stats.stage("encode"):
+                    reply = msg.GrabReply(
                         sim_time=sim_time,
                         depth=encode_array(depth),
-                        rgb=encode_array(rgb),
+                        rgb=encode_array(rgb if req.rgb else NO_RGB),
                         info=self.info(),
                     )
-                )
+                future.set_result(reply)
             elif time.monotonic() > deadline:
                 future.set_exception(
                     RequestError(
@@ -255,6 +303,7 @@ class Kinect:
         future: Future = Future()
         with self.lock:
             self.grabs.append((req, future, time.monotonic() + req.wait))
+        self._wake.set()
         return future.result(timeout=req.wait + 10.0)
 
     def handle_move(self, req: msg.MoveCamera) -> msg.MoveCameraReply:

@@ -20,6 +20,7 @@ from bus_schema.codec import Codec, encode
 from bus_schema.errors import RequestError
 from bus_schema.vision import DepthFrame
 from core.features import LAYOUT, absent
+from services.common import stats
 from services.common.client import Client, get_latched, relay
 from services.common.node import Node
 from services.perception.frames import SHAPE, transform_matrix
@@ -167,10 +168,14 @@ class Perception:
         sim_time = -1.0
         for k in range(req.frames):
             seed = req.seed + k if req.seed >= 0 else -1
-            frame = self.kinect.grab(min_sim_time=req.min_sim_time, seed=seed)
+            with stats.stage("grab"):
+                frame = self.kinect.grab(min_sim_time=req.min_sim_time, seed=seed, rgb=False)
             sim_time = frame.sim_time
             depth = decode_array(frame.depth, "depth", dtype="uint16", shape=SHAPE)
-            detections, _ = self.process(depth, msgspec.structs.asdict(frame.info))
+            with stats.stage("detect"):
+                detections, times = self.process(depth, msgspec.structs.asdict(frame.info))
+            for name, ms in times.items():  # the pipeline's own stages, for the profile
+                stats.add_stage(f"detect:{name}", ms / 1e3)
             for obj in self._track(detections):
                 seen.setdefault(obj.id, 0)
                 if obj.presence > 0:

@@ -1,13 +1,15 @@
 """Simulator ports -> sim/ calls: the RPC handlers, the scene description, the state stream.
 
 One world per process. pybullet is not thread-safe, so every handler takes the world lock;
-the state stream publishes from inside a behavior (30 Hz of sim time) and from an idle
-thread (30 Hz of wall time) when no request holds the world.
+the state stream publishes from inside a behavior (30 Hz of sim time), at the end of every
+op that changes the world (so a snapshot asked for that sim time need not wait for the
+next idle tick) and from an idle thread (30 Hz of wall time) when no request holds it.
 """
 
 from __future__ import annotations
 
 import threading
+import time
 
 import msgspec
 import numpy as np
@@ -16,6 +18,7 @@ from bus_schema import sim as msg
 from bus_schema.arrays import encode_array
 from bus_schema.codec import encode
 from bus_schema.errors import BadRequest, NotFound
+from services.common import stats
 from services.common.node import Node
 from services.simulator.scene import scene_bodies
 from sim.arm import FINGERS_DOWN, Arm
@@ -25,11 +28,23 @@ from sim.placements import placements
 from sim.world import TABLE_X, TABLE_Y, UnknownObject, World
 
 
+def _timed(step):
+    """``World.step`` that counts its wall time as the stage ``physics`` (one per call)."""
+
+    def timed(n: int = 1) -> None:
+        started = time.perf_counter()
+        step(n)
+        stats.add_stage("physics", time.perf_counter() - started)
+
+    return timed
+
+
 class Simulator:
     def __init__(self, node: Node, seed: int, gui: bool, state_hz: float):
         self.node = node
         self.lock = threading.Lock()
         self.world = World(seed=seed, gui=gui)
+        self.world.step = _timed(self.world.step)  # the profile's `physics` stage
         self.catalogue = load_catalogue()
         node.on_close(self.world.close)
         self.state_pub = node.publisher(node.key("state"), msg.StateMsg, congestion="drop")
@@ -77,6 +92,10 @@ class Simulator:
         return oid
 
     def publish_state(self) -> None:
+        with stats.stage("state"):
+            self._publish_state()
+
+    def _publish_state(self) -> None:
         poses = []
         for oid in self.world.bodies:
             pos, orn = self.world.pose(oid)
@@ -114,6 +133,7 @@ class Simulator:
         with self.lock:
             self.world.reset(req.seed)
             self.scene_changed()
+            self.publish_state()
             return msg.ResetReply(seed=req.seed, sim_time=self.world.time)
 
     def handle_spawn(self, req: msg.Spawn) -> msg.SpawnReply:
@@ -122,12 +142,14 @@ class Simulator:
         with self.lock:
             oid = self.world.spawn(spec, req.x, req.y, req.yaw)
             self.scene_changed()
+            self.publish_state()
             return msg.SpawnReply(object=self.info(oid))
 
     def handle_place(self, req: msg.Place) -> msg.SpawnReply:
         self._on_table(req.x, req.y)
         with self.lock:
             self.world.place(self._object(req.object), req.x, req.y, req.yaw)
+            self.publish_state()
             return msg.SpawnReply(object=self.info(req.object))
 
     def _on_table(self, x: float, y: float) -> None:
@@ -159,6 +181,7 @@ class Simulator:
         with self.lock:
             self.world.remove(self._object(req.object))
             self.scene_changed()
+            self.publish_state()
             return self._objects()
 
     def handle_objects(self, _: msg.Objects) -> msg.ObjectsReply:
@@ -206,6 +229,7 @@ class Simulator:
     def handle_settle(self, req: msg.Settle) -> msg.SettleReply:
         with self.lock:
             took = self.world.settle(req.max_time)
+            self.publish_state()
             return msg.SettleReply(took=took, sim_time=self.world.time)
 
     def handle_reach(self, req: msg.Reach) -> msg.ReachReply:

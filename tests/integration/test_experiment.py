@@ -4,6 +4,7 @@ evaluation over the bus on what was collected."""
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import time
@@ -80,18 +81,46 @@ def test_simulator_killed_mid_run_is_waited_for_and_nothing_is_lost(stack, start
     assert len(items) == 6 == len({i.key for i in items})
 
 
+def check_profile(profile: dict, n: int) -> None:
+    """`afford collect --profile`: the interactions it timed, the collector's calls, and
+    every worker service's stages, each stage timed as often as the collection needs it."""
+    assert profile["interactions"] == n and profile["workers"] == 1
+    assert profile["wall_seconds"] > 0
+    client = profile["client"]
+    assert client["sim.act"]["count"] == n and client["perception.snapshot"]["count"] == 2 * n
+    services = profile["services"]
+    sim, kinect = services["simulator/main"]["stages"], services["kinect/main"]["stages"]
+    perception = services["perception/main"]["stages"]
+    assert sim["rpc:act"]["count"] == n and sim["physics"]["count"] > 100 * n
+    assert perception["rpc:snapshot"]["count"] == 2 * n  # one frame each (the helper's):
+    assert perception["detect"]["count"] == kinect["rpc:grab"]["count"] == 2 * n
+    # the scene of the same placement, seen again, is not rendered again
+    assert n < kinect["render"]["count"] < 2 * n
+    assert kinect["noise"]["count"] == 2 * n  # but every frame has its own noise
+    for service in (sim, kinect, perception):
+        for name, t in service.items():
+            assert t["seconds"] >= 0 and t["count"] > 0, name
+    # the server's time in an op is part of the collector's time for it
+    assert sim["rpc:act"]["seconds"] <= client["sim.act"]["seconds"]
+    assert services["affordance/main"]["stages"]["rpc:record"]["count"] == n
+
+
 def test_progress_stream_then_train_and_evaluate_over_the_bus(stack, start_service, bus, router):
     env, path, _ = stack
     messages = []
     sub = bus.declare_subscriber(
         "icub/experiment/progress", lambda s: messages.append(msgpack.unpackb(s.payload.to_bytes()))
     )
+    profile_path = path.parent / "profile.json"
     try:
-        collect(env, "--run", "p", "--objects", "3", "--placements", "2")
+        collect(
+            env, "--run", "p", "--objects", "3", "--placements", "2", "--profile", str(profile_path)
+        )
     finally:
         sub.undeclare()
     n = 3 * 2 * 6
     assert stored(path, "p") == n
+    check_profile(json.loads(profile_path.read_text()), n)
     assert [m["header"]["seq"] for m in messages] == list(range(len(messages)))  # none lost
     assert [m["done"] for m in messages[:-1]] == list(range(1, n + 1))
     last = messages[-1]

@@ -9,6 +9,7 @@ import time
 import pytest
 import zenoh
 
+from bus_schema.errors import RpcError
 from services.common.bus import alive_instances
 from services.common.client import call
 from tests.conftest import Services
@@ -57,5 +58,29 @@ def test_replicas_with_auto_instances_pair_into_workers(router, bus):
         assert gone == [], gone  # nor on the way: no token was given up
     finally:
         watch.undeclare()
+        failures = services.stop_all()
+        assert not failures, "\n".join(failures)
+
+
+def test_planner_and_language_acting_through_a_named_worker(router, bus):
+    """`afford up --workers 2` gives the planner and the language service AFFORD_WORKER=w1:
+    they act through w1's simulator and perception and reach the shared concept and
+    affordance services (which have no instance in their keys); both come up and answer."""
+    services = Services(router, bus)
+    try:
+        services.start("services.affordance", "affordance")
+        services.start("services.concept", "concept")
+        services.start("services.planner", "planner", AFFORD_WORKER="w1")
+        services.start("services.language", "language", AFFORD_WORKER="w1")
+        goal = {"op": "plan", "goal": {"kind": "offset", "dy": 0.05}}
+        with pytest.raises(RpcError) as refused:  # w1's simulator is not up: said by name
+            call(bus, "icub/planner/rpc", goal, timeout=30)
+        assert refused.value.code == "unavailable", refused.value
+        assert "icub/sim/w1/rpc" in refused.value.message
+        answer = call(
+            bus, "icub/language/rpc", {"op": "ask", "text": "what is object 1?"}, timeout=30
+        )
+        assert answer["status"] == "refused" and "w1" in answer["answer"], answer
+    finally:
         failures = services.stop_all()
         assert not failures, "\n".join(failures)

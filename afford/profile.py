@@ -1,0 +1,110 @@
+"""Where a collection's time goes: ``afford collect --profile FILE``.
+
+Every service counts the wall time of its named stages (``services.common.stats``: each
+answered op as ``rpc:<op>``, and the inner steps: the simulator's ``physics`` and
+``state``, the Kinect's ``render``, ``noise``, ``encode``, ``sync``, ``rebuild``,
+perception's ``grab`` and ``detect``); the collector times every call it makes. The profile
+is the difference of two polls of every live instance's ``stats``, one just before the
+first interaction and one after the last, divided by the interactions stored in between,
+beside the client's own timings of the same calls: the gap between a client's time for an
+op and the server's ``rpc:<op>`` is the bus (encoding, routing, queueing).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import msgspec
+import numpy as np
+
+from bus_schema.rpc import StatsReply
+
+
+def service_delta(before: dict[str, tuple], after: dict[str, tuple]) -> dict[str, dict]:
+    """Per instance label: CPU seconds, RSS before/after (MiB), each stage's count and
+    seconds between the two polls (``afford.introspect.poll`` results). An instance that
+    restarted in between counts from zero."""
+    out = {}
+    for label, (now, _) in sorted(after.items()):
+        then: StatsReply | None = before.get(label, (None, 0.0))[0]
+        if then is not None and then.pid != now.pid:
+            then = None
+        stages = {}
+        for name, t in now.stages.items():
+            old = then.stages.get(name) if then is not None else None
+            count = t.count - (old.count if old else 0)
+            if count:
+                stages[name] = {"count": count, "seconds": t.seconds - (old.seconds if old else 0)}
+        out[label] = {
+            "cpu_seconds": now.cpu_seconds - (then.cpu_seconds if then else 0.0),
+            "rss_before": then.rss_mb if then else float("nan"),
+            "rss_after": now.rss_mb,
+            "stages": stages,
+        }
+    return out
+
+
+def client_totals(calls: dict[str, list[float]]) -> dict[str, dict]:
+    """The collector's own timing of each op: calls, total seconds, p50/p99/max ms."""
+    out = {}
+    for op, times in sorted(calls.items()):
+        s = np.asarray(times)
+        out[op] = {
+            "count": len(s),
+            "seconds": float(s.sum()),
+            "p50_ms": float(1e3 * np.percentile(s, 50)),
+            "p99_ms": float(1e3 * np.percentile(s, 99)),
+            "max_ms": float(1e3 * s.max()),
+        }
+    return out
+
+
+def build(wall: float, interactions: int, workers: int, client: dict, services: dict) -> dict:
+    return {
+        "wall_seconds": wall,
+        "interactions": interactions,
+        "workers": workers,
+        "client": client,
+        "services": services,
+    }
+
+
+def write(profile: dict, path: Path) -> None:
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(msgspec.to_builtins(profile), indent=1))
+    tmp.replace(path)
+
+
+def lines(profile: dict) -> list[str]:
+    """The profile as text: per interaction, the client's time in each op; each service's
+    CPU and its stages (ms and calls per interaction, ms per call)."""
+    n = max(profile["interactions"], 1)
+    wall = profile["wall_seconds"]
+    out = [
+        f"{profile['interactions']} interactions in {wall:.1f} s on {profile['workers']} "
+        f"worker(s): {n / wall if wall else 0:.2f}/s, {1e3 * wall / n:.0f} ms wall each",
+        "client (the collector), per interaction: op  calls  ms  (p50 / p99 ms per call)",
+    ]
+    for op, t in profile["client"].items():
+        out.append(
+            f"  {op:<24} {t['count'] / n:>5.2f} {1e3 * t['seconds'] / n:>8.1f}"
+            f"   ({t['p50_ms']:.1f} / {t['p99_ms']:.1f})"
+        )
+    out.append("services, per interaction: CPU ms; stage  calls  ms  (ms per call)")
+    total_cpu = 0.0
+    for label, s in profile["services"].items():
+        total_cpu += s["cpu_seconds"]
+        out.append(
+            f"  {label:<24} cpu {1e3 * s['cpu_seconds'] / n:>7.1f} ms"
+            f"   rss {s['rss_before']:.0f} -> {s['rss_after']:.0f} MiB"
+        )
+        ranked = sorted(s["stages"].items(), key=lambda kv: -kv[1]["seconds"])
+        for name, t in ranked:
+            out.append(
+                f"    {name:<22} {t['count'] / n:>7.2f} {1e3 * t['seconds'] / n:>8.1f}"
+                f"   ({1e3 * t['seconds'] / t['count']:.2f})"
+            )
+    out.append(f"CPU of every service: {1e3 * total_cpu / n:.0f} ms per interaction")
+    return out
