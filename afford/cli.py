@@ -90,8 +90,20 @@ def build_parser() -> argparse.ArgumentParser:
         "run", commands.run, help="the main job: bring the stack up, show its health, take it down"
     )
     run.add_argument("-f", "--file", help="compose file (default: compose.yaml)")
-    run.add_argument("--full", action="store_true", help="collect the thesis-size set")
-    run.add_argument("--workers", type=int, default=1, help="simulator workers (default 1)")
+    size = run.add_mutually_exclusive_group()
+    size.add_argument(
+        "--quick",
+        action="store_true",
+        help="the quick preset (8 objects x 2 placements x 6 behaviors) instead of the "
+        "thesis-size set (413 x 6, the default)",
+    )
+    size.add_argument("--full", action="store_true", help="the thesis-size set (the default)")
+    run.add_argument(
+        "--workers",
+        type=int,
+        help="simulator workers (default: 2 for the thesis-size set on a machine with 2 or "
+        "more cores, else 1)",
+    )
     local(
         "ports",
         lambda a, c: tools.cmd_ports(c.robot, a.json),

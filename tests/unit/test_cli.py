@@ -77,3 +77,23 @@ def test_version_names_the_package_and_the_commit():
     )
     assert done.returncode == 0, done.stderr
     assert done.stdout.startswith("afford 0.") and "commit " in done.stdout
+
+
+def test_the_main_job_runs_the_thesis_size_set_by_default_on_two_workers(monkeypatch):
+    """`afford run` collects the thesis-size set with 2 workers where there are 2 cores;
+    `--quick` is the preset on one; `--workers` wins; --quick and --full exclude each other."""
+    import pytest
+
+    from afford.cli import build_parser
+    from afford.commands import run_workers
+
+    parser = build_parser()
+    monkeypatch.setattr("os.cpu_count", lambda: 2)
+    default = parser.parse_args(["run"])
+    assert not default.quick and run_workers(default) == 2
+    assert run_workers(parser.parse_args(["run", "--quick"])) == 1
+    assert run_workers(parser.parse_args(["run", "--workers", "3"])) == 3
+    monkeypatch.setattr("os.cpu_count", lambda: 1)
+    assert run_workers(parser.parse_args(["run"])) == 1
+    with pytest.raises(SystemExit):
+        parser.parse_args(["run", "--quick", "--full"])
