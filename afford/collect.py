@@ -100,7 +100,7 @@ def cmd_collect(session: zenoh.Session, config, args) -> int:
         publish(progress)
 
     polled = introspect.poll(session, config.robot, 10.0) if args.profile else {}
-    started = time.monotonic()
+    started, cpu = time.monotonic(), time.process_time()
     try:
         progress = collect(client, run, tasks, instances, frames=args.frames, on_progress=show)
     except RuntimeError as exc:  # no worker made progress for too long: stop, resumable
@@ -117,6 +117,7 @@ def cmd_collect(session: zenoh.Session, config, args) -> int:
         report = profiling.build(
             wall, stored, len(instances), profiling.client_totals(progress.calls), services
         )
+        report["collector_cpu_seconds"] = time.process_time() - cpu
         profiling.write(report, args.profile)
         print("\n".join(profiling.lines(report)), file=sys.stderr)
         print(f"profile written to {args.profile}", file=sys.stderr)

@@ -107,4 +107,7 @@ def lines(profile: dict) -> list[str]:
                 f"   ({1e3 * t['seconds'] / t['count']:.2f})"
             )
     out.append(f"CPU of every service: {1e3 * total_cpu / n:.0f} ms per interaction")
+    if "collector_cpu_seconds" in profile:
+        ms = 1e3 * profile["collector_cpu_seconds"] / n
+        out.append(f"CPU of the collector (this process): {ms:.0f} ms per interaction")
     return out

@@ -85,7 +85,7 @@ def check_profile(profile: dict, n: int) -> None:
     """`afford collect --profile`: the interactions it timed, the collector's calls, and
     every worker service's stages, each stage timed as often as the collection needs it."""
     assert profile["interactions"] == n and profile["workers"] == 1
-    assert profile["wall_seconds"] > 0
+    assert profile["wall_seconds"] > 0 and profile["collector_cpu_seconds"] > 0
     client = profile["client"]
     assert client["sim.act"]["count"] == n and client["perception.snapshot"]["count"] == 2 * n
     services = profile["services"]
