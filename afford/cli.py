@@ -104,6 +104,14 @@ def build_parser() -> argparse.ArgumentParser:
         help="simulator workers (default: 2 for the thesis-size set on a machine with 2 or "
         "more cores, else 1)",
     )
+    swarm = local(
+        "swarm",
+        commands.swarm,
+        help="compose.yaml as a stack file for `docker stack deploy` on a swarm",
+    )
+    swarm.add_argument("-f", "--file", help="compose file (default: compose.yaml)")
+    swarm.add_argument("--workers", type=int, default=1, help="replicas of each worker service")
+    swarm.add_argument("-o", "--output", help="write the stack file here (default: stdout)")
     local(
         "ports",
         lambda a, c: tools.cmd_ports(c.robot, a.json),

@@ -93,6 +93,16 @@ def run(args: argparse.Namespace, config: LauncherConfig) -> int:
     return code
 
 
+def swarm(args: argparse.Namespace, config: LauncherConfig) -> int:
+    from afford.swarm import cmd_swarm
+
+    try:
+        return cmd_swarm(compose_file(args), args.workers, args.output)
+    except (ValueError, OSError) as exc:
+        print(f"afford swarm: {exc}", file=sys.stderr)
+        return 2
+
+
 def completion(args: argparse.Namespace, config: LauncherConfig) -> int:
     import argcomplete
 

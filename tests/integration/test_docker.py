@@ -2,7 +2,9 @@
 started), build the image with deploy/docker-build.sh (a debootstrap base, a host
 wheelhouse), bring compose.yaml up (host network: everything stays on loopback), run a
 behavior through the simulator and a perception snapshot over the bus from the host, scale
-the worker to 2 (AFFORD_INSTANCE=auto), take it down.
+the worker to 2 (AFFORD_INSTANCE=auto), take it down. Then the same stack on a swarm
+(`docker swarm init` on this one node, `afford swarm --workers 2` -> `docker stack deploy`):
+a short collection from the host over the two replicated workers, then `docker stack rm`.
 
 Opt-in (``AFFORD_DOCKER_TESTS=1``, as root): the first build takes ~10 minutes here
 (debootstrap, a 550 MB wheelhouse), more than the suite's CI budget allows; later runs
@@ -92,7 +94,9 @@ def wait_for(session, want: dict[str, int], timeout: float = 240) -> dict[str, s
         time.sleep(1.0)
 
 
-def test_compose_up_behavior_snapshot_scale_down(engine, tmp_path):
+@pytest.fixture(scope="module")
+def image(engine) -> str:
+    """afford:latest, built by deploy/docker-build.sh (the layer cache makes a rebuild quick)."""
     build = subprocess.run(
         ["bash", str(REPO / "deploy" / "docker-build.sh")],
         cwd=REPO,
@@ -101,6 +105,10 @@ def test_compose_up_behavior_snapshot_scale_down(engine, tmp_path):
         timeout=1500,
     )
     assert build.returncode == 0, build.stdout[-3000:] + build.stderr[-3000:]
+    return "afford:latest"
+
+
+def test_compose_up_behavior_snapshot_scale_down(image, tmp_path):
     port = free_port()
     endpoint = f"tcp/127.0.0.1:{port}"
     env = dict(
@@ -143,3 +151,77 @@ def test_compose_up_behavior_snapshot_scale_down(engine, tmp_path):
             close_session(session, 2.0)
     finally:
         compose(env, "down", "--timeout", "20")
+
+
+def docker(*args: str, timeout: float = 300) -> str:
+    done = subprocess.run(["docker", *args], capture_output=True, text=True, timeout=timeout)
+    assert done.returncode == 0, f"docker {' '.join(args)}: {done.stdout}{done.stderr}"
+    return done.stdout
+
+
+@pytest.fixture
+def swarm():
+    """A single-node swarm (Docker's manager and worker on this host); one this fixture
+    made is left after the test."""
+    state = docker("info", "--format", "{{.Swarm.LocalNodeState}}").strip()
+    made = state != "active"
+    if made:
+        docker("swarm", "init", "--advertise-addr", "127.0.0.1")
+    try:
+        yield
+    finally:
+        if made:
+            docker("swarm", "leave", "--force")
+
+
+def stack_containers(name: str) -> list[str]:
+    out = docker("ps", "-q", "--filter", f"label=com.docker.stack.namespace={name}")
+    return out.split()
+
+
+def test_swarm_stack_deploy_collects_over_two_replicated_workers(image, swarm, tmp_path):
+    port = free_port()
+    endpoint = f"tcp/127.0.0.1:{port}"
+    data = tmp_path / "data"
+    data.mkdir()  # a bind source must exist on the node
+    env = dict(
+        os.environ,
+        AFFORD_ROUTER=endpoint,
+        AFFORD_ROUTER_LISTEN=endpoint,
+        AFFORD_DATA_DIR=str(data),
+        AFFORD_LOG_LEVEL="WARNING",
+    )
+    stack_file = tmp_path / "stack.yaml"
+    made = subprocess.run(
+        [str(REPO / ".venv" / "bin" / "afford"), "swarm", "--workers", "2", "-o", str(stack_file)],
+        cwd=REPO, env=env, capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    assert made.returncode == 0, made.stderr
+    name = f"afford{port}"
+    started = time.monotonic()
+    docker("stack", "deploy", "-c", str(stack_file), name)
+    try:
+        session = open_session(endpoint, attempts=120)
+        try:
+            workers = ("simulator", "kinect", "calibration", "perception")
+            found = wait_for(session, {**dict.fromkeys(workers, 2), "affordance": 1}, timeout=300)
+            assert found["kinect"] == found["simulator"] == found["perception"]
+        finally:
+            close_session(session, 2.0)
+        up_s = time.monotonic() - started
+        collected = subprocess.run(
+            [str(REPO / ".venv" / "bin" / "afford"), "collect", "--run", "swarm",
+             "--objects", "2", "--frames", "1"],
+            cwd=REPO, env=env, capture_output=True, text=True, timeout=900,
+        )  # fmt: skip
+        out = collected.stdout + collected.stderr
+        assert collected.returncode == 0, out
+        assert "on 2 worker(s)" in out and "stored 12 interactions in run swarm" in out, out
+        print(f"swarm: up in {up_s:.0f} s, 12 interactions over 2 replicas; {out[-400:]}")
+    finally:
+        docker("stack", "rm", name)
+        deadline = time.monotonic() + 120
+        while stack_containers(name):  # the swarm stops them after `stack rm` returns
+            assert time.monotonic() < deadline, "stack containers still running"
+            time.sleep(1.0)
+    assert (data / "experience.sqlite").exists()  # the store on the host's bind mount

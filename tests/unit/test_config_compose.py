@@ -104,3 +104,41 @@ def test_compose_file_passes_docker_compose_schema_check():
         timeout=60,
     )
     assert broken.returncode != 0 and "restrat" in broken.stderr
+
+
+def test_swarm_stack_file_from_compose(tmp_path):
+    """`afford swarm`: what a swarm refuses or ignores is gone, the worker services are
+    replicated and name themselves, everything is on Docker's host network, a relative
+    bind source is absolute; the file passes the Compose v3.8 schema check offline."""
+    import yaml
+
+    from afford.swarm import stack
+
+    env = {"AFFORD_ROUTER": "tcp/127.0.0.1:7999"}
+    doc = stack(REPO / "compose.yaml", workers=2, environ=env)
+    services = doc["services"]
+    assert set(services) == {s.name for s in load_compose(REPO / "compose.yaml", env)}
+    assert not any(k.startswith("x-") for k in doc)
+    workers = {"simulator", "kinect", "calibration", "perception"}
+    for name, service in services.items():
+        assert not {"depends_on", "network_mode", "build", "restart"} & set(service), name
+        assert service["networks"] == ["hostnet"]
+        assert service["environment"]["AFFORD_ROUTER"] == "tcp/127.0.0.1:7999"
+        assert service["deploy"]["replicas"] == (2 if name in workers else 1), name
+        assert (service["environment"].get("AFFORD_INSTANCE") == "auto") == (name in workers)
+        source = service["volumes"][0].split(":")[0]
+        assert source == str((REPO / "data").resolve()), source
+    assert doc["networks"]["hostnet"] == {"external": True, "name": "host"}
+    one = stack(REPO / "compose.yaml", workers=1, environ=env)["services"]["simulator"]
+    assert one["deploy"]["replicas"] == 1 and one["environment"]["AFFORD_INSTANCE"] == ""
+    with pytest.raises(ValueError, match="workers"):
+        stack(REPO / "compose.yaml", workers=0)
+    path = tmp_path / "stack.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    checked = subprocess.run(
+        [shutil.which("docker-compose"), "-f", str(path), "config", "--quiet"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert checked.returncode == 0, checked.stderr
