@@ -36,13 +36,21 @@ def place_alone(session, robot, instance, name, x, y, yaw=0.0) -> int:
     return spawned.object.id
 
 
-def execute(session, robot, oid, goal, distance, tolerance=0.06, max_replans=3) -> dict:
-    """The planner's execute to the position ``goal``; a refusal reads as a failed reply."""
+def execute(
+    session, robot, oid, goal, distance, tolerance=0.06, max_replans=3, check="position"
+) -> dict:
+    """The planner's execute to the position ``goal``; a refusal reads as a failed reply.
+    ``check``: what judges a step (bus_schema.planner.Execute)."""
     planner = Client(session, robot).planner
     target = PositionGoal(x=goal[0], y=goal[1], tolerance=tolerance)
     try:
         reply = planner.execute(
-            object=oid, distance=distance, max_replans=max_replans, goal=target, timeout=900
+            object=oid,
+            distance=distance,
+            max_replans=max_replans,
+            goal=target,
+            check=check,
+            timeout=900,
         )
         return msgspec.to_builtins(reply)
     except RpcError as exc:

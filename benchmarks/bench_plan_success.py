@@ -9,7 +9,10 @@ the goal (kept only when it lies more than the tolerance, 6 cm, from the start a
 object is still on the table). Then the object is put back where it started and the
 planner executes the goal with each distance (d_mm, d_pm, d_e; the same goals for all),
 re-planning from what perception sees. Success: the perceived final position within the
-tolerance. An ablation: d_mm open loop (the first plan run to its end, no re-plan).
+tolerance. Ablations, with d_mm: open loop (the first plan run to its end, no re-plan);
+each step judged by the observed effect's category (the thesis's check) instead of where
+the object went; each step judged by the tutor's true label (an oracle: what the step
+check costs when perception and the categories are set aside).
 Prints, per run, the success count with its 95 % Wilson interval, the steps and re-plans
 per success, the failure reasons, and how often the planned effect, the tutor's label and
 the observed effect's category agree over the executed steps, as ``name value`` lines. The
@@ -67,6 +70,12 @@ def make_goal(session, robot, instance, entry, rng):
     return moves, start, end
 
 
+def run_name(distance: str, max_replans: int, check: str) -> str:
+    if not max_replans:
+        return f"{distance}_open_loop"
+    return distance if check == "position" else f"{distance}_check_{check}"
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--goals", type=int, default=50)
@@ -90,25 +99,29 @@ def main() -> int:
             made = make_goal(session, robot, instance, entry, rng)
             if made is not None:
                 goals.append((entry, *made))
-        runs = [(d, 3) for d in DISTANCES] + [("d_mm", 0)]  # the last: open loop (no re-plan)
+        runs = [(d, 3, "position") for d in DISTANCES] + [
+            ("d_mm", 0, "position"),  # open loop: no re-plan
+            ("d_mm", 3, "category"),  # the thesis's step check
+            ("d_mm", 3, "label"),  # the oracle's: the tutor's label
+        ]
         results = {run: [] for run in runs}
         for k, (entry, moves, _start, end) in enumerate(goals):
-            for distance, max_replans in runs:
+            for distance, max_replans, check in runs:
                 oid = _place(session, robot, instance, entry)
                 goal = (float(end[0]), float(end[1]))
-                reply = execute(session, robot, oid, goal, distance, TOLERANCE, max_replans)
-                results[(distance, max_replans)].append(reply)
+                reply = execute(session, robot, oid, goal, distance, TOLERANCE, max_replans, check)
+                results[(distance, max_replans, check)].append(reply)
                 steps = " -> ".join(s["behavior"] for s in reply["steps"]) or "no step"
                 verdict = "reached" if reply["success"] else f"failed: {reply['reason']}"
                 print(
                     f"goal {k + 1:>2} {entry['name']:<20} made by {'+'.join(moves)}: "
-                    f"{distance}{'' if max_replans else ' open loop'}: {steps}; {verdict}",
+                    f"{run_name(distance, max_replans, check)}: {steps}; {verdict}",
                     flush=True,
                 )
         n = len(goals)
-        for distance, max_replans in runs:
-            name = f"reachable_{distance}" + ("" if max_replans else "_open_loop")
-            mine = results[(distance, max_replans)]
+        for distance, max_replans, check in runs:
+            name = "reachable_" + run_name(distance, max_replans, check)
+            mine = results[(distance, max_replans, check)]
             wins = [r for r in mine if r["success"]]
             ci = binomtest(len(wins), n).proportion_ci(0.95, method="wilson")
             steps = np.mean([len(r["steps"]) for r in wins]) if wins else float("nan")

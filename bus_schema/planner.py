@@ -93,11 +93,15 @@ class Execute(PlanRequest, tag="execute"):
     twice the effect's spread (3 cm at least), was moved during a pause, or the plan ran out
     short of the goal (for an effect goal: when the observed effect is not the planned one).
     Each step also reports the observed effect's category (the thesis's check). pause:
-    seconds between steps (to watch, or to move the object by hand). Progress goes out on
-    icub/planner/progress. The other fields are plan's."""
+    seconds between steps (to watch, or to move the object by hand). check: what judges a
+    step, for ablations: ``position`` (the above), ``category`` (the thesis's: re-plan when
+    the observed effect's category is not the planned effect), ``label`` (an oracle for
+    benchmarks: the simulator tutor's label of what happened, ground truth the robot does
+    not have). Progress goes out on icub/planner/progress. The other fields are plan's."""
 
     max_replans: Annotated[int, msgspec.Meta(ge=0, le=10)] = 3
     pause: Annotated[float, msgspec.Meta(ge=0, le=30)] = 0.0
+    check: Literal["position", "category", "label"] = "position"
 
 
 class TraceStep(Reply):

@@ -73,6 +73,16 @@ class Refusal(Exception):
     """Nothing to do: say why (no such object, nothing learned yet ...)."""
 
 
+TIE = 0.02  # two objects whose degrees of an adjective differ by less are asked about
+
+
+def degree(seen: Seen, adjective: str) -> float:
+    """How ``adjective`` the adjective model calls the object: its confidence when its
+    label is that adjective, one minus it when the label is the pair's other word."""
+    label, conf = seen.adjectives[PAIR_OF[adjective]]
+    return conf if label == adjective else 1.0 - conf
+
+
 def percent(p: float) -> str:
     return f"{100 * p:.0f} %"
 
@@ -118,10 +128,31 @@ class Answerer:
             raise Refusal(
                 f"I see no {' '.join([*ref.adjectives, ref.noun or 'one'])}. I see: {seen}."
             )
+        if ref.most:  # graded among the objects perception sees (the others have no degree)
+            seen = [s for s in found if s.features is not None]
+            if not seen:
+                raise Refusal(f"I cannot see any {ref.noun or 'object'} from here.")
+            return self._remember(self.most(ref.most, seen))
         if len(found) > 1:
             options = "; ".join(s.description() for s in found)
             raise Clarify(f"Which {ref.noun or 'one'} do you mean: {options}?")
         return self._remember(found[0])
+
+    def most(self, adjective: str, candidates: list[Seen]) -> Seen:
+        """The candidate the adjective models call most ``adjective``; a near tie (within
+        ``TIE``) is asked back."""
+        pair = PAIR_OF[adjective]
+        if any(pair not in s.adjectives for s in candidates):
+            raise Refusal(f"I have not learned {pair} yet.")
+        ranked = sorted(candidates, key=lambda s: -degree(s, adjective))
+        if len(ranked) > 1 and degree(ranked[0], adjective) - degree(ranked[1], adjective) < TIE:
+            a, b = ranked[0], ranked[1]
+            raise Clarify(
+                f"Object {a.id} and object {b.id} look as {adjective} as each other to me "
+                f"({percent(degree(a, adjective))}, {percent(degree(b, adjective))}): "
+                "which do you mean?"
+            )
+        return ranked[0]
 
     def _remember(self, seen: Seen) -> Seen:
         self.it = seen.id
@@ -154,6 +185,24 @@ class Answerer:
                 f"object {s.id} ({percent(c)})" for s, c in zip(hits, conf, strict=True)
             )
             return f"{'These are' if len(hits) > 1 else 'This is'} {word}: {listed}."
+        if kind == "which_most":
+            candidates = [s for s in scene if not meaning.noun or s.noun[0] == meaning.noun]
+            candidates = [s for s in candidates if s.features is not None]
+            if not candidates:
+                what = f"no {meaning.noun}" if meaning.noun else "nothing"
+                raise Refusal(f"I see {what} on the table.")
+            best = self._remember(self.most(meaning.adjective, candidates))
+            others = ", ".join(
+                f"object {s.id}: {percent(degree(s, meaning.adjective))}"
+                for s in candidates
+                if s is not best
+            )
+            word = grammar.SUPERLATIVE[meaning.adjective]
+            return (
+                f"{best.description()[0].upper()}{best.description()[1:]} is the {word} "
+                f"({meaning.adjective} {percent(degree(best, meaning.adjective))}"
+                f"{'; ' + others if others else ''})."
+            )
         seen = self.resolve(meaning.ref, scene)
         if kind == "what_is":
             self._needs_features(seen)
@@ -213,6 +262,8 @@ class Answerer:
             return self.act(seen, meaning.behavior)
         if kind == "move":
             return self.move(seen, meaning.directions)
+        if kind == "effect":
+            return self.bring_about(seen, meaning.effect)
         raise Refusal(f"I cannot answer a {kind} yet.")
 
     @staticmethod
@@ -234,6 +285,24 @@ class Answerer:
             raise Refusal(f"I cannot {behavior}.")
         effect = self.robot.do(behavior, seen.id)
         return f"I did {behavior} on object {seen.id}: {PAST[effect]}."
+
+    def bring_about(self, seen: Seen, effect: str) -> str:
+        """Do what most likely makes ``effect`` happen to the object: the best behavior when
+        one gives it with at least 30 %, else the planner's steps; stop when it happened."""
+        per = self.effects(seen)
+        column = EFFECTS.index(effect)
+        p, best = max((float(q[column]), b) for b, q in per.items())
+        goal = EFFECT_WORDS[effect]
+        steps = [best] if p >= 0.3 else self.robot.plan_effect(seen.id, effect)
+        if not steps:
+            return f"Nothing I can do makes object {seen.id} {goal} (best: {best}, {percent(p)})."
+        done = []
+        for behavior in steps:
+            happened = self.robot.do(behavior, seen.id)
+            done.append(f"{behavior} ({PAST[happened]})")
+            if happened == effect:
+                return f"I did {' then '.join(done)} on object {seen.id}: done."
+        return f"I did {' then '.join(done)} on object {seen.id}, but it did not {goal}."
 
     def move(self, seen: Seen, directions: tuple[str, ...]) -> str:
         lines = []
@@ -275,7 +344,7 @@ class Answerer:
             if clause_status != "ok":
                 status = clause_status
                 break  # later clauses may depend on this one ("then push it")
-            if meaning.kind in ("act", "move"):
+            if meaning.kind in ("act", "move", "effect"):
                 try:
                     table = scene()  # the table changed
                 except Refusal as exc:

@@ -16,6 +16,12 @@ that", "next"), each with the paraphrases the grammar takes over the same vocabu
     push the tall box left / could you push the tall one to the left please / pull it
     grasp the thin cylinder / top grasp object 1 / pick up the ball
     move the cup left then forward / make it move to the left and after that away
+    which box is the tallest / which one is the roundest / tell me which is the thinnest
+    knock over the tall box / make it fall over / make the cup disappear / topple it
+
+References grade an adjective as well: "the tallest box", "the rounder one", "the
+shortest" pick, among the objects that fit the rest of the description, the one the
+adjective model calls most so (a near tie is asked back).
 
 Directions: left, right, forward, back (backward, closer), "to the left", "towards the
 right", "away (from you)" = forward, "towards you" / "closer to you" = back (the robot's
@@ -36,6 +42,12 @@ from lark import Lark, Token, Transformer, exceptions
 NOUNS = ("ball", "box", "cup", "cylinder")
 PLURALS = {"balls": "ball", "boxes": "box", "cups": "cup", "cylinders": "cylinder"}
 ADJECTIVES = ("edgy", "round", "short", "tall", "thin", "thick")
+#: comparatives and superlatives -> the adjective they grade ("the taller one", "the tallest")
+GRADED = {"edgier": "edgy", "edgiest": "edgy", "rounder": "round", "roundest": "round",
+          "shorter": "short", "shortest": "short", "taller": "tall", "tallest": "tall",
+          "thinner": "thin", "thinnest": "thin", "thicker": "thick",
+          "thickest": "thick"}  # fmt: skip
+SUPERLATIVE = {a: w for w, a in GRADED.items() if w.endswith("est")}
 DIRECTIONS = {"left": "left", "right": "right", "forward": "forward", "back": "back",
               "backward": "back", "backwards": "back", "closer": "back"}  # fmt: skip
 #: effect words of "what can I do to make X ..." -> effect label
@@ -53,7 +65,7 @@ FILLER = ("the", "a", "an", "please", "can", "could", "would", "should", "must",
           "it", "then", "and", "after", "that", "next", "up", "top", "side", "be", "come",
           "fall", "over", "disappear", "grasped", "move", "moves", "push", "pushed", "pushes",
           "pull", "pulled", "pulls", "grasp", "grab", "grabbed", "pick", "picked", "towards",
-          "toward", "away", "from")  # fmt: skip
+          "toward", "away", "from", "knock", "knocked", "topple", "tip")  # fmt: skip
 
 
 def _alternatives(words) -> str:
@@ -62,7 +74,7 @@ def _alternatives(words) -> str:
 
 GRAMMAR = rf"""
 start: clause (_then clause)*
-?clause: what_is | is_adj | which | what_happens | what_can | act | move
+?clause: what_is | is_adj | which | which_most | what_happens | what_can | act | move | effect
 
 what_is: _what ("is" | "are") ref
        | "whats" ref
@@ -72,14 +84,24 @@ is_adj: ("is" | "are") ref ADJ ("or" "not")?
       | _ask? "tell" "me" ("if" | "whether") ref ("is" | "are") ADJ
       | ref ("is" | "are") ADJ
 which: ("which" | "what") _set? ("are" | "is") ("the"? ADJ _set? | PLURAL)
+which_most: (_ask? "tell" "me")? ("which" | "what") (_one | NOUN)? "is" "the" GRADEDW _head?
+_head: NOUN | GENERIC
 what_happens: _what ("happens" | "will" "happen" | "would" "happen") ("if" | "when") _subj action
 what_can: _what ("can" | "should" | "must") "i" "do" "to" ("make" ref outcome | GRASPV ref)
         | "how" ("can" | "do" | "should") "i" ("make" ref outcome | GRASPV ref)
 act: _ask? action "please"?
 move: _ask? ("move" ref dirs | "make" ref "move" dirs) "please"?
+effect: _ask? "make" ref happening "please"?
+      | _ask? ("knock" | "topple" | "tip") ref "over"? "please"?
+      | _ask? ("knock" | "tip") "over" ref "please"? -> effect
+happening: "fall" "over"? -> knocked
+         | "disappear" -> disappeared
+         | "be" "grasped" -> grasped
+         | "come" "closer" -> pulled
 
 _what: "what"
 _set: "objects" | "ones" | "things" | "of" "the" ("objects" | "things")
+_one: "object" | "one" | "thing" | "of" "the" ("objects" | "things" | "ones")
 _subj: "i" | "you" | "we"
 _ask: "please" | ("can" | "could" | "would") "you" "please"?
 _then: "then" | "and" "then" | "and" | "after" "that" | "and" "after" "that" | "next"
@@ -97,7 +119,8 @@ outcome: OUTWORD+
 
 ref: "the"? "object" "number"? INT -> ref_number
    | "it" -> ref_it
-   | ("the" | "a" | "an") ADJ* (NOUN | GENERIC) -> ref_description
+   | ("the" | "a" | "an") (ADJ | GRADEDW)* (NOUN | GENERIC) -> ref_description
+   | "the" GRADEDW -> ref_description
 
 PUSH: "push" | "pushed" | "pushes"
 PULL: "pull" | "pulled" | "pulls"
@@ -107,6 +130,7 @@ GENERIC: "thing" | "one" | "object"
 NOUN: {_alternatives(NOUNS)}
 PLURAL: {_alternatives(PLURALS)}
 ADJ: {_alternatives(ADJECTIVES)}
+GRADEDW: {_alternatives(GRADED)}
 DIR: {_alternatives(DIRECTIONS)}
 OUTWORD: "move" | "moves" | "come" | "fall" | "over" | "disappear" | "be" | "grasped" | "away"
        | DIR
@@ -125,18 +149,22 @@ class Ref:
     it: bool = False
     noun: str = ""
     adjectives: tuple[str, ...] = ()
+    most: str = ""  # "the tallest box", "the taller one": the one most ``most`` of those
 
     def words(self) -> str:
         if self.number is not None:
             return f"object {self.number}"
         if self.it:
             return "it"
-        return " ".join(("the", *self.adjectives, self.noun or "one"))
+        graded = (SUPERLATIVE[self.most],) if self.most else ()
+        return " ".join(("the", *graded, *self.adjectives, self.noun or "one"))
 
 
 @dataclasses.dataclass(frozen=True)
 class Meaning:
-    """One clause. kind: what_is, is_adj, which, what_happens, what_can, act, move."""
+    """One clause. kind: what_is, is_adj, which, which_most (the one most ``adjective``,
+    of ``noun`` if given), what_happens, what_can, act, move, effect (make ``ref`` show
+    ``effect``)."""
 
     kind: str
     ref: Ref | None = None
@@ -165,13 +193,19 @@ def vocabulary() -> dict[str, list[str]]:
         "verbs": ["push", "pull", "grasp", "top grasp", "side grasp", "move"],
         "directions": sorted(set(DIRECTIONS)),
         "effects": sorted({" ".join(k) for k in OUTCOMES}),
-        "references": ["object N", "it", "the ADJECTIVE NOUN"],
-        "questions": ["what is", "is ... ADJECTIVE", "which objects are", "what happens if i",
-                      "what can i do to make"],
+        "references": ["object N", "it", "the ADJECTIVE NOUN", "the tallest / taller NOUN"],
+        "questions": ["what is", "is ... ADJECTIVE", "which objects are", "which is the tallest",
+                      "what happens if i", "what can i do to make"],
+        "commands": ["push / pull / grasp ...", "move ... DIRECTION", "knock over ...",
+                     "make ... fall over / disappear / come closer / be grasped"],
     }  # fmt: skip
 
 
-KNOWN = set(NOUNS) | set(PLURALS) | set(ADJECTIVES) | set(DIRECTIONS) | set(FILLER) | {"happens"}
+KNOWN = (
+    set(NOUNS) | set(PLURALS) | set(ADJECTIVES) | set(GRADED) | set(DIRECTIONS) | set(FILLER)
+    | {"happens"}
+)  # fmt: skip
+EFFECT_GOALS = ("knocked", "disappeared", "grasped", "pulled")  # what "make X ..." can ask for
 
 
 def normalise(text: str) -> str:
@@ -192,9 +226,37 @@ class _ToMeaning(Transformer):
         return Ref(it=True)
 
     def ref_description(self, items):
-        words = [str(t) for t in items]
-        noun = "" if items[-1].type == "GENERIC" else words[-1]  # "the tall one": any noun
-        return Ref(noun=noun, adjectives=tuple(words[:-1]))
+        last = items[-1]
+        head = last.type in ("NOUN", "GENERIC")
+        noun = str(last) if last.type == "NOUN" else ""  # "the tall one": any noun
+        modifiers = items[:-1] if head else items
+        plain = tuple(str(t) for t in modifiers if t.type == "ADJ")
+        graded = [GRADED[str(t)] for t in modifiers if t.type == "GRADEDW"]
+        if len(graded) > 1:
+            raise NotUnderstood("one comparative or superlative at a time, please")
+        return Ref(noun=noun, adjectives=plain, most=graded[0] if graded else "")
+
+    def which_most(self, items):
+        graded = next(t for t in items if t.type == "GRADEDW")
+        nouns = [str(t) for t in items if t.type == "NOUN"]
+        return Meaning("which_most", adjective=GRADED[str(graded)], noun=nouns[0] if nouns else "")
+
+    def effect(self, items):
+        ref = next(i for i in items if isinstance(i, Ref))
+        done = next((i for i in items if isinstance(i, str) and i in EFFECT_GOALS), "knocked")
+        return Meaning("effect", ref=ref, effect=done)
+
+    def knocked(self, _):
+        return "knocked"
+
+    def disappeared(self, _):
+        return "disappeared"
+
+    def grasped(self, _):
+        return "grasped"
+
+    def pulled(self, _):
+        return "pulled"
 
     def push(self, items):
         ref = items[1]

@@ -22,6 +22,7 @@ import numpy as np
 
 from services.planner.plan import Goal, Plan, Prototypes, Step
 
+CHECKS = ("position", "category", "label")
 SURPRISE = 0.03  # m: the least miss (or move by hand) that counts as a surprise
 MAX_STEPS = 10  # behaviors one execute runs at most, re-plans included
 
@@ -90,9 +91,14 @@ def execute(
     max_replans: int = 3,
     pause: float = 0.0,
     on_step: Callable[[Executed], None] | None = None,
+    check: str = "position",
 ) -> Outcome:
     """Carry out ``first`` (a found plan from ``state``) in ``world``; ``search(state)``
-    plans again from a perceived state. ``on_step`` hears of each behavior as it is done."""
+    plans again from a perceived state. ``on_step`` hears of each behavior as it is done.
+    ``check``: what judges a step (``CHECKS``): where the object went (the default), the
+    observed effect's category (the thesis's), or the tutor's label (an oracle ablation)."""
+    if check not in CHECKS:
+        raise ValueError(f"check must be one of {CHECKS}, got {check!r}")
     steps: list[Executed] = []
     replans, queue, replanned = 0, list(first.steps), False
     reason = ""
@@ -123,7 +129,9 @@ def execute(
         state = after
         if reached(goal, state, steps):
             break  # the goal holds: the rest of the plan is not needed
-        if goal.effect:
+        if check == "label":
+            off_course = done.label != step.effect
+        elif check == "category" or goal.effect:
             off_course = done.observed != step.effect
         else:
             miss = float(np.linalg.norm(state[goal.features] - step.state[goal.features]))

@@ -226,6 +226,7 @@ class Planner:
             lambda seen: self._search(req, seen, goal, protos),
             max_replans=req.max_replans,
             pause=req.pause,
+            check=req.check,
             on_step=tell,
         )
         self.progress.publish(

@@ -279,6 +279,19 @@ def test_commands_and_a_mixed_sentence(stack):
     assert "object 1 left" in move["answer"]
 
 
+def test_graded_references_and_an_effect_command(stack):
+    table(stack, ("cylinder-can", -0.30, -0.10), ("box-cube", -0.30, 0.10))
+    tallest = ask(stack, "which is the tallest?")
+    assert tallest["status"] in ("ok", "ambiguous"), tallest  # a near tie is asked back
+    if tallest["status"] == "ok":
+        assert " is the tallest (tall " in tallest["answer"], tallest
+        assert [c["kind"] for c in tallest["clauses"]] == ["which_most"]
+    knock = ask(stack, "knock over object 1")
+    assert knock["status"] == "ok", knock
+    assert knock["answer"].startswith(("I did", "Nothing I can do makes object 1")), knock
+    assert knock["clauses"][0]["kind"] == "effect"
+
+
 def test_unknown_words_ambiguity_and_bad_references(stack):
     unknown = ask(stack, "push the purple box")
     assert unknown["status"] == "unknown_words" and unknown["unknown"] == ["purple"]

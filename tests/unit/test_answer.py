@@ -136,3 +136,45 @@ def test_a_table_that_cannot_be_named_is_a_refusal_not_a_failure():
 
     answer, status, clauses = ask(Answerer(FakeRobot()), "what is object 1?", scene)
     assert (status, clauses) == ("refused", []) and "no concepts learned yet" in answer
+
+
+def test_the_tallest_and_the_shorter_one_are_graded_by_the_adjective_models():
+    """Object 1 is short (80 %: tall 20 %), object 2 tall (95 %): the tallest box and the
+    taller one are object 2, the shortest object 1; which is the tallest names it with the
+    degrees; a near tie is asked back, an unlearned pair refused."""
+    robot = FakeRobot()
+    answer, status, _ = ask(Answerer(robot), "push the tallest box left")
+    assert status == "ok" and robot.done == [("push-left", 2)], answer
+    robot = FakeRobot()
+    answer, _, _ = ask(Answerer(robot), "pull the shorter one")
+    assert robot.done == [("pull", 1)], answer
+    answer, status, _ = ask(Answerer(FakeRobot()), "which box is the tallest?")
+    assert status == "ok"
+    assert answer == "Object 2 (a tall box) is the tallest (tall 95 %; object 1: 20 %)."
+
+    def tie():
+        a = Seen(1, (-0.3, -0.1), np.array([0.0]), ("box", 0.9), {"short-tall": ("tall", 0.60)})
+        b = Seen(2, (-0.3, 0.1), np.array([0.0]), ("box", 0.9), {"short-tall": ("tall", 0.61)})
+        return [a, b]
+
+    answer, status, _ = ask(Answerer(FakeRobot()), "grasp the tallest box", tie)
+    assert status == "ambiguous" and "as tall as each other" in answer
+    answer, status, _ = ask(Answerer(FakeRobot()), "which is the roundest")
+    assert status == "refused" and answer == "I have not learned edgy-round yet."
+
+
+def test_an_effect_as_a_command_is_brought_about_and_checked():
+    """ "Knock over the tall box": the surest behavior (push-left, 90 %) is done and it fell
+    over; for object 1 no behavior gives it, so the planner's steps are tried and the
+    answer says it did not happen; no plan at all is said so, with nothing done."""
+    robot = FakeRobot()
+    answer, status, _ = ask(Answerer(robot), "knock over the tall box")
+    assert status == "ok" and robot.done == [("push-left", 2)]
+    assert answer == "I did push-left (it fell over) on object 2: done."
+    robot = FakeRobot(plan=["push-left", "pull"])
+    answer, _, _ = ask(Answerer(robot), "make object 1 fall over")
+    assert robot.done == [("push-left", 1), ("pull", 1)]
+    assert answer.endswith("on object 1, but it did not fall over."), answer
+    robot = FakeRobot()
+    answer, _, _ = ask(Answerer(robot), "please topple object 1")
+    assert answer.startswith("Nothing I can do makes object 1 fall over") and robot.done == []

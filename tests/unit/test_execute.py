@@ -148,3 +148,19 @@ def test_an_effect_goal_is_judged_by_the_observed_category():
             "moved-right",
         ]
     )
+
+
+def test_the_step_check_ablations_judge_by_the_category_or_the_tutors_label():
+    """A push that hardly moves the object (2 cm) but that the fake tutor still calls
+    moved-right: judged by position or by the observed category (no-change) it is a
+    surprise at once; judged by the tutor's label it is on plan, and the re-plan waits
+    until the plan runs out short of the goal."""
+    by_position = run(Table(moves=[0.02]), goal_y(0.20))
+    by_category = run(Table(moves=[0.02]), goal_y(0.20), check="category")
+    by_label = run(Table(moves=[0.02]), goal_y(0.20), check="label")
+    for out in (by_position, by_category, by_label):
+        assert out.success and out.replans == 1 and len(out.steps) == 3
+    assert by_position.steps[1].replanned and by_category.steps[1].replanned
+    assert not by_label.steps[1].replanned and by_label.steps[2].replanned
+    with pytest.raises(ValueError, match="check"):
+        run(Table(), goal_y(0.20), check="vibes")

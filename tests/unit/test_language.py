@@ -65,6 +65,42 @@ PARAPHRASES = {
         "could you pick up the ball?",
         "can you grasp the ball please",
     ],
+    "which box is the tallest": [
+        "Which box is the tallest?",
+        "what box is the tallest",
+        "which box is the tallest box",
+        "tell me which box is the tallest",
+        "which box is the tallest one?",
+    ],
+    "which is the roundest": [
+        "which one is the roundest?",
+        "which object is the roundest",
+        "which thing is the roundest",
+        "which of the objects is the roundest",
+        "tell me which one is the roundest",
+    ],
+    "push the tallest box left": [
+        "push the taller box to the left",
+        "please push the tallest box left",
+        "could you push the taller box towards the left?",
+        "push the tallest box left please",
+        "would you push the taller box to the left",
+    ],
+    "knock over the tall box": [
+        "knock the tall box over",
+        "make the tall box fall over",
+        "please topple the tall box",
+        "could you knock over the tall box?",
+        "make the tall box fall",
+        "tip the tall box over",
+    ],
+    "make the cup disappear": [
+        "Make the cup disappear!",
+        "please make the cup disappear",
+        "could you make the cup disappear",
+        "can you please make the cup disappear?",
+        "make the cup disappear please",
+    ],
     "move the cup left then forward": [
         "move the cup left and then forward",
         "move the cup to the left and then away",
@@ -101,6 +137,23 @@ def test_the_meanings_of_the_plain_forms():
         "what_is",
         "act",
     ]
+
+
+def test_graded_references_and_effect_commands():
+    (act,) = grammar.parse("pull the shortest one")
+    assert act.ref == grammar.Ref(most="short") and act.ref.words() == "the shortest one"
+    (which,) = grammar.parse("which cylinder is the thinnest")
+    assert which == grammar.Meaning("which_most", adjective="thin", noun="cylinder")
+    (what,) = grammar.parse("what is the edgier box")
+    assert what.ref == grammar.Ref(noun="box", most="edgy")
+    (tall,) = grammar.parse("push the tallest thin cylinder right")
+    assert tall.ref == grammar.Ref(noun="cylinder", adjectives=("thin",), most="tall")
+    with pytest.raises(grammar.NotUnderstood):
+        grammar.parse("push the tallest thinnest cylinder")  # one grade at a time
+    (make,) = grammar.parse("make it come closer")
+    assert make == grammar.Meaning("effect", ref=grammar.Ref(it=True), effect="pulled")
+    (grab,) = grammar.parse("make object 2 be grasped")
+    assert grab.effect == "grasped" and grab.ref.number == 2
 
 
 def test_unknown_words_are_named_and_known_words_out_of_form_refused():
