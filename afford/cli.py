@@ -339,10 +339,17 @@ def with_session(args: argparse.Namespace, config: LauncherConfig) -> int:
     except Exception as exc:
         print(f"afford: {exc}", file=sys.stderr)
         return 1
+    code = 1
     try:
-        return args.func(args, config, session)
+        code = args.func(args, config, session)
+        return code
     finally:
-        close_session(session, config.close_timeout)
+        if not close_session(session, config.close_timeout):
+            # a Zenoh close that hangs must not keep the tool alive through the interpreter's
+            # shutdown (it could wait on the session's threads forever): leave at once
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os._exit(code if isinstance(code, int) else 1)
 
 
 if __name__ == "__main__":

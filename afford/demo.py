@@ -68,6 +68,23 @@ def _line(reply: dict) -> str:
     return f"{steps or 'no step'}; re-plans {reply['replans']}; {verdict}"
 
 
+def random_trials(names: list[str], n: int, seed: int) -> list[tuple[str, tuple, tuple]]:
+    """``n`` seeded (object, start, goal): the start in front of the robot, the goal 10-25 cm
+    away in a uniform direction, on the table (not reachable by construction)."""
+    rng = np.random.default_rng(seed)
+    trials = []
+    for _ in range(n):
+        name = str(rng.choice(names))
+        start = (float(rng.uniform(-0.36, -0.24)), float(rng.uniform(-0.10, 0.10)))
+        while True:
+            angle, reach = rng.uniform(0, 2 * np.pi), rng.uniform(0.10, 0.25)
+            goal = (start[0] + reach * np.cos(angle), start[1] + reach * np.sin(angle))
+            if -0.55 <= goal[0] <= -0.12 and -0.30 <= goal[1] <= 0.30:
+                break
+        trials.append((name, start, (round(float(goal[0]), 3), round(float(goal[1]), 3))))
+    return trials
+
+
 def cmd_demo(session: zenoh.Session, config, goals: int, seed: int) -> int:
     robot, instance = config.robot, calibrated_worker(session, config)
     print(
@@ -82,17 +99,7 @@ def cmd_demo(session: zenoh.Session, config, goals: int, seed: int) -> int:
     if goals <= 0:
         return 0
     names = [o.name for o in Client(session, robot, instance).sim.catalogue().objects]
-    rng = np.random.default_rng(seed)
-    trials = []
-    for _ in range(goals):
-        name = str(rng.choice(names))
-        start = (float(rng.uniform(-0.36, -0.24)), float(rng.uniform(-0.10, 0.10)))
-        while True:
-            angle, reach = rng.uniform(0, 2 * np.pi), rng.uniform(0.10, 0.25)
-            goal = (start[0] + reach * np.cos(angle), start[1] + reach * np.sin(angle))
-            if -0.55 <= goal[0] <= -0.12 and -0.30 <= goal[1] <= 0.30:
-                break
-        trials.append((name, start, (round(float(goal[0]), 3), round(float(goal[1]), 3))))
+    trials = random_trials(names, goals, seed)
     wins = {d: 0 for d in DISTANCES}
     for k, (name, start, goal) in enumerate(trials):
         for distance in DISTANCES:

@@ -15,8 +15,15 @@ the object went; each step judged by the tutor's true label (an oracle: what the
 check costs when perception and the categories are set aside).
 Prints, per run, the success count with its 95 % Wilson interval, the steps and re-plans
 per success, the failure reasons, and how often the planned effect, the tutor's label and
-the observed effect's category agree over the executed steps, as ``name value`` lines. The
-random goals of `afford demo --goals` are another matter: not all reachable (README).
+the observed effect's category agree over the executed steps, as ``name value`` lines.
+
+``--uniform N``: also N goals drawn as `afford demo --goals` draws them (a start in front of
+the robot, the goal 10-25 cm away in a uniform direction: not all reachable), reported
+apart, beside an oracle's bound: a beam search (beam 2, depth 5) over the four moves in the
+simulator itself, from the true poses, no perception and no learned model, each state made
+again by putting the object where the last move left it (upright; a move that knocks it
+over or off the table ends that branch). What the oracle does not reach, no planner of
+these moves is likely to; what it reaches and the planner does not is the planner's to win.
 """
 
 from __future__ import annotations
@@ -31,7 +38,7 @@ from scipy.stats import binomtest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from afford.demo import DISTANCES, execute, place_alone  # noqa: E402
+from afford.demo import DISTANCES, execute, place_alone, random_trials  # noqa: E402
 from afford.launcher import LauncherConfig  # noqa: E402
 from afford.novel import calibrated_worker  # noqa: E402
 from bus_schema import keys  # noqa: E402
@@ -70,6 +77,74 @@ def make_goal(session, robot, instance, entry, rng):
     return moves, start, end
 
 
+def oracle(session, robot, instance, name, start, goal, depth=5, beam=2) -> list[str] | None:
+    """The moves the beam search over the simulator finds to within TOLERANCE of ``goal``
+    from ``start`` (true poses), or None."""
+    sim = keys.sim_rpc(robot, instance)
+    frontier = [((start[0], start[1], 0.0), [])]
+    target = np.asarray(goal)
+    for _ in range(depth):
+        children = []
+        for (x, y, yaw), path in frontier:
+            for move in MOVES:
+                oid = place_alone(session, robot, instance, name, x, y, yaw)
+                act = {"op": "act", "behavior": move, "object": oid}
+                effect = call(session, sim, act, timeout=120)["effect"]
+                call(session, sim, {"op": "settle", "max_time": 2.0})
+                objects = call(session, sim, {"op": "objects"})["objects"]
+                obj = next(o for o in objects if o["id"] == oid)
+                if effect in ("knocked", "disappeared") or not obj["on_table"]:
+                    continue  # a dead end: the object cannot be put back as it lies
+                pos = np.array(obj["pose"]["pos"][:2])
+                if np.linalg.norm(pos - target) <= TOLERANCE:
+                    return [*path, move]
+                qx, qy, qz, qw = obj["pose"]["orn"]
+                turned = float(np.arctan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz)))
+                children.append((float(np.linalg.norm(pos - target)), pos, turned, [*path, move]))
+        children.sort(key=lambda c: c[0])
+        frontier, kept = [], []
+        for _, pos, turned, path in children:  # the nearest, one per place (1 cm)
+            if all(np.linalg.norm(pos - k) > 0.01 for k in kept):
+                kept.append(pos)
+                frontier.append(((float(pos[0]), float(pos[1]), turned), path))
+            if len(frontier) == beam:
+                break
+        if not frontier:
+            return None
+    return None
+
+
+def uniform_goals(session, robot, instance, n: int, seed: int) -> None:
+    names = [
+        o["name"]
+        for o in call(session, keys.sim_rpc(robot, instance), {"op": "catalogue"})["objects"]
+    ]
+    trials = random_trials(names, n, seed)
+    wins = collections.Counter()
+    for k, (name, start, goal) in enumerate(trials):
+        found = oracle(session, robot, instance, name, start, goal)
+        wins["oracle"] += found is not None
+        line = [f"oracle: {'+'.join(found) if found else 'none'}"]
+        for distance in DISTANCES:
+            oid = place_alone(session, robot, instance, name, start[0], start[1])
+            reply = execute(session, robot, oid, goal, distance, TOLERANCE)
+            wins[distance] += bool(reply["success"])
+            wins[f"{distance}_where_oracle"] += bool(reply["success"]) and found is not None
+            line.append(f"{distance} {'reached' if reply['success'] else 'failed'}")
+        print(
+            f"uniform goal {k + 1:>2} {name:<20} {start} -> {goal}: {'; '.join(line)}", flush=True
+        )
+    reached = wins["oracle"]
+    print(f"uniform_oracle {reached}/{n} ({100 * reached / n:.0f} %): the bound")
+    for distance in DISTANCES:
+        ci = binomtest(wins[distance], n).proportion_ci(0.95, method="wilson")
+        print(
+            f"uniform_{distance} {wins[distance]}/{n} ({100 * wins[distance] / n:.0f} %, 95 % "
+            f"Wilson {100 * ci.low:.0f}-{100 * ci.high:.0f} %); of the oracle's "
+            f"{reached}: {wins[f'{distance}_where_oracle']}"
+        )
+
+
 def run_name(distance: str, max_replans: int, check: str) -> str:
     if not max_replans:
         return f"{distance}_open_loop"
@@ -78,8 +153,9 @@ def run_name(distance: str, max_replans: int, check: str) -> str:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--goals", type=int, default=50)
+    parser.add_argument("--goals", type=int, default=50, help="reachable goals (0: none)")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--uniform", type=int, default=0, help="uniform random goals too")
     args = parser.parse_args()
     config = load_config(LauncherConfig, "launcher")
     session = open_session(config.router)
@@ -119,7 +195,7 @@ def main() -> int:
                     flush=True,
                 )
         n = len(goals)
-        for distance, max_replans, check in runs:
+        for distance, max_replans, check in runs if n else []:
             name = "reachable_" + run_name(distance, max_replans, check)
             mine = results[(distance, max_replans, check)]
             wins = [r for r in mine if r["success"]]
@@ -144,6 +220,8 @@ def main() -> int:
                 }
                 text = " ".join(f"{k} {100 * v:.0f} %" for k, v in agree.items())
                 print(f"{name}_labels {len(executed)} steps: {text}")
+        if args.uniform:
+            uniform_goals(session, robot, instance, args.uniform, args.seed)
     finally:
         close_session(session, config.close_timeout)
     return 0
