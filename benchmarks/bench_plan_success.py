@@ -9,7 +9,7 @@ the goal (kept only when it lies more than the tolerance, 6 cm, from the start a
 object is still on the table). Then the object is put back where it started and the
 planner executes the goal with each distance (d_mm, d_pm, d_e; the same goals for all),
 re-planning from what perception sees. Success: the perceived final position within the
-tolerance. Ablations, with d_mm: open loop (the first plan run to its end, no re-plan);
+tolerance on each axis (the planner's own test: a 12 cm square around the goal). Ablations, with d_mm: open loop (the first plan run to its end, no re-plan);
 each step judged by the observed effect's category (the thesis's check) instead of where
 the object went; each step judged by the tutor's true label (an oracle: what the step
 check costs when perception and the categories are set aside).
@@ -19,11 +19,13 @@ the observed effect's category agree over the executed steps, as ``name value`` 
 
 ``--uniform N``: also N goals drawn as `afford demo --goals` draws them (a start in front of
 the robot, the goal 10-25 cm away in a uniform direction: not all reachable), reported
-apart, beside an oracle's bound: a beam search (beam 2, depth 5) over the four moves in the
-simulator itself, from the true poses, no perception and no learned model, each state made
-again by putting the object where the last move left it (upright; a move that knocks it
-over or off the table ends that branch). What the oracle does not reach, no planner of
-these moves is likely to; what it reaches and the planner does not is the planner's to win.
+apart, beside an oracle: an exhaustive search over every sequence of up to 3 of the four
+moves in the simulator itself, from the true poses, no perception and no learned model,
+each state made again by putting the object where the last move left it (upright; a move
+that knocks it over or off the table ends that branch; states within 1 cm merged). Its
+count bounds what plans of up to 3 moves can reach (up to the states' remaking and the
+planner's success being judged on perceived positions); what it reaches and the planner
+does not is the planner's to win.
 """
 
 from __future__ import annotations
@@ -77,9 +79,10 @@ def make_goal(session, robot, instance, entry, rng):
     return moves, start, end
 
 
-def oracle(session, robot, instance, name, start, goal, depth=5, beam=2) -> list[str] | None:
-    """The moves the beam search over the simulator finds to within TOLERANCE of ``goal``
-    from ``start`` (true poses), or None."""
+def oracle(session, robot, instance, name, start, goal, depth=3) -> list[str] | None:
+    """The moves an exhaustive search over the simulator finds to within TOLERANCE of
+    ``goal`` from ``start`` (true poses; states within 1 cm of one already reached at that
+    depth merged), or None."""
     sim = keys.sim_rpc(robot, instance)
     frontier = [((start[0], start[1], 0.0), [])]
     target = np.asarray(goal)
@@ -96,19 +99,17 @@ def oracle(session, robot, instance, name, start, goal, depth=5, beam=2) -> list
                 if effect in ("knocked", "disappeared") or not obj["on_table"]:
                     continue  # a dead end: the object cannot be put back as it lies
                 pos = np.array(obj["pose"]["pos"][:2])
-                if np.linalg.norm(pos - target) <= TOLERANCE:
+                if np.all(np.abs(pos - target) <= TOLERANCE):  # the planner's test: per axis
                     return [*path, move]
                 qx, qy, qz, qw = obj["pose"]["orn"]
                 turned = float(np.arctan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz)))
                 children.append((float(np.linalg.norm(pos - target)), pos, turned, [*path, move]))
         children.sort(key=lambda c: c[0])
         frontier, kept = [], []
-        for _, pos, turned, path in children:  # the nearest, one per place (1 cm)
+        for _, pos, turned, path in children:  # one per place (1 cm)
             if all(np.linalg.norm(pos - k) > 0.01 for k in kept):
                 kept.append(pos)
                 frontier.append(((float(pos[0]), float(pos[1]), turned), path))
-            if len(frontier) == beam:
-                break
         if not frontier:
             return None
     return None
@@ -135,7 +136,7 @@ def uniform_goals(session, robot, instance, n: int, seed: int) -> None:
             f"uniform goal {k + 1:>2} {name:<20} {start} -> {goal}: {'; '.join(line)}", flush=True
         )
     reached = wins["oracle"]
-    print(f"uniform_oracle {reached}/{n} ({100 * reached / n:.0f} %): the bound")
+    print(f"uniform_oracle {reached}/{n} ({100 * reached / n:.0f} %): every plan of <= 3 moves")
     for distance in DISTANCES:
         ci = binomtest(wins[distance], n).proportion_ci(0.95, method="wilson")
         print(
