@@ -339,17 +339,10 @@ def with_session(args: argparse.Namespace, config: LauncherConfig) -> int:
     except Exception as exc:
         print(f"afford: {exc}", file=sys.stderr)
         return 1
-    code = 1
     try:
-        code = args.func(args, config, session)
-        return code
+        return args.func(args, config, session)
     finally:
-        if not close_session(session, config.close_timeout):
-            # a Zenoh close that hangs must not keep the tool alive through the interpreter's
-            # shutdown (it could wait on the session's threads forever): leave at once
-            sys.stdout.flush()
-            sys.stderr.flush()
-            os._exit(code if isinstance(code, int) else 1)
+        close_session(session, config.close_timeout)
 
 
 if __name__ == "__main__":

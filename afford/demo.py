@@ -12,6 +12,8 @@ the goal's tolerance. Prints one line per trial and the success rate per distanc
 
 from __future__ import annotations
 
+import collections
+
 import msgspec
 import numpy as np
 import zenoh
@@ -66,6 +68,53 @@ def _line(reply: dict) -> str:
     steps = " -> ".join(f"{s['behavior']} ({s['planned']}/{s['observed']})" for s in reply["steps"])
     verdict = "reached" if reply["success"] else f"failed: {reply.get('reason', '')}"
     return f"{steps or 'no step'}; re-plans {reply['replans']}; {verdict}"
+
+
+def plan_summary(name: str, replies: list[dict], n: int, within: int | None = None) -> dict:
+    """One run of a plan benchmark (replies of execute): successes of ``n`` with the 95 %
+    Wilson interval, steps and re-plans per success, failure reasons, and over the executed
+    steps how often the planned effect, the tutor's label and the observed category agree.
+    ``within``: of an oracle's successes, how many this run had too."""
+    from scipy.stats import binomtest
+
+    wins = [r for r in replies if r["success"]]
+    ci = binomtest(len(wins), n).proportion_ci(0.95, method="wilson")
+    reasons = collections.Counter(
+        r["reason"].split(":")[0].split(" (")[0] for r in replies if not r["success"]
+    )
+    executed = [s for r in replies for s in r["steps"]]
+    agree = {}
+    if executed:
+        agree = {
+            "planned=tutor": float(np.mean([s["planned"] == s["label"] for s in executed])),
+            "observed=tutor": float(np.mean([s["observed"] == s["label"] for s in executed])),
+            "planned=observed": float(np.mean([s["planned"] == s["observed"] for s in executed])),
+        }
+    out = {
+        "name": name,
+        "wins": len(wins),
+        "n": n,
+        "low": float(ci.low),
+        "high": float(ci.high),
+        "steps": float(np.mean([len(r["steps"]) for r in wins])) if wins else None,
+        "replans": float(np.mean([r["replans"] for r in wins])) if wins else None,
+        "failures": dict(reasons),
+        "executed": len(executed),
+        "agree": agree,
+    }
+    if within is not None:
+        out["within_oracle"] = within
+    return out
+
+
+def summary_line(s: dict) -> str:
+    steps = "-" if s["steps"] is None else f"{s['steps']:.2f}"
+    replans = "-" if s["replans"] is None else f"{s['replans']:.2f}"
+    return (
+        f"{s['name']} {s['wins']}/{s['n']} ({100 * s['wins'] / s['n']:.0f} %, 95 % Wilson "
+        f"{100 * s['low']:.0f}-{100 * s['high']:.0f} %) steps/success {steps} "
+        f"re-plans/success {replans}"
+    )
 
 
 def random_trials(names: list[str], n: int, seed: int) -> list[tuple[str, tuple, tuple]]:

@@ -368,6 +368,7 @@ class Report:
         else:
             self.section("Concepts", "<p>No concepts learned yet (`afford learn`).</p>")
         report_words.novel(self)
+        report_extras.plan_success(self)
         report_extras.kinect_frame(self)
         config = next((r.config for r in self.client.affordance.runs().runs if r.run == run), {})
         report_extras.provenance(self, run, config)

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import csv
 import html
+import json
 import os
 import platform
 import sys
@@ -255,3 +256,53 @@ def write_csvs(page: str, out: Path) -> str:
         for n, part in enumerate(parts[:-1], start=1)
     ]
     return "".join(linked) + parts[-1]
+
+
+def plan_success(report) -> None:
+    """The planner's benchmark (``benchmarks/bench_plan_success.py --json
+    data/plan_success.json``): reachable goals per distance and ablation, the uniform goals
+    beside the oracle's count; a note on how to make it when it has not been run."""
+    path = report.data / "plan_success.json"
+    if not path.exists():
+        report.section(
+            "Plan success (3.6, 4.4)",
+            "<p>Not measured for this data folder: run <code>python "
+            "benchmarks/bench_plan_success.py --goals 50 --uniform 20 --json "
+            "data/plan_success.json</code> with the stack up.</p>",
+        )
+        return
+    doc = json.loads(path.read_text())
+
+    def row(s: dict) -> list:
+        steps = "–" if s["steps"] is None else f"{s['steps']:.2f}"
+        replans = "–" if s["replans"] is None else f"{s['replans']:.2f}"
+        failures = ", ".join(f"{k} {v}" for k, v in s["failures"].items()) or "–"
+        return [
+            s["name"],
+            f"{s['wins']}/{s['n']} ({100 * s['wins'] / s['n']:.0f} %)",
+            f"{100 * s['low']:.0f}-{100 * s['high']:.0f}",
+            steps,
+            replans,
+            failures,
+        ]
+
+    head = ["run", "reached", "95 % Wilson", "steps / success", "re-plans / success", "failures"]
+    parts = [
+        f"<p>Measured {html.escape(doc.get('measured', '?'))}: "
+        f"<code>{html.escape(doc.get('command', ''))}</code>; success = the perceived final "
+        f"position within {100 * doc.get('tolerance', 0.06):.0f} cm of the goal on each axis. "
+        "Reachable goals: each the end position of 1-3 random moves run in the simulator "
+        "from one of the experiment's placements.</p>"
+    ]
+    if doc.get("reachable"):
+        parts.append(report.table(head, [row(s) for s in doc["reachable"]], "Reachable goals"))
+    uniform = doc.get("uniform")
+    if uniform:
+        rows = [row(s) + [f"{s.get('within_oracle', '–')} of {uniform['oracle']}"]
+                for s in uniform["runs"]]  # fmt: skip
+        caption = (
+            f"Uniform random goals ({uniform['n']}): the oracle (every plan of up to 3 moves "
+            f"in the simulator, true poses) reaches {uniform['oracle']}"
+        )
+        parts.append(report.table([*head, "of the oracle's"], rows, caption))
+    report.section("Plan success (3.6, 4.4)", *parts)

@@ -9,7 +9,8 @@ the goal (kept only when it lies more than the tolerance, 6 cm, from the start a
 object is still on the table). Then the object is put back where it started and the
 planner executes the goal with each distance (d_mm, d_pm, d_e; the same goals for all),
 re-planning from what perception sees. Success: the perceived final position within the
-tolerance on each axis (the planner's own test: a 12 cm square around the goal). Ablations, with d_mm: open loop (the first plan run to its end, no re-plan);
+tolerance on each axis (the planner's own test: a 12 cm square around the goal).
+Ablations, with d_mm: open loop (the first plan run to its end, no re-plan);
 each step judged by the observed effect's category (the thesis's check) instead of where
 the object went; each step judged by the tutor's true label (an oracle: what the step
 check costs when perception and the categories are set aside).
@@ -32,15 +33,23 @@ from __future__ import annotations
 
 import argparse
 import collections
+import datetime
+import json
 import sys
 from pathlib import Path
 
 import numpy as np
-from scipy.stats import binomtest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from afford.demo import DISTANCES, execute, place_alone, random_trials  # noqa: E402
+from afford.demo import (  # noqa: E402
+    DISTANCES,
+    execute,
+    place_alone,
+    plan_summary,
+    random_trials,
+    summary_line,
+)
 from afford.launcher import LauncherConfig  # noqa: E402
 from afford.novel import calibrated_worker  # noqa: E402
 from bus_schema import keys  # noqa: E402
@@ -115,13 +124,14 @@ def oracle(session, robot, instance, name, start, goal, depth=3) -> list[str] | 
     return None
 
 
-def uniform_goals(session, robot, instance, n: int, seed: int) -> None:
+def uniform_goals(session, robot, instance, n: int, seed: int) -> dict:
     names = [
         o["name"]
         for o in call(session, keys.sim_rpc(robot, instance), {"op": "catalogue"})["objects"]
     ]
     trials = random_trials(names, n, seed)
     wins = collections.Counter()
+    replies: dict[str, list[dict]] = {d: [] for d in DISTANCES}
     for k, (name, start, goal) in enumerate(trials):
         found = oracle(session, robot, instance, name, start, goal)
         wins["oracle"] += found is not None
@@ -129,6 +139,7 @@ def uniform_goals(session, robot, instance, n: int, seed: int) -> None:
         for distance in DISTANCES:
             oid = place_alone(session, robot, instance, name, start[0], start[1])
             reply = execute(session, robot, oid, goal, distance, TOLERANCE)
+            replies[distance].append(reply)
             wins[distance] += bool(reply["success"])
             wins[f"{distance}_where_oracle"] += bool(reply["success"]) and found is not None
             line.append(f"{distance} {'reached' if reply['success'] else 'failed'}")
@@ -137,13 +148,14 @@ def uniform_goals(session, robot, instance, n: int, seed: int) -> None:
         )
     reached = wins["oracle"]
     print(f"uniform_oracle {reached}/{n} ({100 * reached / n:.0f} %): every plan of <= 3 moves")
+    runs = []
     for distance in DISTANCES:
-        ci = binomtest(wins[distance], n).proportion_ci(0.95, method="wilson")
-        print(
-            f"uniform_{distance} {wins[distance]}/{n} ({100 * wins[distance] / n:.0f} %, 95 % "
-            f"Wilson {100 * ci.low:.0f}-{100 * ci.high:.0f} %); of the oracle's "
-            f"{reached}: {wins[f'{distance}_where_oracle']}"
+        summary = plan_summary(
+            f"uniform_{distance}", replies[distance], n, wins[f"{distance}_where_oracle"]
         )
+        runs.append(summary)
+        print(f"{summary_line(summary)}; of the oracle's {reached}: {summary['within_oracle']}")
+    return {"n": n, "oracle": reached, "runs": runs}
 
 
 def run_name(distance: str, max_replans: int, check: str) -> str:
@@ -157,8 +169,16 @@ def main() -> int:
     parser.add_argument("--goals", type=int, default=50, help="reachable goals (0: none)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--uniform", type=int, default=0, help="uniform random goals too")
+    parser.add_argument(
+        "--json", help="write the figures here (data/plan_success.json: the report's)"
+    )
     args = parser.parse_args()
     config = load_config(LauncherConfig, "launcher")
+    report = {
+        "measured": datetime.date.today().isoformat(),
+        "command": " ".join(["python benchmarks/bench_plan_success.py", *sys.argv[1:]]),
+        "tolerance": TOLERANCE,
+    }
     session = open_session(config.router)
     try:
         instance = calibrated_worker(session, config)
@@ -196,35 +216,24 @@ def main() -> int:
                     flush=True,
                 )
         n = len(goals)
+        summaries = []
         for distance, max_replans, check in runs if n else []:
             name = "reachable_" + run_name(distance, max_replans, check)
-            mine = results[(distance, max_replans, check)]
-            wins = [r for r in mine if r["success"]]
-            ci = binomtest(len(wins), n).proportion_ci(0.95, method="wilson")
-            steps = np.mean([len(r["steps"]) for r in wins]) if wins else float("nan")
-            replans = np.mean([r["replans"] for r in wins]) if wins else float("nan")
-            reasons = collections.Counter(
-                r["reason"].split(":")[0].split(" (")[0] for r in mine if not r["success"]
-            )
-            print(
-                f"{name} {len(wins)}/{n} ({100 * len(wins) / n:.0f} %, 95 % Wilson "
-                f"{100 * ci.low:.0f}-{100 * ci.high:.0f} %) steps/success {steps:.2f} "
-                f"re-plans/success {replans:.2f}"
-            )
-            print(f"{name}_failures {dict(reasons)}")
-            executed = [s for r in mine for s in r["steps"]]
-            if executed:  # planned effect vs the tutor's label vs the observed category
-                agree = {
-                    "planned=tutor": np.mean([s["planned"] == s["label"] for s in executed]),
-                    "observed=tutor": np.mean([s["observed"] == s["label"] for s in executed]),
-                    "planned=observed": np.mean([s["planned"] == s["observed"] for s in executed]),
-                }
-                text = " ".join(f"{k} {100 * v:.0f} %" for k, v in agree.items())
-                print(f"{name}_labels {len(executed)} steps: {text}")
+            summary = plan_summary(name, results[(distance, max_replans, check)], n)
+            summaries.append(summary)
+            print(summary_line(summary))
+            print(f"{name}_failures {summary['failures']}")
+            if summary["agree"]:  # planned effect vs the tutor's label vs the observed category
+                text = " ".join(f"{k} {100 * v:.0f} %" for k, v in summary["agree"].items())
+                print(f"{name}_labels {summary['executed']} steps: {text}")
+        report["reachable"] = summaries
         if args.uniform:
-            uniform_goals(session, robot, instance, args.uniform, args.seed)
+            report["uniform"] = uniform_goals(session, robot, instance, args.uniform, args.seed)
     finally:
         close_session(session, config.close_timeout)
+    if args.json:
+        Path(args.json).write_text(json.dumps(report, indent=1))
+        print(f"written to {args.json} (afford report shows it)")
     return 0
 
 

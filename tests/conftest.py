@@ -9,6 +9,7 @@ Each process's output is printed when its test fails.
 
 from __future__ import annotations
 
+import signal
 import time
 from collections.abc import Iterator
 
@@ -18,6 +19,13 @@ import zenoh
 from bus_schema import keys
 from services.common.bus import close_session, open_session
 from tests.procs import Proc, free_port, wait_tcp
+
+# A suite started in the background by a shell without job control (`cmd &`, as a CI runner
+# or `nohup` may start it) inherits SIGINT ignored, and so would every CLI process a test
+# starts and then stops with Ctrl-C: they would never stop. Python's own handler back, so
+# the children start with the default disposition as from a terminal.
+if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 STOP_TIMEOUT = 5.0
 _started: list[Proc] = []

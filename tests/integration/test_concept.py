@@ -118,14 +118,38 @@ def refuse(learned, bus):
     assert call(bus, CON, {"op": "ping"})  # still serving
 
 
+def write_plan_success(path):
+    """A plan benchmark's JSON as bench_plan_success writes it, from three replies."""
+    import json
+
+    from afford.demo import plan_summary
+
+    step = {"behavior": "push-left", "planned": "moved-left", "observed": "moved-left"}
+    step["label"] = "moved-left"
+    won = {"success": True, "steps": [step], "replans": 0, "reason": ""}
+    lost = {"success": False, "steps": [], "replans": 0, "reason": "no plan (none found)"}
+    replies = [won, won, lost]
+    doc = {
+        "measured": "2026-12-16",
+        "command": "python benchmarks/bench_plan_success.py --goals 3",
+        "tolerance": 0.06,
+        "reachable": [plan_summary("reachable_d_mm", replies, 3)],
+        "uniform": {"n": 3, "oracle": 2, "runs": [plan_summary("uniform_d_mm", replies, 3, 2)]},
+    }
+    path.write_text(json.dumps(doc))
+
+
 def report(learned, bus, tmp_path):
     import matplotlib
 
     matplotlib.use("Agg")
     _, items, affordance_dir, concept_dir = learned
     models = [affordance_dir / "models", concept_dir / "models"]  # each host's result files
+    write_plan_success(tmp_path / "plan_success.json")
     index = Report(tmp_path, tmp_path / "report", Client(bus), models).build()
     page = index.read_text()
+    plans = page.split("Plan success (3.6, 4.4)")[1].split("</h2>")[0]
+    assert "2/3 (67 %)" in plans and "of the oracle" in plans and "no plan 1" in plans
     for title in ("Table 4.1", "Verb categories", "Table 4.2", "Table 4.4", "Table 4.8"):
         assert title in page
     pngs = ("labels.png", "confusion.png", "som.png", "prototypes.png", "costs.png")
