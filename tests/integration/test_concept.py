@@ -148,7 +148,7 @@ def report(learned, bus, tmp_path):
     write_plan_success(tmp_path / "plan_success.json")
     index = Report(tmp_path, tmp_path / "report", Client(bus), models).build()
     page = index.read_text()
-    plans = page.split("Plan success (3.6, 4.4)")[1].split("</h2>")[0]
+    plans = page.split("Plan success (3.6, 4.4)</h2>")[1].split("<h2>")[0]
     assert "2/3 (67 %)" in plans and "of the oracle" in plans and "no plan 1" in plans
     for title in ("Table 4.1", "Verb categories", "Table 4.2", "Table 4.4", "Table 4.8"):
         assert title in page
