@@ -115,7 +115,7 @@ def cmd_collect(session: zenoh.Session, config, args) -> int:
         services = profiling.service_delta(polled, introspect.poll(session, config.robot, 10.0))
         stored = progress.done - progress.skipped
         report = profiling.build(
-            wall, stored, len(instances), profiling.client_totals(progress.calls), services
+            wall, stored, len(instances), profiling.client_totals(progress.latency()), services
         )
         report["collector_cpu_seconds"] = time.process_time() - cpu
         profiling.write(report, args.profile)

@@ -56,13 +56,14 @@ def interpolate(text: str, environ: Mapping[str, str]) -> str:
     return _VAR.sub(sub, text)
 
 
-def _interpolate_all(value: object, environ: Mapping[str, str]) -> object:
+def interpolate_all(value: object, environ: Mapping[str, str]) -> object:
+    """``interpolate`` over every string of a parsed YAML value (lists, maps)."""
     if isinstance(value, str):
         return interpolate(value, environ)
     if isinstance(value, list):
-        return [_interpolate_all(v, environ) for v in value]
+        return [interpolate_all(v, environ) for v in value]
     if isinstance(value, dict):
-        return {k: _interpolate_all(v, environ) for k, v in value.items()}
+        return {k: interpolate_all(v, environ) for k, v in value.items()}
     return value
 
 
@@ -78,7 +79,7 @@ def load_compose(path: str | os.PathLike[str], environ: Mapping[str, str] | None
         raise ValueError(f"{path}: no `services` map")
     specs = {}
     for name, raw in doc["services"].items():
-        raw = _interpolate_all(raw or {}, environ)
+        raw = interpolate_all(raw or {}, environ)
         specs[name] = _service(str(path), name, raw)
     for spec in specs.values():
         for dep in spec.depends_on:
@@ -94,30 +95,43 @@ def _service(path: str, name: str, raw: dict) -> ServiceSpec:
         command = shlex.split(command)
     if not command or not all(isinstance(c, str) for c in command):
         raise ValueError(f"{where}.command must be a non-empty list of strings")
-    env = raw.get("environment") or {}
-    if isinstance(env, list):
-        env = dict(item.split("=", 1) if "=" in item else (item, "") for item in env)
+    env = environment_of(raw)
     deps = raw.get("depends_on") or ()
     deps = tuple(deps.keys() if isinstance(deps, dict) else deps)
     restart = str(raw.get("restart", "no")).split(":")[0]
     if restart not in RESTART_POLICIES:
         raise ValueError(f"{where}.restart must be one of {RESTART_POLICIES}, got {restart!r}")
-    labels = raw.get("labels") or {}
-    if isinstance(labels, list):
-        labels = dict(item.split("=", 1) if "=" in item else (item, "") for item in labels)
-    worker = str(labels.get(WORKER_LABEL, "false")).lower() == "true"
+    worker = is_worker(raw)
     test = (raw.get("healthcheck") or {}).get("test") or []
     if isinstance(test, str):
         test = ["CMD-SHELL", test]
     return ServiceSpec(
         name=name,
         command=list(command),
-        environment={str(k): "" if v is None else str(v) for k, v in env.items()},
+        environment=env,
         depends_on=deps,
         restart=restart,
         healthcheck=list(test),
         worker=worker,
     )
+
+
+def _pairs(value) -> dict:
+    """A compose map given as a map or as a list of ``KEY=VALUE`` strings."""
+    value = value or {}
+    if isinstance(value, list):
+        return dict(item.split("=", 1) if "=" in item else (item, "") for item in value)
+    return dict(value)
+
+
+def environment_of(raw: dict) -> dict[str, str]:
+    """A service's environment as strings (a missing value is the empty string)."""
+    return {str(k): "" if v is None else str(v) for k, v in _pairs(raw.get("environment")).items()}
+
+
+def is_worker(raw: dict) -> bool:
+    """Whether a service carries the ``afford.worker`` label (one copy per worker)."""
+    return str(_pairs(raw.get("labels")).get(WORKER_LABEL, "false")).lower() == "true"
 
 
 def topological(specs: dict[str, ServiceSpec]) -> list[ServiceSpec]:

@@ -16,7 +16,6 @@ import json
 from pathlib import Path
 
 import msgspec
-import numpy as np
 
 from bus_schema.rpc import StatsReply
 
@@ -45,19 +44,19 @@ def service_delta(before: dict[str, tuple], after: dict[str, tuple]) -> dict[str
     return out
 
 
-def client_totals(calls: dict[str, list[float]]) -> dict[str, dict]:
-    """The collector's own timing of each op: calls, total seconds, p50/p99/max ms."""
-    out = {}
-    for op, times in sorted(calls.items()):
-        s = np.asarray(times)
-        out[op] = {
-            "count": len(s),
-            "seconds": float(s.sum()),
-            "p50_ms": float(1e3 * np.percentile(s, 50)),
-            "p99_ms": float(1e3 * np.percentile(s, 99)),
-            "max_ms": float(1e3 * s.max()),
+def client_totals(latency: dict[str, dict]) -> dict[str, dict]:
+    """The collector's own timing of each op (``Progress.latency``) in the profile's terms:
+    calls, total seconds, p50/p99/max ms."""
+    return {
+        op: {
+            "count": t["n"],
+            "seconds": t["seconds"],
+            "p50_ms": t["p50"],
+            "p99_ms": t["p99"],
+            "max_ms": t["max"],
         }
-    return out
+        for op, t in latency.items()
+    }
 
 
 def build(wall: float, interactions: int, workers: int, client: dict, services: dict) -> dict:

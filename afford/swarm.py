@@ -25,7 +25,7 @@ from pathlib import Path
 
 import yaml
 
-from afford.compose import WORKER_LABEL, _interpolate_all
+from afford.compose import WORKER_LABEL, environment_of, interpolate_all, is_worker
 
 DROPPED = ("build", "depends_on", "network_mode", "restart", "container_name")
 NETWORK = "hostnet"
@@ -44,14 +44,13 @@ def stack(
         raise ValueError(f"{path}: no `services` map")
     services = {}
     for name, raw in doc["services"].items():
-        raw = _interpolate_all(dict(raw or {}), environ)
+        raw = interpolate_all(dict(raw or {}), environ)
         service = {k: v for k, v in raw.items() if k not in DROPPED}
-        labels = raw.get("labels") or {}
-        worker = str(labels.get(WORKER_LABEL, "false")).lower() == "true"
-        env = dict(service.get("environment") or {})
+        worker = is_worker(raw)
+        env = environment_of(raw)
         if worker and workers > 1:
             env["AFFORD_INSTANCE"] = "auto"
-        service["environment"] = {k: "" if v is None else str(v) for k, v in env.items()}
+        service["environment"] = env
         service["volumes"] = [_absolute(v, path.parent) for v in service.get("volumes") or []]
         if not service["volumes"]:
             del service["volumes"]

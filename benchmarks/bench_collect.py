@@ -69,7 +69,7 @@ def sample_rss(data_dir: Path, every: float, stop: threading.Event, out: list) -
         try:
             out.append((time.monotonic() - started, rss_mib(data_dir)))
         except (FileNotFoundError, json.JSONDecodeError):
-            pass
+            pass  # the launcher was rewriting state.json: this sample is skipped, not guessed
         if stop.wait(every):
             return
 

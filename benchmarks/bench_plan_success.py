@@ -39,6 +39,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
@@ -61,9 +62,12 @@ MOVES = ("push-left", "push-right", "push-forward", "pull")
 TOLERANCE = 0.06
 
 
+def _object(session, sim, oid) -> dict:
+    return next(o for o in call(session, sim, {"op": "objects"})["objects"] if o["id"] == oid)
+
+
 def _position(session, sim, oid):
-    objects = call(session, sim, {"op": "objects"})["objects"]
-    obj = next(o for o in objects if o["id"] == oid)
+    obj = _object(session, sim, oid)
     return obj["on_table"], np.array(obj["pose"]["pos"][:2])
 
 
@@ -103,15 +107,13 @@ def oracle(session, robot, instance, name, start, goal, depth=3) -> list[str] | 
                 act = {"op": "act", "behavior": move, "object": oid}
                 effect = call(session, sim, act, timeout=120)["effect"]
                 call(session, sim, {"op": "settle", "max_time": 2.0})
-                objects = call(session, sim, {"op": "objects"})["objects"]
-                obj = next(o for o in objects if o["id"] == oid)
+                obj = _object(session, sim, oid)
                 if effect in ("knocked", "disappeared") or not obj["on_table"]:
                     continue  # a dead end: the object cannot be put back as it lies
                 pos = np.array(obj["pose"]["pos"][:2])
                 if np.all(np.abs(pos - target) <= TOLERANCE):  # the planner's test: per axis
                     return [*path, move]
-                qx, qy, qz, qw = obj["pose"]["orn"]
-                turned = float(np.arctan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz)))
+                turned = float(Rotation.from_quat(obj["pose"]["orn"]).as_euler("xyz")[2])
                 children.append((float(np.linalg.norm(pos - target)), pos, turned, [*path, move]))
         children.sort(key=lambda c: c[0])
         frontier, kept = [], []

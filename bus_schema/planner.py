@@ -86,6 +86,10 @@ class PlanReply(Reply):
     reason: str = ""
 
 
+#: what may judge an executed step (``Execute.check``)
+CHECKS = ("position", "category", "label")
+
+
 class Execute(PlanRequest, tag="execute"):
     """Plan, then run the plan in the simulator step by step, perceiving the object after
     each; stop as soon as the goal holds; re-plan from what is seen (at most ``max_replans``
@@ -101,7 +105,7 @@ class Execute(PlanRequest, tag="execute"):
 
     max_replans: Annotated[int, msgspec.Meta(ge=0, le=10)] = 3
     pause: Annotated[float, msgspec.Meta(ge=0, le=30)] = 0.0
-    check: Literal["position", "category", "label"] = "position"
+    check: Literal[CHECKS] = "position"
 
 
 class TraceStep(Reply):

@@ -190,18 +190,19 @@ class Client:
 
     def port(self, name: str, instance: str | None = None) -> PortClient:
         """The RPC port ``name`` (``sim`` or ``sim.rpc``) of ``instance`` (default: this
-        client's)."""
+        client's, for the ports that have instances; a port that serves every worker, such
+        as the concept service's, is the one port whatever the client's worker)."""
         name = name.removesuffix(".rpc")
-        inst = self.instance if instance is None else (instance or None)
+        port = registry.get(f"{name}.rpc")
+        shared = "[/{instance}]" not in port.template
+        if shared and instance:
+            raise ValueError(f"{port.name} has no instances (it serves every worker)")
+        inst = None if shared else self.instance if instance is None else (instance or None)
         cached = self._ports.get((name, inst))
         if cached is not None:
             return cached
-        port = registry.get(f"{name}.rpc")
         template = port.template.replace("{robot}", self.robot)
-        if "[/{instance}]" in template:
-            template = template.replace("[/{instance}]", f"/{inst}" if inst else "")
-        elif inst:
-            raise ValueError(f"{port.name} has no instances (it serves every worker)")
+        template = template.replace("[/{instance}]", f"/{inst}" if inst else "")
         client = PortClient(self.session, template, port, self.timeout, self.errors, self.observer)
         self._ports[(name, inst)] = client
         return client

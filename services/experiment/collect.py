@@ -60,12 +60,14 @@ class Progress:
         self.calls.setdefault(op, []).append(seconds)
 
     def latency(self) -> dict[str, dict[str, float]]:
-        """Per op (``sim.act``, ``perception.snapshot``, ...): calls and p50/p99/max in ms."""
+        """Per op (``sim.act``, ``perception.snapshot``, ...): calls, their total seconds
+        and p50/p99/max in ms."""
         out = {}
         for op, times in sorted(self.calls.items()):
             ms = 1e3 * np.asarray(times)
             out[op] = {
                 "n": len(ms),
+                "seconds": float(ms.sum() / 1e3),
                 "p50": float(np.percentile(ms, 50)),
                 "p99": float(np.percentile(ms, 99)),
                 "max": float(ms.max()),

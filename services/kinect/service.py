@@ -55,7 +55,8 @@ class Kinect:
         self._synced: bytes | None = None  # the one the mirror was last brought to
         self._wake = threading.Event()  # a grab came, or a state a pending grab may need
         self._scene_version = 0  # render thread only, with the cache of the last images
-        self._applied: tuple | None = None
+        self._applied: tuple | None = None  # (objects, joints) of the state on the mirror
+        self._posed: tuple = ()  # the same as a hashable key of the render cache
         self._rendered: OrderedDict[tuple, tuple[np.ndarray, np.ndarray]] = OrderedDict()
         self._bodies: list | None = None  # the scene the mirror was last rebuilt from
         self.renders = 0  # images actually rendered (the rest of the frames reused them)
@@ -126,7 +127,7 @@ class Kinect:
             with stats.stage("rebuild"):
                 self.mirror.rebuild(scene)
             self._scene_version += 1
-            self._applied = None  # new bodies: the newest state goes on them
+            self._applied, self._posed = None, ()  # new bodies: the newest state goes on them
             if state is None and raw is not None:
                 state = msgspec.msgpack.decode(raw)
         if state is not None:
@@ -135,6 +136,10 @@ class Kinect:
                 with stats.stage("sync"):
                     self.mirror.update(state)
                 self._applied = content
+                self._posed = (
+                    tuple((o["id"], *o["pos"], *o["orn"]) for o in state["objects"]),
+                    tuple(sorted(state["joints"].items())),
+                )
             self.mirror.sim_time = state["header"]["sim_time"]
 
     # --- outputs ------------------------------------------------------------------------
@@ -242,13 +247,7 @@ class Kinect:
         scene that has not changed since the last render looks the same: its images are
         reused, by the stream and by grabs alike (the noise is drawn fresh for each frame,
         so a snapshot's frames differ as a real camera's do)."""
-        objects, joints = self._applied or ((), {})
-        view = (
-            self._scene_version,
-            tuple((o["id"], *o["pos"], *o["orn"]) for o in objects),
-            tuple(sorted(joints.items())),
-            np.asarray(pose).tobytes(),
-        )
+        view = (self._scene_version, self._posed, np.asarray(pose).tobytes())
         images = self._rendered.get(view)
         if images is None:
             with stats.stage("render"):

@@ -73,6 +73,7 @@ class Refusal(Exception):
     """Nothing to do: say why (no such object, nothing learned yet ...)."""
 
 
+SURE = 0.3  # a behavior that gives an effect this often is the way to it, without a plan
 TIE = 0.02  # two objects whose degrees of an adjective differ by less are asked about
 
 
@@ -242,12 +243,10 @@ class Answerer:
             text = "; ".join(lines)
             return text[0].upper() + text[1:] + "."
         if kind == "what_can":
-            per = self.effects(seen)
-            column = EFFECTS.index(meaning.effect)
-            ranked = sorted(((float(p[column]), b) for b, p in per.items()), reverse=True)
+            ranked = self.ranked(seen, meaning.effect)
             p, b = ranked[0]
             goal = EFFECT_WORDS[meaning.effect]
-            if p >= 0.3:
+            if p >= SURE:
                 also = [f"{b2} ({percent(p2)})" for p2, b2 in ranked[1:3] if p2 >= 0.2]
                 more = f"; {', '.join(also)} might too" if also else ""
                 return f"To make object {seen.id} {goal}, {b} it ({percent(p)}){more}."
@@ -286,14 +285,18 @@ class Answerer:
         effect = self.robot.do(behavior, seen.id)
         return f"I did {behavior} on object {seen.id}: {PAST[effect]}."
 
+    def ranked(self, seen: Seen, effect: str) -> list[tuple[float, str]]:
+        """(probability of ``effect``, behavior) for every behavior, likeliest first."""
+        column = EFFECTS.index(effect)
+        per = self.effects(seen)
+        return sorted(((float(p[column]), b) for b, p in per.items()), reverse=True)
+
     def bring_about(self, seen: Seen, effect: str) -> str:
         """Do what most likely makes ``effect`` happen to the object: the best behavior when
-        one gives it with at least 30 %, else the planner's steps; stop when it happened."""
-        per = self.effects(seen)
-        column = EFFECTS.index(effect)
-        p, best = max((float(q[column]), b) for b, q in per.items())
+        one gives it with at least ``SURE``, else the planner's steps; stop when it happened."""
+        p, best = self.ranked(seen, effect)[0]
         goal = EFFECT_WORDS[effect]
-        steps = [best] if p >= 0.3 else self.robot.plan_effect(seen.id, effect)
+        steps = [best] if p >= SURE else self.robot.plan_effect(seen.id, effect)
         if not steps:
             return f"Nothing I can do makes object {seen.id} {goal} (best: {best}, {percent(p)})."
         done = []

@@ -94,10 +94,7 @@ move: _ask? ("move" ref dirs | "make" ref "move" dirs) "please"?
 effect: _ask? "make" ref happening "please"?
       | _ask? ("knock" | "topple" | "tip") ref "over"? "please"?
       | _ask? ("knock" | "tip") "over" ref "please"? -> effect
-happening: "fall" "over"? -> knocked
-         | "disappear" -> disappeared
-         | "be" "grasped" -> grasped
-         | "come" "closer" -> pulled
+happening: HAPPENWORD+
 
 _what: "what"
 _set: "objects" | "ones" | "things" | "of" "the" ("objects" | "things")
@@ -132,6 +129,7 @@ PLURAL: {_alternatives(PLURALS)}
 ADJ: {_alternatives(ADJECTIVES)}
 GRADEDW: {_alternatives(GRADED)}
 DIR: {_alternatives(DIRECTIONS)}
+HAPPENWORD: "fall" | "over" | "disappear" | "be" | "grasped" | "come" | "closer"
 OUTWORD: "move" | "moves" | "come" | "fall" | "over" | "disappear" | "be" | "grasped" | "away"
        | DIR
 
@@ -246,17 +244,11 @@ class _ToMeaning(Transformer):
         done = next((i for i in items if isinstance(i, str) and i in EFFECT_GOALS), "knocked")
         return Meaning("effect", ref=ref, effect=done)
 
-    def knocked(self, _):
-        return "knocked"
-
-    def disappeared(self, _):
-        return "disappeared"
-
-    def grasped(self, _):
-        return "grasped"
-
-    def pulled(self, _):
-        return "pulled"
+    def happening(self, items):  # an effect that is no move in a direction (OUTCOMES)
+        words = tuple(str(t) for t in items)
+        if OUTCOMES.get(words) not in EFFECT_GOALS:
+            raise NotUnderstood(f"I do not know the effect {' '.join(words)!r}")
+        return OUTCOMES[words]
 
     def push(self, items):
         ref = items[1]

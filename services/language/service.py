@@ -37,8 +37,7 @@ class Language:
         robot, instance = node.config.robot, node.config.worker_instance
         bus = Client(node.session, robot, instance, errors=refuse)
         self.sim, self.perception = bus.sim, bus.perception
-        # the concept and affordance services serve every worker: no instance in their keys
-        self.concept, self.affordance = bus.port("concept", ""), bus.port("affordance", "")
+        self.concept, self.affordance = bus.concept, bus.affordance
         self.planner = Client(node.session, robot).planner  # its errors are told, not raised
         self.noun_model, self.adjective_model = noun_model, adjective_model
         self.lock = threading.Lock()

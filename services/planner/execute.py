@@ -20,9 +20,9 @@ from typing import Protocol
 
 import numpy as np
 
+from bus_schema.planner import CHECKS
 from services.planner.plan import Goal, Plan, Prototypes, Step
 
-CHECKS = ("position", "category", "label")
 SURPRISE = 0.03  # m: the least miss (or move by hand) that counts as a surprise
 MAX_STEPS = 10  # behaviors one execute runs at most, re-plans included
 

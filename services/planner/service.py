@@ -35,8 +35,7 @@ class Planner:
         robot, instance = node.config.robot, node.config.worker_instance
         bus = Client(node.session, robot, instance, errors=relay)
         self.sim, self.perception = bus.sim, bus.perception
-        # the concept and affordance services serve every worker: no instance in their keys
-        self.concept, self.affordance = bus.port("concept", ""), bus.port("affordance", "")
+        self.concept, self.affordance = bus.concept, bus.affordance
         self.lock = threading.Lock()
         self._protos: tuple[str, planning.Prototypes, list[str]] | None = None
         self._requests = itertools.count(1)
