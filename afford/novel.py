@@ -2,8 +2,10 @@
 
 Each object is spawned alone on a reset table (primitives not in the catalogue, and a
 mesh from pybullet's data folder), perceived by the Kinect (a perception snapshot), and
-classified by the concept service's noun and adjective models. The answers, with the
-simulator's ground truth, go to ``<data_dir>/novel.json`` for the report.
+classified by the concept service's noun and adjective models; then its predicted
+affordances are checked by acting on it: each behavior once, on the object put back at the
+same pose, the tutor's label beside the affordance predictor's (``check_affordances``). The
+answers, with the simulator's ground truth, go to ``<data_dir>/novel.json`` for the report.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ from pathlib import Path
 import msgspec
 import zenoh
 
-from bus_schema.sim import Body
+from bus_schema.sim import BEHAVIORS, Body
 from core.matching import nearest
 from services.common.client import Client
 from services.experiment.collect import workers
@@ -35,6 +37,14 @@ NOVEL = [
 ]  # fmt: skip
 
 
+#: pybullet's duck_vhacd.obj spans 1.65 x 1.55 x 1.16 of its units: at the 0.7 once used
+#: it was a metre wide and perception's table-top segmentation saw no object in it. At 0.06
+#: it is 9.9 x 9.3 x 7.0 cm, the size of the catalogue's objects (its own URDF uses 0.05).
+#: The mesh's up is its y axis, so on the table the duck lies on its side.
+DUCK_SCALE = 0.06
+POSE = (-0.30, 0.0, 0.3)  # x, y, yaw: in reach of every behavior of both hands
+
+
 def mesh_object() -> dict | None:
     """A mesh object (pybullet's duck), when pybullet's data folder has it."""
     try:
@@ -44,43 +54,133 @@ def mesh_object() -> dict | None:
     path = Path(pybullet_data.getDataPath()) / "duck_vhacd.obj"
     if not path.exists():
         return None
-    return {"label": "mesh-duck", "shape": "mesh", "path": str(path), "scale": 0.7, "mass": 0.1}
+    return {
+        "label": "mesh-duck",
+        "shape": "mesh",
+        "path": str(path),
+        "scale": DUCK_SCALE,
+        "mass": 0.1,
+    }
 
 
-def classify_novel(session: zenoh.Session, robot: str, instance: str | None = None) -> list:
+NOUNS = ("ball", "box", "cup", "cylinder")
+
+
+def noun_of(label: str) -> str:
+    """The noun a person would use for a novel primitive (its label's first word), or ''
+    for a shape that is none of the four (the duck): the simulator names only the
+    catalogue's objects."""
+    first = label.split("-")[0]
+    return first if first in NOUNS else ""
+
+
+def put(bus: Client, body: Body, seed: int) -> tuple[dict, float]:
+    """A fresh world (seeded) with ``body`` alone at ``POSE``, settled: the simulator's
+    object and the sim time it settled at."""
+    x, y, yaw = POSE
+    bus.sim.reset(seed=seed)
+    bus.perception.reset_tracks()
+    spawned = msgspec.to_builtins(bus.sim.spawn(x=x, y=y, yaw=yaw, body=body).object)
+    return spawned, bus.sim.settle(max_time=2.0).sim_time
+
+
+def check_affordances(bus: Client, body: Body, prediction, seed: int) -> dict:
+    """Each behavior acted once on ``body`` put back at ``POSE`` (a fresh world each): per
+    behavior the predictor's effect (``prediction``: the affordance service's reply), its
+    probability, and the tutor's label of what happened."""
+    out = {}
+    for k, behavior in enumerate(BEHAVIORS):
+        spawned, _ = put(bus, body, seed + k)
+        act = bus.sim.act(behavior=behavior, object=spawned["id"], timeout=120)
+        bus.sim.settle(max_time=2.0)
+        probabilities = prediction.behaviors[behavior]
+        best = max(range(len(probabilities)), key=lambda i: probabilities[i])
+        out[behavior] = {
+            "predicted": prediction.effects[best],
+            "probability": float(probabilities[best]),
+            "observed": act.effect,
+        }
+    return out
+
+
+def classify_novel(
+    session: zenoh.Session,
+    robot: str,
+    instance: str | None = None,
+    only: set[str] | None = None,
+    act: bool = True,
+) -> list:
+    """Every novel object (``only``: those labels) seen, classified and, with ``act``, its
+    predicted affordances checked by acting; one entry per object perception saw."""
     bus = Client(session, robot, instance)
     objects = list(NOVEL)
     mesh = mesh_object()
     if mesh is not None:
         objects.append(mesh)
+    if only is not None:
+        unknown = only - {spec["label"] for spec in objects}
+        if unknown:
+            raise ValueError(f"no novel object {sorted(unknown)}")
+        objects = [spec for spec in objects if spec["label"] in only]
     out = []
     for k, spec in enumerate(objects):
-        bus.sim.reset(seed=1000 + k)
-        bus.perception.reset_tracks()
         body = msgspec.convert({k: v for k, v in spec.items() if k != "label"}, Body)
-        spawned = msgspec.to_builtins(bus.sim.spawn(x=-0.30, y=0.0, yaw=0.3, body=body).object)
-        request = {"x": -0.30, "y": 0.0, "yaw": 0.3, "body": msgspec.to_builtins(body)}
-        t0 = bus.sim.settle(max_time=2.0).sim_time
+        spawned, t0 = put(bus, body, 1000 + k)
+        x, y, yaw = POSE
+        request = {"x": x, "y": y, "yaw": yaw, "body": msgspec.to_builtins(body)}
         snap = bus.perception.snapshot(frames=2, min_sim_time=t0, timeout=120).objects
-        seen = nearest([o for o in snap if o.presence > 0], (-0.30, 0.0), within=None)
+        seen = nearest([o for o in snap if o.presence > 0], (x, y), within=None)
         if seen is None:
             print(f"novel object {spec['label']}: not seen by perception", file=sys.stderr)
             continue
         answer = msgspec.to_builtins(bus.concept.classify(features=seen.features, timeout=60))
-        out.append(
-            {
-                "name": spec["label"],
-                "spec": request,
-                "truth": {"noun": spawned.get("noun", ""),
-                          "adjectives": spawned.get("adjectives", {})},
-                "targets": answer["targets"],
-                "a8": answer["a8"],
-            }
-        )  # fmt: skip
+        entry = {
+            "name": spec["label"],
+            "spec": request,
+            "truth": {"noun": noun_of(spec["label"]),
+                      "adjectives": spawned.get("adjectives", {})},
+            "targets": answer["targets"],
+            "a8": answer["a8"],
+        }  # fmt: skip
         for name, guess in answer["targets"].get("noun", {}).items():
             print(f"novel {spec['label']:<18} noun ({name}): {guess['label']} "
                   f"({100 * guess['confidence']:.0f} %)")  # fmt: skip
+        if act:
+            prediction = bus.affordance.predict(features=seen.features, timeout=60)
+            entry["affordances"] = check_affordances(bus, body, prediction, 2000 + 10 * k)
+            right = sum(a["predicted"] == a["observed"] for a in entry["affordances"].values())
+            print(
+                f"novel {spec['label']:<18} affordances: {right} of {len(BEHAVIORS)} "
+                "predicted effects happened"
+            )
+        out.append(entry)
     return out
+
+
+def affordance_summary(objects: list, majority: dict[str, str] | None = None) -> dict:
+    """Over the objects acted on: predicted effects that happened, per behavior and in
+    all; with ``majority`` (behavior -> the effect it had most often in the training run),
+    the baseline that always guesses that effect, scored on the same acts."""
+    per = {b: {"right": 0, "total": 0, "majority": 0} for b in BEHAVIORS}
+    for entry in objects:
+        for behavior, a in entry.get("affordances", {}).items():
+            per[behavior]["right"] += a["predicted"] == a["observed"]
+            per[behavior]["total"] += 1
+            if majority:
+                per[behavior]["majority"] += majority.get(behavior) == a["observed"]
+    out = {key: sum(p[key] for p in per.values()) for key in ("right", "total", "majority")}
+    if not majority:
+        del out["majority"]
+        for p in per.values():
+            del p["majority"]
+    return {**out, "per_behavior": per}
+
+
+def majority_effects(bus: Client) -> dict[str, str]:
+    """Per behavior the effect it had most often in the predictor's training run ({} for a
+    model trained before the label counts were kept)."""
+    behaviors = bus.affordance.info(timeout=30).behaviors
+    return {b: next(iter(meta["labels"])) for b, meta in behaviors.items() if meta.get("labels")}
 
 
 def first_worker(session: zenoh.Session, config) -> str | None:
@@ -107,10 +207,18 @@ def calibrated_worker(session: zenoh.Session, config) -> str | None:
 
 
 def cmd_novel(session: zenoh.Session, config) -> int:
-    objects = classify_novel(session, config.robot, calibrated_worker(session, config))
+    instance = calibrated_worker(session, config)
+    objects = classify_novel(session, config.robot, instance)
     path = Path(config.data_dir) / "novel.json"
     tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps({"objects": objects}, indent=1))
+    summary = affordance_summary(objects, majority_effects(Client(session, config.robot)))
+    tmp.write_text(json.dumps({"objects": objects, "affordances": summary}, indent=1))
     tmp.replace(path)
-    print(f"{len(objects)} novel objects classified: {path}")
+    baseline = ""
+    if "majority" in summary:
+        baseline = f" (each behavior's most frequent effect: {summary['majority']})"
+    print(
+        f"{len(objects)} novel objects classified, {summary['right']} of "
+        f"{summary['total']} predicted effects happened{baseline}: {path}"
+    )
     return 0 if objects else 1

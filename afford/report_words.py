@@ -93,8 +93,46 @@ def novel(report) -> None:
                "edgy-round A48/A8/S", "short-tall A48/A8/S", "thin-thick A48/A8/S"]  # fmt: skip
     report.section(
         "Tables 4.7 and 4.9: objects the models never saw",
-        "<p>Spawned from primitives not in the catalogue, perceived by the Kinect, "
-        "classified by every model (confidence %). The thesis's eight novel objects are "
-        "pictured only, so the rows cannot be matched one to one.</p>",
+        "<p>Spawned from primitives not in the catalogue (and pybullet's duck mesh), "
+        "perceived by the Kinect, classified by every model (confidence %). The thesis's "
+        "eight novel objects are pictured only, so the rows cannot be matched one to one.</p>",
         table_html(headers, rows),
+        *novel_affordances(novel),
     )
+
+
+def novel_affordances(novel: dict) -> list[str]:
+    """The novel objects' predicted affordances checked by acting: per object and behavior
+    the predicted effect, and the tutor's label where it differs; the totals beside the
+    baseline that always guesses each behavior's most frequent effect."""
+    acted = [e for e in novel["objects"] if e.get("affordances")]
+    if not acted:
+        return []
+    rows = []
+    for entry in acted:
+        cells = [entry["name"]]
+        for behavior in BEHAVIORS:
+            a = entry["affordances"].get(behavior)
+            if a is None:
+                cells.append("")
+            elif a["predicted"] == a["observed"]:
+                cells.append(f"{a['predicted']} ✓")
+            else:
+                cells.append(f"{a['predicted']} (was {a['observed']})")
+        rows.append(cells)
+    summary = novel.get("affordances", {})
+    per = summary.get("per_behavior", {})
+    counts = [("predicted right", "right")]
+    if "majority" in summary:
+        counts.append(("most frequent effect", "majority"))
+    for name, key in counts:
+        rows.append([name, *(f"{per[b][key]}/{per[b]['total']}" if b in per else ""
+                             for b in BEHAVIORS)])  # fmt: skip
+    total = f"{summary.get('right', 0)} of {summary.get('total', 0)}"
+    if "majority" in summary:
+        total += f" (always the behavior's most frequent effect: {summary['majority']})"
+    return [
+        f"<p>Each novel object acted on once per behavior at the pose it was seen at: the "
+        f"affordance predictors' effect against the tutor's label, {total}.</p>",
+        table_html(["object", *BEHAVIORS], rows, "Predicted affordances of novel objects"),
+    ]

@@ -16,6 +16,7 @@ import json
 import pickle
 import threading
 import time
+from collections import Counter
 from pathlib import Path
 
 import msgspec
@@ -220,6 +221,7 @@ class Affordance:
             "behaviors": {
                 b: {
                     "samples": len(data[b][1]),
+                    "labels": dict(Counter(str(v) for v in data[b][1]).most_common()),
                     "selected": m.selected.tolist(),
                     "params": m.params,
                     "constant": m.constant,

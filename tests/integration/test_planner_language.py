@@ -12,8 +12,9 @@ import msgpack
 import pytest
 
 from bus_schema.errors import RpcError
+from bus_schema.sim import BEHAVIORS, EFFECTS
 from core.features import LAYOUT
-from services.common.client import call
+from services.common.client import Client, call
 from tests.conftest import Services
 from tests.integration.experiment import collect
 from tests.procs import REPO
@@ -315,3 +316,30 @@ def test_unknown_words_ambiguity_and_bad_references(stack):
     with pytest.raises(RpcError) as info:
         call(stack, LANG, {"op": "ask", "text": 42})
     assert info.value.field == "text"
+
+
+def test_novel_objects_are_seen_classified_and_acted_on(stack):
+    """The die (a box smaller than any the models saw) and pybullet's duck mesh are seen,
+    classified by every word model and acted on once per behavior; the report's section
+    shows the predictions against what happened."""
+    from afford import novel, report_words
+
+    with pytest.raises(ValueError, match="no novel object"):
+        novel.classify_novel(stack, "icub", only={"box-teapot"})
+    objects = novel.classify_novel(stack, "icub", only={"box-die", "mesh-duck"})
+    assert [e["name"] for e in objects] == ["box-die", "mesh-duck"]  # the duck is seen
+    assert [e["truth"]["noun"] for e in objects] == ["box", ""]
+    for entry in objects:
+        assert set(entry["targets"]["noun"]) == {"A48-NL", "A8-NL", "SNL"}
+        assert list(entry["affordances"]) == list(BEHAVIORS)
+        for check in entry["affordances"].values():
+            assert check["predicted"] in EFFECTS and check["observed"] in EFFECTS
+            assert 0.0 < check["probability"] <= 1.0
+    majority = novel.majority_effects(Client(stack))
+    assert set(majority) == set(BEHAVIORS) and set(majority.values()) <= set(EFFECTS)
+    summary = novel.affordance_summary(objects, majority)
+    right = sum(a["predicted"] == a["observed"] for e in objects for a in e["affordances"].values())
+    assert summary["total"] == 12 and summary["right"] == right
+    assert 0 <= summary["majority"] <= 12
+    html = "".join(report_words.novel_affordances({"objects": objects, "affordances": summary}))
+    assert f"{right} of 12" in html and "Predicted affordances of novel objects" in html
