@@ -12,9 +12,17 @@ deviation) measured in units of each feature's noise (see ``build``), ``small`` 
 - effects ('0', '+', '-', '*'): '*' (inconsistent change) if s > ``small`` and s > |mean|;
   else '0' (unchanged) if |mean| <= ``small``; else a consistent change, '+' or '-' by the
   sign of each feature's own mean (effects are clustered on |mean|, see ``build``).
-- adjectives and nouns ('-' or '0', '+', '*'): '*' (highly variant) if s > ``small`` and
-  s > mean / 2; else '+' (consistently large) if mean > ``small``; else the low symbol
-  ('-' for adjectives as in Tables 4.5/4.6, '0' for nouns as in Table 4.8).
+- adjectives and nouns ('-' or '0', '+', '*'): their features share one scale already (an
+  affordance probability in [0, 1]; an appearance feature scaled to [0, 1] over the run),
+  so the points are clustered in those units, and the three clusters Algorithm 1 finds
+  (3.4.4.2: "naturally clustered into three categories, namely, Consistently Small,
+  Consistently Large and Highly Variant") take the three names by their centres, as the
+  thesis named them by looking: the centre of the smallest mean is the low symbol ('-' for
+  adjectives as in Tables 4.5/4.6, '0' for nouns as in Table 4.8), of the others the one
+  whose spread is the larger share of its mean is '*', the rest '+' (``rank_symbols``).
+  Measured in noise units (as effects are) the many features that are 0 for every object
+  made the unit a floor a thousand times smaller than a probability's spread, and a
+  feature 93 % of a category's objects have was called highly variant like one half have.
 """
 
 from __future__ import annotations
@@ -48,20 +56,28 @@ TABLE_COLUMNS = {
 CLUSTERS = {"effect": 4, "adjective": 3, "noun": 3}
 
 
-def symbol(mean: float, var: float, kind: str, small: float) -> str:
-    """The name of a cluster centre (see the module docstring)."""
+def symbol(mean: float, var: float, small: float) -> str:
+    """The name of an effect cluster's centre (see the module docstring)."""
     s = float(np.sqrt(max(var, 0.0)))
-    if kind == "effect":
-        if s > small and s > abs(mean):
-            return "*"
-        if abs(mean) <= small:
-            return "0"
-        return "+" if mean > 0 else "-"
-    if s > small and s > mean / 2:
+    if s > small and s > abs(mean):
         return "*"
-    if mean > small:
-        return "+"
-    return "-" if kind == "adjective" else "0"
+    if abs(mean) <= small:
+        return "0"
+    return "+" if mean > 0 else "-"
+
+
+def rank_symbols(centres: np.ndarray, kind: str) -> list[str]:
+    """Adjective and noun cluster names from the centres (mean, s) by their order: the
+    smallest mean the low symbol, the largest s / mean of the rest '*', the others '+'."""
+    low = "-" if kind == "adjective" else "0"
+    names = ["+"] * len(centres)
+    order = np.argsort(centres[:, 0])
+    names[order[0]] = low
+    rest = order[1:]
+    if len(rest) > 1:
+        ratio = centres[rest, 1] / np.maximum(centres[rest, 0], 1e-12)
+        names[rest[int(np.argmax(ratio))]] = "*"
+    return names
 
 
 @dataclasses.dataclass
@@ -126,12 +142,13 @@ def build(
     """Prototypes of every category present in ``labels`` (kind: effect, adjective, noun).
 
     Each feature's (mean, standard deviation) point (Algorithm 1's mu x sigma space) is
-    expressed in units of that feature's ``noise`` before clustering and naming, so that
-    "unchanged" means "within the noise" whatever the feature's scale (a histogram bin
-    jitters by a few per cent frame to frame, a position by millimetres). ``noise``
-    defaults, for effects, to the spread of each feature over the no-change category (what
-    perception alone does to a still object), and otherwise to the median spread of all
-    points. ``small`` is the threshold of the naming rule in those units. ``clusters``: how
+    expressed in units of that feature's ``noise`` before clustering and naming. For
+    effects ``noise`` defaults to the spread of each feature over the no-change category
+    (what perception alone does to a still object; else the median spread of all points),
+    so that "unchanged" means "within the noise" whatever the feature's scale (a histogram
+    bin jitters by a few per cent frame to frame, a position by millimetres); ``small`` is
+    the effect rule's threshold in those units. Adjectives and nouns default to 1 (their
+    features share one scale; their clusters are named by ``rank_symbols``). ``clusters``: how
     many RGNG nodes (default ``CLUSTERS[kind]``; 0: MDL chooses up to ``max_nodes``)."""
     if kind not in ("effect", "adjective", "noun"):
         raise ValueError(f"kind must be effect, adjective or noun, got {kind!r}")
@@ -139,8 +156,10 @@ def build(
     labels = np.asarray(labels).astype(str)
     means, variances = category_stats(vectors, labels, categories)
     spread = np.sqrt(variances)
+    if noise is None and kind != "effect":
+        noise = np.ones(means.shape[1])  # one shared scale (see the module docstring)
     if noise is None:
-        if kind == "effect" and "no-change" in categories:
+        if "no-change" in categories:  # effects
             noise = spread[categories.index("no-change")].copy()
         else:
             noise = np.full(means.shape[1], np.median(spread))
@@ -156,14 +175,26 @@ def build(
     magnitude = np.abs(signed) if kind == "effect" else signed
     points = _compress(np.column_stack([magnitude.ravel(), (spread / noise).ravel()]))
     k = CLUSTERS[kind] if clusters is None else clusters
+    # Adjectives and nouns are clustered on their distinct points: most affordance
+    # probabilities are 0 for every object of every category (no behavior makes most
+    # effects), and hundreds of copies of (0, 0) drew the nodes to the low corner, where
+    # two of the three split hairs between 0 and 0.02 while the consistently large and
+    # the highly variant shared the third. Each feature then takes its nearest centre.
+    fit = points if kind == "effect" else np.unique(np.round(points, 3), axis=0)
     results = [
-        rgng(points, min_nodes=min(k, max_nodes), max_nodes=max_nodes if k == 0 else k,
+        rgng(fit, min_nodes=min(k, max_nodes), max_nodes=max_nodes if k == 0 else k,
              seed=seed * 100 + t)
         for t in range(trials)
     ]  # fmt: skip
     best = min(results, key=lambda r: r.mdl[r.k])
+    if kind != "effect":
+        nearest = ((points[:, None, :] - best.centres[None, :, :]) ** 2).sum(axis=2)
+        best = dataclasses.replace(best, labels=np.argmin(nearest, axis=1))
     centres = _expand(best.centres)
-    names_of = [symbol(c[0], c[1] ** 2, kind, small) for c in centres]
+    if kind == "effect":
+        names_of = [symbol(c[0], c[1] ** 2, small) for c in centres]
+    else:
+        names_of = rank_symbols(centres, kind)
     symbols = np.array(names_of)[best.labels].reshape(means.shape)
     if kind == "effect":
         consistent = np.isin(symbols, ["+", "-"])

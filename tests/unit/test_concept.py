@@ -166,14 +166,34 @@ def test_rgng_rejects_too_little_data():
 
 
 def test_symbols_by_rule():
-    assert prototypes.symbol(0.0, 0.0, "effect", 0.05) == "0"
-    assert prototypes.symbol(0.4, 0.01, "effect", 0.05) == "+"
-    assert prototypes.symbol(-0.4, 0.01, "effect", 0.05) == "-"
-    assert prototypes.symbol(0.1, 0.09, "effect", 0.05) == "*"
-    assert prototypes.symbol(0.9, 0.001, "adjective", 0.2) == "+"
-    assert prototypes.symbol(0.05, 0.001, "adjective", 0.2) == "-"
-    assert prototypes.symbol(0.5, 0.16, "adjective", 0.2) == "*"
-    assert prototypes.symbol(0.01, 0.0, "noun", 0.05) == "0"
+    assert prototypes.symbol(0.0, 0.0, 0.05) == "0"
+    assert prototypes.symbol(0.4, 0.01, 0.05) == "+"
+    assert prototypes.symbol(-0.4, 0.01, 0.05) == "-"
+    assert prototypes.symbol(0.1, 0.09, 0.05) == "*"
+    centres = np.array([[0.5, 0.45], [0.0, 0.0], [0.9, 0.2]])  # (mean, s)
+    assert prototypes.rank_symbols(centres, "adjective") == ["*", "-", "+"]
+    assert prototypes.rank_symbols(centres, "noun") == ["*", "0", "+"]
+
+
+def test_adjective_prototypes_name_probabilities_on_their_own_scale():
+    """Affordance probabilities as the SVMs give them (near 0 or 1 per object, most effects
+    of a behavior 0 for every object): a feature nearly every 'heavy' object has (93 %) is consistently
+    large, one half of them have is highly variant, one none has consistently small;
+    'light' the other way. (In units of the median spread, which the always-0 features
+    make tiny, the highly variant and the consistently large were one.)"""
+    rng = np.random.default_rng(0)
+    n = 60
+
+    def near(p):  # n objects, each 1 (with jitter) with probability p, else ~0
+        return np.where(rng.random(n) < p, 0.97, 0.01) + 0.01 * rng.random(n)
+
+    never = np.zeros((n, 24))
+    heavy = np.column_stack([near(0.93), near(0.5), near(0.0)] * 4 + [never])
+    light = np.column_stack([near(0.0), near(0.93), near(0.5)] * 4 + [never])
+    x, y = np.vstack([heavy, light]), np.array(["heavy"] * n + ["light"] * n)
+    p = prototypes.build(x, y, [f"p{i}" for i in range(36)], "adjective", seed=0)
+    assert p.string("heavy")["all"] == "+*-" * 4 + "-" * 24
+    assert p.string("light")["all"] == "-+*" * 4 + "-" * 24
 
 
 G = 8  # features per group: MDL needs enough (mean, variance) points to pay for a cluster
