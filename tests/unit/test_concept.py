@@ -177,10 +177,10 @@ def test_symbols_by_rule():
 
 def test_adjective_prototypes_name_probabilities_on_their_own_scale():
     """Affordance probabilities as the SVMs give them (near 0 or 1 per object, most effects
-    of a behavior 0 for every object): a feature nearly every 'heavy' object has (93 %) is consistently
-    large, one half of them have is highly variant, one none has consistently small;
-    'light' the other way. (In units of the median spread, which the always-0 features
-    make tiny, the highly variant and the consistently large were one.)"""
+    of a behavior 0 for every object): a feature nearly every 'heavy' object has (93 %)
+    is consistently large, one half of them have is highly variant, one none has
+    consistently small; 'light' the other way. (In units of the median spread, which the
+    always-0 features make tiny, the highly variant and the consistently large were one.)"""
     rng = np.random.default_rng(0)
     n = 60
 
