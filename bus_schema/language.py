@@ -14,7 +14,8 @@ class Ask(Request, tag="ask"):
 
 
 class Clause(Reply):
-    """One clause: its form (what_is, is_adj, which, what_happens, what_can, act, move),
+    """One clause: its form (what_is, is_adj, which, which_most, odd_one_out,
+    what_happens, what_can, act, move, effect),
     status (ok, ambiguous, refused), structured meaning and answer."""
 
     kind: str
@@ -33,6 +34,41 @@ class AskReply(Reply):
     unknown: list[str] = []
 
 
+class OddOneOut(Request, tag="odd_one_out"):
+    """Which object on the table does not belong (thesis 5.1), from what the robot calls
+    each one (noun, adjectives) and expects of it (each behavior's likeliest effect).
+    ``objects``: the simulator ids to compare (3 or more); empty: every object seen."""
+
+    objects: list[int] = []
+
+
+class Standout(Reply):
+    """An attribute an object stands out on: ``key`` (noun, an adjective pair or a
+    behavior), ``kind`` (noun, adjective, affordance), its ``value`` and the one every
+    other object shares (``others``)."""
+
+    key: str
+    kind: str
+    value: str
+    others: str
+
+
+class OddScore(Reply):
+    id: int
+    score: float
+    standouts: list[Standout] = []
+
+
+class OddOneOutReply(Reply):
+    """``odd``: the id of the object that does not belong, -1 when no single one stands
+    out (a tie, or nothing differs); ``answer``: the same in words; per object its score
+    (the weighted count of its standouts, ``services/language/odd.py``)."""
+
+    odd: int
+    answer: str
+    objects: list[OddScore]
+
+
 LANGUAGE_RPC = register(
     Port(
         name="language.rpc",
@@ -40,6 +76,6 @@ LANGUAGE_RPC = register(
         kind="rpc",
         service="language",
         doc="questions and commands in English, answered in words with confidences",
-        ops={Ask: AskReply},
+        ops={Ask: AskReply, OddOneOut: OddOneOutReply},
     )
 )

@@ -19,7 +19,7 @@ import numpy as np
 
 from bus_schema.sim import BEHAVIORS, EFFECTS
 from core.vocabulary import PAIR_OF, PAIRS
-from services.language import grammar
+from services.language import grammar, odd
 
 EFFECT_WORDS = {
     "moved-left": "move left",
@@ -204,6 +204,8 @@ class Answerer:
                 f"({meaning.adjective} {percent(degree(best, meaning.adjective))}"
                 f"{'; ' + others if others else ''})."
             )
+        if kind == "odd_one_out":
+            return self.odd_one_out(scene)
         seen = self.resolve(meaning.ref, scene)
         if kind == "what_is":
             self._needs_features(seen)
@@ -264,6 +266,66 @@ class Answerer:
         if kind == "effect":
             return self.bring_about(seen, meaning.effect)
         raise Refusal(f"I cannot answer a {kind} yet.")
+
+    def attributes(self, seen: Seen) -> list[odd.Attribute]:
+        """What the robot calls ``seen`` and expects of it (the odd-one-out game's terms)."""
+        out = [odd.Attribute("noun", "noun", seen.noun[0])]
+        out += [odd.Attribute(p, "adjective", seen.adjectives[p][0])
+                for p in PAIRS if p in seen.adjectives]  # fmt: skip
+        for behavior, p in self.effects(seen).items():
+            out.append(odd.Attribute(behavior, "affordance", EFFECTS[int(np.argmax(p))]))
+        return out
+
+    def judge_odd(self, scene: list[Seen]) -> tuple[list[Seen], odd.Verdict]:
+        """The objects of ``scene`` perception sees, and the odd-one-out verdict over them."""
+        seen = [s for s in scene if s.features is not None]
+        if len(seen) < 3:
+            raise Refusal(
+                f"The odd one out needs three objects or more on the table; I see {len(seen)}."
+            )
+        return seen, odd.odd_one_out([self.attributes(s) for s in seen])
+
+    def odd_one_out(self, scene: list[Seen]) -> str:
+        """Which object does not belong, and why: where the others agree."""
+        seen, verdict = self.judge_odd(scene)
+        return self.odd_text(seen, verdict)
+
+    def odd_text(self, seen: list[Seen], verdict: odd.Verdict) -> str:
+        if verdict.odd is None:
+            top = max(verdict.scores)
+            tied = [s.id for s, score in zip(seen, verdict.scores, strict=True) if score == top]
+            if top == 0:
+                return (
+                    "None of them is the odd one out: no object differs where all the others agree."
+                )
+            names = ", ".join(f"object {i}" for i in tied[:-1]) + f" and object {tied[-1]}"
+            return f"I cannot tell: {names} each stand out as much as the other."
+        best = self._remember(seen[verdict.odd])
+        reasons = verdict.reasons[verdict.odd][:3]
+        words = {kind: [(a, shared) for a, shared in reasons if a.kind == kind]
+                 for kind in odd.WEIGHTS}  # fmt: skip
+        theirs, mine = [], []
+        if words["noun"] or words["adjective"]:
+            their = [shared for _, shared in words["adjective"]]
+            its = [a.value for a, _ in words["adjective"]]
+            for a, shared in words["noun"]:
+                their.append(f"{shared}es" if shared == "box" else f"{shared}s")
+                its.append(a.value)
+            article = "an" if its[0][0] in "aeiou" else "a"
+            theirs.append(f"are {' '.join(their)}")
+            mine.append(
+                f"is {article} {' '.join(its)}" if words["noun"] else f"is {' and '.join(its)}"
+            )
+        behaviors: dict[tuple[str, str], list[str]] = {}  # (theirs, its) -> behaviors
+        for a, shared in words["affordance"]:
+            behaviors.setdefault((shared, a.value), []).append(a.key)
+        for (shared, value), keys in behaviors.items():
+            theirs.append(f"would {EFFECT_WORDS[shared]} if I {' or '.join(keys)} them")
+            mine.append(f"would {EFFECT_WORDS[value]}")
+        return (
+            f"{best.description()[0].upper()}{best.description()[1:]} is the odd one out: "
+            f"the others {' and '.join(theirs)}; it {' and '.join(mine)}."
+        )
 
     @staticmethod
     def _behaviors(word: str) -> list[str]:

@@ -74,7 +74,8 @@ def _alternatives(words) -> str:
 
 GRAMMAR = rf"""
 start: clause (_then clause)*
-?clause: what_is | is_adj | which | which_most | what_happens | what_can | act | move | effect
+?clause: what_is | is_adj | which | which_most | odd_one_out | what_happens | what_can | act
+       | move | effect
 
 what_is: _what ("is" | "are") ref
        | "whats" ref
@@ -86,6 +87,9 @@ is_adj: ("is" | "are") ref ADJ ("or" "not")?
 which: ("which" | "what") _set? ("are" | "is") ("the"? ADJ _set? | PLURAL)
 which_most: (_ask? "tell" "me")? ("which" | "what") (_one | NOUN)? "is" "the" GRADEDW _head?
 _head: NOUN | GENERIC
+odd_one_out: (_ask? "tell" "me")? ("which" | "what") _one? "is" "the" _odd
+           | "whats" "the" _odd
+           | ("which" | "what") _one? ("does" "not" | "doesnt") "belong"
 what_happens: _what ("happens" | "will" "happen" | "would" "happen") ("if" | "when") _subj action
 what_can: _what ("can" | "should" | "must") "i" "do" "to" ("make" ref outcome | GRASPV ref)
         | "how" ("can" | "do" | "should") "i" ("make" ref outcome | GRASPV ref)
@@ -97,6 +101,7 @@ effect: _ask? "make" ref happening "please"?
 happening: HAPPENWORD+
 
 _what: "what"
+_odd: "odd" ("one" | "object" | "thing") "out"
 _set: "objects" | "ones" | "things" | "of" "the" ("objects" | "things")
 _one: "object" | "one" | "thing" | "of" "the" ("objects" | "things" | "ones")
 _subj: "i" | "you" | "we"
@@ -161,8 +166,8 @@ class Ref:
 @dataclasses.dataclass(frozen=True)
 class Meaning:
     """One clause. kind: what_is, is_adj, which, which_most (the one most ``adjective``,
-    of ``noun`` if given), what_happens, what_can, act, move, effect (make ``ref`` show
-    ``effect``)."""
+    of ``noun`` if given), odd_one_out (the object that does not belong), what_happens,
+    what_can, act, move, effect (make ``ref`` show ``effect``)."""
 
     kind: str
     ref: Ref | None = None
@@ -193,21 +198,23 @@ def vocabulary() -> dict[str, list[str]]:
         "effects": sorted({" ".join(k) for k in OUTCOMES}),
         "references": ["object N", "it", "the ADJECTIVE NOUN", "the tallest / taller NOUN"],
         "questions": ["what is", "is ... ADJECTIVE", "which objects are", "which is the tallest",
-                      "what happens if i", "what can i do to make"],
+                      "which is the odd one out", "what happens if i", "what can i do to make"],
         "commands": ["push / pull / grasp ...", "move ... DIRECTION", "knock over ...",
                      "make ... fall over / disappear / come closer / be grasped"],
     }  # fmt: skip
 
 
+ODD = ("odd", "out", "does", "doesnt", "belong")  # "which is the odd one out?"
 KNOWN = (
     set(NOUNS) | set(PLURALS) | set(ADJECTIVES) | set(GRADED) | set(DIRECTIONS) | set(FILLER)
-    | {"happens"}
+    | set(ODD) | {"happens"}
 )  # fmt: skip
 EFFECT_GOALS = ("knocked", "disappeared", "grasped", "pulled")  # what "make X ..." can ask for
 
 
 def normalise(text: str) -> str:
     text = text.lower().replace("-", " ").replace("\u2019", "'").replace("what's", "whats")
+    text = text.replace("doesn't", "doesnt")
     text = re.sub(r"[?!.,;:]", " ", text)
     return " ".join(text.split())
 
@@ -233,6 +240,9 @@ class _ToMeaning(Transformer):
         if len(graded) > 1:
             raise NotUnderstood("one comparative or superlative at a time, please")
         return Ref(noun=noun, adjectives=plain, most=graded[0] if graded else "")
+
+    def odd_one_out(self, _):
+        return Meaning("odd_one_out")
 
     def which_most(self, items):
         graded = next(t for t in items if t.type == "GRADEDW")

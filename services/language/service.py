@@ -16,7 +16,7 @@ import msgspec
 import numpy as np
 
 from bus_schema import language as msg
-from bus_schema.errors import RpcError
+from bus_schema.errors import RequestError, RpcError
 from bus_schema.planner import EffectGoal, OffsetGoal
 from core.matching import nearest
 from core.vocabulary import PAIRS
@@ -44,7 +44,7 @@ class Language:
         self.answerer = Answerer(_BusRobot(self))
         self._seen_key: tuple = ()
         self._seen_features: dict[int, np.ndarray] = {}
-        node.rpc(msg.LANGUAGE_RPC, {msg.Ask: self.handle_ask})
+        node.rpc(msg.LANGUAGE_RPC, {msg.Ask: self.handle_ask, msg.OddOneOut: self.handle_odd})
 
     # --- the table ----------------------------------------------------------------------
 
@@ -121,6 +121,43 @@ class Language:
             clauses=[
                 msg.Clause(kind=m.kind, status=st, meaning=meaning_map(m), answer=text)
                 for m, st, text in clauses
+            ],
+        )
+
+    def handle_odd(self, req: msg.OddOneOut) -> msg.OddOneOutReply:
+        try:
+            scene = self.scene()
+            if req.objects:
+                ids = {s.id for s in scene}
+                missing = [i for i in req.objects if i not in ids]
+                if missing:
+                    raise RequestError(
+                        f"no object {missing[0]} on the table (there are {sorted(ids)})",
+                        field="objects", code="not_found",
+                    )  # fmt: skip
+                scene = [s for s in scene if s.id in set(req.objects)]
+            if sum(s.features is not None for s in scene) < 3:
+                raise RequestError(
+                    f"the odd one out needs 3 objects or more that perception sees; it sees "
+                    f"{sum(s.features is not None for s in scene)} of {len(scene)}",
+                    field="objects", code="conflict",
+                )  # fmt: skip
+            seen, verdict = self.answerer.judge_odd(scene)
+        except Refusal as exc:  # a service it needs cannot answer (nothing learned yet)
+            raise RequestError(str(exc), code="not_ready") from None
+        return msg.OddOneOutReply(
+            odd=-1 if verdict.odd is None else seen[verdict.odd].id,
+            answer=self.answerer.odd_text(seen, verdict),
+            objects=[
+                msg.OddScore(
+                    id=s.id,
+                    score=score,
+                    standouts=[
+                        msg.Standout(key=a.key, kind=a.kind, value=a.value, others=shared)
+                        for a, shared in why
+                    ],
+                )
+                for s, score, why in zip(seen, verdict.scores, verdict.reasons, strict=True)
             ],
         )
 

@@ -80,7 +80,7 @@ def every_op(bus, learn: bool = False) -> dict[tuple[str, str], tuple[str, str]]
             *([{"op": "learn", "trials": 1, "epochs": 1}] if learn else []),
         ],
         PLAN: [{"op": "plan", "goal": offset}, {"op": "execute", "goal": offset, "max_replans": 0}],
-        LANG: [{"op": "ask", "text": "what is object 1?"}],
+        LANG: [{"op": "ask", "text": "what is object 1?"}, {"op": "odd_one_out"}],
     }  # fmt: skip
     for key, ops in requests.items():
         for request in [*ops, {"op": "help"}, {"op": "ping"}, {"op": "stats"}]:
@@ -128,8 +128,9 @@ def test_every_op_answers_clearly_in_every_state(stack):
     assert collected[("icub/affordance/rpc", "keys")][0] == "ok"
     assert collected[("icub/concept/rpc", "classify")][0] == "not_ready"  # not learned yet
     assert learned[("icub/affordance/rpc", "record")][0] == "not_found"  # the run "nope"
-    not_ok = {k: v for k, v in learned.items() if v[0] != "ok" and k[1] != "record"}
-    assert not not_ok, not_ok
+    assert learned[(LANG, "odd_one_out")][0] == "conflict"  # one box: 3 are needed
+    not_ok = {k: v for k, v in learned.items() if v[0] != "ok"}
+    assert set(not_ok) == {("icub/affordance/rpc", "record"), (LANG, "odd_one_out")}, not_ok
 
 
 def table(bus, *objects):
@@ -343,3 +344,37 @@ def test_novel_objects_are_seen_classified_and_acted_on(stack):
     assert 0 <= summary["majority"] <= 12
     html = "".join(report_words.novel_affordances({"objects": objects, "affordances": summary}))
     assert f"{right} of 12" in html and "Predicted affordances of novel objects" in html
+
+
+def test_the_odd_one_out_op_and_question(stack):
+    """Two cubes and a ball: the op names one object (or none) with every object's score
+    and standouts, the question gives the same answer in words, and bad requests are
+    refused by name."""
+    ids = table(stack, ("box-cube", -0.28, -0.15), ("ball-orange", -0.40, 0.0),
+                ("box-cube", -0.28, 0.15))  # fmt: skip
+    reply = call(stack, LANG, {"op": "odd_one_out"}, timeout=300)
+    assert sorted(o["id"] for o in reply["objects"]) == ids
+    assert reply["odd"] in [*ids, -1]
+    for entry in reply["objects"]:
+        weights = {"noun": 2.0, "adjective": 1.0, "affordance": 0.5}
+        assert entry["score"] == sum(weights[s["kind"]] for s in entry["standouts"])
+        assert all(s["value"] != s["others"] for s in entry["standouts"])
+    if reply["odd"] != -1:
+        assert reply["answer"].startswith(f"Object {reply['odd']} (")
+        assert " is the odd one out: the others are " in reply["answer"]
+    said = ask(stack, "Which one is the odd one out?")
+    assert said["status"] == "ok" and said["clauses"][0]["kind"] == "odd_one_out"
+    assert said["answer"] == reply["answer"]  # the same table, the same look
+    assert (
+        call(stack, LANG, {"op": "odd_one_out", "objects": ids}, timeout=300)["odd"] == reply["odd"]
+    )
+    with pytest.raises(RpcError) as info:
+        call(stack, LANG, {"op": "odd_one_out", "objects": [ids[0], 999]}, timeout=300)
+    assert info.value.code == "not_found" and info.value.field == "objects"
+    assert "999" in info.value.message
+    with pytest.raises(RpcError) as info:
+        call(stack, LANG, {"op": "odd_one_out", "objects": ids[:2]}, timeout=300)
+    assert info.value.code == "conflict" and "3 objects or more" in info.value.message
+    with pytest.raises(RpcError) as info:
+        call(stack, LANG, {"op": "odd_one_out", "objects": "all"}, timeout=30)
+    assert info.value.field == "objects"

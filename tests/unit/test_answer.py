@@ -4,6 +4,7 @@ fixed table: no bus, no simulator, the real grammar."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from bus_schema.sim import BEHAVIORS, EFFECTS
 from services.language import grammar
@@ -178,3 +179,57 @@ def test_an_effect_as_a_command_is_brought_about_and_checked():
     robot = FakeRobot()
     answer, _, _ = ask(Answerer(robot), "please topple object 1")
     assert answer.startswith("Nothing I can do makes object 1 fall over") and robot.done == []
+
+
+def test_the_odd_one_out_is_named_with_what_the_others_share():
+    """Two short boxes and a tall box: the tall one stands out on its adjective and on
+    every push (it falls over where the others do not change)."""
+    scene = [
+        Seen(1, (-0.3, -0.1), np.array([0.0]), ("box", 0.9), {"short-tall": ("short", 0.8)}),
+        Seen(2, (-0.3, 0.1), np.array([1.0]), ("box", 0.7), {"short-tall": ("tall", 0.95)}),
+        Seen(4, (-0.4, 0.0), np.array([0.0]), ("box", 0.8), {"short-tall": ("short", 0.7)}),
+    ]
+    answer, status, clauses = ask(
+        Answerer(FakeRobot()), "Which one is the odd one out?", lambda: scene
+    )
+    assert status == "ok" and clauses[0][0].kind == "odd_one_out"
+    assert answer == (
+        "Object 2 (a tall box) is the odd one out: the others are short and would not change "
+        "if I push-left or push-right them; it is tall and would fall over."
+    )
+    robot = FakeRobot()  # "it" is then the odd one just named
+    answerer = Answerer(robot)
+    ask(answerer, "what is the odd one out", lambda: scene)
+    ask(answerer, "push it left", lambda: scene)
+    assert robot.done == [("push-left", 2)]
+
+
+def test_no_odd_one_out_among_alike_objects_or_too_few():
+    alike = [Seen(k, (-0.3, 0.1 * k), np.array([0.0]), ("box", 0.9),
+                  {"short-tall": ("short", 0.8)}) for k in (1, 2, 3)]  # fmt: skip
+    answer, status, _ = ask(Answerer(FakeRobot()), "which doesn't belong?", lambda: alike)
+    assert status == "ok" and answer.startswith("None of them is the odd one out")
+    answer, status, _ = ask(Answerer(FakeRobot()), "what's the odd one out", table)
+    assert status == "refused" and "three objects or more" in answer and "I see 2" in answer
+
+
+def test_odd_one_out_scores_and_ties():
+    from services.language.odd import Attribute, odd_one_out
+
+    def obj(noun, adjective):
+        return [Attribute("noun", "noun", noun), Attribute("edgy-round", "adjective", adjective)]
+
+    verdict = odd_one_out([obj("box", "edgy"), obj("ball", "round"), obj("box", "edgy")])
+    assert verdict.odd == 1 and verdict.scores == [0.0, 3.0, 0.0]
+    assert [a.key for a, _ in verdict.reasons[1]] == ["noun", "edgy-round"]  # noun first
+    tie = odd_one_out([obj("box", "edgy"), obj("ball", "edgy"), obj("box", "round")])
+    assert tie.odd == 1  # the noun outweighs the adjective
+    lone = odd_one_out([obj("box", "edgy"), obj("ball", "round"), obj("cup", "edgy")])
+    assert lone.odd == 1 and lone.scores == [0.0, 1.0, 0.0]  # all nouns differ: round
+    mixed = [obj("box", "edgy"), obj("ball", "round"), obj("cup", "edgy"), obj("cup", "round")]
+    assert odd_one_out(mixed).odd is None  # the others never all agree
+    two = odd_one_out([obj("box", "edgy"), obj("box", "round"), obj("box", "round"),
+                       obj("box", "edgy")])  # fmt: skip
+    assert two.odd is None and two.scores == [0.0] * 4
+    with pytest.raises(ValueError, match="3 objects or more"):
+        odd_one_out([obj("box", "edgy")] * 2)
