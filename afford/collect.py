@@ -200,4 +200,11 @@ def cmd_learn(session: zenoh.Session, config, run: str = "", seeds: int = 3) -> 
         print(f"concepts, seed {seed}: SOM % {soms}; SVL {learned.svl['avg']:.1f}")
         print(f"  distances % {dist}")
         print(f"  words % {words}")
+        relative = " ".join(
+            f"{pair}:{name} {r['avg']:.0f}/{r['novel_pairs'] or 0:.0f}"
+            for pair, models in learned.relative.items() if isinstance(models, dict)
+            for name, r in models.items() if r.get("avg") is not None
+        )  # fmt: skip
+        skipped = learned.relative.get("skipped", "")
+        print(f"  relative adjectives % (pairs / novel pairs) {relative or skipped}")
     return 0

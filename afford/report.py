@@ -205,6 +205,7 @@ class Report:
             report_verbs.distances(self, concepts, model)
             report_words.words(self, concepts)
             report_words.word_prototypes(self, concepts)
+            report_words.relative(self, concepts)
         else:
             self.section("Concepts", "<p>No concepts learned yet (`afford learn`).</p>")
         report_words.novel(self)

@@ -71,6 +71,41 @@ def word_prototypes(report, concepts: list[dict]) -> None:
     )  # fmt: skip
 
 
+def relative(report, concepts: list[dict]) -> None:
+    """Relative adjectives (thesis 5.1, Figure 5.1): per pair, the affordance + spatial
+    model (AS) against the appearance baseline (P), over pairs and on novel pairs."""
+    found = [c["results"].get("relative", {}) for c in concepts]
+    learned = [r for r in found if r and "skipped" not in r]
+    if not learned:
+        why = next((r["skipped"] for r in found if r.get("skipped")), "not learned")
+        report.section("Relative adjectives (5.1)", f"<p>Not learned: {why}.</p>")
+        return
+    rows = []
+    for pair in learned[0]:
+        word = pair.split("-")[1]
+        row = [pair, f"more {word}"]
+        for name in ("AS", "P"):
+            row.append(mean_sd([r[pair][name]["avg"] for r in learned]))
+            row.append(mean_sd([r[pair][name]["novel_pairs"] for r in learned]))
+        row.append(
+            f"{learned[0][pair]['AS']['pairs']:.0f} / {learned[0][pair]['AS']['novel_tested']:.0f}"
+        )
+        rows.append(row)
+    headers = ["pair", "asks", "AS %", "AS novel pairs %", "P %", "P novel pairs %",
+               "pairs / novel tested"]  # fmt: skip
+    report.section(
+        "Relative adjectives (5.1)",
+        "<p>Is one object taller, thicker, rounder than another? Pairs of noun instances of "
+        "different objects, the answer from the objects' true geometry (pairs within 1 cm "
+        "left out); a ranking model (logistic regression on the pair's difference, no "
+        "intercept) on the affordances and the perceived position and size (AS, the "
+        "thesis's Figure 5.1) and, as the baseline, on the whole appearance (P). 5-fold "
+        f"over pairs, and on novel pairs (no test object in any training pair); mean ± sd "
+        f"over {len(learned)} seed(s).</p>",
+        table_html(headers, rows),
+    )
+
+
 def novel(report) -> None:
     path = report.data / "novel.json"
     if not path.exists():

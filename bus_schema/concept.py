@@ -9,6 +9,7 @@ import msgspec
 from bus_schema.registry import Port, register
 from bus_schema.rpc import Reply, Request
 from core.distances import DISTANCES
+from core.vocabulary import PAIR_OF
 
 PROTOTYPE_KINDS = ("effect", "adjective", "noun")
 #: A distance of thesis 3.5 (core.distances).
@@ -31,7 +32,8 @@ class LearnReply(Reply):
     (``effect_only``: with the language feature withheld); svl: the SVM baseline's 5-fold
     accuracy; distance_accuracy: % of effects categorised right by each distance (5-fold);
     words: per model and target, 5-fold accuracy (``by_object``: folds grouped by object);
-    seconds: per stage."""
+    seconds: per stage; relative: per adjective pair and model (AS, P) the accuracy of
+    the relative adjectives over pairs and on novel pairs (or why they were skipped)."""
 
     model: str
     run: str
@@ -42,6 +44,7 @@ class LearnReply(Reply):
     distance_accuracy: dict[str, float]
     words: dict[str, dict]
     seconds: dict[str, float]
+    relative: dict = {}
 
 
 class Categories(Request, tag="categories"):
@@ -122,6 +125,26 @@ class CategoriseReply(Reply):
     distances: dict[str, float]
 
 
+Adjective = Literal[tuple(PAIR_OF)]
+
+
+class Compare(Request, tag="compare"):
+    """Is object a more ``adjective`` than object b (thesis 5.1: "is the box taller than
+    the cup?")? ``a``, ``b``: their feature vectors (the perception layout)."""
+
+    a: list[float]
+    b: list[float]
+    adjective: Adjective
+
+
+class CompareReply(Reply):
+    """probability: P(a is more ``adjective`` than b) by each relative model (AS: the
+    affordances and the position and size; P: the appearance alone)."""
+
+    adjective: str
+    probability: dict[str, float]
+
+
 CONCEPT_RPC = register(
     Port(
         name="concept.rpc",
@@ -136,6 +159,7 @@ CONCEPT_RPC = register(
             Prototype: PrototypeReply,
             Classify: ClassifyReply,
             Categorise: CategoriseReply,
+            Compare: CompareReply,
         },
     )
 )

@@ -10,7 +10,9 @@ From the store's interactions (objects perception saw) and the affordance predic
    prototypes built on the other folds (5-fold);
 4. adjectives and nouns: A48/A8/S models, their 5-fold accuracy (Table 4.4 and the noun
    figures), fitted on every instance for classifying new objects; adjective prototypes
-   over A48 and A8 (Tables 4.5, 4.6) and noun prototypes over appearance (Table 4.8).
+   over A48 and A8 (Tables 4.5, 4.6) and noun prototypes over appearance (Table 4.8);
+5. relative adjectives (5.1, ``relative``): taller / thicker / rounder of a pair of
+   objects, when the caller gives the objects' true geometry (the tutor's).
 
 Features are scaled to [0, 1] by their range over the run (``Scale``), so effects lie in
 [-1, 1]; the SOM sees continuous effects shifted to [0, 1] and the presence change raw
@@ -29,7 +31,8 @@ from sklearn.model_selection import StratifiedKFold
 from bus_schema.sim import EFFECTS
 from core import distances, parallel, relief
 from core.parallel import delayed
-from services.concept import prototypes, som, words
+from core.vocabulary import PAIR_OF
+from services.concept import prototypes, relative, som, words
 
 Affordances = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 
@@ -86,6 +89,8 @@ class ConceptModel:
     counts: dict
     seed: int
     seconds: dict[str, float]
+    relative_models: dict = dataclasses.field(default_factory=dict)  # pair -> model -> fit
+    relative_accuracy: dict = dataclasses.field(default_factory=dict)
 
     def categorise(self, effect: np.ndarray, distance: str) -> tuple[str, dict[str, float]]:
         """The effect category of a raw effect vector under ``distance``."""
@@ -238,8 +243,11 @@ def learn(
     epochs: int = 10,
     folds: int = 5,
     progress: Callable[[str], None] = lambda _: None,
+    catalogue: dict[str, tuple[str, tuple[float, float, float]]] | None = None,
 ) -> ConceptModel:
-    """The whole pass over a run's ``items`` (interactions); see the module docstring."""
+    """The whole pass over a run's ``items`` (interactions); see the module docstring.
+    ``catalogue``: object name -> (shape, true extents) for the relative adjectives' tutor
+    (none: they are skipped, and the results say why)."""
     seconds: dict[str, float] = {}
     items = [i for i in items if not i.truth.get("unseen")]
     if len(items) < 2 * folds:
@@ -284,6 +292,22 @@ def learn(
     )
     noun_protos = prototypes.build(appearance, nouns, names, "noun", seed=seed)
     seconds["words"] = time.perf_counter() - started
+
+    started = time.perf_counter()
+    objects = np.array([i.object for i in insts])
+    missing = sorted(set(objects) - set(catalogue or {}))
+    relative_models: dict = {}
+    if catalogue is None:
+        relative_acc: dict = {"skipped": "no simulator answered with the objects' sizes"}
+    elif missing:
+        relative_acc = {"skipped": f"no true size for {', '.join(missing[:3])}"}
+    else:
+        progress("relative adjectives (pairs of objects)")
+        a48 = np.array([i.a48 for i in insts])
+        relative_models, relative_acc = relative.learn(
+            a48, appearance, list(names), objects, catalogue, folds=folds, seed=seed
+        )
+    seconds["relative"] = time.perf_counter() - started
     return ConceptModel(
         names=list(names),
         scale=scale,
@@ -305,7 +329,27 @@ def learn(
         },
         seed=seed,
         seconds=seconds,
+        relative_models=relative_models,
+        relative_accuracy=relative_acc,
     )
+
+
+def compare(model: ConceptModel, a: tuple[np.ndarray, np.ndarray], b: tuple, adjective: str):
+    """P(object a is more ``adjective`` than object b) by each relative model; ``a`` and
+    ``b`` are (features, A48). None where the pair's models were not learned."""
+    pair = PAIR_OF.get(adjective)
+    if pair not in model.relative_models:
+        return None
+    names = model.names
+    out = {}
+    for name, fitted in model.relative_models[pair].items():
+        if fitted is None:
+            continue
+        va, vb = (relative.inputs(np.atleast_2d(a48), np.atleast_2d(model.scale.features(f)),
+                                  names)[name] for f, a48 in (a, b))  # fmt: skip
+        p = float(relative.more(fitted, va - vb)[0])
+        out[name] = p if adjective == pair.split("-")[1] else 1.0 - p
+    return out
 
 
 def classify(model: ConceptModel, features: np.ndarray, a48: np.ndarray, a8: np.ndarray):

@@ -18,9 +18,11 @@ from pathlib import Path
 import numpy as np
 
 from bus_schema import concept as msg
+from bus_schema import keys
 from bus_schema.errors import BadRequest, NotFound, RequestError, RpcError
 from bus_schema.sim import BEHAVIORS
 from core.vocabulary import PAIR_OF as ADJECTIVES
+from services.common.bus import alive_instances
 from services.common.client import Client
 from services.common.experience import iter_run
 from services.common.models import load_newest, why_not
@@ -47,6 +49,7 @@ class Concept:
                 msg.Prototype: self.handle_prototype,
                 msg.Classify: self.handle_classify,
                 msg.Categorise: self.handle_categorise,
+                msg.Compare: self.handle_compare,
             },
         )
 
@@ -77,6 +80,22 @@ class Concept:
                 code="not_ready" if exc.code == "not_ready" else "unavailable",
             ) from None
         return np.array(reply.a48), np.array(reply.a8)
+
+    def _catalogue(self) -> dict | None:
+        """The objects' true shape and size from a live simulator (the relative
+        adjectives' tutor, as the simulator is every label's); None when none answers."""
+        live = [i for s, i in alive_instances(self.node.session, self.node.config.robot)
+                if s == "simulator"]  # fmt: skip
+        if not live:
+            return None
+        instance = None if live[0] == keys.MAIN else live[0]
+        sim = Client(self.node.session, self.node.config.robot).of(instance).sim
+        try:
+            entries = sim.catalogue(timeout=30).objects
+        except RpcError as exc:
+            self.node.log.warning("no catalogue for the relative adjectives: %s", exc)
+            return None
+        return {e.name: (e.shape, tuple(e.extents)) for e in entries}
 
     def _features(self, values: list[float], field: str) -> np.ndarray:
         model = self._current()
@@ -113,6 +132,7 @@ class Concept:
                 trials=req.trials,
                 epochs=req.epochs,
                 progress=lambda stage: self.node.log.info("learn: %s", stage),
+                catalogue=self._catalogue(),
             )
         except ValueError as exc:
             raise RequestError(str(exc), code="not_ready") from None
@@ -148,6 +168,7 @@ class Concept:
             distance_accuracy=model.distance_accuracy,
             words=model.word_accuracy,
             seconds=model.seconds,
+            relative=model.relative_accuracy,
         )
 
     def handle_categories(self, _: msg.Categories) -> msg.CategoriesReply:
@@ -220,6 +241,21 @@ class Concept:
         category, dist = model.categorise(effect, req.distance)
         return msg.CategoriseReply(category=category, distance=req.distance, distances=dist)
 
+    def handle_compare(self, req: msg.Compare) -> msg.CompareReply:
+        model = self._current()
+        a, b = self._features(req.a, "a"), self._features(req.b, "b")
+        found = learner.compare(
+            model, (a, self._affordances(a)[0]), (b, self._affordances(b)[0]), req.adjective
+        )
+        if not found:
+            why = getattr(model, "relative_accuracy", {}).get("skipped", "not learned")
+            raise RequestError(
+                f"no relative adjectives in this model ({why}): `afford learn` with a "
+                "simulator up learns them",
+                code="not_ready",
+            )
+        return msg.CompareReply(adjective=req.adjective, probability=found)
+
 
 def report_data(model: learner.ConceptModel) -> dict:
     """Every figure of a learned model the report prints, as plain JSON."""
@@ -244,6 +280,7 @@ def report_data(model: learner.ConceptModel) -> dict:
             for c in model.noun_prototypes.categories
         },
         "adjective_prototypes": {},
+        "relative": getattr(model, "relative_accuracy", {}),
     }
     for source, protos in model.adjective_prototypes.items():
         table = {}

@@ -102,6 +102,10 @@ class Robot(Protocol):
     def plan_effect(self, object_id: int, effect: str) -> list[str]:
         """Behaviors that bring ``effect`` about in steps; empty when none does."""
 
+    def compare(self, a: np.ndarray, b: np.ndarray, adjective: str) -> dict[str, float]:
+        """P(the object of features ``a`` is more ``adjective`` than that of ``b``) by each
+        relative-adjective model (AS first). Raises Refusal when none was learned."""
+
 
 class Answerer:
     """Answers meanings about a scene; remembers the object "it" refers to."""
@@ -206,6 +210,8 @@ class Answerer:
             )
         if kind == "odd_one_out":
             return self.odd_one_out(scene)
+        if kind == "compare":
+            return self.compare(meaning, scene)
         seen = self.resolve(meaning.ref, scene)
         if kind == "what_is":
             self._needs_features(seen)
@@ -266,6 +272,30 @@ class Answerer:
         if kind == "effect":
             return self.bring_about(seen, meaning.effect)
         raise Refusal(f"I cannot answer a {kind} yet.")
+
+    def compare(self, meaning: grammar.Meaning, scene: list[Seen]) -> str:
+        """Is ``ref`` more ``adjective`` than ``other``, by the relative model (AS)."""
+        before = self.it
+        first = self.resolve(meaning.ref, scene)
+        if meaning.other.it:  # "it" is the object named before this question
+            self.it = before
+        second = self.resolve(meaning.other, scene)
+        self.it = first.id
+        if first.id == second.id:
+            raise Refusal(f"That is object {first.id} twice: compare two objects.")
+        p = self.robot.compare(
+            self._needs_features(first), self._needs_features(second), meaning.adjective
+        )
+        model = "AS" if "AS" in p else next(iter(p))
+        more = p[model]
+        word = grammar.COMPARATIVE[meaning.adjective]
+        if more >= 0.5:
+            return f"Yes: object {first.id} is {word} than object {second.id} ({percent(more)})."
+        opposite = next(a for a in PAIR_OF[meaning.adjective].split("-") if a != meaning.adjective)
+        return (
+            f"No: object {first.id} is {grammar.COMPARATIVE[opposite]} than object "
+            f"{second.id} ({percent(1.0 - more)})."
+        )
 
     def attributes(self, seen: Seen) -> list[odd.Attribute]:
         """What the robot calls ``seen`` and expects of it (the odd-one-out game's terms)."""
@@ -423,6 +453,8 @@ def meaning_map(meaning: grammar.Meaning) -> dict:
     out = {k: v for k, v in dataclasses.asdict(meaning).items() if v not in ("", (), None)}
     if meaning.ref is not None:
         out["ref"] = meaning.ref.words()
+    if meaning.other is not None:
+        out["other"] = meaning.other.words()
     if "directions" in out:
         out["directions"] = list(out["directions"])
     return out

@@ -48,6 +48,7 @@ GRADED = {"edgier": "edgy", "edgiest": "edgy", "rounder": "round", "roundest": "
           "thinner": "thin", "thinnest": "thin", "thicker": "thick",
           "thickest": "thick"}  # fmt: skip
 SUPERLATIVE = {a: w for w, a in GRADED.items() if w.endswith("est")}
+COMPARATIVE = {a: w for w, a in GRADED.items() if w.endswith("er")}
 DIRECTIONS = {"left": "left", "right": "right", "forward": "forward", "back": "back",
               "backward": "back", "backwards": "back", "closer": "back"}  # fmt: skip
 #: effect words of "what can I do to make X ..." -> effect label
@@ -74,8 +75,8 @@ def _alternatives(words) -> str:
 
 GRAMMAR = rf"""
 start: clause (_then clause)*
-?clause: what_is | is_adj | which | which_most | odd_one_out | what_happens | what_can | act
-       | move | effect
+?clause: what_is | is_adj | compare | which | which_most | odd_one_out | what_happens
+       | what_can | act | move | effect
 
 what_is: _what ("is" | "are") ref
        | "whats" ref
@@ -84,6 +85,8 @@ what_is: _what ("is" | "are") ref
 is_adj: ("is" | "are") ref ADJ ("or" "not")?
       | _ask? "tell" "me" ("if" | "whether") ref ("is" | "are") ADJ
       | ref ("is" | "are") ADJ
+compare: ("is" | "are") ref GRADEDW "than" ref
+       | _ask? "tell" "me" ("if" | "whether") ref ("is" | "are") GRADEDW "than" ref
 which: ("which" | "what") _set? ("are" | "is") ("the"? ADJ _set? | PLURAL)
 which_most: (_ask? "tell" "me")? ("which" | "what") (_one | NOUN)? "is" "the" GRADEDW _head?
 _head: NOUN | GENERIC
@@ -166,7 +169,8 @@ class Ref:
 @dataclasses.dataclass(frozen=True)
 class Meaning:
     """One clause. kind: what_is, is_adj, which, which_most (the one most ``adjective``,
-    of ``noun`` if given), odd_one_out (the object that does not belong), what_happens,
+    of ``noun`` if given), compare (is ``ref`` more ``adjective`` than ``other``),
+    odd_one_out (the object that does not belong), what_happens,
     what_can, act, move, effect (make ``ref`` show ``effect``)."""
 
     kind: str
@@ -176,6 +180,7 @@ class Meaning:
     behavior: str = ""  # push-left ... ; "push" (no direction), "grasp" (either grasp)
     effect: str = ""
     directions: tuple[str, ...] = ()
+    other: Ref | None = None  # compare: the object ``ref`` is compared with
 
 
 class UnknownWords(ValueError):
@@ -197,14 +202,15 @@ def vocabulary() -> dict[str, list[str]]:
         "directions": sorted(set(DIRECTIONS)),
         "effects": sorted({" ".join(k) for k in OUTCOMES}),
         "references": ["object N", "it", "the ADJECTIVE NOUN", "the tallest / taller NOUN"],
-        "questions": ["what is", "is ... ADJECTIVE", "which objects are", "which is the tallest",
+        "questions": ["what is", "is ... ADJECTIVE", "is ... taller than ...", "which objects are",
+                      "which is the tallest",
                       "which is the odd one out", "what happens if i", "what can i do to make"],
         "commands": ["push / pull / grasp ...", "move ... DIRECTION", "knock over ...",
                      "make ... fall over / disappear / come closer / be grasped"],
     }  # fmt: skip
 
 
-ODD = ("odd", "out", "does", "doesnt", "belong")  # "which is the odd one out?"
+ODD = ("odd", "out", "does", "doesnt", "belong", "than")  # the odd one out; "taller than"
 KNOWN = (
     set(NOUNS) | set(PLURALS) | set(ADJECTIVES) | set(GRADED) | set(DIRECTIONS) | set(FILLER)
     | set(ODD) | {"happens"}
@@ -297,6 +303,16 @@ class _ToMeaning(Transformer):
 
     def what_is(self, items):
         return Meaning("what_is", ref=items[0])
+
+    def compare(self, items):
+        first, word, second = (
+            i for i in items if isinstance(i, Ref) or getattr(i, "type", "") == "GRADEDW"
+        )
+        if str(word).endswith("est"):
+            raise NotUnderstood(
+                f"'{word} than' is not English: say '{COMPARATIVE[GRADED[str(word)]]} than'"
+            )
+        return Meaning("compare", ref=first, adjective=GRADED[str(word)], other=second)
 
     def is_adj(self, items):
         return Meaning("is_adj", ref=items[0], adjective=str(items[1]))

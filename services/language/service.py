@@ -187,6 +187,10 @@ class _BusRobot:
             raise Refusal(exc.message) from None
         return reply.success, [s.behavior for s in reply.steps], reply.reason
 
+    def compare(self, a: np.ndarray, b: np.ndarray, adjective: str) -> dict[str, float]:
+        concept = self.language.concept  # its errors come back as the robot's refusals
+        return concept.compare(a=a.tolist(), b=b.tolist(), adjective=adjective).probability
+
     def plan_effect(self, object_id: int, effect: str) -> list[str]:
         try:
             reply = self.language.planner.plan(object=object_id, goal=EffectGoal(effect=effect))

@@ -77,6 +77,7 @@ def every_op(bus, learn: bool = False) -> dict[tuple[str, str], tuple[str, str]]
         "icub/concept/rpc": [
             {"op": "categories"}, {"op": "prototype", "kind": "effect", "name": "moved-left"},
             {"op": "classify", "features": [0.0] * n}, {"op": "categorise", "effect": [0.0] * n},
+            {"op": "compare", "a": [0.0] * n, "b": [0.0] * n, "adjective": "tall"},
             *([{"op": "learn", "trials": 1, "epochs": 1}] if learn else []),
         ],
         PLAN: [{"op": "plan", "goal": offset}, {"op": "execute", "goal": offset, "max_replans": 0}],
@@ -378,3 +379,26 @@ def test_the_odd_one_out_op_and_question(stack):
     with pytest.raises(RpcError) as info:
         call(stack, LANG, {"op": "odd_one_out", "objects": "all"}, timeout=30)
     assert info.value.field == "objects"
+
+
+def test_relative_adjectives_over_the_stack(stack):
+    """The concept service learned taller / thicker / rounder from pairs of the preset's
+    objects (the simulator's catalogue for the truth); the compare op and the question."""
+    ids = table(stack, ("cylinder-can", -0.30, -0.12), ("box-cube", -0.30, 0.12))
+    said = ask(stack, f"is object {ids[0]} taller than object {ids[1]}?")
+    assert said["status"] == "ok" and said["clauses"][0]["kind"] == "compare", said
+    assert said["answer"].startswith(
+        (f"Yes: object {ids[0]} is taller than object {ids[1]} (",
+         f"No: object {ids[0]} is shorter than object {ids[1]} (")
+    ), said  # fmt: skip
+    assert said["clauses"][0]["meaning"]["other"] == f"object {ids[1]}"
+    n = len(LAYOUT)
+    request = {"op": "compare", "a": [0.1] * n, "b": [0.2] * n, "adjective": "thin"}
+    reply = call(stack, "icub/concept/rpc", request)
+    assert set(reply["probability"]) == {"AS", "P"}
+    assert all(0.0 <= p <= 1.0 for p in reply["probability"].values())
+    for request, field in (({"adjective": "heavy"}, "adjective"), ({"a": [0.0] * 3}, "a")):
+        body = {"op": "compare", "a": [0.0] * n, "b": [0.0] * n, "adjective": "tall", **request}
+        with pytest.raises(RpcError) as info:
+            call(stack, "icub/concept/rpc", body)
+        assert info.value.field == field, info.value

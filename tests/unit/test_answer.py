@@ -233,3 +233,28 @@ def test_odd_one_out_scores_and_ties():
     assert two.odd is None and two.scores == [0.0] * 4
     with pytest.raises(ValueError, match="3 objects or more"):
         odd_one_out([obj("box", "edgy")] * 2)
+
+
+class ComparingRobot(FakeRobot):
+    """Knows which of two objects is taller: the one of the larger first feature."""
+
+    def compare(self, a, b, adjective):
+        taller = 0.9 if a[0] > b[0] else 0.1
+        return {"AS": taller if adjective == "tall" else 1.0 - taller, "P": 0.5}
+
+
+def test_is_one_object_taller_than_another():
+    answerer = Answerer(ComparingRobot())
+    answer, status, clauses = ask(answerer, "is object 2 taller than object 1?")
+    assert (answer, status) == ("Yes: object 2 is taller than object 1 (90 %).", "ok")
+    assert clauses[0][0].kind == "compare"
+    assert ask(answerer, "is object 1 taller than object 2?")[0] == (
+        "No: object 1 is shorter than object 2 (90 %)."
+    )
+    answer, _, _ = ask(answerer, "what is object 1 then is object 2 shorter than it")
+    assert answer.endswith("No: object 2 is taller than object 1 (90 %).")  # it: object 1
+    assert ask(answerer, "is object 1 taller than object 1")[1] == "refused"
+    answer, status, _ = ask(answerer, "is object 3 taller than object 1")
+    assert status == "refused" and "cannot see object 3" in answer
+    with pytest.raises(grammar.NotUnderstood, match="taller than"):
+        grammar.parse("is object 1 tallest than object 2")

@@ -326,3 +326,35 @@ def test_consistent_moves_keep_their_sign_beside_inconsistent_effects():
     assert p.symbols[p.categories.index("right"), y] == "+"
     assert p.symbols[p.categories.index("knocked"), y] == "*"
     assert p.symbols[p.categories.index("no-change"), y] == "0"
+
+
+def test_relative_adjectives_rank_pairs_and_hold_on_novel_pairs():
+    """Twelve objects, four instances each: height is what dim_z perceives (with noise),
+    width what dim_x does; the ranking model answers pairs of objects it never saw."""
+    from services.concept import relative
+
+    rng = np.random.default_rng(0)
+    names = ["pos_x", "pos_y", "pos_z", "dim_x", "dim_y", "dim_z", "other"]
+    shapes = ["box", "cylinder"] * 6
+    heights = np.linspace(0.04, 0.20, 12)
+    widths = rng.permutation(np.linspace(0.03, 0.12, 12))
+    truth = {f"o{k}": (shapes[k], (widths[k], widths[k] + 0.01, heights[k])) for k in range(12)}
+    objects = np.array([f"o{k}" for k in range(12) for _ in range(4)])
+    app = rng.random((48, len(names)))
+    app[:, 5] = np.repeat(heights, 4) + 0.002 * rng.normal(size=48)  # dim_z
+    app[:, 3] = np.repeat(widths, 4) + 0.002 * rng.normal(size=48)  # dim_x
+    a48 = np.zeros((48, 4))
+    a48[:, 0] = np.repeat([s != "box" for s in shapes], 4)  # round things roll
+    models, results = relative.learn(a48, app, names, objects, truth, seed=0)
+    for pair in ("short-tall", "thin-thick", "edgy-round"):
+        assert results[pair]["AS"]["novel_pairs"] >= 95.0, (pair, results[pair])
+        assert results[pair]["AS"]["novel_tested"] > 0
+    ps = relative.pairs(objects, np.repeat(heights, 4), "short-tall", 0)
+    assert np.all(objects[ps.first] != objects[ps.second])  # never an object with itself
+    gap = np.abs(np.repeat(heights, 4)[ps.first] - np.repeat(heights, 4)[ps.second])
+    assert gap.min() >= relative.MARGIN
+    x = (app[ps.first] - app[ps.second])[:5]
+    model = models["short-tall"]["P"]
+    assert np.allclose(relative.more(model, x) + relative.more(model, -x), 1.0)  # a swap
+    with pytest.raises(ValueError, match="no relative adjective"):
+        relative.degree("heavy-light", "box", (0.1, 0.1, 0.1))
