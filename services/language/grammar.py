@@ -18,6 +18,8 @@ that", "next"), each with the paraphrases the grammar takes over the same vocabu
     move the cup left then forward / make it move to the left and after that away
     which box is the tallest / which one is the roundest / tell me which is the thinnest
     knock over the tall box / make it fall over / make the cup disappear / topple it
+    which is the odd one out / what's the odd one out / which doesn't belong
+    is the box taller than the cup / tell me whether object 1 is thinner than object 2
 
 References grade an adjective as well: "the tallest box", "the rounder one", "the
 shortest" pick, among the objects that fit the rest of the description, the one the

@@ -150,7 +150,8 @@ def report(learned, bus, tmp_path):
     page = index.read_text()
     plans = page.split("Plan success (3.6, 4.4)</h2>")[1].split("<h2>")[0]
     assert "2/3 (67 %)" in plans and "of the oracle" in plans and "no plan 1" in plans
-    for title in ("Table 4.1", "Verb categories", "Table 4.2", "Table 4.4", "Table 4.8"):
+    titles = ("Table 4.1", "Verb categories", "Table 4.2", "Table 4.4", "Table 4.8")
+    for title in (*titles, "Relative adjectives (5.1)"):
         assert title in page
     pngs = ("labels.png", "confusion.png", "som.png", "prototypes.png", "costs.png")
     pngs += ("placements.png", "relief.png", "kinect.png")

@@ -101,6 +101,21 @@ PARAPHRASES = {
         "can you please make the cup disappear?",
         "make the cup disappear please",
     ],
+    "which is the odd one out": [
+        "Which one is the odd one out?",
+        "what is the odd one out",
+        "What's the odd one out?",
+        "which doesn't belong?",
+        "which object does not belong",
+        "can you tell me which one is the odd one out?",
+    ],
+    "is the box taller than the cup": [
+        "Is the box taller than the cup?",
+        "tell me if the box is taller than the cup",
+        "tell me whether the box is taller than the cup",
+        "can you tell me whether the box is taller than the cup?",
+        "please tell me if the box is taller than the cup",
+    ],
     "move the cup left then forward": [
         "move the cup left and then forward",
         "move the cup to the left and then away",
