@@ -105,7 +105,9 @@ class WordGuess(Reply):
 
 
 class ClassifyReply(Reply):
-    """targets: ``noun`` and each adjective pair -> model name -> guess."""
+    """targets: ``noun`` and each adjective pair -> model name -> guess; a8: the object's
+    A8 as the words see it (the object put at the run's median position, as they were
+    learned)."""
 
     targets: dict[str, dict[str, WordGuess]]
     a8: list[float]

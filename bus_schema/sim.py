@@ -331,7 +331,7 @@ SIM_RPC = register(
         template="{robot}/sim[/{instance}]/rpc",
         kind="rpc",
         service="simulator",
-        users=("calibration", "experiment", "planner", "language"),
+        users=("calibration", "experiment", "planner", "language", "concept"),
         doc="the simulated world: reset, spawn, remove, objects, state, act, settle, reach",
         ops={
             Reset: ResetReply,

@@ -14,6 +14,15 @@ From the store's interactions (objects perception saw) and the affordance predic
 5. relative adjectives (5.1, ``relative``): taller / thicker / rounder of a pair of
    objects, when the caller gives the objects' true geometry (the tutor's).
 
+The words' affordance vectors (A48, A8 of every noun instance, and of every object
+classified or compared later) are those of the object put at one place: the run's median
+perceived position (``WORD_POSE``, ``word_view``), its own size, shape and height kept. An
+adjective or a noun says what an object is wherever it stands, while the affordance
+predictors (rightly) say what it affords where it stands: with the perceived position in,
+an instance's A48 told first whether the arms reach it (the predictors lean on pose and
+size since the repeatable-interactions issue) and the words learned from it fell 5-7
+points. (The thesis's objects stood in front of the robot.)
+
 Features are scaled to [0, 1] by their range over the run (``Scale``), so effects lie in
 [-1, 1]; the SOM sees continuous effects shifted to [0, 1] and the presence change raw
 (a discrete feature).
@@ -35,6 +44,7 @@ from core.vocabulary import PAIR_OF
 from services.concept import prototypes, relative, som, words
 
 Affordances = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
+WORD_POSE = ("pos_x", "pos_y")  # set to the run's median for the words' affordance vectors
 
 
 @dataclasses.dataclass
@@ -91,6 +101,7 @@ class ConceptModel:
     seconds: dict[str, float]
     relative_models: dict = dataclasses.field(default_factory=dict)  # pair -> model -> fit
     relative_accuracy: dict = dataclasses.field(default_factory=dict)
+    word_pose: dict = dataclasses.field(default_factory=dict)  # WORD_POSE -> the run's median
 
     def categorise(self, effect: np.ndarray, distance: str) -> tuple[str, dict[str, float]]:
         """The effect category of a raw effect vector under ``distance``."""
@@ -99,6 +110,14 @@ class ConceptModel:
         members = [self.members[c] for c in p.categories]
         k, d = distances.nearest(f, distance, p.means, p.variances, p.symbols != "*", members)
         return p.categories[k], dict(zip(p.categories, d.tolist(), strict=True))
+
+
+def word_view(features: np.ndarray, names: list[str], pose: dict[str, float]) -> np.ndarray:
+    """``features`` with the ``pose`` columns set (the object put at the words' place)."""
+    out = np.array(features, dtype=float)
+    for name, value in pose.items():
+        out[names.index(name)] = value
+    return out
 
 
 def instances_of(items) -> list[Instance]:
@@ -285,8 +304,9 @@ def learn(
     started = time.perf_counter()
     progress("adjectives and nouns (A48, A8, appearance)")
     insts = instances_of(items)
+    pose = {n: float(np.median([i.appearance[names.index(n)] for i in insts])) for n in WORD_POSE}
     for inst in insts:
-        inst.a48, inst.a8 = affordances(inst.appearance)
+        inst.a48, inst.a8 = affordances(word_view(inst.appearance, names, pose))
     models, word_acc, adjective_protos, appearance, nouns = learn_words(
         insts, scale, folds=folds, seed=seed
     )
@@ -331,6 +351,7 @@ def learn(
         seconds=seconds,
         relative_models=relative_models,
         relative_accuracy=relative_acc,
+        word_pose=pose,
     )
 
 

@@ -81,6 +81,12 @@ class Concept:
             ) from None
         return np.array(reply.a48), np.array(reply.a8)
 
+    def _word_affordances(self, model, features: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """A48 and A8 of the object put at the words' place (``learn.word_view``), as the
+        words were learned from."""
+        pose = getattr(model, "word_pose", {})
+        return self._affordances(learner.word_view(features, model.names, pose))
+
     def _catalogue(self) -> dict | None:
         """The objects' true shape and size from a live simulator (the relative
         adjectives' tutor, as the simulator is every label's); None when none answers."""
@@ -225,7 +231,7 @@ class Concept:
     def handle_classify(self, req: msg.Classify) -> msg.ClassifyReply:
         model = self._current()
         features = self._features(req.features, "features")
-        a48, a8 = self._affordances(features)
+        a48, a8 = self._word_affordances(model, features)
         targets = learner.classify(model, features, a48, a8)
         return msg.ClassifyReply(
             targets={
@@ -245,7 +251,10 @@ class Concept:
         model = self._current()
         a, b = self._features(req.a, "a"), self._features(req.b, "b")
         found = learner.compare(
-            model, (a, self._affordances(a)[0]), (b, self._affordances(b)[0]), req.adjective
+            model,
+            (a, self._word_affordances(model, a)[0]),
+            (b, self._word_affordances(model, b)[0]),
+            req.adjective,
         )
         if not found:
             why = getattr(model, "relative_accuracy", {}).get("skipped", "not learned")

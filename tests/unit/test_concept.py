@@ -358,3 +358,17 @@ def test_relative_adjectives_rank_pairs_and_hold_on_novel_pairs():
     assert np.allclose(relative.more(model, x) + relative.more(model, -x), 1.0)  # a swap
     with pytest.raises(ValueError, match="no relative adjective"):
         relative.degree("heavy-light", "box", (0.1, 0.1, 0.1))
+
+
+def test_the_words_see_every_object_at_one_place():
+    from core.features import LAYOUT
+    from services.concept.learn import WORD_POSE, word_view
+
+    names = list(LAYOUT)
+    features = np.arange(len(names), dtype=float)
+    seen = word_view(features, names, {"pos_x": -0.35, "pos_y": 0.02})
+    assert set(WORD_POSE) == {"pos_x", "pos_y"}
+    assert seen[names.index("pos_x")] == -0.35 and seen[names.index("pos_y")] == 0.02
+    others = [k for k, n in enumerate(names) if n not in WORD_POSE]
+    assert np.array_equal(seen[others], features[others])  # size, shape, height kept
+    assert features[names.index("pos_x")] == names.index("pos_x")  # the input untouched
