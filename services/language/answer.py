@@ -346,12 +346,15 @@ class Answerer:
             mine.append(
                 f"is {article} {' '.join(its)}" if words["noun"] else f"is {' and '.join(its)}"
             )
-        behaviors: dict[tuple[str, str], list[str]] = {}  # (theirs, its) -> behaviors
+        by_theirs: dict[str, list[str]] = {}  # their shared effect -> behaviors
+        by_mine: dict[str, list[str]] = {}  # its effect -> behaviors
         for a, shared in words["affordance"]:
-            behaviors.setdefault((shared, a.value), []).append(a.key)
-        for (shared, value), keys in behaviors.items():
+            by_theirs.setdefault(shared, []).append(a.key)
+            by_mine.setdefault(a.value, []).append(a.key)
+        for shared, keys in by_theirs.items():
             theirs.append(f"would {EFFECT_WORDS[shared]} if I {' or '.join(keys)} them")
-            mine.append(f"would {EFFECT_WORDS[value]}")
+        for value, keys in by_mine.items():
+            mine.append(f"would {EFFECT_WORDS[value]} if I {' or '.join(keys)} it")
         return (
             f"{best.description()[0].upper()}{best.description()[1:]} is the odd one out: "
             f"the others {' and '.join(theirs)}; it {' and '.join(mine)}."

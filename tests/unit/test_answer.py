@@ -195,7 +195,8 @@ def test_the_odd_one_out_is_named_with_what_the_others_share():
     assert status == "ok" and clauses[0][0].kind == "odd_one_out"
     assert answer == (
         "Object 2 (a tall box) is the odd one out: the others are short and would not change "
-        "if I push-left or push-right them; it is tall and would fall over."
+        "if I push-left or push-right them; it is tall and would fall over if I push-left or "
+        "push-right it."
     )
     robot = FakeRobot()  # "it" is then the odd one just named
     answerer = Answerer(robot)
