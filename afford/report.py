@@ -210,6 +210,7 @@ class Report:
             self.section("Concepts", "<p>No concepts learned yet (`afford learn`).</p>")
         report_words.novel(self)
         report_extras.plan_success(self)
+        report_extras.odd_one_out(self)
         report_extras.kinect_frame(self)
         config = next((r.config for r in self.client.affordance.runs().runs if r.run == run), {})
         report_extras.provenance(self, run, config)

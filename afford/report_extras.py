@@ -258,6 +258,46 @@ def write_csvs(page: str, out: Path) -> str:
     return "".join(linked) + parts[-1]
 
 
+def odd_one_out(report) -> None:
+    """The odd-one-out game's benchmark runs (``benchmarks/bench_odd_one_out.py --json
+    data/odd_one_out*.json``), one row per run, with the word models that named the objects
+    and chance beside."""
+    paths = sorted(report.data.glob("odd_one_out*.json"))
+    title = "The odd one out (5.1)"
+    if not paths:
+        report.section(
+            title,
+            "<p>Not measured for this data folder: run <code>python "
+            "benchmarks/bench_odd_one_out.py --json data/odd_one_out.json</code> with the "
+            "stack up.</p>",
+        )
+        return
+    rows, transcript = [], ""
+    for path in paths:
+        doc = json.loads(path.read_text())
+        naming = doc.get("naming", {})
+        cells = [path.name, f"{naming.get('noun', '?')} / {naming.get('adjective', '?')}"]
+        for kind in ("noun", "adjective", "all"):
+            k = doc.get(kind, {})
+            n = k.get("scenes", 0)
+            cells.append(f"{k.get('right', 0)}/{n} ({100 * k.get('right', 0) / max(1, n):.0f} %)")
+        cells.append(f"{100 * doc.get('all', {}).get('chance', 0):.0f} %")
+        cells.append(doc.get("measured", "?"))
+        rows.append(cells)
+        transcript = transcript or doc.get("transcript", "")
+    head = ["run", "naming models", "odd by noun", "odd by adjective", "all", "chance",
+            "measured"]  # fmt: skip
+    parts = [
+        "<p>Seeded scenes of 3-5 objects with one odd object by construction (by noun, or by "
+        "one adjective pair with the others alike); the language service's "
+        "<code>odd_one_out</code> names it from the learned words and affordances.</p>",
+        report.table(head, rows, "Odd one out"),
+    ]
+    if transcript:
+        parts.append(f"<pre>{html.escape(transcript)}</pre>")
+    report.section(title, *parts)
+
+
 def plan_success(report) -> None:
     """The planner's benchmark (``benchmarks/bench_plan_success.py --json
     data/plan_success.json``): reachable goals per distance and ablation, the uniform goals

@@ -2,6 +2,9 @@
 
     afford up && python benchmarks/bench_odd_one_out.py [--scenes 40] [--seed 0] [--json F]
 
+(``--json data/odd_one_out.json``, or any ``data/odd_one_out*.json``: the report shows
+each, with the word models that named the objects.)
+
 Needs a stack with learned models (`afford collect --full && afford learn`). Each scene is
 3-5 catalogue objects on a reset table, two rows in front of the robot (x -0.28 / -0.42 m,
 y spread over -0.2 .. 0.2 m, seeded yaws), with one odd object by construction:
@@ -108,7 +111,7 @@ def main() -> int:
         rng = np.random.default_rng(args.seed)
         results = {"noun": [], "adjective": []}
         chance = {"noun": [], "adjective": []}
-        transcript = ""
+        transcript, naming = "", {}
         for n, kind in zip(range(args.scenes), itertools.cycle(("noun", "adjective"))):
             k = int(rng.integers(3, 6))
             objects, odd = [], -1
@@ -130,7 +133,7 @@ def main() -> int:
             bus.sim.settle(max_time=2.0)
             try:
                 reply = language.odd_one_out(objects=ids, timeout=120)
-                named, answer = reply.odd, reply.answer
+                named, answer, naming = reply.odd, reply.answer, reply.naming
             except RpcError as exc:  # perception did not see them all
                 named, answer = -1, f"({exc.code}: {exc.message})"
             right = named == ids[odd]
@@ -147,7 +150,9 @@ def main() -> int:
         figures = {
             "measured": datetime.date.today().isoformat(),
             "command": " ".join(["python benchmarks/bench_odd_one_out.py", *sys.argv[1:]]),
+            "naming": naming,
         }
+        print(f"naming {naming.get('noun', '?')} {naming.get('adjective', '?')}")
         for kind in ("noun", "adjective", "all"):
             hits = (results["noun"] + results["adjective"]) if kind == "all" else results[kind]
             odds = (chance["noun"] + chance["adjective"]) if kind == "all" else chance[kind]

@@ -62,11 +62,13 @@ class OddScore(Reply):
 class OddOneOutReply(Reply):
     """``odd``: the id of the object that does not belong, -1 when no single one stands
     out (a tie, or nothing differs); ``answer``: the same in words; per object its score
-    (the weighted count of its standouts, ``services/language/odd.py``)."""
+    (the weighted count of its standouts, ``services/language/odd.py``); naming: the word
+    models that named the objects (``noun``, ``adjective``)."""
 
     odd: int
     answer: str
     objects: list[OddScore]
+    naming: dict[str, str] = {}
 
 
 LANGUAGE_RPC = register(

@@ -159,6 +159,7 @@ class Language:
                 )
                 for s, score, why in zip(seen, verdict.scores, verdict.reasons, strict=True)
             ],
+            naming={"noun": self.noun_model, "adjective": self.adjective_model},
         )
 
 

@@ -3,6 +3,8 @@ learn, categories, prototypes, classify and categorise, bad requests, and the re
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -146,10 +148,19 @@ def report(learned, bus, tmp_path):
     _, items, affordance_dir, concept_dir = learned
     models = [affordance_dir / "models", concept_dir / "models"]  # each host's result files
     write_plan_success(tmp_path / "plan_success.json")
+    odd = {"measured": "2026-12-17", "command": "python benchmarks/bench_odd_one_out.py",
+           "naming": {"noun": "SNL", "adjective": "SAL"},
+           "noun": {"right": 9, "scenes": 10, "chance": 0.25},
+           "adjective": {"right": 8, "scenes": 10, "chance": 0.3},
+           "all": {"right": 17, "scenes": 20, "chance": 0.275},
+           "transcript": '$ afford ask "which one is the odd one out?"\nObject 2 ...'}  # fmt: skip
+    (tmp_path / "odd_one_out_s.json").write_text(json.dumps(odd))
     index = Report(tmp_path, tmp_path / "report", Client(bus), models).build()
     page = index.read_text()
     plans = page.split("Plan success (3.6, 4.4)</h2>")[1].split("<h2>")[0]
     assert "2/3 (67 %)" in plans and "of the oracle" in plans and "no plan 1" in plans
+    game = page.split("The odd one out (5.1)</h2>")[1].split("<h2>")[0]
+    assert "SNL / SAL" in game and "17/20 (85 %)" in game and "28 %" in game
     titles = ("Table 4.1", "Verb categories", "Table 4.2", "Table 4.4", "Table 4.8")
     for title in (*titles, "Relative adjectives (5.1)"):
         assert title in page

@@ -356,6 +356,7 @@ def test_the_odd_one_out_op_and_question(stack):
     reply = call(stack, LANG, {"op": "odd_one_out"}, timeout=300)
     assert sorted(o["id"] for o in reply["objects"]) == ids
     assert reply["odd"] in [*ids, -1]
+    assert reply["naming"] == {"noun": "A48-NL", "adjective": "A48-AL"}  # the defaults
     for entry in reply["objects"]:
         weights = {"noun": 2.0, "adjective": 1.0, "affordance": 0.5}
         assert entry["score"] == sum(weights[s["kind"]] for s in entry["standouts"])
