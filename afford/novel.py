@@ -19,6 +19,7 @@ import zenoh
 
 from bus_schema.sim import BEHAVIORS, Body
 from core.matching import nearest
+from core.vocabulary import NOUNS
 from services.common.client import Client
 from services.experiment.collect import workers
 
@@ -61,9 +62,6 @@ def mesh_object() -> dict | None:
         "scale": DUCK_SCALE,
         "mass": 0.1,
     }
-
-
-NOUNS = ("ball", "box", "cup", "cylinder")
 
 
 def noun_of(label: str) -> str:

@@ -258,6 +258,15 @@ def write_csvs(page: str, out: Path) -> str:
     return "".join(linked) + parts[-1]
 
 
+def not_measured(report, title: str, benchmark: str) -> None:
+    """A benchmark's section before it was run: the command that makes it."""
+    report.section(
+        title,
+        f"<p>Not measured for this data folder: run <code>python benchmarks/{benchmark}</code> "
+        "with the stack up.</p>",
+    )
+
+
 def odd_one_out(report) -> None:
     """The odd-one-out game's benchmark runs (``benchmarks/bench_odd_one_out.py --json
     data/odd_one_out*.json``), one row per run, with the word models that named the objects
@@ -265,12 +274,7 @@ def odd_one_out(report) -> None:
     paths = sorted(report.data.glob("odd_one_out*.json"))
     title = "The odd one out (5.1)"
     if not paths:
-        report.section(
-            title,
-            "<p>Not measured for this data folder: run <code>python "
-            "benchmarks/bench_odd_one_out.py --json data/odd_one_out.json</code> with the "
-            "stack up.</p>",
-        )
+        not_measured(report, title, "bench_odd_one_out.py --json data/odd_one_out.json")
         return
     rows, transcript = [], ""
     for path in paths:
@@ -304,11 +308,10 @@ def plan_success(report) -> None:
     beside the oracle's count; a note on how to make it when it has not been run."""
     path = report.data / "plan_success.json"
     if not path.exists():
-        report.section(
+        not_measured(
+            report,
             "Plan success (3.6, 4.4)",
-            "<p>Not measured for this data folder: run <code>python "
-            "benchmarks/bench_plan_success.py --goals 50 --uniform 20 --json "
-            "data/plan_success.json</code> with the stack up.</p>",
+            "bench_plan_success.py --goals 50 --uniform 20 --json data/plan_success.json",
         )
         return
     doc = json.loads(path.read_text())

@@ -175,3 +175,12 @@ def alive_instances(session: zenoh.Session, robot: str = keys.ROBOT, timeout: fl
             _, service, instance = keys.parse_alive(str(reply.ok.key_expr))
             found.add((service, instance))
     return sorted(found)
+
+
+def live_instances(
+    session: zenoh.Session, service: str, robot: str = keys.ROBOT
+) -> list[str | None]:
+    """The live instances of ``service`` as a ``Client`` names them (None: the unscaled
+    one), sorted."""
+    found = {i for s, i in alive_instances(session, robot) if s == service}
+    return [None if i == keys.MAIN else i for i in sorted(found)]

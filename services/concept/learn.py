@@ -361,14 +361,13 @@ def compare(model: ConceptModel, a: tuple[np.ndarray, np.ndarray], b: tuple, adj
     pair = PAIR_OF.get(adjective)
     if pair not in model.relative_models:
         return None
-    names = model.names
+    va, vb = (relative.inputs(np.atleast_2d(a48), np.atleast_2d(model.scale.features(f)),
+                              model.names) for f, a48 in (a, b))  # fmt: skip
     out = {}
     for name, fitted in model.relative_models[pair].items():
         if fitted is None:
             continue
-        va, vb = (relative.inputs(np.atleast_2d(a48), np.atleast_2d(model.scale.features(f)),
-                                  names)[name] for f, a48 in (a, b))  # fmt: skip
-        p = float(relative.more(fitted, va - vb)[0])
+        p = float(relative.more(fitted, va[name] - vb[name])[0])
         out[name] = p if adjective == pair.split("-")[1] else 1.0 - p
     return out
 

@@ -18,11 +18,10 @@ from pathlib import Path
 import numpy as np
 
 from bus_schema import concept as msg
-from bus_schema import keys
 from bus_schema.errors import BadRequest, NotFound, RequestError, RpcError
 from bus_schema.sim import BEHAVIORS
 from core.vocabulary import PAIR_OF as ADJECTIVES
-from services.common.bus import alive_instances
+from services.common.bus import live_instances
 from services.common.client import Client
 from services.common.experience import iter_run
 from services.common.models import load_newest, why_not
@@ -90,12 +89,11 @@ class Concept:
     def _catalogue(self) -> dict | None:
         """The objects' true shape and size from a live simulator (the relative
         adjectives' tutor, as the simulator is every label's); None when none answers."""
-        live = [i for s, i in alive_instances(self.node.session, self.node.config.robot)
-                if s == "simulator"]  # fmt: skip
+        robot = self.node.config.robot
+        live = live_instances(self.node.session, "simulator", robot)
         if not live:
             return None
-        instance = None if live[0] == keys.MAIN else live[0]
-        sim = Client(self.node.session, self.node.config.robot).of(instance).sim
+        sim = Client(self.node.session, robot).of(live[0]).sim
         try:
             entries = sim.catalogue(timeout=30).objects
         except RpcError as exc:

@@ -32,7 +32,6 @@ warnings.filterwarnings(
     "ignore", message="The `probability` parameter was deprecated", category=FutureWarning
 )
 
-NOUNS = ("ball", "box", "cup", "cylinder")
 INPUTS = {"A48": "a48", "A8": "a8", "S": "appearance"}
 GRID = {"svc__C": [1.0, 10.0, 100.0], "svc__gamma": ["scale", 0.1]}
 

@@ -1,113 +1,40 @@
 """Answering a parsed question about the table (bus-free): resolve the object meant, then
-say what it is, whether it has an adjective, what a behavior would do to it, what makes an
-effect happen, or do it (a behavior, a move in steps).
+say what it is, whether it has an adjective, which is the most so, whether one is more so
+than another, which is the odd one out, what a behavior would do to it, what makes an
+effect happen; commands are done by ``actions.Actions``.
 
-What the robot knows and does comes through a small protocol (``Robot``: the affordance
-predictions, a behavior done, a move planned and carried out, an effect planned); the
-language service implements it over the bus, the unit tests over a fake table. The table
-itself comes in as ``Seen`` objects (what perception sees, what the concept service calls
-them).
+What the robot knows and does comes through a small protocol (``terms.Robot``: the
+affordance predictions, a behavior done, a move planned and carried out, an effect
+planned, a comparison); the language service implements it over the bus, the unit tests
+over a fake table. The table itself comes in as ``Seen`` objects (what perception sees,
+what the concept service calls them).
 """
 
 from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable
-from typing import Protocol
 
 import numpy as np
 
-from bus_schema.sim import BEHAVIORS, EFFECTS
+from bus_schema.sim import EFFECTS
 from core.vocabulary import PAIR_OF, PAIRS
 from services.language import grammar, odd
-
-EFFECT_WORDS = {
-    "moved-left": "move left",
-    "moved-right": "move right",
-    "moved-forward": "move forward",
-    "pulled": "come closer",
-    "grasped": "be grasped",
-    "knocked": "fall over",
-    "disappeared": "disappear",
-    "no-change": "not change",
-}
-PAST = {
-    "moved-left": "it moved left",
-    "moved-right": "it moved right",
-    "moved-forward": "it moved forward",
-    "pulled": "it came closer",
-    "grasped": "I got it",
-    "knocked": "it fell over",
-    "disappeared": "it is gone",
-    "no-change": "nothing changed",
-}
-STEP = 0.20  # m: "move it left" moves it this far
-OFFSETS = {"left": (0.0, -STEP), "right": (0.0, STEP), "forward": (-STEP, 0.0), "back": (STEP, 0.0)}
+from services.language.actions import Actions
+from services.language.terms import (
+    EFFECT_WORDS,
+    SURE,
+    TIE,
+    Clarify,
+    Refusal,
+    Robot,
+    Seen,
+    degree,
+    percent,
+)
 
 
-@dataclasses.dataclass
-class Seen:
-    """An object on the table as the robot knows it."""
-
-    id: int
-    position: tuple[float, float]
-    features: np.ndarray | None
-    noun: tuple[str, float] = ("thing", 0.0)
-    adjectives: dict[str, tuple[str, float]] = dataclasses.field(default_factory=dict)
-
-    def description(self) -> str:
-        words = [self.adjectives[p][0] for p in PAIRS if p in self.adjectives] + [self.noun[0]]
-        article = "an" if words[0][0] in "aeiou" else "a"
-        return f"object {self.id} ({article} {' '.join(words)})"
-
-    def has(self, adjective: str) -> bool:
-        pair = PAIR_OF[adjective]
-        return pair in self.adjectives and self.adjectives[pair][0] == adjective
-
-
-class Clarify(Exception):
-    """The sentence needs an answer from the user first (an ambiguous reference, say)."""
-
-
-class Refusal(Exception):
-    """Nothing to do: say why (no such object, nothing learned yet ...)."""
-
-
-SURE = 0.3  # a behavior that gives an effect this often is the way to it, without a plan
-TIE = 0.02  # two objects whose degrees of an adjective differ by less are asked about
-
-
-def degree(seen: Seen, adjective: str) -> float:
-    """How ``adjective`` the adjective model calls the object: its confidence when its
-    label is that adjective, one minus it when the label is the pair's other word."""
-    label, conf = seen.adjectives[PAIR_OF[adjective]]
-    return conf if label == adjective else 1.0 - conf
-
-
-def percent(p: float) -> str:
-    return f"{100 * p:.0f} %"
-
-
-class Robot(Protocol):
-    def effects(self, features: np.ndarray) -> dict[str, np.ndarray]:
-        """Per behavior, the probabilities of the 8 effects (``EFFECTS`` order)."""
-
-    def do(self, behavior: str, object_id: int) -> str:
-        """Run a behavior on the object and let it settle: the effect label."""
-
-    def move(self, object_id: int, dx: float, dy: float) -> tuple[bool, list[str], str]:
-        """Move the object by (dx, dy) m in steps: success, behaviors done, why not.
-        Raises Refusal when it cannot even start."""
-
-    def plan_effect(self, object_id: int, effect: str) -> list[str]:
-        """Behaviors that bring ``effect`` about in steps; empty when none does."""
-
-    def compare(self, a: np.ndarray, b: np.ndarray, adjective: str) -> dict[str, float]:
-        """P(the object of features ``a`` is more ``adjective`` than that of ``b``) by each
-        relative-adjective model (AS first). Raises Refusal when none was learned."""
-
-
-class Answerer:
+class Answerer(Actions):
     """Answers meanings about a scene; remembers the object "it" refers to."""
 
     def __init__(self, robot: Robot):
@@ -204,7 +131,7 @@ class Answerer:
             )
             word = grammar.SUPERLATIVE[meaning.adjective]
             return (
-                f"{best.description()[0].upper()}{best.description()[1:]} is the {word} "
+                f"{best.sentence_start()} is the {word} "
                 f"({meaning.adjective} {percent(degree(best, meaning.adjective))}"
                 f"{'; ' + others if others else ''})."
             )
@@ -321,103 +248,11 @@ class Answerer:
         return self.odd_text(seen, verdict)
 
     def odd_text(self, seen: list[Seen], verdict: odd.Verdict) -> str:
+        """The verdict in words; the odd object becomes "it"."""
         if verdict.odd is None:
-            top = max(verdict.scores)
-            tied = [s.id for s, score in zip(seen, verdict.scores, strict=True) if score == top]
-            if top == 0:
-                return (
-                    "None of them is the odd one out: no object differs where all the others agree."
-                )
-            names = ", ".join(f"object {i}" for i in tied[:-1]) + f" and object {tied[-1]}"
-            return f"I cannot tell: {names} each stand out as much as the other."
+            return odd.no_single_one([s.id for s in seen], verdict.scores)
         best = self._remember(seen[verdict.odd])
-        reasons = verdict.reasons[verdict.odd][:3]
-        words = {kind: [(a, shared) for a, shared in reasons if a.kind == kind]
-                 for kind in odd.WEIGHTS}  # fmt: skip
-        theirs, mine = [], []
-        if words["noun"] or words["adjective"]:
-            their = [shared for _, shared in words["adjective"]]
-            its = [a.value for a, _ in words["adjective"]]
-            for a, shared in words["noun"]:
-                their.append(f"{shared}es" if shared == "box" else f"{shared}s")
-                its.append(a.value)
-            article = "an" if its[0][0] in "aeiou" else "a"
-            theirs.append(f"are {' '.join(their)}")
-            mine.append(
-                f"is {article} {' '.join(its)}" if words["noun"] else f"is {' and '.join(its)}"
-            )
-        by_theirs: dict[str, list[str]] = {}  # their shared effect -> behaviors
-        by_mine: dict[str, list[str]] = {}  # its effect -> behaviors
-        for a, shared in words["affordance"]:
-            by_theirs.setdefault(shared, []).append(a.key)
-            by_mine.setdefault(a.value, []).append(a.key)
-        for shared, keys in by_theirs.items():
-            theirs.append(f"would {EFFECT_WORDS[shared]} if I {' or '.join(keys)} them")
-        for value, keys in by_mine.items():
-            mine.append(f"would {EFFECT_WORDS[value]} if I {' or '.join(keys)} it")
-        return (
-            f"{best.description()[0].upper()}{best.description()[1:]} is the odd one out: "
-            f"the others {' and '.join(theirs)}; it {' and '.join(mine)}."
-        )
-
-    @staticmethod
-    def _behaviors(word: str) -> list[str]:
-        if word == "push":
-            return ["push-left", "push-right", "push-forward"]
-        if word == "grasp":
-            return ["top-grasp", "side-grasp"]
-        return [word]
-
-    def act(self, seen: Seen, behavior: str) -> str:
-        if behavior == "push":
-            raise Clarify(f"Which way shall I push object {seen.id}: left, right or forward?")
-        if behavior == "grasp":
-            per = self.effects(seen)
-            column = EFFECTS.index("grasped")
-            behavior = max(("top-grasp", "side-grasp"), key=lambda b: per[b][column])
-        if behavior not in BEHAVIORS:
-            raise Refusal(f"I cannot {behavior}.")
-        effect = self.robot.do(behavior, seen.id)
-        return f"I did {behavior} on object {seen.id}: {PAST[effect]}."
-
-    def ranked(self, seen: Seen, effect: str) -> list[tuple[float, str]]:
-        """(probability of ``effect``, behavior) for every behavior, likeliest first."""
-        column = EFFECTS.index(effect)
-        per = self.effects(seen)
-        return sorted(((float(p[column]), b) for b, p in per.items()), reverse=True)
-
-    def bring_about(self, seen: Seen, effect: str) -> str:
-        """Do what most likely makes ``effect`` happen to the object: the best behavior when
-        one gives it with at least ``SURE``, else the planner's steps; stop when it happened."""
-        p, best = self.ranked(seen, effect)[0]
-        goal = EFFECT_WORDS[effect]
-        steps = [best] if p >= SURE else self.robot.plan_effect(seen.id, effect)
-        if not steps:
-            return f"Nothing I can do makes object {seen.id} {goal} (best: {best}, {percent(p)})."
-        done = []
-        for behavior in steps:
-            happened = self.robot.do(behavior, seen.id)
-            done.append(f"{behavior} ({PAST[happened]})")
-            if happened == effect:
-                return f"I did {' then '.join(done)} on object {seen.id}: done."
-        return f"I did {' then '.join(done)} on object {seen.id}, but it did not {goal}."
-
-    def move(self, seen: Seen, directions: tuple[str, ...]) -> str:
-        lines = []
-        for direction in directions:
-            dx, dy = OFFSETS[direction]
-            try:
-                success, behaviors, why = self.robot.move(seen.id, dx, dy)
-            except Refusal as exc:
-                lines.append(f"could not move object {seen.id} {direction}: {exc}")
-                break
-            steps = " then ".join(behaviors) or "nothing"
-            if success:
-                lines.append(f"moved object {seen.id} {direction} ({steps})")
-            else:
-                lines.append(f"tried to move object {seen.id} {direction} ({steps}) but {why}")
-                break
-        return "I " + "; then I ".join(lines) + "."
+        return odd.explain(best.sentence_start(), verdict.reasons[verdict.odd], EFFECT_WORDS)
 
     def ask(
         self, meanings: list[grammar.Meaning], scene: Callable[[], list[Seen]]

@@ -41,7 +41,8 @@ import re
 
 from lark import Lark, Token, Transformer, exceptions
 
-NOUNS = ("ball", "box", "cup", "cylinder")
+from core.vocabulary import NOUNS
+
 PLURALS = {"balls": "ball", "boxes": "box", "cups": "cup", "cylinders": "cylinder"}
 ADJECTIVES = ("edgy", "round", "short", "tall", "thin", "thick")
 #: comparatives and superlatives -> the adjective they grade ("the taller one", "the tallest")
@@ -212,10 +213,10 @@ def vocabulary() -> dict[str, list[str]]:
     }  # fmt: skip
 
 
-ODD = ("odd", "out", "does", "doesnt", "belong", "than")  # the odd one out; "taller than"
+FORM_WORDS = ("odd", "out", "does", "doesnt", "belong", "than")  # odd one out; taller than
 KNOWN = (
     set(NOUNS) | set(PLURALS) | set(ADJECTIVES) | set(GRADED) | set(DIRECTIONS) | set(FILLER)
-    | set(ODD) | {"happens"}
+    | set(FORM_WORDS) | {"happens"}
 )  # fmt: skip
 EFFECT_GOALS = ("knocked", "disappeared", "grasped", "pulled")  # what "make X ..." can ask for
 

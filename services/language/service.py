@@ -136,10 +136,11 @@ class Language:
                         field="objects", code="not_found",
                     )  # fmt: skip
                 scene = [s for s in scene if s.id in set(req.objects)]
-            if sum(s.features is not None for s in scene) < 3:
+            seen_count = sum(s.features is not None for s in scene)
+            if seen_count < 3:
                 raise RequestError(
                     f"the odd one out needs 3 objects or more that perception sees; it sees "
-                    f"{sum(s.features is not None for s in scene)} of {len(scene)}",
+                    f"{seen_count} of {len(scene)}",
                     field="objects", code="conflict",
                 )  # fmt: skip
             seen, verdict = self.answerer.judge_odd(scene)
