@@ -206,6 +206,7 @@ class Report:
             report_words.words(self, concepts)
             report_words.word_prototypes(self, concepts)
             report_words.relative(self, concepts)
+            report_words.adverbs(self, concepts)
         else:
             self.section("Concepts", "<p>No concepts learned yet (`afford learn`).</p>")
         report_words.novel(self)

@@ -1,5 +1,6 @@
 """The report's adjective and noun sections: Table 4.4 and the noun accuracies, Tables 4.5,
-4.6 and 4.8 (prototypes), Tables 4.7 and 4.9 (novel objects)."""
+4.6 and 4.8 (prototypes), Tables 4.7 and 4.9 (novel objects); beyond the thesis (5.1) the
+relative adjectives and the adverbs."""
 
 from __future__ import annotations
 
@@ -104,6 +105,79 @@ def relative(report, concepts: list[dict]) -> None:
         f"over {len(learned)} seed(s).</p>",
         table_html(headers, rows),
     )
+
+
+def adverbs(report, concepts: list[dict]) -> None:
+    """Adverbs (thesis 5.1): per moving behavior and pair, the words' counts, chance, the
+    A48 and appearance (S) models and the appearance-without-the-behavior baseline
+    (S-all), stratified and by object, and the ceiling where bench_labels measured it."""
+    found = [c["results"].get("adverbs", {}) for c in concepts]
+    learned = [r for r in found if r and "skipped" not in r]
+    if not learned:
+        why = next((r["skipped"] for r in found if r.get("skipped")), "not learned")
+        report.section("Adverbs (5.1)", f"<p>Not learned: {why}.</p>")
+        return
+    path = report.data / "label_repeatability.json"
+    ceiling = json.loads(path.read_text()).get("adverbs", {}) if path.exists() else {}
+    rows, bars = [], []
+    for behavior, pairs in learned[0].items():
+        for pair, first in pairs.items():
+            counts = ", ".join(f"{w} {n}" for w, n in sorted(first["counts"].items()))
+            row = [behavior, pair, counts, f"{first['chance']:.1f}"]
+            if "skipped" in first:
+                rows.append([*row, *(["–"] * 6), first["skipped"]])
+                continue
+            for name in ("A48", "S", "S-all"):
+                for how in ("avg", "by_object"):
+                    row.append(mean_sd([r[behavior][pair][name][how] for r in learned]))
+            share = ceiling.get(behavior, {}).get(pair)
+            rows.append([*row, "–" if share is None else f"{share:.1f}"])
+            mean = {n: sum(r[behavior][pair][n]["avg"] for r in learned) / len(learned)
+                    for n in ("A48", "S", "S-all")}  # fmt: skip
+            bars.append((f"{behavior}\n{pair}", first["chance"], mean, share))
+    headers = ["behavior", "pair", "words (seed 0)", "chance %", "A48 %", "A48 by object %",
+               "S %", "S by object %", "S-all %", "S-all by object %", "ceiling %"]  # fmt: skip
+    where = (
+        "ceiling: the share of nudged placements whose adverb held "
+        "(benchmarks/bench_labels.py --json data/label_repeatability.json)"
+        if ceiling
+        else "ceiling: run benchmarks/bench_labels.py --json data/label_repeatability.json"
+    )
+    report.section(
+        "Adverbs (5.1)",
+        "<p>How a push or the pull moves an object: near or far (at least 15 cm), sliding or "
+        "rolling (its turn over times its radius at least half its path), smoothly or jerkily "
+        "(its speed fell below half its peak for 0.1 s and rose again), by the adverb tutor "
+        "from the stored pose series of every move (core/motion.py). Learned per behavior "
+        "from what perception saw before acting: the affordance vector where the object stood "
+        "(A48) and the whole appearance (S); the baselines are chance (the commoner word) and "
+        "S-all, the appearance without the behavior (one model over every behavior's moves). "
+        f"Stratified 5-fold and by object; mean ± sd over {len(learned)} seed(s); {where}. "
+        "Not learned: fast-slow (every push moves the hand at 0.15 m/s).</p>",
+        table_html(headers, rows),
+        _adverb_figure(report, bars),
+    )
+
+
+def _adverb_figure(report, bars) -> str:
+    """Per behavior and pair: each model's stratified accuracy against chance and the
+    ceiling."""
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(max(6.0, 0.75 * len(bars) + 1), 3.8))
+    x = range(len(bars))
+    for k, (name, colour) in enumerate((("A48", "C0"), ("S", "C1"), ("S-all", "C2"))):
+        ax.bar([i + (k - 1) * 0.27 for i in x], [b[2][name] for b in bars], 0.27,
+               label=name, color=colour)  # fmt: skip
+    ax.scatter(x, [b[1] for b in bars], marker="_", s=300, color="k", label="chance", zorder=3)
+    ceilings = [(i, b[3]) for i, b in zip(x, bars, strict=True) if b[3] is not None]
+    if ceilings:
+        ax.scatter(*zip(*ceilings, strict=True), marker="v", color="C3", label="ceiling", zorder=3)
+    ax.set_xticks(list(x), [b[0] for b in bars], fontsize=6, rotation=60, ha="right")
+    ax.set_ylim(40, 101)
+    ax.set_ylabel("accuracy % (stratified 5-fold)")
+    ax.legend(fontsize=7, ncol=5, loc="lower center", bbox_to_anchor=(0.5, 1.0))
+    return report.figure(fig, "adverbs", "Adverbs: each model against chance and the ceiling")
 
 
 def novel(report) -> None:

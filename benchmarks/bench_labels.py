@@ -12,6 +12,10 @@ than the share of placements whose label survives. ``--uniform`` draws the place
 uniformly over the table in front of the robot instead (no workspace margins): how much
 the margins matter. Prints that share per behavior, the label counts, the flips and the
 wall time; ``--json`` also writes them (the report shows them beside Table 4.1).
+
+The same runs give the adverbs' ceiling (``core.motion``): for the pushes and the pull,
+among the placements where the behavior and every nudge moved the object, the share whose
+adverb of each pair (near/far, sliding/rolling, smoothly/jerkily) every nudge kept.
 """
 
 from __future__ import annotations
@@ -28,6 +32,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from bus_schema.sim import BEHAVIORS  # noqa: E402
+from core import motion  # noqa: E402
 from sim.objects import load_catalogue  # noqa: E402
 from sim.placements import Placement, placements  # noqa: E402
 from sim.survey import interaction  # noqa: E402
@@ -73,16 +78,26 @@ def main() -> int:
     same = {b: 0 for b in BEHAVIORS}
     labels = {b: Counter() for b in BEHAVIORS}
     flips = Counter()
+    kept = {b: Counter() for b in motion.MOVING}  # pair -> placements whose adverb held
+    moved = Counter()  # behavior -> placements moved by it and by every nudge
     started = time.perf_counter()
     for p in chosen:
         spec = catalogue[p.name]
+        radius = spec.extents[2] / 2
         for behavior in BEHAVIORS:
-            a, _, _ = interaction(world, spec, p.x, p.y, behavior, 0, p.yaw)
-            others = [
-                interaction(world, spec, p.x + dx, p.y + dy, behavior, 0, p.yaw + dyaw)[0]
+            a, result, _ = interaction(world, spec, p.x, p.y, behavior, 0, p.yaw)
+            nudged = [
+                interaction(world, spec, p.x + dx, p.y + dy, behavior, 0, p.yaw + dyaw)
                 for dx, dy, dyaw in NUDGES[args.directions]
             ]
+            others = [b for b, _, _ in nudged]
             same[behavior] += all(b == a for b in others)
+            runs = [(a, result), *((b, r) for b, r, _ in nudged)]
+            if behavior in motion.MOVING and radius > 0 and all(x in motion.MOVES for x, _ in runs):
+                said = [motion.adverbs(motion.motion(r.samples), radius) for _, r in runs]
+                moved[behavior] += 1
+                for pair in motion.PAIRS:
+                    kept[behavior][pair] += all(w[pair] == said[0][pair] for w in said)
             labels[behavior][a] += 1
             for b in others:
                 if b != a:
@@ -98,6 +113,14 @@ def main() -> int:
     print(f"label_repeatability_mean {mean:.1f} %")
     for (behavior, name, a, b), k in flips.most_common(12):
         print(f"flip {behavior} {name} {a}<->{b} {k}")
+    adverbs = {
+        b: {pair: 100 * kept[b][pair] / moved[b] for pair in motion.PAIRS}
+        for b in motion.MOVING
+        if moved[b]
+    }
+    for behavior, shares_of in adverbs.items():
+        for pair, share in shares_of.items():
+            print(f"adverb_repeatability_{behavior}_{pair} {share:.1f} % (of {moved[behavior]})")
     interactions = n * len(BEHAVIORS) * (1 + len(NUDGES[args.directions]))
     print(f"wall {wall:.0f} s for {interactions} interactions ({interactions / wall:.1f}/s)")
     if args.json:
@@ -110,6 +133,8 @@ def main() -> int:
             "repeatability": shares,
             "labels": {b: dict(labels[b]) for b in BEHAVIORS},
             "flips": [[*k, v] for k, v in flips.most_common()],
+            "adverbs": adverbs,
+            "adverbs_moved": dict(moved),
         }
         args.json.write_text(json.dumps(doc, indent=1) + "\n")
     return 0

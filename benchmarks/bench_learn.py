@@ -25,6 +25,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from services.affordance.model import affordance_vectors  # noqa: E402
 from services.affordance.store import ExperienceStore, default_path  # noqa: E402
 from services.concept import learn as learner  # noqa: E402
+from sim.objects import load_catalogue  # noqa: E402
 
 
 def main() -> int:
@@ -54,12 +55,13 @@ def main() -> int:
         return out
 
     started = time.perf_counter()
-    model = learner.learn(items, names, affordances, seed=args.seed)
+    catalogue = {name: (e.shape, tuple(e.extents)) for name, e in load_catalogue().items()}
+    model = learner.learn(items, names, affordances, seed=args.seed, catalogue=catalogue)
     total = time.perf_counter() - started
     print(f"run {run} {len(items)} interactions")
     for stage, seconds in model.seconds.items():
         print(f"learn_{stage} {seconds:.1f} s")
-    print(f"learn_affordance_predictions {sum(calls):.1f} s ({len(calls)} instances)")
+    print(f"learn_affordance_predictions {sum(calls):.1f} s ({len(calls)} requests)")
     print(f"learn_total {total:.1f} s")
     for kind, row in model.soms.items():
         extra = f" (language withheld {row['effect_only']:.1f} %)" if "effect_only" in row else ""
@@ -71,6 +73,15 @@ def main() -> int:
         if "avg" in row:
             name = key.replace(":", "_")
             print(f"{name} {row['avg']:.1f} % (by object {row['by_object']:.1f} %)")
+    for behavior, pairs in model.adverb_accuracy.items():
+        for pair, row in pairs.items() if isinstance(pairs, dict) else ():
+            for source in ("A48", "S", "S-all"):
+                if source in row:
+                    figures = row[source]
+                    print(
+                        f"adverb_{behavior}_{pair}_{source} {figures['avg']:.1f} % (by object "
+                        f"{figures['by_object']:.1f} %, chance {row['chance']:.1f} %)"
+                    )
     return 0
 
 

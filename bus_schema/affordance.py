@@ -15,6 +15,7 @@ from bus_schema.sim import EFFECTS, Behavior
 #: Feature selections of ``train`` and ``evaluate``: the thesis's ReliefF weight > 0, every
 #: feature, or the box pose and size only (an ablation).
 SELECTIONS = ("relief", "all", "geometry")
+MANY = 20_000  # rows a predict_many takes (a thesis-size run has 2,478 interactions)
 Selection = Literal[SELECTIONS]
 
 #: A run's name: what ``afford collect --run`` takes (letters, digits, ``-_.``); where it
@@ -175,6 +176,18 @@ class PredictReply(Reply):
     a8: list[float]
 
 
+class PredictMany(Request, tag="predict_many"):
+    """The A48 and A8 affordance vectors of many objects at once (a row each, the
+    perception layout): what the concept learner asks for every instance of a run."""
+
+    features: Annotated[list[list[float]], msgspec.Meta(max_length=MANY)]
+
+
+class PredictManyReply(Reply):
+    a48: list[list[float]]
+    a8: list[list[float]]
+
+
 class Info(Request, tag="info"):
     """The current model: file, run, data hash, parameters, metrics."""
 
@@ -194,7 +207,7 @@ AFFORDANCE_RPC = register(
         service="affordance",
         users=("experiment", "concept", "planner", "language"),
         doc="the experience store (begin_run, record, runs, keys, interactions) and the "
-        "per-behavior effect predictors: train, evaluate, predict (A48, A8), info",
+        "per-behavior effect predictors: train, evaluate, predict (A48, A8), predict_many, info",
         ops={
             BeginRun: RunInfo,
             Record: RecordReply,
@@ -204,6 +217,7 @@ AFFORDANCE_RPC = register(
             Train: TrainReply,
             Evaluate: EvaluateReply,
             Predict: PredictReply,
+            PredictMany: PredictManyReply,
             Info: InfoReply,
         },
     )

@@ -9,6 +9,7 @@ import msgspec
 from bus_schema.registry import Port, register
 from bus_schema.rpc import Reply, Request
 from core.distances import DISTANCES
+from core.motion import MOVING
 from core.vocabulary import PAIR_OF
 
 PROTOTYPE_KINDS = ("effect", "adjective", "noun")
@@ -33,7 +34,9 @@ class LearnReply(Reply):
     accuracy; distance_accuracy: % of effects categorised right by each distance (5-fold);
     words: per model and target, 5-fold accuracy (``by_object``: folds grouped by object);
     seconds: per stage; relative: per adjective pair and model (AS, P) the accuracy of
-    the relative adjectives over pairs and on novel pairs (or why they were skipped)."""
+    the relative adjectives over pairs and on novel pairs (or why they were skipped);
+    adverbs: per moving behavior and adverb pair, the words' counts, chance and each
+    model's (A48, S) accuracy, stratified and by object (or why they were skipped)."""
 
     model: str
     run: str
@@ -45,6 +48,7 @@ class LearnReply(Reply):
     words: dict[str, dict]
     seconds: dict[str, float]
     relative: dict = {}
+    adverbs: dict = {}
 
 
 class Categories(Request, tag="categories"):
@@ -147,6 +151,31 @@ class CompareReply(Reply):
     probability: dict[str, float]
 
 
+MovingBehavior = Literal[MOVING]
+
+
+class Adverbs(Request, tag="adverbs"):
+    """How would ``behavior`` move the object of ``features`` (the perception layout), if
+    it moves it (thesis 5.1: near or far, sliding or rolling, smoothly or jerkily)?"""
+
+    features: list[float]
+    behavior: MovingBehavior
+
+
+class AdverbGuess(Reply):
+    label: str
+    confidence: float
+
+
+class AdverbsReply(Reply):
+    """words: per adverb pair (``near-far``, ``sliding-rolling``, ``smoothly-jerkily``),
+    each model's word (A48: the affordances where the object stands; S: the appearance);
+    a pair is absent where the run held too few examples of one word for ``behavior``."""
+
+    behavior: str
+    words: dict[str, dict[str, AdverbGuess]]
+
+
 CONCEPT_RPC = register(
     Port(
         name="concept.rpc",
@@ -154,7 +183,8 @@ CONCEPT_RPC = register(
         kind="rpc",
         service="concept",
         users=("planner", "language"),
-        doc="verb categories, prototypes, adjective and noun classification, categorisation",
+        doc="verb categories, prototypes, adjective and noun classification, categorisation, "
+        "relative adjectives, adverbs",
         ops={
             Learn: LearnReply,
             Categories: CategoriesReply,
@@ -162,6 +192,7 @@ CONCEPT_RPC = register(
             Classify: ClassifyReply,
             Categorise: CategoriseReply,
             Compare: CompareReply,
+            Adverbs: AdverbsReply,
         },
     )
 )

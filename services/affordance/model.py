@@ -193,6 +193,9 @@ def _fold(x, y, train, test, seed: int, selection: str) -> np.ndarray:
 
 
 def affordance_vectors(models: dict[str, BehaviorModel], features: np.ndarray):
-    """(A48, A8) of one object: behaviors (``models`` order) x 8 effects; max per effect."""
-    a48 = np.stack([m.probabilities(features)[0] for m in models.values()])
-    return a48.reshape(-1), a48.max(axis=0)
+    """(A48, A8) of one object: behaviors (``models`` order) x 8 effects; max per effect.
+    ``features`` N x F: (N x 48, N x 8), a row per object."""
+    x = np.asarray(features, dtype=float)
+    per = np.stack([m.probabilities(np.atleast_2d(x)) for m in models.values()], axis=1)
+    a48, a8 = per.reshape(len(per), -1), per.max(axis=1)  # N x behaviors x 8
+    return (a48, a8) if x.ndim == 2 else (a48[0], a8[0])

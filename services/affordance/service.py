@@ -100,6 +100,7 @@ class Affordance:
                 msg.Train: self.handle_train,
                 msg.Evaluate: self.handle_evaluate,
                 msg.Predict: self.handle_predict,
+                msg.PredictMany: self.handle_predict_many,
                 msg.Info: self.handle_info,
             },
         )
@@ -294,7 +295,7 @@ class Affordance:
         tmp.replace(path)
         return msg.EvaluateReply(run=run, behaviors=out, skipped=skipped)
 
-    def handle_predict(self, req: msg.Predict) -> msg.PredictReply:
+    def _predictors(self) -> dict:
         with self.lock:
             models = self.models
         if models is None:
@@ -303,19 +304,38 @@ class Affordance:
                 f"no trained model yet: the `train` op (`afford learn`) makes one{why}",
                 code="not_ready",
             )
+        return models
+
+    def _rows(self, rows: list[list[float]], field: str) -> np.ndarray:
         size = self.meta["features"]
-        if len(req.features) != size:
-            raise BadRequest(
-                f"`features` must have {size} values (the perception layout), "
-                f"got {len(req.features)}",
-                "features",
-            )
-        features = np.array(req.features)
+        for k, row in enumerate(rows):
+            if len(row) != size:
+                where = f"{field}[{k}]" if field != "features" or len(rows) > 1 else field
+                raise BadRequest(
+                    f"`{where}` must have {size} values (the perception layout), got {len(row)}",
+                    field,
+                )
+        x = np.array(rows, dtype=float).reshape(len(rows), size)
+        if not np.isfinite(x).all():
+            k = int(np.flatnonzero(~np.isfinite(x).all(axis=1))[0])
+            raise BadRequest(f"`{field}` row {k} holds a NaN or infinity", field)
+        return x
+
+    def handle_predict(self, req: msg.Predict) -> msg.PredictReply:
+        models = self._predictors()
+        features = self._rows([req.features], "features")[0]
         a48, a8 = affordance_vectors(models, features)
         per = {b: m.probabilities(features)[0].tolist() for b, m in models.items()}
         return msg.PredictReply(
             effects=list(EFFECTS), behaviors=per, a48=a48.tolist(), a8=a8.tolist()
         )
+
+    def handle_predict_many(self, req: msg.PredictMany) -> msg.PredictManyReply:
+        models = self._predictors()
+        if not req.features:
+            return msg.PredictManyReply(a48=[], a8=[])
+        a48, a8 = affordance_vectors(models, self._rows(req.features, "features"))
+        return msg.PredictManyReply(a48=a48.tolist(), a8=a8.tolist())
 
     def handle_info(self, _: msg.Info) -> msg.InfoReply:
         with self.lock:

@@ -12,7 +12,9 @@ From the store's interactions (objects perception saw) and the affordance predic
    figures), fitted on every instance for classifying new objects; adjective prototypes
    over A48 and A8 (Tables 4.5, 4.6) and noun prototypes over appearance (Table 4.8);
 5. relative adjectives (5.1, ``relative``): taller / thicker / rounder of a pair of
-   objects, when the caller gives the objects' true geometry (the tutor's).
+   objects, when the caller gives the objects' true geometry (the tutor's);
+6. adverbs (5.1, ``adverbs``): near/far, sliding/rolling, smoothly/jerkily of how a push
+   or the pull moves an object, from the stored pose series (with the same true geometry).
 
 The words' affordance vectors (A48, A8 of every noun instance, and of every object
 classified or compared later) are those of the object put at one place: the run's median
@@ -41,8 +43,9 @@ from bus_schema.sim import EFFECTS
 from core import distances, parallel, relief
 from core.parallel import delayed
 from core.vocabulary import PAIR_OF
-from services.concept import prototypes, relative, som, words
+from services.concept import adverbs, prototypes, relative, som, words
 
+#: objects' features (N x F) -> their A48 (N x 48) and A8 (N x 8) affordance vectors
 Affordances = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 WORD_POSE = ("pos_x", "pos_y")  # set to the run's median for the words' affordance vectors
 
@@ -102,6 +105,8 @@ class ConceptModel:
     relative_models: dict = dataclasses.field(default_factory=dict)  # pair -> model -> fit
     relative_accuracy: dict = dataclasses.field(default_factory=dict)
     word_pose: dict = dataclasses.field(default_factory=dict)  # WORD_POSE -> the run's median
+    adverb_models: dict = dataclasses.field(default_factory=dict)  # behavior -> pair -> fit
+    adverb_accuracy: dict = dataclasses.field(default_factory=dict)
 
     def categorise(self, effect: np.ndarray, distance: str) -> tuple[str, dict[str, float]]:
         """The effect category of a raw effect vector under ``distance``."""
@@ -305,8 +310,9 @@ def learn(
     progress("adjectives and nouns (A48, A8, appearance)")
     insts = instances_of(items)
     pose = {n: float(np.median([i.appearance[names.index(n)] for i in insts])) for n in WORD_POSE}
-    for inst in insts:
-        inst.a48, inst.a8 = affordances(word_view(inst.appearance, names, pose))
+    a48s, a8s = affordances(np.array([word_view(i.appearance, names, pose) for i in insts]))
+    for inst, a48, a8 in zip(insts, a48s, a8s, strict=True):
+        inst.a48, inst.a8 = a48, a8
     models, word_acc, adjective_protos, appearance, nouns = learn_words(
         insts, scale, folds=folds, seed=seed
     )
@@ -328,6 +334,15 @@ def learn(
             a48, appearance, list(names), objects, catalogue, folds=folds, seed=seed
         )
     seconds["relative"] = time.perf_counter() - started
+
+    started = time.perf_counter()
+    adverb_models: dict = {}
+    if "skipped" in relative_acc:  # the same truth: the objects' true sizes
+        adverb_acc: dict = {"skipped": relative_acc["skipped"]}
+    else:
+        progress("adverbs (how the moves went)")
+        adverb_models, adverb_acc = learn_adverbs(items, affordances, scale, catalogue, folds, seed)
+    seconds["adverbs"] = time.perf_counter() - started
     return ConceptModel(
         names=list(names),
         scale=scale,
@@ -352,7 +367,32 @@ def learn(
         relative_models=relative_models,
         relative_accuracy=relative_acc,
         word_pose=pose,
+        adverb_models=adverb_models,
+        adverb_accuracy=adverb_acc,
     )
+
+
+def learn_adverbs(items, affordances: Affordances, scale: Scale, catalogue, folds, seed):
+    """The adverb models and figures (``adverbs``): each move's A48 where the object stood
+    (before the behavior) and its scaled appearance."""
+    found = adverbs.examples(items, catalogue)
+    if not found:
+        return {}, {"skipped": "no behavior moved an object in this run"}
+    moves = [k for k, _, _ in found]
+    vectors = affordances(np.array([items[k].before for k in moves]))[0]
+    a48 = np.zeros((len(items), vectors.shape[1]))
+    a48[moves] = vectors
+    appearance = np.array([scale.features(i.before) for i in items])
+    return adverbs.learn(items, found, {"A48": a48, "S": appearance}, folds=folds, seed=seed)
+
+
+def how_it_moves(model: ConceptModel, behavior: str, features: np.ndarray, a48: np.ndarray):
+    """Per adverb pair, each model's word for how ``behavior`` would move the object of
+    ``features`` (A48 where it stands). None when no adverbs were learned."""
+    if not getattr(model, "adverb_models", None):
+        return None
+    inputs = {"A48": np.asarray(a48), "S": model.scale.features(features)}
+    return adverbs.predict(model.adverb_models, behavior, inputs)
 
 
 def compare(model: ConceptModel, a: tuple[np.ndarray, np.ndarray], b: tuple, adjective: str):

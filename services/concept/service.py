@@ -49,6 +49,7 @@ class Concept:
                 msg.Classify: self.handle_classify,
                 msg.Categorise: self.handle_categorise,
                 msg.Compare: self.handle_compare,
+                msg.Adverbs: self.handle_adverbs,
             },
         )
 
@@ -73,6 +74,18 @@ class Concept:
     def _affordances(self, features: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         try:
             reply = self.affordance.predict(features=[float(v) for v in features])
+        except RpcError as exc:
+            raise RequestError(
+                f"{exc} (train the affordance predictors first)",
+                code="not_ready" if exc.code == "not_ready" else "unavailable",
+            ) from None
+        return np.array(reply.a48), np.array(reply.a8)
+
+    def _affordances_of_many(self, features: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """A48 and A8 of every row of ``features``, in one request."""
+        try:
+            rows = np.asarray(features).tolist()
+            reply = self.affordance.predict_many(features=rows, timeout=120)
         except RpcError as exc:
             raise RequestError(
                 f"{exc} (train the affordance predictors first)",
@@ -115,7 +128,7 @@ class Concept:
 
     def handle_learn(self, req: msg.Learn) -> msg.LearnReply:
         try:
-            run, names, fetched = iter_run(self.affordance, req.run)
+            run, names, fetched = iter_run(self.affordance, req.run, samples=True)
             items = list(fetched)
         except RpcError as exc:  # no store or run there, or no affordance service up
             code = exc.code if exc.code in ("not_ready", "not_found") else "unavailable"
@@ -131,7 +144,7 @@ class Concept:
             model = learner.learn(
                 items,
                 names,
-                self._affordances,
+                self._affordances_of_many,
                 seed=req.seed,
                 trials=req.trials,
                 epochs=req.epochs,
@@ -173,6 +186,7 @@ class Concept:
             words=model.word_accuracy,
             seconds=model.seconds,
             relative=model.relative_accuracy,
+            adverbs=model.adverb_accuracy,
         )
 
     def handle_categories(self, _: msg.Categories) -> msg.CategoriesReply:
@@ -263,6 +277,27 @@ class Concept:
             )
         return msg.CompareReply(adjective=req.adjective, probability=found)
 
+    def handle_adverbs(self, req: msg.Adverbs) -> msg.AdverbsReply:
+        model = self._current()
+        features = self._features(req.features, "features")
+        found = learner.how_it_moves(model, req.behavior, features, self._affordances(features)[0])
+        if found is None:
+            why = getattr(model, "adverb_accuracy", {}).get("skipped", "not learned")
+            raise RequestError(
+                f"no adverbs in this model ({why}): `afford learn` with a simulator up learns them",
+                code="not_ready",
+            )
+        return msg.AdverbsReply(
+            behavior=req.behavior,
+            words={
+                pair: {
+                    source: msg.AdverbGuess(label=g["label"], confidence=g["confidence"])
+                    for source, g in by_source.items()
+                }
+                for pair, by_source in found.items()
+            },
+        )
+
 
 def report_data(model: learner.ConceptModel) -> dict:
     """Every figure of a learned model the report prints, as plain JSON."""
@@ -288,6 +323,7 @@ def report_data(model: learner.ConceptModel) -> dict:
         },
         "adjective_prototypes": {},
         "relative": getattr(model, "relative_accuracy", {}),
+        "adverbs": getattr(model, "adverb_accuracy", {}),
     }
     for source, protos in model.adjective_prototypes.items():
         table = {}

@@ -1,7 +1,7 @@
 """Answering a parsed question about the table (bus-free): resolve the object meant, then
 say what it is, whether it has an adjective, which is the most so, whether one is more so
-than another, which is the odd one out, what a behavior would do to it, what makes an
-effect happen; commands are done by ``actions.Actions``.
+than another, which is the odd one out, what a behavior would do to it and how it would
+move it, what makes an effect happen; commands are done by ``actions.Actions``.
 
 What the robot knows and does comes through a small protocol (``terms.Robot``: the
 affordance predictions, a behavior done, a move planned and carried out, an effect
@@ -19,7 +19,7 @@ import numpy as np
 
 from bus_schema.sim import EFFECTS
 from core.vocabulary import PAIR_OF, PAIRS
-from services.language import grammar, odd
+from services.language import grammar, manner, odd
 from services.language.actions import Actions
 from services.language.terms import (
     EFFECT_WORDS,
@@ -177,6 +177,13 @@ class Answerer(Actions):
                 lines.append(text)
             text = "; ".join(lines)
             return text[0].upper() + text[1:] + "."
+        if kind == "how_moves":
+            per, features = self.effects(seen), self._needs_features(seen)
+            lines = [
+                manner.how_text(seen.id, b, per[b], lambda b: self.robot.adverbs(features, b))
+                for b in self._behaviors(meaning.behavior)
+            ]
+            return " ".join(lines)
         if kind == "what_can":
             ranked = self.ranked(seen, meaning.effect)
             p, b = ranked[0]

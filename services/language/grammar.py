@@ -20,6 +20,7 @@ that", "next"), each with the paraphrases the grammar takes over the same vocabu
     knock over the tall box / make it fall over / make the cup disappear / topple it
     which is the odd one out / what's the odd one out / which doesn't belong
     is the box taller than the cup / tell me whether object 1 is thinner than object 2
+    how will the ball move if i push it left / how would object 2 move when you pull it
 
 References grade an adjective as well: "the tallest box", "the rounder one", "the
 shortest" pick, among the objects that fit the rest of the description, the one the
@@ -79,7 +80,7 @@ def _alternatives(words) -> str:
 GRAMMAR = rf"""
 start: clause (_then clause)*
 ?clause: what_is | is_adj | compare | which | which_most | odd_one_out | what_happens
-       | what_can | act | move | effect
+       | how_moves | what_can | act | move | effect
 
 what_is: _what ("is" | "are") ref
        | "whats" ref
@@ -97,6 +98,7 @@ odd_one_out: (_ask? "tell" "me")? ("which" | "what") _one? "is" "the" _odd
            | "whats" "the" _odd
            | ("which" | "what") _one? ("does" "not" | "doesnt") "belong"
 what_happens: _what ("happens" | "will" "happen" | "would" "happen") ("if" | "when") _subj action
+how_moves: "how" ("does" | "will" | "would") ref ("move" | "moves") ("if" | "when") _subj action
 what_can: _what ("can" | "should" | "must") "i" "do" "to" ("make" ref outcome | GRASPV ref)
         | "how" ("can" | "do" | "should") "i" ("make" ref outcome | GRASPV ref)
 act: _ask? action "please"?
@@ -173,8 +175,9 @@ class Ref:
 class Meaning:
     """One clause. kind: what_is, is_adj, which, which_most (the one most ``adjective``,
     of ``noun`` if given), compare (is ``ref`` more ``adjective`` than ``other``),
-    odd_one_out (the object that does not belong), what_happens,
-    what_can, act, move, effect (make ``ref`` show ``effect``)."""
+    odd_one_out (the object that does not belong), what_happens, how_moves (the manner
+    of the move ``behavior`` would make), what_can, act, move, effect (make ``ref`` show
+    ``effect``)."""
 
     kind: str
     ref: Ref | None = None
@@ -207,7 +210,8 @@ def vocabulary() -> dict[str, list[str]]:
         "references": ["object N", "it", "the ADJECTIVE NOUN", "the tallest / taller NOUN"],
         "questions": ["what is", "is ... ADJECTIVE", "is ... taller than ...", "which objects are",
                       "which is the tallest",
-                      "which is the odd one out", "what happens if i", "what can i do to make"],
+                      "which is the odd one out", "what happens if i", "how will ... move if i",
+                      "what can i do to make"],
         "commands": ["push / pull / grasp ...", "move ... DIRECTION", "knock over ...",
                      "make ... fall over / disappear / come closer / be grasped"],
     }  # fmt: skip
@@ -329,6 +333,15 @@ class _ToMeaning(Transformer):
     def what_happens(self, items):
         _, behavior, ref = items[0]
         return Meaning("what_happens", ref=ref, behavior=behavior)
+
+    def how_moves(self, items):
+        named, (_, behavior, ref) = items[0], items[-1]
+        if not ref.it and ref != named:
+            raise NotUnderstood(
+                f"one object at a time, please: 'how will {named.words()} move if I "
+                f"{behavior.split('-')[0]} it'"
+            )
+        return Meaning("how_moves", ref=named, behavior=behavior)
 
     def what_can(self, items):
         if isinstance(items[0], Token):  # "to grasp the cup"

@@ -4,7 +4,8 @@ bus-free) over the table and the robot as the other services know them.
 The robot's knowledge of the table comes from the other services at question time: the
 objects from the simulator, their features from a perception snapshot, their nouns and
 adjectives from the concept service, what a behavior would do from the affordance
-service, multi-step moves from the planner. Answers are sentences with the confidences
+service, multi-step moves from the planner, how a move would go (adverbs) from the
+concept service. Answers are sentences with the confidences
 behind them; the structured meaning of each clause goes back too.
 """
 
@@ -24,6 +25,10 @@ from services.common.client import Client
 from services.common.node import Node
 from services.language import grammar
 from services.language.answer import Answerer, Refusal, Seen, meaning_map
+
+#: the adverb model the answers use: the appearance (S) was above the affordance vector
+#: (A48) for every adverb and behavior on the 2026-12-16 run (docs/results.md)
+ADVERB_MODEL = "S"
 
 
 def refuse(exc: RpcError) -> Exception:
@@ -188,6 +193,14 @@ class _BusRobot:
         except RpcError as exc:
             raise Refusal(exc.message) from None
         return reply.success, [s.behavior for s in reply.steps], reply.reason
+
+    def adverbs(self, features: np.ndarray, behavior: str) -> dict[str, tuple[str, float]]:
+        reply = self.language.concept.adverbs(features=features.tolist(), behavior=behavior)
+        return {
+            pair: (guesses[ADVERB_MODEL].label, guesses[ADVERB_MODEL].confidence)
+            for pair, guesses in reply.words.items()
+            if ADVERB_MODEL in guesses
+        }
 
     def compare(self, a: np.ndarray, b: np.ndarray, adjective: str) -> dict[str, float]:
         concept = self.language.concept  # its errors come back as the robot's refusals

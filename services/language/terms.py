@@ -98,6 +98,10 @@ class Robot(Protocol):
     def plan_effect(self, object_id: int, effect: str) -> list[str]:
         """Behaviors that bring ``effect`` about in steps; empty when none does."""
 
+    def adverbs(self, features: np.ndarray, behavior: str) -> dict[str, tuple[str, float]]:
+        """Per adverb pair, the word for how ``behavior`` would move the object of
+        ``features`` and its confidence. Raises Refusal when none was learned."""
+
     def compare(self, a: np.ndarray, b: np.ndarray, adjective: str) -> dict[str, float]:
         """P(the object of features ``a`` is more ``adjective`` than that of ``b``) by each
         relative-adjective model (AS first). Raises Refusal when none was learned."""

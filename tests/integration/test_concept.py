@@ -11,6 +11,7 @@ import pytest
 from afford.report import Report
 from bus_schema.errors import RpcError
 from bus_schema.sim import EFFECTS
+from core.motion import MOVES
 from services.affordance.store import ExperienceStore
 from services.common.client import Client, call
 from tests.integration.experiment import collect
@@ -66,6 +67,20 @@ def ask(learned, bus):
     assert with_language >= reply["soms"]["Type-0"]["accuracy"]
     assert set(reply["distance_accuracy"]) == {"d_mm", "d_pm", "d_e"}
     assert (data_dir / "models" / reply["model"]).exists()
+    # adverbs: each moving behavior's moves, the words from the stored pose series
+    adverbs = reply["adverbs"]
+    assert set(adverbs) == {"push-left", "push-right", "push-forward", "pull"}, adverbs
+    moves = {b: sum(i.behavior == b and i.label in MOVES for i in items) for b in adverbs}
+    learned = 0
+    for behavior, pairs in adverbs.items():
+        for pair, row in pairs.items():
+            assert row["n"] == moves[behavior] == sum(row["counts"].values()), (behavior, row)
+            assert set(row["counts"]) <= set(pair.split("-"))
+            if "skipped" not in row:
+                learned += 1
+                for name in ("A48", "S", "S-all"):
+                    assert 0 <= row[name]["avg"] <= 100 and 0 <= row[name]["by_object"] <= 100
+    assert learned >= 1, adverbs
 
     categories = call(bus, CON, {"op": "categories"})["categories"]
     labels = {i.label for i in items}
@@ -162,10 +177,11 @@ def report(learned, bus, tmp_path):
     game = page.split("The odd one out (5.1)</h2>")[1].split("<h2>")[0]
     assert "SNL / SAL" in game and "17/20 (85 %)" in game and "28 %" in game
     titles = ("Table 4.1", "Verb categories", "Table 4.2", "Table 4.4", "Table 4.8")
-    for title in (*titles, "Relative adjectives (5.1)"):
+    for title in (*titles, "Relative adjectives (5.1)", "Adverbs (5.1)"):
         assert title in page
+    assert "<p>Not learned:" not in page.split("Adverbs (5.1)</h2>")[1].split("<h2>")[0]
     pngs = ("labels.png", "confusion.png", "som.png", "prototypes.png", "costs.png")
-    pngs += ("placements.png", "relief.png", "kinect.png")
+    pngs += ("placements.png", "relief.png", "kinect.png", "adverbs.png")
     for png in pngs:
         assert (tmp_path / "report" / png).stat().st_size > 1000
     for title in ("Where each behavior was tried", "ReliefF by feature family", "Provenance"):

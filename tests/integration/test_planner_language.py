@@ -67,6 +67,7 @@ def every_op(bus, learn: bool = False) -> dict[tuple[str, str], tuple[str, str]]
         "icub/affordance/rpc": [
             {"op": "runs"}, {"op": "keys"}, {"op": "interactions", "limit": 5}, {"op": "info"},
             {"op": "predict", "features": [0.0] * n}, {"op": "evaluate", "folds": 2},
+            {"op": "predict_many", "features": [[0.0] * n, [0.5] * n]},
             {"op": "begin_run", "run": "p", "layout": LAYOUT},
             {"op": "record", "run": "nope", "interaction": {
                 "object": "box-cube", "placement": 0, "behavior": "pull", "seed": 0,
@@ -78,6 +79,7 @@ def every_op(bus, learn: bool = False) -> dict[tuple[str, str], tuple[str, str]]
             {"op": "categories"}, {"op": "prototype", "kind": "effect", "name": "moved-left"},
             {"op": "classify", "features": [0.0] * n}, {"op": "categorise", "effect": [0.0] * n},
             {"op": "compare", "a": [0.0] * n, "b": [0.0] * n, "adjective": "tall"},
+            {"op": "adverbs", "features": [0.0] * n, "behavior": "push-left"},
             *([{"op": "learn", "trials": 1, "epochs": 1}] if learn else []),
         ],
         PLAN: [{"op": "plan", "goal": offset}, {"op": "execute", "goal": offset, "max_replans": 0}],
@@ -403,3 +405,41 @@ def test_relative_adjectives_over_the_stack(stack):
         with pytest.raises(RpcError) as info:
             call(stack, "icub/concept/rpc", body)
         assert info.value.field == field, info.value
+
+
+def test_adverbs_over_the_stack(stack):
+    """The concept service learned how the preset's pushes and pulls moved things (the
+    stored pose series, the simulator's catalogue for the sizes): the op, the question,
+    and what it refuses."""
+    (oid,) = table(stack, ("ball-large", -0.30, 0.05))
+    n = len(LAYOUT)
+    features = [0.3] * n
+    reply = call(stack, "icub/concept/rpc", {"op": "adverbs", "features": features,
+                                             "behavior": "push-left"})  # fmt: skip
+    assert reply["behavior"] == "push-left" and reply["words"], reply
+    for pair, guesses in reply["words"].items():
+        assert set(guesses) == {"A48", "S"}
+        for guess in guesses.values():
+            assert guess["label"] in pair.split("-") and 0.0 <= guess["confidence"] <= 1.0
+    said = ask(stack, f"how will object {oid} move if i push it left?")
+    assert said["status"] == "ok" and said["clauses"][0]["kind"] == "how_moves", said
+    assert said["answer"].startswith(f"If I push object {oid} left, it will most likely "), said
+    spoken = said["answer"].split("(")[-1]  # the last brackets: each adverb's confidence
+    assert all(any(w in spoken for w in pair.split("-")) for pair in reply["words"]), said
+    said = ask(stack, "how would it move if you grasped it")
+    assert said["status"] == "refused" and "grasps lift them" in said["answer"], said
+    nan = {"features": [float("nan")] * n}  # refused by the codec, before any field
+    for body, field in (({"behavior": "top-grasp"}, "behavior"), ({"features": [0.0]}, "features"),
+                        (nan, None)):  # fmt: skip
+        with pytest.raises(RpcError) as info:
+            call(stack, "icub/concept/rpc",
+                 {"op": "adverbs", "features": features, "behavior": "pull", **body})  # fmt: skip
+        assert info.value.code == "bad_request", info.value
+        assert field is None or info.value.field == field, info.value
+    many = call(stack, "icub/affordance/rpc", {"op": "predict_many",
+                                               "features": [features, features]})  # fmt: skip
+    one = call(stack, "icub/affordance/rpc", {"op": "predict", "features": features})
+    assert many["a48"] == [one["a48"], one["a48"]] and many["a8"][1] == one["a8"]
+    with pytest.raises(RpcError) as info:
+        call(stack, "icub/affordance/rpc", {"op": "predict_many", "features": [features, [0.0]]})
+    assert info.value.field == "features" and "features[1]" in info.value.message

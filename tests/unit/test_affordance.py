@@ -61,6 +61,11 @@ def test_a_behavior_with_one_effect_and_the_affordance_vectors():
     assert a48.shape == (16,) and a8.shape == (8,)
     assert a48[8 + EFFECTS.index("no-change")] == 1.0
     assert np.allclose(a8, np.maximum(a48[:8], a48[8:]))
+    many48, many8 = affordance_vectors(models, x[:5])  # a row per object, as predict_many
+    assert many48.shape == (5, 16) and many8.shape == (5, 8)
+    for k in range(5):
+        one48, one8 = affordance_vectors(models, x[k])
+        assert np.allclose(many48[k], one48) and np.allclose(many8[k], one8)
 
 
 def test_feature_selections():

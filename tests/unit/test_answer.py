@@ -259,3 +259,53 @@ def test_is_one_object_taller_than_another():
     assert status == "refused" and "cannot see object 3" in answer
     with pytest.raises(grammar.NotUnderstood, match="taller than"):
         grammar.parse("is object 1 tallest than object 2")
+
+
+class MovingRobot(FakeRobot):
+    """Pushes move object 1 (the short one) left; its moves slide a short way, smoothly;
+    no adverb was learned for the pull."""
+
+    def __init__(self):
+        super().__init__()
+        self.asked: list[str] = []
+
+    def effects(self, features):
+        out = super().effects(features)
+        if features[0] <= 0.5:
+            p = np.full(len(EFFECTS), 0.02)
+            p[EFFECTS.index("moved-left")] = 0.86
+            out["push-left"] = p
+        return out
+
+    def adverbs(self, features, behavior):
+        self.asked.append(behavior)
+        if behavior == "pull":
+            return {}
+        return {"near-far": ("near", 0.7), "sliding-rolling": ("sliding", 0.95),
+                "smoothly-jerkily": ("smoothly", 0.9)}  # fmt: skip
+
+
+def test_how_a_push_would_move_an_object_in_adverbs():
+    robot = MovingRobot()
+    answerer = Answerer(robot)
+    answer, status, clauses = ask(answerer, "how will object 1 move if i push it left?")
+    assert status == "ok" and clauses[0][0].kind == "how_moves"
+    assert answer == (
+        "If I push object 1 left, it will most likely move left (86 %), sliding a short way, "
+        "smoothly (sliding 95 %, near 70 %, smoothly 90 %)."
+    )
+    answer, _, _ = ask(answerer, "how would object 2 move if i pushed it right")
+    assert answer == (
+        "If I push object 2 right, it will most likely fall over (86 %); if it moves at all: "
+        "sliding a short way, smoothly (sliding 95 %, near 70 %, smoothly 90 %)."
+    )  # the likeliest effect is no move: the adverbs are of a move if there is one
+    answer, _, _ = ask(answerer, "how does it move if i push it")
+    assert answer.count("If I push object 2") == 3  # every push, of "it" (object 2)
+    answer, status, _ = ask(answerer, "how will object 1 move if i pull it")
+    assert status == "refused" and "not learned how a pull moves" in answer
+    robot.asked.clear()
+    answer, status, _ = ask(answerer, "how will object 1 move if i grasp it")
+    assert status == "refused" and "grasps lift them" in answer
+    assert robot.asked == []  # nothing asked of the concepts for a grasp
+    answer, status, _ = ask(answerer, "how will object 3 move if i push it left")
+    assert status == "refused" and "cannot see object 3" in answer

@@ -116,6 +116,13 @@ PARAPHRASES = {
         "can you tell me whether the box is taller than the cup?",
         "please tell me if the box is taller than the cup",
     ],
+    "how will the ball move if i push it left": [
+        "How will the ball move if I push it to the left?",
+        "how would the ball move if you pushed it left",
+        "how does the ball move when i push it left",
+        "how will the ball move if you push the ball towards the left",
+        "how would the ball move when we pushed it to the left?",
+    ],
     "move the cup left then forward": [
         "move the cup left and then forward",
         "move the cup to the left and then away",
@@ -179,3 +186,17 @@ def test_unknown_words_are_named_and_known_words_out_of_form_refused():
         grammar.parse("ball the push left")
     with pytest.raises(grammar.NotUnderstood):
         grammar.parse("move the cup towards me")  # the speaker's place is not known
+
+
+def test_how_a_behavior_would_move_an_object():
+    (how,) = grammar.parse("how will object 2 move if i pull it")
+    assert how == grammar.Meaning("how_moves", ref=grammar.Ref(number=2), behavior="pull")
+    (push,) = grammar.parse("how does it move if you push it")
+    assert push.ref == grammar.Ref(it=True) and push.behavior == "push"  # every push
+    (grab,) = grammar.parse("how would the cup move if i grasped it")
+    assert grab.behavior == "grasp"  # parsed; the answer says grasps are not moves
+    with pytest.raises(grammar.NotUnderstood, match="one object at a time"):
+        grammar.parse("how will object 1 move if i push object 2 left")
+    with pytest.raises(grammar.UnknownWords) as exc:
+        grammar.parse("how fast will the ball roll if i push it")
+    assert exc.value.words == ["fast", "roll"]

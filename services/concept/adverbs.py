@@ -1,0 +1,159 @@
+"""Adverbs (thesis 5.1): how an object will move if a behavior moves it, learned the way
+the adjectives are ("if I push the ball left, it rolls far and smoothly").
+
+Per moving behavior (the pushes and the pull) and adverb pair (``core.motion.PAIRS``), the
+examples are that behavior's interactions the effect tutor called a move; the word is the
+adverb tutor's (``core.motion.adverbs``: from the stored pose series and the object's true
+height, the simulator's ground truth, as every label). What a learner sees is what
+perception saw before the behavior, in two models as for the adjectives:
+
+- ``A48``: the object's affordance vector where it stands (each behavior's 8 effect
+  probabilities, from the affordance predictors);
+- ``S``: its whole appearance (the perception layout scaled to [0, 1]).
+
+Each an SVM as ``words`` (standardised, C and gamma by an inner search); accuracy by
+stratified 5-fold CV and by object (no object in both training and test folds), beside two
+baselines: chance (always saying the behavior's commoner word) and ``S-all``, the
+appearance alone without the behavior: one SVM per pair over every moving behavior's
+moves, cross-validated the same two ways and scored on each behavior's moves. A learner
+that knows what it will do should beat one that only knows what it sees. A pair whose
+rarer word has fewer than ``RARE_MIN`` examples for a behavior is not learned there (the
+results say so); with fewer than ``folds`` some test folds hold none of it (a small
+preset's figures are rough).
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections import Counter
+
+import numpy as np
+from sklearn.model_selection import GroupKFold, StratifiedKFold
+
+from core import motion, parallel
+from core.parallel import delayed
+from services.concept import words
+
+MOVING = motion.MOVING
+SOURCES = ("A48", "S")
+BASELINE = "S-all"  # the appearance alone, one model for every behavior
+RARE_MIN = 2  # examples of a pair's rarer word a behavior needs for the pair to be learned
+
+
+def examples(items, catalogue: dict) -> list[tuple[int, dict[str, str], dict[str, float]]]:
+    """(index into ``items``, the tutor's adverbs, the motion features) of every move by a
+    moving behavior. ``catalogue``: object name -> (shape, true extents); an object of no
+    known height (a mesh) has no rolling radius, and its moves are left out."""
+    out = []
+    for k, item in enumerate(items):
+        if item.behavior not in MOVING or item.label not in motion.MOVES:
+            continue
+        radius = float(catalogue[item.object][1][2]) / 2
+        if radius <= 0 or len(item.samples) < 2:
+            continue
+        m = motion.motion(item.samples)
+        out.append((k, motion.adverbs(m, radius), m.as_dict()))
+    return out
+
+
+def _model(x, y, groups, folds: int, seed: int):
+    scores = words.cross_validate(x, y, folds=folds, seed=seed)
+    grouped = words.cross_validate(x, y, groups=groups, folds=folds, seed=seed)
+    return scores, grouped, words.fit_svm(x, y, seed)
+
+
+def _pooled(x, y, groups, folds: int, seed: int) -> dict[str, np.ndarray]:
+    """Cross-validated predictions of one model over every row (stratified; by object)."""
+    out = {}
+    folds = min(folds, len(y))  # the caller has 2 objects or more, so 2 rows or more
+    splits = {
+        "avg": StratifiedKFold(folds, shuffle=True, random_state=seed).split(x, y),
+        "by_object": GroupKFold(min(folds, len(set(groups)))).split(x, y, groups),
+    }
+    for name, split in splits.items():
+        said = np.empty(len(y), dtype=object)
+        with warnings.catch_warnings():  # a rare word in fewer rows than folds (a preset)
+            warnings.simplefilter("ignore", UserWarning)
+            split = list(split)
+        for train, test in split:
+            if len(set(y[train])) < 2:
+                said[test] = y[train][0]
+                continue
+            said[test] = words.fit_svm(x[train], y[train], seed, probability=False).predict(x[test])
+        out[name] = said
+    return out
+
+
+def learn(
+    items, found: list, inputs: dict[str, np.ndarray], *, folds: int = 5, seed: int = 0
+) -> tuple[dict, dict]:
+    """Per behavior and pair: the fitted models (source -> SVM) and the figures (the words'
+    counts, chance, and per source its stratified and by-object accuracy, %).
+    ``found``: ``examples(items, ...)``; ``inputs``: source -> one row per item (A48 where
+    the object stood; scaled appearance; rows of items that are no example are unread)."""
+    models: dict[str, dict] = {}
+    results: dict[str, dict] = {}
+    jobs, keys = [], []
+    for behavior in MOVING:
+        rows = [(k, said) for k, said, _ in found if items[k].behavior == behavior]
+        results[behavior], models[behavior] = {}, {}
+        if not rows:
+            continue
+        index = np.array([k for k, _ in rows])
+        groups = np.array([items[k].object for k in index])
+        for pair in motion.PAIRS:
+            y = np.array([said[pair] for _, said in rows])
+            counts = Counter(y.tolist())
+            entry = {"n": len(y), "counts": dict(counts),
+                     "chance": 100 * max(counts.values()) / len(y)}  # fmt: skip
+            results[behavior][pair] = entry
+            if len(counts) < 2 or min(counts.values()) < RARE_MIN:
+                rarer = min(counts.values()) if len(counts) > 1 else 0
+                entry["skipped"] = f"{rarer} examples of the rarer word (fewer than {RARE_MIN})"
+                continue
+            if len(set(groups)) < 2:
+                entry["skipped"] = "the moves of one object only (no by-object folds)"
+                continue
+            for source in SOURCES:
+                keys.append((behavior, pair, source))
+                jobs.append(delayed(_model)(inputs[source][index], y, groups, folds, seed))
+    index = np.array([k for k, _, _ in found])
+    pooled_groups = np.array([items[k].object for k in index])
+    if len(set(pooled_groups)) < 2:  # nothing to cross-validate the baseline on
+        return models, results
+    for pair in motion.PAIRS:
+        y = np.array([said[pair] for _, said, _ in found])
+        keys.append((None, pair, BASELINE))
+        jobs.append(delayed(_pooled)(inputs["S"][index], y, pooled_groups, folds, seed))
+    for (behavior, pair, source), out in zip(keys, parallel.run(jobs), strict=True):
+        if behavior is None:  # the baseline: scored on each behavior's moves
+            y = np.array([said[pair] for _, said, _ in found])
+            of = np.array([items[k].behavior for k in index])
+            for b, entry in results.items():
+                if pair in entry and "skipped" not in entry[pair]:
+                    mine = of == b
+                    entry[pair][BASELINE] = {
+                        name: 100 * float(np.mean(said[mine] == y[mine]))
+                        for name, said in out.items()
+                    }
+            continue
+        scores, grouped, fitted = out
+        results[behavior][pair][source] = {
+            "avg": 100 * float(np.mean(scores)),
+            "by_object": 100 * float(np.mean(grouped)),
+        }
+        models[behavior].setdefault(pair, {})[source] = fitted
+    return models, results
+
+
+def predict(models: dict, behavior: str, inputs: dict[str, np.ndarray]) -> dict[str, dict]:
+    """Per pair, each source's word and its confidence for one object (``inputs``: source
+    -> its vector). Empty where nothing was learned for ``behavior``."""
+    out: dict[str, dict] = {}
+    for pair, fitted in models.get(behavior, {}).items():
+        for source, svm in fitted.items():
+            label, confidence, proba = words.predict(svm, inputs[source])
+            out.setdefault(pair, {})[source] = {
+                "label": label, "confidence": confidence, "probabilities": proba
+            }  # fmt: skip
+    return out
