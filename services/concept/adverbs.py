@@ -94,6 +94,14 @@ def learn(
     models: dict[str, dict] = {}
     results: dict[str, dict] = {}
     jobs, keys = [], []
+    # the baseline's jobs first: the largest (every behavior's moves), so the cores end together
+    every = np.array([k for k, _, _ in found])
+    every_object = np.array([items[k].object for k in every])
+    of = np.array([items[k].behavior for k in every])
+    for pair in motion.PAIRS if len(set(every_object)) > 1 else ():  # by-object folds need 2
+        y = np.array([said[pair] for _, said, _ in found])
+        keys.append((None, pair, BASELINE))
+        jobs.append(delayed(_pooled)(inputs["S"][every], y, every_object, folds, seed))
     for behavior in MOVING:
         rows = [(k, said) for k, said, _ in found if items[k].behavior == behavior]
         results[behavior], models[behavior] = {}, {}
@@ -117,18 +125,9 @@ def learn(
             for source in SOURCES:
                 keys.append((behavior, pair, source))
                 jobs.append(delayed(_model)(inputs[source][index], y, groups, folds, seed))
-    index = np.array([k for k, _, _ in found])
-    pooled_groups = np.array([items[k].object for k in index])
-    if len(set(pooled_groups)) < 2:  # nothing to cross-validate the baseline on
-        return models, results
-    for pair in motion.PAIRS:
-        y = np.array([said[pair] for _, said, _ in found])
-        keys.append((None, pair, BASELINE))
-        jobs.append(delayed(_pooled)(inputs["S"][index], y, pooled_groups, folds, seed))
     for (behavior, pair, source), out in zip(keys, parallel.run(jobs), strict=True):
         if behavior is None:  # the baseline: scored on each behavior's moves
             y = np.array([said[pair] for _, said, _ in found])
-            of = np.array([items[k].behavior for k in index])
             for b, entry in results.items():
                 if pair in entry and "skipped" not in entry[pair]:
                     mine = of == b
