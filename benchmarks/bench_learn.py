@@ -73,6 +73,12 @@ def main() -> int:
         if "avg" in row:
             name = key.replace(":", "_")
             print(f"{name} {row['avg']:.1f} % (by object {row['by_object']:.1f} %)")
+    for pair, row in model.relative_accuracy.items():
+        for name, figures in row.items() if isinstance(row, dict) else ():
+            print(
+                f"relative_{pair}_{name} {figures['avg']:.1f} % (novel pairs "
+                f"{figures['novel_pairs']:.1f} %)"
+            )
     for behavior, pairs in model.adverb_accuracy.items():
         for pair, row in pairs.items() if isinstance(pairs, dict) else ():
             for source in ("A48", "S", "S-all"):

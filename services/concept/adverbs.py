@@ -62,26 +62,24 @@ def _model(x, y, groups, folds: int, seed: int):
     return scores, grouped, words.fit_svm(x, y, seed)
 
 
-def _pooled(x, y, groups, folds: int, seed: int) -> dict[str, np.ndarray]:
-    """Cross-validated predictions of one model over every row (stratified; by object)."""
-    out = {}
+def _pooled(x, y, groups, folds: int, seed: int, how: str) -> np.ndarray:
+    """Cross-validated predictions of one model over every row, ``how`` "avg" (stratified)
+    or "by_object" (a parallel job each: they are the pass's largest)."""
     folds = min(folds, len(y))  # the caller has 2 objects or more, so 2 rows or more
-    splits = {
-        "avg": StratifiedKFold(folds, shuffle=True, random_state=seed).split(x, y),
-        "by_object": GroupKFold(min(folds, len(set(groups)))).split(x, y, groups),
-    }
-    for name, split in splits.items():
-        said = np.empty(len(y), dtype=object)
-        with warnings.catch_warnings():  # a rare word in fewer rows than folds (a preset)
-            warnings.simplefilter("ignore", UserWarning)
-            split = list(split)
-        for train, test in split:
-            if len(set(y[train])) < 2:
-                said[test] = y[train][0]
-                continue
-            said[test] = words.fit_svm(x[train], y[train], seed, probability=False).predict(x[test])
-        out[name] = said
-    return out
+    if how == "avg":
+        split = StratifiedKFold(folds, shuffle=True, random_state=seed).split(x, y)
+    else:
+        split = GroupKFold(min(folds, len(set(groups)))).split(x, y, groups)
+    said = np.empty(len(y), dtype=object)
+    with warnings.catch_warnings():  # a rare word in fewer rows than folds (a preset)
+        warnings.simplefilter("ignore", UserWarning)
+        split = list(split)
+    for train, test in split:
+        if len(set(y[train])) < 2:
+            said[test] = y[train][0]
+            continue
+        said[test] = words.fit_svm(x[train], y[train], seed, probability=False).predict(x[test])
+    return said
 
 
 def learn(
@@ -100,8 +98,9 @@ def learn(
     of = np.array([items[k].behavior for k in every])
     for pair in motion.PAIRS if len(set(every_object)) > 1 else ():  # by-object folds need 2
         y = np.array([said[pair] for _, said, _ in found])
-        keys.append((None, pair, BASELINE))
-        jobs.append(delayed(_pooled)(inputs["S"][every], y, every_object, folds, seed))
+        for how in ("avg", "by_object"):
+            keys.append((None, pair, how))
+            jobs.append(delayed(_pooled)(inputs["S"][every], y, every_object, folds, seed, how))
     for behavior in MOVING:
         rows = [(k, said) for k, said, _ in found if items[k].behavior == behavior]
         results[behavior], models[behavior] = {}, {}
@@ -126,15 +125,13 @@ def learn(
                 keys.append((behavior, pair, source))
                 jobs.append(delayed(_model)(inputs[source][index], y, groups, folds, seed))
     for (behavior, pair, source), out in zip(keys, parallel.run(jobs), strict=True):
-        if behavior is None:  # the baseline: scored on each behavior's moves
+        if behavior is None:  # the baseline (``source``: how): scored on each behavior's moves
             y = np.array([said[pair] for _, said, _ in found])
             for b, entry in results.items():
                 if pair in entry and "skipped" not in entry[pair]:
                     mine = of == b
-                    entry[pair][BASELINE] = {
-                        name: 100 * float(np.mean(said[mine] == y[mine]))
-                        for name, said in out.items()
-                    }
+                    score = 100 * float(np.mean(out[mine] == y[mine]))
+                    entry[pair].setdefault(BASELINE, {})[source] = score
             continue
         scores, grouped, fitted = out
         results[behavior][pair][source] = {

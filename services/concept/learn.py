@@ -151,17 +151,25 @@ def som_inputs(effects: np.ndarray, labels: np.ndarray, presence: int, language:
     return x
 
 
-def learn_verbs(effects, labels, presence: int, *, trials: int, epochs: int, seed: int):
+def verb_jobs(effects, labels, presence: int, *, trials: int, epochs: int, seed: int) -> list:
+    """The SOM jobs: Types I-III with the language feature, then the same maps without it
+    (Type-0), the best of ``trials`` seeded maps each."""
     truth = np.array([EFFECTS.index(lab) for lab in labels])
     jobs = []
-    for language in (True, False):  # Types I-III, then Type-0 (the same maps, no language)
+    for language in (True, False):
         x = som_inputs(effects, labels, presence, language=language)
         for kind in som.KINDS:
             jobs.append(delayed(som.best_of_trials)(
                 kind, x, truth, n_labels=len(EFFECTS), discrete=(presence,), language=language,
                 trials=trials, epochs=epochs, seed=seed,
             ))  # fmt: skip
-    results = parallel.run(jobs)
+    return jobs
+
+
+def verb_results(results: list, effects, labels, presence: int):
+    """The SOM figures per type and the best map of each type with language, from the
+    results of ``verb_jobs`` (in its order)."""
+    truth = np.array([EFFECTS.index(lab) for lab in labels])
     out, maps = {}, {}
     x = som_inputs(effects, labels, presence, language=True)
     for kind, (best, score, scores) in zip(som.KINDS, results[:3], strict=True):
@@ -177,15 +185,14 @@ def learn_verbs(effects, labels, presence: int, *, trials: int, epochs: int, see
     return out, maps
 
 
-def svl_cross_validate_fast(effects, labels, folds: int, seed: int) -> list[float]:
+def svl_jobs(effects, labels, folds: int, seed: int) -> list:
     """SVL (thesis 3.5): ReliefF on the effects -> the features of weight > 0 -> one
-    multi-class SVM, C and gamma by an inner search; stratified ``folds``-fold accuracy.
-    Predictions only, so no probability calibration."""
+    multi-class SVM, C and gamma by an inner search; one job per stratified fold, each
+    its fold's accuracy. Predictions only, so no probability calibration."""
     labels = np.asarray(labels)
     splitter = StratifiedKFold(folds, shuffle=True, random_state=seed)
-    jobs = [delayed(_svl_fold)(effects, labels, train, test, seed)
+    return [delayed(_svl_fold)(effects, labels, train, test, seed)
             for train, test in splitter.split(effects, labels)]  # fmt: skip
-    return parallel.run(jobs)
 
 
 def _svl_fold(effects, labels, train, test, seed: int) -> float:
@@ -196,19 +203,26 @@ def _svl_fold(effects, labels, train, test, seed: int) -> float:
 
 def distance_accuracy(effects, labels, names, *, folds: int, seed: int) -> dict[str, float]:
     """5-fold accuracy of categorising effects by each distance (prototypes from the other
-    folds; d_e's exemplars are the other folds' instances)."""
+    folds; d_e's exemplars are the other folds' instances). In this process: as parallel
+    jobs the folds took twice as long (3.6-3.8 s against 6.4-7.7 on run B)."""
     labels = np.asarray(labels)
-    right = {k: 0 for k in distances.DISTANCES}
     splitter = StratifiedKFold(folds, shuffle=True, random_state=seed)
-    for train, test in splitter.split(effects, labels):
-        p = prototypes.build(effects[train], labels[train], names, "effect", seed=seed)
-        members = [effects[train][labels[train] == c] for c in p.categories]
-        mask = p.symbols != "*"
-        for i in test:
-            for kind in distances.DISTANCES:
-                k, _ = distances.nearest(effects[i], kind, p.means, p.variances, mask, members)
-                right[kind] += p.categories[k] == labels[i]
+    each = [_distance_fold(effects, labels, names, train, test, seed)
+            for train, test in splitter.split(effects, labels)]  # fmt: skip
+    right = {k: sum(fold[k] for fold in each) for k in distances.DISTANCES}
     return {k: 100 * v / len(labels) for k, v in right.items()}
+
+
+def _distance_fold(effects, labels, names, train, test, seed: int) -> dict[str, int]:
+    p = prototypes.build(effects[train], labels[train], names, "effect", seed=seed)
+    members = [effects[train][labels[train] == c] for c in p.categories]
+    mask = p.symbols != "*"
+    right = {k: 0 for k in distances.DISTANCES}
+    for i in test:
+        for kind in distances.DISTANCES:
+            k, _ = distances.nearest(effects[i], kind, p.means, p.variances, mask, members)
+            right[kind] += int(p.categories[k] == labels[i])
+    return right
 
 
 def _word_model(x, y, groups, folds: int, seed: int):
@@ -285,16 +299,15 @@ def learn(
     presence = names.index("presence")
 
     started = time.perf_counter()
-    progress("verb categories (SOM types 0, I, II, III)")
-    soms, maps = learn_verbs(effects, labels, presence, trials=trials, epochs=epochs, seed=seed)
+    progress("verb categories (SOM types 0, I, II, III) and the SVL baseline")
+    svl = svl_jobs(effects, labels, folds, seed)  # the longest jobs first: the cores end together
+    done = parallel.run(svl + verb_jobs(effects, labels, presence, trials=trials,
+                                        epochs=epochs, seed=seed))  # fmt: skip
+    soms, maps = verb_results(done[len(svl) :], effects, labels, presence)
     best_som = max(("Type-I", "Type-II", "Type-III"), key=lambda k: soms[k]["accuracy"])
-    seconds["som"] = time.perf_counter() - started
-
-    started = time.perf_counter()
-    progress("SVL baseline (ReliefF + one multi-class SVM)")
-    svl_scores = svl_cross_validate_fast(effects, labels, folds, seed)
+    svl_scores = done[: len(svl)]
     svl = {"avg": 100 * float(np.mean(svl_scores)), "folds": [100 * s for s in svl_scores]}
-    seconds["svl"] = time.perf_counter() - started
+    seconds["verbs"] = time.perf_counter() - started
 
     started = time.perf_counter()
     progress("effect prototypes (RGNG) and distances")

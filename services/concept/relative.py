@@ -30,6 +30,8 @@ import numpy as np
 from sklearn.linear_model import LogisticRegressionCV
 from sklearn.model_selection import KFold, StratifiedKFold
 
+from core import parallel
+from core.parallel import delayed
 from core.vocabulary import PAIRS
 
 MARGIN = 0.01  # m: sizes closer than this are "as tall as each other"
@@ -155,15 +157,21 @@ def learn(
     """Per adjective pair and model: the accuracy and the model fitted on all pairs.
     ``truth``: object name -> (shape, true extents), the tutor's."""
     vectors = inputs(a48, appearance, names)
-    models: dict[str, dict] = {}
-    results: dict[str, dict] = {}
+    models: dict[str, dict] = {pair: {} for pair in PAIRS}
+    results: dict[str, dict] = {pair: {} for pair in PAIRS}
+    jobs, keys = [], []
     for pair in PAIRS:
         degrees = np.array([degree(pair, *truth[o]) for o in objects])
         ps = pairs(objects, degrees, pair, seed)
-        results[pair] = {}
-        models[pair] = {}
         for name in MODELS:
-            results[pair][name] = accuracy(vectors[name], ps, folds=folds, seed=seed)
-            x = vectors[name][ps.first] - vectors[name][ps.second]
-            models[pair][name] = fit(x, ps.answer, seed)
+            keys.append((pair, name))
+            jobs.append(delayed(_one)(vectors[name], ps, folds, seed))
+    for (pair, name), (figures, fitted) in zip(keys, parallel.run(jobs), strict=True):
+        results[pair][name], models[pair][name] = figures, fitted
     return models, results
+
+
+def _one(vectors: np.ndarray, ps: PairSet, folds: int, seed: int):
+    """One model of one pair: its accuracy and its fit on every pair (a parallel job)."""
+    x = vectors[ps.first] - vectors[ps.second]
+    return accuracy(vectors, ps, folds=folds, seed=seed), fit(x, ps.answer, seed)
