@@ -72,14 +72,21 @@ def word_prototypes(report, concepts: list[dict]) -> None:
     )  # fmt: skip
 
 
-def relative(report, concepts: list[dict]) -> None:
-    """Relative adjectives (thesis 5.1, Figure 5.1): per pair, the affordance + spatial
-    model (AS) against the appearance baseline (P), over pairs and on novel pairs."""
-    found = [c["results"].get("relative", {}) for c in concepts]
+def _learned(report, concepts: list[dict], key: str, title: str) -> list[dict]:
+    """The seeds' ``key`` figures that were learned; none: the section says why not."""
+    found = [c["results"].get(key, {}) for c in concepts]
     learned = [r for r in found if r and "skipped" not in r]
     if not learned:
         why = next((r["skipped"] for r in found if r.get("skipped")), "not learned")
-        report.section("Relative adjectives (5.1)", f"<p>Not learned: {why}.</p>")
+        report.section(title, f"<p>Not learned: {why}.</p>")
+    return learned
+
+
+def relative(report, concepts: list[dict]) -> None:
+    """Relative adjectives (thesis 5.1, Figure 5.1): per pair, the affordance + spatial
+    model (AS) against the appearance baseline (P), over pairs and on novel pairs."""
+    learned = _learned(report, concepts, "relative", "Relative adjectives (5.1)")
+    if not learned:
         return
     rows = []
     for pair in learned[0]:
@@ -111,11 +118,8 @@ def adverbs(report, concepts: list[dict]) -> None:
     """Adverbs (thesis 5.1): per moving behavior and pair, the words' counts, chance, the
     A48 and appearance (S) models and the appearance-without-the-behavior baseline
     (S-all), stratified and by object, and the ceiling where bench_labels measured it."""
-    found = [c["results"].get("adverbs", {}) for c in concepts]
-    learned = [r for r in found if r and "skipped" not in r]
+    learned = _learned(report, concepts, "adverbs", "Adverbs (5.1)")
     if not learned:
-        why = next((r["skipped"] for r in found if r.get("skipped")), "not learned")
-        report.section("Adverbs (5.1)", f"<p>Not learned: {why}.</p>")
         return
     path = report.data / "label_repeatability.json"
     ceiling = json.loads(path.read_text()).get("adverbs", {}) if path.exists() else {}

@@ -72,19 +72,14 @@ class Concept:
         return model
 
     def _affordances(self, features: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        try:
-            reply = self.affordance.predict(features=[float(v) for v in features])
-        except RpcError as exc:
-            raise RequestError(
-                f"{exc} (train the affordance predictors first)",
-                code="not_ready" if exc.code == "not_ready" else "unavailable",
-            ) from None
-        return np.array(reply.a48), np.array(reply.a8)
+        """A48 and A8 of one object."""
+        a48, a8 = self._affordances_of_many(np.atleast_2d(features))
+        return a48[0], a8[0]
 
     def _affordances_of_many(self, features: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """A48 and A8 of every row of ``features``, in one request."""
         try:
-            rows = np.asarray(features).tolist()
+            rows = np.asarray(features, dtype=float).tolist()
             reply = self.affordance.predict_many(features=rows, timeout=120)
         except RpcError as exc:
             raise RequestError(
