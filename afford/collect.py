@@ -207,4 +207,16 @@ def cmd_learn(session: zenoh.Session, config, run: str = "", seeds: int = 3) -> 
         )  # fmt: skip
         skipped = learned.relative.get("skipped", "")
         print(f"  relative adjectives % (pairs / novel pairs) {relative or skipped}")
+        print(f"  adverbs % (S / S-all / chance) {adverb_summary(learned.adverbs)}")
     return 0
+
+
+def adverb_summary(adverbs: dict) -> str:
+    """One line of a learn reply's adverb figures: per behavior and pair learned, the
+    appearance model's, the baseline's and chance's accuracy (%); else why none."""
+    cells = " ".join(
+        f"{behavior}:{pair} {r['S']['avg']:.0f}/{r['S-all']['avg']:.0f}/{r['chance']:.0f}"
+        for behavior, pairs in adverbs.items() if isinstance(pairs, dict)
+        for pair, r in pairs.items() if "S" in r and "S-all" in r
+    )  # fmt: skip
+    return cells or adverbs.get("skipped", "") or "none learned"

@@ -97,3 +97,20 @@ def test_the_main_job_runs_the_thesis_size_set_by_default_on_two_workers(monkeyp
     assert run_workers(parser.parse_args(["run"])) == 1
     with pytest.raises(SystemExit):
         parser.parse_args(["run", "--quick", "--full"])
+
+
+def test_the_learn_summary_line_of_the_adverbs():
+    from afford.collect import adverb_summary
+
+    learned = {
+        "push-left": {
+            "near-far": {"n": 317, "chance": 57.7, "A48": {"avg": 70.4, "by_object": 63.2},
+                         "S": {"avg": 75.4, "by_object": 66.0},
+                         "S-all": {"avg": 72.2, "by_object": 66.6}},
+            "smoothly-jerkily": {"n": 317, "chance": 100.0, "skipped": "0 examples"},
+        },
+        "pull": {},
+    }  # fmt: skip
+    assert adverb_summary(learned) == "push-left:near-far 75/72/58"
+    assert adverb_summary({"skipped": "no simulator answered"}) == "no simulator answered"
+    assert adverb_summary({"pull": {}}) == "none learned"
