@@ -40,10 +40,10 @@ BASELINE = "S-all"  # the appearance alone, one model for every behavior
 RARE_MIN = 2  # examples of a pair's rarer word a behavior needs for the pair to be learned
 
 
-def examples(items, catalogue: dict) -> list[tuple[int, dict[str, str], dict[str, float]]]:
-    """(index into ``items``, the tutor's adverbs, the motion features) of every move by a
-    moving behavior. ``catalogue``: object name -> (shape, true extents); an object of no
-    known height (a mesh) has no rolling radius, and its moves are left out."""
+def examples(items, catalogue: dict) -> list[tuple[int, dict[str, str]]]:
+    """(index into ``items``, the tutor's adverbs) of every move by a moving behavior.
+    ``catalogue``: object name -> (shape, true extents); an object of no known height (a
+    mesh) has no rolling radius, and its moves are left out."""
     out = []
     for k, item in enumerate(items):
         if item.behavior not in MOVING or item.label not in motion.MOVES:
@@ -51,15 +51,8 @@ def examples(items, catalogue: dict) -> list[tuple[int, dict[str, str], dict[str
         radius = float(catalogue[item.object][1][2]) / 2
         if radius <= 0 or len(item.samples) < 2:
             continue
-        m = motion.motion(item.samples)
-        out.append((k, motion.adverbs(m, radius), m.as_dict()))
+        out.append((k, motion.adverbs(motion.motion(item.samples), radius)))
     return out
-
-
-def _model(x, y, groups, folds: int, seed: int):
-    scores = words.cross_validate(x, y, folds=folds, seed=seed)
-    grouped = words.cross_validate(x, y, groups=groups, folds=folds, seed=seed)
-    return scores, grouped, words.fit_svm(x, y, seed)
 
 
 def _pooled(x, y, groups, folds: int, seed: int, how: str) -> np.ndarray:
@@ -93,16 +86,18 @@ def learn(
     results: dict[str, dict] = {}
     jobs, keys = [], []
     # the baseline's jobs first: the largest (every behavior's moves), so the cores end together
-    every = np.array([k for k, _, _ in found])
+    every = np.array([k for k, _ in found])
     every_object = np.array([items[k].object for k in every])
     of = np.array([items[k].behavior for k in every])
+    pooled = {pair: np.array([said[pair] for _, said in found]) for pair in motion.PAIRS}
     for pair in motion.PAIRS if len(set(every_object)) > 1 else ():  # by-object folds need 2
-        y = np.array([said[pair] for _, said, _ in found])
         for how in ("avg", "by_object"):
             keys.append((None, pair, how))
-            jobs.append(delayed(_pooled)(inputs["S"][every], y, every_object, folds, seed, how))
+            jobs.append(
+                delayed(_pooled)(inputs["S"][every], pooled[pair], every_object, folds, seed, how)
+            )
     for behavior in MOVING:
-        rows = [(k, said) for k, said, _ in found if items[k].behavior == behavior]
+        rows = [(k, said) for k, said in found if items[k].behavior == behavior]
         results[behavior], models[behavior] = {}, {}
         if not rows:
             continue
@@ -123,10 +118,10 @@ def learn(
                 continue
             for source in SOURCES:
                 keys.append((behavior, pair, source))
-                jobs.append(delayed(_model)(inputs[source][index], y, groups, folds, seed))
+                jobs.append(delayed(words.model)(inputs[source][index], y, groups, folds, seed))
     for (behavior, pair, source), out in zip(keys, parallel.run(jobs), strict=True):
         if behavior is None:  # the baseline (``source``: how): scored on each behavior's moves
-            y = np.array([said[pair] for _, said, _ in found])
+            y = pooled[pair]
             for b, entry in results.items():
                 if pair in entry and "skipped" not in entry[pair]:
                     mine = of == b
@@ -140,6 +135,30 @@ def learn(
         }
         models[behavior].setdefault(pair, {})[source] = fitted
     return models, results
+
+
+def learn_run(items, affordances, scale, catalogue: dict, *, folds: int, seed: int):
+    """The adverb models and figures of a run's ``items``: each move's A48 where the object
+    stood (``affordances``: rows of features -> their A48 and A8) and its appearance scaled
+    by ``scale`` (the concept learner's)."""
+    found = examples(items, catalogue)
+    if not found:
+        return {}, {"skipped": "no behavior moved an object in this run"}
+    moves = [k for k, _ in found]
+    vectors = affordances(np.array([items[k].before for k in moves]))[0]
+    a48 = np.zeros((len(items), vectors.shape[1]))
+    a48[moves] = vectors
+    appearance = np.zeros((len(items), len(items[moves[0]].before)))
+    appearance[moves] = [scale.features(items[k].before) for k in moves]
+    return learn(items, found, {"A48": a48, "S": appearance}, folds=folds, seed=seed)
+
+
+def how_it_moves(models: dict, behavior: str, features, a48, scale) -> dict[str, dict] | None:
+    """Per adverb pair, each model's word for how ``behavior`` would move the object of
+    ``features`` (A48 where it stands). None when no adverbs were learned."""
+    if not models:
+        return None
+    return predict(models, behavior, {"A48": np.asarray(a48), "S": scale.features(features)})
 
 
 def predict(models: dict, behavior: str, inputs: dict[str, np.ndarray]) -> dict[str, dict]:

@@ -225,52 +225,6 @@ def _distance_fold(effects, labels, names, train, test, seed: int) -> dict[str, 
     return right
 
 
-def _word_model(x, y, groups, folds: int, seed: int):
-    """One word model: its stratified and by-object CV scores, and the model fitted on all."""
-    scores = words.cross_validate(x, y, folds=folds, seed=seed)
-    grouped = words.cross_validate(x, y, groups=groups, folds=folds, seed=seed)
-    return scores, grouped, words.fit_svm(x, y, seed)
-
-
-def learn_words(instances: list[Instance], scale: Scale, *, folds: int, seed: int):
-    """Fitted adjective and noun models, their CV accuracy, and their prototypes."""
-    inputs = {
-        "A48": np.array([i.a48 for i in instances]),
-        "A8": np.array([i.a8 for i in instances]),
-        "S": np.array([scale.features(i.appearance) for i in instances]),
-    }
-    groups = np.array([i.object for i in instances])
-    models, accuracy = {}, {}
-    targets = {pair: np.array([i.adjectives[pair] for i in instances]) for pair in words.PAIRS}
-    targets["noun"] = np.array([i.noun for i in instances])
-    jobs, keys = [], []
-    for target, y in targets.items():
-        for source, x in inputs.items():
-            name = words.model_name(source, target)
-            key = f"{name}:{target}"
-            if len(set(y)) < 2:  # a small preset may hold one side of a pair only
-                accuracy[key] = {"model": name, "target": target, "skipped": f"only {y[0]!r}"}
-                continue
-            keys.append((key, name, target))
-            jobs.append(delayed(_word_model)(x, y, groups, folds, seed))
-    for (key, name, target), (scores, grouped, model) in zip(keys, parallel.run(jobs), strict=True):
-        accuracy[key] = {
-            "model": name,
-            "target": target,
-            "avg": 100 * float(np.mean(scores)),
-            "folds": [100 * s for s in scores],
-            "by_object": 100 * float(np.mean(grouped)),
-        }
-        models[key] = model
-    adjective_protos = {}
-    for source in ("A48", "A8"):  # every adjective seen, over the instances it names
-        values = np.concatenate([inputs[source]] * len(words.PAIRS))
-        labels = np.concatenate([targets[pair] for pair in words.PAIRS])
-        names = [f"{source}_{k}" for k in range(values.shape[1])]
-        adjective_protos[source] = prototypes.build(values, labels, names, "adjective", seed=seed)
-    return models, accuracy, adjective_protos, inputs["S"], targets["noun"]
-
-
 def learn(
     items,
     names: list[str],
@@ -326,7 +280,7 @@ def learn(
     a48s, a8s = affordances(np.array([word_view(i.appearance, names, pose) for i in insts]))
     for inst, a48, a8 in zip(insts, a48s, a8s, strict=True):
         inst.a48, inst.a8 = a48, a8
-    models, word_acc, adjective_protos, appearance, nouns = learn_words(
+    models, word_acc, adjective_protos, appearance, nouns = words.learn(
         insts, scale, folds=folds, seed=seed
     )
     noun_protos = prototypes.build(appearance, nouns, names, "noun", seed=seed)
@@ -354,7 +308,9 @@ def learn(
         adverb_acc: dict = {"skipped": relative_acc["skipped"]}
     else:
         progress("adverbs (how the moves went)")
-        adverb_models, adverb_acc = learn_adverbs(items, affordances, scale, catalogue, folds, seed)
+        adverb_models, adverb_acc = adverbs.learn_run(
+            items, affordances, scale, catalogue, folds=folds, seed=seed
+        )
     seconds["adverbs"] = time.perf_counter() - started
     return ConceptModel(
         names=list(names),
@@ -383,29 +339,6 @@ def learn(
         adverb_models=adverb_models,
         adverb_accuracy=adverb_acc,
     )
-
-
-def learn_adverbs(items, affordances: Affordances, scale: Scale, catalogue, folds, seed):
-    """The adverb models and figures (``adverbs``): each move's A48 where the object stood
-    (before the behavior) and its scaled appearance."""
-    found = adverbs.examples(items, catalogue)
-    if not found:
-        return {}, {"skipped": "no behavior moved an object in this run"}
-    moves = [k for k, _, _ in found]
-    vectors = affordances(np.array([items[k].before for k in moves]))[0]
-    a48 = np.zeros((len(items), vectors.shape[1]))
-    a48[moves] = vectors
-    appearance = np.array([scale.features(i.before) for i in items])
-    return adverbs.learn(items, found, {"A48": a48, "S": appearance}, folds=folds, seed=seed)
-
-
-def how_it_moves(model: ConceptModel, behavior: str, features: np.ndarray, a48: np.ndarray):
-    """Per adverb pair, each model's word for how ``behavior`` would move the object of
-    ``features`` (A48 where it stands). None when no adverbs were learned."""
-    if not getattr(model, "adverb_models", None):
-        return None
-    inputs = {"A48": np.asarray(a48), "S": model.scale.features(features)}
-    return adverbs.predict(model.adverb_models, behavior, inputs)
 
 
 def compare(model: ConceptModel, a: tuple[np.ndarray, np.ndarray], b: tuple, adjective: str):

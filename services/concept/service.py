@@ -26,6 +26,7 @@ from services.common.client import Client
 from services.common.experience import iter_run
 from services.common.models import load_newest, why_not
 from services.common.node import Node
+from services.concept import adverbs
 from services.concept import learn as learner
 from services.concept.prototypes import TABLE_COLUMNS
 
@@ -275,7 +276,10 @@ class Concept:
     def handle_adverbs(self, req: msg.Adverbs) -> msg.AdverbsReply:
         model = self._current()
         features = self._features(req.features, "features")
-        found = learner.how_it_moves(model, req.behavior, features, self._affordances(features)[0])
+        found = adverbs.how_it_moves(
+            getattr(model, "adverb_models", {}), req.behavior, features,
+            self._affordances(features)[0], model.scale,
+        )  # fmt: skip
         if found is None:
             why = getattr(model, "adverb_accuracy", {}).get("skipped", "not learned")
             raise RequestError(

@@ -7,8 +7,10 @@ affordance SVM) and A8 (for each effect the maximum over behaviors). Models:
 - A48-AL / A8-AL / SAL: per adjective pair, an SVM on A48 / A8 / appearance;
 - A48-NL / A8-NL / SNL: one 4-class noun SVM on A48 / A8 / appearance.
 
-Each is scikit-learn's SVC with probability estimates (LibSVM and Platt scaling, as the
-thesis), after standardisation, C and gamma chosen by an inner 3-fold search. Accuracy:
+``learn`` fits every model of a run's noun instances (a parallel job each, ``model``: the
+CV scores and the fit) and the adjective prototypes over A48 and A8. Each is
+scikit-learn's SVC with probability estimates (LibSVM and Platt scaling, as the thesis),
+after standardisation, C and gamma chosen by an inner 3-fold search. Accuracy:
 stratified 5-fold cross-validation over the instances (the thesis's protocol), and, as a
 stricter figure, grouped by object so no object is in both training and test folds.
 """
@@ -23,7 +25,10 @@ from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 
-from core.vocabulary import PAIRS  # noqa: F401  (the pairs learned here)
+from core import parallel
+from core.parallel import delayed
+from core.vocabulary import PAIRS
+from services.concept import prototypes
 
 # LibSVM's probabilities (Platt scaling) are the thesis's; scikit-learn 1.9 deprecates the
 # flag in favour of CalibratedClassifierCV (pinned < 1.11 until that is weighed): say it
@@ -91,3 +96,51 @@ def predict(model, x: np.ndarray) -> tuple[str, float, dict[str, float]]:
     classes = [str(c) for c in model.classes_]
     k = int(np.argmax(proba))
     return classes[k], float(proba[k]), dict(zip(classes, proba.tolist(), strict=True))
+
+
+def model(x, y, groups, folds: int, seed: int):
+    """One word model: its stratified and by-object CV scores, and the model fitted on all."""
+    scores = cross_validate(x, y, folds=folds, seed=seed)
+    grouped = cross_validate(x, y, groups=groups, folds=folds, seed=seed)
+    return scores, grouped, fit_svm(x, y, seed)
+
+
+def learn(instances: list, scale, *, folds: int, seed: int):
+    """Fitted adjective and noun models, their CV accuracy, and their prototypes, from the
+    noun ``instances`` (``learn.Instance``, their A48 and A8 set) and the run's ``scale``."""
+    inputs = {
+        "A48": np.array([i.a48 for i in instances]),
+        "A8": np.array([i.a8 for i in instances]),
+        "S": np.array([scale.features(i.appearance) for i in instances]),
+    }
+    groups = np.array([i.object for i in instances])
+    models, accuracy = {}, {}
+    targets = {pair: np.array([i.adjectives[pair] for i in instances]) for pair in PAIRS}
+    targets["noun"] = np.array([i.noun for i in instances])
+    jobs, keys = [], []
+    for target, y in targets.items():
+        for source, x in inputs.items():
+            name = model_name(source, target)
+            key = f"{name}:{target}"
+            if len(set(y)) < 2:  # a small preset may hold one side of a pair only
+                accuracy[key] = {"model": name, "target": target, "skipped": f"only {y[0]!r}"}
+                continue
+            keys.append((key, name, target))
+            jobs.append(delayed(model)(x, y, groups, folds, seed))
+    done = parallel.run(jobs)
+    for (key, name, target), (scores, grouped, fitted) in zip(keys, done, strict=True):
+        accuracy[key] = {
+            "model": name,
+            "target": target,
+            "avg": 100 * float(np.mean(scores)),
+            "folds": [100 * s for s in scores],
+            "by_object": 100 * float(np.mean(grouped)),
+        }
+        models[key] = fitted
+    adjective_protos = {}
+    for source in ("A48", "A8"):  # every adjective seen, over the instances it names
+        values = np.concatenate([inputs[source]] * len(PAIRS))
+        labels = np.concatenate([targets[pair] for pair in PAIRS])
+        names = [f"{source}_{k}" for k in range(values.shape[1])]
+        adjective_protos[source] = prototypes.build(values, labels, names, "adjective", seed=seed)
+    return models, accuracy, adjective_protos, inputs["S"], targets["noun"]
