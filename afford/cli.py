@@ -22,7 +22,7 @@ import sys
 from pathlib import Path
 
 from afford import collect as collect_cli
-from afford import commands, demo, introspect, novel, report, stack, tools
+from afford import commands, demo, demo_tools, introspect, novel, report, stack, tools
 from afford.launcher import LauncherConfig
 from services.common.bus import close_session, open_session
 from services.common.config import load_config
@@ -253,6 +253,21 @@ def build_parser() -> argparse.ArgumentParser:
     collect.add_argument("--full", action="store_true", help="the thesis-size set (413 x 6)")
     collect.add_argument("--frames", type=int, default=2, help="Kinect frames per snapshot")
     collect.add_argument(
+        "--tools",
+        action="store_true",
+        help="the tool pushes (run <run>-tools): each placement x 3 pushes with a held tool "
+        "(--full: 3 placements of each object)",
+    )
+    collect.add_argument(
+        "--tool", action="append", help="with --tools: this tool only (repeat; default: all)"
+    )
+    collect.add_argument(
+        "--tool-placements",
+        type=int,
+        metavar="K",
+        help="with --tools --full: the first K placements of each object (default 3)",
+    )
+    collect.add_argument(
         "--profile",
         type=Path,
         metavar="FILE.json",
@@ -287,11 +302,22 @@ def build_parser() -> argparse.ArgumentParser:
     ask.add_argument("text", nargs="+")
     demo_cmd = on_bus(
         "demo",
-        lambda a, c, s: demo.cmd_demo(s, c, a.goals, a.seed),
+        lambda a, c, s: (
+            demo_tools.cmd_demo_tools(s, c, a.tools, a.seed)
+            if a.tools
+            else demo.cmd_demo(s, c, a.goals, a.seed)
+        ),
         help="Fig. 4.3 planned and executed with each distance; "
         "--goals N: success rates over N random goals",
     )
     demo_cmd.add_argument("--goals", type=int, default=0)
+    demo_cmd.add_argument(
+        "--tools",
+        type=int,
+        default=0,
+        metavar="N",
+        help="N far objects to move left or right: the hand only, then with the pole offered",
+    )
     demo_cmd.add_argument("--seed", type=int, default=0)
     report_cmd = on_bus(
         "report",

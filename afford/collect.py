@@ -13,6 +13,7 @@ from afford import introspect
 from afford import profile as profiling
 from afford.progress import Reporter
 from bus_schema import keys
+from bus_schema.affordance import TOOL_PREFIX, tools_run
 from bus_schema.errors import RpcError
 from bus_schema.experiment import Progress as ProgressMsg
 from core.experience import write_csv, write_parquet
@@ -20,7 +21,9 @@ from core.features import LAYOUT
 from services.common.bus import StreamPublisher, alive_instances
 from services.common.client import Client
 from services.common.experience import iter_run
-from services.experiment.collect import Worker, collect, plan, workers
+from services.experiment.collect import Worker, collect, plan, plan_tools, workers
+
+TOOL_PLACEMENTS = 3  # placements of each object a thesis-size tool run pushes with tools
 
 
 def preset_objects(catalogue: list[dict], n: int) -> list[str]:
@@ -48,18 +51,38 @@ def cmd_collect(session: zenoh.Session, config, args) -> int:
     first = client.of(instances[0]).sim
     # computed (minutes) when the shipped set is stale for the code, else read at once
     placements = msgspec.to_builtins(first.placements(seed=args.seed, timeout=900).placements)
-    if not args.full:
+    tools = getattr(args, "tools", False)
+    if tools and args.full:  # the first few placements of each object (some far: 14 of 105)
+        per = getattr(args, "tool_placements", None) or TOOL_PLACEMENTS
+        placements = [p for p in placements if p["index"] < per]
+    elif not args.full:
         names = preset_objects(first.catalogue().objects, args.objects)
         chosen = []
         for name in names:
             mine = [p for p in placements if p["name"] == name and p["reachable"]]
             chosen += mine[: args.placements]
         placements = chosen
-    tasks = plan(placements, args.seed)
     run = args.run or f"seed{args.seed}-{'full' if args.full else 'quick'}"
     settings = {"seed": args.seed, "full": args.full, "frames": args.frames}
+    layout = LAYOUT
+    if tools:
+        catalogue = {e.name: e for e in first.catalogue().objects}
+        held = getattr(args, "tool", None) or [n for n, e in sorted(catalogue.items()) if e.tool]
+        bad = [n for n in held if n not in catalogue or not catalogue[n].tool]
+        if bad:
+            print(
+                f"afford collect: not a tool: {bad}; tools: "
+                f"{[n for n, e in sorted(catalogue.items()) if e.tool]}",
+                file=sys.stderr,
+            )
+            return 2
+        tasks = plan_tools(placements, held, args.seed)
+        run, layout = tools_run(run), LAYOUT + [TOOL_PREFIX + n for n in LAYOUT]
+        settings["tools"] = held
+    else:
+        tasks = plan(placements, args.seed)
     try:
-        client.affordance.begin_run(run=run, layout=LAYOUT, config=settings)
+        client.affordance.begin_run(run=run, layout=layout, config=settings)
         store = client.affordance.runs().store
     except RpcError as exc:
         print(f"afford collect: the affordance service keeps the store: {exc}", file=sys.stderr)
@@ -184,6 +207,7 @@ def cmd_learn(session: zenoh.Session, config, run: str = "", seeds: int = 3) -> 
         "ablation, the box pose and size only (fold seed 0): "
         + " ".join(f"{b} {r.avg:.1f}" for b, r in reply.behaviors.items())
     )
+    learn_tools(affordance, trained.run, seeds)
     alive = {service for service, _ in alive_instances(session, config.robot)}
     if "concept" not in alive:
         print("no concept service up: concepts not learned")
@@ -209,6 +233,46 @@ def cmd_learn(session: zenoh.Session, config, run: str = "", seeds: int = 3) -> 
         print(f"  relative adjectives % (pairs / novel pairs) {relative or skipped}")
         print(f"  adverbs % (S / S-all / chance) {adverb_summary(learned.adverbs)}")
     return 0
+
+
+def learn_tools(affordance, run: str, seeds: int) -> None:
+    """When the run has a tool run (``afford collect --tools``): train the tool pushes'
+    predictor on it and print their accuracy per fold seed beside chance (the commonest
+    effect's share), stratified and by object."""
+    tools = tools_run(run)
+    info = next((r for r in affordance.runs().runs if r.run == tools), None)
+    if info is None or info.count == 0:
+        return
+    trained = affordance.train(run=tools)
+    print(f"trained {trained.model} on the tool run {tools} in {trained.seconds:.1f} s")
+    skipped: dict[str, str] = {}
+    for seed in range(seeds):
+        reply = affordance.evaluate(folds=5, seed=seed, run=tools)
+        grouped = affordance.evaluate(folds=5, seed=seed, run=tools, by_object=True)
+        cells = []
+        for behavior, row in reply.behaviors.items():
+            strict = grouped.behaviors.get(behavior)
+            cells.append(
+                f"{behavior} {row.avg:.1f} (by object "
+                f"{strict.avg if strict is not None else float('nan'):.1f})"
+            )
+        print(f"tool pushes % (stratified, by object), fold seed {seed}: " + "; ".join(cells))
+        skipped = reply.skipped
+    for behavior, why in skipped.items():
+        print(f"{behavior:<17} not evaluated: {why}")
+    print("  chance (the commonest effect): " + chance_line(trained.labels))
+    reply = affordance.evaluate(folds=5, seed=0, run=tools, selection="geometry")
+    print(
+        "  ablation, the object's box pose and size only (fold seed 0): "
+        + " ".join(f"{b} {r.avg:.1f}" for b, r in reply.behaviors.items())
+    )
+
+
+def chance_line(labels: dict[str, dict[str, int]]) -> str:
+    """Per behavior, the share (%) of its commonest effect: what always guessing it scores."""
+    return " ".join(
+        f"{b} {100 * max(c.values()) / sum(c.values()):.1f}" for b, c in labels.items() if c
+    )
 
 
 def adverb_summary(adverbs: dict) -> str:

@@ -152,9 +152,9 @@ def view(args: argparse.Namespace, config: LauncherConfig, session) -> int:
 
 def run_steps(config: LauncherConfig, full: bool = True) -> int:
     """The main job's steps on the running stack: collect the experiment (each worker is
-    calibrated first), train and evaluate the affordance predictors, learn the concepts,
-    classify the novel objects, and write the report; with no perception in the stack,
-    only calibrate the Kinect."""
+    calibrated first) and the tool pushes, train and evaluate the affordance predictors,
+    learn the concepts, classify the novel objects, and write the report; with no
+    perception in the stack, only calibrate the Kinect."""
     session = open_session(config.router)
     try:
         services = {service for service, _ in alive_instances(session, config.robot)}
@@ -171,6 +171,9 @@ def run_steps(config: LauncherConfig, full: bool = True) -> int:
                 profile=None,
             )
             code = collect_cli.cmd_collect(session, config, preset)
+            if code == 0:  # the pushes with a held tool (thesis 5.1), their own run
+                tools = argparse.Namespace(**{**vars(preset), "tools": True, "tool": None})
+                code = collect_cli.cmd_collect(session, config, tools)
             if code == 0 and "affordance" in services:
                 code = collect_cli.cmd_learn(session, config)
             if code == 0 and "concept" in services:

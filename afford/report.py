@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from afford import report_extras, report_verbs, report_words
+from afford import report_extras, report_tools, report_verbs, report_words
 from afford.report_html import mean_sd, newest_group, table_html
 from bus_schema.errors import RpcError
 from bus_schema.sim import BEHAVIORS, EFFECTS
@@ -211,6 +211,7 @@ class Report:
             self.section("Concepts", "<p>No concepts learned yet (`afford learn`).</p>")
         report_words.novel(self)
         report_extras.plan_success(self)
+        report_tools.tool_pushes(self)
         report_extras.odd_one_out(self)
         report_extras.kinect_frame(self)
         config = next((r.config for r in self.client.affordance.runs().runs if r.run == run), {})

@@ -1,7 +1,7 @@
 """How repeatable is the tutor's label? The ceiling on Table 4.1's accuracy.
 
     python benchmarks/bench_labels.py [--placements 60] [--seed 1] [--directions 1|4]
-                                      [--uniform] [--json PATH]
+                                      [--uniform] [--tools] [--json PATH]
 
 For a seeded sample of the experiment's placements, every behavior is run in the bare
 simulator (no Kinect) at the placement and with the object nudged by about perception's
@@ -16,11 +16,17 @@ wall time; ``--json`` also writes them (the report shows them beside Table 4.1).
 The same runs give the adverbs' ceiling (``core.motion``): for the pushes and the pull,
 among the placements where the behavior and every nudge moved the object, the share whose
 adverb of each pair (near/far, sliding/rolling, smoothly/jerkily) every nudge kept.
+
+``--tools``: the tool pushes' ceiling too (``sim.tool``): of a seeded sample of the tool
+run's placements (``afford collect --tools --full``: the first three of each object), each
+tool push with the tool that run gives it, the tool standing where the run stands it,
+nudged the same way; the share whose label survives, per tool push (JSON key ``tools``).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 import time
@@ -33,9 +39,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from bus_schema.sim import BEHAVIORS  # noqa: E402
 from core import motion  # noqa: E402
+from services.experiment.collect import TOOL_SPOT, plan_tools  # noqa: E402
+from sim.interaction import perform_with  # noqa: E402
 from sim.objects import load_catalogue  # noqa: E402
 from sim.placements import Placement, placements  # noqa: E402
 from sim.survey import interaction  # noqa: E402
+from sim.tool import TOOL_BEHAVIORS, is_tool  # noqa: E402
 from sim.world import World  # noqa: E402
 
 NUDGES = {
@@ -64,12 +73,56 @@ def sample(args, catalogue) -> list[Placement]:
     return [every[k] for k in rng.choice(len(every), args.placements, replace=False)]
 
 
+def tool_push(world: World, spec, tool, x: float, y: float, yaw: float, behavior: str) -> str:
+    """Reset, place the object and the tool (at ``TOOL_SPOT``), settle, push with the tool,
+    settle: the tutor's label."""
+    world.reset(0)
+    oid = world.spawn(spec, x, y, yaw)
+    held = world.spawn(tool, *TOOL_SPOT)
+    world.settle(2.0)
+    return perform_with(world, oid, held, behavior).label
+
+
+def tool_repeatability(args, catalogue, world: World) -> dict:
+    """The tool pushes' label repeatability (module docstring): share (%) per tool push,
+    label counts and the flips."""
+    every = [p for p in placements(catalogue, 0) if p.index < 3]
+    rng = np.random.default_rng(args.seed)
+    chosen = [
+        every[k]
+        for k in sorted(rng.choice(len(every), min(args.placements, len(every)), replace=False))
+    ]
+    tools = sorted(n for n, s in catalogue.items() if is_tool(s))
+    rows = [dataclasses.asdict(p) for p in chosen]
+    same, labels, flips = Counter(), {b: Counter() for b in TOOL_BEHAVIORS}, Counter()
+    for task in plan_tools(rows, tools, 0):
+        spec, tool = catalogue[task.object], catalogue[task.tool]
+        a = tool_push(world, spec, tool, task.x, task.y, task.yaw, task.behavior)
+        others = [
+            tool_push(world, spec, tool, task.x + dx, task.y + dy, task.yaw + dyaw, task.behavior)
+            for dx, dy, dyaw in NUDGES[args.directions]
+        ]
+        same[task.behavior] += all(b == a for b in others)
+        labels[task.behavior][a] += 1
+        for b in others:
+            if b != a:
+                flips[(task.behavior, task.object, task.tool, *sorted((a, b)))] += 1
+    n = len(chosen)
+    return {
+        "placements": n,
+        "repeatability": {b: 100 * same[b] / n for b in TOOL_BEHAVIORS},
+        "labels": {b: dict(labels[b]) for b in TOOL_BEHAVIORS},
+        "flips": [[*k, v] for k, v in flips.most_common()],
+    }
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--placements", type=int, default=60)
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--directions", type=int, choices=sorted(NUDGES), default=1)
     parser.add_argument("--uniform", action="store_true", help="no workspace margins")
+    parser.add_argument("--tools", action="store_true", help="the tool pushes' ceiling too")
     parser.add_argument("--json", type=Path, help="also write the figures here")
     args = parser.parse_args()
     catalogue = load_catalogue()
@@ -102,6 +155,7 @@ def main() -> int:
             for b in others:
                 if b != a:
                     flips[(behavior, p.name, *sorted((a, b)))] += 1
+    tools = tool_repeatability(args, catalogue, world) if args.tools else None
     wall = time.perf_counter() - started
     world.close()
     n = len(chosen)
@@ -121,7 +175,19 @@ def main() -> int:
     for behavior, shares_of in adverbs.items():
         for pair, share in shares_of.items():
             print(f"adverb_repeatability_{behavior}_{pair} {share:.1f} % (of {moved[behavior]})")
+    if tools is not None:
+        for behavior, share in tools["repeatability"].items():
+            counts = " ".join(
+                f"{k}:{v}" for k, v in Counter(tools["labels"][behavior]).most_common()
+            )
+            print(f"label_repeatability_{behavior} {share:.1f} % ({counts})")
+        for flip in tools["flips"][:8]:
+            print("flip " + " ".join(str(v) for v in flip))
     interactions = n * len(BEHAVIORS) * (1 + len(NUDGES[args.directions]))
+    if tools is not None:
+        interactions += (
+            tools["placements"] * len(TOOL_BEHAVIORS) * (1 + len(NUDGES[args.directions]))
+        )
     print(f"wall {wall:.0f} s for {interactions} interactions ({interactions / wall:.1f}/s)")
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
@@ -136,6 +202,8 @@ def main() -> int:
             "adverbs": adverbs,
             "adverbs_moved": dict(moved),
         }
+        if tools is not None:
+            doc["tools"] = tools
         args.json.write_text(json.dumps(doc, indent=1) + "\n")
     return 0
 

@@ -10,16 +10,34 @@ import msgspec
 from bus_schema.arrays import NDArray
 from bus_schema.registry import Port, register
 from bus_schema.rpc import Reply, Request
-from bus_schema.sim import EFFECTS, Behavior
+from bus_schema.sim import BEHAVIORS, EFFECTS, TOOL_BEHAVIORS
 
 #: Feature selections of ``train`` and ``evaluate``: the thesis's ReliefF weight > 0, every
 #: feature, or the box pose and size only (an ablation).
 SELECTIONS = ("relief", "all", "geometry")
 MANY = 20_000  # rows a predict_many takes (a thesis-size run has 2,478 interactions)
 Selection = Literal[SELECTIONS]
+#: A tool run (pushes with a held object, ``afford collect --tools``) is named after the
+#: run of the hand's behaviors it goes with; each interaction's features are the pushed
+#: object's (the perception layout) followed by the tool's (``TOOL_PREFIX`` + each name).
+TOOLS_SUFFIX = "-tools"
+TOOL_PREFIX = "tool."
+#: What an interaction's behavior may be: the six of the hand, or a tool push.
+AnyBehavior = Literal[BEHAVIORS + TOOL_BEHAVIORS]
+
+
+def tools_run(run: str) -> str:
+    """The name of the tool run that goes with ``run``."""
+    return run + TOOLS_SUFFIX
+
+
+def is_tools_run(run: str) -> bool:
+    return run.endswith(TOOLS_SUFFIX)
+
 
 #: A run's name: what ``afford collect --run`` takes (letters, digits, ``-_.``); where it
-#: may be left out (``RunName``) the empty name means the newest run.
+#: may be left out (``RunName``) the empty name means the newest run (the newest that is
+#: not a tool run).
 NewRunName = Annotated[str, msgspec.Meta(pattern=r"^[A-Za-z0-9_.-]{1,64}$")]
 RunName = Annotated[str, msgspec.Meta(pattern=r"^[A-Za-z0-9_.-]{0,64}$")]
 
@@ -33,7 +51,7 @@ class InteractionRecord(Reply):
 
     object: str
     placement: int
-    behavior: Behavior
+    behavior: AnyBehavior
     seed: int
     label: Literal[EFFECTS]
     before: list[float]
@@ -115,8 +133,10 @@ class InteractionsReply(Reply):
 
 class Train(Request, tag="train"):
     """Fit one predictor per behavior on a run of the store (default: the newest run).
-    selection: ``relief`` (the thesis: ReliefF weight > 0), ``all``, or ``geometry`` (the
-    box pose and dimensions only, an ablation)."""
+    On a tool run the predictors are the tool pushes' (``predict_tools`` serves them), kept
+    beside the six behaviors' (which ``predict`` serves, unchanged). selection: ``relief``
+    (the thesis: ReliefF weight > 0), ``all``, or ``geometry`` (the box pose and
+    dimensions only, an ablation)."""
 
     run: RunName = ""
     seed: int = 0
@@ -124,7 +144,8 @@ class Train(Request, tag="train"):
 
 
 class TrainReply(Reply):
-    """model: the model file written; samples and selected feature counts per behavior."""
+    """model: the model file written; samples, selected feature counts and effect counts
+    per behavior."""
 
     model: str
     run: str
@@ -132,6 +153,7 @@ class TrainReply(Reply):
     samples: dict[str, int]
     selected: dict[str, int]
     seconds: float
+    labels: dict[str, dict[str, int]] = {}
 
 
 class Evaluate(Request, tag="evaluate"):
@@ -188,6 +210,23 @@ class PredictManyReply(Reply):
     a8: list[list[float]]
 
 
+class PredictTools(Request, tag="predict_tools"):
+    """Effect probabilities of each tool push (``TOOL_BEHAVIORS``) on an object
+    (``features``, the perception layout) with a tool (``tool``, the tool's perceived
+    features, the same layout): the tool predictor a tool run trained (``train`` on it)."""
+
+    features: list[float]
+    tool: list[float]
+
+
+class PredictToolsReply(Reply):
+    """model: the tool predictor's file; behaviors: per tool push, 8 probabilities."""
+
+    model: str
+    effects: list[str]
+    behaviors: dict[str, list[float]]
+
+
 class Info(Request, tag="info"):
     """The current model: file, run, data hash, parameters, metrics."""
 
@@ -207,7 +246,8 @@ AFFORDANCE_RPC = register(
         service="affordance",
         users=("experiment", "concept", "planner", "language"),
         doc="the experience store (begin_run, record, runs, keys, interactions) and the "
-        "per-behavior effect predictors: train, evaluate, predict (A48, A8), predict_many, info",
+        "per-behavior effect predictors: train, evaluate, predict (A48, A8), predict_many, "
+        "predict_tools (the tool pushes'), info",
         ops={
             BeginRun: RunInfo,
             Record: RecordReply,
@@ -218,6 +258,7 @@ AFFORDANCE_RPC = register(
             Evaluate: EvaluateReply,
             Predict: PredictReply,
             PredictMany: PredictManyReply,
+            PredictTools: PredictToolsReply,
             Info: InfoReply,
         },
     )

@@ -53,11 +53,14 @@ class PlanRequest(Request, tag="plan"):
     over effect prototypes, depth <= 5, the distance d_mm, d_pm or d_e ranking effects.
     object: the simulator's object id (0: the only object on the table); beam: effects
     expanded per node, nearest first; min_probability: an effect no behavior produces
-    with at least this probability is not available."""
+    with at least this probability is not available. tool: another object on the table
+    the robot may push with (thesis 5.1): the tool pushes join the six behaviors, each
+    effect produced by whichever the predictors give the likelier (0: the hand only)."""
 
     goal: Goal
     distance: Distance = "d_mm"
     object: int = 0
+    tool: Annotated[int, msgspec.Meta(ge=0)] = 0
     max_depth: Annotated[int, msgspec.Meta(ge=1, le=5)] = 5
     beam: Annotated[int, msgspec.Meta(ge=1, le=8)] = 3
     min_probability: Annotated[float, msgspec.Meta(gt=0, le=1)] = 0.2

@@ -27,6 +27,11 @@ EFFECTS = (
 )  # fmt: skip
 #: The behavior names, as the contract checks them.
 Behavior = Literal[BEHAVIORS]
+#: Pushes made with a held object (thesis 5.1's tool sentences; ``sim.tool``): the same
+#: effect labels, a predictor of their own beside the six (a test keeps the names equal to
+#: ``sim.tool.TOOL_BEHAVIORS``).
+TOOL_BEHAVIORS = ("tool-push-left", "tool-push-right", "tool-push-forward")
+ToolBehavior = Literal[TOOL_BEHAVIORS]
 #: The shapes a custom object may have (``spawn``); each one's own fields are in Spawn's doc.
 #: The same as ``sim.objects.SHAPES`` (a test keeps them equal: that module's code is part of
 #: the shipped placements' fingerprint, and importing the contract there would stale them).
@@ -160,6 +165,18 @@ class Act(Request, tag="act"):
     hand: Literal["", "r", "l"] = ""
 
 
+class ToolAct(Request, tag="tool_act"):
+    """Push ``object`` with ``tool``, another object on the table: the tool is put into
+    the hand that can make the push (held by one end, pointing forward), the push is made
+    with it and the tool is stood back where it was. A tool is a box or cylinder thin
+    enough for the hand and at least twice as long as thick (else ``bad_request`` naming
+    ``tool``). The reply is ``act``'s, the effect the tutor's label of ``object``'s move."""
+
+    behavior: ToolBehavior
+    object: int
+    tool: int
+
+
 class Settle(Request, tag="settle"):
     """Step the physics until every object is still, at most ``max_time`` s of sim time."""
 
@@ -249,12 +266,15 @@ class SettleReply(Reply):
 
 
 class CatalogueEntry(Reply):
+    """tool: whether the hand can hold it to push with (``tool_act``)."""
+
     name: str
     noun: str
     shape: str
     extents: list[float]
     mass: float
     adjectives: dict[str, str]
+    tool: bool = False
 
 
 class CatalogueReply(Reply):
@@ -332,7 +352,8 @@ SIM_RPC = register(
         kind="rpc",
         service="simulator",
         users=("calibration", "experiment", "planner", "language", "concept"),
-        doc="the simulated world: reset, spawn, remove, objects, state, act, settle, reach",
+        doc="the simulated world: reset, spawn, remove, objects, state, act, tool_act, settle, "
+        "reach",
         ops={
             Reset: ResetReply,
             Spawn: SpawnReply,
@@ -341,6 +362,7 @@ SIM_RPC = register(
             Objects: ObjectsReply,
             State: StateReply,
             Act: ActReply,
+            ToolAct: ActReply,
             Settle: SettleReply,
             Reach: ReachReply,
             Catalogue: CatalogueReply,

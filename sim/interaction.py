@@ -9,6 +9,7 @@ import numpy as np
 
 from sim import tutor
 from sim.behaviors import Result, act
+from sim.tool import act_with
 from sim.world import World
 
 
@@ -42,4 +43,16 @@ def perform(
     after = world.pose(oid)
     is_ball, in_hand = spec.shape == "sphere", result.closed_on_object
     label = tutor.label(*before, *after, is_ball=is_ball, grasp=grasp, in_hand=in_hand)
+    return Outcome(label, result, before, after)
+
+
+def perform_with(world: World, oid: int, tool: int, behavior: str, on_sample=None) -> Outcome:
+    """Push object ``oid`` with object ``tool`` (``sim.tool``), settle and label the
+    object's effect as the hand's pushes are labelled."""
+    spec = world.get(oid).spec
+    before = world.pose(oid)
+    result = act_with(world, oid, tool, behavior, on_sample)
+    world.settle(1.0)
+    after = world.pose(oid)
+    label = tutor.label(*before, *after, is_ball=spec.shape == "sphere", grasp=False, in_hand=False)
     return Outcome(label, result, before, after)

@@ -23,8 +23,9 @@ import msgspec
 import numpy as np
 
 from bus_schema import affordance as msg
+from bus_schema.affordance import is_tools_run
 from bus_schema.errors import BadRequest, NotFound, RequestError
-from bus_schema.sim import BEHAVIORS
+from bus_schema.sim import TOOL_BEHAVIORS
 from services.affordance.model import (
     EFFECTS,
     affordance_vectors,
@@ -51,11 +52,12 @@ def training_data(items) -> tuple[dict[str, tuple], str]:
     nothing else: the features are each interaction's ``before`` vector (the perception
     layout); no ground-truth field (``truth``: poses, noun, adjectives, reach) reaches it.
     Interactions whose object perception never saw are left out."""
-    by_behavior: dict[str, tuple[list, list, list]] = {b: ([], [], []) for b in BEHAVIORS}
+    by_behavior: dict[str, tuple[list, list, list]] = {}
     digest = hashlib.sha256()
     for item in items:
         if item.truth.get("unseen"):  # perception never saw the object: no features
             continue
+        by_behavior.setdefault(item.behavior, ([], [], []))
         by_behavior[item.behavior][0].append(item.before)
         by_behavior[item.behavior][1].append(item.label)
         by_behavior[item.behavior][2].append(item.object)
@@ -88,6 +90,8 @@ class Affordance:
             node.on_close(self.store.close)
         self.models: dict | None = None
         self.meta: dict = {}
+        self.tool_models: dict | None = None  # the tool pushes' (a tool run's ``train``)
+        self.tool_meta: dict = {}
         self._load_newest()
         node.rpc(
             msg.AFFORDANCE_RPC,
@@ -101,6 +105,7 @@ class Affordance:
                 msg.Evaluate: self.handle_evaluate,
                 msg.Predict: self.handle_predict,
                 msg.PredictMany: self.handle_predict_many,
+                msg.PredictTools: self.handle_predict_tools,
                 msg.Info: self.handle_info,
             },
         )
@@ -111,6 +116,11 @@ class Affordance:
         )
         if models is not None:
             self.models, self.meta = models, meta
+        tools, meta, self.tool_problem = load_newest(
+            self.models_dir, "tools-*.json", dict, self.node.log
+        )
+        if tools is not None:
+            self.tool_models, self.tool_meta = tools, meta
 
     # --- the experience store ------------------------------------------------------------
 
@@ -129,7 +139,9 @@ class Affordance:
                 f"the experience store ({self.store_path}) has no runs: `afford collect` first",
                 code="not_ready",
             )
-        run = run or runs[-1]
+        if not run:
+            hand = [r for r in runs if not is_tools_run(r)]
+            run = hand[-1] if hand else runs[-1]
         if run not in runs:
             raise NotFound(f"no run {run!r}; runs: {runs}", field="run")
         return run
@@ -211,8 +223,10 @@ class Affordance:
         started = time.perf_counter()
         run, data, data_hash = self._data(req.run)
         models = {b: fit_behavior(x, y, req.seed, req.selection) for b, (x, y, _) in data.items()}
+        tools = set(data) <= set(TOOL_BEHAVIORS)
+        kind = "tools" if tools else "affordance"
         meta = {
-            "file": f"affordance-{data_hash}.pkl",
+            "file": f"{kind}-{data_hash}.pkl",
             "run": run,
             "data_hash": data_hash,
             "seed": req.seed,
@@ -235,9 +249,12 @@ class Affordance:
         with open(tmp, "wb") as handle:
             pickle.dump(models, handle)
         tmp.replace(self.models_dir / meta["file"])
-        (self.models_dir / f"affordance-{data_hash}.json").write_text(json.dumps(meta, indent=1))
+        (self.models_dir / f"{kind}-{data_hash}.json").write_text(json.dumps(meta, indent=1))
         with self.lock:
-            self.models, self.meta = models, meta
+            if tools:
+                self.tool_models, self.tool_meta = models, meta
+            else:
+                self.models, self.meta = models, meta
         return msg.TrainReply(
             model=meta["file"],
             run=run,
@@ -245,6 +262,7 @@ class Affordance:
             samples={b: len(data[b][1]) for b in data},
             selected={b: len(m.selected) for b, m in models.items()},
             seconds=time.perf_counter() - started,
+            labels={b: v["labels"] for b, v in meta["behaviors"].items()},
         )
 
     def handle_evaluate(self, req: msg.Evaluate) -> msg.EvaluateReply:
@@ -286,8 +304,10 @@ class Affordance:
             "effects": list(EFFECTS),
         }
         self.models_dir.mkdir(parents=True, exist_ok=True)
-        tag = ("" if req.selection == "relief" else f"-{req.selection}") + (
-            "-object" if req.by_object else ""
+        tag = (
+            ("-tools" if is_tools_run(run) else "")
+            + ("" if req.selection == "relief" else f"-{req.selection}")
+            + ("-object" if req.by_object else "")
         )
         path = self.models_dir / f"evaluation{tag}-{data_hash}-seed{req.seed}.json"
         tmp = path.with_suffix(".json.tmp")
@@ -336,6 +356,29 @@ class Affordance:
             return msg.PredictManyReply(a48=[], a8=[])
         a48, a8 = affordance_vectors(models, self._rows(req.features, "features"))
         return msg.PredictManyReply(a48=a48.tolist(), a8=a8.tolist())
+
+    def handle_predict_tools(self, req: msg.PredictTools) -> msg.PredictToolsReply:
+        with self.lock:
+            models, meta = self.tool_models, self.tool_meta
+        if models is None:
+            why = why_not(self.tool_problem)
+            raise RequestError(
+                "no tool predictor yet: `train` on a tool run (`afford collect --tools`, then "
+                f"`afford learn`) makes one{why}",
+                code="not_ready",
+            )
+        half = meta["features"] // 2
+        for field, row in (("features", req.features), ("tool", req.tool)):
+            if len(row) != half:
+                raise BadRequest(
+                    f"`{field}` must have {half} values (the perception layout), got {len(row)}",
+                    field,
+                )
+            if not np.isfinite(np.array(row, dtype=float)).all():
+                raise BadRequest(f"`{field}` holds a NaN or infinity", field)
+        x = np.array([*req.features, *req.tool], dtype=float)
+        per = {b: m.probabilities(x)[0].tolist() for b, m in models.items()}
+        return msg.PredictToolsReply(model=meta["file"], effects=list(EFFECTS), behaviors=per)
 
     def handle_info(self, _: msg.Info) -> msg.InfoReply:
         with self.lock:

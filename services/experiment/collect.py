@@ -24,7 +24,7 @@ import zenoh
 from bus_schema import keys
 from bus_schema.arrays import decode_array
 from bus_schema.errors import RpcError
-from bus_schema.sim import BEHAVIORS
+from bus_schema.sim import BEHAVIORS, TOOL_BEHAVIORS
 from core.experience import Interaction
 from core.matching import nearest
 from services.common.bus import alive_instances
@@ -41,6 +41,13 @@ class Task:
     yaw: float
     behavior: str
     seed: int
+    tool: str = ""  # a tool push: the catalogue object held to push with
+
+
+#: Where the tool stands while the robot looks (m, robot frame: x, y, yaw): at the table's
+#: right edge, clear of every placement and of where a push right can take an object
+#: (pushes stop 10 cm from the edge: y <= 0.30).
+TOOL_SPOT = (-0.20, 0.36, 0.0)
 
 
 @dataclasses.dataclass
@@ -111,6 +118,24 @@ def plan(placements: list[dict], seed: int) -> list[Task]:
     return tasks
 
 
+def plan_tools(placements: list[dict], tools: list[str], seed: int) -> list[Task]:
+    """Every placement x every tool push, the tools taken in turn (placement i, push j:
+    tool ``(i * 3 + j) mod len(tools)``), each task with its own seed."""
+    if not tools:
+        raise ValueError("plan_tools needs at least one tool")
+    tasks = []
+    n = len(TOOL_BEHAVIORS)
+    for i, p in enumerate(placements):
+        for j, behavior in enumerate(TOOL_BEHAVIORS):
+            tasks.append(
+                Task(
+                    p["name"], p["index"], p["x"], p["y"], p["yaw"], behavior,
+                    seed * 100_003 + i * n + j, tools[(i * n + j) % len(tools)],
+                )
+            )  # fmt: skip
+    return tasks
+
+
 def workers(session: zenoh.Session, robot: str = keys.ROBOT) -> list[str | None]:
     """Instances that have a simulator and a perception service alive (None = unscaled)."""
     alive = alive_instances(session, robot)
@@ -152,10 +177,65 @@ class Worker:
         present = [o for o in snap.objects if o.presence > 0]
         return nearest(present, near, within=None)
 
+    def run_tool(self, task: Task, run: str, size: int) -> Interaction:
+        """One tool push: the object at its placement and the tool at ``TOOL_SPOT``, both
+        perceived in one snapshot, the push, the object perceived again. The features are
+        the object's followed by the tool's (both as perception saw them before the push);
+        an interaction where either was not seen is stored with zero features and
+        ``truth["unseen"]`` set, as the hand's are."""
+        sim, half = self.bus.sim, size // 2
+        spawned, _ = self.place(task.object, task.x, task.y, task.yaw, task.seed)
+        tool = sim.spawn(name=task.tool, x=TOOL_SPOT[0], y=TOOL_SPOT[1], yaw=TOOL_SPOT[2]).object
+        t0 = sim.settle(max_time=2.0).sim_time
+        before = held = None
+        for _ in range(2):  # not seen: look once more before giving up on this one
+            snap = self.bus.perception.snapshot(frames=self.frames, min_sim_time=t0, timeout=120)
+            present = [o for o in snap.objects if o.presence > 0]
+            before = nearest(present, (task.x, task.y))
+            held = nearest([o for o in present if o is not before], TOOL_SPOT[:2])
+            if before is not None and held is not None:
+                break
+        act = sim.tool_act(behavior=task.behavior, object=spawned.id, tool=tool.id, timeout=120)
+        t1 = sim.settle(max_time=2.0).sim_time
+        seen = before is not None and held is not None
+        after = self.perceive(t1, (task.x, task.y), before.id) if seen else None
+        zeros = np.zeros(half)
+        tool_features = np.array(held.features) if seen else zeros
+        truth = {
+            "before": msgspec.to_builtins(act.before),
+            "after": msgspec.to_builtins(act.after),
+            "reached": act.reached,
+            "touched": act.touched,
+            "reason": act.reason,
+            "hand": act.hand,
+            "tool": task.tool,
+            "adjectives": dict(spawned.adjectives),
+            "noun": spawned.noun,
+            "unseen": not seen,
+        }
+        samples = decode_array(act.samples, "samples", dtype="float64", shape=(None, 8))
+        return Interaction(
+            run=run,
+            object=task.object,
+            placement=task.placement,
+            behavior=task.behavior,
+            seed=task.seed,
+            label=act.effect,
+            before=np.concatenate([np.array(before.features) if seen else zeros, tool_features]),
+            after=np.concatenate(
+                [zeros if after is None else np.array(after.features), tool_features]
+            ),
+            truth=truth,
+            samples=np.array(samples),
+        )
+
     def run(self, task: Task, run: str, size: int) -> Interaction:
-        """One interaction. When perception does not see the object before the behavior
-        (twice), the interaction is still carried out and stored, its features all zero and
-        ``truth["unseen"]`` set, so the run stays complete; learners leave it out."""
+        """One interaction (a tool push: ``run_tool``). When perception does not see the
+        object before the behavior (twice), the interaction is still carried out and
+        stored, its features all zero and ``truth["unseen"]`` set, so the run stays
+        complete; learners leave it out."""
+        if task.tool:
+            return self.run_tool(task, run, size)
         sim = self.bus.sim
         spawned, t0 = self.place(task.object, task.x, task.y, task.yaw, task.seed)
         before = self.perceive(t0, (task.x, task.y), None)

@@ -4,7 +4,7 @@ planner's steps) and a move in steps ("move the cup left then forward", the plan
 
 from __future__ import annotations
 
-from bus_schema.sim import BEHAVIORS, EFFECTS
+from bus_schema.sim import BEHAVIORS, EFFECTS, TOOL_BEHAVIORS
 from services.language.terms import (
     EFFECT_WORDS,
     OFFSETS,
@@ -15,6 +15,27 @@ from services.language.terms import (
     Seen,
     percent,
 )
+
+#: a push -> the same push made with a held tool (``sim.tool``)
+WITH_TOOL = {b.removeprefix("tool-"): b for b in TOOL_BEHAVIORS}
+
+
+def tool_behaviors(behavior: str) -> list[str]:
+    """The tool pushes a verb of the grammar means ("push": every one); Refusal for a pull
+    or a grasp, which a held tool cannot do."""
+    if behavior == "push":
+        return list(TOOL_BEHAVIORS)
+    if behavior in WITH_TOOL:
+        return [WITH_TOOL[behavior]]
+    if behavior == "pull":
+        raise Refusal("I cannot pull with a tool: a straight one has no hook to pull with.")
+    raise Refusal("I cannot grasp with a tool in my hand: I push with it.")
+
+
+def tool_phrase(behavior: str, object_id: int, tool_id: int) -> str:
+    """'push object 1 left with object 2' for tool-push-left."""
+    way = behavior.removeprefix("tool-push-")
+    return f"push object {object_id} {way} with object {tool_id}"
 
 
 class Actions:
@@ -40,6 +61,18 @@ class Actions:
         effect = self.robot.do(behavior, seen.id)
         return f"I did {behavior} on object {seen.id}: {PAST[effect]}."
 
+    def act_with(self, seen: Seen, behavior: str, tool: Seen) -> str:
+        """Push ``seen`` with ``tool``; a push with no direction takes the one the tool
+        predictor gives the likeliest to move the object its way."""
+        options = tool_behaviors(behavior)
+        if len(options) > 1:
+            per = self.tool_effects(seen, tool)
+            way = {b: EFFECTS.index(e) for b, e in zip(TOOL_BEHAVIORS, EFFECTS[:3], strict=True)}
+            options = [max(options, key=lambda b: per[b][way[b]])]
+        effect = self.robot.do_with(options[0], seen.id, tool.id)
+        done = tool_phrase(options[0], seen.id, tool.id).replace("push", "pushed", 1)
+        return f"I {done}: {PAST[effect]}."
+
     def ranked(self, seen: Seen, effect: str) -> list[tuple[float, str]]:
         """(probability of ``effect``, behavior) for every behavior, likeliest first."""
         column = EFFECTS.index(effect)
@@ -62,12 +95,15 @@ class Actions:
                 return f"I did {' then '.join(done)} on object {seen.id}: done."
         return f"I did {' then '.join(done)} on object {seen.id}, but it did not {goal}."
 
-    def move(self, seen: Seen, directions: tuple[str, ...]) -> str:
+    def move(self, seen: Seen, directions: tuple[str, ...], tool: Seen | None = None) -> str:
+        """Move the object in steps (the planner's; with ``tool``, it may push with it)."""
         lines = []
         for direction in directions:
             dx, dy = OFFSETS[direction]
             try:
-                success, behaviors, why = self.robot.move(seen.id, dx, dy)
+                success, behaviors, why = self.robot.move(
+                    seen.id, dx, dy, tool.id if tool is not None else 0
+                )
             except Refusal as exc:
                 lines.append(f"could not move object {seen.id} {direction}: {exc}")
                 break

@@ -20,7 +20,7 @@ import numpy as np
 from bus_schema.sim import EFFECTS
 from core.vocabulary import PAIR_OF, PAIRS
 from services.language import grammar, manner, odd
-from services.language.actions import Actions
+from services.language.actions import Actions, tool_behaviors, tool_phrase
 from services.language.terms import (
     EFFECT_WORDS,
     SURE,
@@ -98,6 +98,20 @@ class Answerer(Actions):
     def effects(self, seen: Seen) -> dict[str, np.ndarray]:
         return self.robot.effects(self._needs_features(seen))
 
+    def tool_effects(self, seen: Seen, tool: Seen) -> dict[str, np.ndarray]:
+        return self.robot.tool_effects(self._needs_features(seen), self._needs_features(tool))
+
+    def _instrument(self, meaning: grammar.Meaning, seen: Seen, scene: list[Seen]) -> Seen | None:
+        """The object a clause pushes with (None: the hand); "it" stays the one pushed."""
+        if meaning.tool is None:
+            return None
+        tool = self.resolve(meaning.tool, scene)
+        self._remember(seen)
+        if tool.id == seen.id:
+            raise Refusal(f"I cannot push object {seen.id} with itself.")
+        self._needs_features(tool)  # a tool the robot does not see, it does not take
+        return tool
+
     # --- answers ------------------------------------------------------------------------
 
     def answer(self, meaning: grammar.Meaning, scene: list[Seen]) -> str:
@@ -140,6 +154,15 @@ class Answerer(Actions):
         if kind == "compare":
             return self.compare(meaning, scene)
         seen = self.resolve(meaning.ref, scene)
+        tool = self._instrument(meaning, seen, scene)
+        if kind == "what_happens" and tool is not None:
+            per = self.tool_effects(seen, tool)
+            lines = [
+                self._likely(f"if I {tool_phrase(b, seen.id, tool.id)}", per[b])
+                for b in tool_behaviors(meaning.behavior)
+            ]
+            text = "; ".join(lines)
+            return text[0].upper() + text[1:] + "."
         if kind == "what_is":
             self._needs_features(seen)
             parts = [f"{seen.noun[0]} {percent(seen.noun[1])}"]
@@ -165,16 +188,7 @@ class Answerer(Actions):
             behaviors = self._behaviors(meaning.behavior)
             lines = []
             for b in behaviors:
-                p = per[b]
-                order = np.argsort(p)[::-1]
-                first, second = order[0], order[1]
-                text = (
-                    f"if I {b} object {seen.id}, it will most likely "
-                    f"{EFFECT_WORDS[EFFECTS[first]]} ({percent(p[first])})"
-                )
-                if p[second] >= 0.1:
-                    text += f", or {EFFECT_WORDS[EFFECTS[second]]} ({percent(p[second])})"
-                lines.append(text)
+                lines.append(self._likely(f"if I {b} object {seen.id}", per[b]))
             text = "; ".join(lines)
             return text[0].upper() + text[1:] + "."
         if kind == "how_moves":
@@ -200,12 +214,27 @@ class Answerer(Actions):
                 )
             return f"Nothing I can do makes object {seen.id} {goal} (best: {b}, {percent(p)})."
         if kind == "act":
+            if tool is not None:
+                return self.act_with(seen, meaning.behavior, tool)
             return self.act(seen, meaning.behavior)
         if kind == "move":
-            return self.move(seen, meaning.directions)
+            return self.move(seen, meaning.directions, tool)
         if kind == "effect":
             return self.bring_about(seen, meaning.effect)
         raise Refusal(f"I cannot answer a {kind} yet.")
+
+    @staticmethod
+    def _likely(condition: str, p: np.ndarray) -> str:
+        """ "<condition>, it will most likely <effect> (p)", with the second effect when it
+        has at least 10 %."""
+        order = np.argsort(p)[::-1]
+        first, second = order[0], order[1]
+        text = (
+            f"{condition}, it will most likely {EFFECT_WORDS[EFFECTS[first]]} ({percent(p[first])})"
+        )
+        if p[second] >= 0.1:
+            text += f", or {EFFECT_WORDS[EFFECTS[second]]} ({percent(p[second])})"
+        return text
 
     def compare(self, meaning: grammar.Meaning, scene: list[Seen]) -> str:
         """Is ``ref`` more ``adjective`` than ``other``, by the relative model (AS)."""
@@ -300,6 +329,8 @@ def meaning_map(meaning: grammar.Meaning) -> dict:
         out["ref"] = meaning.ref.words()
     if meaning.other is not None:
         out["other"] = meaning.other.words()
+    if meaning.tool is not None:
+        out["tool"] = meaning.tool.words()
     if "directions" in out:
         out["directions"] = list(out["directions"])
     return out

@@ -21,6 +21,8 @@ that", "next"), each with the paraphrases the grammar takes over the same vocabu
     which is the odd one out / what's the odd one out / which doesn't belong
     is the box taller than the cup / tell me whether object 1 is thinner than object 2
     how will the ball move if i push it left / how would object 2 move when you pull it
+    push the box left with the thin cylinder / push it using object 3 / move the ball
+    right with the tall box / what happens if i push the ball left with object 2
 
 References grade an adjective as well: "the tallest box", "the rounder one", "the
 shortest" pick, among the objects that fit the rest of the description, the one the
@@ -30,6 +32,9 @@ Directions: left, right, forward, back (backward, closer), "to the left", "towar
 right", "away (from you)" = forward, "towards you" / "closer to you" = back (the robot's
 own frame: "me" is no place it knows). "the tall one / thing / object" refers by adjectives
 alone. Verbs also in the past and third person (pushed, pulls, grabbed, picked up).
+An instrument ("with the thin cylinder", "using object 3": thesis 5.1's tool sentences)
+goes with a push and a move; a pull or a grasp with one parses and is refused (a straight
+tool has no hook, a tool held cannot grasp).
 
 ``parse`` returns the clauses as ``Meaning`` objects, or raises ``UnknownWords`` (naming
 them and the known words) or ``NotUnderstood`` (words all known, sentence not a form).
@@ -102,7 +107,7 @@ how_moves: "how" ("does" | "will" | "would") ref ("move" | "moves") ("if" | "whe
 what_can: _what ("can" | "should" | "must") "i" "do" "to" ("make" ref outcome | GRASPV ref)
         | "how" ("can" | "do" | "should") "i" ("make" ref outcome | GRASPV ref)
 act: _ask? action "please"?
-move: _ask? ("move" ref dirs | "make" ref "move" dirs) "please"?
+move: _ask? ("move" ref dirs | "make" ref "move" dirs) tool? "please"?
 effect: _ask? "make" ref happening "please"?
       | _ask? ("knock" | "topple" | "tip") ref "over"? "please"?
       | _ask? ("knock" | "tip") "over" ref "please"? -> effect
@@ -116,9 +121,11 @@ _subj: "i" | "you" | "we"
 _ask: "please" | ("can" | "could" | "would") "you" "please"?
 _then: "then" | "and" "then" | "and" | "after" "that" | "and" "after" "that" | "next"
 
-action: PUSH ref dir? -> push
-      | PULL ref -> pull
-      | GRASP_KIND? GRASPV ref -> grasp
+action: PUSH ref dir? tool? -> push
+      | PUSH ref tool dir -> push
+      | PULL ref tool? -> pull
+      | GRASP_KIND? GRASPV ref tool? -> grasp
+tool: ("with" | "using") ref
 dirs: dir (_then? dir)*
 dir: DIR -> dir_word
    | ("to" | "towards" | "toward") "the" DIR -> dir_word
@@ -187,6 +194,14 @@ class Meaning:
     effect: str = ""
     directions: tuple[str, ...] = ()
     other: Ref | None = None  # compare: the object ``ref`` is compared with
+    tool: Ref | None = None  # act, move, what_happens: the object held to push with
+
+
+@dataclasses.dataclass(frozen=True)
+class _Tool:
+    """The instrument of a clause while it is parsed ("with the thin cylinder")."""
+
+    ref: Ref
 
 
 class UnknownWords(ValueError):
@@ -213,11 +228,12 @@ def vocabulary() -> dict[str, list[str]]:
                       "which is the odd one out", "what happens if i", "how will ... move if i",
                       "what can i do to make"],
         "commands": ["push / pull / grasp ...", "move ... DIRECTION", "knock over ...",
+                     "push ... with ...", "move ... DIRECTION with ...",
                      "make ... fall over / disappear / come closer / be grasped"],
     }  # fmt: skip
 
 
-FORM_WORDS = ("odd", "out", "does", "doesnt", "belong", "than")  # odd one out; taller than
+FORM_WORDS = ("odd", "out", "does", "doesnt", "belong", "than", "with", "using")
 KNOWN = (
     set(NOUNS) | set(PLURALS) | set(ADJECTIVES) | set(GRADED) | set(DIRECTIONS) | set(FILLER)
     | set(FORM_WORDS) | {"happens"}
@@ -273,21 +289,29 @@ class _ToMeaning(Transformer):
             raise NotUnderstood(f"I do not know the effect {' '.join(words)!r}")
         return OUTCOMES[words]
 
+    @staticmethod
+    def _tool(items) -> Ref | None:
+        return next((i.ref for i in items if isinstance(i, _Tool)), None)
+
+    def tool(self, items):
+        return _Tool(items[0])
+
     def push(self, items):
         ref = items[1]
-        direction = items[2] if len(items) > 2 else ""
+        direction = next((i for i in items if type(i) is str), "")
         behavior = {"left": "push-left", "right": "push-right", "forward": "push-forward",
                     "back": "pull", "": "push"}[direction]  # fmt: skip
-        return ("action", behavior, ref)
+        return ("action", behavior, ref, self._tool(items))
 
     def pull(self, items):
-        return ("action", "pull", items[1])
+        return ("action", "pull", items[1], self._tool(items))
 
     def grasp(self, items):
         kind = (
             str(items[0]) if isinstance(items[0], Token) and items[0].type == "GRASP_KIND" else ""
         )
-        return ("action", f"{kind}-grasp" if kind else "grasp", items[-1])
+        ref = next(i for i in items if isinstance(i, Ref))
+        return ("action", f"{kind}-grasp" if kind else "grasp", ref, self._tool(items))
 
     def dir_word(self, items):
         return DIRECTIONS[str(items[0])]
@@ -331,11 +355,15 @@ class _ToMeaning(Transformer):
         return Meaning("which", noun=PLURALS.get(word, word))
 
     def what_happens(self, items):
-        _, behavior, ref = items[0]
-        return Meaning("what_happens", ref=ref, behavior=behavior)
+        _, behavior, ref, tool = items[0]
+        return Meaning("what_happens", ref=ref, behavior=behavior, tool=tool)
 
     def how_moves(self, items):
-        named, (_, behavior, ref) = items[0], items[-1]
+        named, (_, behavior, ref, tool) = items[0], items[-1]
+        if tool is not None:
+            raise NotUnderstood(
+                "how a tool push moves an object is not learned: ask without the tool"
+            )
         if not ref.it and ref != named:
             raise NotUnderstood(
                 f"one object at a time, please: 'how will {named.words()} move if I "
@@ -349,11 +377,11 @@ class _ToMeaning(Transformer):
         return Meaning("what_can", ref=items[0], effect=items[1])
 
     def act(self, items):
-        _, behavior, ref = items[0]
-        return Meaning("act", ref=ref, behavior=behavior)
+        _, behavior, ref, tool = items[0]
+        return Meaning("act", ref=ref, behavior=behavior, tool=tool)
 
     def move(self, items):
-        return Meaning("move", ref=items[0], directions=items[1])
+        return Meaning("move", ref=items[0], directions=items[1], tool=self._tool(items))
 
     def start(self, items):
         return list(items)

@@ -186,10 +186,26 @@ class _BusRobot:
         sim.settle(max_time=2.0)
         return effect
 
-    def move(self, object_id: int, dx: float, dy: float) -> tuple[bool, list[str], str]:
+    def tool_effects(self, features: np.ndarray, tool: np.ndarray) -> dict[str, np.ndarray]:
+        reply = self.language.affordance.predict_tools(
+            features=features.tolist(), tool=tool.tolist()
+        )
+        return {b: np.array(p) for b, p in reply.behaviors.items()}
+
+    def do_with(self, behavior: str, object_id: int, tool_id: int) -> str:
+        sim = self.language.sim
+        effect = sim.tool_act(behavior=behavior, object=object_id, tool=tool_id, timeout=120).effect
+        sim.settle(max_time=2.0)
+        return effect
+
+    def move(
+        self, object_id: int, dx: float, dy: float, tool_id: int = 0
+    ) -> tuple[bool, list[str], str]:
         goal = OffsetGoal(dx=dx, dy=dy, tolerance=0.06)
         try:
-            reply = self.language.planner.execute(object=object_id, goal=goal, timeout=600)
+            reply = self.language.planner.execute(
+                object=object_id, goal=goal, tool=tool_id, timeout=600
+            )
         except RpcError as exc:
             raise Refusal(exc.message) from None
         return reply.success, [s.behavior for s in reply.steps], reply.reason

@@ -91,9 +91,19 @@ class Robot(Protocol):
     def do(self, behavior: str, object_id: int) -> str:
         """Run a behavior on the object and let it settle: the effect label."""
 
-    def move(self, object_id: int, dx: float, dy: float) -> tuple[bool, list[str], str]:
-        """Move the object by (dx, dy) m in steps: success, behaviors done, why not.
-        Raises Refusal when it cannot even start."""
+    def tool_effects(self, features: np.ndarray, tool: np.ndarray) -> dict[str, np.ndarray]:
+        """Per tool push, the probabilities of the 8 effects on the object of ``features``
+        pushed with the object of ``tool``. Raises Refusal when no tool predictor is trained."""
+
+    def do_with(self, behavior: str, object_id: int, tool_id: int) -> str:
+        """Run a tool push on the object with the tool and let it settle: the effect label."""
+
+    def move(
+        self, object_id: int, dx: float, dy: float, tool_id: int = 0
+    ) -> tuple[bool, list[str], str]:
+        """Move the object by (dx, dy) m in steps (with ``tool_id``, the planner may push
+        with that object): success, behaviors done, why not. Raises Refusal when it cannot
+        even start."""
 
     def plan_effect(self, object_id: int, effect: str) -> list[str]:
         """Behaviors that bring ``effect`` about in steps; empty when none does."""

@@ -19,7 +19,7 @@ import numpy as np
 from bus_schema import keys
 from bus_schema import planner as msg
 from bus_schema.errors import BadRequest, NotFound, RequestError
-from bus_schema.sim import TABLE_X, TABLE_Y, ObjectInfo
+from bus_schema.sim import TABLE_X, TABLE_Y, TOOL_BEHAVIORS, ObjectInfo
 from core.matching import nearest
 from services.common.client import Client, relay
 from services.common.node import Node
@@ -74,6 +74,21 @@ class Planner:
         reply = self.affordance.predict(features=[float(v) for v in features])
         return {b: np.array(p) for b, p in reply.behaviors.items()}
 
+    def predictor(self, tool: np.ndarray | None):
+        """The planner's predictor: the six behaviors', and with a tool's features the
+        tool pushes' beside them (the tool stays where it stands: it is put back)."""
+        if tool is None:
+            return self.predict
+        held = [float(v) for v in tool]
+
+        def both(features: np.ndarray) -> dict[str, np.ndarray]:
+            out = self.predict(features)
+            reply = self.affordance.predict_tools(features=[float(v) for v in features], tool=held)
+            out.update({b: np.array(p) for b, p in reply.behaviors.items()})
+            return out
+
+        return both
+
     def target(self, object_id: int) -> ObjectInfo:
         objects = self.sim.objects().objects
         on_table = [o for o in objects if o.on_table]
@@ -127,17 +142,19 @@ class Planner:
             tolerance=np.full(2, spec.tolerance),
         )
 
-    def _plan(self, req, state: np.ndarray):
+    def _plan(self, req, state: np.ndarray, tool: np.ndarray | None = None):
         protos, names = self.prototypes()
         goal = self.goal(req.goal, state, names)
-        return self._search(req, state, goal, protos), goal, names, protos
+        return self._search(req, state, goal, protos, tool), goal, names, protos
 
-    def _search(self, req, state: np.ndarray, goal: planning.Goal, protos) -> planning.Plan:
+    def _search(
+        self, req, state: np.ndarray, goal: planning.Goal, protos, tool: np.ndarray | None = None
+    ) -> planning.Plan:
         return planning.plan(
             state,
             goal,
             protos,
-            self.predict,
+            self.predictor(tool),
             distance=req.distance,
             max_depth=req.max_depth,
             beam=req.beam,
@@ -170,9 +187,24 @@ class Planner:
             )
         return obj, state
 
+    def _tool(self, req, obj: ObjectInfo) -> np.ndarray | None:
+        """The perceived features of the tool a request offers (None: none offered)."""
+        if not req.tool:
+            return None
+        if req.tool == obj.id:
+            raise BadRequest(f"`tool` must be another object than object {obj.id}", "tool")
+        tool = self.target(req.tool)
+        features = self.perceive(tool)
+        if features is None:
+            raise RequestError(
+                f"perception does not see the tool, object {tool.id}", code="not_found",
+                field="tool",
+            )  # fmt: skip
+        return features
+
     def handle_plan(self, req: msg.PlanRequest) -> msg.PlanReply:
-        _, state = self._start(req)
-        result, _, names, _ = self._plan(req, state)
+        obj, state = self._start(req)
+        result, _, names, _ = self._plan(req, state, self._tool(req, obj))
         return msg.PlanReply(
             found=result.found,
             steps=[
@@ -195,7 +227,8 @@ class Planner:
     def handle_execute(self, req: msg.Execute) -> msg.ExecuteReply:
         request_id = next(self._requests)
         obj, state = self._start(req)
-        result, goal, names, protos = self._plan(req, state)
+        tool = self._tool(req, obj)
+        result, goal, names, protos = self._plan(req, state, tool)
         if not result.found:
             return msg.ExecuteReply(
                 success=False,
@@ -217,12 +250,12 @@ class Planner:
             )
 
         outcome = execution.execute(
-            _BusWorld(self, obj.id, req.distance),
+            _BusWorld(self, obj.id, req.distance, req.tool),
             state,
             goal,
             protos,
             result,
-            lambda seen: self._search(req, seen, goal, protos),
+            lambda seen: self._search(req, seen, goal, protos, tool),
             max_replans=req.max_replans,
             pause=req.pause,
             check=req.check,
@@ -263,8 +296,9 @@ class _BusWorld:
     """``execute``'s world over the bus: the simulator acts and settles, perception looks
     (the tracked object nearest the simulator's pose), the concept service categorises."""
 
-    def __init__(self, planner: Planner, object_id: int, distance: str):
+    def __init__(self, planner: Planner, object_id: int, distance: str, tool: int = 0):
         self.planner, self.object_id, self.distance = planner, object_id, distance
+        self.tool = tool
 
     def _look(self) -> np.ndarray | None:
         # frames rendered after this settle: one from before would show a stale table
@@ -272,8 +306,14 @@ class _BusWorld:
         return self.planner.perceive(self.planner.target(self.object_id), sim_time)
 
     def act(self, behavior: str) -> tuple[str, np.ndarray | None]:
-        label = self.planner.sim.act(behavior=behavior, object=self.object_id, timeout=120).effect
-        return label, self._look()
+        sim = self.planner.sim
+        if behavior in TOOL_BEHAVIORS:
+            reply = sim.tool_act(
+                behavior=behavior, object=self.object_id, tool=self.tool, timeout=120
+            )
+        else:
+            reply = sim.act(behavior=behavior, object=self.object_id, timeout=120)
+        return reply.effect, self._look()
 
     def look(self) -> np.ndarray | None:
         return self._look()

@@ -22,9 +22,10 @@ from services.common import stats
 from services.common.node import Node
 from services.simulator.scene import scene_bodies
 from sim.arm import FINGERS_DOWN, Arm
-from sim.interaction import perform
+from sim.interaction import perform, perform_with
 from sim.objects import ObjectSpec, SpecError, adjectives, load_catalogue
 from sim.placements import placements
+from sim.tool import NotATool, is_tool
 from sim.world import TABLE_X, TABLE_Y, UnknownObject, World
 
 
@@ -60,6 +61,7 @@ class Simulator:
                 msg.Objects: self.handle_objects,
                 msg.State: self.handle_state,
                 msg.Act: self.handle_act,
+                msg.ToolAct: self.handle_tool_act,
                 msg.Settle: self.handle_settle,
                 msg.Reach: self.handle_reach,
                 msg.Catalogue: self.handle_catalogue,
@@ -86,9 +88,9 @@ class Simulator:
             on_table=self.world.on_table(oid),
         )
 
-    def _object(self, oid: int) -> int:
+    def _object(self, oid: int, field: str = "object") -> int:
         if oid not in self.world.bodies:
-            raise NotFound(f"no object {oid}; objects: {sorted(self.world.bodies)}", field="object")
+            raise NotFound(f"no object {oid}; objects: {sorted(self.world.bodies)}", field=field)
         return oid
 
     def publish_state(self) -> None:
@@ -205,11 +207,27 @@ class Simulator:
         with self.lock:
             oid = self._object(req.object)
             outcome = perform(self.world, oid, req.behavior, req.hand or None, self.publish_state)
-            result, (p0, o0), (p1, o1) = outcome.result, outcome.before, outcome.after
             self.publish_state()
+        return self._act_reply(req.behavior, oid, outcome)
+
+    def handle_tool_act(self, req: msg.ToolAct) -> msg.ActReply:
+        with self.lock:
+            oid = self._object(req.object)
+            tool = self._object(req.tool, "tool")
+            if tool == oid:
+                raise BadRequest("`tool` must be another object than `object`", "tool")
+            try:
+                outcome = perform_with(self.world, oid, tool, req.behavior, self.publish_state)
+            except NotATool as exc:
+                raise BadRequest(str(exc), "tool") from None
+            self.publish_state()
+        return self._act_reply(req.behavior, oid, outcome)
+
+    def _act_reply(self, behavior: str, oid: int, outcome) -> msg.ActReply:
+        result, (p0, o0), (p1, o1) = outcome.result, outcome.before, outcome.after
         samples = np.array(result.samples, dtype=np.float64).reshape(-1, 8)
         return msg.ActReply(
-            behavior=req.behavior,
+            behavior=behavior,
             object=oid,
             hand=result.hand,
             effect=outcome.label,
@@ -254,6 +272,7 @@ class Simulator:
                     extents=list(s.extents),
                     mass=s.mass,
                     adjectives=adjectives(s),
+                    tool=is_tool(s),
                 )
                 for s in self.catalogue.values()
             ]

@@ -12,7 +12,7 @@ import msgpack
 import pytest
 
 from bus_schema.errors import RpcError
-from bus_schema.sim import BEHAVIORS, EFFECTS
+from bus_schema.sim import BEHAVIORS, EFFECTS, TOOL_BEHAVIORS
 from core.features import LAYOUT
 from services.common.client import Client, call
 from tests.conftest import Services
@@ -47,6 +47,7 @@ def every_op(bus, learn: bool = False) -> dict[tuple[str, str], tuple[str, str]]
     call(bus, SIM, {"op": "reset", "seed": 5})
     send("icub/calibration/rpc", {"op": "calibrate"})  # on a clear table, arms parked
     oid = call(bus, SIM, {"op": "spawn", "name": "box-cube", "x": -0.30, "y": 0.0})["object"]["id"]
+    pole = call(bus, SIM, {"op": "spawn", "name": "cylinder-pole", "x": -0.2, "y": 0.36})["object"]
     call(bus, SIM, {"op": "settle", "max_time": 2.0})
     n = len(LAYOUT)
     offset = {"kind": "offset", "dy": 0.05}
@@ -56,6 +57,7 @@ def every_op(bus, learn: bool = False) -> dict[tuple[str, str], tuple[str, str]]
             {"op": "objects"}, {"op": "state"}, {"op": "catalogue"}, {"op": "placements"},
             {"op": "place", "object": oid, "x": -0.30, "y": 0.02},
             {"op": "act", "behavior": "push-left", "object": oid}, {"op": "settle"},
+            {"op": "tool_act", "behavior": "tool-push-right", "object": oid, "tool": pole["id"]},
             {"op": "reach", "hand": "r", "x": -0.30, "y": 0.15, "z": 0.10},
         ],
         "icub/kinect/rpc": [
@@ -68,6 +70,7 @@ def every_op(bus, learn: bool = False) -> dict[tuple[str, str], tuple[str, str]]
             {"op": "runs"}, {"op": "keys"}, {"op": "interactions", "limit": 5}, {"op": "info"},
             {"op": "predict", "features": [0.0] * n}, {"op": "evaluate", "folds": 2},
             {"op": "predict_many", "features": [[0.0] * n, [0.5] * n]},
+            {"op": "predict_tools", "features": [0.0] * n, "tool": [0.5] * n},
             {"op": "begin_run", "run": "p", "layout": LAYOUT},
             {"op": "record", "run": "nope", "interaction": {
                 "object": "box-cube", "placement": 0, "behavior": "pull", "seed": 0,
@@ -82,7 +85,8 @@ def every_op(bus, learn: bool = False) -> dict[tuple[str, str], tuple[str, str]]
             {"op": "adverbs", "features": [0.0] * n, "behavior": "push-left"},
             *([{"op": "learn", "trials": 1, "epochs": 1}] if learn else []),
         ],
-        PLAN: [{"op": "plan", "goal": offset}, {"op": "execute", "goal": offset, "max_replans": 0}],
+        PLAN: [{"op": "plan", "goal": offset, "object": oid},
+               {"op": "execute", "goal": offset, "object": oid, "max_replans": 0}],
         LANG: [{"op": "ask", "text": "what is object 1?"}, {"op": "odd_one_out"}],
     }  # fmt: skip
     for key, ops in requests.items():
@@ -104,6 +108,9 @@ def stack(module_router, module_bus, tmp_path_factory):
         STATES["collected"] = every_op(module_bus)  # nothing learned yet
         call(module_bus, "icub/affordance/rpc", {"op": "train"}, timeout=600)
         call(module_bus, "icub/concept/rpc", {"op": "learn", "trials": 2, "epochs": 5}, timeout=900)
+        # the pushes with a held tool: their own run (p-tools) and predictor
+        collect(env, "--run", "p", "--tools", "--objects", "4", "--placements", "2")
+        call(module_bus, "icub/affordance/rpc", {"op": "train", "run": "p-tools"}, timeout=600)
         STATES["learned"] = every_op(module_bus)
         yield module_bus
     finally:
@@ -130,6 +137,8 @@ def test_every_op_answers_clearly_in_every_state(stack):
     assert fresh[("icub/concept/rpc", "categories")][0] == "not_ready"
     assert collected[("icub/affordance/rpc", "keys")][0] == "ok"
     assert collected[("icub/concept/rpc", "classify")][0] == "not_ready"  # not learned yet
+    assert collected[("icub/affordance/rpc", "predict_tools")][0] == "not_ready"  # no tool run
+    assert fresh[(SIM, "tool_act")][0] == "ok"  # the simulator needs no model
     assert learned[("icub/affordance/rpc", "record")][0] == "not_found"  # the run "nope"
     assert learned[(LANG, "odd_one_out")][0] == "conflict"  # one box: 3 are needed
     not_ok = {k: v for k, v in learned.items() if v[0] != "ok"}
@@ -443,3 +452,64 @@ def test_adverbs_over_the_stack(stack):
     with pytest.raises(RpcError) as info:
         call(stack, "icub/affordance/rpc", {"op": "predict_many", "features": [features, [0.0]]})
     assert info.value.field == "features" and "features[1]" in info.value.message
+
+
+# --- tool pushes (thesis 5.1) ---------------------------------------------------------------
+
+
+def test_a_push_with_a_held_tool_over_the_bus(stack):
+    """The simulator's tool push moves the box and stands the pole back; the language
+    service does "push ... with ..."; bad tools are refused naming the field."""
+    box, pole = table(stack, ("box-cube", -0.30, 0.05), ("cylinder-pole", -0.20, 0.36))
+    reply = call(stack, SIM, {"op": "tool_act", "behavior": "tool-push-left", "object": box,
+                              "tool": pole}, timeout=120)  # fmt: skip
+    assert reply["effect"] == "moved-left" and reply["behavior"] == "tool-push-left"
+    assert reply["after"]["pos"][1] < reply["before"]["pos"][1] - 0.08 and reply["touched"]
+    objects = {o["id"]: o for o in call(stack, SIM, {"op": "objects"})["objects"]}
+    assert objects[pole]["pose"]["pos"][:2] == pytest.approx([-0.20, 0.36], abs=0.005)
+    for tool, code, field in ((box, "bad_request", "tool"), (99, "not_found", "tool")):
+        with pytest.raises(RpcError) as bad:
+            call(stack, SIM, {"op": "tool_act", "behavior": "tool-push-left", "object": box,
+                              "tool": tool})  # fmt: skip
+        assert (bad.value.code, bad.value.field) == (code, field)
+    spawned = call(stack, SIM, {"op": "spawn", "name": "ball-tennis", "x": -0.4, "y": -0.2})
+    ball = spawned["object"]["id"]
+    with pytest.raises(RpcError, match="not a tool") as bad:
+        call(stack, SIM, {"op": "tool_act", "behavior": "tool-push-left", "object": box,
+                          "tool": ball})  # fmt: skip
+    assert bad.value.field == "tool"
+    box, pole = table(stack, ("box-cube", -0.30, 0.05), ("cylinder-pole", -0.20, 0.36))
+    reply = ask(stack, f"push object {box} left with object {pole}")
+    assert reply["status"] == "ok", reply
+    assert reply["answer"] == f"I pushed object {box} left with object {pole}: it moved left."
+    assert reply["clauses"][0]["meaning"]["tool"] == f"object {pole}"
+    refused = ask(stack, f"pull object {box} with object {pole}")
+    assert refused["status"] == "refused" and "no hook" in refused["answer"]
+
+
+def test_the_tool_predictor_and_the_planner_with_a_tool(stack):
+    """predict_tools answers from the tool run's predictor (and refuses bad rows); the
+    planner offered a tool plans with the tool pushes beside the six behaviors."""
+    n = len(LAYOUT)
+    reply = call(stack, "icub/affordance/rpc",
+                 {"op": "predict_tools", "features": [0.1] * n, "tool": [0.2] * n})  # fmt: skip
+    assert reply["model"].startswith("tools-") and set(reply["behaviors"]) == set(TOOL_BEHAVIORS)
+    for row in reply["behaviors"].values():
+        assert len(row) == len(EFFECTS) and sum(row) == pytest.approx(1.0)
+    for request, field in (
+        ({"features": [0.1] * n, "tool": [0.2] * (n - 1)}, "tool"),
+        ({"features": [float("nan")] * n, "tool": [0.2] * n}, "features"),
+    ):
+        with pytest.raises(RpcError) as bad:
+            call(stack, "icub/affordance/rpc", {"op": "predict_tools", **request})
+        assert bad.value.code == "bad_request" and bad.value.field.startswith(field)
+    ball, pole = table(stack, ("ball-small", -0.58, -0.05), ("cylinder-pole", -0.20, 0.36))
+    goal = {"kind": "effect", "effect": "moved-left"}
+    plan = call(stack, PLAN, {"op": "plan", "object": ball, "tool": pole, "goal": goal},
+                timeout=120)  # fmt: skip
+    assert plan["found"] or plan["reason"]
+    assert all(s["behavior"] in BEHAVIORS + TOOL_BEHAVIORS for s in plan["steps"])
+    for tool, code in ((ball, "bad_request"), (99, "not_found")):
+        with pytest.raises(RpcError) as bad:
+            call(stack, PLAN, {"op": "plan", "object": ball, "tool": tool, "goal": goal})
+        assert bad.value.code == code

@@ -37,8 +37,27 @@ class FakeRobot:
         self.done.append((behavior, object_id))
         return "knocked" if object_id == 2 else "no-change"
 
-    def move(self, object_id, dx, dy):
-        self.moves.append((object_id, dx, dy))
+    def tool_effects(self, features, tool):
+        """A tool moves object 1 left or right (the likelier right), never forward."""
+        out = {}
+        for b, e, p in (
+            ("tool-push-left", "moved-left", 0.6),
+            ("tool-push-right", "moved-right", 0.8),
+            ("tool-push-forward", "no-change", 0.9),
+        ):
+            row = np.full(len(EFFECTS), (1 - p) / (len(EFFECTS) - 1))
+            row[EFFECTS.index(e)] = p
+            out[b] = row
+        return out
+
+    def do_with(self, behavior, object_id, tool_id):
+        self.done.append((behavior, object_id, tool_id))
+        return {"tool-push-left": "moved-left", "tool-push-right": "moved-right"}.get(
+            behavior, "no-change"
+        )
+
+    def move(self, object_id, dx, dy, tool_id=0):
+        self.moves.append((object_id, dx, dy) + ((tool_id,) if tool_id else ()))
         if self.move_reply is None:
             raise Refusal("the planner has no concepts yet")
         return self.move_reply
@@ -309,3 +328,37 @@ def test_how_a_push_would_move_an_object_in_adverbs():
     assert robot.asked == []  # nothing asked of the concepts for a grasp
     answer, status, _ = ask(answerer, "how will object 3 move if i push it left")
     assert status == "refused" and "cannot see object 3" in answer
+
+
+def test_pushing_with_another_object_as_a_tool():
+    robot = FakeRobot()
+    answerer = Answerer(robot)
+    answer, status, _ = ask(answerer, "push object 1 left with the tall box")
+    assert status == "ok" and answer == "I pushed object 1 left with object 2: it moved left."
+    assert robot.done == [("tool-push-left", 1, 2)]
+    # no direction: the tool push likeliest to move it its own way (right, 80 %)
+    answer, _, _ = ask(answerer, "push it with object 2")
+    assert answer == "I pushed object 1 right with object 2: it moved right."
+    answer, _, _ = ask(answerer, "what happens if i push object 1 forward with object 2")
+    assert answer == (
+        "If I push object 1 forward with object 2, it will most likely not change (90 %)."
+    )
+    answer, _, _ = ask(answerer, "move object 1 left using object 2")
+    assert robot.moves[-1] == (1, 0.0, -0.2, 2) and answer.startswith("I moved object 1 left")
+
+
+@pytest.mark.parametrize(
+    "text, refusal",
+    [
+        ("pull object 1 with object 2", "I cannot pull with a tool: a straight one has no hook"),
+        ("grasp object 1 with object 2", "I cannot grasp with a tool in my hand"),
+        ("push object 1 left with object 1", "I cannot push object 1 with itself."),
+        ("push object 1 left with object 3", "I cannot see object 3 from here."),
+        ("push object 1 left with object 7", "There is no object 7 on the table"),
+    ],
+)
+def test_a_tool_push_that_cannot_be_done_is_refused(text, refusal):
+    robot = FakeRobot()
+    answer, status, _ = ask(Answerer(robot), text)
+    assert status == "refused" and answer.startswith(refusal), answer
+    assert robot.done == []

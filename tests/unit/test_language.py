@@ -123,6 +123,13 @@ PARAPHRASES = {
         "how will the ball move if you push the ball towards the left",
         "how would the ball move when we pushed it to the left?",
     ],
+    "push the box left with the thin cylinder": [
+        "push the box to the left with the thin cylinder",
+        "could you push the box left using the thin cylinder?",
+        "push the box with the thin cylinder to the left",
+        "please push the box towards the left with the thin cylinder",
+        "push the box left with the thin cylinder please",
+    ],
     "move the cup left then forward": [
         "move the cup left and then forward",
         "move the cup to the left and then away",
@@ -200,3 +207,19 @@ def test_how_a_behavior_would_move_an_object():
     with pytest.raises(grammar.UnknownWords) as exc:
         grammar.parse("how fast will the ball roll if i push it")
     assert exc.value.words == ["fast", "roll"]
+
+
+def test_an_instrument_goes_with_a_push_a_move_and_a_question():
+    pole = grammar.Ref(noun="cylinder", adjectives=("thin",))
+    (push,) = grammar.parse("push the box with the thin cylinder")
+    assert push.kind == "act" and push.behavior == "push" and push.tool == pole
+    (move,) = grammar.parse("move object 1 left using object 2")
+    assert move.kind == "move" and move.directions == ("left",)
+    assert move.tool == grammar.Ref(number=2)
+    (what,) = grammar.parse("what happens if i push the ball right with it")
+    assert what.kind == "what_happens" and what.behavior == "push-right" and what.tool.it
+    (pull,) = grammar.parse("pull the ball with the thin cylinder")  # parsed, refused later
+    assert pull.behavior == "pull" and pull.tool == pole
+    with pytest.raises(grammar.NotUnderstood, match="ask without the tool"):
+        grammar.parse("how will the ball move if i push it left with object 2")
+    assert grammar.parse("push the ball left")[0].tool is None

@@ -148,3 +148,26 @@ def test_a_state_reached_before_is_not_expanded_again():
     # beam 3 over 4 moves: 1 + 3 + 9 + ... nodes without merging; the distinct places on a
     # 20 cm grid within 5 steps that the beam visits are far fewer
     assert result.expanded < 1 + 3 + 9 + 27 + 81
+
+
+def test_a_tool_push_is_chosen_where_it_is_the_likelier_way():
+    """Beyond the hand's reach a tool that reaches further moves the object; where both
+    reach, the likelier of the two takes each step (thesis 5.1's tool sentences)."""
+    protos, hand = world(reach_x=(-0.45, -0.1))
+
+    def with_tool(state):
+        out = hand(state)
+        p = np.zeros(len(EFFECTS))
+        p[EFFECTS.index("moved-left" if state[X] >= -0.62 else "no-change")] = 0.7
+        p[EFFECTS.index("no-change")] += 0.3
+        out["tool-push-left"] = p
+        return out
+
+    far = np.array([-0.58, 0.0, 0.0, 1.0])  # no hand reaches it
+    assert not planning.plan(far, goal_at(-0.58, -0.2), protos, hand).found
+    result = planning.plan(far, goal_at(-0.58, -0.2), protos, with_tool)
+    assert result.found and [s.behavior for s in result.steps] == ["tool-push-left"]
+    assert result.probability == pytest.approx(0.7)
+    near = np.array([-0.3, 0.0, 0.0, 1.0])  # the hand's push is likelier (0.9 > 0.7)
+    result = planning.plan(near, goal_at(-0.3, -0.2), protos, with_tool)
+    assert [s.behavior for s in result.steps] == ["push-left"]

@@ -13,11 +13,14 @@ import numpy as np
 import pybullet as pb
 import pytest
 
+from bus_schema import sim as contract
 from sim.behaviors import BEHAVIORS, act
+from sim.interaction import perform_with
 from sim.objects import ObjectSpec, adjectives, load_catalogue, parts
 from sim.placements import SHIPPED, TOTAL, clear, fingerprint, placement, placements
 from sim.robot_model import HAND_APERTURE
 from sim.survey import interaction as interact
+from sim.tool import TOOL_BEHAVIORS, NotATool, act_with, plan_tool, tool_shape
 from sim.world import World
 
 CATALOGUE = load_catalogue()
@@ -242,3 +245,40 @@ def test_the_committed_urdf_is_what_the_model_generates_in_any_process():
     from sim.robot_model import URDF, urdf_text
 
     assert URDF.read_text() == urdf_text()
+
+
+def test_a_held_tool_pushes_an_object_the_hand_cannot_reach(world):
+    """The pole (20 cm) pushes a small ball at the table's far end left, where the hand's
+    own push-left cannot reach it; the tool is stood back where it was taken from."""
+    catalogue = load_catalogue()
+    label, _, _ = interact(world, catalogue["ball-small"], -0.58, -0.05, "push-left")
+    assert label == "no-change"
+    world.reset(0)
+    ball = world.spawn(catalogue["ball-small"], -0.58, -0.05)
+    pole = world.spawn(catalogue["cylinder-pole"], -0.20, 0.36)
+    world.settle(2.0)
+    outcome = perform_with(world, ball, pole, "tool-push-left")
+    assert outcome.label == "moved-left" and outcome.moved[1] < -0.08
+    assert outcome.result.reached and outcome.result.touched
+    assert world.held is None
+    pos, _ = world.pose(pole)
+    assert pos[:2] == pytest.approx([-0.20, 0.36], abs=0.005)
+
+
+def test_a_tool_push_plans_from_the_tools_length(world):
+    """A wide box is out of reach of the shorter tools' sweep ("too short"); objects that
+    are not sticks are refused as tools before anything moves; the contract's tool pushes
+    are the simulator's."""
+    catalogue = load_catalogue()
+    world.reset(0)
+    box = world.spawn(catalogue["box-wide-flat"], -0.30, 0.0)
+    world.settle(1.0)
+    short = plan_tool(world, box, "tool-push-left", 0.11, 0.06)
+    assert not short.hand and short.reason.startswith("the tool is too short")
+    ball = world.spawn(catalogue["ball-tennis"], -0.20, 0.36)
+    with pytest.raises(NotATool, match="only boxes and cylinders"):
+        act_with(world, box, ball, "tool-push-left")
+    assert tool_shape(catalogue["cylinder-pole"]) == (2, 0.2, 0.05)
+    with pytest.raises(NotATool, match="too thick"):
+        tool_shape(catalogue["box-big"])
+    assert contract.TOOL_BEHAVIORS == TOOL_BEHAVIORS
