@@ -116,7 +116,7 @@ POINTING = np.array([-1.0, 0.0, 0.0])
 
 
 def _rotation_between(a: np.ndarray, b: np.ndarray) -> tuple:
-    """A quaternion turning unit vector ``a`` onto unit vector ``b`` (not opposite)."""
+    """A quaternion turning unit vector ``a`` onto unit vector ``b`` (opposite ones too)."""
     if float(np.dot(a, b)) < -1 + 1e-9:  # opposite: half a turn about an axis across them
         across = np.cross(a, [0.0, 0.0, 1.0])
         if np.linalg.norm(across) < 1e-9:
@@ -184,9 +184,10 @@ def _collide_with_robot(world: World, body: int, enable: bool) -> None:
 
 @dataclasses.dataclass
 class ToolPlan:
-    """The dry-run plan of a tool push: the hand, its lines (``pre``: the posture from the
-    parked arm to over the approach; ``down``, ``push``), the contact's distance along the
-    stick, the push's travel; ``hand`` empty when no hand can do it, ``reason`` why."""
+    """The dry-run plan of a tool push: the hand; ``q_pre``, the joint angles over where the
+    stick comes down (a posture move from the parked arm gets there); the lines ``down``
+    and ``push``; the contact's distance along the stick from the fist; the push's travel.
+    ``hand`` is empty when no hand can do it, ``reason`` says why."""
 
     hand: str
     q_pre: np.ndarray | None = None

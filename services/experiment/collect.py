@@ -152,6 +152,9 @@ class Worker:
         self.frames = frames
 
     def calibrate(self) -> float:
+        """Calibrate the worker's Kinect on a cleared table (a reset parks the arms): what
+        the last interaction of another run left there can hide the markers."""
+        self.bus.sim.reset(seed=0)
         return self.bus.calibration.calibrate(timeout=180).rms
 
     def place(self, name: str, x: float, y: float, yaw: float, seed: int):

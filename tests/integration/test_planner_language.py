@@ -108,7 +108,11 @@ def stack(module_router, module_bus, tmp_path_factory):
         STATES["collected"] = every_op(module_bus)  # nothing learned yet
         call(module_bus, "icub/affordance/rpc", {"op": "train"}, timeout=600)
         call(module_bus, "icub/concept/rpc", {"op": "learn", "trials": 2, "epochs": 5}, timeout=900)
-        # the pushes with a held tool: their own run (p-tools) and predictor
+        # the pushes with a held tool: their own run (p-tools) and predictor, collected after
+        # a grasp left the arm up holding a box (before the markers: the collection's
+        # calibration must clear the table first)
+        (box,) = table(module_bus, ("box-cube-small", -0.30, 0.10))
+        call(module_bus, SIM, {"op": "act", "behavior": "top-grasp", "object": box}, timeout=120)
         collect(env, "--run", "p", "--tools", "--objects", "4", "--placements", "2")
         call(module_bus, "icub/affordance/rpc", {"op": "train", "run": "p-tools"}, timeout=600)
         STATES["learned"] = every_op(module_bus)
