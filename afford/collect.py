@@ -13,7 +13,7 @@ from afford import introspect
 from afford import profile as profiling
 from afford.progress import Reporter
 from bus_schema import keys
-from bus_schema.affordance import TOOL_PREFIX, tools_run
+from bus_schema.affordance import TOOL_PREFIX, TOOLS_SUFFIX, is_tools_run, tools_run
 from bus_schema.errors import RpcError
 from bus_schema.experiment import Progress as ProgressMsg
 from core.experience import write_csv, write_parquet
@@ -185,6 +185,13 @@ def cmd_learn(session: zenoh.Session, config, run: str = "", seeds: int = 3) -> 
     """Train the affordance predictors on a run (default: the newest), print Table 4.1 for
     each of ``seeds`` fold seeds, then, when a concept service is up, learn the concepts
     with each seed (seed 0 last, so it is the model served) and print their figures."""
+    if is_tools_run(run):
+        print(
+            f"afford learn: {run} is a tool run: `afford learn --run "
+            f"{run.removesuffix(TOOLS_SUFFIX)}` learns it beside the run it goes with",
+            file=sys.stderr,
+        )
+        return 2
     client = Client(session, config.robot, timeout=1800)
     affordance = client.affordance
     trained = affordance.train(run=run)

@@ -6,6 +6,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 
 def test_output_into_a_closed_pipe_ends_quietly():
     # `afford ports | head -1`: head exits after one line; afford must not print a
@@ -114,3 +116,25 @@ def test_the_learn_summary_line_of_the_adverbs():
     assert adverb_summary(learned) == "push-left:near-far 75/72/58"
     assert adverb_summary({"skipped": "no simulator answered"}) == "no simulator answered"
     assert adverb_summary({"pull": {}}) == "none learned"
+
+
+def test_the_tool_run_takes_the_tools_in_turn_and_chance_is_the_commonest_effect():
+    from afford.collect import chance_line
+    from bus_schema.sim import TOOL_BEHAVIORS
+    from services.experiment.collect import plan_tools
+
+    placements = [
+        {"name": n, "index": 0, "x": -0.3, "y": 0.0, "yaw": 0.0} for n in ("ball-small", "box-cube")
+    ]
+    tasks = plan_tools(placements, ["cylinder-pole", "box-long"], seed=2)
+    assert [(t.object, t.behavior, t.tool) for t in tasks[:4]] == [
+        ("ball-small", TOOL_BEHAVIORS[0], "cylinder-pole"),
+        ("ball-small", TOOL_BEHAVIORS[1], "box-long"),
+        ("ball-small", TOOL_BEHAVIORS[2], "cylinder-pole"),
+        ("box-cube", TOOL_BEHAVIORS[0], "box-long"),
+    ]
+    assert len({t.seed for t in tasks}) == len(tasks) == 6
+    with pytest.raises(ValueError, match="at least one tool"):
+        plan_tools(placements, [], seed=0)
+    labels = {"tool-push-left": {"moved-left": 3, "no-change": 1}, "tool-push-right": {}}
+    assert chance_line(labels) == "tool-push-left 75.0"
