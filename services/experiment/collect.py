@@ -203,34 +203,13 @@ class Worker:
         seen = before is not None and held is not None
         after = self.perceive(t1, (task.x, task.y), before.id) if seen else None
         zeros = np.zeros(half)
-        tool_features = np.array(held.features) if seen else zeros
-        truth = {
-            "before": msgspec.to_builtins(act.before),
-            "after": msgspec.to_builtins(act.after),
-            "reached": act.reached,
-            "touched": act.touched,
-            "reason": act.reason,
-            "hand": act.hand,
-            "tool": task.tool,
-            "adjectives": dict(spawned.adjectives),
-            "noun": spawned.noun,
-            "unseen": not seen,
-        }
-        samples = decode_array(act.samples, "samples", dtype="float64", shape=(None, 8))
-        return Interaction(
-            run=run,
-            object=task.object,
-            placement=task.placement,
-            behavior=task.behavior,
-            seed=task.seed,
-            label=act.effect,
-            before=np.concatenate([np.array(before.features) if seen else zeros, tool_features]),
-            after=np.concatenate(
-                [zeros if after is None else np.array(after.features), tool_features]
-            ),
-            truth=truth,
-            samples=np.array(samples),
-        )
+        held_features = np.array(held.features) if seen else zeros
+        return _interaction(
+            task, run, act, spawned,
+            np.concatenate([np.array(before.features) if seen else zeros, held_features]),
+            np.concatenate([zeros if after is None else np.array(after.features), held_features]),
+            unseen=not seen, hand=act.hand, tool=task.tool,
+        )  # fmt: skip
 
     def run(self, task: Task, run: str, size: int) -> Interaction:
         """One interaction (a tool push: ``run_tool``). When perception does not see the
@@ -250,29 +229,43 @@ class Worker:
         if before is not None:
             after = self.perceive(t1, (task.x, task.y), before.id)
         zeros = np.zeros(size)
-        truth = {
-            "before": msgspec.to_builtins(act.before),
-            "after": msgspec.to_builtins(act.after),
-            "reached": act.reached,
-            "touched": act.touched,
-            "reason": act.reason,
-            "adjectives": dict(spawned.adjectives),
-            "noun": spawned.noun,
-            "unseen": before is None,
-        }
-        samples = decode_array(act.samples, "samples", dtype="float64", shape=(None, 8))
-        return Interaction(
-            run=run,
-            object=task.object,
-            placement=task.placement,
-            behavior=task.behavior,
-            seed=task.seed,
-            label=act.effect,
-            before=zeros if before is None else np.array(before.features),
-            after=zeros if after is None else np.array(after.features),
-            truth=truth,
-            samples=np.array(samples),
-        )
+        return _interaction(
+            task, run, act, spawned,
+            zeros if before is None else np.array(before.features),
+            zeros if after is None else np.array(after.features),
+            unseen=before is None,
+        )  # fmt: skip
+
+
+def _interaction(task: Task, run: str, act, spawned, before, after, unseen: bool, **more):
+    """The stored interaction of a task: the features perception saw before and after,
+    the simulator's label, and what only the simulator knows (``truth``: the true poses,
+    the plan's flags and reason, the noun and adjectives, whether perception missed it,
+    and ``more``), which no learner reads; the pose series of the behavior."""
+    truth = {
+        "before": msgspec.to_builtins(act.before),
+        "after": msgspec.to_builtins(act.after),
+        "reached": act.reached,
+        "touched": act.touched,
+        "reason": act.reason,
+        **more,
+        "adjectives": dict(spawned.adjectives),
+        "noun": spawned.noun,
+        "unseen": unseen,
+    }
+    samples = decode_array(act.samples, "samples", dtype="float64", shape=(None, 8))
+    return Interaction(
+        run=run,
+        object=task.object,
+        placement=task.placement,
+        behavior=task.behavior,
+        seed=task.seed,
+        label=act.effect,
+        before=before,
+        after=after,
+        truth=truth,
+        samples=np.array(samples),
+    )
 
 
 def collect(
