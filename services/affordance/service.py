@@ -25,7 +25,7 @@ import numpy as np
 from bus_schema import affordance as msg
 from bus_schema.affordance import is_tools_run
 from bus_schema.errors import BadRequest, NotFound, RequestError
-from bus_schema.sim import TOOL_BEHAVIORS
+from bus_schema.sim import BEHAVIORS, TOOL_BEHAVIORS
 from services.affordance.model import (
     EFFECTS,
     affordance_vectors,
@@ -51,7 +51,8 @@ def training_data(items) -> tuple[dict[str, tuple], str]:
     what the learners see. A learner sees what perception saw and the tutor's label, and
     nothing else: the features are each interaction's ``before`` vector (the perception
     layout); no ground-truth field (``truth``: poses, noun, adjectives, reach) reaches it.
-    Interactions whose object perception never saw are left out."""
+    Interactions whose object perception never saw are left out. The behaviors come in
+    ``BEHAVIORS`` order (then the tool pushes'): the order of A48's blocks."""
     by_behavior: dict[str, tuple[list, list, list]] = {}
     digest = hashlib.sha256()
     for item in items:
@@ -62,7 +63,8 @@ def training_data(items) -> tuple[dict[str, tuple], str]:
         by_behavior[item.behavior][1].append(item.label)
         by_behavior[item.behavior][2].append(item.object)
         digest.update(item.before.tobytes() + item.label.encode())
-    data = {b: (np.array(x), np.array(y), np.array(o)) for b, (x, y, o) in by_behavior.items() if x}
+    order = [b for b in BEHAVIORS + TOOL_BEHAVIORS if b in by_behavior]  # A48's block order
+    data = {b: tuple(np.array(v) for v in by_behavior[b]) for b in order}
     return data, digest.hexdigest()[:16]
 
 

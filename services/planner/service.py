@@ -89,7 +89,7 @@ class Planner:
 
         return both
 
-    def target(self, object_id: int) -> ObjectInfo:
+    def target(self, object_id: int, field: str = "object") -> ObjectInfo:
         objects = self.sim.objects().objects
         on_table = [o for o in objects if o.on_table]
         if object_id == 0:
@@ -108,7 +108,7 @@ class Planner:
         found = [o for o in objects if o.id == object_id]
         if not found:
             raise NotFound(
-                f"no object {object_id}; objects: {[o.id for o in objects]}", field="object"
+                f"no object {object_id}; objects: {[o.id for o in objects]}", field=field
             )
         return found[0]
 
@@ -193,7 +193,7 @@ class Planner:
             return None
         if req.tool == obj.id:
             raise BadRequest(f"`tool` must be another object than object {obj.id}", "tool")
-        tool = self.target(req.tool)
+        tool = self.target(req.tool, "tool")
         features = self.perceive(tool)
         if features is None:
             raise RequestError(

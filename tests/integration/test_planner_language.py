@@ -516,4 +516,4 @@ def test_the_tool_predictor_and_the_planner_with_a_tool(stack):
     for tool, code in ((ball, "bad_request"), (99, "not_found")):
         with pytest.raises(RpcError) as bad:
             call(stack, PLAN, {"op": "plan", "object": ball, "tool": tool, "goal": goal})
-        assert bad.value.code == code
+        assert (bad.value.code, bad.value.field) == (code, "tool")

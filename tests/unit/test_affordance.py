@@ -143,3 +143,20 @@ def test_the_learners_see_perceptions_features_and_nothing_of_the_truth():
     assert training_data(poisoned)[1] == digest  # the truth changes nothing they see
     unseen = [*items, item(9, {"unseen": True})]
     assert len(training_data(unseen)[0]["push-left"][1]) == 6
+
+
+def test_the_behaviors_keep_the_order_of_a48s_blocks_whatever_the_store_order():
+    """The store gives interactions in key order (pull before top-grasp); A48's blocks are
+    in ``BEHAVIORS`` order, the tool pushes after them."""
+    from bus_schema.sim import BEHAVIORS, TOOL_BEHAVIORS
+    from services.affordance.service import training_data
+    from services.affordance.store import Interaction
+
+    names = sorted([*BEHAVIORS, TOOL_BEHAVIORS[0]])
+    items = [
+        Interaction(run="r", object="o", placement=k, behavior=b, seed=k, label="no-change",
+                    before=np.full(len(LAYOUT), k), after=np.zeros(len(LAYOUT)), truth={},
+                    samples=np.zeros((1, 8)))
+        for k, b in enumerate(names)
+    ]  # fmt: skip
+    assert list(training_data(items)[0]) == [*BEHAVIORS, TOOL_BEHAVIORS[0]]
