@@ -66,15 +66,11 @@ def cmd_collect(session: zenoh.Session, config, args) -> int:
     settings = {"seed": args.seed, "full": args.full, "frames": args.frames}
     layout = LAYOUT
     if tools:
-        catalogue = {e.name: e for e in first.catalogue().objects}
-        held = getattr(args, "tool", None) or [n for n, e in sorted(catalogue.items()) if e.tool]
-        bad = [n for n in held if n not in catalogue or not catalogue[n].tool]
+        known = sorted(e.name for e in first.catalogue().objects if e.tool)
+        held = getattr(args, "tool", None) or known
+        bad = [n for n in held if n not in known]
         if bad:
-            print(
-                f"afford collect: not a tool: {bad}; tools: "
-                f"{[n for n, e in sorted(catalogue.items()) if e.tool]}",
-                file=sys.stderr,
-            )
+            print(f"afford collect: not a tool: {bad}; tools: {known}", file=sys.stderr)
             return 2
         tasks = plan_tools(placements, held, args.seed)
         run, layout = tools_run(run), LAYOUT + [TOOL_PREFIX + n for n in LAYOUT]

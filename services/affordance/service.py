@@ -328,11 +328,13 @@ class Affordance:
             )
         return models
 
-    def _rows(self, rows: list[list[float]], field: str) -> np.ndarray:
-        size = self.meta["features"]
+    def _rows(self, rows: list[list[float]], field: str, size: int = 0) -> np.ndarray:
+        """``rows`` as an array, each of ``size`` values (default: the model's perception
+        layout); a row of another length or holding a NaN is refused naming ``field``."""
+        size = size or self.meta["features"]
         for k, row in enumerate(rows):
             if len(row) != size:
-                where = f"{field}[{k}]" if field != "features" or len(rows) > 1 else field
+                where = f"{field}[{k}]" if len(rows) > 1 else field
                 raise BadRequest(
                     f"`{where}` must have {size} values (the perception layout), got {len(row)}",
                     field,
@@ -369,16 +371,13 @@ class Affordance:
                 f"`afford learn`) makes one{why}",
                 code="not_ready",
             )
-        half = meta["features"] // 2
-        for field, row in (("features", req.features), ("tool", req.tool)):
-            if len(row) != half:
-                raise BadRequest(
-                    f"`{field}` must have {half} values (the perception layout), got {len(row)}",
-                    field,
-                )
-            if not np.isfinite(np.array(row, dtype=float)).all():
-                raise BadRequest(f"`{field}` holds a NaN or infinity", field)
-        x = np.array([*req.features, *req.tool], dtype=float)
+        half = meta["features"] // 2  # the object's features, then the tool's
+        x = np.concatenate(
+            [
+                self._rows([req.features], "features", half)[0],
+                self._rows([req.tool], "tool", half)[0],
+            ]
+        )
         per = {b: m.probabilities(x)[0].tolist() for b, m in models.items()}
         return msg.PredictToolsReply(model=meta["file"], effects=list(EFFECTS), behaviors=per)
 

@@ -18,6 +18,9 @@ from services.language.terms import (
 
 #: a push -> the same push made with a held tool (``sim.tool``)
 WITH_TOOL = {b.removeprefix("tool-"): b for b in TOOL_BEHAVIORS}
+#: a tool push -> the move it is made to cause
+TOOL_MOVES = {"tool-push-left": "moved-left", "tool-push-right": "moved-right",
+              "tool-push-forward": "moved-forward"}  # fmt: skip
 
 
 def tool_behaviors(behavior: str) -> list[str]:
@@ -67,8 +70,7 @@ class Actions:
         options = tool_behaviors(behavior)
         if len(options) > 1:
             per = self.tool_effects(seen, tool)
-            way = {b: EFFECTS.index(e) for b, e in zip(TOOL_BEHAVIORS, EFFECTS[:3], strict=True)}
-            options = [max(options, key=lambda b: per[b][way[b]])]
+            options = [max(options, key=lambda b: per[b][EFFECTS.index(TOOL_MOVES[b])])]
         effect = self.robot.do_with(options[0], seen.id, tool.id)
         done = tool_phrase(options[0], seen.id, tool.id).replace("push", "pushed", 1)
         return f"I {done}: {PAST[effect]}."

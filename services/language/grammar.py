@@ -2,7 +2,8 @@
 
 Vocabulary: the nouns and adjectives it learned (thesis 3.4.2-3.4.3), its behaviors
 (push, pull, grasp), the effect words (move left/right/forward, come closer, fall over,
-disappear, be grasped), references ("object 2", "it", "the tall box"), and "then".
+disappear, be grasped), references ("object 2", "it", "the tall box"), and "then"; the
+word lists and the text's clean-up are ``services.language.lexicon``'s.
 
 Forms (case and punctuation ignored; clauses joined by "then", "and", "and then", "after
 that", "next"), each with the paraphrases the grammar takes over the same vocabulary
@@ -43,39 +44,22 @@ them and the known words) or ``NotUnderstood`` (words all known, sentence not a 
 from __future__ import annotations
 
 import dataclasses
-import re
 
 from lark import Lark, Token, Transformer, exceptions
 
 from core.vocabulary import NOUNS
-
-PLURALS = {"balls": "ball", "boxes": "box", "cups": "cup", "cylinders": "cylinder"}
-ADJECTIVES = ("edgy", "round", "short", "tall", "thin", "thick")
-#: comparatives and superlatives -> the adjective they grade ("the taller one", "the tallest")
-GRADED = {"edgier": "edgy", "edgiest": "edgy", "rounder": "round", "roundest": "round",
-          "shorter": "short", "shortest": "short", "taller": "tall", "tallest": "tall",
-          "thinner": "thin", "thinnest": "thin", "thicker": "thick",
-          "thickest": "thick"}  # fmt: skip
-SUPERLATIVE = {a: w for w, a in GRADED.items() if w.endswith("est")}
-COMPARATIVE = {a: w for w, a in GRADED.items() if w.endswith("er")}
-DIRECTIONS = {"left": "left", "right": "right", "forward": "forward", "back": "back",
-              "backward": "back", "backwards": "back", "closer": "back"}  # fmt: skip
-#: effect words of "what can I do to make X ..." -> effect label
-OUTCOMES = {
-    ("move", "left"): "moved-left", ("move", "right"): "moved-right",
-    ("move", "forward"): "moved-forward", ("move", "away"): "moved-forward",
-    ("move", "back"): "pulled",
-    ("come", "closer"): "pulled", ("fall", "over"): "knocked", ("fall",): "knocked",
-    ("disappear",): "disappeared", ("be", "grasped"): "grasped",
-}  # fmt: skip
-FILLER = ("the", "a", "an", "please", "can", "could", "would", "should", "must", "will",
-          "you", "i", "we", "me", "do", "to", "make", "if", "when", "whether", "what", "whats",
-          "how", "tell", "is", "are", "which", "objects", "ones", "things", "thing", "one",
-          "happens", "happen", "object", "number", "kind", "sort", "type", "of", "or", "not",
-          "it", "then", "and", "after", "that", "next", "up", "top", "side", "be", "come",
-          "fall", "over", "disappear", "grasped", "move", "moves", "push", "pushed", "pushes",
-          "pull", "pulled", "pulls", "grasp", "grab", "grabbed", "pick", "picked", "towards",
-          "toward", "away", "from", "knock", "knocked", "topple", "tip")  # fmt: skip
+from services.language.lexicon import (
+    ADJECTIVES,
+    COMPARATIVE,
+    DIRECTIONS,
+    EFFECT_GOALS,
+    GRADED,
+    OUTCOMES,
+    PLURALS,
+    SUPERLATIVE,
+    normalise,
+    unknown_words,
+)
 
 
 def _alternatives(words) -> str:
@@ -212,44 +196,6 @@ class UnknownWords(ValueError):
 
 class NotUnderstood(ValueError):
     """Every word is known but the sentence is none of the forms."""
-
-
-def vocabulary() -> dict[str, list[str]]:
-    """The words the robot knows, by kind (what an unknown-word answer lists)."""
-    return {
-        "nouns": list(NOUNS),
-        "adjectives": list(ADJECTIVES),
-        "verbs": ["push", "pull", "grasp", "top grasp", "side grasp", "move"],
-        "directions": sorted(set(DIRECTIONS)),
-        "effects": sorted({" ".join(k) for k in OUTCOMES}),
-        "references": ["object N", "it", "the ADJECTIVE NOUN", "the tallest / taller NOUN"],
-        "questions": ["what is", "is ... ADJECTIVE", "is ... taller than ...", "which objects are",
-                      "which is the tallest",
-                      "which is the odd one out", "what happens if i", "how will ... move if i",
-                      "what can i do to make"],
-        "commands": ["push / pull / grasp ...", "move ... DIRECTION", "knock over ...",
-                     "push ... with ...", "move ... DIRECTION with ...",
-                     "make ... fall over / disappear / come closer / be grasped"],
-    }  # fmt: skip
-
-
-FORM_WORDS = ("odd", "out", "does", "doesnt", "belong", "than", "with", "using")
-KNOWN = (
-    set(NOUNS) | set(PLURALS) | set(ADJECTIVES) | set(GRADED) | set(DIRECTIONS) | set(FILLER)
-    | set(FORM_WORDS) | {"happens"}
-)  # fmt: skip
-EFFECT_GOALS = ("knocked", "disappeared", "grasped", "pulled")  # what "make X ..." can ask for
-
-
-def normalise(text: str) -> str:
-    text = text.lower().replace("-", " ").replace("\u2019", "'").replace("what's", "whats")
-    text = text.replace("doesn't", "doesnt")
-    text = re.sub(r"[?!.,;:]", " ", text)
-    return " ".join(text.split())
-
-
-def unknown_words(text: str) -> list[str]:
-    return [w for w in normalise(text).split() if w not in KNOWN and not w.isdigit()]
 
 
 class _ToMeaning(Transformer):

@@ -23,7 +23,7 @@ from core.matching import nearest
 from core.vocabulary import PAIRS
 from services.common.client import Client
 from services.common.node import Node
-from services.language import grammar
+from services.language import grammar, lexicon
 from services.language.answer import Answerer, Refusal, Seen, meaning_map
 
 #: the adverb model the answers use: the appearance (S) was above the affordance vector
@@ -106,7 +106,7 @@ class Language:
         try:
             meanings = grammar.parse(req.text)
         except grammar.UnknownWords as exc:
-            known = grammar.vocabulary()
+            known = lexicon.vocabulary()
             text = (
                 f"I do not know the word{'s' if len(exc.words) > 1 else ''} "
                 f"{', '.join(repr(w) for w in exc.words)}. I know the nouns "

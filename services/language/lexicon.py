@@ -1,0 +1,76 @@
+"""The robot's words (bus-free): the nouns' plurals, the adjectives and their graded forms,
+the directions, the effect words, the words a sentence may hold around them, and what a
+text is made of before it is parsed (``normalise``, ``unknown_words``). The grammar over
+them is ``services.language.grammar``."""
+
+from __future__ import annotations
+
+import re
+
+from core.vocabulary import NOUNS
+
+PLURALS = {"balls": "ball", "boxes": "box", "cups": "cup", "cylinders": "cylinder"}
+ADJECTIVES = ("edgy", "round", "short", "tall", "thin", "thick")
+#: comparatives and superlatives -> the adjective they grade ("the taller one", "the tallest")
+GRADED = {"edgier": "edgy", "edgiest": "edgy", "rounder": "round", "roundest": "round",
+          "shorter": "short", "shortest": "short", "taller": "tall", "tallest": "tall",
+          "thinner": "thin", "thinnest": "thin", "thicker": "thick",
+          "thickest": "thick"}  # fmt: skip
+SUPERLATIVE = {a: w for w, a in GRADED.items() if w.endswith("est")}
+COMPARATIVE = {a: w for w, a in GRADED.items() if w.endswith("er")}
+DIRECTIONS = {"left": "left", "right": "right", "forward": "forward", "back": "back",
+              "backward": "back", "backwards": "back", "closer": "back"}  # fmt: skip
+#: effect words of "what can I do to make X ..." -> effect label
+OUTCOMES = {
+    ("move", "left"): "moved-left", ("move", "right"): "moved-right",
+    ("move", "forward"): "moved-forward", ("move", "away"): "moved-forward",
+    ("move", "back"): "pulled",
+    ("come", "closer"): "pulled", ("fall", "over"): "knocked", ("fall",): "knocked",
+    ("disappear",): "disappeared", ("be", "grasped"): "grasped",
+}  # fmt: skip
+FILLER = ("the", "a", "an", "please", "can", "could", "would", "should", "must", "will",
+          "you", "i", "we", "me", "do", "to", "make", "if", "when", "whether", "what", "whats",
+          "how", "tell", "is", "are", "which", "objects", "ones", "things", "thing", "one",
+          "happens", "happen", "object", "number", "kind", "sort", "type", "of", "or", "not",
+          "it", "then", "and", "after", "that", "next", "up", "top", "side", "be", "come",
+          "fall", "over", "disappear", "grasped", "move", "moves", "push", "pushed", "pushes",
+          "pull", "pulled", "pulls", "grasp", "grab", "grabbed", "pick", "picked", "towards",
+          "toward", "away", "from", "knock", "knocked", "topple", "tip")  # fmt: skip
+
+
+def vocabulary() -> dict[str, list[str]]:
+    """The words the robot knows, by kind (what an unknown-word answer lists)."""
+    return {
+        "nouns": list(NOUNS),
+        "adjectives": list(ADJECTIVES),
+        "verbs": ["push", "pull", "grasp", "top grasp", "side grasp", "move"],
+        "directions": sorted(set(DIRECTIONS)),
+        "effects": sorted({" ".join(k) for k in OUTCOMES}),
+        "references": ["object N", "it", "the ADJECTIVE NOUN", "the tallest / taller NOUN"],
+        "questions": ["what is", "is ... ADJECTIVE", "is ... taller than ...", "which objects are",
+                      "which is the tallest",
+                      "which is the odd one out", "what happens if i", "how will ... move if i",
+                      "what can i do to make"],
+        "commands": ["push / pull / grasp ...", "move ... DIRECTION", "knock over ...",
+                     "push ... with ...", "move ... DIRECTION with ...",
+                     "make ... fall over / disappear / come closer / be grasped"],
+    }  # fmt: skip
+
+
+FORM_WORDS = ("odd", "out", "does", "doesnt", "belong", "than", "with", "using")
+KNOWN = (
+    set(NOUNS) | set(PLURALS) | set(ADJECTIVES) | set(GRADED) | set(DIRECTIONS) | set(FILLER)
+    | set(FORM_WORDS) | {"happens"}
+)  # fmt: skip
+EFFECT_GOALS = ("knocked", "disappeared", "grasped", "pulled")  # what "make X ..." can ask for
+
+
+def normalise(text: str) -> str:
+    text = text.lower().replace("-", " ").replace("\u2019", "'").replace("what's", "whats")
+    text = text.replace("doesn't", "doesnt")
+    text = re.sub(r"[?!.,;:]", " ", text)
+    return " ".join(text.split())
+
+
+def unknown_words(text: str) -> list[str]:
+    return [w for w in normalise(text).split() if w not in KNOWN and not w.isdigit()]
