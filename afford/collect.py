@@ -180,7 +180,8 @@ def cmd_export(session: zenoh.Session, config, args) -> int:
 def cmd_learn(session: zenoh.Session, config, run: str = "", seeds: int = 3) -> int:
     """Train the affordance predictors on a run (default: the newest), print Table 4.1 for
     each of ``seeds`` fold seeds, then, when a concept service is up, learn the concepts
-    with each seed (seed 0 last, so it is the model served) and print their figures."""
+    with each seed (seed 0 last, so it is the model served) and print their figures; last,
+    each stage's wall time and the stack's CPU in it."""
     if is_tools_run(run):
         print(
             f"afford learn: {run} is a tool run: `afford learn --run "
@@ -190,11 +191,20 @@ def cmd_learn(session: zenoh.Session, config, run: str = "", seeds: int = 3) -> 
         return 2
     client = Client(session, config.robot, timeout=1800)
     affordance = client.affordance
-    trained = affordance.train(run=run)
+    stages = profiling.Stages(session, config.robot)
+    trained = stages.run("train the predictors", lambda: affordance.train(run=run))
     print(f"trained {trained.model} on run {trained.run} in {trained.seconds:.1f} s")
     for seed in range(seeds):
-        reply = affordance.evaluate(folds=5, seed=seed, run=trained.run)
-        grouped = affordance.evaluate(folds=5, seed=seed, run=trained.run, by_object=True)
+        reply = stages.run(
+            f"Table 4.1, fold seed {seed}",
+            lambda seed=seed: affordance.evaluate(folds=5, seed=seed, run=trained.run),
+        )
+        grouped = stages.run(
+            f"Table 4.1 by object, fold seed {seed}",
+            lambda seed=seed: affordance.evaluate(
+                folds=5, seed=seed, run=trained.run, by_object=True
+            ),
+        )
         print(f"Table 4.1, fold seed {seed} (by object: folds grouped by object)")
         header = f"{'behavior':<13} {'samples':>7} {'avg %':>6} {'max %':>6} {'min %':>6}"
         print(f"{header} {'by object %':>11}")
@@ -205,37 +215,47 @@ def cmd_learn(session: zenoh.Session, config, run: str = "", seeds: int = 3) -> 
             print(f"{behavior:<13} {row.samples:>7} {stats} {strict_text}")
         for behavior, why in reply.skipped.items():
             print(f"{behavior:<13} not evaluated: {why}")
-    reply = affordance.evaluate(folds=5, seed=0, run=trained.run, selection="geometry")
+    reply = stages.run(
+        "ablation: pose and size only",
+        lambda: affordance.evaluate(folds=5, seed=0, run=trained.run, selection="geometry"),
+    )
     print(
         "ablation, the box pose and size only (fold seed 0): "
         + " ".join(f"{b} {r.avg:.1f}" for b, r in reply.behaviors.items())
     )
-    learn_tools(affordance, trained.run, seeds)
+    stages.run("the tool pushes", lambda: learn_tools(affordance, trained.run, seeds))
     alive = {service for service, _ in alive_instances(session, config.robot)}
     if "concept" not in alive:
         print("no concept service up: concepts not learned")
-        return 0
-    for seed in reversed(range(seeds)):
-        learned = client.concept.learn(seed=seed, run=trained.run, timeout=3600)
-        soms = " ".join(f"{k} {v['accuracy']:.1f}" for k, v in learned.soms.items())
-        words = " ".join(
-            f"{v['model']}:{v['target']} {v['avg']:.0f}"
-            for v in learned.words.values()
-            if "avg" in v
+    for seed in reversed(range(seeds)) if "concept" in alive else ():
+        learned = stages.run(
+            f"concepts, seed {seed}",
+            lambda seed=seed: client.concept.learn(seed=seed, run=trained.run, timeout=3600),
         )
-        dist = " ".join(f"{k} {v:.1f}" for k, v in learned.distance_accuracy.items())
-        print(f"concepts, seed {seed}: SOM % {soms}; SVL {learned.svl['avg']:.1f}")
-        print(f"  distances % {dist}")
-        print(f"  words % {words}")
-        relative = " ".join(
-            f"{pair}:{name} {r['avg']:.0f}/{r['novel_pairs'] or 0:.0f}"
-            for pair, models in learned.relative.items() if isinstance(models, dict)
-            for name, r in models.items() if r.get("avg") is not None
-        )  # fmt: skip
-        skipped = learned.relative.get("skipped", "")
-        print(f"  relative adjectives % (pairs / novel pairs) {relative or skipped}")
-        print(f"  adverbs % (S / S-all / chance) {adverb_summary(learned.adverbs)}")
+        print_concepts(seed, learned)
+    print("where the learning's time went:")
+    print("\n".join(f"  {line}" for line in stages.lines()))
     return 0
+
+
+def print_concepts(seed: int, learned) -> None:
+    """The figures of one seed's concept learning (a ``learn`` reply), a few lines."""
+    soms = " ".join(f"{k} {v['accuracy']:.1f}" for k, v in learned.soms.items())
+    words = " ".join(
+        f"{v['model']}:{v['target']} {v['avg']:.0f}" for v in learned.words.values() if "avg" in v
+    )
+    dist = " ".join(f"{k} {v:.1f}" for k, v in learned.distance_accuracy.items())
+    print(f"concepts, seed {seed}: SOM % {soms}; SVL {learned.svl['avg']:.1f}")
+    print(f"  distances % {dist}")
+    print(f"  words % {words}")
+    relative = " ".join(
+        f"{pair}:{name} {r['avg']:.0f}/{r['novel_pairs'] or 0:.0f}"
+        for pair, models in learned.relative.items() if isinstance(models, dict)
+        for name, r in models.items() if r.get("avg") is not None
+    )  # fmt: skip
+    skipped = learned.relative.get("skipped", "")
+    print(f"  relative adjectives % (pairs / novel pairs) {relative or skipped}")
+    print(f"  adverbs % (S / S-all / chance) {adverb_summary(learned.adverbs)}")
 
 
 def learn_tools(affordance, run: str, seeds: int) -> None:

@@ -110,3 +110,47 @@ def lines(profile: dict) -> list[str]:
         ms = 1e3 * profile["collector_cpu_seconds"] / n
         out.append(f"CPU of the collector (this process): {ms:.0f} ms per interaction")
     return out
+
+
+class Stages:
+    """Where ``afford learn``'s time goes: per stage, its wall time (this client's clock)
+    and the CPU the stack spent in it (every live service and its worker processes, the
+    difference of two ``stats`` polls), with the services' summed resident memory at its
+    end (MiB, workers included)."""
+
+    def __init__(self, session, robot: str):
+        from afford import introspect
+
+        self.poll = lambda: introspect.poll(session, robot, 10.0)
+        self.rows: list[tuple[str, float, float, float, str]] = []
+
+    def run(self, name: str, fn):
+        """``fn()``'s result, its stage measured."""
+        import time
+
+        before, started = self.poll(), time.monotonic()
+        try:
+            return fn()
+        finally:
+            wall = time.monotonic() - started
+            after = self.poll()
+            cpu: dict[str, float] = {}
+            for label, (now, _) in after.items():
+                then = before.get(label, (None, 0.0))[0]
+                if then is None or then.pid != now.pid:
+                    continue
+                spent = now.cpu_seconds - then.cpu_seconds
+                spent += max(0.0, now.workers_cpu_seconds - then.workers_cpu_seconds)
+                cpu[label] = spent
+            rss = sum(now.rss_mb + now.workers_rss_mb for now, _ in after.values())
+            top = max(cpu, key=cpu.get) if cpu else ""
+            self.rows.append((name, wall, sum(cpu.values()), rss, top))
+
+    def lines(self) -> list[str]:
+        out = [f"{'stage':<34} {'wall s':>7} {'cpu s':>7} {'rss MiB':>8}  busiest"]
+        for name, wall, cpu, rss, top in self.rows:
+            out.append(f"{name:<34} {wall:>7.1f} {cpu:>7.1f} {rss:>8.0f}  {top}")
+        wall = sum(r[1] for r in self.rows)
+        cpu = sum(r[2] for r in self.rows)
+        out.append(f"{'total':<34} {wall:>7.1f} {cpu:>7.1f}")
+        return out

@@ -1,19 +1,27 @@
-"""Kinect emulator figures: per-frame stage times for EGL and TinyRenderer, and the
-sustained rate of depth + RGB frames over the bus.
+"""Kinect emulator figures: the ray caster against pybullet's renderers (EGL, TinyRenderer):
+stage times, memory, depth agreement and what perception makes of each; then the sustained
+rate of depth frames over the bus.
 
-    python benchmarks/bench_kinect.py [--frames 30] [--seconds 5]
+    python benchmarks/bench_kinect.py [--frames 30] [--seconds 5] [--scenes 12]
 
-Stages (one process, a scene of the table, the robot and three objects): render, noise
-(the Kinect v1 model, with a cached lateral-jitter map as the service uses), encode
-(MessagePack of depth + RGB). The service renders in one thread and adds noise, encodes
-and publishes in another, so its rate is bounded by the slower of the two stages. Then a
-real router, simulator and Kinect (asked for 60 Hz) and a subscriber counting frames for
-``--seconds``.
+Stages (a scene of the table, the robot and three objects): render (depth only for the ray
+caster, whose colour image is made when asked), shade (its colour image), noise (the
+Kinect v1 model with a cached lateral-jitter map, as the service uses), encode (MessagePack
+of depth + RGB). Memory: the resident size of a fresh process holding one mirror that has
+rendered, per renderer (a child process each). Agreement: on ``--scenes`` thesis-size
+placements (one catalogue object each, the robot parked), the share of pixels both
+renderers see whose depths are within 1 mm, with the ray caster's rays through each pixel's
+centre as a GL rasteriser samples (the geometry check) and through (u, v) as the
+intrinsics say (what the Kinect serves); and the perception features (the pipeline on the
+noise-free depth) of the object in both. Then a real router, simulator and Kinect (asked
+for 60 Hz) and a subscriber counting frames for ``--seconds``.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import subprocess
 import sys
 import threading
 import time
@@ -22,19 +30,37 @@ from pathlib import Path
 import msgspec
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
 
 from bus_schema import vision  # noqa: E402
 from bus_schema.arrays import encode_array  # noqa: E402
 from bus_schema.codec import encode  # noqa: E402
-from services.kinect.mirror import Mirror  # noqa: E402
-from services.kinect.model import KinectModel, look_at  # noqa: E402
+from services.kinect.mirror import GLMirror, Mirror, make_mirror  # noqa: E402
+from services.kinect.model import EYE, TARGET, KinectModel, look_at  # noqa: E402
+from services.kinect.raycast import Raycaster  # noqa: E402
 from services.simulator.scene import scene_bodies  # noqa: E402
 from sim.objects import load_catalogue  # noqa: E402
 from sim.world import World  # noqa: E402
 
+POSE = look_at(EYE, TARGET)
 
-def stage_times(use_egl: bool, frames: int) -> dict[str, float]:
+
+def scene_of(world: World) -> tuple[dict, dict]:
+    """The scene description and state message a Kinect gets of ``world``."""
+    scene = {"bodies": msgspec.to_builtins(scene_bodies(world))}
+    state = {
+        "objects": [
+            {"id": o, "pos": world.pose(o)[0].tolist(), "orn": world.pose(o)[1].tolist()}
+            for o in world.bodies
+        ],
+        "joints": world.joint_angles(),
+        "header": {"sim_time": world.time},
+    }
+    return scene, state
+
+
+def three_objects() -> tuple[dict, dict]:
     catalogue = load_catalogue()
     world = World(seed=0)
     for name, x, y in (
@@ -43,34 +69,103 @@ def stage_times(use_egl: bool, frames: int) -> dict[str, float]:
         ("cup-mug", -0.25, 0.0),
     ):
         world.spawn(catalogue[name], x, y)
-    scene = {"bodies": msgspec.to_builtins(scene_bodies(world))}
+    out = scene_of(world)
     world.close()
+    return out
+
+
+def stage_times(renderer: str, frames: int) -> dict[str, float]:
+    scene, state = three_objects()
     model = KinectModel()
-    mirror = Mirror(model, use_egl=use_egl)
+    mirror = make_mirror(model, renderer)
     mirror.rebuild(scene)
-    pose = look_at((-1.0, 0.0, 0.45), (-0.3, 0.0, -0.05))
+    mirror.update(state)
     rng = np.random.default_rng(0)
     jitters = [model.jitter_map(rng, (480, 640)) for _ in range(16)]  # as the service does
     info = vision.CameraInfo(
         fx=model.fx, fy=model.fy, cx=model.cx, cy=model.cy, width=640, height=480
     )
-    times = {"render": [], "noise": [], "encode": []}
+    times = {"render": [], "shade": [], "noise": [], "encode": []}
     for i in range(frames + 3):
         t0 = time.perf_counter()
-        rgb, depth = mirror.render(pose)
+        hits = mirror.cast(POSE)
         t1 = time.perf_counter()
-        depth_mm = model.apply(depth, rng, jitters[i % 16])
+        rgb = hits.rgb()
         t2 = time.perf_counter()
+        depth_mm = model.apply(hits.depth, rng, jitters[i % 16])
+        t3 = time.perf_counter()
         encode({"depth": encode_array(depth_mm), "info": info})
         encode({"rgb": encode_array(rgb), "info": info})
-        t3 = time.perf_counter()
+        t4 = time.perf_counter()
         if i >= 3:  # warm-up frames
-            times["render"].append(t1 - t0)
-            times["noise"].append(t2 - t1)
-            times["encode"].append(t3 - t2)
+            for name, dt in zip(times, (t1 - t0, t2 - t1, t3 - t2, t4 - t3), strict=True):
+                times[name].append(dt)
     name = mirror.renderer_name
     mirror.close()
     return {"renderer": name, **{k: 1e3 * float(np.median(v)) for k, v in times.items()}}
+
+
+def memory(renderer: str) -> float:
+    """MiB resident in a fresh process that imported the Kinect service and rendered once."""
+    code = "\n".join([
+        "import sys, psutil",
+        f"sys.path.insert(0, {str(ROOT)!r})",
+        "import benchmarks.bench_kinect as b, services.kinect.service",
+        "from services.kinect.mirror import make_mirror",
+        "scene, state = b.three_objects()",
+        f"m = make_mirror(b.KinectModel(), {renderer!r})",
+        "m.rebuild(scene); m.update(state); m.cast(b.POSE).rgb()",
+        "print(psutil.Process().memory_info().rss / 2**20)",
+    ])  # fmt: skip
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def agreement(scenes: int) -> dict[str, float]:
+    """Depth agreement and perception's features, ray caster vs EGL (see the docstring)."""
+    from core.features import LAYOUT
+    from services.perception.pipeline import Settings, detect
+    from sim.placements import Placement
+
+    catalogue = load_catalogue()
+    doc = json.loads((ROOT / "sim" / "assets" / "placements.json").read_text())
+    chosen = [Placement(**p) for p in doc["placements"]][:: max(1, 413 // scenes)][:scenes]
+    model = KinectModel()
+    gl, ray = GLMirror(model), Mirror(model)
+    centred = Raycaster(model, offset=0.5)
+    intrinsics = {"fx": model.fx, "fy": model.fy, "cx": model.cx, "cy": model.cy}
+    world = World(seed=0)
+    within, within_centred, diffs = [], [], []
+    for p in chosen:
+        world.reset(0)
+        world.spawn(catalogue[p.name], p.x, p.y, p.yaw)
+        world.settle(1.0)
+        scene, state = scene_of(world)
+        for m in (gl, ray):
+            m.rebuild(scene)
+            m.update(state)
+        _, reference = gl.render(POSE)
+        depth = ray.cast(POSE).depth.astype(np.float64)
+        shifted = centred.cast(POSE, ray.shapes()).depth.astype(np.float64)
+        for ours, out in ((depth, within), (shifted, within_centred)):
+            both = np.isfinite(reference) & np.isfinite(ours)
+            out.append(float(np.mean(np.abs(reference[both] - ours[both]) < 0.001)))
+        found = [detect(np.where(np.isfinite(d), np.round(d * 1000), 0).astype(np.uint16),
+                        intrinsics, POSE, Settings())[0] for d in (reference, depth)]  # fmt: skip
+        if len(found[0]) == len(found[1]) == 1:
+            diffs.append(np.abs(found[0][0].features - found[1][0].features))
+    world.close()
+    gl.close()
+    d = np.array(diffs)
+    box = [LAYOUT.index(n) for n in ("pos_x", "pos_y", "pos_z", "dim_x", "dim_y", "dim_z")]
+    return {
+        "scenes": len(chosen),
+        "within_1mm_centred": 100 * float(np.mean(within_centred)),
+        "within_1mm": 100 * float(np.mean(within)),
+        "objects_found_in_both": len(d),
+        "box_max_mm": 1e3 * float(d[:, box].max()) if len(d) else float("nan"),
+        "hist_median": float(np.median(d[:, :100])) if len(d) else float("nan"),
+    }
 
 
 def bus_rate(seconds: float) -> tuple[float, int]:
@@ -120,16 +215,17 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--frames", type=int, default=30)
     parser.add_argument("--seconds", type=float, default=5.0)
+    parser.add_argument("--scenes", type=int, default=12)
     args = parser.parse_args()
-    for use_egl in (True, False):
-        r = stage_times(use_egl, args.frames)
-        total = r["render"] + r["noise"] + r["encode"]
-        print(f"kinect_{r['renderer']}_render {r['render']:.1f} ms")
-        print(f"kinect_{r['renderer']}_noise {r['noise']:.1f} ms")
-        print(f"kinect_{r['renderer']}_encode {r['encode']:.1f} ms")
-        print(f"kinect_{r['renderer']}_frame {total:.1f} ms  (render, then noise + encode)")
-        slowest = max(r["render"], r["noise"] + r["encode"])
-        print(f"kinect_{r['renderer']}_pipelined_max {1e3 / slowest:.1f} frames/s  (two stages)")
+    for renderer in ("raycast", "egl", "tiny"):
+        r = stage_times(renderer, args.frames)
+        name = r["renderer"]
+        for stage in ("render", "shade", "noise", "encode"):
+            print(f"kinect_{name}_{stage} {r[stage]:.1f} ms")
+        print(f"kinect_{name}_depth_frame {r['render'] + r['noise']:.1f} ms  (render + noise)")
+        print(f"kinect_{name}_process_rss {memory(renderer):.0f} MiB")
+    for key, value in agreement(args.scenes).items():
+        print(f"kinect_raycast_vs_egl_{key} {value:.3g}")
     rate, lost = bus_rate(args.seconds)
     print(f"kinect_bus_depth_rate {rate:.1f} frames/s  (asked 60 Hz; {lost} lost by seq)")
     return 0

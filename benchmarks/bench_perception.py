@@ -16,7 +16,8 @@ import sys
 import time
 from pathlib import Path
 
-os.environ.setdefault("OMP_NUM_THREADS", "1")  # open3d on 2 cores: one thread was faster
+os.environ.setdefault("OMP_NUM_THREADS", "1")  # as the service runs (services/perception)
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import msgspec  # noqa: E402
 import numpy as np  # noqa: E402

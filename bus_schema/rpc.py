@@ -59,7 +59,9 @@ class StatsReply(Reply):
     """Reply to stats: cumulative counters since the process started (rates are the
     caller's to compute from two replies). ``stages``: the wall time of each named stage
     of the work (``rpc:<op>`` for every answered op, and the service's own, such as the
-    Kinect's ``render``), the per-stage profile ``benchmarks/bench_collect.py`` prints."""
+    Kinect's ``render``), the per-stage profile ``benchmarks/bench_collect.py`` prints.
+    ``workers_cpu_seconds`` / ``workers_rss_mb``: the same of the process's live child
+    processes (a learner's worker pool), which ``cpu_seconds`` and ``rss_mb`` leave out."""
 
     service: str
     instance: str
@@ -76,6 +78,8 @@ class StatsReply(Reply):
     received: dict[str, int]
     lost: dict[str, int]
     stages: dict[str, StageTime] = {}
+    workers_cpu_seconds: float = 0.0
+    workers_rss_mb: float = 0.0
 
 
 class FieldDoc(msgspec.Struct, frozen=True, kw_only=True):

@@ -85,9 +85,14 @@ def relieff(
         mine = sorted_labels == c
         mine &= order != np.arange(n)[:, None]  # the instance itself (sorted last) is out
         taken = mine & (np.cumsum(mine, axis=1) <= n_neighbors)
-        rows, cols = np.nonzero(taken)
+        rows, cols = np.nonzero(taken)  # row-major: each instance's neighbours together
         diffs = _differences(x, rows, order[rows, cols], kind)
-        np.add.at(sums[c], rows, diffs)
+        if len(rows):  # np.add.at's sums, in its order, one neighbour rank at a time
+            starts = np.flatnonzero(np.r_[True, rows[1:] != rows[:-1]])
+            rank = np.arange(len(rows)) - np.repeat(starts, np.diff(np.r_[starts, len(rows)]))
+            for k in range(int(rank.max()) + 1):
+                at = rank == k  # at most one row of each instance: a plain indexed add
+                sums[c][rows[at]] += diffs[at]
         counts[c] = np.bincount(rows, minlength=n)
     own = np.arange(n)
     hit_sum, hit_count = sums[yi, own], counts[yi, own]

@@ -5,10 +5,11 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-# open3d needs libusb; pybullet's EGL renderer needs libegl1 + Mesa's drivers;
-# docker-compose (Debian's) checks compose.yaml offline in the tests; headless chromium
-# loads the report in the tests (every image must decode).
-APT_PACKAGES=(libusb-1.0-0 libegl1 libgl1 libgl1-mesa-dri docker-compose chromium)
+# pybullet's EGL renderer (the Kinect's AFFORD_RENDERER=egl, and the ray caster's check in
+# benchmarks/bench_kinect.py) needs libegl1 + Mesa's drivers; docker-compose (Debian's)
+# checks compose.yaml offline in the tests; headless chromium loads the report in the
+# tests (every image must decode).
+APT_PACKAGES=(libegl1 libgl1 libgl1-mesa-dri docker-compose chromium)
 missing=()
 for pkg in "${APT_PACKAGES[@]}"; do
   dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")

@@ -8,12 +8,19 @@ closed on a target: at 60 Hz the commanded angles take a damped least-squares st
 the next point of a straight line (``Reach.step``, on the commanded angles). Joint limits
 clip the angles, so a point outside the workspace is simply not reached, and the move
 reports its error.
+
+In free space (``Arm.free_space``: nothing in the world moving, the hand's way planned
+clear of every object) the arm follows its commanded angles exactly and the physics is
+not stepped; the sim clock and the samples go on as if it were. Only what the motors' lag
+would add on the way is lost: the arm arrives at rest where it was sent, not a little
+behind it.
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 
 import numpy as np
 import pybullet as pb
@@ -68,6 +75,8 @@ class Arm:
             self.fingers[1]: "fingers",
         }
         self.q_cmd = self.measured()
+        self.free = False  # in free space: kinematic, no physics steps (``free_space``)
+        self.free_when: Callable[[], bool] | None = None  # ``free_once``'s condition
         self.touches: list[Touch] = []
         self._steps = 0
         self._last_touch = 0  # world step of the last logged touch
@@ -102,9 +111,16 @@ class Arm:
 
     def tick(self, target: np.ndarray | None = None, orn=None) -> None:
         """One physics step; the IK servo every CONTROL_EVERY steps, a sample every SAMPLE_EVERY."""
-        if target is not None and self._steps % CONTROL_EVERY == 0:
-            self._servo(target, orn)
-        self.world.step()
+        if self._steps % CONTROL_EVERY == 0:
+            if self.free_when is not None and not self.free and self.free_when():
+                self.free = True  # from here on kinematic: the joints go where commanded
+                self._put(self.chain, self.q_cmd.tolist())
+            if target is not None:
+                self._servo(target, orn)
+        if self.free:
+            self.world.advance()
+        else:
+            self.world.step()
         self._steps += 1
         if self._steps % SAMPLE_EVERY == 0 and self.on_sample is not None:
             self.on_sample()
@@ -188,7 +204,8 @@ class Arm:
         self.hold(seconds)
 
     def command(self, q) -> None:
-        """Set the torso + arm position targets to ``q`` (rad), clipped to the joint limits."""
+        """Set the torso + arm position targets to ``q`` (rad), clipped to the joint limits
+        (in free space the joints are put there at once)."""
         self.q_cmd = np.clip(np.asarray(q, dtype=float), self.lower, self.upper)
         pb.setJointMotorControlArray(
             self.world.robot,
@@ -198,6 +215,40 @@ class Arm:
             forces=[80.0] * len(self.chain),
             physicsClientId=self.world.client,
         )
+        if self.free:
+            self._put(self.chain, self.q_cmd.tolist())
+
+    def _put(self, joints: list[int], angles: list[float]) -> None:
+        """Set joints to angles (rad, or m for the pads), at rest."""
+        pb.resetJointStatesMultiDof(
+            self.world.robot, joints, [[a] for a in angles], [[0.0]] * len(joints),
+            physicsClientId=self.world.client,
+        )  # fmt: skip
+
+    @contextlib.contextmanager
+    def free_space(self, free: bool = True) -> Iterator[None]:
+        """Within: when ``free`` and nothing in the world moves, the arm moves kinematically
+        and the world is not stepped (the module's docstring). The caller vouches that the
+        moves inside keep the hand clear of every object (the plan's sweep checks)."""
+        self.free = free and self.world.still()
+        if self.free:
+            self._put(self.chain, self.q_cmd.tolist())
+        try:
+            yield
+        finally:
+            self.free = False
+
+    @contextlib.contextmanager
+    def free_once(self, when: Callable[[], bool]) -> Iterator[None]:
+        """Within: the arm moves with the physics until ``when()`` holds at a control
+        update (e.g. the object at rest and out of the hand's reach), kinematically from
+        then on (``free_space``)."""
+        self.free_when = when
+        try:
+            yield
+        finally:
+            self.free_when = None
+            self.free = False
 
     def hold(self, seconds: float) -> None:
         """Keep the joints where they are for ``seconds`` of sim time."""
@@ -214,6 +265,8 @@ class Arm:
             forces=[force, force],
             physicsClientId=self.world.client,
         )
+        if self.free:  # nothing between the pads: they close (or open) all the way
+            self._put(self.fingers, [target, target])
         self.hold(seconds)
 
     def aperture(self) -> float:

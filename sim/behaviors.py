@@ -155,8 +155,9 @@ def act(world: World, oid: int, behavior: str, hand: str | None = None, on_sampl
 
     sample()
     if not plan.hand:  # out of reach: the arm stays still; the time course goes on a while
+        still = world.still()  # a world at rest stays so: its clock alone goes on
         for k in range(1, round(STILL / DT) + 1):
-            world.step()
+            world.advance() if still else world.step()
             if k % SAMPLE_EVERY == 0:
                 sample()
         result.duration = (world.steps - start) * DT
@@ -164,19 +165,21 @@ def act(world: World, oid: int, behavior: str, hand: str | None = None, on_sampl
     for side in ("r", "l"):  # the plan starts from the parked arms (a reset parks them)
         other = Arm(world, side, sample)
         if np.abs(other.q_cmd - world.reach.park(side)).max() > 0.02:
-            other.park()
+            with other.free_space():
+                other.park()
     arm = Arm(world, plan.hand, sample)
-    # pushes with a fist (an open hand would straddle a narrow object)
-    arm.grip(behavior in DIRECTIONS, seconds=0.2)
-    arm.posture(plan.way.q_in)
-    if plan.way.pre is not None:
-        arm.follow(plan.way.pre, TRAVEL_SPEED / 2)
+    with arm.free_space():  # the way in, to the via point: planned clear of the object
+        # pushes with a fist (an open hand would straddle a narrow object)
+        arm.grip(behavior in DIRECTIONS, seconds=0.2)
+        arm.posture(plan.way.q_in)
+        if plan.way.pre is not None:
+            arm.follow(plan.way.pre, TRAVEL_SPEED / 2)
     if behavior in DIRECTIONS:
-        _push(world, arm, plan, result)
+        _push(world, arm, oid, plan, result)
     elif plan.grasp:
         _grasp(world, arm, oid, body, plan, result)
     else:
-        _touch(arm, body, plan, result)
+        _touch(world, arm, oid, body, plan, result)
     result.touched = result.touched or bool(arm.touches)
     result.touches = [Touch(round(t.time / DT - start) * DT, t.link, t.force) for t in arm.touches]
     result.duration = (world.steps - start) * DT
@@ -476,16 +479,17 @@ def _plan_side_grasp(world: World, oid: int, only: str | None) -> _Plan:
 # --- carrying out -----------------------------------------------------------------------
 
 
-def _push(world: World, arm: Arm, plan: _Plan, result: Result) -> None:
+def _push(world: World, arm: Arm, oid: int, plan: _Plan, result: Result) -> None:
     """Down beside the object, the push, then back the way the hand came (an object that
     moved, moved away from it) and up to the parked posture. Lifting or sweeping from
     against the object could hook a rim or knock it over."""
     arm.follow(plan.lines["down"], FIST_DESCENT)
     result.reached = True
     arm.follow(plan.lines["push"], PUSH_SPEED)
-    arm.follow(plan.lines["push"].back(), TRAVEL_SPEED / 2)
-    arm.follow(plan.lines["down"].back(), TRAVEL_SPEED / 2)
-    _home(arm, plan)
+    with arm.free_once(lambda: _let_go(world, arm, oid)):
+        arm.follow(plan.lines["push"].back(), TRAVEL_SPEED / 2)
+        arm.follow(plan.lines["down"].back(), TRAVEL_SPEED / 2)
+    _home(world, arm, oid, plan, FIST_MARGIN)
     world.settle(1.0, tick=arm.tick)  # the time course goes on while the object comes to rest
 
 
@@ -506,23 +510,41 @@ def _grasp(world: World, arm: Arm, oid: int, body: int, plan: _Plan, result: Res
     arm.hold(0.2)
 
 
-def _touch(arm: Arm, body: int, plan: _Plan, result: Result) -> None:
+def _touch(world: World, arm: Arm, oid: int, body: int, plan: _Plan, result: Result) -> None:
     """The grasp's approach on an object too wide for the hand: to the object, stopping on
     touching it, and back the way the hand came without closing."""
     if "in" in plan.lines:
         arm.follow(plan.lines["down"], APPROACH_SPEED)
         passed = arm.follow(plan.lines["in"], GRASP_SPEED, stop_on_touch=body)
-        arm.follow(plan.lines["in"].back(passed), GRASP_SPEED)
-        arm.follow(plan.lines["down"].back(), TRAVEL_SPEED / 2)
+        with arm.free_once(lambda: _let_go(world, arm, oid)):
+            arm.follow(plan.lines["in"].back(passed), GRASP_SPEED)
+            arm.follow(plan.lines["down"].back(), TRAVEL_SPEED / 2)
     else:
         passed = arm.follow(plan.lines["down"], APPROACH_SPEED, stop_on_touch=body)
-        arm.follow(plan.lines["down"].back(passed), TRAVEL_SPEED / 2)
+        with arm.free_once(lambda: _let_go(world, arm, oid)):
+            arm.follow(plan.lines["down"].back(passed), TRAVEL_SPEED / 2)
     result.reached = True
-    _home(arm, plan)
+    _home(world, arm, oid, plan, HAND_MARGIN)
 
 
-def _home(arm: Arm, plan: _Plan) -> None:
-    """From the via point back the way the hand came in, to the parked posture."""
+def _let_go(world: World, arm: Arm, oid: int) -> bool:
+    """Whether the hand backing away may go on in free space: the object at rest and
+    nothing of the robot touching it (the way back is the way in, away from it)."""
+    if not world.still():
+        return False
+    return not pb.getContactPoints(world.robot, world.get(oid).body, physicsClientId=world.client)
+
+
+def _home(world: World, arm: Arm, oid: int, plan: _Plan, margin: float) -> None:
+    """From the via point back the way the hand came in, to the parked posture: in free
+    space when the object is at rest and the way back (up to where the way in began, then
+    to the parked posture) keeps ``margin`` from where it is now."""
+    park = world.reach.park(arm.side)
+    legs = [(arm.q_cmd, park)]
     if plan.way.pre is not None:
-        arm.follow(plan.way.pre.back(), TRAVEL_SPEED / 2)
-    arm.park()
+        legs = [(arm.q_cmd, plan.way.pre.start_q), (plan.way.pre.start_q, park)]
+    clear = world.still() and all(_sweep_clear(world, arm.side, a, b, oid, margin) for a, b in legs)
+    with arm.free_space(clear):
+        if plan.way.pre is not None:
+            arm.follow(plan.way.pre.back(), TRAVEL_SPEED / 2)
+        arm.park()

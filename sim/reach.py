@@ -44,6 +44,8 @@ ITERATIONS = 150  # DLS steps at most on a target (a reachable point converges i
 STEP = 0.02  # m between the waypoints of a line
 WAYPOINT_ITERATIONS = 6  # DLS steps per waypoint on the way
 STALL, STALL_GAIN = 12, 0.0005  # a dry run that gains under 0.5 mm in 12 steps has stalled
+_DAMPED = DAMPING**2 * np.eye(6)  # the damping term of every step (made once)
+_IDENTITY = np.eye(len(READY))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -142,8 +144,10 @@ class Reach:
         chain's angles ``q`` (rad)."""
         chain, _, _, _, tool = self.chains[side]
         c = self.client
-        for j, v in zip(chain, q, strict=True):
-            pb.resetJointState(self.robot, j, float(v), physicsClientId=c)
+        if len(q) != len(chain):
+            raise ValueError(f"q must have {len(chain)} angles, got {len(q)}")
+        # one call for the chain (nine resetJointState calls cost six times as much)
+        pb.resetJointStatesMultiDof(self.robot, chain, [[float(v)] for v in q], physicsClientId=c)
         state = pb.getLinkState(self.robot, tool, computeForwardKinematics=True, physicsClientId=c)
         return np.array(state[4]), state[5]
 
@@ -172,7 +176,10 @@ class Reach:
         axis, angle = pb.getAxisAngleFromQuaternion(pb.getDifferenceQuaternion(cur, tuple(orn)))
         if angle > np.pi:
             angle -= 2 * np.pi
-        error = np.concatenate([np.asarray(target) - pos, ROT_WEIGHT * np.array(axis) * angle])
+        # (the same arithmetic as whole-array numpy, in fewer calls: a step runs ~200
+        # times per behavior's plan)
+        error = np.array([t - p for t, p in zip(target, pos.tolist(), strict=True)]
+                         + [ROT_WEIGHT * a * angle for a in axis])  # fmt: skip
         if np.linalg.norm(error[:3]) < 0.001 and abs(angle) < 0.01:
             return q, pos, abs(float(angle))
         q_all = [0.0] * self.dofs
@@ -182,10 +189,11 @@ class Reach:
         lin, ang = pb.calculateJacobian(
             self.robot, tool, [0, 0, 0], q_all, zeros, zeros, physicsClientId=self.client
         )
-        jac = np.vstack([np.array(lin)[:, columns], ROT_WEIGHT * np.array(ang)[:, columns]])
-        pinv = jac.T @ np.linalg.inv(jac @ jac.T + DAMPING**2 * np.eye(6))
-        null = (np.eye(len(q)) - pinv @ jac) @ (POSTURE_GAIN * (READY - q))
-        return np.clip(q + pinv @ error + null, lower, upper), pos, abs(float(angle))
+        jac = np.array((*lin, *ang))[:, columns]
+        jac[3:] *= ROT_WEIGHT
+        pinv = jac.T @ np.linalg.inv(jac @ jac.T + _DAMPED)
+        null = (_IDENTITY - pinv @ jac) @ (POSTURE_GAIN * (READY - q))
+        return np.minimum(np.maximum(q + pinv @ error + null, lower), upper), pos, abs(float(angle))
 
     def _iterate(self, side: str, q: np.ndarray, target, orn, iterations: int) -> Solution:
         """Up to ``iterations`` steps; stops early once there, or once ``STALL`` steps

@@ -360,8 +360,9 @@ def act_with(world: World, oid: int, tool: int, behavior: str, on_sample=None) -
 
     sample()
     if not plan.hand:  # no hand can: the arm stays still, the time course goes on a while
+        still = world.still()  # a world at rest stays so: its clock alone goes on
         for k in range(1, round(STILL / DT) + 1):
-            world.step()
+            world.advance() if still else world.step()
             if k % SAMPLE_EVERY == 0:
                 sample()
         result.duration = (world.steps - start) * DT
@@ -369,7 +370,8 @@ def act_with(world: World, oid: int, tool: int, behavior: str, on_sample=None) -
     for side in ("r", "l"):
         other = Arm(world, side, sample)
         if np.abs(other.q_cmd - world.reach.park(side)).max() > 0.02:
-            other.park()
+            with other.free_space():  # no tool in hand yet
+                other.park()
     arm = Arm(world, plan.hand, sample)
     held = take(world, tool, plan.hand, sample)
     arm.posture(plan.q_pre)

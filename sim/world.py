@@ -253,6 +253,20 @@ class World:
             pb.stepSimulation(physicsClientId=self.client)
             self.steps += 1
 
+    def advance(self, n: int = 1) -> None:
+        """Count ``n`` steps of sim time without stepping the physics: for a world where
+        nothing moves but what is moved kinematically (``sim.arm.Arm.free_space``)."""
+        self.steps += n
+
+    def still(self, speed: float = 0.005) -> bool:
+        """Whether every object is nearly still: under ``speed`` m/s and ``10 * speed``
+        rad/s."""
+        for b in self.bodies.values():
+            lin, ang = pb.getBaseVelocity(b.body, physicsClientId=self.client)
+            if np.linalg.norm(lin) > speed or np.linalg.norm(ang) > 10 * speed:
+                return False
+        return True
+
     def settle(self, max_time: float = 2.0, speed: float = 0.005, tick=None) -> float:
         """Step until every object is nearly still (or ``max_time`` s); returns time taken.
 
@@ -262,13 +276,7 @@ class World:
         while self.steps - start < limit:
             for _ in range(8):  # check for stillness every 8 steps
                 tick() if tick is not None else self.step()
-            moving = False
-            for b in self.bodies.values():
-                lin, ang = pb.getBaseVelocity(b.body, physicsClientId=self.client)
-                if np.linalg.norm(lin) > speed or np.linalg.norm(ang) > 10 * speed:
-                    moving = True
-                    break
-            if not moving:
+            if self.still(speed):
                 break
         return (self.steps - start) * DT
 

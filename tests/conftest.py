@@ -51,22 +51,30 @@ class Router:
         return {"AFFORD_ROUTER": self.endpoint, "AFFORD_ROUTER_LISTEN": self.endpoint}
 
 
-def start_router() -> Router:
-    port = free_port()
-    endpoint = f"tcp/127.0.0.1:{port}"
-    proc = Proc.module(
-        "services.router", {"AFFORD_ROUTER_LISTEN": endpoint, "AFFORD_ROUTER": endpoint}
-    )
-    _started.append(proc)
-    ready = wait_tcp(port, 15.0)
-    if ready:  # accepting; now wait for its token, declared once its stop handlers are in
-        session = open_session(endpoint)
-        ready = wait_alive(session, keys.alive("router"), 15.0)
-        close_session(session, 2.0)
-    if not ready:
+def start_router(attempts: int = 3) -> Router:
+    """The router on a free port; another port when the one picked was taken between the
+    pick and the router's bind (test processes running side by side pick at once)."""
+    tried = 0
+    while True:
+        port = free_port()
+        endpoint = f"tcp/127.0.0.1:{port}"
+        proc = Proc.module(
+            "services.router", {"AFFORD_ROUTER_LISTEN": endpoint, "AFFORD_ROUTER": endpoint}
+        )
+        _started.append(proc)
+        ready = wait_tcp(port, 15.0, alive=proc.alive)
+        if ready:  # accepting; now wait for its token, declared once its stop handlers are in
+            session = open_session(endpoint)
+            ready = wait_alive(session, keys.alive("router"), 15.0)
+            close_session(session, 2.0)
+        if ready:
+            return Router(port, proc)
+        report = proc.report()
         proc.terminate()
-        raise RuntimeError(f"router did not come up on {endpoint}\n{proc.report()}")
-    return Router(port, proc)
+        _started.remove(proc)
+        tried += 1
+        if "cannot listen" not in report or tried == attempts:
+            raise RuntimeError(f"router did not come up on {endpoint}\n{report}")
 
 
 def stop_router(r: Router) -> int:

@@ -24,9 +24,11 @@ def free_port() -> int:
         return sock.getsockname()[1]
 
 
-def wait_tcp(port: int, timeout: float) -> bool:
+def wait_tcp(port: int, timeout: float, alive=lambda: True) -> bool:
+    """Whether 127.0.0.1:``port`` accepts within ``timeout`` s (False at once when
+    ``alive()`` says the process that should listen has exited)."""
     deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
+    while time.monotonic() < deadline and alive():
         try:
             with socket.create_connection(("127.0.0.1", port), timeout=0.2):
                 return True

@@ -18,26 +18,15 @@ import dataclasses
 import warnings
 
 import numpy as np
-from sklearn.base import clone
-from sklearn.model_selection import GridSearchCV, StratifiedGroupKFold, StratifiedKFold
-from sklearn.pipeline import make_pipeline
-from sklearn.preprocessing import StandardScaler
-from sklearn.svm import SVC
+from sklearn.model_selection import StratifiedGroupKFold, StratifiedKFold
 
 from bus_schema.affordance import SELECTIONS
-from core import parallel, relief
+from bus_schema.sim import EFFECTS
+from core import parallel, relief, svm
 from core.features import LAYOUT
 
-# LibSVM's probabilities (Platt scaling) are the thesis's; scikit-learn 1.9 deprecates the
-# flag in favour of CalibratedClassifierCV (pinned < 1.11 until that is weighed): say it
-# once in the README, not on every fit in the services' logs.
-warnings.filterwarnings(
-    "ignore", message="The `probability` parameter was deprecated", category=FutureWarning
-)
-
-EFFECTS = ("moved-left", "moved-right", "moved-forward", "pulled", "grasped", "knocked",
-           "disappeared", "no-change")  # fmt: skip
 GRID = {"svc__C": [1.0, 10.0, 100.0, 1000.0], "svc__gamma": ["scale", 0.01, 0.1, 1.0]}
+DEFAULT = {"svc__C": 1.0, "svc__gamma": "scale"}  # SVC's own, where no inner search can run
 KEEP = (8, 16, 32, None)  # the top-k ReliefF features tried (None: every positive weight)
 
 
@@ -131,22 +120,56 @@ def fit_behavior(
         return BehaviorModel(selected=np.arange(x.shape[1]), pipeline=None, constant=str(labels[0]))
     ranked = select_features(x, y, selection)
     sets = candidates(ranked, selection, x.shape[1])
-    pipeline = make_pipeline(StandardScaler(), SVC(random_state=seed))
     folds = int(min(3, counts.min()))
     best, best_score, params = (sets[-1], {}), -1.0, {}
     if folds >= 2:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)
-            for name, columns in sets:
-                cv = StratifiedKFold(folds, shuffle=True, random_state=seed)
-                search = GridSearchCV(pipeline, GRID, cv=cv).fit(x[:, columns], y)
-                if search.best_score_ > best_score + 1e-12:
-                    best, best_score = ((name, columns), search.best_params_), search.best_score_
+            cv = StratifiedKFold(folds, shuffle=True, random_state=seed)
+            splits = list(cv.split(x, y))
+        found = svm.search(x, y, GRID, splits, seed, [columns for _, columns in sets])
+        for candidate, (chosen, score) in zip(sets, found, strict=True):
+            if score > best_score + 1e-12:
+                best, best_score = (candidate, chosen), score
         params = {**best[1], "features": best[0][0], "keep": len(best[0][1])}
     selected = np.sort(best[0][1])
-    final = clone(pipeline).set_params(**best[1], svc__probability=probability)
-    final.fit(x[:, selected], y)
+    final = svm.fit(x[:, selected], y, best[1] or DEFAULT, seed, probability)
     return BehaviorModel(selected=selected, pipeline=final, params=params)
+
+
+def outer_folds(
+    x: np.ndarray,
+    y: np.ndarray,
+    folds: int = 5,
+    seed: int = 0,
+    selection: str = "relief",
+    groups: np.ndarray | None = None,
+) -> tuple[list[tuple[np.ndarray, np.ndarray]], list]:
+    """The outer folds of ``cross_validate`` (train, test index pairs) and a ``delayed``
+    job for each (its test fold's predictions), for a caller that runs the jobs of many
+    behaviors in one pool; ``fold_scores`` turns their results into the figures."""
+    _, counts = np.unique(y, return_counts=True)
+    n = int(min(folds, counts.max()))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        if groups is None:
+            splits = list(StratifiedKFold(n, shuffle=True, random_state=seed).split(x, y))
+        else:
+            splitter = StratifiedGroupKFold(folds, shuffle=True, random_state=seed)
+            splits = list(splitter.split(x, y, groups))
+    jobs = [parallel.delayed(_fold)(x, y, train, test, seed, selection) for train, test in splits]
+    return splits, jobs
+
+
+def fold_scores(y: np.ndarray, splits: list, results: list) -> tuple[list[float], list[str]]:
+    """(accuracy of each outer fold, every sample's out-of-fold prediction in order) from
+    the results of ``outer_folds``'s jobs."""
+    scores = []
+    out = np.empty(len(y), dtype=object)
+    for (_, test), predicted in zip(splits, results, strict=True):
+        out[test] = predicted
+        scores.append(float(np.mean(predicted == y[test])))
+    return scores, [str(p) for p in out]
 
 
 def cross_validate(
@@ -166,23 +189,10 @@ def cross_validate(
     ``groups`` (one name per sample, the object's): folds grouped by it, so that no object
     of a test fold was seen in training. ``predictions``, when given, receives each
     sample's out-of-fold prediction (in order)."""
-    _, counts = np.unique(y, return_counts=True)
-    n = int(min(folds, counts.max()))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UserWarning)
-        if groups is None:
-            splits = list(StratifiedKFold(n, shuffle=True, random_state=seed).split(x, y))
-        else:
-            splitter = StratifiedGroupKFold(folds, shuffle=True, random_state=seed)
-            splits = list(splitter.split(x, y, groups))
-    jobs = [parallel.delayed(_fold)(x, y, train, test, seed, selection) for train, test in splits]
-    scores = []
-    out = np.empty(len(y), dtype=object)
-    for (_, test), predicted in zip(splits, parallel.run(jobs), strict=True):
-        out[test] = predicted
-        scores.append(float(np.mean(predicted == y[test])))
+    splits, jobs = outer_folds(x, y, folds, seed, selection, groups)
+    scores, predicted = fold_scores(y, splits, parallel.run(jobs))
     if predictions is not None:
-        predictions.extend(str(p) for p in out)
+        predictions.extend(predicted)
     return scores
 
 

@@ -25,17 +25,20 @@ import numpy as np
 from bus_schema import affordance as msg
 from bus_schema.affordance import is_tools_run
 from bus_schema.errors import BadRequest, NotFound, RequestError
-from bus_schema.sim import BEHAVIORS, TOOL_BEHAVIORS
-from services.affordance.model import (
-    EFFECTS,
-    affordance_vectors,
-    cross_validate,
-    fit_behavior,
-)
+from bus_schema.sim import BEHAVIORS, EFFECTS, TOOL_BEHAVIORS
+from core import parallel
 from services.affordance.store import ExperienceStore, StoreError, StoreFull, default_path
 from services.common.experience import from_record, to_record
 from services.common.models import load_newest, why_not
 from services.common.node import Node
+
+
+def _learners():
+    """The predictors' module, imported when first needed: with scikit-learn it adds ~150
+    MB to the process, which the store's work during a collection does not need."""
+    from services.affordance import model
+
+    return model
 
 
 def confusion_matrix(truth: list[str], predicted: list[str]) -> list[list[int]]:
@@ -224,7 +227,9 @@ class Affordance:
     def handle_train(self, req: msg.Train) -> msg.TrainReply:
         started = time.perf_counter()
         run, data, data_hash = self._data(req.run)
-        models = {b: fit_behavior(x, y, req.seed, req.selection) for b, (x, y, _) in data.items()}
+        fit = parallel.delayed(_learners().fit_behavior)  # the behaviors side by side
+        fitted = parallel.run([fit(x, y, req.seed, req.selection) for x, y, _ in data.values()])
+        models = dict(zip(data, fitted, strict=True))
         tools = set(data) <= set(TOOL_BEHAVIORS)
         kind = "tools" if tools else "affordance"
         meta = {
@@ -271,20 +276,28 @@ class Affordance:
         started = time.perf_counter()
         run, data, data_hash = self._data(req.run)
         out, skipped, confusion = {}, {}, {}
+        learners = _learners()
+        folded, jobs = {}, []  # every behavior's outer folds, run in one pool
         for behavior, (x, y, objects) in data.items():
             _, counts = np.unique(y, return_counts=True)
             if counts.max() < 2:
                 skipped[behavior] = f"{len(y)} interactions, no effect seen twice: nothing to fold"
-                continue
-            predicted: list[str] = []
-            if len(counts) < 2:
-                scores = [1.0]  # one effect only: every prediction is right
-                predicted = [str(v) for v in y]
-            else:
+            elif len(counts) >= 2:
                 groups = objects if req.by_object else None
-                scores = cross_validate(
-                    x, y, req.folds, req.seed, predicted, req.selection, groups=groups
+                splits, mine = learners.outer_folds(
+                    x, y, req.folds, req.seed, req.selection, groups=groups
                 )
+                folded[behavior] = (splits, len(jobs), len(jobs) + len(mine))
+                jobs += mine
+        results = parallel.run(jobs)
+        for behavior, (_, y, _) in data.items():
+            if behavior in skipped:
+                continue
+            if behavior in folded:
+                splits, first, last = folded[behavior]
+                scores, predicted = learners.fold_scores(y, splits, results[first:last])
+            else:  # one effect only: every prediction is right
+                scores, predicted = [1.0], [str(v) for v in y]
             pct = [100.0 * s for s in scores]
             out[behavior] = msg.FoldStats(
                 avg=float(np.mean(pct)), max=max(pct), min=min(pct), folds=pct, samples=len(y)
@@ -348,7 +361,7 @@ class Affordance:
     def handle_predict(self, req: msg.Predict) -> msg.PredictReply:
         models = self._predictors()
         features = self._rows([req.features], "features")[0]
-        a48, a8 = affordance_vectors(models, features)
+        a48, a8 = _learners().affordance_vectors(models, features)
         per = {b: m.probabilities(features)[0].tolist() for b, m in models.items()}
         return msg.PredictReply(
             effects=list(EFFECTS), behaviors=per, a48=a48.tolist(), a8=a8.tolist()
@@ -358,7 +371,7 @@ class Affordance:
         models = self._predictors()
         if not req.features:
             return msg.PredictManyReply(a48=[], a8=[])
-        a48, a8 = affordance_vectors(models, self._rows(req.features, "features"))
+        a48, a8 = _learners().affordance_vectors(models, self._rows(req.features, "features"))
         return msg.PredictManyReply(a48=a48.tolist(), a8=a8.tolist())
 
     def handle_predict_tools(self, req: msg.PredictTools) -> msg.PredictToolsReply:

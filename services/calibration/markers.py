@@ -4,18 +4,19 @@
   are high where the colour is 1 and low where it is 0. The centroid pixel and the median
   depth of its pixels give the sphere's front surface; the centre is one radius further
   along the viewing ray.
-- Forward kinematics: the robot's own model (the URDF) in a kinematic pybullet client,
-  posed with the joint angles the robot reports.
-- Fit: the rotation by Kabsch's method (scipy's ``Rotation.align_vectors``), the translation
-  from the centroids (Umeyama 1991 without scale), refitted once without correspondences
-  whose residual exceeds 3 times the RMS.
+- Forward kinematics: the robot's own model (the URDF, ``core.urdf``), posed with the joint
+  angles the robot reports.
+- Fit: the rotation by Kabsch's method (the SVD of the centred points' cross-covariance,
+  its sign fixed so it is a rotation), the translation from the centroids (Umeyama 1991
+  without scale), refitted once without correspondences whose residual exceeds 3 times
+  the RMS.
 """
 
 from __future__ import annotations
 
 import numpy as np
-import pybullet as pb
-from scipy.spatial.transform import Rotation
+
+from core.urdf import Urdf
 
 HIGH, LOW = 120, 70  # channel thresholds (0-255) for a marker's colour
 MIN_PIXELS = 12
@@ -53,32 +54,16 @@ class Kinematics:
     """The robot's body schema: where each marker is for given joint angles."""
 
     def __init__(self, urdf: str, markers: list[str]):
-        self.client = pb.connect(pb.DIRECT)
-        self.robot = pb.loadURDF(urdf, useFixedBase=True, physicsClientId=self.client)
-        self.joints = {
-            pb.getJointInfo(self.robot, j, physicsClientId=self.client)[1].decode(): j
-            for j in range(pb.getNumJoints(self.robot, physicsClientId=self.client))
-        }
-        self.marker_links = {m: self.joints[f"{m}_fixed"] for m in markers}
+        self.urdf = Urdf(urdf)
+        links = {j.name: j.child for j in self.urdf.joints}
+        self.marker_links = {m: links[f"{m}_fixed"] for m in markers}
 
     def markers(self, joints: dict[str, float]) -> dict[str, np.ndarray]:
-        for name, angle in joints.items():
-            if name in self.joints:
-                pb.resetJointState(
-                    self.robot, self.joints[name], angle, physicsClientId=self.client
-                )
-        return {
-            m: np.array(
-                pb.getLinkState(
-                    self.robot, link, computeForwardKinematics=True, physicsClientId=self.client
-                )[4]
-            )
-            for m, link in self.marker_links.items()
-        }
+        poses = self.urdf.link_poses(joints)
+        return {m: poses[link][:3, 3].copy() for m, link in self.marker_links.items()}
 
     def close(self) -> None:
-        if pb.isConnected(self.client):
-            pb.disconnect(self.client)
+        """Nothing to release."""
 
 
 def fit(camera: np.ndarray, robot: np.ndarray) -> tuple[np.ndarray, float]:
@@ -86,10 +71,12 @@ def fit(camera: np.ndarray, robot: np.ndarray) -> tuple[np.ndarray, float]:
     if len(camera) < 3:
         raise ValueError(f"a rigid fit needs 3 or more markers, got {len(camera)}")
     mc, mr = camera.mean(axis=0), robot.mean(axis=0)
-    rotation, _ = Rotation.align_vectors(robot - mr, camera - mc)
+    u, _, vt = np.linalg.svd((camera - mc).T @ (robot - mr))
+    flip = np.diag([1.0, 1.0, np.sign(np.linalg.det(vt.T @ u.T))])  # a rotation, not a mirror
+    rotation = vt.T @ flip @ u.T
     transform = np.eye(4)
-    transform[:3, :3] = rotation.as_matrix()
-    transform[:3, 3] = mr - rotation.apply(mc)
+    transform[:3, :3] = rotation
+    transform[:3, 3] = mr - rotation @ mc
     residuals = robot - (camera @ transform[:3, :3].T + transform[:3, 3])
     return transform, float(np.sqrt(np.mean(np.sum(residuals**2, axis=1))))
 

@@ -23,6 +23,12 @@ from services.common import stats
 log = logging.getLogger("afford.bus")
 
 CONGESTION = {"block": zenoh.CongestionControl.BLOCK, "drop": zenoh.CongestionControl.DROP}
+#: Each session's shared-memory pool for large messages on one host (Zenoh's default is 16
+#: MiB): every process that receives from a session maps its pool, so a router between six
+#: pairs of peers passing 1.5 MB frames grew to 160 MB with the default and to 78 MB with
+#: this, at the same latency (2026-12-18; 39 MB with shared memory off, at 4.5x the latency
+#: and twice the CPU per frame). Frames are at most 1.5 MB.
+SHM_POOL_BYTES = 4 * 1024 * 1024
 
 
 def base_config() -> zenoh.Config:
@@ -32,6 +38,10 @@ def base_config() -> zenoh.Config:
     process authenticates with (a router checks them against its dictionary file)."""
     path = os.environ.get("AFFORD_ZENOH_CONFIG", "")
     conf = zenoh.Config.from_file(path) if path else zenoh.Config()
+    if not path:
+        conf.insert_json5(
+            "transport/shared_memory/transport_optimization/pool_size", str(SHM_POOL_BYTES)
+        )
     user = os.environ.get("AFFORD_ZENOH_USER", "")
     if user:
         conf.insert_json5("transport/auth/usrpwd/user", json.dumps(user))

@@ -73,6 +73,15 @@ def stage(name: str) -> Iterator[None]:
 def snapshot(service: str, instance: str) -> StatsReply:
     process = psutil.Process(os.getpid())
     cpu = process.cpu_times()
+    workers_cpu = cpu.children_user + cpu.children_system  # the ones that ended
+    workers_rss = 0.0
+    for child in process.children(recursive=True):
+        try:
+            times = child.cpu_times()
+            workers_cpu += times.user + times.system
+            workers_rss += child.memory_info().rss / 2**20
+        except psutil.Error:  # a worker that ended between the listing and the look
+            continue
     with _lock:
         return StatsReply(
             service=service,
@@ -90,4 +99,6 @@ def snapshot(service: str, instance: str) -> StatsReply:
             received=dict(_received),
             lost={key: tracker.lost for key, tracker in _trackers.items()},
             stages={k: StageTime(count=c, seconds=t) for k, (c, t) in _stages.items()},
+            workers_cpu_seconds=workers_cpu,
+            workers_rss_mb=workers_rss,
         )

@@ -71,7 +71,7 @@ def _pooled(x, y, groups, folds: int, seed: int, how: str) -> np.ndarray:
         if len(set(y[train])) < 2:
             said[test] = y[train][0]
             continue
-        said[test] = words.fit_svm(x[train], y[train], seed, probability=False).predict(x[test])
+        said[test] = words.predict_fold(x[train], y[train], x[test], seed)
     return said
 
 

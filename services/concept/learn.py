@@ -197,8 +197,9 @@ def svl_jobs(effects, labels, folds: int, seed: int) -> list:
 
 def _svl_fold(effects, labels, train, test, seed: int) -> float:
     selected = relief.selection(effects[train], labels[train])
-    model = words.fit_svm(effects[train][:, selected], labels[train], seed, probability=False)
-    return float(np.mean(model.predict(effects[test][:, selected]) == labels[test]))
+    x = effects[train][:, selected]
+    predicted = words.predict_fold(x, labels[train], effects[test][:, selected], seed)
+    return float(np.mean(predicted == labels[test]))
 
 
 def distance_accuracy(effects, labels, names, *, folds: int, seed: int) -> dict[str, float]:

@@ -14,6 +14,7 @@ import pickle
 import threading
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -26,9 +27,19 @@ from services.common.client import Client
 from services.common.experience import iter_run
 from services.common.models import load_newest, why_not
 from services.common.node import Node
-from services.concept import adverbs
-from services.concept import learn as learner
 from services.concept.prototypes import TABLE_COLUMNS
+
+if TYPE_CHECKING:
+    from services.concept import learn as learner
+
+
+def _learner():
+    """The learning module, imported when first needed: with scikit-learn (and the pandas
+    and scipy.stats it brings) it adds ~150 MB to the process, which a stack that has
+    learned nothing yet, or is collecting, does not need."""
+    from services.concept import learn
+
+    return learn
 
 
 class Concept:
@@ -55,8 +66,11 @@ class Concept:
         )
 
     def _load_newest(self) -> None:
+        self.load_problem = ""
+        if not any(self.models_dir.glob("concept-*.json")):
+            return  # nothing saved: the learner is not loaded yet
         model, meta, self.load_problem = load_newest(
-            self.models_dir, "concept-*.json", learner.ConceptModel, self.node.log
+            self.models_dir, "concept-*.json", _learner().ConceptModel, self.node.log
         )
         if model is not None:
             self.model, self.meta = model, meta
@@ -93,7 +107,7 @@ class Concept:
         """A48 and A8 of the object put at the words' place (``learn.word_view``), as the
         words were learned from."""
         pose = getattr(model, "word_pose", {})
-        return self._affordances(learner.word_view(features, model.names, pose))
+        return self._affordances(_learner().word_view(features, model.names, pose))
 
     def _catalogue(self) -> dict | None:
         """The objects' true shape and size from a live simulator (the relative
@@ -137,7 +151,7 @@ class Concept:
         for item in items:
             digest.update(item.before.tobytes() + item.after.tobytes() + item.label.encode())
         try:
-            model = learner.learn(
+            model = _learner().learn(
                 items,
                 names,
                 self._affordances_of_many,
@@ -240,7 +254,7 @@ class Concept:
         model = self._current()
         features = self._features(req.features, "features")
         a48, a8 = self._word_affordances(model, features)
-        targets = learner.classify(model, features, a48, a8)
+        targets = _learner().classify(model, features, a48, a8)
         return msg.ClassifyReply(
             targets={
                 t: {name: msg.WordGuess(**guess) for name, guess in by_model.items()}
@@ -258,7 +272,7 @@ class Concept:
     def handle_compare(self, req: msg.Compare) -> msg.CompareReply:
         model = self._current()
         a, b = self._features(req.a, "a"), self._features(req.b, "b")
-        found = learner.compare(
+        found = _learner().compare(
             model,
             (a, self._word_affordances(model, a)[0]),
             (b, self._word_affordances(model, b)[0]),
@@ -276,7 +290,7 @@ class Concept:
     def handle_adverbs(self, req: msg.Adverbs) -> msg.AdverbsReply:
         model = self._current()
         features = self._features(req.features, "features")
-        found = adverbs.how_it_moves(
+        found = _learner().adverbs.how_it_moves(
             getattr(model, "adverb_models", {}), req.behavior, features,
             self._affordances(features)[0], model.scale,
         )  # fmt: skip

@@ -137,40 +137,22 @@ class SOM:
         winners chosen while the map was still unordered outvoted the settled map for
         good and could leave a label with no node; counted per epoch, the last epoch (the
         smallest neighbourhood) decides. A node that won nothing keeps its value."""
-        if init:
-            self.initialise(inputs)
-        rng = np.random.default_rng(self.seed + 1)
-        start = max(self.rows, self.cols) / 2.0
-        cont, disc = self._continuous, self._discrete_idx
-        # the loop works on the continuous and discrete columns apart (views, no copies)
-        order = np.concatenate([cont, disc])
-        weights = np.ascontiguousarray(self.weights[:, order])
-        data = np.ascontiguousarray(inputs[:, order], dtype=float)
-        nc = len(cont)
-        wc, wd = weights[:, :nc], weights[:, nc:]
-        xc, xd = data[:, :nc], data[:, nc:]
-        wins = np.empty(len(inputs), dtype=int)
-        for epoch in range(epochs):
-            s_n = start + (0.5 - start) * epoch / max(1, epochs - 1)
-            rate = self.alpha * np.array([self.neighbourhood(i, s_n) for i in range(self.n_labels)])
-            for k in rng.permutation(len(inputs)):
-                dc = xc[k] - wc
-                win = int(np.argmin(self._activation(dc, (wd != xd[k]).astype(float))))
-                wins[k] = win
-                wc += rate[win][:, None] * dc  # Eq. 3.6: dw = alpha (v - w) y
-            for node in range(self.n_labels):  # Eq. 3.8 over the epoch just ended
-                mine = xd[wins == node]
-                if not len(mine):
-                    continue
-                self.counts[node] = {}
-                for col, j in enumerate(disc):
-                    values, votes = np.unique(mine[:, col], return_counts=True)
-                    wd[node, col] = values[np.argmax(votes)]
-                    self.counts[node][int(j)] = dict(
-                        zip(values.tolist(), votes.tolist(), strict=True)
-                    )
-        self.weights[:, order] = weights
+        fit_together([self], inputs, epochs, init)
         return self
+
+    def _batch_activation(self, dc: np.ndarray, dd: np.ndarray) -> np.ndarray:
+        """``_activation`` of several maps at once: maps x nodes x features in, maps x
+        nodes out, each map's numbers as ``_activation`` gives them."""
+        if self.kind == "I":
+            return np.abs(dc.sum(axis=-1) + dd.sum(axis=-1))
+        if self.kind == "II":
+            return np.einsum("tij,tij->ti", dc, dc) + dd.sum(axis=-1)
+        f = dc.shape[-1] + dd.shape[-1]
+        a = np.abs(dc)
+        top = np.maximum(a.max(axis=-1, initial=0.0), dd.max(axis=-1, initial=0.0))
+        top[top == 0] = 1.0
+        total = ((a / top[..., None]) ** f).sum(axis=-1) + ((dd / top[..., None]) ** f).sum(axis=-1)
+        return top * total ** (1.0 / f)
 
     def categories(self, inputs: np.ndarray, use_language: bool = True) -> np.ndarray:
         """The category (label index) of each input: its winner's language weight; without
@@ -179,6 +161,50 @@ class SOM:
         if not self.language:
             return wins
         return self.weights[wins, -1].astype(int)
+
+
+def fit_together(maps: list[SOM], inputs: np.ndarray, epochs: int, init: bool = True) -> None:
+    """Train maps of one kind and shape side by side on ``inputs`` (``SOM.fit`` for each):
+    each map keeps its own seeded order of the inputs; the maps' k-th inputs are taken in
+    one step, so a best-of-trials run costs one pass of Python, not one per trial. Each
+    map ends with the numbers it gets trained alone (tests/unit/test_concept.py)."""
+    first = maps[0]
+    if init:
+        for m in maps:
+            m.initialise(inputs)
+    rngs = [np.random.default_rng(m.seed + 1) for m in maps]
+    start = max(first.rows, first.cols) / 2.0
+    cont, disc = first._continuous, first._discrete_idx
+    order = np.concatenate([cont, disc])
+    weights = np.stack([m.weights[:, order] for m in maps])  # maps x nodes x width
+    data = np.ascontiguousarray(inputs[:, order], dtype=float)
+    nc = len(cont)
+    wc, wd = weights[:, :, :nc], weights[:, :, nc:]
+    xc, xd = data[:, :nc], data[:, nc:]
+    wins = np.empty((len(maps), len(inputs)), dtype=int)
+    ids = np.arange(len(maps))
+    for epoch in range(epochs):
+        s_n = start + (0.5 - start) * epoch / max(1, epochs - 1)
+        rate = first.alpha * np.array([first.neighbourhood(i, s_n) for i in range(first.n_labels)])
+        perms = np.stack([rng.permutation(len(inputs)) for rng in rngs], axis=1)  # N x maps
+        for ks in perms:
+            dc = xc[ks][:, None, :] - wc
+            won = np.argmin(first._batch_activation(dc, (wd != xd[ks][:, None, :]).astype(float)),
+                            axis=1)  # fmt: skip
+            wins[ids, ks] = won
+            wc += rate[won][:, :, None] * dc  # Eq. 3.6: dw = alpha (v - w) y
+        for t, m in enumerate(maps):  # Eq. 3.8 over the epoch just ended
+            for node in range(m.n_labels):
+                mine = xd[wins[t] == node]
+                if not len(mine):
+                    continue
+                m.counts[node] = {}
+                for col, j in enumerate(disc):
+                    values, votes = np.unique(mine[:, col], return_counts=True)
+                    wd[t, node, col] = values[np.argmax(votes)]
+                    m.counts[node][int(j)] = dict(zip(values.tolist(), votes.tolist(), strict=True))
+    for t, m in enumerate(maps):
+        m.weights[:, order] = weights[t]
 
 
 def node_labels(som: SOM, inputs: np.ndarray, truth: np.ndarray) -> np.ndarray:
@@ -218,15 +244,13 @@ def best_of_trials(
     3.4.1). ``inputs`` carry the language column last when ``language``. Returns the map,
     its accuracy and every trial's accuracy."""
     scores, best, best_score = [], None, -1.0
-    for t in range(trials):
-        som = SOM(
-            kind,
-            n_labels=n_labels,
-            n_features=inputs.shape[1] - (1 if language else 0),
-            discrete=discrete,
-            language=language,
-            seed=seed * 1000 + t,
-        ).fit(inputs, epochs)
+    maps = [
+        SOM(kind, n_labels=n_labels, n_features=inputs.shape[1] - (1 if language else 0),
+            discrete=discrete, language=language, seed=seed * 1000 + t)
+        for t in range(trials)
+    ]  # fmt: skip
+    fit_together(maps, inputs, epochs)
+    for som in maps:
         score = accuracy(som, inputs, truth)
         scores.append(score)
         if score > best_score:

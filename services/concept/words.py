@@ -20,22 +20,12 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
-from sklearn.model_selection import GridSearchCV, GroupKFold, StratifiedKFold
-from sklearn.pipeline import make_pipeline
-from sklearn.preprocessing import StandardScaler
-from sklearn.svm import SVC
+from sklearn.model_selection import GroupKFold, StratifiedKFold
 
-from core import parallel
+from core import parallel, svm
 from core.parallel import delayed
 from core.vocabulary import PAIRS
 from services.concept import prototypes
-
-# LibSVM's probabilities (Platt scaling) are the thesis's; scikit-learn 1.9 deprecates the
-# flag in favour of CalibratedClassifierCV (pinned < 1.11 until that is weighed): say it
-# once in the README, not on every fit in the services' logs.
-warnings.filterwarnings(
-    "ignore", message="The `probability` parameter was deprecated", category=FutureWarning
-)
 
 INPUTS = {"A48": "a48", "A8": "a8", "S": "appearance"}
 GRID = {"svc__C": [1.0, 10.0, 100.0], "svc__gamma": ["scale", 0.1]}
@@ -47,24 +37,32 @@ def model_name(inputs: str, target: str) -> str:
     return f"{inputs}{suffix}" if inputs == "S" else f"{inputs}-{suffix}"
 
 
-def fit_svm(x: np.ndarray, y: np.ndarray, seed: int = 0, probability: bool = True):
-    """A standardised SVC (with probabilities unless ``probability`` is off: accuracy
-    alone needs none, and Platt scaling costs five more fits); C and gamma by an inner
-    stratified search."""
-    pipeline = make_pipeline(StandardScaler(), SVC(probability=probability, random_state=seed))
+def best_params(x: np.ndarray, y: np.ndarray, seed: int = 0) -> dict:
+    """C and gamma by an inner stratified search (``core.svm``: GridSearchCV's choice), or
+    SVC's own where a class has too few rows to fold."""
     _, counts = np.unique(y, return_counts=True)
-    folds = int(min(3, counts.min()))
     if len(counts) < 2:
         raise ValueError(f"only one class ({y[0]!r}) to learn")
+    folds = int(min(3, counts.min()))
     if folds < 2:
-        return pipeline.fit(x, y)
-    search = GridSearchCV(
-        pipeline, GRID, cv=StratifiedKFold(folds, shuffle=True, random_state=seed)
-    )
+        return {"svc__C": 1.0, "svc__gamma": "scale"}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)
-        search.fit(x, y)
-    return search.best_estimator_
+        splits = list(StratifiedKFold(folds, shuffle=True, random_state=seed).split(x, y))
+    ((params, _),) = svm.search(x, y, GRID, splits, seed)
+    return params
+
+
+def fit_svm(x: np.ndarray, y: np.ndarray, seed: int = 0, probability: bool = True):
+    """A standardised SVC with probabilities (LibSVM's Platt scaling; off when only its
+    decisions are wanted), C and gamma by ``best_params``."""
+    return svm.fit(x, y, best_params(x, y, seed), seed, probability)
+
+
+def predict_fold(x: np.ndarray, y: np.ndarray, x_test: np.ndarray, seed: int = 0) -> np.ndarray:
+    """What ``fit_svm(x, y, seed)`` predicts for ``x_test``, the model not kept (an outer
+    fold of a cross-validation)."""
+    return svm.fit_predict(x, y, x_test, best_params(x, y, seed), seed)
 
 
 def cross_validate(
@@ -85,8 +83,8 @@ def cross_validate(
             if len(set(y[train])) < 2:
                 scores.append(float(np.mean(y[test] == y[train][0])))
                 continue
-            model = fit_svm(x[train], y[train], seed, probability=False)
-            scores.append(float(np.mean(model.predict(x[test]) == y[test])))
+            predicted = predict_fold(x[train], y[train], x[test], seed)
+            scores.append(float(np.mean(predicted == y[test])))
     return scores
 
 

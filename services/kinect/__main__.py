@@ -11,6 +11,7 @@ import sys
 
 from services.common.config import ServiceConfig, load_config
 from services.common.node import run_service
+from services.kinect.mirror import RENDERERS
 from services.kinect.model import EYE, TARGET
 from services.kinect.service import Kinect
 
@@ -19,12 +20,13 @@ from services.kinect.service import Kinect
 class KinectConfig(ServiceConfig):
     """camera_eye / camera_target: 'x,y,z' in metres, robot frame (the camera stands across
     the table from the robot, above it, looking at the workspace); rate_hz: stream rate;
-    egl: try pybullet's EGL renderer first; seed: the noise's seed."""
+    renderer: raycast (CPU ray casting, the default), egl or tiny (pybullet's EGL or
+    TinyRenderer); seed: the noise's seed."""
 
     camera_eye: str = ",".join(map(str, EYE))
     camera_target: str = ",".join(map(str, TARGET))
     rate_hz: float = 30.0
-    egl: bool = True
+    renderer: str = "raycast"
     seed: int = 0
 
 
@@ -42,10 +44,14 @@ def main() -> int:
     config = load_config(KinectConfig, "kinect")
     eye = triple(config.camera_eye, "camera_eye")
     target = triple(config.camera_target, "camera_target")
+    if config.renderer not in RENDERERS:
+        raise SystemExit(
+            f"kinect: AFFORD_RENDERER must be one of {RENDERERS}, got {config.renderer!r}"
+        )
     return run_service(
         "kinect",
         config,
-        lambda node: Kinect(node, eye, target, config.rate_hz, config.egl, config.seed),
+        lambda node: Kinect(node, eye, target, config.rate_hz, config.renderer, config.seed),
     )
 
 

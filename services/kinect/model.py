@@ -79,7 +79,7 @@ class KinectModel:
         jitter = rng.standard_normal((2, h, w), dtype=np.float32) * self.lateral_px
         rows = np.clip(np.arange(h)[:, None] + np.rint(jitter[0]).astype(np.int32), 0, h - 1)
         cols = np.clip(np.arange(w)[None, :] + np.rint(jitter[1]).astype(np.int32), 0, w - 1)
-        return (rows * w + cols).ravel()
+        return (rows * w + cols).ravel().astype(np.int32)  # 1.2 MB a map, not 2.5
 
     def _shadow(self, disparity: np.ndarray) -> np.ndarray:
         """Pixels the projector (on the side of smaller columns) cannot light.

@@ -23,16 +23,16 @@ from bus_schema.errors import BadRequest, RequestError
 from services.common import stats
 from services.common.client import get_latched
 from services.common.node import Node
-from services.kinect.mirror import Mirror
+from services.kinect.mirror import make_mirror
 from services.kinect.model import KinectModel, look_at
 
 JITTER_MAPS = 16
-RENDER_CACHE = 4  # ideal image pairs kept by what they show (~3.4 MB each)
+RENDER_CACHE = 4  # ideal renders kept by what they show (~2.5 MB each, ~3.4 with RGB)
 NO_RGB = np.zeros((0, 0, 3), dtype=np.uint8)
 
 
 class Kinect:
-    def __init__(self, node: Node, eye, target, rate_hz: float, use_egl: bool, seed: int):
+    def __init__(self, node: Node, eye, target, rate_hz: float, renderer: str, seed: int):
         self.node = node
         self.model = KinectModel()
         self.rate_hz = rate_hz
@@ -44,8 +44,8 @@ class Kinect:
         self.jitters = [self.model.jitter_map(jitter_rng, shape) for _ in range(JITTER_MAPS)]
         self.rendered: queue.Queue = queue.Queue(maxsize=1)
         self.lock = threading.Lock()  # guards pose and the pending grabs
-        self.use_egl = use_egl
-        self.mirror: Mirror | None = None  # owned by the render thread (EGL is per thread)
+        self.renderer = renderer
+        self.mirror = None  # owned by the render thread (a GL context is per thread)
         self.renderer_ready = threading.Event()
         self.grabs: list[tuple[msg.Grab, Future, float]] = []
         self.pose = look_at(eye, target)
@@ -57,7 +57,7 @@ class Kinect:
         self._scene_version = 0  # render thread only, with the cache of the last images
         self._applied: tuple | None = None  # (objects, joints) of the state on the mirror
         self._posed: tuple = ()  # the same as a hashable key of the render cache
-        self._rendered: OrderedDict[tuple, tuple[np.ndarray, np.ndarray]] = OrderedDict()
+        self._rendered: OrderedDict[tuple, object] = OrderedDict()  # view -> its hits
         self._bodies: list | None = None  # the scene the mirror was last rebuilt from
         self.renders = 0  # images actually rendered (the rest of the frames reused them)
         self.have_scene = threading.Event()
@@ -169,14 +169,15 @@ class Kinect:
             renders=self.renders,
         )
 
-    def frame(self, noise: bool = True, seed: int = -1) -> tuple[float, np.ndarray, np.ndarray]:
-        """(sim time, depth uint16 mm, rgb) of the mirror now (render thread only); the
-        noise from ``seed`` when it is >= 0, else from the grabs' running generator."""
+    def frame(self, noise: bool = True, seed: int = -1) -> tuple[float, np.ndarray, object]:
+        """(sim time, depth uint16 mm, the render's hits: ``hits.rgb()`` its colour image)
+        of the mirror now (render thread only); the noise from ``seed`` when it is >= 0,
+        else from the grabs' running generator."""
         with self.lock:
             pose = self.pose
-        rgb, depth = self._images(pose)
+        hits = self._images(pose)
         rng = np.random.default_rng(seed) if seed >= 0 else self.grab_rng
-        return self.mirror.sim_time, self.reading(depth, noise, rng), rgb
+        return self.mirror.sim_time, self.reading(hits.depth, noise, rng), hits
 
     def reading(self, depth: np.ndarray, noise: bool, rng: np.random.Generator) -> np.ndarray:
         """Ideal depth (m) -> uint16 mm, through the Kinect model unless ``noise`` is off."""
@@ -194,15 +195,17 @@ class Kinect:
             item = self.rendered.get()
             if item is None:
                 return
-            sim_time, depth, rgb = item
-            depth_mm = self.reading(depth, True, self.stream_rng)
+            sim_time, hits = item
             info = self.info()
-            self.depth_pub.publish(sim_time=sim_time, depth=encode_array(depth_mm), info=info)
-            self.rgb_pub.publish(sim_time=sim_time, rgb=encode_array(rgb), info=info)
+            if self.depth_pub.has_subscribers():
+                depth_mm = self.reading(hits.depth, True, self.stream_rng)
+                self.depth_pub.publish(sim_time=sim_time, depth=encode_array(depth_mm), info=info)
+            if self.rgb_pub.has_subscribers():  # the colour image is made only when watched
+                self.rgb_pub.publish(sim_time=sim_time, rgb=encode_array(hits.rgb()), info=info)
 
     def _render_loop(self) -> None:
         """The one thread that touches pybullet: streams frames and serves grabs."""
-        self.mirror = Mirror(self.model, use_egl=self.use_egl)
+        self.mirror = make_mirror(self.model, self.renderer)
         self.renderer_ready.set()
         try:
             while not self.node.stop.is_set():
@@ -238,26 +241,27 @@ class Kinect:
                 continue
             with self.lock:
                 pose = self.pose
-            rgb, depth = self._images(pose)
-            self.rendered.put((self.mirror.sim_time, depth, rgb))  # waits while one is queued
+            hits = self._images(pose)
+            self.rendered.put((self.mirror.sim_time, hits))  # waits while one is queued
             next_at = max(next_at + period, time.monotonic())
 
-    def _images(self, pose) -> tuple[np.ndarray, np.ndarray]:
-        """The ideal (rgb, depth) of the mirror seen from ``pose`` (render thread only). A
-        scene that has not changed since the last render looks the same: its images are
-        reused, by the stream and by grabs alike (the noise is drawn fresh for each frame,
-        so a snapshot's frames differ as a real camera's do)."""
+    def _images(self, pose):
+        """The ideal render of the mirror seen from ``pose`` (render thread only): its
+        ``depth`` (m) and ``rgb()``. A scene that has not changed since the last render
+        looks the same: the render is reused, by the stream and by grabs alike (the noise
+        is drawn fresh for each frame, so a snapshot's frames differ as a real camera's
+        do), and its colour image is made only once someone asks for one."""
         view = (self._scene_version, self._posed, np.asarray(pose).tobytes())
-        images = self._rendered.get(view)
-        if images is None:
+        hits = self._rendered.get(view)
+        if hits is None:
             with stats.stage("render"):
-                images = self.mirror.render(pose)
+                hits = self.mirror.cast(pose)
             self.renders += 1
-            self._rendered[view] = images
+            self._rendered[view] = hits
             while len(self._rendered) > RENDER_CACHE:
                 self._rendered.popitem(last=False)
         self._rendered.move_to_end(view)
-        return images
+        return hits
 
     def _serve_grabs(self) -> None:
         """Answer each pending grab whose sim time the mirror has reached, or whose time is up."""
@@ -273,7 +277,10 @@ class Kinect:
                 else:
                     keep.append((req, future, deadline))
             elif self.mirror.sim_time >= req.min_sim_time:
-                sim_time, depth, rgb = self.frame(req.noise, req.seed)
+                sim_time, depth, hits = self.frame(req.noise, req.seed)
+                if req.rgb:
+                    with stats.stage("shade"):
+                        rgb = hits.rgb()
                 with stats.stage("encode"):
                     reply = msg.GrabReply(
                         sim_time=sim_time,

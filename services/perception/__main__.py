@@ -10,9 +10,10 @@ import dataclasses
 import os
 import sys
 
-# One OpenMP thread, set before open3d loads: on 2 cores two threads were slower than one
-# (benchmarks/bench_perception.py), and a parallel RANSAC is not repeatable frame by frame.
+# One BLAS thread, set before numpy loads: the pipeline's matrices are small (3 x 3 per
+# point, 6 x 6 per quadric), where a second thread costs more than it gives on 2 cores.
 os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from services.common.config import ServiceConfig, load_config  # noqa: E402
 from services.common.node import run_service  # noqa: E402

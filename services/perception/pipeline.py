@@ -5,8 +5,8 @@ depth + intrinsics -> point cloud (camera frame) -> robot frame (the calibration
 of the points above it (DBSCAN) -> clusters larger than a hand-or-arm threshold dropped ->
 per object: an oriented box (the footprint's smallest rectangle; a ball's or an upright
 round object's centre from its shape), normals, curvatures, the feature vector.
-Geometry with open3d (voxels, DBSCAN, normals); the table's RANSAC in numpy (repeatable
-frame by frame); neighbour lists from scipy's KD-tree.
+Geometry in ``services.perception.geometry`` (voxels, DBSCAN, normals: numpy and scipy's
+KD-tree); the table's RANSAC in numpy (repeatable frame by frame).
 """
 
 from __future__ import annotations
@@ -15,10 +15,10 @@ import dataclasses
 import time
 
 import numpy as np
-import open3d as o3d
 from scipy.spatial import ConvexHull, QhullError, cKDTree
 
 from core.features import feature_vector
+from services.perception.geometry import dbscan, pca_normals, voxel_down_sample
 
 
 @dataclasses.dataclass(frozen=True)
@@ -53,16 +53,29 @@ class Detection:
 
 
 def cloud(
-    depth_mm: np.ndarray, intrinsics: dict, camera_to_robot: np.ndarray, stride: int = 1
+    depth_mm: np.ndarray,
+    intrinsics: dict,
+    camera_to_robot: np.ndarray,
+    stride: int = 1,
+    crop: Settings | None = None,
 ) -> np.ndarray:
     """Valid depth pixels (every ``stride``-th row and column) as N x 3 points in the robot
-    frame (m)."""
-    rows, cols = np.nonzero(depth_mm[::stride, ::stride])
-    z = depth_mm[::stride, ::stride][rows, cols].astype(np.float64) / 1000.0
-    rows, cols = rows * stride, cols * stride
+    frame (m); only those inside ``crop``'s workspace box when given. Column by column
+    (numpy's N x 3 products and reductions are several times slower)."""
+    sub = depth_mm[::stride, ::stride]
+    rows, cols = np.nonzero(sub)
+    z = sub[rows, cols] / 1000.0
     k = intrinsics
-    cam = np.stack([(cols - k["cx"]) * z / k["fx"], (rows - k["cy"]) * z / k["fy"], z], axis=1)
-    return cam @ camera_to_robot[:3, :3].T + camera_to_robot[:3, 3]
+    x = (cols * stride - k["cx"]) * z / k["fx"]
+    y = (rows * stride - k["cy"]) * z / k["fy"]
+    r, t = camera_to_robot[:3, :3], camera_to_robot[:3, 3]
+    out = [r[a, 0] * x + r[a, 1] * y + r[a, 2] * z + t[a] for a in range(3)]
+    if crop is not None:
+        keep = np.ones(len(z), dtype=bool)
+        for column, (lo, hi) in zip(out, (crop.x, crop.y, crop.z), strict=True):
+            keep &= (column >= lo) & (column <= hi)
+        out = [column[keep] for column in out]
+    return np.stack(out, axis=1)
 
 
 def table_plane(
@@ -269,18 +282,12 @@ def detect(
         t = now
 
     s = settings
-    points = cloud(depth_mm, intrinsics, camera_to_robot, s.pixel_stride)
-    keep = (
-        (points[:, 0] >= s.x[0]) & (points[:, 0] <= s.x[1])
-        & (points[:, 1] >= s.y[0]) & (points[:, 1] <= s.y[1])
-        & (points[:, 2] >= s.z[0]) & (points[:, 2] <= s.z[1])
-    )  # fmt: skip
-    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points[keep]))
-    pcd = pcd.voxel_down_sample(s.voxel)
+    pts = voxel_down_sample(
+        cloud(depth_mm, intrinsics, camera_to_robot, s.pixel_stride, s), s.voxel
+    )
     lap("cloud")
-    if len(pcd.points) < 3 * s.cluster_min_points:
+    if len(pts) < 3 * s.cluster_min_points:
         return [], times
-    pts = np.asarray(pcd.points)
     a, b, c, d = table_plane(pts, s.plane_distance, 100, s.seed)
     if c < 0:
         a, b, c, d = -a, -b, -c, -d
@@ -289,10 +296,7 @@ def detect(
     lap("plane")
     if len(above) < s.cluster_min_points:
         return [], times
-    objects = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(above))
-    labels = attach_fragments(
-        above, np.asarray(objects.cluster_dbscan(s.cluster_eps, s.cluster_min_points))
-    )
+    labels = attach_fragments(above, dbscan(above, s.cluster_eps, s.cluster_min_points))
     lap("clusters")
     camera = camera_to_robot[:3, 3]
     found = []
@@ -304,23 +308,21 @@ def detect(
         table_z = float(-(a * member[:, 0].mean() + b * member[:, 1].mean() + d) / c)
         if extent.max() > s.max_extent or member[:, 2].max() - table_z > s.max_height:
             continue  # a hand or arm in view (wide or reaching high above the table)
-        cluster = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(member))
         k = min(s.neighbours, len(member) - 1)
-        cluster.estimate_normals(o3d.geometry.KDTreeSearchParamKNN(k))
-        cluster.orient_normals_towards_camera_location(camera)
-        normals = np.asarray(cluster.normals)
+        tree = cKDTree(member)
+        normal = pca_normals(member, k, camera, tree)
         lap("normals")
         samples = np.linspace(0, len(member) - 1, min(len(member), s.samples)).astype(int)
-        _, neighbours = cKDTree(member).query(member[samples], k=k + 1)
+        _, neighbours = tree.query(member[samples], k=k + 1)
         box = oriented_box(member, table_z)
-        sphere = fit_sphere(member, normals)
+        sphere = fit_sphere(member, normal)
         if sphere is not None:  # a ball shows only its near half: take the sphere's centre
             box[[0, 1, 2]] = sphere[:3]
             box[[4, 5]] = 2 * sphere[3]
-        elif (upright := fit_upright_cylinder(member, normals)) is not None:
+        elif (upright := fit_upright_cylinder(member, normal)) is not None:
             box[[0, 1]] = upright[:2]
             box[[4, 5]] = 2 * upright[2]
-        features = feature_vector(member, normals[samples], neighbours, box)
+        features = feature_vector(member, normal[samples], neighbours, box)
         lap("features")
         found.append(Detection(box=box, features=features, points=len(member)))
     return found, times

@@ -63,7 +63,7 @@ def test_info_and_stream_with_sequence_numbers(bus, stack):
     info = msgpack.unpackb(
         next(iter(bus.get("icub/kinect/info", timeout=10))).ok.payload.to_bytes()
     )
-    assert info["info"]["fx"] == 580.0 and info["renderer"] in ("egl", "tinyrenderer")
+    assert info["info"]["fx"] == 580.0 and info["renderer"] == "raycast"
     assert info["noise"]["axial_b"] == 0.0019
     seqs, lock = [], threading.Lock()
 

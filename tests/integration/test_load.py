@@ -25,8 +25,7 @@ from tests.conftest import Services
 pytestmark = pytest.mark.timeout(600)
 
 CLIENTS = int(os.environ.get("AFFORD_LOAD_CLIENTS", "4"))  # 0: the unloaded baseline
-LOAD_SECONDS = 60.0
-OBJECTS, PLACEMENTS = 24, 2  # 288 interactions: ~100 s under load, ~70 s without
+OBJECTS, PLACEMENTS = 12, 2  # 144 interactions, the clients flat out from first to last
 # p99 of each of the collection's own ops, ms. Measured on this 2-core machine (2026-12-16):
 # the slowest op is sim.act, p99 585 ms alone (AFFORD_LOAD_CLIENTS=0) and 664 ms beside the
 # four clients; perception.snapshot 144 / 502 ms. The bound leaves room for a busy machine
@@ -37,7 +36,9 @@ P99_BOUND_MS = 3_000.0
 CLEAR = {"not_ready", "not_found", "unavailable", "timeout"}
 
 
-def hammer(router: str, stop: threading.Event, seen: Counter, times: list, failures: list):
+def hammer(
+    router: str, stop: threading.Event, seen: Counter, times: list, stamps: list, failures: list
+):
     """One client: the three calls in turn, flat out, until ``stop``."""
     session = open_session(router)
     client = Client(session, timeout=10.0)
@@ -62,6 +63,7 @@ def hammer(router: str, stop: threading.Event, seen: Counter, times: list, failu
                         failures.append(f"{name}: {exc.code}: {exc.message}")
                 seen[(name, outcome)] += 1
                 times.append(time.perf_counter() - started)
+                stamps.append(time.monotonic())
     finally:
         close_session(session, 5.0)
 
@@ -93,11 +95,12 @@ def test_a_collection_on_two_workers_holds_under_four_flat_out_clients(router, b
         stop = threading.Event()
         seen: Counter = Counter()
         times: list[float] = []
+        stamps: list[float] = []  # when each client call ended (monotonic s)
         failures: list[str] = []
         clients = [
             threading.Thread(
                 target=hammer,
-                args=(router.endpoint, stop, seen, times, failures),
+                args=(router.endpoint, stop, seen, times, stamps, failures),
                 daemon=True,
             )
             for _ in range(CLIENTS)
@@ -105,17 +108,14 @@ def test_a_collection_on_two_workers_holds_under_four_flat_out_clients(router, b
         started = time.monotonic()
         for thread in clients:
             thread.start()
-        timer = threading.Timer(LOAD_SECONDS, stop.set)
-        timer.start()
         try:
             progress = collect(client, "load", tasks, [None, "w2"], frames=1)
             collected = time.monotonic() - started
         finally:
-            stop.set()
-            timer.cancel()
+            stop.set()  # the clients stop when the collection ends: it ran loaded throughout
             for thread in clients:
                 thread.join(30)
-        loaded = min(collected, LOAD_SECONDS)
+        loaded = collected
 
         latency = progress.latency()
         answered = sum(seen.values())
@@ -143,9 +143,12 @@ def test_a_collection_on_two_workers_holds_under_four_flat_out_clients(router, b
         assert slow == {}, f"p99 over {P99_BOUND_MS:.0f} ms: {slow}"
         if not CLIENTS:
             return  # the baseline: nothing more to check
-        # the clients loaded the stack for the whole minute (the collection outlasts it) and
-        # every reply was an answer or a clear refusal
-        assert collected > LOAD_SECONDS, f"the collection ended in {collected:.0f} s"
+        # the clients loaded the stack for the whole collection (answers came in its first
+        # and its last tenth), many calls each, and every reply was an answer or a clear
+        # refusal
+        ended = started + collected
+        assert min(stamps) < started + 0.1 * collected, "no load at the start"
+        assert any(ended - 0.1 * collected < t <= ended + 10 for t in stamps), "none at the end"
         assert answered > 10 * CLIENTS, seen
         assert {name for name, _ in seen} == {"sim.state", "planner.plan", "language.ask"}
         assert failures == [], failures[:5]
