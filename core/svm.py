@@ -14,8 +14,11 @@ GridSearchCV's time went to cloning pipelines and re-validating arrays, not to L
 
 from __future__ import annotations
 
+import contextlib
 import itertools
+import threading
 import warnings
+from collections.abc import Iterator
 
 import numpy as np
 import sklearn
@@ -32,6 +35,45 @@ warnings.filterwarnings(
 
 
 _NO_WEIGHTS = np.empty(0, dtype=np.float64)
+
+
+class _Stream:
+    """LibSVM's one random stream (a process-wide generator that every fit reseeds, and a
+    fit with probabilities draws from for Platt scaling's folds): fits without
+    probabilities share it, a fit with them has it alone, so that jobs on threads
+    (``core.parallel``) get the numbers they get one after another."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Condition()
+        self._sharing = 0
+        self._alone = False
+
+    @contextlib.contextmanager
+    def shared(self) -> Iterator[None]:
+        with self._lock:
+            self._lock.wait_for(lambda: not self._alone)
+            self._sharing += 1
+        try:
+            yield
+        finally:
+            with self._lock:
+                self._sharing -= 1
+                self._lock.notify_all()
+
+    @contextlib.contextmanager
+    def alone(self) -> Iterator[None]:
+        with self._lock:
+            self._lock.wait_for(lambda: not self._alone and self._sharing == 0)
+            self._alone = True
+        try:
+            yield
+        finally:
+            with self._lock:
+                self._alone = False
+                self._lock.notify_all()
+
+
+STREAM = _Stream()
 LARGE = 1000  # training rows from which an inner fit is given a precomputed kernel (_Rbf)
 
 
@@ -123,12 +165,13 @@ class _Rbf:
                 self.kernels[gamma] = (np.exp(-gamma * self.d_aa), np.exp(-gamma * self.d_ba))
             kernel, (train, test) = "precomputed", self.kernels[gamma]
         _libsvm.set_verbosity_wrap(0)  # SVC(verbose=False) sets it before each fit: a global
-        fitted = _libsvm.fit(
-            train, labels, svm_type=0, sample_weight=_NO_WEIGHTS,
-            class_weight=np.ones(n_classes), kernel=kernel, C=float(params["svc__C"]), nu=0.5,
-            probability=False, degree=3, shrinking=True, tol=1e-3, cache_size=200,
-            coef0=0.0, gamma=gamma, epsilon=0.1, max_iter=-1, random_seed=random_seed,
-        )  # fmt: skip
+        with STREAM.shared():
+            fitted = _libsvm.fit(
+                train, labels, svm_type=0, sample_weight=_NO_WEIGHTS,
+                class_weight=np.ones(n_classes), kernel=kernel, C=float(params["svc__C"]),
+                nu=0.5, probability=False, degree=3, shrinking=True, tol=1e-3, cache_size=200,
+                coef0=0.0, gamma=gamma, epsilon=0.1, max_iter=-1, random_seed=random_seed,
+            )  # fmt: skip
         support, vectors, n_support, dual, intercept, prob_a, prob_b = fitted[:7]
         predicted = _libsvm.predict(
             test, support, vectors, n_support, dual, intercept, prob_a, prob_b, svm_type=0,
@@ -158,4 +201,5 @@ def fit(x: np.ndarray, y: np.ndarray, params: dict, seed: int, probability: bool
     """The standardised SVC with ``params`` fitted on all of ``x`` (a scikit-learn Pipeline,
     as GridSearchCV's refit gives)."""
     model = make_pipeline(StandardScaler(), _svc(params, seed, probability))
-    return model.fit(x, y)
+    with STREAM.alone() if probability else STREAM.shared():
+        return model.fit(x, y)

@@ -35,6 +35,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 from sklearn.model_selection import StratifiedKFold
@@ -255,12 +256,12 @@ def learn(
 
     started = time.perf_counter()
     progress("verb categories (SOM types 0, I, II, III) and the SVL baseline")
-    svl = svl_jobs(effects, labels, folds, seed)  # the longest jobs first: the cores end together
-    done = parallel.run(svl + verb_jobs(effects, labels, presence, trials=trials,
-                                        epochs=epochs, seed=seed))  # fmt: skip
-    soms, maps = verb_results(done[len(svl) :], effects, labels, presence)
+    maps_jobs = verb_jobs(effects, labels, presence, trials=trials, epochs=epochs, seed=seed)
+    with ThreadPoolExecutor(1) as side:  # the maps (Python loops) on processes, meanwhile
+        maps_done = side.submit(parallel.run, maps_jobs, processes=True)
+        svl_scores = parallel.run(svl_jobs(effects, labels, folds, seed))  # LibSVM: threads
+        soms, maps = verb_results(maps_done.result(), effects, labels, presence)
     best_som = max(("Type-I", "Type-II", "Type-III"), key=lambda k: soms[k]["accuracy"])
-    svl_scores = done[: len(svl)]
     svl = {"avg": 100 * float(np.mean(svl_scores)), "folds": [100 * s for s in svl_scores]}
     seconds["verbs"] = time.perf_counter() - started
 

@@ -166,7 +166,8 @@ def learn(
         for name in MODELS:
             keys.append((pair, name))
             jobs.append(delayed(_one)(vectors[name], ps, folds, seed))
-    for (pair, name), (figures, fitted) in zip(keys, parallel.run(jobs), strict=True):
+    done = parallel.run(jobs, processes=True)  # scikit-learn's logistic fits: Python-bound
+    for (pair, name), (figures, fitted) in zip(keys, done, strict=True):
         results[pair][name], models[pair][name] = figures, fitted
     return models, results
 

@@ -84,3 +84,23 @@ def test_the_words_fit_is_grid_searchs_with_probabilities():
     assert mine.get_params()["svc__C"] == reference.get_params()["svc__C"]
     assert mine.get_params()["svc__gamma"] == reference.get_params()["svc__gamma"]
     assert np.array_equal(mine.predict_proba(x), reference.predict_proba(x))
+
+
+def test_fits_on_threads_give_the_numbers_they_give_in_turn():
+    """LibSVM's random stream is one per process: Platt scaling's folds draw from it and
+    every fit reseeds it. Fits with probabilities on threads beside searches must still
+    give the probabilities each gives alone (core.svm.STREAM keeps them apart)."""
+    from core import parallel
+
+    data = [effects(150, seed) for seed in range(4)]
+    cv = StratifiedKFold(3, shuffle=True, random_state=0)
+
+    def job(x, y, seed):
+        ((params, _),) = svm.search(x, y, GRID, list(cv.split(x, y)), seed)
+        return svm.fit(x, y, params, seed, probability=True).predict_proba(x)
+
+    alone = [job(x, y, seed) for seed, (x, y) in enumerate(data)]
+    calls = [parallel.delayed(job)(x, y, seed) for seed, (x, y) in enumerate(data)] * 2
+    threaded = parallel.run(calls)
+    for k, out in enumerate(threaded):
+        assert np.array_equal(out, alone[k % len(data)])
