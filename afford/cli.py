@@ -251,7 +251,9 @@ def build_parser() -> argparse.ArgumentParser:
     collect.add_argument("--objects", type=int, default=2, help="quick preset: first N objects")
     collect.add_argument("--placements", type=int, default=1, help="quick preset: per object")
     collect.add_argument("--full", action="store_true", help="the thesis-size set (413 x 6)")
-    collect.add_argument("--frames", type=int, default=2, help="Kinect frames per snapshot")
+    collect.add_argument(
+        "--frames", type=int, default=1, help="Kinect frames per snapshot (averaged; default 1)"
+    )
     collect.add_argument(
         "--tools",
         action="store_true",

@@ -159,15 +159,16 @@ def run_steps(config: LauncherConfig, full: bool = True) -> int:
     try:
         services = {service for service, _ in alive_instances(session, config.robot)}
         if {"simulator", "perception"} <= services:
-            # the thesis-size set as the experiment collects it (two frames per snapshot,
-            # the figures of docs/results.md); the quick preset with one (faster)
+            # one frame per snapshot: a second one (averaged) added nothing measurable to
+            # Table 4.1 on the thesis-size run (96.1 % with one, 96.1 with two; by object
+            # 88.1 and 88.2: docs/results.md) and cost a quarter of the collection's CPU
             preset = argparse.Namespace(
                 run=None,
                 seed=0,
                 objects=8,
                 placements=2,
                 full=full,
-                frames=2 if full else 1,
+                frames=1,
                 profile=None,
             )
             code = collect_cli.cmd_collect(session, config, preset)

@@ -145,7 +145,7 @@ def main() -> int:
     parser.add_argument("--objects", type=int, default=10)
     parser.add_argument("--placements", type=int, default=1)
     parser.add_argument("--full", action="store_true", help="the thesis-size set (413 x 6)")
-    parser.add_argument("--frames", type=int, default=2, help="Kinect frames per snapshot")
+    parser.add_argument("--frames", type=int, default=1, help="Kinect frames per snapshot")
     parser.add_argument("--workers", type=int, nargs="+", default=[1, 2])
     parser.add_argument("--every", type=float, default=10.0, help="memory sample period, s")
     args = parser.parse_args()

@@ -1,70 +1,102 @@
-"""Simulator throughput: behaviors per second of wall time, one instance and two side by side.
+"""Simulator throughput: whole interactions per second of wall time, one instance and two
+side by side, over a spread of the thesis-size placements.
 
-    python benchmarks/bench_sim.py [--n 24]
+    python benchmarks/bench_sim.py [--every 14]
 
-Each instance is its own process (``spawn``) with its own pybullet world, running the same
-cycle of the six behaviors on a small box (reset, spawn, settle, act). Prints
-``name value unit`` lines and the two-instance speed-up.
+An interaction is what the experiment asks of a simulator (reset with the task's seed,
+spawn the object at its placement, settle, the behavior and its tutor label, settle), on
+every ``--every``-th task of the thesis-size set (413 placements x 6 behaviors, the seeds
+``afford collect --full`` gives them: catalogue objects of every noun, within and beyond
+reach). Each instance is its own process (``spawn``) with its own pybullet world running
+the same tasks; the two instances' labels and final poses must be the same bit for bit
+(printed). Prints ``name value unit`` lines: the rate of one instance, of two side by side,
+the speed-up, and the physics steps taken and counted per interaction (free-space moves
+count sim time without stepping).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import multiprocessing as mp
 import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
 
 
-def worker(n: int, out) -> None:
-    from sim.behaviors import BEHAVIORS, act
+def tasks(every: int) -> list[tuple[str, float, float, float, str, int]]:
+    """Every ``every``-th (object, x, y, yaw, behavior, seed) of the thesis-size run."""
+    from bus_schema.sim import BEHAVIORS
+
+    doc = json.loads((REPO / "sim" / "assets" / "placements.json").read_text())
+    out = []
+    for i, p in enumerate(doc["placements"]):
+        for j, behavior in enumerate(BEHAVIORS):
+            out.append((p["name"], p["x"], p["y"], p["yaw"], behavior, i * len(BEHAVIORS) + j))
+    return out[::every]
+
+
+def worker(todo: list, out) -> None:
+    from sim.interaction import perform
     from sim.objects import load_catalogue
     from sim.world import World
 
-    spec = load_catalogue()["box-cube"]
+    catalogue = load_catalogue()
     world = World(seed=0)
-    sim_time = 0.0
+    stepped = [0]
+    step = world.step
+
+    def counted(n: int = 1) -> None:
+        stepped[0] += n
+        step(n)
+
+    world.step = counted
+    finals, clock = [], world.steps
     started = time.perf_counter()
-    for i in range(n):
-        world.reset(0)
-        oid = world.spawn(spec, -0.28, 0.10)
-        world.settle(1.0)
-        result = act(world, oid, BEHAVIORS[i % len(BEHAVIORS)])
-        sim_time += result.duration
-    out.put((n, time.perf_counter() - started, sim_time))
+    for name, x, y, yaw, behavior, seed in todo:
+        world.reset(seed)
+        oid = world.spawn(catalogue[name], x, y, yaw)
+        world.settle(2.0)
+        outcome = perform(world, oid, behavior)
+        world.settle(2.0)
+        finals.append((outcome.label, *world.pose(oid)[0].tolist(), *world.pose(oid)[1].tolist()))
+    out.put((time.perf_counter() - started, finals, stepped[0], world.steps - clock))
     world.close()
 
 
-def run(instances: int, n: int) -> tuple[float, float]:
+def run(instances: int, todo: list) -> tuple[float, list, int, int]:
     ctx = mp.get_context("spawn")
     out = ctx.Queue()
-    procs = [ctx.Process(target=worker, args=(n, out)) for _ in range(instances)]
-    started = time.perf_counter()
+    procs = [ctx.Process(target=worker, args=(todo, out)) for _ in range(instances)]
     for p in procs:
         p.start()
-    results = [out.get(timeout=600) for _ in procs]
+    results = [out.get(timeout=1800) for _ in procs]
     for p in procs:
         p.join()
-    wall = time.perf_counter() - started
-    done = sum(r[0] for r in results)
-    behavior_wall = max(r[1] for r in results)
-    sim_per_behavior = sum(r[2] for r in results) / done
-    return done / behavior_wall, sim_per_behavior, wall
+    wall = max(r[0] for r in results)
+    same = all(r[1] == results[0][1] for r in results)
+    return instances * len(todo) / wall, same, results[0][2], results[0][3]
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--n", type=int, default=24, help="behaviors per instance")
+    parser.add_argument("--every", type=int, default=14, help="every N-th task of the 2,478")
     args = parser.parse_args()
-    one, sim_one, _ = run(1, args.n)
-    two, _, _ = run(2, args.n)
-    print(f"sim_behavior_duration {sim_one:.2f} s of sim time per behavior")
-    print(f"sim_1_instance {one:.2f} behaviors/s")
-    print(f"sim_2_instances {two:.2f} behaviors/s")
+    todo = tasks(args.every)
+    one, _, stepped, counted = run(1, todo)
+    two, same, _, _ = run(2, todo)
+    objects = len({t[0] for t in todo})
+    print(f"sim_tasks {len(todo)} interactions ({objects} catalogue objects)")
+    print(f"sim_1_instance {one:.2f} interactions/s")
+    print(f"sim_2_instances {two:.2f} interactions/s")
     print(f"sim_2_vs_1 {two / one:.2f} x")
-    return 0
+    print(f"sim_steps_stepped {stepped / len(todo):.0f} steps/interaction")
+    print(f"sim_steps_counted {counted / len(todo):.0f} steps/interaction (sim time)")
+    print(f"sim_same_seed_same_poses {'yes' if same else 'NO'} (two instances, bit for bit)")
+    return 0 if same else 1
 
 
 if __name__ == "__main__":

@@ -13,7 +13,9 @@ In free space (``Arm.free_space``: nothing in the world moving, the hand's way p
 clear of every object) the arm follows its commanded angles exactly and the physics is
 not stepped; the sim clock and the samples go on as if it were. Only what the motors' lag
 would add on the way is lost: the arm arrives at rest where it was sent, not a little
-behind it.
+behind it. A kinematic move that brings any part of the robot within ``PROXIMITY`` of an
+object goes back to the physics there, so that whatever the arm would touch on its way, it
+touches through the engine's contacts.
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ SAMPLE_HZ = 30.0  # recorded samples (and state messages) per second of sim time
 CONTROL_EVERY = max(1, round(1.0 / (CONTROL_HZ * DT)))  # physics steps per IK update
 SAMPLE_EVERY = max(1, round(1.0 / (SAMPLE_HZ * DT)))  # physics steps per sample
 TOUCH_GAP = 0.001  # m: a hand link this close to the object touches it (skin contact)
+PROXIMITY = 0.02  # m: a kinematic (free-space) move goes back to the physics this near an object
 
 #: Tool orientations (x, y, z, w): fingers down (top grasp, pushes); fingers forward (side grasp).
 FINGERS_DOWN = (0.0, 0.0, 0.0, 1.0)
@@ -77,6 +80,7 @@ class Arm:
         self.q_cmd = self.measured()
         self.free = False  # in free space: kinematic, no physics steps (``free_space``)
         self.free_when: Callable[[], bool] | None = None  # ``free_once``'s condition
+        self._kept = False  # left free space near an object: stepped to the context's end
         self.touches: list[Touch] = []
         self._steps = 0
         self._last_touch = 0  # world step of the last logged touch
@@ -112,9 +116,12 @@ class Arm:
     def tick(self, target: np.ndarray | None = None, orn=None) -> None:
         """One physics step; the IK servo every CONTROL_EVERY steps, a sample every SAMPLE_EVERY."""
         if self._steps % CONTROL_EVERY == 0:
-            if self.free_when is not None and not self.free and self.free_when():
-                self.free = True  # from here on kinematic: the joints go where commanded
-                self._put(self.chain, self.q_cmd.tolist())
+            if self.free and not self.clear():
+                self.free, self._kept = False, True  # near an object: the physics from here
+            elif self.free_when is not None and not self.free and not self._kept:
+                if self.free_when() and self.clear():
+                    self.free = True  # from here on kinematic: the joints go where commanded
+                    self._put(self.chain, self.q_cmd.tolist())
             if target is not None:
                 self._servo(target, orn)
         if self.free:
@@ -225,30 +232,39 @@ class Arm:
             physicsClientId=self.world.client,
         )  # fmt: skip
 
+    def clear(self) -> bool:
+        """Whether no part of the robot is within ``PROXIMITY`` of any object."""
+        w = self.world
+        for b in w.bodies.values():
+            if pb.getClosestPoints(w.robot, b.body, PROXIMITY, physicsClientId=w.client):
+                return False
+        return True
+
     @contextlib.contextmanager
     def free_space(self, free: bool = True) -> Iterator[None]:
-        """Within: when ``free`` and nothing in the world moves, the arm moves kinematically
-        and the world is not stepped (the module's docstring). The caller vouches that the
-        moves inside keep the hand clear of every object (the plan's sweep checks)."""
-        self.free = free and self.world.still()
+        """Within: when ``free``, nothing in the world moves and the robot is clear of every
+        object, the arm moves kinematically and the world is not stepped (the module's
+        docstring) until the robot comes within ``PROXIMITY`` of an object: from there on
+        the physics is stepped again, so that whatever the arm would touch, it touches."""
+        self.free = free and self.world.still() and self.clear()
         if self.free:
             self._put(self.chain, self.q_cmd.tolist())
         try:
             yield
         finally:
-            self.free = False
+            self.free, self._kept = False, False
 
     @contextlib.contextmanager
     def free_once(self, when: Callable[[], bool]) -> Iterator[None]:
         """Within: the arm moves with the physics until ``when()`` holds at a control
-        update (e.g. the object at rest and out of the hand's reach), kinematically from
-        then on (``free_space``)."""
+        update (e.g. the object at rest and let go of) with the robot clear of every
+        object, kinematically from then on (``free_space``)."""
         self.free_when = when
         try:
             yield
         finally:
             self.free_when = None
-            self.free = False
+            self.free, self._kept = False, False
 
     def hold(self, seconds: float) -> None:
         """Keep the joints where they are for ``seconds`` of sim time."""

@@ -22,7 +22,7 @@ from bus_schema import keys
 from bus_schema.header import Message
 from bus_schema.registry import Port
 from bus_schema.rpc import Request
-from services.common import instance, stats
+from services.common import instance, memory, stats
 from services.common.bus import StreamPublisher, close_session, declare_alive, open_session
 from services.common.config import ServiceConfig
 from services.common.rpc import Handler, RpcServer
@@ -151,6 +151,7 @@ def run_service(
     while connecting is still a clean exit.
     """
     log = setup_logging(service, config.log_level)
+    memory.tune()  # before the first frame: see services/common/memory.py
     stop = threading.Event()
     for sig in (signal.SIGTERM, signal.SIGINT):
         signal.signal(sig, lambda *_: stop.set())

@@ -274,7 +274,7 @@ def collect(
     tasks: list[Task],
     instances: list[str | None],
     *,
-    frames: int = 2,
+    frames: int = 1,
     on_progress: Callable[[Progress], None] | None = None,
     patience: float = 120.0,
     max_attempts: int = 5,

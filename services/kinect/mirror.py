@@ -101,6 +101,8 @@ class Mirror:
         self.meshes: dict = {}
         self.joints: dict[str, float] = {}  # the robot's angles
         self.sim_time = -1.0
+        self._scenery: tuple = ()  # what the still scenery is (its bodies' names and poses)
+        self._behind: tuple[tuple, Hits] | None = None  # (scenery and camera, its hits)
         log.info("renderer: %s", self.renderer_name)
 
     def rebuild(self, scene: dict) -> None:
@@ -109,6 +111,11 @@ class Mirror:
         self.parts.clear()
         self.linked.clear()
         scenery = 0
+        self._scenery = tuple(
+            (spec["name"], tuple(spec["pose"]["pos"]), tuple(spec["pose"]["orn"]))
+            for spec in scene["bodies"]
+            if spec["kind"] == "scenery"
+        )
         for spec in scene["bodies"]:
             if spec["kind"] == "object":
                 key = spec["id"]
@@ -140,12 +147,17 @@ class Mirror:
         self.joints = dict(state["joints"])
         self.sim_time = state["header"]["sim_time"]
 
-    def shapes(self) -> list[tuple[Shape, np.ndarray]]:
-        """Every shape of the scene with its pose (robot frame) now."""
+    def shapes(self, still: bool | None = None) -> list[tuple[Shape, np.ndarray]]:
+        """Every shape of the scene with its pose (robot frame) now; ``still``: only the
+        scenery's (True), or all but those (False)."""
         out = []
         for key, parts in self.parts.items():
+            if still is not None and (key < 0) != still:
+                continue
             pose = self.bodies[key]
             out += [(shape, pose @ local) for shape, local in parts]
+        if still:
+            return out
         for key, (urdf, shapes) in self.linked.items():
             # the state's pose of a body is its centre of mass's (pybullet's)
             links = urdf.link_poses(self.joints, self.bodies[key] @ urdf.base_from_com)
@@ -155,7 +167,10 @@ class Mirror:
     def cast(self, pose: np.ndarray) -> Hits:
         """What a camera whose optical frame has ``pose`` sees (its depth: m along the
         optical axis, inf where nothing is within the far plane; its RGB when asked)."""
-        hits = self.caster.cast(pose, self.shapes(), NEAR)
+        view = (self._scenery, np.asarray(pose).tobytes(), id(self.caster))
+        if self._behind is None or self._behind[0] != view:  # the still scenery, cast once
+            self._behind = (view, self.caster.cast(pose, self.shapes(still=True), NEAR))
+        hits = self.caster.cast(pose, self.shapes(still=False), NEAR, behind=self._behind[1])
         hits.depth[hits.depth > FAR] = np.inf
         return hits
 

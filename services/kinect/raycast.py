@@ -124,16 +124,24 @@ class Raycaster:
         ]  # fmt: skip
 
     def cast(
-        self, camera: np.ndarray, shapes: list[tuple[Shape, np.ndarray]], near: float = 0.1
+        self,
+        camera: np.ndarray,
+        shapes: list[tuple[Shape, np.ndarray]],
+        near: float = 0.1,
+        behind: Hits | None = None,
     ) -> Hits:
         """What a camera whose optical frame has the 4x4 pose ``camera`` (robot frame)
-        sees of ``shapes``: (shape, its 4x4 pose) each."""
+        sees of ``shapes``: (shape, its 4x4 pose) each; in front of ``behind``, what the
+        same camera saw of other shapes (the still scenery, cast once), when given."""
         m = self.model
-        depth = np.full((m.height, m.width), np.inf, dtype=np.float32)
-        index = np.full((m.height, m.width), len(shapes), dtype=np.int32)  # none: background
+        if behind is None:
+            depth = np.full((m.height, m.width), np.inf, dtype=np.float32)
+            index = np.full((m.height, m.width), -1, dtype=np.int32)  # -1: nothing
+            casts = []
+        else:
+            depth, index, casts = behind.depth.copy(), behind.index.copy(), list(behind.casts)
         to_camera = np.linalg.inv(camera)
-        casts = []
-        for k, (shape, pose) in enumerate(shapes):
+        for k, (shape, pose) in enumerate(shapes, start=len(casts)):
             local = to_camera @ pose  # the shape's frame in the optical frame
             rect = self._rect(shape, local, near)
             rot = local[:3, :3]

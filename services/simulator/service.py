@@ -69,6 +69,7 @@ class Simulator:
             },
             errors={UnknownObject: "not_found"},
         )
+        self._still: tuple[float, dict] | None = None  # the last state published
         self._idle = threading.Thread(target=self._idle_loop, args=(state_hz,), daemon=True)
         self._idle.start()
         node.on_close(lambda: self._idle.join(2.0))
@@ -102,19 +103,28 @@ class Simulator:
         for oid in self.world.bodies:
             pos, orn = self.world.pose(oid)
             poses.append(msg.ObjectPose(id=oid, pos=pos.tolist(), orn=orn.tolist()))
-        self.state_pub.publish(
-            sim_time=self.world.time, objects=poses, joints=self.world.joint_angles()
-        )
+        fields = {"objects": poses, "joints": self.world.joint_angles()}
+        self.state_pub.publish(sim_time=self.world.time, **fields)
+        self._still = (self.world.time, fields)
 
     def _idle_loop(self, hz: float) -> None:
+        """The stream between ops: the state the last op ended with, again (every op that
+        changes the world publishes when it ends, so between ops the world is that one:
+        no pybullet call)."""
         while not self.node.stop.wait(1.0 / hz):
-            if self.lock.acquire(blocking=False):
-                try:
-                    self.publish_state()
-                except Exception:
-                    self.node.log.exception("state stream failed")
-                finally:
-                    self.lock.release()
+            if self.lock.locked():
+                continue  # an op is running: it streams the states itself
+            still = self._still
+            try:
+                if still is not None:
+                    self.state_pub.publish(sim_time=still[0], **still[1])
+                elif self.lock.acquire(blocking=False):  # nothing published yet
+                    try:
+                        self.publish_state()
+                    finally:
+                        self.lock.release()
+            except Exception:
+                self.node.log.exception("state stream failed")
 
     def scene_bytes(self) -> bytes:
         with self.lock:
