@@ -74,7 +74,7 @@ class _Stream:
 
 
 STREAM = _Stream()
-LARGE = 1000  # training rows from which an inner fit is given a precomputed kernel (_Rbf)
+LARGE = 0  # training rows from which an inner fit is given a precomputed kernel (_Rbf)
 
 
 def candidates(grid: dict[str, list]) -> list[dict]:

@@ -9,9 +9,9 @@ the next point of a straight line (``Reach.step``, on the commanded angles). Joi
 clip the angles, so a point outside the workspace is simply not reached, and the move
 reports its error.
 
-In free space (``Arm.free_space``: nothing in the world moving, the hand's way planned
-clear of every object) the arm follows its commanded angles exactly and the physics is
-not stepped; the sim clock and the samples go on as if it were. Only what the motors' lag
+In free space (``Arm.free_space``: the world at rest, ``World.resting``, and the hand's way
+planned clear of every object) the arm follows its commanded angles exactly and the
+physics is not stepped; the sim clock and the samples go on as if it were. Only what the motors' lag
 would add on the way is lost: the arm arrives at rest where it was sent, not a little
 behind it. A kinematic move that brings any part of the robot within ``PROXIMITY`` of an
 object goes back to the physics there, so that whatever the arm would touch on its way, it
@@ -242,11 +242,12 @@ class Arm:
 
     @contextlib.contextmanager
     def free_space(self, free: bool = True) -> Iterator[None]:
-        """Within: when ``free``, nothing in the world moves and the robot is clear of every
-        object, the arm moves kinematically and the world is not stepped (the module's
-        docstring) until the robot comes within ``PROXIMITY`` of an object: from there on
-        the physics is stepped again, so that whatever the arm would touch, it touches."""
-        self.free = free and self.world.still() and self.clear()
+        """Within: when ``free``, the world is at rest (``World.resting``) and the robot is
+        clear of every object, the arm moves kinematically and the world is not stepped
+        (the module's docstring) until the robot comes within ``PROXIMITY`` of an object:
+        from there on the physics is stepped again, so that whatever the arm would touch,
+        it touches."""
+        self.free = free and self.world.resting() and self.clear()
         if self.free:
             self._put(self.chain, self.q_cmd.tolist())
         try:

@@ -155,7 +155,7 @@ def act(world: World, oid: int, behavior: str, hand: str | None = None, on_sampl
 
     sample()
     if not plan.hand:  # out of reach: the arm stays still; the time course goes on a while
-        still = world.still()  # a world at rest stays so: its clock alone goes on
+        still = world.resting()  # a world at rest stays so: its clock alone goes on
         for k in range(1, round(STILL / DT) + 1):
             world.advance() if still else world.step()
             if k % SAMPLE_EVERY == 0:
@@ -530,7 +530,7 @@ def _touch(world: World, arm: Arm, oid: int, body: int, plan: _Plan, result: Res
 def _let_go(world: World, arm: Arm, oid: int) -> bool:
     """Whether the hand backing away may go on in free space: the object at rest and
     nothing of the robot touching it (the way back is the way in, away from it)."""
-    if not world.still():
+    if not world.resting():
         return False
     return not pb.getContactPoints(world.robot, world.get(oid).body, physicsClientId=world.client)
 
@@ -543,7 +543,9 @@ def _home(world: World, arm: Arm, oid: int, plan: _Plan, margin: float) -> None:
     legs = [(arm.q_cmd, park)]
     if plan.way.pre is not None:
         legs = [(arm.q_cmd, plan.way.pre.start_q), (plan.way.pre.start_q, park)]
-    clear = world.still() and all(_sweep_clear(world, arm.side, a, b, oid, margin) for a, b in legs)
+    clear = world.resting() and all(
+        _sweep_clear(world, arm.side, a, b, oid, margin) for a, b in legs
+    )
     with arm.free_space(clear):
         if plan.way.pre is not None:
             arm.follow(plan.way.pre.back(), TRAVEL_SPEED / 2)

@@ -360,7 +360,7 @@ def act_with(world: World, oid: int, tool: int, behavior: str, on_sample=None) -
 
     sample()
     if not plan.hand:  # no hand can: the arm stays still, the time course goes on a while
-        still = world.still()  # a world at rest stays so: its clock alone goes on
+        still = world.resting()  # a world at rest stays so: its clock alone goes on
         for k in range(1, round(STILL / DT) + 1):
             world.advance() if still else world.step()
             if k % SAMPLE_EVERY == 0:

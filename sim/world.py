@@ -8,7 +8,9 @@ bit for bit. ``AFFORD_SIM_GUI=1`` opens the pybullet window.
 
 from __future__ import annotations
 
+import collections
 import dataclasses
+import math
 import os
 
 import numpy as np
@@ -21,6 +23,20 @@ from sim.reach import Reach
 
 DT = 1.0 / 240.0
 FLOOR_Z = -0.60
+STILL_SPEED = 0.005  # m/s (and 10x in rad/s): below it an object is nearly still
+#: m/s: the fastest any point of a resting object may move (its centre's speed plus its
+#: spin times its half diagonal). An object truly at rest here moves under 0.4 mm/s (p99
+#: over the catalogue, 2 s after it was put down; most under 1e-5).
+REST_SPEED = 0.001
+#: s: how long every object must have stayed under REST_SPEED, and not sped up, for the
+#: world to be at rest. One look is not enough: a tall object rocking on its rim stops for
+#: a step at each turn, and one tipping back from near its balance point creeps (a bottle
+#: pushed to a 20 degree lean: from 2e-5 m/s, x6 in 0.1 s, before it falls back upright).
+#: A hand that went home kinematically would leave it frozen mid-fall.
+REST = 0.1
+#: m/s: below it the solver's jitter, not a motion: a creep is a speed over it that grows
+#: more than REST_GROWTH-fold within REST.
+REST_FLOOR, REST_GROWTH = 2e-5, 2.0
 
 
 class UnknownObject(KeyError):
@@ -34,6 +50,7 @@ class Body:
     id: int
     spec: ObjectSpec
     body: int
+    radius: float = 0.0  # m: half its bounding box's diagonal as spawned (its points' reach)
 
 
 class World:
@@ -49,6 +66,7 @@ class World:
         self.robot = -1
         self._reach: Reach | None = None
         self.held: tuple[int, int] | None = None  # (object id, constraint id) in a hand
+        self._quiet: collections.deque[float] = collections.deque(maxlen=round(REST / DT) + 1)
         self.reset(seed)
 
     # --- set-up -----------------------------------------------------------------------
@@ -72,6 +90,7 @@ class World:
         self.bodies.clear()
         self.shapes: dict = {}  # per spec, its (collision, visual) shapes: freed by the reset
         self.held = None  # resetSimulation removed the constraint with everything else
+        self._quiet.clear()
         self._next_id = 1
         self._scenery: list[tuple[str, int, tuple[float, float, float]]] = []
         floor_at = (0.0, 0.0, FLOOR_Z - 0.01)
@@ -162,7 +181,10 @@ class World:
             )
         oid = self._next_id
         self._next_id += 1
-        self.bodies[oid] = Body(oid, spec, body)
+        lo, hi = pb.getAABB(body, physicsClientId=self.client)
+        radius = 0.5 * math.dist(lo, hi)
+        self.bodies[oid] = Body(oid, spec, body, radius)
+        self._quiet.clear()  # dropped from a millimetre: at rest once stepped to rest
         return oid
 
     def place(self, oid: int, x: float, y: float, yaw: float = 0.0) -> None:
@@ -177,12 +199,14 @@ class World:
         z = 0.5 - lo[2] + TABLE_TOP + 0.001
         pb.resetBasePositionAndOrientation(body, (x, y, z), orn, physicsClientId=self.client)
         pb.resetBaseVelocity(body, (0, 0, 0), (0, 0, 0), physicsClientId=self.client)
+        self._quiet.clear()
 
     def remove(self, oid: int) -> None:
         if self.held is not None and self.held[0] == oid:
             self.release()
         pb.removeBody(self.get(oid).body, physicsClientId=self.client)
         del self.bodies[oid]
+        self._quiet.clear()  # what it held up may fall
 
     def get(self, oid: int) -> Body:
         try:
@@ -224,6 +248,7 @@ class World:
         )  # fmt: skip
         pb.changeConstraint(cid, maxForce=200.0, physicsClientId=c)
         self.held = (oid, cid)
+        self._quiet.clear()
 
     def release(self) -> int | None:
         """Let go of a held object; returns its id (None if the hand held nothing)."""
@@ -232,6 +257,7 @@ class World:
         oid, cid = self.held
         pb.removeConstraint(cid, physicsClientId=self.client)
         self.held = None
+        self._quiet.clear()
         return oid
 
     @property
@@ -252,31 +278,57 @@ class World:
         for _ in range(n):
             pb.stepSimulation(physicsClientId=self.client)
             self.steps += 1
+            speed = self._fastest()
+            if speed > REST_SPEED:
+                self._quiet.clear()
+            else:
+                self._quiet.append(speed)
 
     def advance(self, n: int = 1) -> None:
         """Count ``n`` steps of sim time without stepping the physics: for a world where
         nothing moves but what is moved kinematically (``sim.arm.Arm.free_space``)."""
         self.steps += n
 
-    def still(self, speed: float = 0.005) -> bool:
-        """Whether every object is nearly still: under ``speed`` m/s and ``10 * speed``
-        rad/s."""
+    def still(self, speed: float = STILL_SPEED) -> bool:
+        """Whether every object is nearly still now: under ``speed`` m/s and ``10 * speed``
+        rad/s. One look: ``resting`` is the test for a world at rest."""
+        lin_max, ang_max = speed * speed, 100 * speed * speed
         for b in self.bodies.values():
-            lin, ang = pb.getBaseVelocity(b.body, physicsClientId=self.client)
-            if np.linalg.norm(lin) > speed or np.linalg.norm(ang) > 10 * speed:
+            (vx, vy, vz), (wx, wy, wz) = pb.getBaseVelocity(b.body, physicsClientId=self.client)
+            if vx * vx + vy * vy + vz * vz > lin_max or wx * wx + wy * wy + wz * wz > ang_max:
                 return False
         return True
 
-    def settle(self, max_time: float = 2.0, speed: float = 0.005, tick=None) -> float:
-        """Step until every object is nearly still (or ``max_time`` s); returns time taken.
+    def _fastest(self) -> float:
+        """The speed (m/s) of the fastest point of any object now (``REST_SPEED``)."""
+        fastest = 0.0
+        for b in self.bodies.values():
+            (vx, vy, vz), (wx, wy, wz) = pb.getBaseVelocity(b.body, physicsClientId=self.client)
+            speed = math.sqrt(vx * vx + vy * vy + vz * vz)
+            fastest = max(fastest, speed + math.sqrt(wx * wx + wy * wy + wz * wz) * b.radius)
+        return fastest
+
+    def resting(self) -> bool:
+        """Whether the world is at rest, and so stays unless something touches it: at every
+        physics step of the last ``REST`` s no point of any object moved faster than
+        ``REST_SPEED``, and none sped up (a creep from a balance point: ``REST_GROWTH``).
+        False after a spawn, place, remove, hold or release until stepped to rest."""
+        quiet = self._quiet
+        if len(quiet) < quiet.maxlen:
+            return False
+        return quiet[-1] <= max(REST_FLOOR, REST_GROWTH * min(quiet))
+
+    def settle(self, max_time: float = 2.0, tick=None) -> float:
+        """Step until the world is at rest (``resting``) or ``max_time`` s have passed;
+        returns the time taken.
 
         tick: a function that makes one physics step (a behavior's, which also samples).
         """
         start, limit = self.steps, round(max_time / DT)
         while self.steps - start < limit:
-            for _ in range(8):  # check for stillness every 8 steps
+            for _ in range(8):  # check every 8 steps
                 tick() if tick is not None else self.step()
-            if self.still(speed):
+            if self.resting():
                 break
         return (self.steps - start) * DT
 

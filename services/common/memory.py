@@ -5,9 +5,11 @@ allocation over ~128 kB to mmap (raising that bar only as such blocks are freed)
 arena of a thread other than the main one gives its freed top back to the kernel at once
 (madvise): every frame on a worker thread then faulted its pages in anew. On the Kinect's
 render thread that was ~5,300 page faults and 20 ms of system time a render plus two noisy
-frames, against ~120 and 1 ms with these settings (2026-12-18, this machine: 40 % of the
-thread's CPU had been the kernel's). The memory kept is what the service's largest frame
-work needs, once.
+frames, against ~150 and 0.5 ms with these settings (2026-12-18, this machine: 40 % of the
+thread's CPU had been the kernel's). Blocks up to 4 MB (a frame's) come from the arenas
+and an arena keeps up to 16 MB free before it gives any back; larger blocks (a learner's
+kernel matrices) are still mapped and unmapped, so a service does not keep its learning's
+peak.
 """
 
 from __future__ import annotations
@@ -19,8 +21,8 @@ import logging
 log = logging.getLogger("afford.memory")
 
 M_TRIM_THRESHOLD, M_MMAP_THRESHOLD = -1, -3  # mallopt parameters (malloc.h)
-MMAP_THRESHOLD = 64 * 1024 * 1024  # blocks up to this come from the arenas, reused
-TRIM_THRESHOLD = 256 * 1024 * 1024  # free memory an arena keeps before giving any back
+MMAP_THRESHOLD = 4 * 1024 * 1024  # blocks up to this come from the arenas, reused
+TRIM_THRESHOLD = 16 * 1024 * 1024  # free memory an arena keeps before giving any back
 
 
 def tune() -> bool:

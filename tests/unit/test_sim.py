@@ -202,6 +202,38 @@ def test_result_carries_a_30hz_pose_time_series(world):
     assert ys[-1] - ys[0] > 0.1  # the push shows in the time course
 
 
+def test_the_world_is_at_rest_only_after_every_object_stayed_still(world):
+    world.reset(0)
+    oid = world.spawn(CATALOGUE["box-cube"], -0.30, 0.05)
+    assert not world.resting()  # just dropped: not stepped to rest yet
+    world.settle(2.0)
+    assert world.resting()
+    world.advance(240)  # nothing stepped, nothing moved: still at rest
+    assert world.resting()
+    pb.resetBaseVelocity(
+        world.get(oid).body, (0.0, 0.1, 0.0), (0, 0, 0), physicsClientId=world.client
+    )
+    world.step()
+    assert not world.resting()
+    world.place(oid, -0.30, 0.0)  # put down by hand: at rest once stepped so
+    assert world.still() and not world.resting()
+
+
+def test_an_act_leaves_no_object_frozen_on_its_way_to_rest(world):
+    """A bottle pushed right leans 20 degrees and creeps back upright, below the still
+    speed for 0.1 s: the hand's way home (kinematic once the world is at rest) must not
+    freeze it there; one more second of physics after the act's settle moves nothing."""
+    world.reset(3)
+    oid = world.spawn(CATALOGUE["cylinder-bottle"], -0.2894, -0.0656, -1.0938)
+    world.settle(2.0)
+    act(world, oid, "push-right")
+    world.settle(2.0)
+    pos, orn = world.pose(oid)
+    world.step(240)
+    assert np.linalg.norm(world.pose(oid)[0] - pos) < 0.001
+    assert np.hypot(orn[0], orn[1]) < 0.02  # upright (under 2.3 degrees)
+
+
 def test_the_same_seed_gives_the_same_final_poses_bit_for_bit():
     finals = []
     for _ in range(2):
