@@ -69,6 +69,8 @@ def hammer(
 
 
 def test_a_collection_on_two_workers_holds_under_four_flat_out_clients(router, bus, tmp_path):
+    """About a minute here: a stack of ten services and 144 interactions under load, enough
+    for the collection's first and last tenths to be compared."""
     services = Services(router, bus)
     data = {"AFFORD_DATA_DIR": tmp_path}
     try:
