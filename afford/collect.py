@@ -227,12 +227,13 @@ def cmd_learn(session: zenoh.Session, config, run: str = "", seeds: int = 3) -> 
     alive = {service for service, _ in alive_instances(session, config.robot)}
     if "concept" not in alive:
         print("no concept service up: concepts not learned")
-    for seed in reversed(range(seeds)) if "concept" in alive else ():
-        learned = stages.run(
-            f"concepts, seed {seed}",
-            lambda seed=seed: client.concept.learn(seed=seed, run=trained.run, timeout=3600),
-        )
-        print_concepts(seed, learned)
+    else:
+        for seed in reversed(range(seeds)):
+            learned = stages.run(
+                f"concepts, seed {seed}",
+                lambda seed=seed: client.concept.learn(seed=seed, run=trained.run, timeout=3600),
+            )
+            print_concepts(seed, learned)
     print("where the learning's time went:")
     print("\n".join(f"  {line}" for line in stages.lines()))
     return 0

@@ -13,6 +13,7 @@ op and the server's ``rpc:<op>`` is the bus (encoding, routing, queueing).
 from __future__ import annotations
 
 import json
+import time
 from pathlib import Path
 
 import msgspec
@@ -126,8 +127,6 @@ class Stages:
 
     def run(self, name: str, fn):
         """``fn()``'s result, its stage measured."""
-        import time
-
         before, started = self.poll(), time.monotonic()
         try:
             return fn()

@@ -22,6 +22,7 @@ from collections.abc import Iterator
 
 import numpy as np
 import sklearn
+from sklearn.model_selection import StratifiedKFold
 from sklearn.pipeline import Pipeline, make_pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC, _libsvm
@@ -74,7 +75,21 @@ class _Stream:
 
 
 STREAM = _Stream()
-LARGE = 0  # training rows from which an inner fit is given a precomputed kernel (_Rbf)
+
+
+DEFAULT = {"svc__C": 1.0, "svc__gamma": "scale"}  # SVC's own, where no inner search can run
+
+
+def inner_splits(x: np.ndarray, y: np.ndarray, seed: int, most: int = 3) -> list:
+    """The inner search's stratified, shuffled folds (train, test index pairs): ``most``, or
+    as many as the rarest class has rows; none when that is under two."""
+    _, counts = np.unique(y, return_counts=True)
+    folds = int(min(most, counts.min()))
+    if folds < 2:
+        return []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        return list(StratifiedKFold(folds, shuffle=True, random_state=seed).split(x, y))
 
 
 def candidates(grid: dict[str, list]) -> list[dict]:
@@ -134,21 +149,19 @@ def _fill(scores, x, y, sets, params, splits, seed: int) -> None:
 class _Rbf:
     """Fits of an RBF SVC on standardised training rows ``a``, predicting rows ``b``, by
     LibSVM directly: the same calls with the same arguments as scikit-learn's own ``fit``
-    and ``predict`` (sklearn.svm._base: c_svc, rbf, its defaults), without its per-call
-    validation, which took as long as LibSVM at these sizes (``tests/unit/test_svm.py``
-    checks the two agree). From ``LARGE`` training rows on, the kernel matrices are
-    computed once (per gamma) by numpy and LibSVM is given them (kernel "precomputed"):
-    for 2,000 effects x 130 features that made a fit 3 times faster, and its predictions
-    can differ from the RBF's own in the last bits of a decision value."""
+    and ``predict`` (sklearn.svm._base: c_svc, its defaults), without its per-call
+    validation, which took as long as LibSVM at these sizes. The kernel matrices are
+    computed once per gamma by numpy and LibSVM is given them (kernel "precomputed"): for
+    2,000 effects x 130 features a fit 3 times faster; on the thesis-size run every Table
+    4.1 prediction is the RBF kernel's own (``tests/unit/test_svm.py`` checks the two
+    agree)."""
 
     def __init__(self, a: np.ndarray, b: np.ndarray):
         self.a, self.b = np.ascontiguousarray(a), np.ascontiguousarray(b)
-        self.large = len(self.a) >= LARGE
         self.kernels: dict[float, tuple[np.ndarray, np.ndarray]] = {}
-        if self.large:
-            sq_a, sq_b = (self.a**2).sum(axis=1), (self.b**2).sum(axis=1)
-            self.d_aa = np.maximum(sq_a[:, None] + sq_a[None, :] - 2 * self.a @ self.a.T, 0)
-            self.d_ba = np.maximum(sq_b[:, None] + sq_a[None, :] - 2 * self.b @ self.a.T, 0)
+        sq_a, sq_b = (self.a**2).sum(axis=1), (self.b**2).sum(axis=1)
+        self.d_aa = np.maximum(sq_a[:, None] + sq_a[None, :] - 2 * self.a @ self.a.T, 0)
+        self.d_ba = np.maximum(sq_b[:, None] + sq_a[None, :] - 2 * self.b @ self.a.T, 0)
 
     def gamma(self, value) -> float:
         if value == "scale":
@@ -159,11 +172,9 @@ class _Rbf:
     def fit_predict(self, labels, params: dict, n_classes: int, random_seed: int) -> np.ndarray:
         """The class index predicted for each row of ``b``."""
         gamma = self.gamma(params["svc__gamma"])
-        kernel, train, test = "rbf", self.a, self.b
-        if self.large:
-            if gamma not in self.kernels:
-                self.kernels[gamma] = (np.exp(-gamma * self.d_aa), np.exp(-gamma * self.d_ba))
-            kernel, (train, test) = "precomputed", self.kernels[gamma]
+        if gamma not in self.kernels:
+            self.kernels[gamma] = (np.exp(-gamma * self.d_aa), np.exp(-gamma * self.d_ba))
+        kernel, (train, test) = "precomputed", self.kernels[gamma]
         _libsvm.set_verbosity_wrap(0)  # SVC(verbose=False) sets it before each fit: a global
         with STREAM.shared():
             fitted = _libsvm.fit(

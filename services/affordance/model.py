@@ -26,7 +26,6 @@ from core import parallel, relief, svm
 from core.features import LAYOUT
 
 GRID = {"svc__C": [1.0, 10.0, 100.0, 1000.0], "svc__gamma": ["scale", 0.01, 0.1, 1.0]}
-DEFAULT = {"svc__C": 1.0, "svc__gamma": "scale"}  # SVC's own, where no inner search can run
 KEEP = (8, 16, 32, None)  # the top-k ReliefF features tried (None: every positive weight)
 
 
@@ -115,25 +114,21 @@ def fit_behavior(
     keep (``candidates``), C and gamma by inner cross-validation on this data, then the SVM
     refitted on all of it, with probability estimates unless ``probability`` is off (a
     prediction is the SVM's decision either way; Platt scaling costs five more fits)."""
-    labels, counts = np.unique(y, return_counts=True)
+    labels = np.unique(y)
     if len(labels) == 1:
         return BehaviorModel(selected=np.arange(x.shape[1]), pipeline=None, constant=str(labels[0]))
     ranked = select_features(x, y, selection)
     sets = candidates(ranked, selection, x.shape[1])
-    folds = int(min(3, counts.min()))
     best, best_score, params = (sets[-1], {}), -1.0, {}
-    if folds >= 2:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", UserWarning)
-            cv = StratifiedKFold(folds, shuffle=True, random_state=seed)
-            splits = list(cv.split(x, y))
+    splits = svm.inner_splits(x, y, seed)
+    if splits:
         found = svm.search(x, y, GRID, splits, seed, [columns for _, columns in sets])
         for candidate, (chosen, score) in zip(sets, found, strict=True):
             if score > best_score + 1e-12:
                 best, best_score = (candidate, chosen), score
         params = {**best[1], "features": best[0][0], "keep": len(best[0][1])}
     selected = np.sort(best[0][1])
-    final = svm.fit(x[:, selected], y, best[1] or DEFAULT, seed, probability)
+    final = svm.fit(x[:, selected], y, best[1] or svm.DEFAULT, seed, probability)
     return BehaviorModel(selected=selected, pipeline=final, params=params)
 
 

@@ -290,7 +290,9 @@ class Concept:
     def handle_adverbs(self, req: msg.Adverbs) -> msg.AdverbsReply:
         model = self._current()
         features = self._features(req.features, "features")
-        found = _learner().adverbs.how_it_moves(
+        from services.concept import adverbs  # with the learner: see _learner
+
+        found = adverbs.how_it_moves(
             getattr(model, "adverb_models", {}), req.behavior, features,
             self._affordances(features)[0], model.scale,
         )  # fmt: skip

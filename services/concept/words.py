@@ -40,15 +40,11 @@ def model_name(inputs: str, target: str) -> str:
 def best_params(x: np.ndarray, y: np.ndarray, seed: int = 0) -> dict:
     """C and gamma by an inner stratified search (``core.svm``: GridSearchCV's choice), or
     SVC's own where a class has too few rows to fold."""
-    _, counts = np.unique(y, return_counts=True)
-    if len(counts) < 2:
+    if len(np.unique(y)) < 2:
         raise ValueError(f"only one class ({y[0]!r}) to learn")
-    folds = int(min(3, counts.min()))
-    if folds < 2:
-        return {"svc__C": 1.0, "svc__gamma": "scale"}
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UserWarning)
-        splits = list(StratifiedKFold(folds, shuffle=True, random_state=seed).split(x, y))
+    splits = svm.inner_splits(x, y, seed)
+    if not splits:
+        return dict(svm.DEFAULT)
     ((params, _),) = svm.search(x, y, GRID, splits, seed)
     return params
 

@@ -67,6 +67,7 @@ class _Cast:
     rect: tuple[int, int, int, int]  # rows r0:r1, columns c0:c1
     origin: np.ndarray  # 3, shape frame
     rotation: np.ndarray  # 3 x 3: shape-frame ray = rotation.T @ optical-frame ray
+    triangle: np.ndarray | None = None  # a mesh's: which triangle each ray of rect hit
 
 
 class Hits:
@@ -151,7 +152,10 @@ class Raycaster:
                 continue
             r0, r1, c0, c1 = rect
             d = self.directions(rot, rect)  # the shape-frame rays, one axis at a time
-            t = _intersect(shape, cast.origin.astype(np.float32), d)
+            if shape.kind == "mesh":  # which triangle, kept for the shading
+                t, cast.triangle = _mesh_rect(shape.triangles, cast.origin.astype(np.float32), d)
+            else:
+                t = _intersect(shape, cast.origin.astype(np.float32), d)
             window = depth[r0:r1, c0:c1]  # views: updated in place
             closer = (t < window) & (t > near)
             np.copyto(window, t, where=closer)
@@ -196,9 +200,15 @@ def _intersect(shape: Shape, o: np.ndarray, d: list[np.ndarray]) -> np.ndarray:
         if shape.kind == "cylinder":
             return _cylinder(shape.dims[0], shape.dims[1], o, d)
         if shape.kind == "mesh":
-            dirs = np.stack([a.ravel() for a in d], axis=1)
-            return _mesh(shape.triangles, o, dirs)[0].reshape(d[0].shape)
+            return _mesh_rect(shape.triangles, o, d)[0]
     raise ValueError(f"no ray test for a {shape.kind!r}")
+
+
+def _mesh_rect(triangles: np.ndarray, o: np.ndarray, d: list[np.ndarray]) -> tuple:
+    """``_mesh`` for a rectangle of rays given by components: (t, triangle), its shape."""
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        t, which = _mesh(triangles, o, np.stack([a.ravel() for a in d], axis=1))
+    return t.reshape(d[0].shape), which.reshape(d[0].shape)
 
 
 def _box(half, o, d) -> np.ndarray:
@@ -288,8 +298,7 @@ def _facing(cast: _Cast, p: list[np.ndarray], d: list[np.ndarray]) -> np.ndarray
         side = np.abs(p[0] * d[0] + p[1] * d[1]) / np.float32(r)
         return np.where(np.abs(p[2]) >= h - 1e-4, np.abs(d[2]), side)
     rays = np.stack([a.ravel() for a in d], axis=1)
-    _, which = _mesh(shape.triangles, cast.origin, rays)
-    tri = shape.triangles[which]
+    tri = shape.triangles[cast.triangle.ravel()]  # the triangles the cast found
     face = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
     face /= np.maximum(np.linalg.norm(face, axis=1, keepdims=True), 1e-12)
     return np.abs(np.einsum("ij,ij->i", face, rays)).reshape(d[0].shape)
