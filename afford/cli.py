@@ -99,6 +99,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     size.add_argument("--full", action="store_true", help="the thesis-size set (the default)")
     run.add_argument(
+        "--uniform",
+        action="store_true",
+        help="also collect the set again on placements drawn uniformly over the table (no "
+        "margins) and put its Table 4.1 in the report (about 7 more minutes at full size)",
+    )
+    run.add_argument(
         "--workers",
         type=int,
         help="simulator workers (default: 2 for the thesis-size set on a machine with 2 or "
@@ -252,6 +258,12 @@ def build_parser() -> argparse.ArgumentParser:
     collect.add_argument("--placements", type=int, default=1, help="quick preset: per object")
     collect.add_argument("--full", action="store_true", help="the thesis-size set (413 x 6)")
     collect.add_argument(
+        "--uniform",
+        action="store_true",
+        help="placements drawn uniformly over the table in front of the robot, no margins "
+        "(run <run>-uniform; with --full: Table 4.1 without the margins)",
+    )
+    collect.add_argument(
         "--frames", type=int, default=1, help="Kinect frames per snapshot (averaged; default 1)"
     )
     collect.add_argument(
@@ -289,6 +301,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     learn.add_argument("--run", default="", help="run name (default: the newest)")
     learn.add_argument("--seeds", type=int, default=3, help="fold/SOM seeds (default 3)")
+    evaluate = on_bus(
+        "evaluate",
+        lambda a, c, s: collect_cli.cmd_evaluate(s, c, a.run, a.seeds),
+        help="Table 4.1 of a run (e.g. seed0-full-uniform), the served predictor untouched",
+    )
+    evaluate.add_argument("--run", required=True, help="run name")
+    evaluate.add_argument("--seeds", type=int, default=3, help="fold seeds (default 3)")
     on_bus(
         "novel",
         lambda a, c, s: novel.cmd_novel(s, c),

@@ -13,7 +13,14 @@ from afford import introspect
 from afford import profile as profiling
 from afford.progress import Reporter
 from bus_schema import keys
-from bus_schema.affordance import TOOL_PREFIX, TOOLS_SUFFIX, is_tools_run, tools_run
+from bus_schema.affordance import (
+    TOOL_PREFIX,
+    TOOLS_SUFFIX,
+    UNIFORM_SUFFIX,
+    is_tools_run,
+    is_uniform_run,
+    tools_run,
+)
 from bus_schema.errors import RpcError
 from bus_schema.experiment import Progress as ProgressMsg
 from core.experience import write_csv, write_parquet
@@ -50,7 +57,10 @@ def cmd_collect(session: zenoh.Session, config, args) -> int:
     client = Client(session, config.robot)
     first = client.of(instances[0]).sim
     # computed (minutes) when the shipped set is stale for the code, else read at once
-    placements = msgspec.to_builtins(first.placements(seed=args.seed, timeout=900).placements)
+    uniform = getattr(args, "uniform", False)
+    placements = msgspec.to_builtins(
+        first.placements(seed=args.seed, uniform=uniform, timeout=900).placements
+    )
     tools = getattr(args, "tools", False)
     if tools and args.full:  # the first few placements of each object (some far: 14 of 105)
         per = getattr(args, "tool_placements", None) or TOOL_PLACEMENTS
@@ -63,7 +73,8 @@ def cmd_collect(session: zenoh.Session, config, args) -> int:
             chosen += mine[: args.placements]
         placements = chosen
     run = args.run or f"seed{args.seed}-{'full' if args.full else 'quick'}"
-    settings = {"seed": args.seed, "full": args.full, "frames": args.frames}
+    run += UNIFORM_SUFFIX if uniform and not is_uniform_run(run) else ""
+    settings = {"seed": args.seed, "full": args.full, "frames": args.frames, "uniform": uniform}
     layout = LAYOUT
     if tools:
         known = sorted(e.name for e in first.catalogue().objects if e.tool)
@@ -194,27 +205,7 @@ def cmd_learn(session: zenoh.Session, config, run: str = "", seeds: int = 3) -> 
     stages = profiling.Stages(session, config.robot)
     trained = stages.run("train the predictors", lambda: affordance.train(run=run))
     print(f"trained {trained.model} on run {trained.run} in {trained.seconds:.1f} s")
-    for seed in range(seeds):
-        reply = stages.run(
-            f"Table 4.1, fold seed {seed}",
-            lambda seed=seed: affordance.evaluate(folds=5, seed=seed, run=trained.run),
-        )
-        grouped = stages.run(
-            f"Table 4.1 by object, fold seed {seed}",
-            lambda seed=seed: affordance.evaluate(
-                folds=5, seed=seed, run=trained.run, by_object=True
-            ),
-        )
-        print(f"Table 4.1, fold seed {seed} (by object: folds grouped by object)")
-        header = f"{'behavior':<13} {'samples':>7} {'avg %':>6} {'max %':>6} {'min %':>6}"
-        print(f"{header} {'by object %':>11}")
-        for behavior, row in reply.behaviors.items():
-            stats = f"{row.avg:>6.1f} {row.max:>6.1f} {row.min:>6.1f}"
-            strict = grouped.behaviors.get(behavior)
-            strict_text = f"{strict.avg:>11.1f}" if strict is not None else f"{'–':>11}"
-            print(f"{behavior:<13} {row.samples:>7} {stats} {strict_text}")
-        for behavior, why in reply.skipped.items():
-            print(f"{behavior:<13} not evaluated: {why}")
+    table_4_1(affordance, trained.run, seeds, stages)
     reply = stages.run(
         "ablation: pose and size only",
         lambda: affordance.evaluate(folds=5, seed=0, run=trained.run, selection="geometry"),
@@ -239,6 +230,43 @@ def cmd_learn(session: zenoh.Session, config, run: str = "", seeds: int = 3) -> 
     return 0
 
 
+def table_4_1(affordance, run: str, seeds: int, stages) -> None:
+    """Cross-validate the predictors on ``run`` (5 folds, stratified and grouped by object,
+    each fold seed) and print Table 4.1; the affordance service keeps each evaluation for
+    the report. The served predictor is not touched."""
+    for seed in range(seeds):
+        reply = stages.run(
+            f"Table 4.1, fold seed {seed}",
+            lambda seed=seed: affordance.evaluate(folds=5, seed=seed, run=run),
+        )
+        grouped = stages.run(
+            f"Table 4.1 by object, fold seed {seed}",
+            lambda seed=seed: affordance.evaluate(folds=5, seed=seed, run=run, by_object=True),
+        )
+        print(f"Table 4.1 of {run}, fold seed {seed} (by object: folds grouped by object)")
+        header = f"{'behavior':<13} {'samples':>7} {'avg %':>6} {'max %':>6} {'min %':>6}"
+        print(f"{header} {'by object %':>11}")
+        for behavior, row in reply.behaviors.items():
+            stats = f"{row.avg:>6.1f} {row.max:>6.1f} {row.min:>6.1f}"
+            strict = grouped.behaviors.get(behavior)
+            strict_text = f"{strict.avg:>11.1f}" if strict is not None else f"{'–':>11}"
+            print(f"{behavior:<13} {row.samples:>7} {stats} {strict_text}")
+        for behavior, why in reply.skipped.items():
+            print(f"{behavior:<13} not evaluated: {why}")
+
+
+def cmd_evaluate(session: zenoh.Session, config, run: str, seeds: int = 3) -> int:
+    """``afford evaluate --run RUN``: Table 4.1 of a run (a uniform one, say) without
+    training the served predictor on it."""
+    client = Client(session, config.robot, timeout=1800)
+    try:
+        table_4_1(client.affordance, run, seeds, profiling.Stages(session, config.robot))
+    except RpcError as exc:
+        print(f"afford evaluate: {exc.message}", file=sys.stderr)
+        return 1
+    return 0
+
+
 def print_concepts(seed: int, learned) -> None:
     """The figures of one seed's concept learning (a ``learn`` reply), a few lines."""
     soms = " ".join(f"{k} {v['accuracy']:.1f}" for k, v in learned.soms.items())
@@ -249,6 +277,11 @@ def print_concepts(seed: int, learned) -> None:
     print(f"concepts, seed {seed}: SOM % {soms}; SVL {learned.svl['avg']:.1f}")
     print(f"  distances % {dist}")
     print(f"  words % {words}")
+    chosen = " ".join(
+        f"{target}:{c['model']} (by object, chosen without the fold: {c['held_out']:.1f})"
+        for target, c in learned.naming.items()
+    )
+    print(f"  naming models {chosen or 'none chosen'}")
     relative = " ".join(
         f"{pair}:{name} {r['avg']:.0f}/{r['novel_pairs'] or 0:.0f}"
         for pair, models in learned.relative.items() if isinstance(models, dict)

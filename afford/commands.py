@@ -10,6 +10,7 @@ import sys
 from afford import collect as collect_cli
 from afford import novel, report, stack
 from afford.launcher import LauncherConfig
+from bus_schema.affordance import UNIFORM_SUFFIX
 from services.common.bus import alive_instances, close_session, open_session
 from services.common.client import Client
 from services.common.config import load_config
@@ -84,7 +85,7 @@ def run(args: argparse.Namespace, config: LauncherConfig) -> int:
         if code == 0:
             code = stack.cmd_status(config)
         if code == 0:
-            code = run_steps(config, full=not args.quick)
+            code = run_steps(config, full=not args.quick, uniform=args.uniform)
     except Exception as exc:  # a failed step still takes the stack down
         print(f"afford run: {type(exc).__name__}: {exc}", file=sys.stderr)
         code = 1
@@ -150,7 +151,7 @@ def view(args: argparse.Namespace, config: LauncherConfig, session) -> int:
     return view.cmd_view(session, config.robot, args.output, args.duration, args.frames)
 
 
-def run_steps(config: LauncherConfig, full: bool = True) -> int:
+def run_steps(config: LauncherConfig, full: bool = True, uniform: bool = False) -> int:
     """The main job's steps on the running stack: collect the experiment (each worker is
     calibrated first) and the tool pushes, train and evaluate the affordance predictors,
     learn the concepts, classify the novel objects, and write the report; with no
@@ -179,6 +180,12 @@ def run_steps(config: LauncherConfig, full: bool = True) -> int:
                 code = collect_cli.cmd_learn(session, config)
             if code == 0 and "concept" in services:
                 code = novel.cmd_novel(session, config)
+            if code == 0 and uniform:  # Table 4.1 without the placements' margins
+                flat = argparse.Namespace(**{**vars(preset), "uniform": True})
+                code = collect_cli.cmd_collect(session, config, flat)
+                if code == 0 and "affordance" in services:
+                    run = f"seed0-{'full' if full else 'quick'}{UNIFORM_SUFFIX}"
+                    code = collect_cli.cmd_evaluate(session, config, run)
             if code == 0:
                 code = report.cmd_report(session, config, argparse.Namespace(output=None))
             return code

@@ -183,6 +183,47 @@ class Report:
             ),
         )
 
+    def table_4_1_uniform(self) -> None:
+        """Table 4.1 of the uniform run beside the margin run's (``afford run --uniform``,
+        or ``afford collect --full --uniform`` and ``afford evaluate --run ...``)."""
+        flat = newest_group(self.models, "evaluation-uniform")
+        if not flat:
+            return
+        flat_object = newest_group(self.models, "evaluation-uniform-object")
+        margin = newest_group(self.models, "evaluation")
+        margin_object = newest_group(self.models, "evaluation-object")
+        rows = []
+        for b in BEHAVIORS:
+            cells = []
+            for group in (flat, flat_object, margin, margin_object):
+                values = [e["behaviors"][b]["avg"] for e in group if b in e["behaviors"]]
+                cells.append(mean_sd(values))
+            labels = flat[0].get("labels", {}).get(b, {})
+            total = sum(labels.values()) or 1
+            top = ", ".join(
+                f"{k} {100 * v / total:.0f}"
+                for k, v in sorted(labels.items(), key=lambda kv: -kv[1])
+            )
+            rows.append([b, top or "–", *cells])
+        seeds = ", ".join(str(e["seed"]) for e in flat)
+        self.section(
+            "Table 4.1 without the placements' margins (uniform placements)",
+            table_html(
+                [
+                    "behavior",
+                    "labels % (uniform)",
+                    "uniform avg %",
+                    "uniform by object %",
+                    "margins avg %",
+                    "margins by object %",
+                ],
+                rows,
+                f"Run {flat[0]['run']}: the same number of placements drawn uniformly over the "
+                "table in front of the robot with no margin to the arms' reach "
+                f"(sim/uniform.py); 5-fold CV, fold seeds {seeds}",
+            ),  # fmt: skip
+        )
+
     # --- the page ---------------------------------------------------------------------
 
     def build(self) -> Path:
@@ -196,6 +237,7 @@ class Report:
         report_extras.placement_map(self, items)
         report_extras.relief_families(self, items)
         self.table_4_1()
+        self.table_4_1_uniform()
         model = None
         if concepts:
             with open(Path(concepts[0]["_dir"]) / concepts[0]["file"], "rb") as handle:

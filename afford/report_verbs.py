@@ -17,13 +17,21 @@ def verbs(report, concepts: list[dict], model) -> None:
         values = [c["results"]["soms"][name]["accuracy"] for c in concepts]
         only = [c["results"]["soms"][name].get("effect_only") for c in concepts]
         rows.append([name, mean_sd(values), mean_sd(only), thesis[name]])
+    printed = [c["results"]["soms"].get("Type-I-sum") for c in concepts]
+    if all(printed):  # the ablation: Eq. 3.1 as printed (its magnitude)
+        rows.append(["Type-I as printed, |sum (v - w)|",
+                     mean_sd([p["accuracy"] for p in printed]),
+                     mean_sd([p.get("effect_only") for p in printed]), "–"])  # fmt: skip
     rows.append(["SVL", mean_sd([c["results"]["svl"]["avg"] for c in concepts]), "–",
                  thesis["SVL"]])  # fmt: skip
     seeds = ", ".join(str(c["seed"]) for c in concepts)
     table = table_html(
         ["method", "accuracy %", "language withheld %", "thesis %"],
         rows,
-        f"Verb categories vs ground truth; best of the trials per seed; seeds {seeds}",
+        f"Verb categories vs ground truth; best of the trials per seed; seeds {seeds}. "
+        "Type-I is the city-block distance, Type-0 each node's majority label "
+        "(METHOD.md's readings); every map's effects weighted by feature family "
+        "(1/sqrt of its size)",
     )
     parts = [table]
     if model is not None:

@@ -9,39 +9,52 @@ import json
 from afford.report_html import guess, mean_sd, table_html
 from bus_schema.sim import BEHAVIORS, EFFECTS
 
+#: the word models in the report's columns: the thesis's three, then past it the naming
+#: candidate on affordances and appearance together (AS) and A48 + manner (A48M)
+WORD_INPUTS = ("A48", "A8", "S", "AS", "A48M")
+
+
+def _name(source: str, target: str) -> str:
+    suffix = "NL" if target == "noun" else "AL"
+    return f"{source}{suffix}" if source == "S" else f"{source}-{suffix}"
+
 
 def words(report, concepts: list[dict]) -> None:
     thesis = report.thesis["table_4_4_adjective_accuracy_5fold_pct"]
-    rows = []
-    for pair in ("edgy-round", "short-tall", "thin-thick"):
-        row = [pair]
-        for name in ("A48-AL", "A8-AL", "SAL"):
-            key = f"{name}:{pair}"
-            row.append(mean_sd([c["results"]["words"][key].get("avg") for c in concepts]))
-            row.append(mean_sd([c["results"]["words"][key].get("by_object") for c in concepts]))
-            row.append(thesis[pair][name])
-        rows.append(row)
-    headers = ["pair"]
-    for name in ("A48-AL", "A8-AL", "SAL"):
-        headers += [f"{name} %", f"{name} by object %", f"{name} thesis"]
     nouns = report.thesis["noun_accuracy_5fold_pct"]
-    noun_rows = [
-        [name,
-         mean_sd([c["results"]["words"][f"{name}:noun"].get("avg") for c in concepts]),
-         mean_sd([c["results"]["words"][f"{name}:noun"].get("by_object")
-                   for c in concepts]),
-         nouns[name]]
-        for name in ("A48-NL", "A8-NL", "SNL")
-    ]  # fmt: skip
+    rows = []
+    for target in ("edgy-round", "short-tall", "thin-thick", "noun"):
+        for source in WORD_INPUTS:
+            name = _name(source, target)
+            cells = [c["results"]["words"].get(f"{name}:{target}", {}) for c in concepts]
+            if not any("avg" in cell for cell in cells):
+                continue
+            chosen = [c["results"].get("naming", {}).get(target, {}) for c in concepts]
+            picked = sum(ch.get("model") == name for ch in chosen)
+            held = [ch.get("held_out") for ch in chosen if ch.get("model") == name]
+            mark = f"{picked} of {len(concepts)}" if picked else ""
+            if held:
+                mark += f" (held out {mean_sd(held)})"
+            source_thesis = nouns if target == "noun" else thesis[target]
+            rows.append([
+                target if source == WORD_INPUTS[0] else "", name,
+                mean_sd([cell.get("avg") for cell in cells]),
+                mean_sd([cell.get("by_object") for cell in cells]),
+                source_thesis.get(name, "–"), mark,
+            ])  # fmt: skip
     report.section(
         "Table 4.4 and nouns: adjective and noun learning",
         table_html(
-            headers,
+            ["target", "model", "accuracy %", "by object %", "thesis %", "names by default"],
             rows,
-            "5-fold CV over noun instances; 'by object': folds grouped by "
-            "object, so the test objects were never seen",
-        ),  # fmt: skip
-        table_html(["model", "accuracy %", "by object %", "thesis %"], noun_rows),
+            "5-fold CV over noun instances; 'by object': folds grouped by object, so the test "
+            "objects were never seen (the affordance predictors behind A48, A8, AS and A48M "
+            "were trained on every object). 'names by default': in how many seeds the "
+            "by-object ranking chose the model for the language, and the by-object figure "
+            "of that choice made without the fold it is scored on. AS: A48 and appearance "
+            "side by side; A48M: A48 and the adverb models' manner probabilities of each "
+            "push and the pull (past the thesis; not a naming candidate)",
+        ),
     )
 
 

@@ -73,6 +73,9 @@ def main() -> int:
         if "avg" in row:
             name = key.replace(":", "_")
             print(f"{name} {row['avg']:.1f} % (by object {row['by_object']:.1f} %)")
+    for target, chosen in model.naming.items():
+        print(f"naming_{target} {chosen['model']} (by object, chosen without the fold: "
+              f"{chosen['held_out']:.1f} %)")  # fmt: skip
     for pair, row in model.relative_accuracy.items():
         for name, figures in row.items() if isinstance(row, dict) else ():
             print(

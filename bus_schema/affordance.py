@@ -35,9 +35,17 @@ def is_tools_run(run: str) -> bool:
     return run.endswith(TOOLS_SUFFIX)
 
 
+#: the suffix of a run collected on the uniform placements (``afford collect --uniform``)
+UNIFORM_SUFFIX = "-uniform"
+
+
+def is_uniform_run(run: str) -> bool:
+    return run.endswith(UNIFORM_SUFFIX)
+
+
 #: A run's name: what ``afford collect --run`` takes (letters, digits, ``-_.``); where it
 #: may be left out (``RunName``) the empty name means the newest run (the newest that is
-#: not a tool run).
+#: not a tool run nor a uniform one).
 NewRunName = Annotated[str, msgspec.Meta(pattern=r"^[A-Za-z0-9_.-]{1,64}$")]
 RunName = Annotated[str, msgspec.Meta(pattern=r"^[A-Za-z0-9_.-]{0,64}$")]
 

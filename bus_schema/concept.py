@@ -36,7 +36,10 @@ class LearnReply(Reply):
     seconds: per stage; relative: per adjective pair and model (AS, P) the accuracy of
     the relative adjectives over pairs and on novel pairs (or why they were skipped);
     adverbs: per moving behavior and adverb pair, the words' counts, chance and each
-    model's (A48, S) accuracy, stratified and by object (or why they were skipped)."""
+    model's (A48, S) accuracy, stratified and by object (or why they were skipped);
+    naming: per target (noun, each adjective pair) the model that names by default (the
+    first of A48, A8, S, AS by the by-object cross-validation) and ``held_out``, the
+    by-object figure of that choice made without the fold it is scored on."""
 
     model: str
     run: str
@@ -49,6 +52,7 @@ class LearnReply(Reply):
     seconds: dict[str, float]
     relative: dict = {}
     adverbs: dict = {}
+    naming: dict[str, dict] = {}
 
 
 class Categories(Request, tag="categories"):
@@ -97,9 +101,12 @@ class PrototypeReply(Reply):
 
 class Classify(Request, tag="classify"):
     """Noun and adjectives of an object from its feature vector (the perception layout),
-    by every model (A48, A8, appearance), with confidences."""
+    by every model (A48, A8, appearance, both, A48 + manner), with confidences. ``views``
+    instead of ``features``: several snapshots of one object that did not move between
+    them (a perception track's); each model's probabilities are the mean over them."""
 
-    features: list[float]
+    features: list[float] = []
+    views: list[list[float]] = []
 
 
 class WordGuess(Reply):
@@ -111,10 +118,14 @@ class WordGuess(Reply):
 class ClassifyReply(Reply):
     """targets: ``noun`` and each adjective pair -> model name -> guess; a8: the object's
     A8 as the words see it (the object put at the run's median position, as they were
-    learned)."""
+    learned; the mean over the views); naming: target -> the model that names by default
+    (the one the by-object cross-validation ranked first, ``afford learn`` prints it);
+    views: how many views were fused."""
 
     targets: dict[str, dict[str, WordGuess]]
     a8: list[float]
+    naming: dict[str, str] = {}
+    views: int = 1
 
 
 class Categorise(Request, tag="categorise"):

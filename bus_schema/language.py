@@ -24,14 +24,35 @@ class Clause(Reply):
     answer: str
 
 
+class Named(Reply):
+    """What the robot calls an object on the table: its likeliest noun and that word's
+    probability, its likeliest adjective of each pair (pair -> word) and each one's
+    probability, and how sure the noun is said (``certainty``: sure, probably, or unsure:
+    the runner-up ``alternative`` too close to tell apart); ``views``: the snapshots the
+    words were fused from (0: perception has not seen it alone); ``stale``: not seen alone
+    now, the words from its last views."""
+
+    id: int
+    noun: str
+    confidence: float
+    certainty: str = "sure"
+    alternative: str = ""
+    adjectives: dict[str, str] = {}
+    confidences: dict[str, float] = {}
+    views: int = 0
+    stale: bool = False
+
+
 class AskReply(Reply):
     """status: ok; unknown_words (``unknown`` lists them); not_understood; ambiguous (a
-    question back, e.g. which of two boxes); refused (no such object, not learned yet)."""
+    question back, e.g. which of two boxes); refused (no such object, not learned yet).
+    ``objects``: the table as the answer saw it (empty when it looked at none)."""
 
     answer: str
     status: str
     clauses: list[Clause] = []
     unknown: list[str] = []
+    objects: list[Named] = []
 
 
 class OddOneOut(Request, tag="odd_one_out"):
@@ -63,7 +84,8 @@ class OddOneOutReply(Reply):
     """``odd``: the id of the object that does not belong, -1 when no single one stands
     out (a tie, or nothing differs); ``answer``: the same in words; per object its score
     (the weighted count of its standouts, ``services/language/odd.py``); naming: the word
-    models that named the objects (``noun``, ``adjective``)."""
+    models that named the objects (``noun``, ``adjective``: the setting, ``auto`` or a
+    model; and per target, ``noun`` and each pair, the model used)."""
 
     odd: int
     answer: str

@@ -205,10 +205,13 @@ class Catalogue(Request, tag="catalogue"):
 
 
 class Placements(Request, tag="placements"):
-    """The experiment's placements of the catalogue objects (thesis: 413), seeded."""
+    """The experiment's placements of the catalogue objects (thesis: 413), seeded: each
+    clearly inside the arms' reach or clearly beyond it (margins), or with ``uniform``
+    drawn uniformly over the table in front of the robot (no margins)."""
 
     seed: int = 0
     total: Annotated[int, msgspec.Meta(ge=1, le=10000)] = 413
+    uniform: bool = False
 
 
 # --- replies ----------------------------------------------------------------------------

@@ -23,7 +23,7 @@ import msgspec
 import numpy as np
 
 from bus_schema import affordance as msg
-from bus_schema.affordance import is_tools_run
+from bus_schema.affordance import is_tools_run, is_uniform_run
 from bus_schema.errors import BadRequest, NotFound, RequestError
 from bus_schema.sim import BEHAVIORS, EFFECTS, TOOL_BEHAVIORS
 from core import parallel
@@ -145,8 +145,8 @@ class Affordance:
                 code="not_ready",
             )
         if not run:
-            hand = [r for r in runs if not is_tools_run(r)]
-            run = hand[-1] if hand else runs[-1]
+            hand = [r for r in runs if not is_tools_run(r) and not is_uniform_run(r)]
+            run = hand[-1] if hand else runs[-1]  # a uniform run only when named
         if run not in runs:
             raise NotFound(f"no run {run!r}; runs: {runs}", field="run")
         return run
@@ -321,6 +321,7 @@ class Affordance:
         self.models_dir.mkdir(parents=True, exist_ok=True)
         tag = (
             ("-tools" if is_tools_run(run) else "")
+            + ("-uniform" if is_uniform_run(run) else "")
             + ("" if req.selection == "relief" else f"-{req.selection}")
             + ("-object" if req.by_object else "")
         )

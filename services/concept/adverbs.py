@@ -172,3 +172,21 @@ def predict(models: dict, behavior: str, inputs: dict[str, np.ndarray]) -> dict[
                 "label": label, "confidence": confidence, "probabilities": proba
             }  # fmt: skip
     return out
+
+
+def manner(models: dict, a48: np.ndarray) -> np.ndarray:
+    """How each moving behavior would move each object, as numbers: per behavior and adverb
+    pair (``MOVING`` x ``motion.PAIRS`` order), the A48 model's probability of the pair's
+    first word (near, sliding, smoothly); 0.5 where that pair was not learned. ``a48``: N x
+    48, the objects' affordance vectors."""
+    a48 = np.atleast_2d(a48)
+    columns = []
+    for behavior in MOVING:
+        for pair in motion.PAIRS:
+            fitted = models.get(behavior, {}).get(pair, {}).get("A48")
+            if fitted is None:
+                columns.append(np.full(len(a48), 0.5))
+                continue
+            first = list(map(str, fitted.classes_)).index(motion.WORDS[pair][0])
+            columns.append(fitted.predict_proba(a48)[:, first])
+    return np.column_stack(columns)

@@ -43,7 +43,7 @@ from sklearn.model_selection import StratifiedKFold
 from bus_schema.sim import EFFECTS
 from core import distances, parallel, relief
 from core.parallel import delayed
-from core.vocabulary import PAIR_OF
+from core.vocabulary import PAIR_OF, PAIRS
 from services.concept import adverbs, prototypes, relative, som, words
 
 #: objects' features (N x F) -> their A48 (N x 48) and A8 (N x 8) affordance vectors
@@ -108,6 +108,8 @@ class ConceptModel:
     word_pose: dict = dataclasses.field(default_factory=dict)  # WORD_POSE -> the run's median
     adverb_models: dict = dataclasses.field(default_factory=dict)  # behavior -> pair -> fit
     adverb_accuracy: dict = dataclasses.field(default_factory=dict)
+    #: target (noun, each pair) -> {"model": the naming model, "held_out": its honest figure}
+    naming: dict = dataclasses.field(default_factory=dict)
 
     def categorise(self, effect: np.ndarray, distance: str) -> tuple[str, dict[str, float]]:
         """The effect category of a raw effect vector under ``distance``."""
@@ -142,24 +144,63 @@ def instances_of(items) -> list[Instance]:
     return list(seen.values())
 
 
-def som_inputs(effects: np.ndarray, labels: np.ndarray, presence: int, language: bool):
-    """SOM input rows: continuous effects shifted to [0, 1], the presence change raw, and
-    the label index last when ``language``."""
+#: the surface features' name stems (each a histogram and its statistics: one family)
+SURFACES = ("azimuth", "zenith", "curv_min", "curv_max", "shape_index")
+
+
+def family(name: str) -> str:
+    """A feature's family: its surface (``SURFACES``: 20 bins and 5 statistics), ``pos``
+    (x, y, z), ``dim`` (x, y, z), or the feature itself (theta, presence)."""
+    for stem in (*SURFACES, "pos", "dim"):
+        if name.startswith(stem + "_"):
+            return stem
+    return name
+
+
+def family_weights(names: list[str]) -> np.ndarray:
+    """The effect features' weights in every SOM (METHOD.md's reading: one stated rule for
+    all types): a feature of a family of k features weighs 1/sqrt(k), so each family has
+    the same squared length whatever its size, and the 125 surface slots do not drown the
+    3 position changes the effect words are about. Chosen on synthetic effects (the
+    labels in a few position slots, noise in the surfaces; tests/unit/test_concept.py)
+    before the run's accuracy was looked at: of none, 1/k and 1/sqrt(k) it gave the best
+    Type-0 maps of every kind on the harder set."""
+    sizes: dict[str, int] = {}
+    for name in names:
+        sizes[family(name)] = sizes.get(family(name), 0) + 1
+    return np.array([1.0 / np.sqrt(sizes[family(n)]) for n in names])
+
+
+def som_inputs(
+    effects: np.ndarray,
+    labels: np.ndarray,
+    presence: int,
+    language: bool,
+    weights: np.ndarray | None = None,
+):
+    """SOM input rows: continuous effects shifted to [0, 1] and weighted (``weights``, one
+    per feature; ``family_weights``), the presence change raw, and the label index last
+    when ``language``."""
     x = (effects + 1.0) / 2.0
+    if weights is not None:
+        x = x * weights
     x[:, presence] = effects[:, presence]
     if language:
         x = np.column_stack([x, [EFFECTS.index(lab) for lab in labels]])
     return x
 
 
-def verb_jobs(effects, labels, presence: int, *, trials: int, epochs: int, seed: int) -> list:
+def verb_jobs(
+    effects, labels, presence: int, weights, *, trials: int, epochs: int, seed: int
+) -> list:
     """The SOM jobs: Types I-III with the language feature, then the same maps without it
-    (Type-0), the best of ``trials`` seeded maps each."""
+    (Type-0), then the ablation (Type-I as printed, with language), the best of ``trials``
+    seeded maps each."""
     truth = np.array([EFFECTS.index(lab) for lab in labels])
     jobs = []
-    for language in (True, False):
-        x = som_inputs(effects, labels, presence, language=language)
-        for kind in som.KINDS:
+    for language, kinds in ((True, som.KINDS), (False, som.KINDS), (True, som.ABLATIONS)):
+        x = som_inputs(effects, labels, presence, language=language, weights=weights)
+        for kind in kinds:
             jobs.append(delayed(som.best_of_trials)(
                 kind, x, truth, n_labels=len(EFFECTS), discrete=(presence,), language=language,
                 trials=trials, epochs=epochs, seed=seed,
@@ -167,20 +208,22 @@ def verb_jobs(effects, labels, presence: int, *, trials: int, epochs: int, seed:
     return jobs
 
 
-def verb_results(results: list, effects, labels, presence: int):
+def verb_results(results: list, effects, labels, presence: int, weights):
     """The SOM figures per type and the best map of each type with language, from the
     results of ``verb_jobs`` (in its order)."""
     truth = np.array([EFFECTS.index(lab) for lab in labels])
     out, maps = {}, {}
-    x = som_inputs(effects, labels, presence, language=True)
-    for kind, (best, score, scores) in zip(som.KINDS, results[:3], strict=True):
+    x = som_inputs(effects, labels, presence, language=True, weights=weights)
+    kinds = som.KINDS + som.ABLATIONS
+    with_language = [*results[:3], *results[6:]]
+    for kind, (best, score, scores) in zip(kinds, with_language, strict=True):
         out[f"Type-{kind}"] = {
             "accuracy": 100 * score,
             "effect_only": 100 * som.accuracy(best, x, truth, use_language=False),
             "trials": [100 * s for s in scores],
         }
         maps[f"Type-{kind}"] = best
-    type0 = zip(som.KINDS, results[3:], strict=True)
+    type0 = zip(som.KINDS, results[3:6], strict=True)
     score, kind, scores = max((score, kind, scores) for kind, (_, score, scores) in type0)
     out["Type-0"] = {"accuracy": 100 * score, "kind": kind, "trials": [100 * s for s in scores]}
     return out, maps
@@ -256,11 +299,14 @@ def learn(
 
     started = time.perf_counter()
     progress("verb categories (SOM types 0, I, II, III) and the SVL baseline")
-    maps_jobs = verb_jobs(effects, labels, presence, trials=trials, epochs=epochs, seed=seed)
+    weights = family_weights(names)
+    maps_jobs = verb_jobs(
+        effects, labels, presence, weights, trials=trials, epochs=epochs, seed=seed
+    )
     with ThreadPoolExecutor(1) as side:  # the maps (Python loops) on processes, meanwhile
         maps_done = side.submit(parallel.run, maps_jobs, processes=True)
         svl_scores = parallel.run(svl_jobs(effects, labels, folds, seed))  # LibSVM: threads
-        soms, maps = verb_results(maps_done.result(), effects, labels, presence)
+        soms, maps = verb_results(maps_done.result(), effects, labels, presence, weights)
     best_som = max(("Type-I", "Type-II", "Type-III"), key=lambda k: soms[k]["accuracy"])
     svl = {"avg": 100 * float(np.mean(svl_scores)), "folds": [100 * s for s in svl_scores]}
     seconds["verbs"] = time.perf_counter() - started
@@ -268,34 +314,59 @@ def learn(
     started = time.perf_counter()
     progress("effect prototypes (RGNG) and distances")
     chosen = maps[best_som]
-    x = som_inputs(effects, labels, presence, language=True)
+    x = som_inputs(effects, labels, presence, language=True, weights=weights)
     category = np.array(EFFECTS)[chosen.categories(x)]
     effect_protos = prototypes.build(effects, category, names, "effect", seed=seed)
     members = {c: effects[category == c] for c in effect_protos.categories}
     dist_acc = distance_accuracy(effects, labels, names, folds=folds, seed=seed)
     seconds["prototypes"] = time.perf_counter() - started
 
-    started = time.perf_counter()
-    progress("adjectives and nouns (A48, A8, appearance)")
     insts = instances_of(items)
     pose = {n: float(np.median([i.appearance[names.index(n)] for i in insts])) for n in WORD_POSE}
     a48s, a8s = affordances(np.array([word_view(i.appearance, names, pose) for i in insts]))
     for inst, a48, a8 in zip(insts, a48s, a8s, strict=True):
         inst.a48, inst.a8 = a48, a8
+    objects = np.array([i.object for i in insts])
+    missing = sorted(set(objects) - set(catalogue or {}))
+    if catalogue is None:
+        truthless = "no simulator answered with the objects' sizes"
+    elif missing:
+        truthless = f"no true size for {', '.join(missing[:3])}"
+    else:
+        truthless = ""
+
+    started = time.perf_counter()
+    adverb_models: dict = {}
+    if truthless:  # the adverbs' tutor needs the objects' true sizes
+        adverb_acc: dict = {"skipped": truthless}
+    else:
+        progress("adverbs (how the moves went)")
+        adverb_models, adverb_acc = adverbs.learn_run(
+            items, affordances, scale, catalogue, folds=folds, seed=seed
+        )
+    seconds["adverbs"] = time.perf_counter() - started
+
+    started = time.perf_counter()
+    progress("adjectives and nouns (A48, A8, appearance, both; A48 + manner)")
+    extra = {}
+    if adverb_models:  # past the thesis: do affordances with how things move name objects?
+        a48 = np.array([i.a48 for i in insts])
+        extra["A48M"] = np.hstack([a48, adverbs.manner(adverb_models, a48)])
     models, word_acc, adjective_protos, appearance, nouns = words.learn(
-        insts, scale, folds=folds, seed=seed
+        insts, scale, folds=folds, seed=seed, extra=extra
     )
+    naming = {}
+    for target in ("noun", *PAIRS):
+        chosen, held = words.choose(word_acc, target)
+        if chosen is not None:
+            naming[target] = {"model": chosen, "held_out": held}
     noun_protos = prototypes.build(appearance, nouns, names, "noun", seed=seed)
     seconds["words"] = time.perf_counter() - started
 
     started = time.perf_counter()
-    objects = np.array([i.object for i in insts])
-    missing = sorted(set(objects) - set(catalogue or {}))
     relative_models: dict = {}
-    if catalogue is None:
-        relative_acc: dict = {"skipped": "no simulator answered with the objects' sizes"}
-    elif missing:
-        relative_acc = {"skipped": f"no true size for {', '.join(missing[:3])}"}
+    if truthless:
+        relative_acc: dict = {"skipped": truthless}
     else:
         progress("relative adjectives (pairs of objects)")
         a48 = np.array([i.a48 for i in insts])
@@ -303,17 +374,6 @@ def learn(
             a48, appearance, list(names), objects, catalogue, folds=folds, seed=seed
         )
     seconds["relative"] = time.perf_counter() - started
-
-    started = time.perf_counter()
-    adverb_models: dict = {}
-    if "skipped" in relative_acc:  # the same truth: the objects' true sizes
-        adverb_acc: dict = {"skipped": relative_acc["skipped"]}
-    else:
-        progress("adverbs (how the moves went)")
-        adverb_models, adverb_acc = adverbs.learn_run(
-            items, affordances, scale, catalogue, folds=folds, seed=seed
-        )
-    seconds["adverbs"] = time.perf_counter() - started
     return ConceptModel(
         names=list(names),
         scale=scale,
@@ -340,6 +400,7 @@ def learn(
         word_pose=pose,
         adverb_models=adverb_models,
         adverb_accuracy=adverb_acc,
+        naming=naming,
     )
 
 
@@ -361,14 +422,23 @@ def compare(model: ConceptModel, a: tuple[np.ndarray, np.ndarray], b: tuple, adj
 
 
 def classify(model: ConceptModel, features: np.ndarray, a48: np.ndarray, a8: np.ndarray):
-    """Noun and adjectives of one object, by every model, with confidences."""
+    """Noun and adjectives of one object, by every model, with confidences. With several
+    views (``features``, ``a48``, ``a8`` each one row per view: snapshots of one object that
+    did not move between them), each model's probabilities are the mean over the views."""
+    features, a48, a8 = np.atleast_2d(features), np.atleast_2d(a48), np.atleast_2d(a8)
     inputs = {"A48": a48, "A8": a8, "S": model.scale.features(features)}
+    inputs["AS"] = np.hstack([a48, inputs["S"]])
     out: dict[str, dict] = {}
     for key, svm in model.word_models.items():
         name, target = key.split(":")
-        source = "S" if name.startswith("S") else name.split("-")[0]
-        label, confidence, proba = words.predict(svm, inputs[source])
+        source = "S" if name in ("SAL", "SNL") else name.split("-")[0]
+        if source == "A48M" and "A48M" not in inputs:
+            inputs["A48M"] = np.hstack([a48, adverbs.manner(model.adverb_models, a48)])
+        proba = svm.predict_proba(inputs[source]).mean(axis=0)
+        classes = [str(c) for c in svm.classes_]
+        k = int(np.argmax(proba))
         out.setdefault(target, {})[name] = {
-            "label": label, "confidence": confidence, "probabilities": proba
+            "label": classes[k], "confidence": float(proba[k]),
+            "probabilities": dict(zip(classes, proba.tolist(), strict=True)),
         }  # fmt: skip
     return out

@@ -42,6 +42,10 @@ def _learner():
     return learn
 
 
+#: the most views one classify fuses (a track's recent snapshots)
+MAX_VIEWS = 50
+
+
 class Concept:
     def __init__(self, node: Node):
         self.node = node
@@ -197,6 +201,7 @@ class Concept:
             seconds=model.seconds,
             relative=model.relative_accuracy,
             adverbs=model.adverb_accuracy,
+            naming=model.naming,
         )
 
     def handle_categories(self, _: msg.Categories) -> msg.CategoriesReply:
@@ -252,15 +257,31 @@ class Concept:
 
     def handle_classify(self, req: msg.Classify) -> msg.ClassifyReply:
         model = self._current()
-        features = self._features(req.features, "features")
-        a48, a8 = self._word_affordances(model, features)
+        if bool(req.features) == bool(req.views):
+            raise BadRequest(
+                "give `features` (one view) or `views` (several), not both and not neither",
+                "features" if req.features else "views",
+            )
+        if req.views:
+            if len(req.views) > MAX_VIEWS:
+                raise BadRequest(f"at most {MAX_VIEWS} views, got {len(req.views)}", "views")
+            rows = [self._features(v, f"views[{k}]") for k, v in enumerate(req.views)]
+        else:
+            rows = [self._features(req.features, "features")]
+        features = np.array(rows)
+        pose = getattr(model, "word_pose", {})
+        a48, a8 = self._affordances_of_many(
+            np.array([_learner().word_view(f, model.names, pose) for f in features])
+        )
         targets = _learner().classify(model, features, a48, a8)
         return msg.ClassifyReply(
             targets={
                 t: {name: msg.WordGuess(**guess) for name, guess in by_model.items()}
                 for t, by_model in targets.items()
             },
-            a8=a8.tolist(),
+            a8=a8.mean(axis=0).tolist(),
+            naming={t: c["model"] for t, c in getattr(model, "naming", {}).items()},
+            views=len(rows),
         )
 
     def handle_categorise(self, req: msg.Categorise) -> msg.CategoriseReply:
@@ -339,6 +360,7 @@ def report_data(model: learner.ConceptModel) -> dict:
         "adjective_prototypes": {},
         "relative": getattr(model, "relative_accuracy", {}),
         "adverbs": getattr(model, "adverb_accuracy", {}),
+        "naming": getattr(model, "naming", {}),  # models learned before the choice: none
     }
     for source, protos in model.adjective_prototypes.items():
         table = {}

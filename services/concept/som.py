@@ -9,9 +9,12 @@ features (the language and the presence change) use the discrete distance of Eq.
   node starts with a unique language value (a random permutation); its other weights start
   at an input of that label (``SOM.initialise``: the thesis says nothing of them).
 - activation of node i (the winner has the smallest):
-  Type-I   A = |sum_j (v_j - w_ij)|            (Eq. 3.1; the thesis prints the signed sum,
-                                                whose minimum is not the closest node, so
-                                                its magnitude is used)
+  Type-I   A = sum_j |v_j - w_ij|              (Eq. 3.1 read as the city-block distance,
+                                                METHOD.md's ruling: the printed signed sum
+                                                is smallest for the node of the largest
+                                                weights whatever the input; ``I-sum``, the
+                                                printed sum's magnitude |sum_j (v_j - w_ij)|,
+                                                is kept as an ablation)
   Type-II  A = sum_j (v_j - w_ij)^2             (Eq. 3.3)
   Type-III A = (sum_j |v_j - w_ij|^f)^(1/f)     (Eq. 3.5, f = the number of features)
   with the discrete distance standing for (v_j - w_ij) on discrete features.
@@ -35,6 +38,7 @@ import dataclasses
 import numpy as np
 
 KINDS = ("I", "II", "III")
+ABLATIONS = ("I-sum",)  # Type-I as printed (its magnitude), beside the ruled reading
 
 
 @dataclasses.dataclass
@@ -54,8 +58,8 @@ class SOM:
     counts: list = dataclasses.field(init=False)
 
     def __post_init__(self) -> None:
-        if self.kind not in KINDS:
-            raise ValueError(f"SOM kind must be one of {KINDS}, got {self.kind!r}")
+        if self.kind not in KINDS + ABLATIONS:
+            raise ValueError(f"SOM kind must be one of {KINDS + ABLATIONS}, got {self.kind!r}")
         rng = np.random.default_rng(self.seed)
         n = self.n_labels
         self.cols = int(np.ceil(n / self.rows))
@@ -78,6 +82,8 @@ class SOM:
         """Activations from the continuous differences ``dc`` (v - w) and the discrete
         distances ``dd`` (0 or 1), both n_nodes x their features."""
         if self.kind == "I":
+            return np.abs(dc).sum(axis=1) + dd.sum(axis=1)
+        if self.kind == "I-sum":
             return np.abs(dc.sum(axis=1) + dd.sum(axis=1))
         if self.kind == "II":
             return np.einsum("ij,ij->i", dc, dc) + dd.sum(axis=1)
@@ -101,7 +107,7 @@ class SOM:
 
     def neighbourhood(self, winner: int, s_n: float) -> np.ndarray:
         beta = self._grid[winner]
-        if self.kind == "I":
+        if self.kind in ("I", "I-sum"):
             return np.exp(-beta / (2.0 * np.sqrt(len(beta))))
         return np.exp(-(beta**2) / max(s_n, 1e-6) ** 2)
 
@@ -144,6 +150,8 @@ class SOM:
         """``_activation`` of several maps at once: maps x nodes x features in, maps x
         nodes out, each map's numbers as ``_activation`` gives them."""
         if self.kind == "I":
+            return np.abs(dc).sum(axis=-1) + dd.sum(axis=-1)
+        if self.kind == "I-sum":
             return np.abs(dc.sum(axis=-1) + dd.sum(axis=-1))
         if self.kind == "II":
             return np.einsum("tij,tij->ti", dc, dc) + dd.sum(axis=-1)

@@ -5,7 +5,14 @@ features before acting), A48 (for each behavior the 8 effect probabilities of it
 affordance SVM) and A8 (for each effect the maximum over behaviors). Models:
 
 - A48-AL / A8-AL / SAL: per adjective pair, an SVM on A48 / A8 / appearance;
-- A48-NL / A8-NL / SNL: one 4-class noun SVM on A48 / A8 / appearance.
+- A48-NL / A8-NL / SNL: one 4-class noun SVM on A48 / A8 / appearance;
+- AS-AL / AS-NL (past the thesis): the same on A48 and the appearance side by side.
+
+Which of these names objects by default (``CANDIDATES``, a list fixed before any figure was
+looked at): per target (the noun, each adjective pair) the one whose cross-validation grouped
+by object ranks first, so that the words hold for objects never seen (``choose``; ties go
+to the earlier in the list). ``learn`` records the choice; the thesis's A48 stays
+selectable by name.
 
 ``learn`` fits every model of a run's noun instances (a parallel job each, ``model``: the
 CV scores and the fit) and the adjective prototypes over A48 and A8. Each is
@@ -27,7 +34,9 @@ from core.parallel import delayed
 from core.vocabulary import PAIRS
 from services.concept import prototypes
 
-INPUTS = {"A48": "a48", "A8": "a8", "S": "appearance"}
+INPUTS = {"A48": "a48", "A8": "a8", "S": "appearance", "AS": "A48 and appearance"}
+#: the naming models' inputs, in the order a tie is broken (fixed before any figure)
+CANDIDATES = ("A48", "A8", "S", "AS")
 GRID = {"svc__C": [1.0, 10.0, 100.0], "svc__gamma": ["scale", 0.1]}
 
 
@@ -99,14 +108,37 @@ def model(x, y, groups, folds: int, seed: int):
     return scores, grouped, fit_svm(x, y, seed)
 
 
-def learn(instances: list, scale, *, folds: int, seed: int):
+def choose(accuracy: dict, target: str) -> tuple[str | None, float | None]:
+    """The naming model of ``target`` (``CANDIDATES``' by-object ranking: the model name) and
+    an honest figure for the choice: per by-object fold, the model chosen on the other folds'
+    scores, scored on that fold (the choice never sees the objects it is scored on). (None,
+    None) when no candidate was learned."""
+    rows = [(accuracy.get(f"{model_name(c, target)}:{target}"), model_name(c, target))
+            for c in CANDIDATES]  # fmt: skip
+    rows = [(r, name) for r, name in rows if r and "by_object_folds" in r]
+    if not rows:
+        return None, None
+    best = max(rows, key=lambda rn: (rn[0]["by_object"], -rows.index(rn)))[1]
+    folds = np.array([r["by_object_folds"] for r, _ in rows])  # models x folds
+    held = []
+    for k in range(folds.shape[1]):
+        others = np.delete(folds, k, axis=1).mean(axis=1) if folds.shape[1] > 1 else folds[:, 0]
+        held.append(folds[int(np.argmax(others)), k])  # argmax: ties to the earlier
+    return best, float(np.mean(held))
+
+
+def learn(instances: list, scale, *, folds: int, seed: int, extra: dict | None = None):
     """Fitted adjective and noun models, their CV accuracy, and their prototypes, from the
-    noun ``instances`` (``learn.Instance``, their A48 and A8 set) and the run's ``scale``."""
+    noun ``instances`` (``learn.Instance``, their A48 and A8 set) and the run's ``scale``.
+    ``extra``: more inputs (name -> one row per instance) learned and figured alike (not
+    naming candidates)."""
     inputs = {
         "A48": np.array([i.a48 for i in instances]),
         "A8": np.array([i.a8 for i in instances]),
         "S": np.array([scale.features(i.appearance) for i in instances]),
     }
+    inputs["AS"] = np.hstack([inputs["A48"], inputs["S"]])
+    inputs.update(extra or {})
     groups = np.array([i.object for i in instances])
     models, accuracy = {}, {}
     targets = {pair: np.array([i.adjectives[pair] for i in instances]) for pair in PAIRS}
@@ -129,6 +161,7 @@ def learn(instances: list, scale, *, folds: int, seed: int):
             "avg": 100 * float(np.mean(scores)),
             "folds": [100 * s for s in scores],
             "by_object": 100 * float(np.mean(grouped)),
+            "by_object_folds": [100 * s for s in grouped],
         }
         models[key] = fitted
     adjective_protos = {}

@@ -17,11 +17,13 @@ from services.language.service import Language
 
 @dataclasses.dataclass(frozen=True)
 class LanguageConfig(ServiceConfig):
-    """noun_model / adjective_model: which learned models name objects (A48-NL, A8-NL,
-    SNL / A48-AL, A8-AL, SAL)."""
+    """noun_model / adjective_model: which learned models name objects: ``auto`` (the
+    default: per target, the model the learner ranked first by objects never seen), or one
+    by name (A48-NL, A8-NL, SNL, AS-NL, A48M-NL / A48-AL, A8-AL, SAL, AS-AL, A48M-AL; the
+    thesis's are the A48 ones)."""
 
-    noun_model: str = "A48-NL"
-    adjective_model: str = "A48-AL"
+    noun_model: str = "auto"
+    adjective_model: str = "auto"
 
 
 def main() -> int:

@@ -97,11 +97,19 @@ class Actions:
                 return f"I did {' then '.join(done)} on object {seen.id}: done."
         return f"I did {' then '.join(done)} on object {seen.id}, but it did not {goal}."
 
-    def move(self, seen: Seen, directions: tuple[str, ...], tool: Seen | None = None) -> str:
-        """Move the object in steps (the planner's; with ``tool``, it may push with it)."""
+    def move(
+        self,
+        seen: Seen,
+        directions: tuple[str, ...],
+        tool: Seen | None = None,
+        amounts: tuple[float, ...] = (),
+    ) -> str:
+        """Move the object in steps (the planner's; with ``tool``, it may push with it),
+        each direction ``OFFSETS``' step times its amount (1 unless said: "a bit" 0.5)."""
         lines = []
-        for direction in directions:
-            dx, dy = OFFSETS[direction]
+        for k, direction in enumerate(directions):
+            amount = amounts[k] if amounts else 1.0
+            dx, dy = (amount * d for d in OFFSETS[direction])
             try:
                 success, behaviors, why = self.robot.move(
                     seen.id, dx, dy, tool.id if tool is not None else 0

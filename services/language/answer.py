@@ -164,17 +164,7 @@ class Answerer(Actions):
             text = "; ".join(lines)
             return text[0].upper() + text[1:] + "."
         if kind == "what_is":
-            self._needs_features(seen)
-            parts = [f"{seen.noun[0]} {percent(seen.noun[1])}"]
-            parts += [
-                f"{seen.adjectives[p][0]} {percent(seen.adjectives[p][1])}"
-                for p in PAIRS
-                if p in seen.adjectives
-            ]
-            return (
-                f"Object {seen.id} is {seen.description()[len(f'object {seen.id} (') : -1]} "
-                f"({', '.join(parts)})."
-            )
+            return self.what_is(seen)
         if kind == "is_adj":
             self._needs_features(seen)
             pair = PAIR_OF[meaning.adjective]
@@ -218,10 +208,34 @@ class Answerer(Actions):
                 return self.act_with(seen, meaning.behavior, tool)
             return self.act(seen, meaning.behavior)
         if kind == "move":
-            return self.move(seen, meaning.directions, tool)
+            return self.move(seen, meaning.directions, tool, meaning.amounts)
         if kind == "effect":
             return self.bring_about(seen, meaning.effect)
         raise Refusal(f"I cannot answer a {kind} yet.")
+
+    def what_is(self, seen: Seen) -> str:
+        """Its noun and adjectives with their probabilities, hedged by ``terms.certainty``;
+        an object not seen clearly now is described as it was last seen, and says so."""
+        if seen.features is None and not seen.stale:
+            raise Refusal(f"I cannot see object {seen.id} from here.")
+        noun = f"{seen.noun[0]} {percent(seen.noun[1])}"
+        if seen.noun_certainty() == "unsure":
+            noun += f", {seen.noun_alt[0]} {percent(seen.noun_alt[1])}: I cannot tell which"
+        parts, unsure = [noun], []
+        for pair in PAIRS:
+            if pair not in seen.adjectives:
+                continue
+            label, p = seen.adjectives[pair]
+            if seen.adjective_certainty(pair) == "unsure":
+                unsure.append(f"{pair.replace('-', ' or ')}: I cannot tell ({label} {percent(p)})")
+            else:
+                parts.append(f"{label} {percent(p)}")
+        words = seen.description()[len(f"object {seen.id} (") : -1]
+        text = f"Object {seen.id} is {words} ({'; '.join([', '.join(parts), *unsure])})."
+        if seen.stale:
+            text += (" I cannot see it clearly now (it touches another object or is hidden): "
+                     "that is how it looked when I last did.")  # fmt: skip
+        return text
 
     @staticmethod
     def _likely(condition: str, p: np.ndarray) -> str:
@@ -331,6 +345,7 @@ def meaning_map(meaning: grammar.Meaning) -> dict:
         out["other"] = meaning.other.words()
     if meaning.tool is not None:
         out["tool"] = meaning.tool.words()
-    if "directions" in out:
-        out["directions"] = list(out["directions"])
+    for key in ("directions", "amounts"):
+        if key in out:
+            out[key] = list(out[key])
     return out

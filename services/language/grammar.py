@@ -30,9 +30,14 @@ shortest" pick, among the objects that fit the rest of the description, the one 
 adjective model calls most so (a near tie is asked back).
 
 Directions: left, right, forward, back (backward, closer), "to the left", "towards the
-right", "away (from you)" = forward, "towards you" / "closer to you" = back (the robot's
-own frame: "me" is no place it knows). "the tall one / thing / object" refers by adjectives
-alone. Verbs also in the past and third person (pushed, pulls, grabbed, picked up).
+right", "away (from you)" = forward, "towards you" / "closer to you" = back: the robot's
+own frame ("your left" too). Said from where the person stands, across the table facing
+the robot: "my left" / "to my left" = the robot's right, "my right" its left, "towards
+me" / "closer to me" = forward, "away from me" = back. Amounts: "a bit", "a little",
+"slightly" (half a step), "far", "a lot" (one and a half): "move the cup a bit left",
+"push the ball far to my right" (a push with an amount is a move: the planner's steps).
+"the tall one / thing / object" refers by adjectives alone. Verbs also in the past and
+third person (pushed, pulls, grabbed, picked up).
 An instrument ("with the thin cylinder", "using object 3": thesis 5.1's tool sentences)
 goes with a push and a move; a pull or a grasp with one parses and is refused (a straight
 tool has no hook, a tool held cannot grasp).
@@ -50,10 +55,12 @@ from lark import Lark, Token, Transformer, exceptions
 from core.vocabulary import NOUNS
 from services.language.lexicon import (
     ADJECTIVES,
+    AMOUNTS,
     COMPARATIVE,
     DIRECTIONS,
     EFFECT_GOALS,
     GRADED,
+    MIRROR,
     OUTCOMES,
     PLURALS,
     SUPERLATIVE,
@@ -111,11 +118,17 @@ action: PUSH ref dir? tool? -> push
       | GRASP_KIND? GRASPV ref tool? -> grasp
 tool: ("with" | "using") ref
 dirs: dir (_then? dir)*
-dir: DIR -> dir_word
-   | ("to" | "towards" | "toward") "the" DIR -> dir_word
+dir: AMOUNT? way AMOUNT?
+way: DIR -> dir_word
+   | ("to" | "towards" | "toward" | "on") "the" DIR -> dir_word
+   | ("to" | "towards" | "toward" | "on")? "your" DIR -> dir_word
+   | ("to" | "towards" | "toward" | "on")? "my" DIR -> dir_mine
    | ("towards" | "toward") "you" -> dir_back
    | "closer" "to" "you" -> dir_back
    | "away" ("from" "you")? -> dir_away
+   | ("towards" | "toward") "me" -> dir_away
+   | "closer" "to" "me" -> dir_away
+   | "away" "from" "me" -> dir_back
 outcome: OUTWORD+
 
 ref: "the"? "object" "number"? INT -> ref_number
@@ -133,6 +146,12 @@ PLURAL: {_alternatives(PLURALS)}
 ADJ: {_alternatives(ADJECTIVES)}
 GRADEDW: {_alternatives(GRADED)}
 DIR: {_alternatives(DIRECTIONS)}
+AMOUNT: {
+    " | ".join(
+        " ".join(f'"{w}"' if i == 0 else f'" {w}"' for i, w in enumerate(a.split()))
+        for a in sorted(AMOUNTS, key=len, reverse=True)
+    )
+}
 HAPPENWORD: "fall" | "over" | "disappear" | "be" | "grasped" | "come" | "closer"
 OUTWORD: "move" | "moves" | "come" | "fall" | "over" | "disappear" | "be" | "grasped" | "away"
        | DIR
@@ -177,8 +196,17 @@ class Meaning:
     behavior: str = ""  # push-left ... ; "push" (no direction), "grasp" (either grasp)
     effect: str = ""
     directions: tuple[str, ...] = ()
+    amounts: tuple[float, ...] = ()  # move: per direction, the step's multiple ("a bit": 0.5)
     other: Ref | None = None  # compare: the object ``ref`` is compared with
     tool: Ref | None = None  # act, move, what_happens: the object held to push with
+
+
+@dataclasses.dataclass(frozen=True)
+class _Dir:
+    """A direction in the robot's frame and how far ("a bit": 0.5 of a step) while parsed."""
+
+    way: str
+    amount: float = 1.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -244,9 +272,11 @@ class _ToMeaning(Transformer):
 
     def push(self, items):
         ref = items[1]
-        direction = next((i for i in items if type(i) is str), "")
+        way = next((i for i in items if isinstance(i, _Dir)), _Dir(""))
+        if way.amount != 1.0:  # "push the ball far left": as far as that, in steps
+            return ("moving", ref, (way.way,), (way.amount,), self._tool(items))
         behavior = {"left": "push-left", "right": "push-right", "forward": "push-forward",
-                    "back": "pull", "": "push"}[direction]  # fmt: skip
+                    "back": "pull", "": "push"}[way.way]  # fmt: skip
         return ("action", behavior, ref, self._tool(items))
 
     def pull(self, items):
@@ -262,6 +292,16 @@ class _ToMeaning(Transformer):
     def dir_word(self, items):
         return DIRECTIONS[str(items[0])]
 
+    def dir_mine(self, items):  # the person's own frame: they face the robot
+        return MIRROR[DIRECTIONS[str(items[0])]]
+
+    def dir(self, items):
+        way = next(i for i in items if isinstance(i, str) and not isinstance(i, Token))
+        amounts = [AMOUNTS[str(t)] for t in items if isinstance(t, Token)]
+        if len(amounts) > 1:
+            raise NotUnderstood("one amount per direction, please ('a bit left')")
+        return _Dir(way, amounts[0] if amounts else 1.0)
+
     def dir_back(self, _):  # towards the robot: what a pull does
         return "back"
 
@@ -270,6 +310,13 @@ class _ToMeaning(Transformer):
 
     def dirs(self, items):
         return tuple(items)
+
+    @staticmethod
+    def _no_amount(action, what: str) -> None:
+        if action[0] == "moving":
+            raise NotUnderstood(
+                f"{what} takes no amount (a push has one strength): ask without 'a bit'"
+            )
 
     def outcome(self, items):
         words = tuple(DIRECTIONS.get(str(t), str(t)) for t in items)
@@ -301,10 +348,12 @@ class _ToMeaning(Transformer):
         return Meaning("which", noun=PLURALS.get(word, word))
 
     def what_happens(self, items):
+        self._no_amount(items[0], "'what happens if'")
         _, behavior, ref, tool = items[0]
         return Meaning("what_happens", ref=ref, behavior=behavior, tool=tool)
 
     def how_moves(self, items):
+        self._no_amount(items[-1], "'how will it move'")
         named, (_, behavior, ref, tool) = items[0], items[-1]
         if tool is not None:
             raise NotUnderstood(
@@ -323,11 +372,22 @@ class _ToMeaning(Transformer):
         return Meaning("what_can", ref=items[0], effect=items[1])
 
     def act(self, items):
+        if items[0][0] == "moving":
+            _, ref, ways, amounts, tool = items[0]
+            return Meaning("move", ref=ref, directions=ways, amounts=amounts, tool=tool)
         _, behavior, ref, tool = items[0]
         return Meaning("act", ref=ref, behavior=behavior, tool=tool)
 
     def move(self, items):
-        return Meaning("move", ref=items[0], directions=items[1], tool=self._tool(items))
+        ways = items[1]
+        amounts = tuple(w.amount for w in ways)
+        return Meaning(
+            "move",
+            ref=items[0],
+            directions=tuple(w.way for w in ways),
+            amounts=() if all(a == 1.0 for a in amounts) else amounts,
+            tool=self._tool(items),
+        )
 
     def start(self, items):
         return list(items)

@@ -20,6 +20,11 @@ SUPERLATIVE = {a: w for w, a in GRADED.items() if w.endswith("est")}
 COMPARATIVE = {a: w for w, a in GRADED.items() if w.endswith("er")}
 DIRECTIONS = {"left": "left", "right": "right", "forward": "forward", "back": "back",
               "backward": "back", "backwards": "back", "closer": "back"}  # fmt: skip
+#: the person's frame to the robot's: they stand across the table, facing it
+MIRROR = {"left": "right", "right": "left", "forward": "back", "back": "forward"}
+#: rough amounts, as multiples of a move's step (``terms.STEP``)
+AMOUNTS = {"a bit": 0.5, "a little": 0.5, "a little bit": 0.5, "slightly": 0.5, "far": 1.5,
+           "a lot": 1.5}  # fmt: skip
 #: effect words of "what can I do to make X ..." -> effect label
 OUTCOMES = {
     ("move", "left"): "moved-left", ("move", "right"): "moved-right",
@@ -35,7 +40,8 @@ FILLER = ("the", "a", "an", "please", "can", "could", "would", "should", "must",
           "it", "then", "and", "after", "that", "next", "up", "top", "side", "be", "come",
           "fall", "over", "disappear", "grasped", "move", "moves", "push", "pushed", "pushes",
           "pull", "pulled", "pulls", "grasp", "grab", "grabbed", "pick", "picked", "towards",
-          "toward", "away", "from", "knock", "knocked", "topple", "tip")  # fmt: skip
+          "toward", "away", "from", "knock", "knocked", "topple", "tip", "my", "your", "on",
+          "bit", "little", "slightly", "far", "lot")  # fmt: skip
 
 
 def vocabulary() -> dict[str, list[str]]:

@@ -12,20 +12,22 @@ behind them; the structured meaning of each clause goes back too.
 from __future__ import annotations
 
 import threading
+from collections.abc import Callable
 
-import msgspec
 import numpy as np
 
+from bus_schema import concept as msg_concept
 from bus_schema import language as msg
 from bus_schema.errors import RequestError, RpcError
 from bus_schema.planner import EffectGoal, OffsetGoal
-from core.matching import nearest
 from core.vocabulary import PAIRS
 from services.common.client import Client
 from services.common.node import Node
-from services.language import grammar, lexicon
+from services.language import grammar, lexicon, views
 from services.language.answer import Answerer, Refusal, Seen, meaning_map
 
+#: name objects with the models the learner chose by objects never seen (per target)
+AUTO = "auto"
 #: the adverb model the answers use: the appearance (S) was above the affordance vector
 #: (A48) for every adverb and behavior on the 2026-12-16 run (docs/results.md)
 ADVERB_MODEL = "S"
@@ -37,7 +39,7 @@ def refuse(exc: RpcError) -> Exception:
 
 
 class Language:
-    def __init__(self, node: Node, noun_model: str = "A48-NL", adjective_model: str = "A48-AL"):
+    def __init__(self, node: Node, noun_model: str = AUTO, adjective_model: str = AUTO):
         self.node = node
         robot, instance = node.config.robot, node.config.worker_instance
         bus = Client(node.session, robot, instance, errors=refuse)
@@ -48,17 +50,22 @@ class Language:
         self.lock = threading.Lock()
         self.answerer = Answerer(_BusRobot(self))
         self._seen_key: tuple = ()
-        self._seen_features: dict[int, np.ndarray] = {}
+        self._seen_features: dict[int, np.ndarray | None] = {}
+        self.tracks = views.Tracks()
+        self._named: dict[tuple, tuple] = {}
+        self._used: dict[str, str] = {}  # target -> the model the last look named with
         node.rpc(msg.LANGUAGE_RPC, {msg.Ask: self.handle_ask, msg.OddOneOut: self.handle_odd})
 
     # --- the table ----------------------------------------------------------------------
 
-    def _looks(self, objects: list[dict], sim_time: float) -> dict[int, np.ndarray]:
-        """Perception's feature vector of each object on the table (by simulator id), from
-        a fresh snapshot; while the table is unchanged since the last look (the same
-        objects at the same poses), the features of that look, so that questions about an
-        unchanged table get the same answers (and no new snapshot). The snapshot is of a frame
-        at ``sim_time`` or later: the Kinect's view of this table, not of the one before."""
+    def _looks(self, objects: list, sim_time: float) -> dict[int, np.ndarray | None]:
+        """What perception sees of each object on the table now (by simulator id): its
+        feature vector, or None when it sees nothing of it alone (``views.match``). While
+        the table is unchanged since the last look (the same objects at the same poses),
+        the features of that look, so that questions about an unchanged table get the
+        same answers (and no new snapshot). The snapshot is of a frame at ``sim_time`` or
+        later: the Kinect's view of this table, not of the one before. Each new look adds
+        a view to every object's track (``views.Tracks``)."""
         key = tuple(
             (o.id, o.name, *np.round(o.pose.pos, 4), *np.round(o.pose.orn, 4)) for o in objects
         )
@@ -67,14 +74,66 @@ class Language:
                 return self._seen_features
         snap = self.perception.snapshot(frames=1, min_sim_time=sim_time, timeout=60)
         present = [o for o in snap.objects if o.presence > 0]
-        features = {}
-        for obj in objects:
-            near = nearest(present, obj.pose.pos)
-            if near is not None:
-                features[obj.id] = np.array(near.features)
+        matched = views.match([o.pose.pos[:2] for o in objects], present)
+        seen = {(o.id, o.name): m for o, m in zip(objects, matched, strict=True)}
         with self.lock:
-            self._seen_key, self._seen_features = key, features
-        return features
+            self.tracks.update(seen)
+            self._seen_key = key
+            self._seen_features = {
+                k[0]: None if m is None else np.array(m.features) for k, m in seen.items()
+            }
+            return self._seen_features
+
+    def _names(self, object_id: tuple) -> tuple[msg_concept.ClassifyReply, int] | None:
+        """The concept service's words for an object (its id and name: a table reset may
+        give a new object an old id), fused over its track's views (cached per track
+        version); None when it has no view yet."""
+        with self.lock:
+            track = self.tracks.get(object_id)
+            if track is None:
+                return None
+            version, rows = track.version, [v.tolist() for v in track.views]
+            cached = self._named.get(object_id)
+        if cached is not None and cached[1] == version:
+            return cached
+        reply = self.concept.classify(views=rows)
+        with self.lock:
+            self._named[object_id] = (reply, version)
+        return reply, version
+
+    def _model(self, reply, target: str) -> str:
+        configured = self.noun_model if target == "noun" else self.adjective_model
+        if configured != AUTO:
+            return configured
+        default = "A48-NL" if target == "noun" else "A48-AL"  # a model from before the choice
+        model = reply.naming.get(target, default)
+        with self.lock:
+            self._used[target] = model
+        return model
+
+    def naming(self) -> dict[str, str]:
+        """The naming setting, and per target the model the last look used."""
+        with self.lock:
+            used = dict(self._used)
+        return {"noun": self.noun_model, "adjective": self.adjective_model, **{
+            f"used:{t}": m for t, m in used.items()}}  # fmt: skip
+
+    @staticmethod
+    def named(scene: list[Seen]) -> list[msg.Named]:
+        return [
+            msg.Named(
+                id=s.id,
+                noun=s.noun[0],
+                confidence=s.noun[1],
+                certainty=s.noun_certainty(),
+                alternative=s.noun_alt[0],
+                adjectives={p: w for p, (w, _) in s.adjectives.items()},
+                confidences={p: c for p, (_, c) in s.adjectives.items()},
+                views=s.views if (s.features is not None or s.stale) else 0,
+                stale=s.stale,
+            )
+            for s in scene
+        ]
 
     def scene(self) -> list[Seen]:
         reply = self.sim.objects()
@@ -82,23 +141,44 @@ class Language:
         if not objects:
             return []
         looks = self._looks(objects, reply.sim_time)
+        with self.lock:
+            self.tracks.keep({(o.id, o.name) for o in objects})
+            for gone in set(self._named) - {(o.id, o.name) for o in objects}:
+                del self._named[gone]
         out = []
         for obj in objects:
             x, y = obj.pose.pos[:2]
             seen = Seen(obj.id, (x, y), looks.get(obj.id))
-            if seen.features is not None:
-                answer = msgspec.to_builtins(
-                    self.concept.classify(features=seen.features.tolist()).targets
-                )
-                guess = answer.get("noun", {}).get(self.noun_model)
+            named = self._names((obj.id, obj.name))
+            if named is not None:
+                answer, _ = named
+                track = self.tracks.get((obj.id, obj.name))
+                seen.stale, seen.views = seen.features is None, len(track.views) if track else 0
+                guess = answer.targets.get("noun", {}).get(self._model(answer, "noun"))
                 if guess:
-                    seen.noun = (guess["label"], guess["confidence"])
+                    seen.noun = (guess.label, guess.confidence)
+                    rivals = sorted(
+                        ((p, c) for c, p in guess.probabilities.items() if c != guess.label),
+                        reverse=True,
+                    )
+                    if rivals:
+                        seen.noun_alt = (rivals[0][1], rivals[0][0])
                 for pair in PAIRS:
-                    guess = answer.get(pair, {}).get(self.adjective_model)
+                    guess = answer.targets.get(pair, {}).get(self._model(answer, pair))
                     if guess:
-                        seen.adjectives[pair] = (guess["label"], guess["confidence"])
+                        seen.adjectives[pair] = (guess.label, guess.confidence)
             out.append(seen)
         return out
+
+    def _scene_seen(self, seen: list) -> Callable[[], list[Seen]]:
+        """``scene``, keeping the last table it returned in ``seen`` (for the reply)."""
+
+        def look() -> list[Seen]:
+            table = self.scene()
+            seen[:] = table
+            return table
+
+        return look
 
     # --- the port -----------------------------------------------------------------------
 
@@ -119,10 +199,12 @@ class Language:
                 answer=f"{exc}. Ask me, say, 'what is object 1?' or 'push the ball left'.",
                 status="not_understood",
             )
-        answer, status, clauses = self.answerer.ask(meanings, self.scene)
+        last: list[Seen] = []
+        answer, status, clauses = self.answerer.ask(meanings, self._scene_seen(last))
         return msg.AskReply(
             answer=answer,
             status=status,
+            objects=self.named(last),
             clauses=[
                 msg.Clause(kind=m.kind, status=st, meaning=meaning_map(m), answer=text)
                 for m, st, text in clauses
@@ -165,7 +247,7 @@ class Language:
                 )
                 for s, score, why in zip(seen, verdict.scores, verdict.reasons, strict=True)
             ],
-            naming={"noun": self.noun_model, "adjective": self.adjective_model},
+            naming=self.naming(),
         )
 
 

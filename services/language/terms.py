@@ -36,20 +36,62 @@ STEP = 0.20  # m: "move it left" moves it this far
 OFFSETS = {"left": (0.0, -STEP), "right": (0.0, STEP), "forward": (-STEP, 0.0), "back": (STEP, 0.0)}
 
 
+#: How sure a word is said (the rule fixed before any stability or accuracy figure): the
+#: likeliest word at ``SURE_WORD`` or more is said plainly; the two likeliest closer than
+#: ``TELL`` cannot be told apart ("a box or a ball"; an adjective pair is left out of the
+#: description); in between, "probably".
+SURE_WORD = 0.75
+TELL = 0.15
+
+
+def certainty(p: float, runner_up: float) -> str:
+    """``sure``, ``probably`` or ``unsure`` for a word of probability ``p`` whose next
+    likeliest rival has ``runner_up``."""
+    if p - runner_up < TELL:
+        return "unsure"
+    return "sure" if p >= SURE_WORD else "probably"
+
+
 @dataclasses.dataclass
 class Seen:
-    """An object on the table as the robot knows it."""
+    """An object on the table as the robot knows it. ``noun`` and ``adjectives``: the
+    likeliest word and its probability; ``noun_alt``: the runner-up noun; ``stale``: not
+    seen clearly now (touching another object, hidden), its words from its last views;
+    ``views``: how many snapshots its words were fused from."""
 
     id: int
     position: tuple[float, float]
     features: np.ndarray | None
     noun: tuple[str, float] = ("thing", 0.0)
     adjectives: dict[str, tuple[str, float]] = dataclasses.field(default_factory=dict)
+    noun_alt: tuple[str, float] = ("", 0.0)
+    stale: bool = False
+    views: int = 1
+
+    def noun_certainty(self) -> str:
+        return certainty(self.noun[1], self.noun_alt[1]) if self.noun_alt[0] else "sure"
+
+    def adjective_certainty(self, pair: str) -> str:
+        p = self.adjectives[pair][1]
+        return certainty(p, 1.0 - p)
+
+    def words(self) -> tuple[str, bool]:
+        """The description's words ("edgy short box", "short box or ball") and whether
+        any of them is only probable."""
+        kept = [p for p in PAIRS if p in self.adjectives]
+        kept = [p for p in kept if self.adjective_certainty(p) != "unsure"]
+        probable = any(self.adjective_certainty(p) == "probably" for p in kept)
+        noun = self.noun[0]
+        how = self.noun_certainty()
+        if how == "unsure":
+            noun = f"{self.noun[0]} or {self.noun_alt[0]}"
+        probable = probable or how == "probably"
+        return " ".join([*(self.adjectives[p][0] for p in kept), noun]), probable
 
     def description(self) -> str:
-        words = [self.adjectives[p][0] for p in PAIRS if p in self.adjectives] + [self.noun[0]]
-        article = "an" if words[0][0] in "aeiou" else "a"
-        return f"object {self.id} ({article} {' '.join(words)})"
+        words, probable = self.words()
+        article = "an" if words[0] in "aeiou" else "a"
+        return f"object {self.id} ({'probably ' if probable else ''}{article} {words})"
 
     def sentence_start(self) -> str:
         """The description opening a sentence: "Object 2 (a tall box)"."""

@@ -13,6 +13,8 @@ import dataclasses
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from core.matching import size_similarity
+
 MIN_SCORE = 0.25
 
 
@@ -37,13 +39,6 @@ def overlap(a: np.ndarray, b: np.ndarray) -> float:
     inter = np.prod(np.clip(np.minimum(ahi, bhi) - np.maximum(alo, blo), 0, None))
     union = np.prod(ahi - alo) + np.prod(bhi - blo) - inter
     return float(inter / union) if union > 0 else 0.0
-
-
-def size_similarity(a: np.ndarray, b: np.ndarray) -> float:
-    """Product over the three dimensions of min/max (horizontal ones sorted: yaw-free)."""
-    da = np.array([*sorted(a[4:6]), a[6]])
-    db = np.array([*sorted(b[4:6]), b[6]])
-    return float(np.prod(np.minimum(da, db) / np.maximum(np.maximum(da, db), 1e-6)))
 
 
 def score(track: Track, box: np.ndarray, reach: float) -> float:

@@ -21,6 +21,7 @@ from bus_schema.errors import BadRequest, NotFound
 from services.common import stats
 from services.common.node import Node
 from services.simulator.scene import scene_bodies
+from sim import uniform
 from sim.arm import FINGERS_DOWN, Arm
 from sim.interaction import perform, perform_with
 from sim.objects import ObjectSpec, SpecError, adjectives, load_catalogue
@@ -294,6 +295,8 @@ class Simulator:
                 msg.PlacementEntry(
                     name=p.name, index=p.index, x=p.x, y=p.y, yaw=p.yaw, reachable=p.reachable
                 )
-                for p in placements(self.catalogue, req.seed, req.total)
+                for p in (uniform.placements if req.uniform else placements)(
+                    self.catalogue, req.seed, req.total
+                )
             ]
         )

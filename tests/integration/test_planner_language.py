@@ -9,6 +9,7 @@ import os
 import threading
 
 import msgpack
+import numpy as np
 import pytest
 
 from bus_schema.errors import RpcError
@@ -347,7 +348,8 @@ def test_novel_objects_are_seen_classified_and_acted_on(stack):
     assert [e["name"] for e in objects] == ["box-die", "mesh-duck"]  # the duck is seen
     assert [e["truth"]["noun"] for e in objects] == ["box", ""]
     for entry in objects:
-        assert set(entry["targets"]["noun"]) == {"A48-NL", "A8-NL", "SNL"}
+        # the thesis's three, the naming candidate on both, and A48 + manner (adverbs learned)
+        assert set(entry["targets"]["noun"]) == {"A48-NL", "A8-NL", "SNL", "AS-NL", "A48M-NL"}
         assert list(entry["affordances"]) == list(BEHAVIORS)
         for check in entry["affordances"].values():
             assert check["predicted"] in EFFECTS and check["observed"] in EFFECTS
@@ -371,7 +373,10 @@ def test_the_odd_one_out_op_and_question(stack):
     reply = call(stack, LANG, {"op": "odd_one_out"}, timeout=300)
     assert sorted(o["id"] for o in reply["objects"]) == ids
     assert reply["odd"] in [*ids, -1]
-    assert reply["naming"] == {"noun": "A48-NL", "adjective": "A48-AL"}  # the defaults
+    assert reply["naming"]["noun"] == reply["naming"]["adjective"] == "auto"  # the default
+    # the models the learner chose by objects never seen, one per target
+    assert set(reply["naming"]) == {"noun", "adjective", "used:noun", "used:edgy-round",
+                                    "used:short-tall", "used:thin-thick"}  # fmt: skip
     for entry in reply["objects"]:
         weights = {"noun": 2.0, "adjective": 1.0, "affordance": 0.5}
         assert entry["score"] == sum(weights[s["kind"]] for s in entry["standouts"])
@@ -517,3 +522,57 @@ def test_the_tool_predictor_and_the_planner_with_a_tool(stack):
         with pytest.raises(RpcError) as bad:
             call(stack, PLAN, {"op": "plan", "object": ball, "tool": tool, "goal": goal})
         assert (bad.value.code, bad.value.field) == (code, "tool")
+
+
+# --- names that stay put --------------------------------------------------------------------
+
+
+def test_each_number_names_its_own_object_after_a_push_knocks_two_together(stack):
+    """The regression of the stable-names issue: 10 cm apart, "push object 4 right"
+    knocks the cup (3) against the box (2) and perception sees the two as one blob; before
+    the one-to-one mapping both were described by that blob. Now neither is (it covers
+    both), and each keeps the words of its own earlier views."""
+    ids = table(stack, ("cylinder-peg", -0.30, -0.15), ("box-cube-small", -0.30, -0.05),
+                ("cup-mug-small", -0.30, 0.05), ("ball-small", -0.30, 0.15))  # fmt: skip
+
+    def words(reply):
+        return {o["id"]: (o["noun"], o["adjectives"], o["stale"]) for o in reply["objects"]}
+
+    before = ask(stack, "what is object 1?")
+    assert before["status"] == "ok" and len(before["objects"]) == 4, before
+    assert all(o["views"] == 1 and not o["stale"] for o in before["objects"]), before
+    pushed = ask(stack, f"push object {ids[3]} right")
+    assert pushed["status"] == "ok", pushed
+    after = ask(stack, "what is object 1?")
+    was, now = words(before), words(after)
+    seen = {o["id"]: o for o in after["objects"]}
+    assert seen[ids[0]]["views"] == 2  # the peg, unmoved and alone: a second view fused
+    # (the peg's words, a mean over two views of this preset's 8-instance models, may
+    # change: how often they do with the thesis-size models, benchmarks/bench_names.py)
+    for k in ids[1:3]:  # the box did not move, the cup was knocked 3 cm against it
+        assert now[k][:2] == was[k][:2], (k, was[k], now[k])
+    for k in ids[1:3]:  # the box and the cup: one blob, given to neither
+        assert seen[k]["stale"] and seen[k]["views"] == 1, seen[k]
+    cup = ask(stack, f"what is object {ids[2]}?")
+    assert "cannot see it clearly now" in cup["answer"], cup
+
+
+def test_classify_fuses_views_as_the_mean_of_each_view(stack):
+    ids = table(stack, ("box-cube", -0.30, -0.08), ("cylinder-can", -0.30, 0.08))
+    snap = call(stack, "icub/perception/rpc", {"op": "snapshot", "frames": 1}, timeout=60)
+    views = [o["features"] for o in snap["objects"] if o["presence"] > 0]
+    assert len(views) == len(ids)
+    one = [call(stack, "icub/concept/rpc", {"op": "classify", "features": v}) for v in views]
+    both = call(stack, "icub/concept/rpc", {"op": "classify", "views": views})
+    assert both["views"] == 2 and one[0]["views"] == 1
+    assert set(both["naming"]) <= {"noun", "edgy-round", "short-tall", "thin-thick"}
+    for target, by_model in both["targets"].items():
+        for name, guess in by_model.items():
+            for label, p in guess["probabilities"].items():
+                mean = np.mean([o["targets"][target][name]["probabilities"][label] for o in one])
+                assert p == pytest.approx(mean, abs=1e-9), (target, name, label)
+    for bad in ({"op": "classify"}, {"op": "classify", "features": views[0], "views": views},
+                {"op": "classify", "views": [views[0][:5]]}):  # fmt: skip
+        with pytest.raises(RpcError) as exc:
+            call(stack, "icub/concept/rpc", bad)
+        assert exc.value.code == "bad_request" and exc.value.field, exc.value

@@ -84,6 +84,31 @@ def test_what_an_object_is_with_the_confidences():
     assert answer == "Object 1 is a short box (box 90 %, short 80 %)."
 
 
+def test_unsure_words_are_hedged_by_the_stated_rule():
+    def scene():
+        return [
+            Seen(1, (-0.3, -0.1), np.array([0.0]), ("box", 0.62), {"short-tall": ("short", 0.9)},
+                 noun_alt=("ball", 0.30)),
+            Seen(2, (-0.3, 0.1), np.array([0.0]), ("box", 0.45), {"short-tall": ("tall", 0.55)},
+                 noun_alt=("ball", 0.40)),
+            Seen(3, (-0.4, 0.0), None, ("cup", 0.9), {"short-tall": ("tall", 0.9)},
+                 noun_alt=("box", 0.05), stale=True),
+        ]  # fmt: skip
+
+    answerer = Answerer(FakeRobot())
+    answer, _, _ = ask(answerer, "what is object 1?", scene)
+    assert answer == "Object 1 is probably a short box (box 62 %, short 90 %)."
+    answer, _, _ = ask(answerer, "what is object 2?", scene)
+    assert answer == (
+        "Object 2 is a box or ball (box 45 %, ball 40 %: I cannot tell which; "
+        "short or tall: I cannot tell (tall 55 %))."
+    )
+    answer, _, _ = ask(answerer, "what is object 3?", scene)
+    assert answer.startswith("Object 3 is a tall cup (cup 90 %, tall 90 %). I cannot see it")
+    answer, status, _ = ask(answerer, "what happens if i push object 3 left?", scene)
+    assert status == "refused" and "cannot see object 3" in answer  # no guess from old views
+
+
 def test_which_objects_have_an_adjective():
     answer, status, _ = ask(Answerer(FakeRobot()), "which objects are tall?")
     assert status == "ok" and answer == "This is tall: object 2 (95 %)."

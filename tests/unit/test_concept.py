@@ -31,7 +31,9 @@ def test_activations_follow_the_thesis_equations():
     m = som.SOM("I", n_labels=2, n_features=2, language=False, seed=0)
     m.weights[:] = [[0.2, 0.4], [0.5, 0.5]]
     v = np.array([0.3, 0.1])
-    assert m.activation(v) == pytest.approx([abs(0.1 - 0.3), abs(-0.2 - 0.4)])  # |sum(v - w)|
+    assert m.activation(v) == pytest.approx([0.1 + 0.3, 0.2 + 0.4])  # city-block sum |v - w|
+    m.kind = "I-sum"  # the printed Eq. 3.1's magnitude, the ablation: |sum(v - w)|
+    assert m.activation(v) == pytest.approx([abs(0.1 - 0.3), abs(-0.2 - 0.4)])
     m.kind = "II"
     assert m.activation(v) == pytest.approx([0.01 + 0.09, 0.04 + 0.16])
     m.kind = "III"  # Minkowski of order f = 2 here: Euclidean
@@ -282,6 +284,68 @@ def test_distances_compare_categories_with_different_numbers_of_star_features():
         assert k == 0, kind
 
 
+def test_feature_families_weigh_alike_whatever_their_size():
+    from core.features import LAYOUT
+    from services.concept.learn import family, family_weights
+
+    w = family_weights(LAYOUT)
+    families = {family(n) for n in LAYOUT}
+    assert families == {"azimuth", "zenith", "curv_min", "curv_max", "shape_index", "pos",
+                        "theta", "dim", "presence"}  # fmt: skip
+    for f in families:  # every family the same squared length
+        assert np.sum(w[[family(n) == f for n in LAYOUT]] ** 2) == pytest.approx(1.0)
+    assert w[LAYOUT.index("pos_y")] == pytest.approx(1 / np.sqrt(3))
+    assert w[LAYOUT.index("zenith_hist_03")] == pytest.approx(1 / 5)
+
+
+def layout_effects(seed: int = 0, per: int = 40, noise: float = 0.1, signal: float = 0.15):
+    """Effect vectors in the perception layout: 7 labels told apart by a few position,
+    size and presence slots, every surface slot noise (the harder of the two synthetic
+    sets the scaling rule was chosen on)."""
+    from core.features import LAYOUT
+
+    rng = np.random.default_rng(seed)
+    ix = {n: LAYOUT.index(n) for n in ("pos_x", "pos_y", "pos_z", "dim_z", "theta", "presence")}
+    surface = np.array([not n.startswith(("pos_", "dim_", "theta", "presence")) for n in LAYOUT])
+    moves = {0: ("pos_y", -signal), 1: ("pos_y", signal), 2: ("pos_x", -signal),
+             3: ("pos_x", signal), 4: ("pos_z", 0.4), 5: ("dim_z", -0.4)}  # fmt: skip
+    rows, labels = [], []
+    for label in range(7):
+        for _ in range(per):
+            e = rng.normal(0, noise, len(LAYOUT)) * surface
+            e[[ix["pos_x"], ix["pos_y"], ix["pos_z"]]] += rng.normal(0, 0.03, 3)
+            if label in moves:
+                name, by = moves[label]
+                e[ix[name]] += by
+            if label == 6:  # gone: everything 0, presence -1
+                e[:] = 0
+                e[ix["presence"]] = -1
+            rows.append(np.clip(e, -1, 1))
+            labels.append(label)
+    return np.array(rows), np.array(labels), ix["presence"]
+
+
+def test_the_family_rule_makes_unlabelled_maps_find_the_effects_on_synthetic_data():
+    """What chose the rule (before any run's accuracy was looked at): without the language
+    feature, maps of every kind on weighted effects match the labels better than on the
+    unweighted ones, the surfaces' noise no longer drowning the moves."""
+    from core.features import LAYOUT
+    from services.concept.learn import family_weights, som_inputs
+
+    effects, truth, presence = layout_effects()
+    labels = np.array([str(t) for t in truth])
+    scores = {}
+    for rule, weights in (("none", None), ("families", family_weights(LAYOUT))):
+        x = som_inputs(effects, labels, presence, language=False, weights=weights)
+        for kind in ("I", "II", "III"):
+            _, scores[rule, kind], _ = som.best_of_trials(
+                kind, x, truth, n_labels=7, discrete=(presence,), language=False, trials=2,
+                epochs=8, seed=0,
+            )  # fmt: skip
+    for kind in ("I", "II", "III"):
+        assert scores["families", kind] > scores["none", kind], scores
+
+
 # --- words ----------------------------------------------------------------------------------
 
 
@@ -294,6 +358,24 @@ def test_word_svm_learns_a_separable_adjective_and_names_its_models():
     assert label == "tall" and confidence > 0.5 and set(proba) == {"short", "tall"}
     assert words.model_name("A48", "edgy-round") == "A48-AL"
     assert words.model_name("S", "noun") == "SNL"
+    assert words.model_name("AS", "noun") == "AS-NL"
+
+
+def test_the_naming_model_is_the_first_by_object_and_its_figure_is_held_out():
+    def row(folds):
+        return {"by_object": float(np.mean(folds)), "by_object_folds": folds}
+
+    accuracy = {
+        "A48-NL:noun": row([50.0, 60.0, 40.0]),
+        "A8-NL:noun": row([30.0, 30.0, 30.0]),
+        "SNL:noun": row([90.0, 100.0, 80.0]),
+        "AS-NL:noun": row([100.0, 70.0, 90.0]),  # the same mean as SNL: the tie goes to S
+    }
+    chosen, held = words.choose(accuracy, "noun")
+    assert chosen == "SNL"
+    # fold 1: chosen on folds 0, 2 (S 85, AS 95): AS's 70; folds 0, 2: S's 90 and 80
+    assert held == pytest.approx((90.0 + 70.0 + 80.0) / 3)
+    assert words.choose({}, "noun") == (None, None)
 
 
 def test_consistent_moves_keep_their_sign_beside_inconsistent_effects():

@@ -138,6 +138,35 @@ PARAPHRASES = {
         "could you move the cup to the left and forward?",
         "move the cup left next forward",
     ],
+    # said from where the person stands, across the table facing the robot
+    "push the ball right": [
+        "push the ball to my left",
+        "push the ball towards my left",
+        "push the ball on my left please",
+        "could you push the ball my left?",
+        "push the ball to your right",
+    ],
+    "move the cup forward then back": [
+        "move the cup towards me then away from me",
+        "move the cup closer to me and then closer to you",
+        "move the cup away from you and then away from me",
+        "move the cup to my back then to my forward",
+        "make the cup move towards me then towards you",
+    ],
+    "move the cup a bit left": [
+        "move the cup left a bit",
+        "move the cup a little to the left",
+        "move the cup slightly to my right",
+        "please move the cup a little bit towards the left",
+        "move the cup to your left a bit",
+    ],
+    "move the ball far right": [
+        "push the ball far right",
+        "move the ball a lot to the right",
+        "push the ball far to my left",
+        "make the ball move to the right a lot",
+        "could you push the ball towards the right far?",
+    ],
 }
 
 
@@ -162,6 +191,10 @@ def test_the_meanings_of_the_plain_forms():
     assert one.ref == grammar.Ref(noun="", adjectives=("tall",)) and one.ref.words() == (
         "the tall one"
     )
+    (bit,) = grammar.parse("move the cup a bit to my left then far forward")
+    assert bit.directions == ("right", "forward") and bit.amounts == (0.5, 1.5)
+    with pytest.raises(grammar.NotUnderstood, match="takes no amount"):
+        grammar.parse("what happens if i push the ball a bit left")
     assert [m.kind for m in grammar.parse("what is it and then push it left")] == [
         "what_is",
         "act",
@@ -192,7 +225,7 @@ def test_unknown_words_are_named_and_known_words_out_of_form_refused():
     with pytest.raises(grammar.NotUnderstood):
         grammar.parse("ball the push left")
     with pytest.raises(grammar.NotUnderstood):
-        grammar.parse("move the cup towards me")  # the speaker's place is not known
+        grammar.parse("move the cup my")  # a frame without a direction
 
 
 def test_how_a_behavior_would_move_an_object():
@@ -223,3 +256,49 @@ def test_an_instrument_goes_with_a_push_a_move_and_a_question():
     with pytest.raises(grammar.NotUnderstood, match="ask without the tool"):
         grammar.parse("how will the ball move if i push it left with object 2")
     assert grammar.parse("push the ball left")[0].tool is None
+
+
+# --- which view is whose, and the views names are fused from ------------------------------
+
+
+def test_each_number_gets_its_own_view_and_a_blob_of_two_touching_objects_neither():
+    from types import SimpleNamespace as View
+
+    from services.language import views
+
+    def box(x, y, w, d=0.06):
+        return View(box=[x, y, 0.03, 0.0, w, d, 0.06], features=[x, y])
+
+    # the scene of the regression: objects 2 and 3 touching, one blob 12.5 cm wide between
+    blob, peg, ball = (
+        box(-0.30, -0.011, 0.07, 0.125),
+        box(-0.30, -0.15, 0.04),
+        box(-0.30, 0.28, 0.06),
+    )
+    places = [(-0.30, -0.15), (-0.30, -0.05), (-0.295, 0.016), (-0.30, 0.278)]
+    assert views.match(places, [blob, peg, ball]) == [peg, None, None, ball]
+    # one-to-one: two objects near one box get it once (nearest asked twice gave it to both)
+    lone = box(-0.30, 0.0, 0.05)
+    assert views.match([(-0.30, 0.02), (-0.30, -0.07)], [lone]) == [lone, None]
+
+
+def test_a_track_fuses_the_views_of_an_unmoved_object_and_starts_again_when_it_moves():
+    from types import SimpleNamespace as View
+
+    from services.language import views
+
+    tracks = views.Tracks()
+    here = [-0.30, 0.0, 0.03, 0.0, 0.05, 0.05, 0.05]
+    for k in range(views.VIEWS + 3):  # jitter of a millimetre: the same object, unmoved
+        tracks.update({1: View(box=[here[0] + 0.001 * (k % 2), *here[1:]], features=[k])})
+    track = tracks.get(1)
+    assert len(track.views) == views.VIEWS and track.views[-1][0] == views.VIEWS + 2
+    version = track.version
+    tracks.update({1: None})  # not seen alone this look: kept as it was
+    assert tracks.get(1).version == version
+    tracks.update({1: View(box=[-0.30, 0.05, *here[2:]], features=[99])})  # moved 5 cm
+    assert [v[0] for v in tracks.get(1).views] == [99]
+    tracks.update({1: View(box=[-0.30, 0.05, 0.03, 0.0, 0.12, 0.05, 0.05], features=[7])})
+    assert [v[0] for v in tracks.get(1).views] == [7]  # twice as wide: another view
+    tracks.keep(set())
+    assert tracks.get(1) is None

@@ -314,3 +314,19 @@ def test_a_tool_push_plans_from_the_tools_length(world):
     with pytest.raises(NotATool, match="too thick"):
         tool_shape(catalogue["box-big"])
     assert contract.TOOL_BEHAVIORS == TOOL_BEHAVIORS
+
+
+def test_uniform_placements_cover_the_table_in_front_of_the_robot_and_repeat_by_seed():
+    from sim import uniform
+    from sim.objects import load_catalogue
+
+    catalogue = load_catalogue()
+    first = uniform.placements(catalogue, seed=4, total=12)
+    assert first == uniform.placements(catalogue, seed=4, total=12)  # the seed decides
+    assert first != uniform.placements(catalogue, seed=5, total=12)
+    assert len({p.name for p in first}) == 12  # spread over the objects as the margin set
+    for p in first:
+        half = np.hypot(*catalogue[p.name].extents[:2]) / 2
+        assert uniform.UNIFORM_X[0] - 1e-9 <= p.x <= uniform.BODY_X - half + 1e-9
+        assert abs(p.y) <= uniform.UNIFORM_Y[1]
+    assert any(p.reachable for p in first)

@@ -1,0 +1,129 @@
+"""Do the words for an object stay put while other objects are pushed? Over the bus.
+
+    afford up && python benchmarks/bench_names.py [--objects 5] [--snapshots 20] [--seeds 3]
+                                                   [--json data/names.json]
+
+Needs a stack with learned models (`afford collect --full && afford learn`). Per scene seed:
+a reset table with ``--objects`` catalogue objects (seeded, none wider than 12 cm) in a row
+in front of the robot (x -0.30 m, 12 cm apart, seeded yaws); then ``--snapshots`` times: the
+language service is asked "what is object K?" for every object, and one object (seeded) is
+pushed or pulled (seeded behavior) and put back where it stood, so the next look is a new
+snapshot of a table where the others did not move unless the push knocked them.
+
+Per (object, snapshot) after the first, the object's words (noun and adjectives, the
+description of the answer) are compared with its words the snapshot before: "kept" when
+the same. Objects moved since then (the one pushed, or one the push knocked more than 1 cm,
+by the simulator's poses: the benchmark's truth, never the robot's) are counted apart.
+Prints ``name value`` lines: kept among the unmoved, among the moved, the answers that say
+the robot cannot see the object clearly, and one transcript.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import re
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from afford.launcher import LauncherConfig  # noqa: E402
+from afford.novel import calibrated_worker  # noqa: E402
+from services.common.bus import close_session, open_session  # noqa: E402
+from services.common.client import Client  # noqa: E402
+from services.common.config import load_config  # noqa: E402
+
+WIDEST = 0.12  # m: wider objects are left out (12 cm apart, neighbours would touch)
+SPACING = 0.12
+BEHAVIORS = ("push-left", "push-right", "push-forward", "pull")
+WORDS = re.compile(r"^Object \d+ is (.*?) \(")
+
+
+def words_of(answer: str) -> str:
+    """The description in an answer to "what is object K?" ("" when it gives none)."""
+    found = WORDS.match(answer)
+    return found.group(1) if found else ""
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--objects", type=int, default=5)
+    parser.add_argument("--snapshots", type=int, default=20)
+    parser.add_argument("--seeds", type=int, default=3)
+    parser.add_argument("--json", help="write the figures here")
+    args = parser.parse_args()
+    config = load_config(LauncherConfig, "launcher")
+    session = open_session(config.router)
+    kept = {"unmoved": [], "moved": []}
+    stale, transcript = 0, []
+    try:
+        instance = calibrated_worker(session, config)
+        bus = Client(session, config.robot, instance)
+        language = Client(session, config.robot).language
+        catalogue = [e for e in bus.sim.catalogue().objects if max(e.extents[:2]) <= WIDEST]
+        for seed in range(args.seeds):
+            rng = np.random.default_rng(seed)
+            picked = [catalogue[i] for i in rng.choice(len(catalogue), args.objects, False)]
+            bus.sim.reset(seed=seed)
+            ys = (np.arange(args.objects) - (args.objects - 1) / 2) * SPACING
+            ids = [
+                bus.sim.spawn(
+                    name=e.name, x=-0.30, y=float(y), yaw=float(rng.uniform(-1, 1))
+                ).object.id
+                for e, y in zip(picked, ys, strict=True)
+            ]
+            bus.sim.settle(max_time=2.0)
+            before: dict[int, str] = {}
+            last: dict[int, tuple] = {}
+            pushed = None
+            for shot in range(args.snapshots):
+                now = {o.id: tuple(o.pose.pos[:2]) for o in bus.sim.objects().objects}
+                moved = {k for k in last if np.hypot(now[k][0] - last[k][0],
+                                                     now[k][1] - last[k][1]) > 0.01}  # fmt: skip
+                moved |= {pushed} if pushed is not None else set()
+                for k in ids:
+                    answer = language.ask(text=f"what is object {k}?", timeout=120).answer
+                    said = words_of(answer)
+                    stale += "cannot see it clearly" in answer
+                    if k in before:
+                        kept["moved" if k in moved else "unmoved"].append(said == before[k])
+                        if said != before[k]:
+                            print(f"seed {seed} snapshot {shot} object {k}: {before[k]!r} -> "
+                                  f"{said!r}", file=sys.stderr)  # fmt: skip
+                    before[k] = said
+                    if seed == 0 and shot < 2:
+                        transcript.append(f"> what is object {k}?\n{answer}")
+                last = now
+                pushed = int(rng.choice(ids))
+                behavior = str(rng.choice(BEHAVIORS))
+                effect = bus.sim.act(behavior=behavior, object=pushed, timeout=120).effect
+                bus.sim.settle(max_time=2.0)
+                bus.sim.place(object=pushed, x=now[pushed][0], y=now[pushed][1])  # put back
+                bus.sim.settle(max_time=2.0)
+                if seed == 0 and shot < 2:
+                    transcript.append(f"(object {pushed}: {behavior} -> {effect}, put back)")
+        figures = {
+            "measured": datetime.date.today().isoformat(),
+            "command": " ".join(["python benchmarks/bench_names.py", *sys.argv[1:]]),
+        }
+        for how, hits in kept.items():
+            share = 100 * float(np.mean(hits)) if hits else float("nan")
+            print(f"names_kept_{how} {sum(hits)}/{len(hits)} ({share:.1f} %)")
+            figures[how] = {"kept": int(sum(hits)), "of": len(hits)}
+        print(f"answers_not_seen_clearly {stale}")
+        figures["not_seen_clearly"] = stale
+        figures["transcript"] = "\n".join(transcript)
+        print("\n".join(transcript))
+        if args.json:
+            Path(args.json).write_text(json.dumps(figures, indent=1))
+        return 0
+    finally:
+        close_session(session, config.close_timeout)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
