@@ -8,8 +8,9 @@ simulator (no Kinect) at the placement and with the object nudged by about perce
 pose error: 5 mm in x and -y and 0.05 rad (``--directions 1``, the default), or 5 mm and
 0.05 rad each way along x and along y (``--directions 4``: the label must survive all
 four). A learner that sees the object only through perception cannot do better, on average,
-than the share of placements whose label survives. ``--uniform`` draws the placements
-uniformly over the table in front of the robot instead (no workspace margins): how much
+than the share of placements whose label survives. ``--uniform`` samples the placements
+of the uniform set instead (``sim.uniform``: drawn uniformly over the table in front of
+the robot, no workspace margins, the placements of `afford collect --uniform`): how much
 the margins matter. Prints that share per behavior, the label counts, the flips and the
 wall time; ``--json`` also writes them (the report shows them beside Table 4.1).
 
@@ -40,6 +41,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from bus_schema.sim import BEHAVIORS  # noqa: E402
 from core import motion  # noqa: E402
 from services.experiment.collect import TOOL_SPOT, plan_tools  # noqa: E402
+from sim import uniform  # noqa: E402
 from sim.interaction import perform_with  # noqa: E402
 from sim.objects import load_catalogue  # noqa: E402
 from sim.placements import Placement, placements  # noqa: E402
@@ -51,25 +53,13 @@ NUDGES = {
     1: [(0.005, -0.005, 0.05)],  # m, m, rad
     4: [(0.005, 0.0, 0.05), (-0.005, 0.0, -0.05), (0.0, 0.005, 0.05), (0.0, -0.005, -0.05)],
 }
-UNIFORM_X = (-0.62, -0.18)  # m: the table in front of the robot, near edge to far
-UNIFORM_Y = (-0.30, 0.30)
 
 
 def sample(args, catalogue) -> list[Placement]:
+    """``args.placements`` of the experiment's placements (seeded), or with ``--uniform``
+    of the uniform set's (``sim.uniform``, the placements of `afford collect --uniform`)."""
     rng = np.random.default_rng(args.seed)
-    if args.uniform:
-        names = sorted(catalogue)
-        return [
-            Placement(
-                names[k % len(names)],
-                k,
-                float(rng.uniform(*UNIFORM_X)),
-                float(rng.uniform(*UNIFORM_Y)),
-                float(rng.uniform(-np.pi / 2, np.pi / 2)),
-            )
-            for k in range(args.placements)
-        ]
-    every = placements(catalogue, 0)
+    every = uniform.placements(catalogue, 0) if args.uniform else placements(catalogue, 0)
     return [every[k] for k in rng.choice(len(every), args.placements, replace=False)]
 
 

@@ -10,12 +10,14 @@ language service is asked "what is object K?" for every object, and one object (
 pushed or pulled (seeded behavior) and put back where it stood, so the next look is a new
 snapshot of a table where the others did not move unless the push knocked them.
 
-Per (object, snapshot) after the first, the object's words (noun and adjectives, the
-description of the answer) are compared with its words the snapshot before: "kept" when
-the same. Objects moved since then (the one pushed, or one the push knocked more than 1 cm,
-by the simulator's poses: the benchmark's truth, never the robot's) are counted apart.
-Prints ``name value`` lines: kept among the unmoved, among the moved, the answers that say
-the robot cannot see the object clearly, and one transcript.
+Per (object, snapshot) after the first, the object's noun and adjectives (the likeliest
+word of each, from the reply's ``objects``) are compared with those of the snapshot before:
+"kept" when the same; and so is the description the answer says ("probably a round short
+box or cup": the words hedged by the language's rule), a stricter count. Objects moved
+since then (the one pushed, or one the push knocked more than 1 cm, by the simulator's
+poses: the benchmark's truth, never the robot's) are counted apart. Prints ``name value``
+lines: kept among the unmoved and among the moved (labels, descriptions), the answers that
+say the robot cannot see the object clearly, and one transcript.
 """
 
 from __future__ import annotations
@@ -58,7 +60,7 @@ def main() -> int:
     args = parser.parse_args()
     config = load_config(LauncherConfig, "launcher")
     session = open_session(config.router)
-    kept = {"unmoved": [], "moved": []}
+    kept = {"unmoved": [], "moved": [], "unmoved_description": [], "moved_description": []}
     stale, transcript = 0, []
     try:
         instance = calibrated_worker(session, config)
@@ -77,7 +79,7 @@ def main() -> int:
                 for e, y in zip(picked, ys, strict=True)
             ]
             bus.sim.settle(max_time=2.0)
-            before: dict[int, str] = {}
+            before: dict[int, tuple] = {}
             last: dict[int, tuple] = {}
             pushed = None
             for shot in range(args.snapshots):
@@ -86,14 +88,20 @@ def main() -> int:
                                                      now[k][1] - last[k][1]) > 0.01}  # fmt: skip
                 moved |= {pushed} if pushed is not None else set()
                 for k in ids:
-                    answer = language.ask(text=f"what is object {k}?", timeout=120).answer
-                    said = words_of(answer)
+                    reply = language.ask(text=f"what is object {k}?", timeout=120)
+                    answer = reply.answer
+                    named = next((o for o in reply.objects if o.id == k), None)
+                    labels = (named.noun, tuple(sorted(named.adjectives.items()))) if named else ()
+                    said = (labels, words_of(answer))
                     stale += "cannot see it clearly" in answer
                     if k in before:
-                        kept["moved" if k in moved else "unmoved"].append(said == before[k])
+                        how = "moved" if k in moved else "unmoved"
+                        kept[how].append(said[0] == before[k][0])
+                        kept[f"{how}_description"].append(said[1] == before[k][1])
                         if said != before[k]:
-                            print(f"seed {seed} snapshot {shot} object {k}: {before[k]!r} -> "
-                                  f"{said!r}", file=sys.stderr)  # fmt: skip
+                            print(f"seed {seed} snapshot {shot} object {k} ({how}): "
+                                  f"{before[k][1]!r} -> {said[1]!r}; {answer}",
+                                  file=sys.stderr)  # fmt: skip
                     before[k] = said
                     if seed == 0 and shot < 2:
                         transcript.append(f"> what is object {k}?\n{answer}")

@@ -227,8 +227,12 @@ class SpawnReply(Reply):
 
 
 class ObjectsReply(Reply):
+    """``resets``: how many times the world was reset since the simulator started (a new
+    table: an id may now be another object)."""
+
     objects: list[ObjectInfo]
     sim_time: float
+    resets: int = 0
 
 
 class StateReply(Reply):

@@ -357,9 +357,9 @@ def learn(
     )
     naming = {}
     for target in ("noun", *PAIRS):
-        chosen, held = words.choose(word_acc, target)
-        if chosen is not None:
-            naming[target] = {"model": chosen, "held_out": held}
+        picked, held = words.choose(word_acc, target)
+        if picked is not None:
+            naming[target] = {"model": picked, "held_out": held}
     noun_protos = prototypes.build(appearance, nouns, names, "noun", seed=seed)
     seconds["words"] = time.perf_counter() - started
 

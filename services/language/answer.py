@@ -33,6 +33,12 @@ from services.language.terms import (
     percent,
 )
 
+#: said after words from an object's last views (``Seen.stale``)
+STALE = (
+    " I cannot see it clearly now (it touches another object or is hidden): that is how it "
+    "looked when I last did."
+)
+
 
 class Answerer(Actions):
     """Answers meanings about a scene; remembers the object "it" refers to."""
@@ -89,6 +95,12 @@ class Answerer(Actions):
     def _remember(self, seen: Seen) -> Seen:
         self.it = seen.id
         return seen
+
+    @staticmethod
+    def _needs_words(seen: Seen) -> None:
+        """Words need a view now or the views of before (``stale``: said so)."""
+        if seen.features is None and not seen.stale:
+            raise Refusal(f"I cannot see object {seen.id} from here.")
 
     def _needs_features(self, seen: Seen) -> np.ndarray:
         if seen.features is None:
@@ -166,13 +178,14 @@ class Answerer(Actions):
         if kind == "what_is":
             return self.what_is(seen)
         if kind == "is_adj":
-            self._needs_features(seen)
+            self._needs_words(seen)
             pair = PAIR_OF[meaning.adjective]
             if pair not in seen.adjectives:
                 raise Refusal(f"I have not learned {pair} yet.")
             label, conf = seen.adjectives[pair]
             yes = label == meaning.adjective
-            return f"{'Yes' if yes else 'No'}: object {seen.id} is {label} ({percent(conf)})."
+            text = f"{'Yes' if yes else 'No'}: object {seen.id} is {label} ({percent(conf)})."
+            return text + (STALE if seen.stale else "")
         if kind == "what_happens":
             per = self.effects(seen)
             behaviors = self._behaviors(meaning.behavior)
@@ -216,8 +229,7 @@ class Answerer(Actions):
     def what_is(self, seen: Seen) -> str:
         """Its noun and adjectives with their probabilities, hedged by ``terms.certainty``;
         an object not seen clearly now is described as it was last seen, and says so."""
-        if seen.features is None and not seen.stale:
-            raise Refusal(f"I cannot see object {seen.id} from here.")
+        self._needs_words(seen)
         noun = f"{seen.noun[0]} {percent(seen.noun[1])}"
         if seen.noun_certainty() == "unsure":
             noun += f", {seen.noun_alt[0]} {percent(seen.noun_alt[1])}: I cannot tell which"
@@ -232,10 +244,7 @@ class Answerer(Actions):
                 parts.append(f"{label} {percent(p)}")
         words = seen.description()[len(f"object {seen.id} (") : -1]
         text = f"Object {seen.id} is {words} ({'; '.join([', '.join(parts), *unsure])})."
-        if seen.stale:
-            text += (" I cannot see it clearly now (it touches another object or is hidden): "
-                     "that is how it looked when I last did.")  # fmt: skip
-        return text
+        return text + (STALE if seen.stale else "")
 
     @staticmethod
     def _likely(condition: str, p: np.ndarray) -> str:

@@ -54,6 +54,7 @@ class Language:
         self.tracks = views.Tracks()
         self._named: dict[tuple, tuple] = {}
         self._used: dict[str, str] = {}  # target -> the model the last look named with
+        self._resets = -1  # the simulator's reset count at the last look
         node.rpc(msg.LANGUAGE_RPC, {msg.Ask: self.handle_ask, msg.OddOneOut: self.handle_odd})
 
     # --- the table ----------------------------------------------------------------------
@@ -137,6 +138,10 @@ class Language:
 
     def scene(self) -> list[Seen]:
         reply = self.sim.objects()
+        with self.lock:
+            if reply.resets != self._resets:  # the world was reset: a new table
+                self.tracks, self._named, self._seen_key = views.Tracks(), {}, ()
+            self._resets = reply.resets
         objects = [o for o in reply.objects if o.on_table]
         if not objects:
             return []

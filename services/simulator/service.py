@@ -45,6 +45,7 @@ class Simulator:
     def __init__(self, node: Node, seed: int, gui: bool, state_hz: float):
         self.node = node
         self.lock = threading.Lock()
+        self.resets = 0  # reset ops served: a new table each (the objects reply says so)
         self.world = World(seed=seed, gui=gui)
         self.world.step = _timed(self.world.step)  # the profile's `physics` stage
         self.catalogue = load_catalogue()
@@ -145,6 +146,7 @@ class Simulator:
     def handle_reset(self, req: msg.Reset) -> msg.ResetReply:
         with self.lock:
             self.world.reset(req.seed)
+            self.resets += 1
             self.scene_changed()
             self.publish_state()
             return msg.ResetReply(seed=req.seed, sim_time=self.world.time)
@@ -203,7 +205,9 @@ class Simulator:
 
     def _objects(self) -> msg.ObjectsReply:
         return msg.ObjectsReply(
-            objects=[self.info(oid) for oid in self.world.bodies], sim_time=self.world.time
+            objects=[self.info(oid) for oid in self.world.bodies],
+            sim_time=self.world.time,
+            resets=self.resets,
         )
 
     def handle_state(self, _: msg.State) -> msg.StateReply:

@@ -59,9 +59,17 @@ def test_learn_ask_refuse_and_report(learned, bus, tmp_path):
 def ask(learned, bus):
     reply, items, _, data_dir = learned
     assert reply["run"] == "c" and reply["counts"]["interactions"] == len(items)
-    assert set(reply["soms"]) == {"Type-0", "Type-I", "Type-II", "Type-III"}
+    # the four types, and Type-I as printed (the ablation of METHOD.md's reading)
+    assert set(reply["soms"]) == {"Type-0", "Type-I", "Type-II", "Type-III", "Type-I-sum"}
     for result in reply["soms"].values():
         assert 0 <= result["accuracy"] <= 100
+    # the naming model of each target learned here: one of the four candidates, chosen by
+    # the folds grouped by object, with its figure made without the fold it is scored on
+    assert reply["naming"], reply["naming"]
+    for target, chosen in reply["naming"].items():
+        suffix = "NL" if target == "noun" else "AL"
+        assert chosen["model"] in {f"A48-{suffix}", f"A8-{suffix}", f"S{suffix}", f"AS-{suffix}"}
+        assert 0 <= chosen["held_out"] <= 100
     # the language feature helps (thesis 4.2.1): the best map with it beats Type-0
     with_language = max(reply["soms"][t]["accuracy"] for t in ("Type-I", "Type-II", "Type-III"))
     assert with_language >= reply["soms"]["Type-0"]["accuracy"]

@@ -84,6 +84,10 @@ def test_help_catalogue_placements_objects_state(bus, sim):
         "cup",
     }
     assert len(call(bus, SIM, {"op": "placements", "seed": 0})["placements"]) == 413
+    flat = call(bus, SIM, {"op": "placements", "seed": 0, "total": 6, "uniform": True})[
+        "placements"
+    ]
+    assert len(flat) == 6 and all(-0.63 <= p["x"] <= -0.10 for p in flat)  # drawn, no margins
     call(bus, SIM, {"op": "reset", "seed": 1})
     cup = call(bus, SIM, {"op": "spawn", "name": "cup-mug", "x": -0.3, "y": 0.0})["object"]
     assert cup["noun"] == "cup" and cup["adjectives"]["edgy-round"] == "round" and cup["on_table"]

@@ -105,6 +105,8 @@ def test_unsure_words_are_hedged_by_the_stated_rule():
     )
     answer, _, _ = ask(answerer, "what is object 3?", scene)
     assert answer.startswith("Object 3 is a tall cup (cup 90 %, tall 90 %). I cannot see it")
+    answer, _, _ = ask(answerer, "is the cup tall?", scene)  # a reference by its old words
+    assert answer.startswith("Yes: object 3 is tall (90 %). I cannot see it clearly now")
     answer, status, _ = ask(answerer, "what happens if i push object 3 left?", scene)
     assert status == "refused" and "cannot see object 3" in answer  # no guess from old views
 
