@@ -1,7 +1,7 @@
 """Do the words for an object stay put while other objects are pushed? Over the bus.
 
     afford up && python benchmarks/bench_names.py [--objects 5] [--snapshots 20] [--seeds 3]
-                                                   [--json data/names.json]
+                                                   [--first-seed 0] [--json data/names.json]
 
 Needs a stack with learned models (`afford collect --full && afford learn`). Per scene seed:
 a reset table with ``--objects`` catalogue objects (seeded, none wider than 12 cm) in a row
@@ -56,6 +56,7 @@ def main() -> int:
     parser.add_argument("--objects", type=int, default=5)
     parser.add_argument("--snapshots", type=int, default=20)
     parser.add_argument("--seeds", type=int, default=3)
+    parser.add_argument("--first-seed", type=int, default=0, help="scene seeds from this one")
     parser.add_argument("--json", help="write the figures here")
     args = parser.parse_args()
     config = load_config(LauncherConfig, "launcher")
@@ -67,7 +68,7 @@ def main() -> int:
         bus = Client(session, config.robot, instance)
         language = Client(session, config.robot).language
         catalogue = [e for e in bus.sim.catalogue().objects if max(e.extents[:2]) <= WIDEST]
-        for seed in range(args.seeds):
+        for seed in range(args.first_seed, args.first_seed + args.seeds):
             rng = np.random.default_rng(seed)
             picked = [catalogue[i] for i in rng.choice(len(catalogue), args.objects, False)]
             bus.sim.reset(seed=seed)
@@ -103,7 +104,7 @@ def main() -> int:
                                   f"{before[k][1]!r} -> {said[1]!r}; {answer}",
                                   file=sys.stderr)  # fmt: skip
                     before[k] = said
-                    if seed == 0 and shot < 2:
+                    if seed == args.first_seed and shot < 2:
                         transcript.append(f"> what is object {k}?\n{answer}")
                 last = now
                 pushed = int(rng.choice(ids))
@@ -112,7 +113,7 @@ def main() -> int:
                 bus.sim.settle(max_time=2.0)
                 bus.sim.place(object=pushed, x=now[pushed][0], y=now[pushed][1])  # put back
                 bus.sim.settle(max_time=2.0)
-                if seed == 0 and shot < 2:
+                if seed == args.first_seed and shot < 2:
                     transcript.append(f"(object {pushed}: {behavior} -> {effect}, put back)")
         figures = {
             "measured": datetime.date.today().isoformat(),

@@ -25,6 +25,7 @@ from services.common.client import Client
 from services.common.node import Node
 from services.language import grammar, lexicon, views
 from services.language.answer import Answerer, Refusal, Seen, meaning_map
+from services.language.terms import TELL
 
 #: name objects with the models the learner chose by objects never seen (per target)
 AUTO = "auto"
@@ -159,19 +160,23 @@ class Language:
                 answer, _ = named
                 track = self.tracks.get((obj.id, obj.name))
                 seen.stale, seen.views = seen.features is None, len(track.views) if track else 0
-                guess = answer.targets.get("noun", {}).get(self._model(answer, "noun"))
-                if guess:
-                    seen.noun = (guess.label, guess.confidence)
-                    rivals = sorted(
-                        ((p, c) for c, p in guess.probabilities.items() if c != guess.label),
-                        reverse=True,
-                    )
+                for target in ("noun", *PAIRS):
+                    guess = answer.targets.get(target, {}).get(self._model(answer, target))
+                    if not guess:
+                        continue
+                    p = guess.probabilities
+                    with self.lock:
+                        said = track.said.get(target) if track else None
+                        word = views.keep_said(said, p, TELL)
+                        if track:
+                            track.said[target] = word
+                    if target != "noun":
+                        seen.adjectives[target] = (word, p[word])
+                        continue
+                    seen.noun = (word, p[word])
+                    rivals = sorted(((q, c) for c, q in p.items() if c != word), reverse=True)
                     if rivals:
                         seen.noun_alt = (rivals[0][1], rivals[0][0])
-                for pair in PAIRS:
-                    guess = answer.targets.get(pair, {}).get(self._model(answer, pair))
-                    if guess:
-                        seen.adjectives[pair] = (guess.label, guess.confidence)
             out.append(seen)
         return out
 

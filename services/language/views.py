@@ -43,9 +43,22 @@ def match(positions: Sequence[Sequence[float]], perceived: Sequence) -> list:
 
 @dataclasses.dataclass
 class Track:
+    """``said``: per target (noun, each pair), the word last said of the object."""
+
     box: np.ndarray
     views: list[np.ndarray]
     version: int = 0
+    said: dict[str, str] = dataclasses.field(default_factory=dict)
+
+
+def keep_said(said: str | None, probabilities: dict[str, float], margin: float) -> str:
+    """The word to say now: the likeliest, unless a word said before is still within
+    ``margin`` of it (then that one: a rival the robot cannot tell apart from it does not
+    rename an object; ``terms.TELL`` is the margin)."""
+    best = max(probabilities, key=lambda w: probabilities[w])
+    if said in probabilities and probabilities[best] - probabilities[said] < margin:
+        return said
+    return best
 
 
 class Tracks:

@@ -302,3 +302,12 @@ def test_a_track_fuses_the_views_of_an_unmoved_object_and_starts_again_when_it_m
     assert [v[0] for v in tracks.get(1).views] == [7]  # twice as wide: another view
     tracks.keep(set())
     assert tracks.get(1) is None
+
+
+def test_a_word_said_is_kept_while_a_rival_leads_by_less_than_the_robot_can_tell():
+    from services.language import views
+
+    assert views.keep_said(None, {"box": 0.42, "cup": 0.38}, 0.15) == "box"  # nothing said
+    assert views.keep_said("cup", {"box": 0.42, "cup": 0.38}, 0.15) == "cup"  # a near tie
+    assert views.keep_said("cup", {"box": 0.60, "cup": 0.30}, 0.15) == "box"  # told apart
+    assert views.keep_said("ball", {"box": 0.6, "cup": 0.4}, 0.15) == "box"  # no such word
