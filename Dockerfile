@@ -22,7 +22,7 @@ ENV PATH=/opt/venv/bin:$PATH
 
 WORKDIR /app
 COPY ${WHEELHOUSE}/ /wheelhouse/
-COPY pyproject.toml README.md ./
+COPY pyproject.toml README.md constraints.txt ./
 COPY bus_schema ./bus_schema
 COPY core ./core
 COPY services ./services
@@ -30,9 +30,9 @@ COPY sim ./sim
 COPY afford ./afford
 COPY compose.yaml ./
 RUN if ls /wheelhouse/*.whl >/dev/null 2>&1; then \
-      pip install --no-index --find-links /wheelhouse . ; \
+      pip install --no-index --find-links /wheelhouse -c constraints.txt . ; \
     else \
-      pip install . ; \
+      pip install -c constraints.txt . ; \
     fi \
  && rm -rf /wheelhouse /root/.cache
 VOLUME /data

@@ -32,7 +32,7 @@ fi
 
 echo "docker-build: wheelhouse (pip wheel; cached wheels are reused)"
 mkdir -p wheelhouse
-"$python" -m pip wheel -q -w wheelhouse . "setuptools>=68" wheel
+"$python" -m pip wheel -q -w wheelhouse -c constraints.txt . "setuptools>=68" wheel
 
 echo "docker-build: docker build afford:latest from $base"
 docker build --network host --build-arg BASE_IMAGE="$base" -t afford:latest .

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Install what is missing, and nothing else: the system packages the stack needs (when
-# root), a .venv on Python >= 3.11, and this package with its test extras (editable).
+# root), a .venv on Python >= 3.11, and this package with its test extras (editable), every
+# dependency at the version constraints.txt pins (the lock; ./scripts/lock.sh refreshes it).
 # Safe to run again: each step is skipped when already done.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -38,9 +39,9 @@ if [ ! -x .venv/bin/python ]; then
   "$PYTHON" -m venv .venv
 fi
 stamp=.venv/.afford-installed
-if [ ! -f "$stamp" ] || [ pyproject.toml -nt "$stamp" ]; then
-  echo "setup: installing the package and its dependencies into .venv"
+if [ ! -f "$stamp" ] || [ pyproject.toml -nt "$stamp" ] || [ constraints.txt -nt "$stamp" ]; then
+  echo "setup: installing the package and its dependencies into .venv (pinned: constraints.txt)"
   .venv/bin/python -m pip install -q --upgrade pip
-  .venv/bin/python -m pip install -q -e '.[test]'
+  .venv/bin/python -m pip install -q -e '.[test]' -c constraints.txt
   touch "$stamp"
 fi

@@ -1,6 +1,7 @@
 """Calibration ports -> marker detection, kinematics and the fit.
 
-``calibrate`` drives the simulator's hands through a set of poses (``reach``), grabs a
+``calibrate`` refuses (``conflict``, before anything moves) while any object is in the
+world; on a clear table it drives the simulator's hands through a set of poses (``reach``), grabs a
 Kinect frame of each settled pose, finds the markers, puts them in the robot frame with
 the robot's kinematics, and fits the camera-to-robot transform. The result is served on a
 queryable (late joiners get it), published when it changes, and saved to the data folder
@@ -67,6 +68,7 @@ class Calibration:
                 raise BadRequest(
                     f"`poses[{i}]` must be [hand 0|1, x, y, z], got {pose}", f"poses[{i}]"
                 )
+        self._refuse_unless_clear()
         intrinsics = self._query(self.kinect_info)["info"]
         camera, robot, seen = [], [], {m: 0 for m in MARKERS}
         for hand, x, y, z in poses:
@@ -118,6 +120,28 @@ class Calibration:
             markers=len(camera) - rejected,
             rejected=rejected,
             seen=seen,
+        )
+
+    def _refuse_unless_clear(self) -> None:
+        """Refuse (``conflict``, nothing moved) while any object is in the world: the
+        poses swing both hands low over the near table, and an object there is thrown,
+        nudged or hides a marker (measured: a ball thrown 24 cm, a box and a cup nudged
+        5 mm, and the fit refused only after); one held in a hand is swung with it."""
+        objects = self.sim.objects(timeout=10).objects  # a quick op: 10 s is no service
+        if not objects:
+            return
+        listed = ", ".join(
+            f"object {o.id} ({o.name}) at ({o.pose.pos[0]:.2f}, {o.pose.pos[1]:.2f})"
+            + ("" if o.on_table else ", off the table")
+            for o in objects[:5]
+        )
+        more = f" and {len(objects) - 5} more" if len(objects) > 5 else ""
+        raise RequestError(
+            f"calibrating swings both arms low over the near table: it must be clear first, "
+            f"and {listed}{more} would be in the way. Take them off (the simulator's "
+            "`remove`) or `reset` it (which also parks the arms), then calibrate. Nothing "
+            "was moved; the previous calibration is kept.",
+            code="conflict",
         )
 
     def _query(self, key: str) -> dict:

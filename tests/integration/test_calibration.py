@@ -50,6 +50,28 @@ def test_calibration_recovers_the_camera_pose_and_follows_a_moved_camera(bus, st
     assert rot < 1.0 and trans < 0.01, (rot, trans, again["rms"])
 
 
+def test_a_table_with_objects_is_refused_before_anything_moves(bus, stack):
+    sim = "icub/sim/rpc"
+    call(bus, sim, {"op": "reset", "seed": 0})
+    placed = [
+        call(bus, sim, {"op": "spawn", "name": name, "x": -0.30, "y": y})["object"]
+        for name, y in (("ball-large", 0.13), ("box-cube-small", 0.0), ("cup-mug-small", -0.13))
+    ]
+    call(bus, sim, {"op": "settle", "max_time": 2.0})
+    before = call(bus, sim, {"op": "state"})
+    with pytest.raises(RpcError) as info:
+        call(bus, CAL, {"op": "calibrate"}, timeout=120)
+    assert info.value.code == "conflict", info.value
+    assert "object 1 (ball-large)" in info.value.message and "reset" in info.value.message
+    after = call(bus, sim, {"op": "state"})
+    assert after["joints"] == before["joints"]  # no arm moved
+    for was, now in zip(before["objects"], after["objects"], strict=True):
+        assert now["pose"] == was["pose"], (was, now)  # nothing nudged
+    assert len(placed) == len(after["objects"])
+    call(bus, sim, {"op": "reset", "seed": 0})  # cleared: it calibrates
+    assert call(bus, CAL, {"op": "calibrate"}, timeout=120)["rms"] < 0.01
+
+
 def test_bad_poses_are_refused(bus, stack):
     with pytest.raises(RpcError) as info:
         call(bus, CAL, {"op": "calibrate", "poses": [[2, 0.0, 0.0, 0.0]]})
@@ -63,6 +85,7 @@ def test_an_instance_without_its_simulator_and_kinect_answers_unavailable(bus, s
     start_service("services.calibration", "calibration", instance="w9", timeout=60)
     with pytest.raises(RpcError) as info:
         call(bus, "icub/calibration/w9/rpc", {"op": "calibrate"}, timeout=60)
-    assert info.value.code == "unavailable" and "kinect" in str(info.value).lower()
+    # the simulator is asked first (is the table clear?), and named
+    assert info.value.code == "unavailable" and "icub/sim/w9" in str(info.value), info.value
     reply = next(iter(bus.get("icub/calibration/w9/transform", timeout=10)))
     assert msgpack.unpackb(reply.ok.payload.to_bytes())["valid"] is False

@@ -76,3 +76,36 @@ def test_the_import_rules_fail_on_a_planted_violation(tmp_path, module, line, co
     broken = out.stdout.split(contract)[1].split("\n")[0:3]
     assert any("BROKEN" in part for part in broken), out.stdout
     assert chain in out.stdout
+
+
+def lock() -> dict[str, str]:
+    """constraints.txt (the lock scripts/setup.sh installs from): name -> pinned version."""
+    pins = {}
+    for line in (REPO / "constraints.txt").read_text().splitlines():
+        if line.strip() and not line.startswith("#"):
+            name, _, pin = line.partition("==")
+            assert pin, f"constraints.txt: {line!r} is not pinned (name==version)"
+            pins[name.lower().replace("_", "-")] = pin
+    return pins
+
+
+def test_the_environment_is_the_lock_and_the_report_names_it():
+    """Every package of the lock is installed at its pinned version (a set-up that
+    ignored the lock, or a lock not refreshed with ./scripts/lock.sh after pyproject
+    changed, fails here), and every package the report's provenance names is pinned."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    from afford.report_extras import PACKAGES
+
+    pins = lock()
+    assert {"pybullet", "scikit-learn", "numpy", "scipy", "eclipse-zenoh"} <= set(pins)
+    wrong = {}
+    for name, pin in pins.items():
+        try:
+            found = version(name)
+        except PackageNotFoundError:
+            found = "not installed"
+        if found != pin:
+            wrong[name] = (pin, found)
+    assert not wrong, f"installed versions differ from constraints.txt (pinned, found): {wrong}"
+    assert set(PACKAGES) - {"afford"} <= set(pins)  # the provenance's are all locked
