@@ -21,20 +21,31 @@ T = TypeVar("T")
 Observer = Callable[[str, float, "str | None"], None]  # (op, seconds, error code or None)
 
 
+#: s: a query that no queryable matches ends within this (measured: under 5 ms on loopback)
+QUERY_SETTLE = 0.05
+
+
 def call_raw(session: zenoh.Session, key: str, payload: bytes, timeout: float = 10.0) -> bytes:
     """Send ``payload`` as a query on ``key``; return the first reply's bytes.
 
-    Raises RpcError ``unavailable`` when nothing answers within ``timeout`` seconds.
+    Raises RpcError ``unavailable`` when nothing answers within ``timeout`` seconds, or when
+    the query ends with no reply before that: the service answering it went away (stopped
+    or crashed mid-op: Zenoh ends a query whose queryable's session is gone).
     """
+    started = time.monotonic()
     for reply in session.get(key, payload=payload, timeout=timeout):
         if reply.ok is not None:
             return reply.ok.payload.to_bytes()
         err = reply.err.payload.to_bytes().decode("utf-8", "replace")
         raise RpcError(Error(code="unavailable", message=f"Zenoh error reply: {err}"), key)
-    raise RpcError(
-        Error(code="unavailable", message=f"no service answered on {key} within {timeout:g} s"),
-        key,
-    )
+    took = time.monotonic() - started
+    if took >= 0.9 * timeout:
+        why = f"no service answered on {key} within {timeout:g} s"
+    elif took > QUERY_SETTLE:  # a queryable took the query, then its session ended
+        why = f"the service answering {key} went away after {took:.1f} s (stopped or crashed)"
+    else:  # Zenoh ends a query that no queryable matches at once
+        why = f"no service serves {key} (is it up? `afford status`)"
+    raise RpcError(Error(code="unavailable", message=why), key)
 
 
 def get_latched(session: zenoh.Session, key: str, timeout: float = 2.0) -> dict | None:

@@ -2,8 +2,10 @@
 
 ``run_service`` opens one client session, lets the service declare its ports on a ``Node``,
 declares the liveliness token last (so a live token means the ports are up), waits until
-SIGTERM or SIGINT, then undeclares everything in reverse order and closes the session
-without hanging. A signal is a normal exit: the return code is 0.
+SIGTERM or SIGINT, then undeclares everything in reverse order and closes the session,
+each of the two steps bounded by ``close_timeout`` (an op still running in its handler does
+not hold the stop: tests/integration/test_stop.py). A signal is a normal exit: the return
+code is 0.
 """
 
 from __future__ import annotations
@@ -137,6 +139,23 @@ class Node:
                 self.log.exception("error while undeclaring")
 
 
+def bounded(step: Callable[[], Any], timeout: float, what: str, log: logging.Logger) -> bool:
+    """Run ``step`` in a helper thread; give up after ``timeout`` seconds (True: done)."""
+    done = threading.Event()
+
+    def run() -> None:
+        try:
+            step()
+        finally:
+            done.set()
+
+    threading.Thread(target=run, name=f"stop: {what}", daemon=True).start()
+    if not done.wait(timeout):
+        log.warning("%s took over %.1f s (an op still running?); exiting anyway", what, timeout)
+        return False
+    return True
+
+
 def run_service(
     service: str,
     config: ServiceConfig,
@@ -174,8 +193,11 @@ def run_service(
             stop.wait(0.5)  # a timeout keeps the main thread responsive to signals
         log.info("stopping")
     finally:
-        node.close()
-        closed_in_time = close_session(session, config.close_timeout)
+        # each step bounded: undeclaring a port waits for its callbacks in flight, and an
+        # op that runs for minutes (an act, a placements set computed, a learn) must not
+        # hold the stop past its timeout (the process exits; the caller gets no reply)
+        closed_in_time = bounded(node.close, config.close_timeout, "undeclaring the ports", log)
+        closed_in_time = close_session(session, config.close_timeout) and closed_in_time
     log.info("stopped")
     if not closed_in_time:
         logging.shutdown()

@@ -1,0 +1,66 @@
+"""A service stops cleanly within its stated timeout even with an op in flight: the stop's
+steps (undeclaring the ports, closing the session) are each bounded by ``close_timeout``
+(2 s), so SIGTERM is an exit 0 well inside the suite's 5 s (``STOP_TIMEOUT``). Before,
+undeclaring the simulator's RPC port waited for a placements set being computed (a second
+per placement) and the process was killed at 5 s (exit -9)."""
+
+from __future__ import annotations
+
+import contextlib
+import threading
+import time
+
+import pytest
+
+from bus_schema.errors import RpcError
+from services.common.client import call
+from tests.conftest import STOP_TIMEOUT
+
+
+def test_a_service_busy_with_a_long_op_exits_0_within_its_timeout(bus, start_service):
+    sim = start_service("services.simulator", "simulator", timeout=60)
+
+    def long_op() -> None:  # 60 placements computed: about a minute; its reply never comes
+        with contextlib.suppress(RpcError):
+            call(bus, "icub/sim/rpc", {"op": "placements", "seed": 3, "total": 60}, timeout=120)
+
+    threading.Thread(target=long_op, daemon=True).start()
+    deadline = time.monotonic() + 60
+    while "placements: computing" not in sim.text():  # the op is in its handler now
+        assert time.monotonic() < deadline, sim.report()
+        time.sleep(0.05)
+    started = time.monotonic()
+    code = sim.terminate(STOP_TIMEOUT)
+    took = time.monotonic() - started
+    assert code == 0, sim.report()
+    assert took < STOP_TIMEOUT, (took, sim.report())
+    assert "exiting anyway" in sim.text()  # it said why it did not wait for the op
+
+
+def test_a_service_killed_mid_op_gives_its_caller_a_clear_error_at_once(bus, start_service):
+    """kill -9 while the caller waits on a long op: no hang until the call's timeout, an
+    ``unavailable`` naming what happened (Zenoh ends the query when the queryable's
+    session is gone); a port nobody serves is told apart."""
+    sim = start_service("services.simulator", "simulator", timeout=60)
+    result: dict = {}
+
+    def long_op() -> None:
+        try:
+            call(bus, "icub/sim/rpc", {"op": "placements", "seed": 4, "total": 60}, timeout=120)
+        except RpcError as exc:
+            result["error"] = exc
+        result["done"] = time.monotonic()
+
+    waiter = threading.Thread(target=long_op, daemon=True)
+    waiter.start()
+    deadline = time.monotonic() + 60
+    while "placements: computing" not in sim.text():
+        assert time.monotonic() < deadline, sim.report()
+        time.sleep(0.05)
+    killed = time.monotonic()
+    sim.popen.kill()
+    waiter.join(30)
+    assert result["done"] - killed < 5, result  # not the call's 120 s
+    assert result["error"].code == "unavailable" and "went away" in str(result["error"])
+    with pytest.raises(RpcError, match="no service serves icub/nobody/rpc"):
+        call(bus, "icub/nobody/rpc", {"op": "ping"}, timeout=5)
