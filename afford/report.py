@@ -254,6 +254,7 @@ class Report:
         report_words.novel(self)
         report_extras.plan_success(self)
         report_tools.tool_pushes(self)
+        report_extras.names_kept(self)
         report_extras.odd_one_out(self)
         report_extras.kinect_frame(self)
         config = next((r.config for r in self.client.affordance.runs().runs if r.run == run), {})

@@ -267,6 +267,42 @@ def not_measured(report, title: str, benchmark: str) -> None:
     )
 
 
+def names_kept(report) -> None:
+    """How well names stay put while other objects are pushed (``benchmarks/bench_names.py
+    --json data/names*.json``), one row per run."""
+    paths = sorted(report.data.glob("names*.json"))
+    title = "Names that stay put"
+    if not paths:
+        not_measured(report, title, "bench_names.py --json data/names.json")
+        return
+    rows = []
+    for path in paths:
+        doc = json.loads(path.read_text())
+        cells = [path.name, doc.get("command", "?")]
+        for how in ("unmoved", "unmoved_description", "moved"):
+            k = doc.get(how, {})
+            n = k.get("of", 0)
+            cells.append(f"{k.get('kept', 0)}/{n} ({100 * k.get('kept', 0) / max(1, n):.1f} %)")
+        cells.append(doc.get("measured", "?"))
+        rows.append(cells)
+    report.section(
+        title,
+        report.table(
+            [
+                "file",
+                "command",
+                "unmoved: same noun and adjectives",
+                "unmoved: same description",
+                "moved: same noun and adjectives",
+                "measured",
+            ],
+            rows,
+            "Five objects, 20 looks, another object pushed and put back between looks; per "
+            "(object, look) its words compared with the look before (services/language/views.py)",
+        ),  # fmt: skip
+    )
+
+
 def odd_one_out(report) -> None:
     """The odd-one-out game's benchmark runs (``benchmarks/bench_odd_one_out.py --json
     data/odd_one_out*.json``), one row per run, with the word models that named the objects
@@ -280,7 +316,9 @@ def odd_one_out(report) -> None:
     for path in paths:
         doc = json.loads(path.read_text())
         naming = doc.get("naming", {})
-        cells = [path.name, f"{naming.get('noun', '?')} / {naming.get('adjective', '?')}"]
+        said = f"{naming.get('noun', '?')} / {naming.get('adjective', '?')}"
+        used = [f"{k[5:]} {v}" for k, v in naming.items() if k.startswith("used:")]
+        cells = [path.name, said + (f" ({', '.join(used)})" if used else "")]
         for kind in ("noun", "adjective", "all"):
             k = doc.get(kind, {})
             n = k.get("scenes", 0)

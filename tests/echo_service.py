@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import sys
 import threading
+import time
 
 import numpy as np
 
@@ -116,8 +117,12 @@ def build(node: Node, config: EchoConfig) -> None:
         ticks = node.publisher(node.key("ticks"), Tick, congestion="block")
 
         def loop() -> None:
-            count = 0
-            while not node.stop.wait(1.0 / config.tick_hz):
+            # on a fixed schedule, as `afford write --rate`: a tick made late by a busy CPU
+            # does not delay the next ones (waiting 1/tick_hz after each drifted to 15 Hz
+            # beside a CPU hog, and the hz test read that right as not 20 Hz)
+            count, started = 0, time.monotonic()
+            while not node.stop.wait(max(0.0, started + (count + 1) / config.tick_hz
+                                         - time.monotonic())):  # fmt: skip
                 ticks.publish(count=count)
                 count += 1
 
