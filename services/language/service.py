@@ -53,7 +53,6 @@ class Language:
         self._seen_key: tuple = ()
         self._seen_features: dict[int, np.ndarray | None] = {}
         self.tracks = views.Tracks()
-        self._named: dict[tuple, tuple] = {}
         self._used: dict[str, str] = {}  # target -> the model the last look named with
         self._resets = -1  # the simulator's reset count at the last look
         node.rpc(msg.LANGUAGE_RPC, {msg.Ask: self.handle_ask, msg.OddOneOut: self.handle_odd})
@@ -86,29 +85,19 @@ class Language:
             }
             return self._seen_features
 
-    def _names(self, object_id: tuple) -> tuple[msg_concept.ClassifyReply, int] | None:
+    def _names(self, object_id: tuple) -> msg_concept.ClassifyReply | None:
         """The concept service's words for an object (its id and name: a table reset may
-        give a new object an old id), fused over its track's views (cached per track
-        version); None when it has no view yet."""
+        give a new object an old id), fused over its track's views; asked anew each time,
+        so a model learned again answers at once. None when it has no view yet."""
         with self.lock:
             track = self.tracks.get(object_id)
-            if track is None:
-                return None
-            version, rows = track.version, [v.tolist() for v in track.views]
-            cached = self._named.get(object_id)
-        if cached is not None and cached[1] == version:
-            return cached
-        reply = self.concept.classify(views=rows)
-        with self.lock:
-            self._named[object_id] = (reply, version)
-        return reply, version
+            rows = None if track is None else [v.tolist() for v in track.views]
+        return None if rows is None else self.concept.classify(views=rows)
 
     def _model(self, reply, target: str) -> str:
         configured = self.noun_model if target == "noun" else self.adjective_model
-        if configured != AUTO:
-            return configured
         default = "A48-NL" if target == "noun" else "A48-AL"  # a model from before the choice
-        model = reply.naming.get(target, default)
+        model = reply.naming.get(target, default) if configured == AUTO else configured
         with self.lock:
             self._used[target] = model
         return model
@@ -141,7 +130,7 @@ class Language:
         reply = self.sim.objects()
         with self.lock:
             if reply.resets != self._resets:  # the world was reset: a new table
-                self.tracks, self._named, self._seen_key = views.Tracks(), {}, ()
+                self.tracks, self._seen_key = views.Tracks(), ()
             self._resets = reply.resets
         objects = [o for o in reply.objects if o.on_table]
         if not objects:
@@ -149,15 +138,12 @@ class Language:
         looks = self._looks(objects, reply.sim_time)
         with self.lock:
             self.tracks.keep({(o.id, o.name) for o in objects})
-            for gone in set(self._named) - {(o.id, o.name) for o in objects}:
-                del self._named[gone]
         out = []
         for obj in objects:
             x, y = obj.pose.pos[:2]
             seen = Seen(obj.id, (x, y), looks.get(obj.id))
-            named = self._names((obj.id, obj.name))
-            if named is not None:
-                answer, _ = named
+            answer = self._names((obj.id, obj.name))
+            if answer is not None:
                 track = self.tracks.get((obj.id, obj.name))
                 seen.stale, seen.views = seen.features is None, len(track.views) if track else 0
                 for target in ("noun", *PAIRS):

@@ -47,7 +47,6 @@ class Track:
 
     box: np.ndarray
     views: list[np.ndarray]
-    version: int = 0
     said: dict[str, str] = dataclasses.field(default_factory=dict)
 
 
@@ -67,7 +66,6 @@ class Tracks:
 
     def __init__(self) -> None:
         self._tracks: dict = {}
-        self._versions = 0
 
     def get(self, object_id) -> Track | None:
         return self._tracks.get(object_id)
@@ -80,13 +78,11 @@ class Tracks:
                 continue
             box, features = np.array(item.box), np.array(item.features)
             track = self._tracks.get(object_id)
-            self._versions += 1
             if track is None or moved(track.box, box):
-                self._tracks[object_id] = Track(box, [features], self._versions)
+                self._tracks[object_id] = Track(box, [features])
                 continue
             track.box = box
             track.views = [*track.views, features][-VIEWS:]
-            track.version = self._versions
 
     def keep(self, object_ids: set) -> None:
         """Forget the objects no longer on the table."""

@@ -293,9 +293,9 @@ def test_a_track_fuses_the_views_of_an_unmoved_object_and_starts_again_when_it_m
         tracks.update({1: View(box=[here[0] + 0.001 * (k % 2), *here[1:]], features=[k])})
     track = tracks.get(1)
     assert len(track.views) == views.VIEWS and track.views[-1][0] == views.VIEWS + 2
-    version = track.version
+    kept = list(track.views)
     tracks.update({1: None})  # not seen alone this look: kept as it was
-    assert tracks.get(1).version == version
+    assert tracks.get(1).views == kept
     tracks.update({1: View(box=[-0.30, 0.05, *here[2:]], features=[99])})  # moved 5 cm
     assert [v[0] for v in tracks.get(1).views] == [99]
     tracks.update({1: View(box=[-0.30, 0.05, 0.03, 0.0, 0.12, 0.05, 0.05], features=[7])})
