@@ -8,9 +8,11 @@ From the store's interactions (objects perception saw) and the affordance predic
 2. effect prototypes (Table 4.2) from the categories of the best SOM with language;
 3. distance accuracy: each effect instance categorised by d_mm, d_pm and d_e against
    prototypes built on the other folds (5-fold);
-4. adjectives and nouns: A48/A8/S models, their 5-fold accuracy (Table 4.4 and the noun
-   figures), fitted on every instance for classifying new objects; adjective prototypes
-   over A48 and A8 (Tables 4.5, 4.6) and noun prototypes over appearance (Table 4.8);
+4. adjectives and nouns: A48/A8/S models (and AS, A48 + manner), their 5-fold accuracy
+   (Table 4.4 and the noun figures), fitted on every instance for classifying new objects,
+   and per target the naming model (``words.choose``: the first by objects never seen);
+   adjective prototypes over A48 and A8 (Tables 4.5, 4.6) and noun prototypes over
+   appearance (Table 4.8); learned after the adverbs, whose A48 models give the manner;
 5. relative adjectives (5.1, ``relative``): taller / thicker / rounder of a pair of
    objects, when the caller gives the objects' true geometry (the tutor's);
 6. adverbs (5.1, ``adverbs``): near/far, sliding/rolling, smoothly/jerkily of how a push
@@ -26,8 +28,8 @@ size since the repeatable-interactions issue) and the words learned from it fell
 points. (The thesis's objects stood in front of the robot.)
 
 Features are scaled to [0, 1] by their range over the run (``Scale``), so effects lie in
-[-1, 1]; the SOM sees continuous effects shifted to [0, 1] and the presence change raw
-(a discrete feature).
+[-1, 1]; the SOM sees continuous effects shifted to [0, 1] and weighted by feature family
+(``family_weights``), and the presence change raw (a discrete feature).
 """
 
 from __future__ import annotations

@@ -1,0 +1,97 @@
+"""Does every service stop cleanly on SIGTERM, under load, every time?
+
+    python benchmarks/bench_stop.py [--stops 50] [--services simulator kinect ...]
+
+A router on a free loopback port; then per service, ``--stops`` times: start it (``python -m
+services.<name>``), wait for its liveliness token, load it (a thread sending its RPC port
+``ping`` and ``stats`` queries back to back; the simulator also a placements set being
+computed, an op that runs for a minute), send SIGTERM, and time the exit. A stop is clean
+when the process exits 0 within the suite's 5 s (its ``close_timeout`` is 2 s per step of
+the stop: undeclaring, closing the session). Prints per service the clean stops of all and
+the slowest stop, as ``name value unit`` lines.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from bus_schema import keys  # noqa: E402
+from bus_schema.errors import RpcError  # noqa: E402
+from services.common.bus import close_session, open_session  # noqa: E402
+from services.common.client import call  # noqa: E402
+from tests.conftest import STOP_TIMEOUT, start_router, stop_router, wait_alive  # noqa: E402
+from tests.procs import Proc  # noqa: E402
+
+SERVICES = ("simulator", "kinect", "calibration", "perception", "affordance", "concept",
+            "planner", "language")  # fmt: skip
+
+
+def load(bus, key: str, stop: threading.Event) -> None:
+    while not stop.is_set():
+        for op in ("ping", "stats"):
+            with contextlib.suppress(RpcError):
+                call(bus, key, {"op": op}, timeout=2)
+
+
+def one_stop(router, bus, service: str, data: Path) -> tuple[int, float]:
+    proc = Proc.module(f"services.{service}", {**router.env, "AFFORD_DATA_DIR": str(data)})
+    try:
+        if not wait_alive(bus, keys.alive(service), 60):
+            raise RuntimeError(f"{service} did not come up\n{proc.report()}")
+        stop = threading.Event()
+        rpc = f"icub/{'sim' if service == 'simulator' else service}/rpc"
+        loaders = [threading.Thread(target=load, args=(bus, rpc, stop), daemon=True)]
+        if service == "simulator":  # an op that runs for a minute, in its handler at the stop
+            loaders.append(threading.Thread(target=_placements, args=(bus,), daemon=True))
+        for t in loaders:
+            t.start()
+        time.sleep(0.5)  # the load flowing
+        started = time.monotonic()
+        code = proc.terminate(STOP_TIMEOUT)
+        took = time.monotonic() - started
+        stop.set()
+        return code, took
+    finally:
+        proc.terminate(1.0)
+        proc.discard()
+
+
+def _placements(bus) -> None:
+    with contextlib.suppress(RpcError):
+        call(bus, "icub/sim/rpc", {"op": "placements", "seed": 9, "total": 60}, timeout=120)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--stops", type=int, default=50)
+    parser.add_argument("--services", nargs="+", default=list(SERVICES))
+    args = parser.parse_args()
+    data = Path(tempfile.mkdtemp(prefix="bench-stop-"))
+    router = start_router()
+    bus = open_session(router.endpoint)
+    try:
+        for service in args.services:
+            results = [one_stop(router, bus, service, data) for _ in range(args.stops)]
+            clean = sum(code == 0 and took < STOP_TIMEOUT for code, took in results)
+            slowest = max(took for _, took in results)
+            codes = sorted({code for code, _ in results})
+            print(f"stop_{service} {clean} of {len(results)} clean (exit codes {codes}; "
+                  f"slowest {slowest:.2f} s of {STOP_TIMEOUT:g})", flush=True)  # fmt: skip
+    finally:
+        close_session(bus, 2.0)
+        code = stop_router(router)
+        print(f"stop_router {'clean' if code == 0 else f'exit {code}'} (once, at the end)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
