@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import os
 import signal
+import threading
 import time
 
 import msgpack
@@ -107,15 +108,21 @@ def check_profile(profile: dict, n: int) -> None:
 
 def test_progress_stream_then_train_and_evaluate_over_the_bus(stack, start_service, bus, router):
     env, path, _ = stack
-    messages = []
-    sub = bus.declare_subscriber(
-        "icub/experiment/progress", lambda s: messages.append(msgpack.unpackb(s.payload.to_bytes()))
-    )
+    messages, finished = [], threading.Event()
+
+    def on_progress(sample) -> None:
+        messages.append(msgpack.unpackb(sample.payload.to_bytes()))
+        if messages[-1].get("finished"):
+            finished.set()
+
+    sub = bus.declare_subscriber("icub/experiment/progress", on_progress)
     profile_path = path.parent / "profile.json"
     try:
         collect(
             env, "--run", "p", "--objects", "3", "--placements", "2", "--profile", str(profile_path)
         )
+        # the last message may land after the collector's exit under a busy CPU: 10 s is ample
+        assert finished.wait(10), messages[-1:]
     finally:
         sub.undeclare()
     n = 3 * 2 * 6

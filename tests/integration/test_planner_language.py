@@ -190,11 +190,13 @@ def test_plan_returns_a_path_with_predicted_states(stack):
 
 def test_execute_replans_when_the_object_is_moved_by_hand(stack):
     (oid,) = table(stack, ("box-cube", -0.30, -0.05))
-    events, moved = [], threading.Event()
+    events, moved, finished = [], threading.Event(), threading.Event()
 
     def on_progress(sample):
         message = msgpack.unpackb(sample.payload.to_bytes())
         events.append(message)
+        if message["done"]:
+            finished.set()
         if message["step"] == 1 and not message["done"] and not moved.is_set():
             moved.set()  # the surprise: someone moves the object during the pause, 10 cm
             # behind where it started (the goal is 30 cm ahead: two pushes, so the goal does
@@ -218,6 +220,9 @@ def test_execute_replans_when_the_object_is_moved_by_hand(stack):
             },
             timeout=600,
         )
+        # the last progress event and the reply travel apart (a publication, a query's
+        # reply): under a busy CPU the event lands after the reply; 10 s is ample for it
+        assert finished.wait(10), events[-1:]
     finally:
         sub.undeclare()
     if not reply["steps"]:
