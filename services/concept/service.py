@@ -110,8 +110,14 @@ class Concept:
     def _word_affordances(self, model, features: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """A48 and A8 of the object put at the words' place (``learn.word_view``), as the
         words were learned from."""
+        a48, a8 = self._word_affordances_of_many(model, [features])
+        return a48[0], a8[0]
+
+    def _word_affordances_of_many(self, model, rows) -> tuple[np.ndarray, np.ndarray]:
+        """``_word_affordances`` of several feature vectors, in one request."""
         pose = getattr(model, "word_pose", {})
-        return self._affordances(_learner().word_view(features, model.names, pose))
+        views = [_learner().word_view(f, model.names, pose) for f in rows]
+        return self._affordances_of_many(np.array(views))
 
     def _catalogue(self) -> dict | None:
         """The objects' true shape and size from a live simulator (the relative
@@ -269,10 +275,7 @@ class Concept:
         else:
             rows = [self._features(req.features, "features")]
         features = np.array(rows)
-        pose = getattr(model, "word_pose", {})
-        a48, a8 = self._affordances_of_many(
-            np.array([_learner().word_view(f, model.names, pose) for f in features])
-        )
+        a48, a8 = self._word_affordances_of_many(model, features)
         targets = _learner().classify(model, features, a48, a8)
         return msg.ClassifyReply(
             targets={
