@@ -382,7 +382,7 @@ def main(argv: list[str] | None = None) -> int:
 def with_session(args: argparse.Namespace, config: LauncherConfig) -> int:
     """Bus tools: open a client session, run the tool, close the session."""
     try:
-        session = open_session(config.router)
+        session = open_session(config.router, shm=False)  # a command: see base_config
     except Exception as exc:
         print(f"afford: {exc}", file=sys.stderr)
         return 1

@@ -156,7 +156,7 @@ def run_steps(config: LauncherConfig, full: bool = True, uniform: bool = False) 
     calibrated first) and the tool pushes, train and evaluate the affordance predictors,
     learn the concepts, classify the novel objects, and write the report; with no
     perception in the stack, only calibrate the Kinect."""
-    session = open_session(config.router)
+    session = open_session(config.router, shm=False)  # a command: see base_config
     try:
         services = {service for service, _ in alive_instances(session, config.robot)}
         if {"simulator", "perception"} <= services:

@@ -48,8 +48,10 @@ def afford(env: dict, *args: str, timeout: float = 3600) -> str:
     return proc.stdout + proc.stderr
 
 
-def rss_mib(data_dir: Path) -> dict[str, float]:
-    """Resident memory of each service the launcher runs, MiB."""
+def rss_mib(data_dir: Path, field: str = "VmRSS") -> dict[str, float]:
+    """Resident memory of each service the launcher runs, MiB: ``VmRSS``, or one of its
+    parts from /proc/PID/status (``RssAnon``: heaps and anonymous maps; ``RssFile``: the
+    pages of mapped files, its libraries' code among them; ``RssShmem``: shared memory)."""
     state = json.loads((data_dir / "run" / "state.json").read_text())
     out = {}
     for name, info in state["services"].items():
@@ -57,7 +59,7 @@ def rss_mib(data_dir: Path) -> dict[str, float]:
             status = Path(f"/proc/{info['pid']}/status").read_text()
         except (FileNotFoundError, TypeError):
             continue
-        kib = int(re.search(r"VmRSS:\s+(\d+)", status).group(1))
+        kib = int(re.search(rf"{field}:\s+(\d+)", status).group(1))
         out[name] = kib / 1024
     return out
 

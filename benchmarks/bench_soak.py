@@ -1,7 +1,7 @@
 """A soak run: the stack collecting for hours, asked beside it; memory per service over it.
 
     python benchmarks/bench_soak.py [--interactions 10000] [--workers 2] [--every 10]
-                                    [--data DIR] [--json soak.json]
+                                    [--data DIR] [--json soak.json] [--trace router,affordance]
 
 ``afford up --workers N`` on a free port in ``--data`` (default: a fresh folder; give one with
 learned models and the language answers with words), then the thesis-size placements
@@ -14,6 +14,15 @@ service's ``runs``) are sampled. Prints ``name value unit`` lines: per service i
 the first 500 interactions and at the end, and the slope after them (least squares, MB per
 1,000 interactions); the interactions stored per run against the set's size (none lost, none
 twice: the store keys each one); the answers and refusals beside; the wall time.
+
+Beside the resident size, each sample asks every instance's ``stats`` for its C heap (glibc's
+live bytes: growth there is memory held, growth of the resident size alone is the allocator
+keeping pages) and the slope of that is printed too. ``--trace SERVICES`` starts those
+services with their Python allocations traced (``AFFORD_TRACE_MEMORY``, tracemalloc), takes a
+snapshot of each after the first 500 interactions and one at the end, and prints the
+allocation sites that grew most between the two, each with its innermost frames in this
+repository (what the growth is) and its traced total beside the heap's (how much of it is
+Python's).
 """
 
 from __future__ import annotations
@@ -25,6 +34,7 @@ import sys
 import tempfile
 import threading
 import time
+import tracemalloc
 from pathlib import Path
 
 import numpy as np
@@ -33,10 +43,12 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from benchmarks.bench_collect import afford, rss_mib  # noqa: E402
+from bus_schema import keys  # noqa: E402
 from bus_schema.errors import RpcError  # noqa: E402
 from bus_schema.planner import OffsetGoal  # noqa: E402
-from services.common.bus import close_session, open_session  # noqa: E402
-from services.common.client import Client  # noqa: E402
+from bus_schema.rpc import Stats, StatsReply  # noqa: E402
+from services.common.bus import alive_instances, close_session, open_session  # noqa: E402
+from services.common.client import Client, call  # noqa: E402
 from tests.procs import free_port  # noqa: E402
 
 SET = 2478  # interactions of one thesis-size run
@@ -48,12 +60,44 @@ def stored(client: Client) -> dict[str, int]:
     return {r.run: r.count for r in client.affordance.runs().runs if r.run.startswith("soak-")}
 
 
-def sample(data: Path, client: Client, every: float, stop: threading.Event, out: list) -> None:
-    """Every ``every`` s until ``stop``: (seconds, interactions stored, {service: MiB})."""
+def stats_all(session, trace: str = "") -> dict[str, StatsReply]:
+    """``service/instance`` -> its stats reply (with ``trace``, each traced one's snapshot)."""
+    out = {}
+    for service, instance in alive_instances(session, "icub"):
+        try:
+            out[f"{service}/{instance}"] = call(
+                session, keys.rpc(service, "icub", instance), Stats(trace=trace), StatsReply,
+                timeout=60.0,
+            )  # fmt: skip
+        except RpcError:
+            continue  # an instance going down between the token and the call
+    return out
+
+
+def sample(
+    data: Path,
+    client: Client,
+    every: float,
+    stop: threading.Event,
+    out: list,
+    snaps: dict,
+    warm: int,
+) -> None:
+    """Every ``every`` s until ``stop``: (seconds, interactions stored, {service: RSS MiB},
+    {instance: C heap live MiB}, {instance: C heap free MiB}, {part: {service: MiB}}, the
+    resident size's parts); the ``warm`` snapshots once
+    ``warm`` interactions are stored."""
     started = time.monotonic()
     while True:
         try:
-            out.append((time.monotonic() - started, sum(stored(client).values()), rss_mib(data)))
+            n = sum(stored(client).values())
+            if n >= warm and "warm" not in snaps:
+                snaps["warm"] = stats_all(client.session, trace="warm")
+            heaps, free = {}, {}
+            for k, r in stats_all(client.session).items():
+                heaps[k], free[k] = r.heap_mb, r.heap_free_mb
+            parts = {f: rss_mib(data, f) for f in ("RssAnon", "RssFile", "RssShmem")}
+            out.append((time.monotonic() - started, n, rss_mib(data), heaps, free, parts))
         except (FileNotFoundError, json.JSONDecodeError, RpcError):
             pass  # state.json being rewritten, or the store busy: this sample is skipped
         if stop.wait(every):
@@ -75,14 +119,40 @@ def ask(client: Client, stop: threading.Event, counts: dict) -> None:
                 counts[key] = counts.get(key, 0) + 1
 
 
-def slope(samples: list, name: str) -> tuple[float, float, float]:
-    """(RSS after WARM, RSS at the end, least-squares slope MB per 1,000 interactions)."""
-    points = [(n, rss[name]) for _, n, rss in samples if n >= WARM and name in rss]
+def slope(samples: list, name: str, warm: int, field: int = 2) -> tuple[float, float, float]:
+    """(MiB after ``warm`` interactions, MiB at the end, least-squares slope MB per 1,000
+    interactions) of sample field 2 (RSS per service), 3 (C heap live per instance) or 4
+    (C heap free)."""
+    points = [(s[1], s[field][name]) for s in samples if s[1] >= warm and name in s[field]]
     if len(points) < 2:
         return float("nan"), float("nan"), float("nan")
     n, mib = np.array(points, dtype=float).T
     fit = np.polyfit(n / 1000.0, mib * 1.048576, 1)  # MiB -> MB
     return float(mib[0]), float(mib[-1]), float(fit[0])
+
+
+REPO_DIRS = ("services/", "core/", "bus_schema/", "sim/", "afford/")
+
+
+def where(trace: tracemalloc.Traceback) -> str:
+    """An allocation site: the innermost frame, and the innermost three in this repository."""
+    frames = list(trace)  # most recent call last
+    inner = f"{frames[-1].filename.rsplit('site-packages/', 1)[-1]}:{frames[-1].lineno}"
+    ours = [
+        f"{f.filename.split(str(REPO) + '/', 1)[-1]}:{f.lineno}"
+        for f in reversed(frames)
+        if f.filename.startswith(str(REPO)) and any(d in f.filename for d in REPO_DIRS)
+    ][:3]
+    return inner + (" <- " + " <- ".join(ours) if ours else "")
+
+
+def grown(warm: str, end: str, top: int = 6) -> list[tuple[float, int, str]]:
+    """(MiB grown, blocks grown, site) of the ``top`` sites that grew most between two
+    tracemalloc snapshots."""
+    before = tracemalloc.Snapshot.load(warm)
+    after = tracemalloc.Snapshot.load(end)
+    diff = sorted(after.compare_to(before, "traceback"), key=lambda d: -d.size_diff)
+    return [(d.size_diff / 2**20, d.count_diff, where(d.traceback)) for d in diff[:top]]
 
 
 def main() -> int:
@@ -99,6 +169,15 @@ def main() -> int:
         help="a quick preset of N objects x 1 placement per run "
         "instead of the thesis-size set (a smoke run of the benchmark)",
     )
+    parser.add_argument(
+        "--warm", type=int, default=WARM, help="interactions before the slope is taken"
+    )
+    parser.add_argument(
+        "--trace",
+        default="",
+        help="services whose Python allocations are traced (comma-separated, or all): "
+        "the sites that grew after the first 500 interactions are printed",
+    )
     args = parser.parse_args()
     size = ["--objects", str(args.objects), "--placements", "1"] if args.objects else ["--full"]
     per_run = 6 * args.objects if args.objects else SET
@@ -106,16 +185,21 @@ def main() -> int:
     router = f"tcp/127.0.0.1:{free_port()}"
     env = dict(os.environ, AFFORD_DATA_DIR=str(data), AFFORD_ROUTER=router,
                AFFORD_LOG_LEVEL="WARNING")  # fmt: skip
+    if args.trace:
+        env["AFFORD_TRACE_MEMORY"] = args.trace
     afford(env, "up", "--workers", str(args.workers), timeout=600)
     session = open_session(router)
     stop = threading.Event()
     samples: list = []
+    snaps: dict = {}
     counts: dict = {}
     started = time.monotonic()
     try:
         client = Client(session, "icub", timeout=60)
         threads = [
-            threading.Thread(target=sample, args=(data, client, args.every, stop, samples)),
+            threading.Thread(
+                target=sample, args=(data, client, args.every, stop, samples, snaps, args.warm)
+            ),
             threading.Thread(target=ask, args=(client, stop, counts)),
         ]
         for t in threads:
@@ -129,6 +213,8 @@ def main() -> int:
         for t in threads:
             t.join()
         runs = stored(client)
+        if args.trace:
+            snaps["end"] = stats_all(session, trace="end")
     finally:
         stop.set()
         close_session(session, 2.0)
@@ -142,12 +228,38 @@ def main() -> int:
         print(f"soak_{run} {n} of {per_run} stored ({'none lost' if n == per_run else 'LOST'})")
     for key, n in sorted(counts.items()):
         print(f"soak_asked_{key} {n}")
-    names = sorted({name for _, _, rss in samples for name in rss})
+    names = sorted({name for s in samples for name in s[2]})
     for name in names:
-        warm, end, per = slope(samples, name)
+        warm, end, per = slope(samples, name, args.warm)
         figures["services"][name] = {"after_warm_mib": warm, "end_mib": end, "mb_per_1000": per}
-        print(f"soak_rss_{name} {warm:.0f} -> {end:.0f} MiB after {WARM}; "
+        print(f"soak_rss_{name} {warm:.0f} -> {end:.0f} MiB after {args.warm}; "
               f"slope {per:+.2f} MB per 1,000 interactions")  # fmt: skip
+    for name in names:  # which part of the resident size grows
+        parts = []
+        for part in ("RssAnon", "RssFile", "RssShmem"):
+            series = [(s[0], s[1], s[5][part]) for s in samples]
+            first, last, per = slope(series, name, args.warm)
+            figures["services"][name][f"{part}_mb_per_1000"] = per
+            parts.append(f"{part} {first:.0f} -> {last:.0f} MiB ({per:+.2f})")
+        print(f"soak_rss_parts_{name} " + ", ".join(parts))
+    for name in sorted({name for s in samples for name in s[3]}):
+        warm, end, per = slope(samples, name, args.warm, field=3)
+        figures["services"].setdefault(name, {})["heap_mb_per_1000"] = per
+        free = slope(samples, name, args.warm, field=4)
+        figures["services"][name]["heap_free_mb_per_1000"] = free[2]
+        print(f"soak_heap_{name} {warm:.0f} -> {end:.0f} MiB C heap live after {args.warm}; "
+              f"slope {per:+.2f} MB per 1,000 interactions; free in the heap {free[0]:.0f} "
+              f"-> {free[1]:.0f} MiB, {free[2]:+.2f}")  # fmt: skip
+    for name, reply in sorted(snaps.get("end", {}).items()):
+        first = snaps.get("warm", {}).get(name)
+        if not reply.trace_file or first is None or not first.trace_file:
+            continue
+        print(f"soak_traced_{name} Python {first.traced_mb:.1f} -> {reply.traced_mb:.1f} MiB, "
+              f"C heap {first.heap_mb:.1f} -> {reply.heap_mb:.1f} MiB")  # fmt: skip
+        sites = grown(first.trace_file, reply.trace_file)
+        figures["services"].setdefault(name, {})["grew_at"] = sites
+        for mib, count, site in sites:
+            print(f"soak_grew_{name} {mib:+.2f} MiB ({count:+d} blocks) at {site}")
     figures["rss"] = samples
     if args.json:
         Path(args.json).write_text(json.dumps(figures, indent=1))

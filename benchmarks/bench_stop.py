@@ -8,7 +8,10 @@ services.<name>``), wait for its liveliness token, load it (a thread sending its
 computed, an op that runs for a minute), send SIGTERM, and time the exit. A stop is clean
 when the process exits 0 within the suite's 5 s (its ``close_timeout`` is 2 s per step of
 the stop: undeclaring, closing the session). Prints per service the clean stops of all and
-the slowest stop, as ``name value unit`` lines.
+the slowest stop, as ``name value unit`` lines. ``router`` (in the default list, last): a
+router started on a fresh port each time, loaded through two client sessions (its own RPC
+port's ``ping`` and ``stats`` back to back, and a 300 kB sample published to a subscriber
+every 10 ms, a depth stream's size), then sent SIGTERM the same way.
 """
 
 from __future__ import annotations
@@ -32,7 +35,7 @@ from tests.conftest import STOP_TIMEOUT, start_router, stop_router, wait_alive  
 from tests.procs import Proc  # noqa: E402
 
 SERVICES = ("simulator", "kinect", "calibration", "perception", "affordance", "concept",
-            "planner", "language")  # fmt: skip
+            "planner", "language", "router")  # fmt: skip
 
 
 def load(bus, key: str, stop: threading.Event) -> None:
@@ -65,6 +68,40 @@ def one_stop(router, bus, service: str, data: Path) -> tuple[int, float]:
         proc.discard()
 
 
+def stream(session, stop: threading.Event) -> None:
+    """A depth frame's worth of bytes published every 10 ms (a subscriber takes them)."""
+    pub = session.declare_publisher("bench/stop/frames")
+    payload = bytes(300_000)
+    while not stop.wait(0.01):
+        pub.put(payload)
+
+
+def router_stop() -> tuple[int, float]:
+    router = start_router()
+    a, b = open_session(router.endpoint), open_session(router.endpoint)
+    b.declare_subscriber("bench/stop/frames", lambda _: None)
+    stop = threading.Event()
+    loaders = [
+        threading.Thread(target=load, args=(a, keys.router_rpc(), stop), daemon=True),
+        threading.Thread(target=stream, args=(a, stop), daemon=True),
+    ]
+    try:
+        for t in loaders:
+            t.start()
+        time.sleep(0.5)  # the load flowing
+        started = time.monotonic()
+        code = stop_router(router)
+        return code, time.monotonic() - started
+    finally:
+        stop.set()
+        for t in loaders:
+            t.join(5.0)
+        close_session(a, 2.0)
+        close_session(b, 2.0)
+        router.proc.terminate(1.0)
+        router.proc.discard()
+
+
 def _placements(bus) -> None:
     with contextlib.suppress(RpcError):
         call(bus, "icub/sim/rpc", {"op": "placements", "seed": 9, "total": 60}, timeout=120)
@@ -80,7 +117,10 @@ def main() -> int:
     bus = open_session(router.endpoint)
     try:
         for service in args.services:
-            results = [one_stop(router, bus, service, data) for _ in range(args.stops)]
+            if service == "router":
+                results = [router_stop() for _ in range(args.stops)]
+            else:
+                results = [one_stop(router, bus, service, data) for _ in range(args.stops)]
             clean = sum(code == 0 and took < STOP_TIMEOUT for code, took in results)
             slowest = max(took for _, took in results)
             codes = sorted({code for code, _ in results})
@@ -89,7 +129,7 @@ def main() -> int:
     finally:
         close_session(bus, 2.0)
         code = stop_router(router)
-        print(f"stop_router {'clean' if code == 0 else f'exit {code}'} (once, at the end)")
+        print(f"stop_bench_router {'clean' if code == 0 else f'exit {code}'} (the services' one)")
     return 0
 
 

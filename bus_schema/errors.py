@@ -21,6 +21,8 @@ CODES: dict[str, str] = {
     "storage": "the service could not keep what it was given (a full disk, a refused store); "
     "nothing of the request was stored",
     "unavailable": "no service answered on the key",
+    "aborted": "the work was cut off before it finished (a worker process died); nothing of it "
+    "was kept and the same request can be sent again",
     "internal": "an unexpected failure inside the service; it is logged with its traceback",
 }
 

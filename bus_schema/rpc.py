@@ -45,7 +45,12 @@ class Help(Request, tag="help"):
 
 class Stats(Request, tag="stats"):
     """The process's counters: RPC requests and time spent, messages published and
-    received per key (and lost, from header sequence numbers), CPU seconds, memory."""
+    received per key (and lost, from header sequence numbers), CPU seconds, memory.
+    ``trace``: a label; a process started with its Python allocations traced
+    (``AFFORD_TRACE_MEMORY``) writes a tracemalloc snapshot under that label into its
+    data folder's ``trace/`` and names the file in the reply (``trace_file``)."""
+
+    trace: str = ""
 
 
 class StageTime(msgspec.Struct, frozen=True, kw_only=True):
@@ -61,7 +66,11 @@ class StatsReply(Reply):
     of the work (``rpc:<op>`` for every answered op, and the service's own, such as the
     Kinect's ``render``), the per-stage profile ``benchmarks/bench_collect.py`` prints.
     ``workers_cpu_seconds`` / ``workers_rss_mb``: the same of the process's live child
-    processes (a learner's worker pool), which ``cpu_seconds`` and ``rss_mb`` leave out."""
+    processes (a learner's worker pool), which ``cpu_seconds`` and ``rss_mb`` leave out.
+    ``heap_mb`` / ``heap_free_mb``: the C heap's live and spare MiB (glibc's count; -1
+    elsewhere), which tell a leak from pages the allocator keeps; ``traced_mb``: the
+    Python allocations alive when traced (-1 when not); ``trace_file``: the snapshot the
+    request's ``trace`` label wrote."""
 
     service: str
     instance: str
@@ -80,6 +89,10 @@ class StatsReply(Reply):
     stages: dict[str, StageTime] = {}
     workers_cpu_seconds: float = 0.0
     workers_rss_mb: float = 0.0
+    heap_mb: float = -1.0
+    heap_free_mb: float = -1.0
+    traced_mb: float = -1.0
+    trace_file: str = ""
 
 
 class FieldDoc(msgspec.Struct, frozen=True, kw_only=True):

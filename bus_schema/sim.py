@@ -185,12 +185,16 @@ class Settle(Request, tag="settle"):
 
 class Reach(Request, tag="reach"):
     """Move one hand's tool point to (x, y, z) m, fingers down (the calibration's poses).
-    The hand stays there until the next behavior."""
+    The hand stays there until the next behavior (``reached``: within 1 cm; ``error``: how
+    far off). Checked first, nothing moved when the hand's way (from where it is, through
+    the ready point, to the target) or the arm would pass through an object on the table:
+    ``conflict``, naming it (``sim/safety.py``). ``check``: the check only; nothing moves."""
 
     hand: Literal["r", "l"]
     x: float
     y: float
     z: float
+    check: bool = False
 
 
 class ReachReply(Reply):

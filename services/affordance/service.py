@@ -12,8 +12,6 @@ selected features and the training time; the newest one is loaded at start.
 from __future__ import annotations
 
 import hashlib
-import json
-import pickle
 import threading
 import time
 from collections import Counter
@@ -29,7 +27,7 @@ from bus_schema.sim import BEHAVIORS, EFFECTS, TOOL_BEHAVIORS
 from core import parallel
 from services.affordance.store import ExperienceStore, StoreError, StoreFull, default_path
 from services.common.experience import from_record, to_record
-from services.common.models import load_newest, why_not
+from services.common.models import load_newest, save, save_json, why_not
 from services.common.node import Node
 
 
@@ -251,12 +249,8 @@ class Affordance:
                 for b, m in models.items()
             },
         }
-        self.models_dir.mkdir(parents=True, exist_ok=True)
-        tmp = self.models_dir / (meta["file"] + ".tmp")
-        with open(tmp, "wb") as handle:
-            pickle.dump(models, handle)
-        tmp.replace(self.models_dir / meta["file"])
-        (self.models_dir / f"{kind}-{data_hash}.json").write_text(json.dumps(meta, indent=1))
+        save(self.models_dir / meta["file"], models)  # the pickle whole, then its record
+        save_json(self.models_dir / f"{kind}-{data_hash}.json", meta)
         with self.lock:
             if tools:
                 self.tool_models, self.tool_meta = models, meta
@@ -318,7 +312,6 @@ class Affordance:
             "confusion": confusion,
             "effects": list(EFFECTS),
         }
-        self.models_dir.mkdir(parents=True, exist_ok=True)
         tag = (
             ("-tools" if is_tools_run(run) else "")
             + ("-uniform" if is_uniform_run(run) else "")
@@ -326,9 +319,7 @@ class Affordance:
             + ("-object" if req.by_object else "")
         )
         path = self.models_dir / f"evaluation{tag}-{data_hash}-seed{req.seed}.json"
-        tmp = path.with_suffix(".json.tmp")
-        tmp.write_text(json.dumps(record, indent=1))
-        tmp.replace(path)
+        save_json(path, record)
         return msg.EvaluateReply(run=run, behaviors=out, skipped=skipped)
 
     def _predictors(self) -> dict:

@@ -31,17 +31,25 @@ CONGESTION = {"block": zenoh.CongestionControl.BLOCK, "drop": zenoh.CongestionCo
 SHM_POOL_BYTES = 4 * 1024 * 1024
 
 
-def base_config() -> zenoh.Config:
+def base_config(shm: bool = True) -> zenoh.Config:
     """The Zenoh config every session starts from: the JSON5 file named by
     ``AFFORD_ZENOH_CONFIG`` (TLS, access control, anything Zenoh takes), else Zenoh's
     defaults; with ``AFFORD_ZENOH_USER`` / ``AFFORD_ZENOH_PASSWORD``, the credentials this
-    process authenticates with (a router checks them against its dictionary file)."""
+    process authenticates with (a router checks them against its dictionary file).
+    ``shm=False``: no shared memory, for a short-lived session (a command): a receiver
+    keeps a sender's pool mapped after the sender has gone, so each command that sent
+    through the router left up to the pool's 4 MiB resident in the router and in the
+    services it spoke to (measured: RssShmem +3-4 MiB per `afford collect` in both the
+    router and the affordance service, 2026-12-18); the services' own long-lived
+    sessions, which pass the frames, keep it."""
     path = os.environ.get("AFFORD_ZENOH_CONFIG", "")
     conf = zenoh.Config.from_file(path) if path else zenoh.Config()
     if not path:
         conf.insert_json5(
             "transport/shared_memory/transport_optimization/pool_size", str(SHM_POOL_BYTES)
         )
+    if not shm:
+        conf.insert_json5("transport/shared_memory/enabled", "false")
     user = os.environ.get("AFFORD_ZENOH_USER", "")
     if user:
         conf.insert_json5("transport/auth/usrpwd/user", json.dumps(user))
@@ -50,9 +58,10 @@ def base_config() -> zenoh.Config:
     return conf
 
 
-def client_config(router: str) -> zenoh.Config:
-    """Client-mode config that connects to ``router`` only (multicast scouting off)."""
-    conf = base_config()
+def client_config(router: str, shm: bool = True) -> zenoh.Config:
+    """Client-mode config that connects to ``router`` only (multicast scouting off);
+    ``shm``: as ``base_config``'s."""
+    conf = base_config(shm)
     conf.insert_json5("mode", json.dumps("client"))
     conf.insert_json5("connect/endpoints", json.dumps([router]))
     conf.insert_json5("scouting/multicast/enabled", "false")
@@ -68,14 +77,15 @@ def router_config(listen: list[str]) -> zenoh.Config:
     return conf
 
 
-def open_session(router: str, attempts: int = 0) -> zenoh.Session:
+def open_session(router: str, attempts: int = 0, shm: bool = True) -> zenoh.Session:
     """Open a client session to ``router``; retry every 0.5 s up to ``attempts`` extra times.
+    ``shm=False`` for a command's short-lived session (``base_config``).
 
     Raises zenoh.ZError with the endpoint in the message when the router is unreachable.
     """
     for attempt in range(attempts + 1):
         try:
-            return zenoh.open(client_config(router))
+            return zenoh.open(client_config(router, shm))
         except zenoh.ZError as exc:
             if attempt == attempts:
                 raise zenoh.ZError(f"cannot reach the Zenoh router at {router}: {exc}") from None

@@ -17,8 +17,20 @@ from __future__ import annotations
 import ctypes
 import ctypes.util
 import logging
+import os
+import re
+import tracemalloc
+from pathlib import Path
+
+from bus_schema.errors import RequestError
 
 log = logging.getLogger("afford.memory")
+
+#: The services that make and drop frames on threads, which ``tune`` is for; the others keep
+#: glibc's defaults (with the settings, each of a service's arenas kept up to 16 MB free).
+FRAME_SERVICES = frozenset({"kinect", "perception"})
+#: s between two ``trim`` calls of a running service (``services.common.node``)
+TRIM_EVERY = 60.0
 
 M_TRIM_THRESHOLD, M_MMAP_THRESHOLD = -1, -3  # mallopt parameters (malloc.h)
 MMAP_THRESHOLD = 4 * 1024 * 1024  # blocks up to this come from the arenas, reused
@@ -40,3 +52,98 @@ def tune() -> bool:
     if not ok:
         log.warning("mallopt refused the allocator settings; glibc's defaults stay")
     return ok
+
+
+def trim() -> bool:
+    """Give the free pages inside every arena back to the kernel (glibc's ``malloc_trim``):
+    what a long run's freed blocks left in the middle of the heap, which no threshold
+    returns, so the resident size follows the live heap. True when glibc did it."""
+    name = ctypes.util.find_library("c")
+    if not name:
+        return False
+    try:
+        return bool(ctypes.CDLL(name).malloc_trim(0))
+    except (OSError, AttributeError):
+        return False
+
+
+class _Mallinfo2(ctypes.Structure):
+    """glibc's ``struct mallinfo2`` (malloc.h, glibc >= 2.33): every field a size_t."""
+
+    _fields_ = [
+        (name, ctypes.c_size_t)
+        for name in (
+            "arena", "ordblks", "smblks", "hblks", "hblkhd", "usmblks",
+            "fsmblks", "uordblks", "fordblks", "keepcost",
+        )
+    ]  # fmt: skip
+
+
+def _mallinfo2():
+    name = ctypes.util.find_library("c")
+    if not name:
+        return None
+    try:
+        function = ctypes.CDLL(name).mallinfo2
+    except (OSError, AttributeError):  # not glibc, or one older than 2.33
+        return None
+    function.restype = _Mallinfo2
+    return function
+
+
+_MALLINFO2 = _mallinfo2()
+
+
+def heap() -> tuple[float, float]:
+    """(MiB the C heap has handed out and not had back, MiB it holds free), glibc's
+    own count over every arena and mapped block: live native objects (Zenoh's, SQLite's,
+    numpy's, Python's) against the allocator's spare. A resident size that grows while
+    the first stays flat is the allocator keeping pages, not a leak. (-1, -1) without
+    glibc's ``mallinfo2``."""
+    if _MALLINFO2 is None:
+        return -1.0, -1.0
+    info = _MALLINFO2()
+    return (info.uordblks + info.hblkhd) / 2**20, info.fordblks / 2**20
+
+
+#: Services whose Python allocations are traced (tracemalloc), comma-separated or ``all``;
+#: read at start. Tracing slows every allocation (about twice): a diagnosis, not a default.
+TRACE_ENV = "AFFORD_TRACE_MEMORY"
+TRACE_FRAMES = 12  # frames kept per allocation: enough to reach the service's own code
+_trace_dir: Path | None = None
+
+
+def start_tracing(service: str, data_dir: str | Path) -> bool:
+    """Trace this process's Python allocations if ``AFFORD_TRACE_MEMORY`` names
+    ``service``; snapshots then go to ``<data_dir>/trace/``. True when tracing."""
+    global _trace_dir
+    wanted = {s.strip() for s in os.environ.get(TRACE_ENV, "").split(",") if s.strip()}
+    if service not in wanted and "all" not in wanted:
+        return False
+    tracemalloc.start(TRACE_FRAMES)
+    _trace_dir = Path(data_dir) / "trace"
+    log.info("tracing Python allocations; snapshots in %s", _trace_dir)
+    return True
+
+
+def traced() -> float:
+    """MiB of Python allocations alive now, when tracing; -1 when not."""
+    return tracemalloc.get_traced_memory()[0] / 2**20 if tracemalloc.is_tracing() else -1.0
+
+
+def dump(service: str, instance: str, label: str) -> str:
+    """Write a tracemalloc snapshot ``<service>-<instance>-<label>.tracemalloc`` to the
+    trace folder and return its path ("" when not tracing). ``label`` must be a short
+    name (letters, digits, ``-``, ``_``): it becomes part of a file name."""
+    if not label or _trace_dir is None or not tracemalloc.is_tracing():
+        return ""
+    if not re.fullmatch(r"[A-Za-z0-9_-]{1,40}", label):
+        raise RequestError(
+            f"a trace label is 1-40 letters, digits, '-' or '_', not {label!r}", field="trace"
+        )
+    _trace_dir.mkdir(parents=True, exist_ok=True)
+    path = _trace_dir / f"{service}-{instance}-{label}.tracemalloc"
+    tmp = path.with_suffix(".part")
+    tracemalloc.take_snapshot().dump(str(tmp))
+    tmp.replace(path)  # whole or absent: the reader never sees half a snapshot
+    return str(path)

@@ -1,23 +1,69 @@
-"""Loading a service's newest saved model, robust to a bad file.
+"""Saving a service's models whole, and loading the newest, robust to a bad file.
 
-A model is a pickle beside a JSON record (``<stem>.json`` naming its ``file``). The newest
-record whose model loads and has the expected type wins; a corrupt, truncated or foreign
-file is skipped with a warning that names it and says why, and the reason is kept so the
-service's ``not_ready`` answer can say it too (instead of a traceback at start-up).
+A model is a pickle beside a JSON record (``<stem>.json`` naming its ``file``). Both are
+written to a ``.<pid>.tmp`` file, flushed to the disk and renamed over the old one
+(``save``, ``save_json``), the pickle first: a process killed mid-write leaves at most a
+temporary file, never a half-written model or record under its name, and a record names
+only a pickle already whole. ``load_newest`` removes the temporary files of processes that
+are gone. The newest record whose model loads and has the expected type wins; a corrupt,
+truncated or foreign file is skipped with a warning that names it and says why, and the
+reason is kept so the service's ``not_ready`` answer can say it too (instead of a
+traceback at start-up).
 """
 
 from __future__ import annotations
 
 import json
 import logging
+import os
 import pickle
 from pathlib import Path
+
+import psutil
+
+
+def _write(path: Path, data: bytes) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
+    with open(tmp, "wb") as handle:
+        handle.write(data)
+        handle.flush()
+        os.fsync(handle.fileno())
+    tmp.replace(path)
+
+
+def save(path: Path, model) -> None:
+    """Pickle ``model`` to ``path`` whole or not at all."""
+    _write(path, pickle.dumps(model, protocol=pickle.HIGHEST_PROTOCOL))
+
+
+def save_json(path: Path, record) -> None:
+    """Write ``record`` as JSON to ``path`` whole or not at all."""
+    _write(path, json.dumps(record, indent=1).encode())
+
+
+def remove_partial(folder: Path, log: logging.Logger) -> int:
+    """Remove the temporary files left by processes killed mid-write; the count removed."""
+    removed = 0
+    for tmp in folder.glob("*.tmp"):
+        pid = tmp.suffixes[-2][1:] if len(tmp.suffixes) >= 2 else ""
+        if pid.isdigit() and psutil.pid_exists(int(pid)) and int(pid) != os.getpid():
+            continue  # a live process (another instance) is writing it
+        try:
+            tmp.unlink()
+            removed += 1
+            log.warning("removed %s, a model file left half-written by a stopped process", tmp)
+        except FileNotFoundError:
+            continue
+    return removed
 
 
 def load_newest(folder: Path, pattern: str, kind: type, log: logging.Logger):
     """(model, record, problem): the newest loadable model of ``kind`` among the records
     matching ``pattern`` in ``folder`` (None, {} when none), and a sentence on the newest
     file that could not be loaded ("" when none failed)."""
+    if folder.is_dir():
+        remove_partial(folder, log)
     records = sorted(folder.glob(pattern), key=lambda p: p.stat().st_mtime, reverse=True)
     problem = ""
     for path in records:

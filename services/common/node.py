@@ -15,6 +15,7 @@ import os
 import signal
 import sys
 import threading
+import time
 from collections.abc import Callable, Mapping
 from typing import Any
 
@@ -170,7 +171,8 @@ def run_service(
     while connecting is still a clean exit.
     """
     log = setup_logging(service, config.log_level)
-    memory.tune()  # before the first frame: see services/common/memory.py
+    if service in memory.FRAME_SERVICES:
+        memory.tune()  # before the first frame: see services/common/memory.py
     stop = threading.Event()
     for sig in (signal.SIGTERM, signal.SIGINT):
         signal.signal(sig, lambda *_: stop.set())
@@ -186,11 +188,17 @@ def run_service(
     closed_in_time = True
     try:
         build(node)
+        # after the build: loading a model traced took minutes; growth is what is traced
+        memory.start_tracing(service, config.data_dir)  # only if AFFORD_TRACE_MEMORY names it
         token = declare_alive(session, service, config.instance, config.robot)
         node.on_close(token.undeclare)
         log.info("up: %s", keys.alive(service, config.instance, config.robot))
+        next_trim = time.monotonic() + memory.TRIM_EVERY
         while not stop.is_set():
             stop.wait(0.5)  # a timeout keeps the main thread responsive to signals
+            if time.monotonic() > next_trim:  # freed pages back to the kernel (long runs)
+                memory.trim()
+                next_trim = time.monotonic() + memory.TRIM_EVERY
         log.info("stopping")
     finally:
         # each step bounded: undeclaring a port waits for its callbacks in flight, and an

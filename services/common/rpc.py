@@ -146,8 +146,8 @@ class RpcServer:
             payload=request.payload,
         )
 
-    def _stats(self, _: Stats) -> StatsReply:
-        return stats.snapshot(self.service, self.instance)
+    def _stats(self, req: Stats) -> StatsReply:
+        return stats.snapshot(self.service, self.instance, req.trace)
 
     def undeclare(self) -> None:
         """Stop taking queries, then let the ones in flight finish."""

@@ -20,6 +20,7 @@ import psutil
 
 from bus_schema.header import SeqTracker, peek_header
 from bus_schema.rpc import StageTime, StatsReply
+from services.common import memory
 
 _STARTED = time.monotonic()
 _lock = threading.Lock()
@@ -70,7 +71,10 @@ def stage(name: str) -> Iterator[None]:
         add_stage(name, time.perf_counter() - started)
 
 
-def snapshot(service: str, instance: str) -> StatsReply:
+def snapshot(service: str, instance: str, trace: str = "") -> StatsReply:
+    """The counters now; with ``trace``, a tracemalloc snapshot written first."""
+    trace_file = memory.dump(service, instance, trace)
+    heap_mb, heap_free_mb = memory.heap()
     process = psutil.Process(os.getpid())
     cpu = process.cpu_times()
     workers_cpu = cpu.children_user + cpu.children_system  # the ones that ended
@@ -101,4 +105,8 @@ def snapshot(service: str, instance: str) -> StatsReply:
             stages={k: StageTime(count=c, seconds=t) for k, (c, t) in _stages.items()},
             workers_cpu_seconds=workers_cpu,
             workers_rss_mb=workers_rss,
+            heap_mb=heap_mb,
+            heap_free_mb=heap_free_mb,
+            traced_mb=memory.traced(),
+            trace_file=trace_file,
         )

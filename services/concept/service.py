@@ -9,8 +9,6 @@ report prints. The newest model is loaded at start.
 from __future__ import annotations
 
 import hashlib
-import json
-import pickle
 import threading
 import time
 from pathlib import Path
@@ -21,11 +19,12 @@ import numpy as np
 from bus_schema import concept as msg
 from bus_schema.errors import BadRequest, NotFound, RequestError, RpcError
 from bus_schema.sim import BEHAVIORS
+from core import parallel
 from core.vocabulary import PAIR_OF as ADJECTIVES
 from services.common.bus import live_instances
 from services.common.client import Client
 from services.common.experience import iter_run
-from services.common.models import load_newest, why_not
+from services.common.models import load_newest, save, save_json, why_not
 from services.common.node import Node
 from services.concept.prototypes import TABLE_COLUMNS
 
@@ -173,6 +172,12 @@ class Concept:
             )
         except ValueError as exc:
             raise RequestError(str(exc), code="not_ready") from None
+        except parallel.WorkerLost as exc:  # killed, or out of memory: the model kept is the last
+            raise RequestError(
+                f"learning was cut off: {exc}; the model served is still the last one learned "
+                "(send `learn` again)",
+                code="aborted",
+            ) from None
         data_hash = digest.hexdigest()[:16]
         stem = f"concept-{data_hash}-seed{req.seed}"
         meta = {
@@ -185,14 +190,8 @@ class Concept:
             "learned_at": time.time(),
             "results": report_data(model),
         }
-        self.models_dir.mkdir(parents=True, exist_ok=True)
-        tmp = self.models_dir / (meta["file"] + ".tmp")
-        with open(tmp, "wb") as handle:
-            pickle.dump(model, handle)
-        tmp.replace(self.models_dir / meta["file"])
-        meta_tmp = self.models_dir / f"{stem}.json.tmp"
-        meta_tmp.write_text(json.dumps(meta, indent=1))
-        meta_tmp.replace(self.models_dir / f"{stem}.json")
+        save(self.models_dir / meta["file"], model)  # the pickle whole, then its record
+        save_json(self.models_dir / f"{stem}.json", meta)
         with self.lock:
             self.model, self.meta = model, meta
         return msg.LearnReply(

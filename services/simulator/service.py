@@ -17,7 +17,7 @@ import numpy as np
 from bus_schema import sim as msg
 from bus_schema.arrays import encode_array
 from bus_schema.codec import encode
-from bus_schema.errors import BadRequest, NotFound
+from bus_schema.errors import BadRequest, NotFound, RequestError
 from services.common import stats
 from services.common.node import Node
 from services.simulator.scene import scene_bodies
@@ -26,6 +26,7 @@ from sim.arm import FINGERS_DOWN, Arm
 from sim.interaction import perform, perform_with
 from sim.objects import ObjectSpec, SpecError, adjectives, load_catalogue
 from sim.placements import placements
+from sim.safety import reach_problem
 from sim.tool import NotATool, is_tool
 from sim.world import TABLE_X, TABLE_Y, UnknownObject, World
 
@@ -268,6 +269,15 @@ class Simulator:
     def handle_reach(self, req: msg.Reach) -> msg.ReachReply:
         with self.lock:
             arm = Arm(self.world, req.hand, self.publish_state)
+            target = (req.x, req.y, req.z)
+            problem = reach_problem(self.world, req.hand, target, arm.tool_pose()[0])
+            if problem is not None:
+                code, why = problem
+                raise RequestError(why, code=code)
+            if req.check:
+                return msg.ReachReply(
+                    reached=True, error=0.0, tool=list(target), sim_time=self.world.time
+                )
             arm.ready()
             error, _ = arm.move((req.x, req.y, req.z), FINGERS_DOWN, speed=0.5)
             arm.hold(0.2)

@@ -219,3 +219,28 @@ def test_same_seed_same_final_pose_and_instances_are_separate_worlds(bus, start_
     call(bus, "icub/sim/w2/rpc", {"op": "spawn", "name": "ball-small", "x": -0.3, "y": 0.0})
     assert call(bus, SIM, {"op": "objects"})["objects"] == []
     assert len(call(bus, "icub/sim/w2/rpc", {"op": "objects"})["objects"]) == 2
+
+
+def test_reach_refuses_a_way_through_an_object_before_anything_moves(bus, sim):
+    """The calibration's kind of move: checked first; nothing moves when it would go through
+    an object (the hand knocked a ball 24 cm before this check)."""
+    call(bus, SIM, {"op": "reset"})
+    target = {"hand": "r", "x": -0.30, "y": 0.10, "z": 0.05}  # a calibration pose
+    oid = call(bus, SIM, {"op": "spawn", "name": "box-cube", "x": -0.30, "y": 0.10})["object"]["id"]
+    call(bus, SIM, {"op": "settle"})
+    before_joints = call(bus, SIM, {"op": "state"})["joints"]
+    before_pose = call(bus, SIM, {"op": "objects"})["objects"][0]["pose"]
+    for check in (False, True):
+        with pytest.raises(RpcError) as info:
+            call(bus, SIM, {"op": "reach", **target, "check": check})
+        assert info.value.code == "conflict", info.value
+        assert f"object {oid} (box-cube)" in info.value.message
+        assert "nothing was moved" in info.value.message
+    assert call(bus, SIM, {"op": "state"})["joints"] == before_joints
+    assert call(bus, SIM, {"op": "objects"})["objects"][0]["pose"] == before_pose
+    # the way clear: the check moves nothing, the reach gets there
+    call(bus, SIM, {"op": "remove", "object": oid})
+    assert call(bus, SIM, {"op": "reach", **target, "check": True})["reached"]
+    assert call(bus, SIM, {"op": "state"})["joints"] == before_joints
+    reply = call(bus, SIM, {"op": "reach", **target})
+    assert reply["reached"] and reply["error"] < 0.01, reply

@@ -8,6 +8,7 @@ import sys
 import threading
 
 import numpy as np
+import psutil
 import pytest
 
 from services.common import memory
@@ -45,3 +46,20 @@ def test_frames_on_a_thread_reuse_their_pages():
     assert memory.tune()
     pages = 480 * 640 * 4 // 4096  # what one float32 map faults in when it is new (300)
     assert faults_in_a_thread() < pages  # 20 frames of several maps each: not thousands
+
+
+def test_the_heap_is_counted_and_trimmed():
+    """``heap`` counts what is allocated; ``trim`` gives freed pages between live blocks
+    back (what a long run leaves behind and no threshold returns)."""
+    live, _ = memory.heap()
+    blocks = [bytearray(64 * 1024) for _ in range(400)]  # 25 MiB from the arena, not mmap
+    grown, _ = memory.heap()
+    assert grown - live > 20
+    del blocks[::2]  # half freed, each between two live ones: nothing for the top to give
+    _, free_before = memory.heap()
+    assert free_before > 10
+    resident = psutil.Process().memory_info().rss
+    assert memory.trim()
+    assert resident - psutil.Process().memory_info().rss > 8 * 2**20  # the freed half's pages
+    assert memory.heap()[0] > grown - 15  # the live half is untouched
+    del blocks
