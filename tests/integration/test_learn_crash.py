@@ -27,6 +27,9 @@ pytestmark = pytest.mark.timeout(900)
 
 RUN = "c"
 LEARN = {"trials": 6, "epochs": 5, "seed": 0, "timeout": 600}  # 30 maps: the workers busy a while
+#: a learn whose maps keep the workers busy for seconds, so that a worker killed once it has
+#: worked 0.3 s dies with jobs in flight (with LEARN's the maps can be done by then)
+LONG = dict(LEARN, epochs=60)
 INTERACTIONS = 4 * 2 * 6  # objects x placements x behaviors
 
 
@@ -145,7 +148,7 @@ def test_the_concept_service_killed_mid_learn(stack):
 def test_a_learner_worker_killed_mid_learn(stack):
     afford, data, client, _, reference = stack
     before = afford.state()["services"]["concept"]
-    thread, out = in_background(lambda: client.concept.learn(run=RUN, **LEARN))
+    thread, out = in_background(lambda: client.concept.learn(run=RUN, **LONG))
     os.kill(busy_worker(before["pid"], out).pid, signal.SIGKILL)
     thread.join(120)
     assert not thread.is_alive(), "the learn call hung after a worker was killed"

@@ -59,6 +59,7 @@ def test_a_service_killed_mid_op_gives_its_caller_a_clear_error_at_once(bus, sta
         time.sleep(0.05)
     killed = time.monotonic()
     sim.popen.kill()
+    sim.popen.wait(30)  # reaped: the stop at teardown must not find it still exiting
     waiter.join(30)
     assert result["done"] - killed < 5, result  # not the call's 120 s
     assert result["error"].code == "unavailable" and "went away" in str(result["error"])
