@@ -68,13 +68,18 @@ def _end_when_orphaned(parent: int) -> None:
     os._exit(1)  # no one is left to take a result: end now, without cleaning up
 
 
-def _in_worker(parent: int, function, args, kwargs):
-    """One job in a worker process, whose first job starts the orphan watch."""
+def _watch(parent: int) -> None:
+    """Start the orphan watch in this worker process (once)."""
     global _watcher
     with _watching:
         if _watcher is None and os.getpid() != parent:
             _watcher = threading.Thread(target=_end_when_orphaned, args=(parent,), daemon=True)
             _watcher.start()
+
+
+def _in_worker(parent: int, function, args, kwargs):
+    """One job in a worker process (the watch started, should the initializer not have)."""
+    _watch(parent)
     return function(*args, **kwargs)
 
 
@@ -92,7 +97,13 @@ def run(calls: list, processes: bool = False) -> list:
         try:
             parent = os.getpid()
             jobs = [(_in_worker, (parent, f, a, k), {}) for f, a, k in calls]
-            return Parallel(n_jobs=n, backend="loky", idle_worker_timeout=IDLE)(jobs)
+            return Parallel(
+                n_jobs=n,
+                backend="loky",
+                idle_worker_timeout=IDLE,
+                initializer=_watch,  # at the worker's start: one never given a job ends too
+                initargs=(parent,),
+            )(jobs)
         except BrokenProcessPool as exc:  # joblib's TerminatedWorkerError is one
             raise WorkerLost(
                 f"a worker process died before its job's result ({type(exc).__name__}: "
