@@ -37,15 +37,28 @@ MMAP_THRESHOLD = 4 * 1024 * 1024  # blocks up to this come from the arenas, reus
 TRIM_THRESHOLD = 16 * 1024 * 1024  # free memory an arena keeps before giving any back
 
 
+def _libc_function(name: str):
+    """glibc's function ``name``, or None (another C library, or a glibc without it)."""
+    if _LIBC is None:
+        return None
+    return getattr(_LIBC, name, None)
+
+
+def _load_libc():
+    name = ctypes.util.find_library("c")  # runs ldconfig: once per process, here
+    try:
+        return ctypes.CDLL(name) if name else None
+    except OSError:
+        return None
+
+
+_LIBC = _load_libc()
+
+
 def tune() -> bool:
     """Apply the settings (glibc only; elsewhere nothing happens). True when applied."""
-    name = ctypes.util.find_library("c")
-    if not name:
-        return False
-    try:
-        libc = ctypes.CDLL(name)
-        mallopt = libc.mallopt
-    except (OSError, AttributeError):  # not glibc (musl, macOS): its own allocator stays
+    mallopt = _libc_function("mallopt")
+    if mallopt is None:  # not glibc (musl, macOS): its own allocator stays
         return False
     ok = mallopt(M_MMAP_THRESHOLD, MMAP_THRESHOLD) == 1
     ok = mallopt(M_TRIM_THRESHOLD, TRIM_THRESHOLD) == 1 and ok
@@ -58,13 +71,8 @@ def trim() -> bool:
     """Give the free pages inside every arena back to the kernel (glibc's ``malloc_trim``):
     what a long run's freed blocks left in the middle of the heap, which no threshold
     returns, so the resident size follows the live heap. True when glibc did it."""
-    name = ctypes.util.find_library("c")
-    if not name:
-        return False
-    try:
-        return bool(ctypes.CDLL(name).malloc_trim(0))
-    except (OSError, AttributeError):
-        return False
+    malloc_trim = _libc_function("malloc_trim")
+    return bool(malloc_trim(0)) if malloc_trim is not None else False
 
 
 class _Mallinfo2(ctypes.Structure):
@@ -80,14 +88,9 @@ class _Mallinfo2(ctypes.Structure):
 
 
 def _mallinfo2():
-    name = ctypes.util.find_library("c")
-    if not name:
-        return None
-    try:
-        function = ctypes.CDLL(name).mallinfo2
-    except (OSError, AttributeError):  # not glibc, or one older than 2.33
-        return None
-    function.restype = _Mallinfo2
+    function = _libc_function("mallinfo2")  # None: not glibc, or one older than 2.33
+    if function is not None:
+        function.restype = _Mallinfo2
     return function
 
 
