@@ -34,10 +34,17 @@ def wait_count(bus, service: str, n: int, timeout: float = 90) -> set[str]:
 def test_replicas_with_auto_instances_pair_into_workers(router, bus):
     services = Services(router, bus)  # names are chosen by the replicas: nothing to wait for
     gone: list[str] = []  # every token undeclared while the test runs (a rename drops one)
-    watch = bus.liveliness().declare_subscriber(
-        "icub/alive/**",
-        lambda s: gone.append(str(s.key_expr)) if s.kind == zenoh.SampleKind.DELETE else None,
-    )
+    live: set[str] = set()  # the tokens alive, from the events (not a query's snapshot)
+
+    def on_token(sample: zenoh.Sample) -> None:
+        key = str(sample.key_expr)
+        if sample.kind == zenoh.SampleKind.DELETE:
+            gone.append(key)
+            live.discard(key)
+        else:
+            live.add(key)
+
+    watch = bus.liveliness().declare_subscriber("icub/alive/**", on_token, history=True)
     try:
         env = {"AFFORD_INSTANCE": "auto", "AFFORD_RATE_HZ": "2"}
         for _ in range(2):
@@ -54,8 +61,11 @@ def test_replicas_with_auto_instances_pair_into_workers(router, bus):
         for name in sims:  # each answers on its worker's keys
             key = "icub/kinect/rpc" if name == "main" else f"icub/kinect/{name}/rpc"
             assert call(bus, key, {"op": "ping"})["instance"] == name
-        assert instances(bus, "simulator") == sims  # nobody renamed itself afterwards
-        assert gone == [], gone  # nor on the way: no token was given up
+        assert gone == [], gone  # no token was given up on the way (a rename drops one)
+        # and the live simulators are the two named (from the token events: a liveliness
+        # query's snapshot once came back with no reply at all, not even the router's own
+        # token, with both simulators answering pings: an unanswered query, not a rename)
+        assert {k.rsplit("/", 1)[1] for k in live if k.split("/")[2] == "simulator"} == sims
     finally:
         watch.undeclare()
         failures = services.stop_all()
