@@ -165,3 +165,20 @@ services:
       timeout: 5s
       retries: 5
       start_period: 5s
+
+  console:
+    <<: *service
+    command: ["python", "-m", "services.console"]
+    environment:
+      <<: *env
+      AFFORD_CONSOLE_LISTEN: ${AFFORD_CONSOLE_LISTEN:-127.0.0.1:8750}
+      AFFORD_CONSOLE_TOKEN: ${AFFORD_CONSOLE_TOKEN:-}
+    depends_on:
+      language:
+        condition: service_healthy
+    healthcheck:
+      test: ["CMD", "afford", "wait", "console", "--timeout", "3"]
+      interval: 5s
+      timeout: 5s
+      retries: 5
+      start_period: 5s

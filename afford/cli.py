@@ -321,6 +321,13 @@ def build_parser() -> argparse.ArgumentParser:
         'object 1?"',
     )
     ask.add_argument("text", nargs="+")
+    on_bus(
+        "console",
+        lambda a, c, s: tools.cmd_console(s, c.robot, a.json, a.timeout),
+        parents=[timed, listing],
+        help="print the URL of the browser console (the page that shows what the robot sees "
+        "and talks with it)",
+    )
     demo_cmd = on_bus(
         "demo",
         lambda a, c, s: (

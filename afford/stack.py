@@ -12,6 +12,7 @@ from pathlib import Path
 
 from afford.compose import load_compose, replicate, select
 from afford.launcher import LauncherConfig
+from afford.tools import console_url
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -88,6 +89,9 @@ def cmd_up(
             and all(s["status"] == "up" for s in state["services"].values())
         ):
             print_status(state)
+            if "console" in state["services"]:
+                url = console_url(config.router, config.robot)
+                print(f"console: {url}" if url else "console: up, but it did not answer")
             return 0
         time.sleep(0.1)
     print("timed out waiting for the stack to come up:")

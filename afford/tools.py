@@ -24,7 +24,7 @@ from bus_schema.codec import encode
 from bus_schema.errors import RpcError
 from bus_schema.header import SeqTracker
 from bus_schema.rpc import Help, Ping
-from services.common.bus import alive_instances
+from services.common.bus import alive_instances, close_session, open_session
 from services.common.client import Client, call, call_raw, get_latched
 
 
@@ -340,3 +340,32 @@ def cmd_ask(session: zenoh.Session, robot: str, text: str, timeout: float) -> in
         return 1
     print(reply.answer)
     return 0 if reply.status in ("ok", "ambiguous") else 2
+
+
+def cmd_console(session: zenoh.Session, robot: str, as_json: bool, timeout: float) -> int:
+    """Print the console's URL (``--json``: its info); exit 1 when no console answers."""
+    try:
+        info = Client(session, robot).console.info(timeout=timeout)
+    except RpcError as exc:
+        print(f"afford console: no console answers ({exc.message}); `afford up` starts one, "
+              "or `python -m services.console`", file=sys.stderr)  # fmt: skip
+        return 1
+    if as_json:
+        print(json.dumps(msgspec.to_builtins(info)))
+    else:
+        print(info.url)
+    return 0
+
+
+def console_url(router: str, robot: str, timeout: float = 5.0) -> str | None:
+    """The running console's URL, or None (no console, no router)."""
+    try:
+        session = open_session(router, shm=False)  # a command's session: see base_config
+    except zenoh.ZError:
+        return None
+    try:
+        return Client(session, robot).console.info(timeout=timeout).url
+    except RpcError:
+        return None
+    finally:
+        close_session(session, 2.0)

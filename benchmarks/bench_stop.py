@@ -35,7 +35,7 @@ from tests.conftest import STOP_TIMEOUT, start_router, stop_router, wait_alive  
 from tests.procs import Proc  # noqa: E402
 
 SERVICES = ("simulator", "kinect", "calibration", "perception", "affordance", "concept",
-            "planner", "language", "router")  # fmt: skip
+            "planner", "language", "console", "router")  # fmt: skip
 
 
 def load(bus, key: str, stop: threading.Event) -> None:
@@ -46,7 +46,8 @@ def load(bus, key: str, stop: threading.Event) -> None:
 
 
 def one_stop(router, bus, service: str, data: Path) -> tuple[int, float]:
-    proc = Proc.module(f"services.{service}", {**router.env, "AFFORD_DATA_DIR": str(data)})
+    env = {**router.env, "AFFORD_DATA_DIR": str(data), "AFFORD_CONSOLE_LISTEN": "127.0.0.1:0"}
+    proc = Proc.module(f"services.{service}", env)
     try:
         if not wait_alive(bus, keys.alive(service), 60):
             raise RuntimeError(f"{service} did not come up\n{proc.report()}")

@@ -252,7 +252,7 @@ AFFORDANCE_RPC = register(
         template="{robot}/affordance/rpc",
         kind="rpc",
         service="affordance",
-        users=("experiment", "concept", "planner", "language"),
+        users=("experiment", "concept", "planner", "language", "console"),
         doc="the experience store (begin_run, record, runs, keys, interactions) and the "
         "per-behavior effect predictors: train, evaluate, predict (A48, A8), predict_many, "
         "predict_tools (the tool pushes'), info",

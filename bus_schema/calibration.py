@@ -63,7 +63,7 @@ CALIBRATION_TRANSFORM = register(
         template="{robot}/calibration[/{instance}]/transform",
         kind="queryable",
         service="calibration",
-        users=("perception",),
+        users=("perception", "console"),
         doc="the latest camera-to-robot transform (served to late joiners; published on change)",
         message=Transform,
     )

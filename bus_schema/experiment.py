@@ -40,6 +40,7 @@ EXPERIMENT_PROGRESS = register(
         template="{robot}/experiment/progress",
         kind="stream",
         service="experiment",
+        users=("console",),
         doc="done/total, rate, ETA and label counts of a running collection",
         message=Progress,
     )

@@ -26,6 +26,7 @@ SEGMENTS: dict[str, str] = {
     "language": "language",
     "planner": "planner",
     "experiment": "experiment",
+    "console": "console",
 }
 
 _CHUNK = re.compile(r"^[A-Za-z0-9_.\-]+$")
@@ -178,3 +179,7 @@ def planner_progress(robot: str = ROBOT) -> str:
 
 def experiment_progress(robot: str = ROBOT) -> str:
     return service_key("experiment", "progress", robot)
+
+
+def console_rpc(robot: str = ROBOT) -> str:
+    return rpc("console", robot)

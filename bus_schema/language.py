@@ -30,7 +30,9 @@ class Named(Reply):
     probability, and how sure the noun is said (``certainty``: sure, probably, or unsure:
     the runner-up ``alternative`` too close to tell apart); ``views``: the snapshots the
     words were fused from (0: perception has not seen it alone); ``stale``: not seen alone
-    now, the words from its last views."""
+    now, the words from its last views; ``track`` and ``box``: perception's track id and
+    box (x, y, z, theta, dim_x, dim_y, dim_z; robot frame, m) of its last look (-1 and
+    empty: not seen alone then), by which a viewer finds it in the objects stream."""
 
     id: int
     noun: str
@@ -41,6 +43,8 @@ class Named(Reply):
     confidences: dict[str, float] = {}
     views: int = 0
     stale: bool = False
+    track: int = -1
+    box: list[float] = []
 
 
 class AskReply(Reply):
@@ -93,6 +97,21 @@ class OddOneOutReply(Reply):
     naming: dict[str, str] = {}
 
 
+class Table(Request, tag="table"):
+    """The objects on the table as the robot names them now, without a question (what
+    every answer's ``objects`` holds): the console's labels."""
+
+
+class TableReply(Reply):
+    """objects: per object on the table its words (``Named``; empty words when nothing is
+    learned yet); note: why there are no words (the concept service's refusal), else
+    empty; naming: the word models used (as ``OddOneOutReply.naming``)."""
+
+    objects: list[Named]
+    note: str = ""
+    naming: dict[str, str] = {}
+
+
 LANGUAGE_RPC = register(
     Port(
         name="language.rpc",
@@ -100,6 +119,7 @@ LANGUAGE_RPC = register(
         kind="rpc",
         service="language",
         doc="questions and commands in English, answered in words with confidences",
-        ops={Ask: AskReply, OddOneOut: OddOneOutReply},
+        users=("console",),
+        ops={Ask: AskReply, OddOneOut: OddOneOutReply, Table: TableReply},
     )
 )

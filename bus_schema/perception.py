@@ -84,6 +84,7 @@ PERCEPTION_OBJECTS = register(
         template="{robot}/perception[/{instance}]/objects",
         kind="stream",
         service="perception",
+        users=("console",),
         doc="tracked objects with boxes and features, per processed frame",
         message=Objects,
         congestion="drop",

@@ -168,6 +168,7 @@ PLANNER_PROGRESS = register(
         template="{robot}/planner/progress",
         kind="stream",
         service="planner",
+        users=("console",),
         doc="each executed step: planned vs observed effect, re-plans",
         message=PlannerProgress,
     )

@@ -25,6 +25,7 @@ DOMAIN_MODULES = (
     "bus_schema.concept",
     "bus_schema.planner",
     "bus_schema.language",
+    "bus_schema.console",
 )
 
 

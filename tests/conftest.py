@@ -150,7 +150,8 @@ class Services:
         return proc
 
     def start_stack(self, data, kinect_hz: int = 5) -> None:
-        """The eight services of the whole stack, with ``data`` as their data folder."""
+        """The nine services of the whole stack, with ``data`` as their data folder (the
+        console on a port the system picks: its ``info`` op names it)."""
         self.start("services.simulator", "simulator", timeout=60)
         self.start("services.kinect", "kinect", timeout=60, AFFORD_RATE_HZ=kinect_hz)
         self.start("services.calibration", "calibration", timeout=60, AFFORD_DATA_DIR=data)
@@ -159,6 +160,9 @@ class Services:
         self.start("services.concept", "concept", AFFORD_DATA_DIR=data)
         self.start("services.planner", "planner")
         self.start("services.language", "language")
+        self.start(
+            "services.console", "console", AFFORD_CONSOLE_LISTEN="127.0.0.1:0", AFFORD_DATA_DIR=data
+        )
 
     def stop_all(self) -> list[str]:
         """Stop every process (SIGTERM, then SIGKILL); the failures to exit 0 on SIGTERM."""

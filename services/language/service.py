@@ -52,10 +52,18 @@ class Language:
         self.answerer = Answerer(_BusRobot(self))
         self._seen_key: tuple = ()
         self._seen_features: dict[int, np.ndarray | None] = {}
+        self._seen_boxes: dict[int, tuple[int, list[float]]] = {}  # id -> (track, box)
         self.tracks = views.Tracks()
         self._used: dict[str, str] = {}  # target -> the model the last look named with
         self._resets = -1  # the simulator's reset count at the last look
-        node.rpc(msg.LANGUAGE_RPC, {msg.Ask: self.handle_ask, msg.OddOneOut: self.handle_odd})
+        node.rpc(
+            msg.LANGUAGE_RPC,
+            {
+                msg.Ask: self.handle_ask,
+                msg.OddOneOut: self.handle_odd,
+                msg.Table: self.handle_table,
+            },
+        )
 
     # --- the table ----------------------------------------------------------------------
 
@@ -83,6 +91,7 @@ class Language:
             self._seen_features = {
                 k[0]: None if m is None else np.array(m.features) for k, m in seen.items()
             }
+            self._seen_boxes = {k[0]: (m.id, list(m.box)) for k, m in seen.items() if m}
             return self._seen_features
 
     def _names(self, object_id: tuple) -> msg_concept.ClassifyReply | None:
@@ -109,8 +118,9 @@ class Language:
         return {"noun": self.noun_model, "adjective": self.adjective_model, **{
             f"used:{t}": m for t, m in used.items()}}  # fmt: skip
 
-    @staticmethod
-    def named(scene: list[Seen]) -> list[msg.Named]:
+    def named(self, scene: list[Seen]) -> list[msg.Named]:
+        with self.lock:
+            boxes = dict(self._seen_boxes)
         return [
             msg.Named(
                 id=s.id,
@@ -122,11 +132,16 @@ class Language:
                 confidences={p: c for p, (_, c) in s.adjectives.items()},
                 views=s.views if (s.features is not None or s.stale) else 0,
                 stale=s.stale,
+                track=boxes[s.id][0] if s.id in boxes else -1,
+                box=boxes[s.id][1] if s.id in boxes else [],
             )
             for s in scene
         ]
 
-    def scene(self) -> list[Seen]:
+    def scene(self, notes: list[str] | None = None) -> list[Seen]:
+        """The objects on the table with their words. ``notes``: when given, the concept
+        service's refusal (nothing learned yet) is added to it and the objects come back
+        without words, instead of raising."""
         reply = self.sim.objects()
         with self.lock:
             if reply.resets != self._resets:  # the world was reset: a new table
@@ -142,7 +157,13 @@ class Language:
         for obj in objects:
             x, y = obj.pose.pos[:2]
             seen = Seen(obj.id, (x, y), looks.get(obj.id))
-            answer = self._names((obj.id, obj.name))
+            try:
+                answer = self._names((obj.id, obj.name))
+            except Refusal as exc:
+                if notes is None:
+                    raise
+                notes.append(str(exc))
+                answer = None
             if answer is not None:
                 track = self.tracks.get((obj.id, obj.name))
                 seen.stale, seen.views = seen.features is None, len(track.views) if track else 0
@@ -206,6 +227,15 @@ class Language:
                 for m, st, text in clauses
             ],
         )
+
+    def handle_table(self, _: msg.Table) -> msg.TableReply:
+        notes: list[str] = []
+        try:
+            scene = self.scene(notes)
+        except Refusal as exc:  # the simulator or perception cannot answer
+            raise RequestError(str(exc), code="unavailable") from None
+        note = notes[0] if notes else ""
+        return msg.TableReply(objects=self.named(scene), note=note, naming=self.naming())
 
     def handle_odd(self, req: msg.OddOneOut) -> msg.OddOneOutReply:
         try:

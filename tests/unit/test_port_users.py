@@ -36,4 +36,4 @@ def test_declared_users_are_the_services_whose_code_uses_the_port():
     used = used_by_code()
     declared = {p.name: set(p.users) for p in registry.all_ports() if p.users}
     assert used == declared
-    assert used["kinect.depth"] == {"perception"}  # the scan finds what it should
+    assert used["kinect.depth"] == {"perception", "console"}  # the scan finds what it should
