@@ -84,6 +84,11 @@ def test_placements_give_the_thesis_set_size_with_some_out_of_reach():
     assert placements(CATALOGUE, seed=0) == ps
 
 
+# CPU-bound: the 413 placements made afresh, then four of them planned again at their
+# neighbours (inverse kinematics, ~200 steps a plan). The suite's 120 s per test was not
+# enough on a fresh clone beside two `yes` hogs, a thesis-size main job and a learning
+# run (2026-12-21: killed at 120 s in the planning); 600 s is the bound for such a machine.
+@pytest.mark.timeout(600)
 def test_the_shipped_placements_are_current_and_clear(world):
     """The shipped set was made by today's code and catalogue, and a sample of it is
     clear: the same plans at the neighbours (inside), or no plan at all (beyond)."""
