@@ -133,14 +133,20 @@ def test_the_image_updates_with_labelled_boxes(setup):
 
 
 def test_a_typed_question_gets_the_language_answer(setup):
-    table(setup.bus, ("box-cube", -0.30, 0.0))  # a box at rest: one look for every ask
+    table(setup.bus, ("box-cube", -0.30, 0.0))
     page = setup.page()
     page.wait_for_function("window.afford.boxes.some(b => b.number === 1)", timeout=30e3)
-    direct = call(setup.bus, LANG, {"op": "ask", "text": "what is object 1?"}, timeout=60)
+    # an answer that does not depend on the look: the same text both ways
+    direct = call(setup.bus, LANG, {"op": "ask", "text": "what is the flurb?"}, timeout=60)
+    reply = say(page, "what is the flurb?")
+    assert reply["status"] == direct["status"] == "unknown_words"
+    assert reply["answer"] == direct["answer"] and "'flurb'" in reply["answer"]
+    # one that does: its words are fused over the object's views, and a look taken in
+    # between (the poses moved by 0.1 mm) adds one, so the form is compared, not the numbers
     reply = say(page, "what is object 1?")
-    assert reply["status"] == direct["status"] == "ok"
-    assert reply["answer"] == direct["answer"]  # an unchanged table: the same answer
-    assert direct["answer"] in page.locator("#conversation").inner_text()
+    assert reply["status"] == "ok" and reply["answer"].startswith("Object 1 is"), reply
+    log = page.locator("#conversation").inner_text()
+    assert direct["answer"] in log and reply["answer"] in log
     assert reply["took_ms"] > 0 and reply["console_ms"] >= reply["took_ms"]
     page.close()
 
@@ -183,6 +189,34 @@ def test_html_in_a_sentence_or_a_name_is_shown_as_text(setup):
     assert page.evaluate("window.pwned") is None
     page.fill("#text", "push " * 120)  # 600 characters: the box keeps the first 500
     assert len(page.input_value("#text")) == 500  # (the service refuses more: below)
+    page.close()
+
+
+def test_a_plan_and_a_collection_show_their_progress(setup):
+    table(setup.bus, ("box-cube", -0.30, 0.0))
+    page = setup.page()
+    page.wait_for_function("window.afford.status !== null", timeout=30e3)
+    # the planner's execute publishes each step it runs and the end; the page lists what
+    # the stream said (nothing when the preset's models find no plan for the move)
+    say(page, "move object 1 left")
+    status = json.loads(urllib.request.urlopen(setup.url + "api/status", timeout=10).read())
+    shown = page.locator("#plan li")
+    page.wait_for_function(
+        f"document.querySelectorAll('#plan li').length === {len(status['plan'])}", timeout=10e3
+    )
+    for step, line in zip(status["plan"], shown.all_inner_texts(), strict=True):
+        assert (step["behavior"] in line and step["observed"] in line) or "goal" in line
+    # a collection: afford collect publishes done/total per stored interaction
+    env = dict(os.environ, PYTHONPATH=str(REPO), AFFORD_DATA_DIR=str(setup.data))
+    env.update(setup.services.router.env)
+    collect(env, "--run", "c-progress", "--objects", "1", "--placements", "1")
+    page.wait_for_function(
+        "document.getElementById('collect').textContent.includes('(finished)')", timeout=30e3
+    )
+    text = page.locator("#collect").inner_text()
+    assert text.startswith("c-progress: 6/6"), text  # 1 object x 1 placement x 6 behaviors
+    counts = [int(entry.rsplit(" ", 1)[1]) for entry in text.split("; ", 1)[1].split(", ")]
+    assert sum(counts) == 6, text  # the label counts of the six
     page.close()
 
 

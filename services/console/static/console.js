@@ -102,9 +102,10 @@ function showStatus(status) {
   $("note").textContent = status.note || "";
   $("report-link").hidden = !status.report;
   const plan = $("plan");
-  plan.replaceChildren(...status.plan.map((s) => el("li",
-    `${s.behavior}: planned ${s.planned}, observed ${s.observed}` +
-    (s.replanned ? " (re-planned)" : "") + (s.done ? (s.success ? " - reached" : " - failed") : ""))));
+  plan.replaceChildren(...status.plan.map((s) => el("li", s.done
+    ? (s.success ? "the goal is reached" : "the goal is not reached") + ` after ${s.step} steps`
+    : `${s.behavior}: planned ${s.planned}, observed ${s.observed}` +
+      (s.replanned ? " (re-planned)" : ""))));
   const c = status.collect;
   $("collect").textContent = c
     ? `${c.run}: ${c.done}/${c.total} at ${c.rate}/s` + (c.eta >= 0 && !c.finished ? `, ${Math.round(c.eta)} s left` : "") +
