@@ -19,17 +19,6 @@ import numpy as np
 RELABEL_RADIUS = 0.05
 
 
-def transform_matrix(message: Mapping | None) -> np.ndarray | None:
-    """The 4x4 camera-to-robot matrix of a calibration Transform (decoded to a map), or
-    None when there is none, it is not valid, or it is not 16 finite numbers."""
-    if not message or not message.get("valid"):
-        return None
-    matrix = np.array(message.get("camera_to_robot", []), dtype=float)
-    if matrix.size != 16 or not np.isfinite(matrix).all():
-        return None
-    return matrix.reshape(4, 4)
-
-
 def box_corners(box: Sequence[float]) -> np.ndarray:
     """The 8 corners (8 x 3, robot frame) of an oriented box: bottom four, then top four,
     each counter-clockwise seen from above."""

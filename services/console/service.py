@@ -33,8 +33,9 @@ from bus_schema.vision import DepthFrame, RgbFrame
 from services.common import stats
 from services.common.client import Client, get_latched
 from services.common.node import Node
+from services.common.transform import transform_matrix
 from services.console import images
-from services.console.overlay import Label, Labeller, overlay, transform_matrix
+from services.console.overlay import Label, Labeller, overlay
 
 RGB: Codec[RgbFrame] = Codec(RgbFrame)
 DEPTH: Codec[DepthFrame] = Codec(DepthFrame)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from bus_schema.errors import BadRequest
+from services.common.transform import transform_matrix  # noqa: F401 (its callers import it here)
 
 SHAPE = (480, 640)
 
@@ -20,14 +21,3 @@ def depth_array(frame: dict, field: str = "depth") -> np.ndarray:
     if len(d["data"]) != SHAPE[0] * SHAPE[1] * 2:
         raise BadRequest(f"`{field}.data` has {len(d['data'])} bytes", f"{field}.data")
     return np.frombuffer(d["data"], "<u2").reshape(SHAPE)
-
-
-def transform_matrix(message: dict | None) -> np.ndarray | None:
-    """The 4x4 camera-to-robot matrix of a decoded calibration Transform, or None when
-    there is none, it is not valid, or it is not 16 finite numbers."""
-    if not message or not message.get("valid"):
-        return None
-    matrix = np.array(message.get("camera_to_robot", []), dtype=float)
-    if matrix.size != 16 or not np.isfinite(matrix).all():
-        return None
-    return matrix.reshape(4, 4)
