@@ -136,7 +136,8 @@ class ExecuteReply(Reply):
 
 
 class PlannerProgress(Message, frozen=True, kw_only=True):
-    """One executed step of an execute request (``done`` on the last message)."""
+    """One executed step of an execute request (``done`` on the last message; every
+    request ends with one, ``step`` 0 and ``reason`` when no plan was found)."""
 
     request: int
     step: int
@@ -146,6 +147,7 @@ class PlannerProgress(Message, frozen=True, kw_only=True):
     replanned: bool
     done: bool = False
     success: bool = False
+    reason: str = ""  # on the done message of a request that found no plan: why
 
     SCHEMA = "planner.Progress"
     VERSION = 1

@@ -288,6 +288,7 @@ class Console:
                 "request": step.request, "step": step.step, "behavior": step.behavior,
                 "planned": step.planned, "observed": step.observed,
                 "replanned": step.replanned, "done": step.done, "success": step.success,
+                "reason": step.reason,
             })  # fmt: skip
         self._bump()
 

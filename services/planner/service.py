@@ -229,7 +229,11 @@ class Planner:
         obj, state = self._start(req)
         tool = self._tool(req, obj)
         result, goal, names, protos = self._plan(req, state, tool)
-        if not result.found:
+        if not result.found:  # the stream hears of the request's end all the same
+            self.progress.publish(
+                request=request_id, step=0, behavior="", planned="", observed="",
+                replanned=False, done=True, success=False, reason=result.reason,
+            )  # fmt: skip
             return msg.ExecuteReply(
                 success=False,
                 steps=[],

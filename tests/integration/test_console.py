@@ -12,9 +12,11 @@ import json
 import math
 import os
 import shutil
+import threading
 import urllib.error
 import urllib.request
 
+import msgpack
 import pytest
 
 from services.common.client import call
@@ -121,10 +123,13 @@ def test_the_image_updates_with_labelled_boxes(setup):
     # faces the robot across the table
     assert box_of(page, ids[0])["u"] < box_of(page, ids[1])["u"]
     page.check("#depth")
-    page.wait_for_function("window.afford.lastFrame.kind === 'depth'", timeout=10e3)
+    page.wait_for_function("window.afford.lastFrame.kind === 'depth'", timeout=30e3)
     page.screenshot(path=str(ARTIFACTS / "depth.png"))
     page.uncheck("#depth")
-    page.wait_for_function("window.afford.lastFrame.kind === 'rgb'", timeout=10e3)
+    # the toggle's round trip (the page's view, the console's subscriptions, the next frame
+    # sent) took over 10 s once beside three other suites on the 2 cores: 30 s, as the
+    # first frames have
+    page.wait_for_function("window.afford.lastFrame.kind === 'rgb'", timeout=30e3)
     assert all(s["up"] for s in page.evaluate("window.afford.status.services"))
     assert page.locator("#banner").is_hidden()
     page.screenshot(path=str(ARTIFACTS / "table.png"))
@@ -196,16 +201,36 @@ def test_a_plan_and_a_collection_show_their_progress(setup):
     table(setup.bus, ("box-cube", -0.30, 0.0))
     page = setup.page()
     page.wait_for_function("window.afford.status !== null", timeout=30e3)
-    # the planner's execute publishes each step it runs and the end; the page lists what
-    # the stream said (nothing when the preset's models find no plan for the move)
-    say(page, "move object 1 left")
-    status = json.loads(urllib.request.urlopen(setup.url + "api/status", timeout=10).read())
-    shown = page.locator("#plan li")
+    # the planner's execute publishes each step it runs and then the end (at once when the
+    # preset's models find no plan for the move); the page lists what the stream said. The
+    # end and the answer travel apart (a publication, a query's reply), so the test waits
+    # for the end on its own subscriber, then for the page to show that many lines
+    heard, ended = [], threading.Event()
+
+    def on_progress(sample):
+        heard.append(msgpack.unpackb(sample.payload.to_bytes()))
+        if heard[-1]["done"]:
+            ended.set()
+
+    sub = setup.bus.declare_subscriber("icub/planner/progress", on_progress)
+    try:
+        say(page, "move object 1 left")
+        assert ended.wait(60), heard
+    finally:
+        sub.undeclare()
+    request = heard[-1]["request"]
+    lines = [m for m in heard if m["request"] == request]
     page.wait_for_function(
-        f"document.querySelectorAll('#plan li').length === {len(status['plan'])}", timeout=10e3
+        f"document.querySelectorAll('#plan li').length === {len(lines)}", timeout=30e3
     )
-    for step, line in zip(status["plan"], shown.all_inner_texts(), strict=True):
-        assert (step["behavior"] in line and step["observed"] in line) or "goal" in line
+    shown = page.locator("#plan li").all_inner_texts()
+    for step, line in zip(lines, shown, strict=True):
+        if step["done"]:
+            assert ("goal" in line) and (step["reason"] in line if step["step"] == 0 else True)
+        else:
+            assert step["behavior"] in line and step["observed"] in line, line
+    status = json.loads(urllib.request.urlopen(setup.url + "api/status", timeout=10).read())
+    assert [m["step"] for m in status["plan"]] == [m["step"] for m in lines]
     # a collection: afford collect publishes done/total per stored interaction
     env = dict(os.environ, PYTHONPATH=str(REPO), AFFORD_DATA_DIR=str(setup.data))
     env.update(setup.services.router.env)

@@ -103,7 +103,8 @@ function showStatus(status) {
   $("report-link").hidden = !status.report;
   const plan = $("plan");
   plan.replaceChildren(...status.plan.map((s) => el("li", s.done
-    ? (s.success ? "the goal is reached" : "the goal is not reached") + ` after ${s.step} steps`
+    ? (s.step === 0 ? `no plan for the goal: ${s.reason}`
+      : (s.success ? "the goal is reached" : "the goal is not reached") + ` after ${s.step} steps`)
     : `${s.behavior}: planned ${s.planned}, observed ${s.observed}` +
       (s.replanned ? " (re-planned)" : ""))));
   const c = status.collect;
