@@ -6,8 +6,8 @@
 For each worker count: ``afford up --workers N`` in a fresh data folder on a free port,
 ``afford collect --profile`` of the preset (timed from just before the first interaction
 to the last, i.e. after calibration), ``train`` on the affordance service (timed), then
-``afford down``. The profile (``afford.profile``) says per interaction where the time went:
-the collector's time in each op, and each service's CPU and its stages (the simulator's
+``afford down``. The profile (``afford.experiment.profile``) says per interaction where the
+time went: the collector's time in each op, and each service's CPU and its stages (the simulator's
 physics, the Kinect's render and noise, perception's detection, every op's server time).
 The resident memory (VmRSS) of every service process is sampled every ``--every`` s from
 start to end. Prints ``name value unit`` lines, then the speed-up of the largest worker
@@ -30,7 +30,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from afford import profile as profiling  # noqa: E402
+from afford.experiment import profile as profiling  # noqa: E402
 from tests.procs import free_port  # noqa: E402
 
 

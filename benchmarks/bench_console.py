@@ -30,8 +30,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from playwright.sync_api import sync_playwright  # noqa: E402
 
-from afford.launcher import LauncherConfig  # noqa: E402
-from afford.novel import calibrated_worker  # noqa: E402
+from afford.experiment.novel import calibrated_worker  # noqa: E402
+from afford.stack.launcher import LauncherConfig  # noqa: E402
 from services.common.bus import close_session, open_session  # noqa: E402
 from services.common.client import Client  # noqa: E402
 from services.common.config import load_config  # noqa: E402

@@ -38,9 +38,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from afford.experiment.collector import TOOL_SPOT, plan_tools  # noqa: E402
 from bus_schema.sim import BEHAVIORS  # noqa: E402
 from core import motion  # noqa: E402
-from services.experiment.collect import TOOL_SPOT, plan_tools  # noqa: E402
 from sim import uniform  # noqa: E402
 from sim.interaction import perform_with  # noqa: E402
 from sim.objects import load_catalogue  # noqa: E402
@@ -106,6 +106,22 @@ def tool_repeatability(args, catalogue, world: World) -> dict:
     }
 
 
+def _print_tools(tools: dict | None, n: int, directions: int) -> int:
+    """The tool pushes' figures, printed; the interactions of the whole run."""
+    if tools is not None:
+        for behavior, share in tools["repeatability"].items():
+            counts = " ".join(
+                f"{k}:{v}" for k, v in Counter(tools["labels"][behavior]).most_common()
+            )
+            print(f"label_repeatability_{behavior} {share:.1f} % ({counts})")
+        for flip in tools["flips"][:8]:
+            print("flip " + " ".join(str(v) for v in flip))
+    interactions = n * len(BEHAVIORS) * (1 + len(NUDGES[directions]))
+    if tools is not None:
+        interactions += tools["placements"] * len(TOOL_BEHAVIORS) * (1 + len(NUDGES[directions]))
+    return interactions
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--placements", type=int, default=60)
@@ -165,19 +181,7 @@ def main() -> int:
     for behavior, shares_of in adverbs.items():
         for pair, share in shares_of.items():
             print(f"adverb_repeatability_{behavior}_{pair} {share:.1f} % (of {moved[behavior]})")
-    if tools is not None:
-        for behavior, share in tools["repeatability"].items():
-            counts = " ".join(
-                f"{k}:{v}" for k, v in Counter(tools["labels"][behavior]).most_common()
-            )
-            print(f"label_repeatability_{behavior} {share:.1f} % ({counts})")
-        for flip in tools["flips"][:8]:
-            print("flip " + " ".join(str(v) for v in flip))
-    interactions = n * len(BEHAVIORS) * (1 + len(NUDGES[args.directions]))
-    if tools is not None:
-        interactions += (
-            tools["placements"] * len(TOOL_BEHAVIORS) * (1 + len(NUDGES[args.directions]))
-        )
+    interactions = _print_tools(tools, n, args.directions)
     print(f"wall {wall:.0f} s for {interactions} interactions ({interactions / wall:.1f}/s)")
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)

@@ -19,8 +19,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from afford.launcher import LauncherConfig  # noqa: E402
-from afford.novel import calibrated_worker  # noqa: E402
+from afford.experiment.novel import calibrated_worker  # noqa: E402
+from afford.stack.launcher import LauncherConfig  # noqa: E402
 from bus_schema import keys  # noqa: E402
 from services.common.bus import close_session, open_session  # noqa: E402
 from services.common.client import call  # noqa: E402

@@ -33,8 +33,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from afford.launcher import LauncherConfig  # noqa: E402
-from afford.novel import calibrated_worker  # noqa: E402
+from afford.experiment.novel import calibrated_worker  # noqa: E402
+from afford.stack.launcher import LauncherConfig  # noqa: E402
 from services.common.bus import close_session, open_session  # noqa: E402
 from services.common.client import Client  # noqa: E402
 from services.common.config import load_config  # noqa: E402
@@ -49,6 +49,24 @@ def words_of(answer: str) -> str:
     """The description in an answer to "what is object K?" ("" when it gives none)."""
     found = WORDS.match(answer)
     return found.group(1) if found else ""
+
+
+def report(kept: dict[str, list], stale: int, transcript: list[str], path: str | None) -> None:
+    """Print the figures (and write them as JSON to ``path``)."""
+    figures = {
+        "measured": datetime.date.today().isoformat(),
+        "command": " ".join(["python benchmarks/bench_names.py", *sys.argv[1:]]),
+    }
+    for how, hits in kept.items():
+        share = 100 * float(np.mean(hits)) if hits else float("nan")
+        print(f"names_kept_{how} {sum(hits)}/{len(hits)} ({share:.1f} %)")
+        figures[how] = {"kept": int(sum(hits)), "of": len(hits)}
+    print(f"answers_not_seen_clearly {stale}")
+    figures["not_seen_clearly"] = stale
+    figures["transcript"] = "\n".join(transcript)
+    print("\n".join(transcript))
+    if path:
+        Path(path).write_text(json.dumps(figures, indent=1))
 
 
 def main() -> int:
@@ -115,20 +133,7 @@ def main() -> int:
                 bus.sim.settle(max_time=2.0)
                 if seed == args.first_seed and shot < 2:
                     transcript.append(f"(object {pushed}: {behavior} -> {effect}, put back)")
-        figures = {
-            "measured": datetime.date.today().isoformat(),
-            "command": " ".join(["python benchmarks/bench_names.py", *sys.argv[1:]]),
-        }
-        for how, hits in kept.items():
-            share = 100 * float(np.mean(hits)) if hits else float("nan")
-            print(f"names_kept_{how} {sum(hits)}/{len(hits)} ({share:.1f} %)")
-            figures[how] = {"kept": int(sum(hits)), "of": len(hits)}
-        print(f"answers_not_seen_clearly {stale}")
-        figures["not_seen_clearly"] = stale
-        figures["transcript"] = "\n".join(transcript)
-        print("\n".join(transcript))
-        if args.json:
-            Path(args.json).write_text(json.dumps(figures, indent=1))
+        report(kept, stale, transcript, args.json)
         return 0
     finally:
         close_session(session, config.close_timeout)

@@ -36,8 +36,8 @@ from scipy.stats import binomtest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from afford.launcher import LauncherConfig  # noqa: E402
-from afford.novel import calibrated_worker  # noqa: E402
+from afford.experiment.novel import calibrated_worker  # noqa: E402
+from afford.stack.launcher import LauncherConfig  # noqa: E402
 from bus_schema.errors import RpcError  # noqa: E402
 from core.vocabulary import PAIRS  # noqa: E402
 from services.common.bus import close_session, open_session  # noqa: E402

@@ -74,25 +74,16 @@ def summary(name: str, values: list[float], unit: str, scale: float = 1.0) -> No
     print(f"{name}_max {v.max():.2f} {unit}  (n={len(v)})")
 
 
-def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--placements", type=int, default=3)
-    parser.add_argument("--scenes", type=int, default=40)
-    parser.add_argument("--save-misses", type=Path, help="folder for the frames of missed scenes")
-    args = parser.parse_args()
-    catalogue = load_catalogue()
-    model = KinectModel()
-    mirror = Mirror(model)
-    intrinsics = {"fx": model.fx, "fy": model.fy, "cx": model.cx, "cy": model.cy}
-    rng = np.random.default_rng(0)
-    world = World(seed=0)
+def single_objects(world, mirror, model, rng, catalogue, intrinsics, per_object: int) -> None:
+    """Each object alone at its first placements: the box's position, size and yaw errors
+    against the truth (and a noise-free view), and the misses."""
     pos_err, dim_err, yaw_err, missed = [], [], [], []
     worst: list[tuple[float, str, str]] = []
     shape_err: dict[str, list[float]] = {}
     dim_noun: dict[str, list[float]] = {}
     by_name: dict[str, list] = {}
     for p in placements(catalogue, seed=0):
-        if not p.reachable or len(by_name.get(p.name, [])) >= args.placements:
+        if not p.reachable or len(by_name.get(p.name, [])) >= per_object:
             continue
         world.reset(0)
         oid = world.spawn(catalogue[p.name], p.x, p.y, p.yaw)
@@ -130,6 +121,11 @@ def main() -> int:
     for error, kind, where in sorted(worst, reverse=True)[:6]:
         print(f"# worst: {kind} {100 * error:.2f} cm at {where}")
     print(f"single_object_misses {len(missed)}  {missed[:5]}")
+
+
+def scenes(world, mirror, model, rng, catalogue, intrinsics, args) -> None:
+    """Scenes of 1-5 objects at random spots: how often every object (and every object in
+    view) is found."""
     names = sorted(catalogue)
     counts = {k: [0, 0, 0] for k in range(1, 6)}
     for scene in range(args.scenes):
@@ -165,6 +161,22 @@ def main() -> int:
     for n, (scenes, right, right_visible) in counts.items():
         print(f"scenes_{n}_objects_all_found {right}/{scenes}")
         print(f"scenes_{n}_objects_all_in_view_found {right_visible}/{scenes}")
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--placements", type=int, default=3)
+    parser.add_argument("--scenes", type=int, default=40)
+    parser.add_argument("--save-misses", type=Path, help="folder for the frames of missed scenes")
+    args = parser.parse_args()
+    catalogue = load_catalogue()
+    model = KinectModel()
+    mirror = Mirror(model)
+    intrinsics = {"fx": model.fx, "fy": model.fy, "cx": model.cx, "cy": model.cy}
+    rng = np.random.default_rng(0)
+    world = World(seed=0)
+    single_objects(world, mirror, model, rng, catalogue, intrinsics, args.placements)
+    scenes(world, mirror, model, rng, catalogue, intrinsics, args)
     mirror.close()
     world.close()
     return 0

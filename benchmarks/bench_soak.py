@@ -155,6 +155,44 @@ def grown(warm: str, end: str, top: int = 6) -> list[tuple[float, int, str]]:
     return [(d.size_diff / 2**20, d.count_diff, where(d.traceback)) for d in diff[:top]]
 
 
+def memory_figures(samples: list, snaps: dict, warm: int, figures: dict) -> None:
+    """Per service: the resident size's slope after ``warm`` interactions and which part of
+    it grows, the C heap's, and (traced) the Python allocation sites that grew; printed and
+    put in ``figures["services"]``."""
+    names = sorted({name for s in samples for name in s[2]})
+    for name in names:
+        after, end, per = slope(samples, name, warm)
+        figures["services"][name] = {"after_warm_mib": after, "end_mib": end, "mb_per_1000": per}
+        print(f"soak_rss_{name} {after:.0f} -> {end:.0f} MiB after {warm}; "
+              f"slope {per:+.2f} MB per 1,000 interactions")  # fmt: skip
+    for name in names:  # which part of the resident size grows
+        parts = []
+        for part in ("RssAnon", "RssFile", "RssShmem"):
+            series = [(s[0], s[1], s[5][part]) for s in samples]
+            first, last, per = slope(series, name, warm)
+            figures["services"][name][f"{part}_mb_per_1000"] = per
+            parts.append(f"{part} {first:.0f} -> {last:.0f} MiB ({per:+.2f})")
+        print(f"soak_rss_parts_{name} " + ", ".join(parts))
+    for name in sorted({name for s in samples for name in s[3]}):
+        after, end, per = slope(samples, name, warm, field=3)
+        figures["services"].setdefault(name, {})["heap_mb_per_1000"] = per
+        free = slope(samples, name, warm, field=4)
+        figures["services"][name]["heap_free_mb_per_1000"] = free[2]
+        print(f"soak_heap_{name} {after:.0f} -> {end:.0f} MiB C heap live after {warm}; "
+              f"slope {per:+.2f} MB per 1,000 interactions; free in the heap {free[0]:.0f} "
+              f"-> {free[1]:.0f} MiB, {free[2]:+.2f}")  # fmt: skip
+    for name, reply in sorted(snaps.get("end", {}).items()):
+        first = snaps.get("warm", {}).get(name)
+        if not reply.trace_file or first is None or not first.trace_file:
+            continue
+        print(f"soak_traced_{name} Python {first.traced_mb:.1f} -> {reply.traced_mb:.1f} MiB, "
+              f"C heap {first.heap_mb:.1f} -> {reply.heap_mb:.1f} MiB")  # fmt: skip
+        sites = grown(first.trace_file, reply.trace_file)
+        figures["services"].setdefault(name, {})["grew_at"] = sites
+        for mib, count, site in sites:
+            print(f"soak_grew_{name} {mib:+.2f} MiB ({count:+d} blocks) at {site}")
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--interactions", type=int, default=10000)
@@ -228,38 +266,7 @@ def main() -> int:
         print(f"soak_{run} {n} of {per_run} stored ({'none lost' if n == per_run else 'LOST'})")
     for key, n in sorted(counts.items()):
         print(f"soak_asked_{key} {n}")
-    names = sorted({name for s in samples for name in s[2]})
-    for name in names:
-        warm, end, per = slope(samples, name, args.warm)
-        figures["services"][name] = {"after_warm_mib": warm, "end_mib": end, "mb_per_1000": per}
-        print(f"soak_rss_{name} {warm:.0f} -> {end:.0f} MiB after {args.warm}; "
-              f"slope {per:+.2f} MB per 1,000 interactions")  # fmt: skip
-    for name in names:  # which part of the resident size grows
-        parts = []
-        for part in ("RssAnon", "RssFile", "RssShmem"):
-            series = [(s[0], s[1], s[5][part]) for s in samples]
-            first, last, per = slope(series, name, args.warm)
-            figures["services"][name][f"{part}_mb_per_1000"] = per
-            parts.append(f"{part} {first:.0f} -> {last:.0f} MiB ({per:+.2f})")
-        print(f"soak_rss_parts_{name} " + ", ".join(parts))
-    for name in sorted({name for s in samples for name in s[3]}):
-        warm, end, per = slope(samples, name, args.warm, field=3)
-        figures["services"].setdefault(name, {})["heap_mb_per_1000"] = per
-        free = slope(samples, name, args.warm, field=4)
-        figures["services"][name]["heap_free_mb_per_1000"] = free[2]
-        print(f"soak_heap_{name} {warm:.0f} -> {end:.0f} MiB C heap live after {args.warm}; "
-              f"slope {per:+.2f} MB per 1,000 interactions; free in the heap {free[0]:.0f} "
-              f"-> {free[1]:.0f} MiB, {free[2]:+.2f}")  # fmt: skip
-    for name, reply in sorted(snaps.get("end", {}).items()):
-        first = snaps.get("warm", {}).get(name)
-        if not reply.trace_file or first is None or not first.trace_file:
-            continue
-        print(f"soak_traced_{name} Python {first.traced_mb:.1f} -> {reply.traced_mb:.1f} MiB, "
-              f"C heap {first.heap_mb:.1f} -> {reply.heap_mb:.1f} MiB")  # fmt: skip
-        sites = grown(first.trace_file, reply.trace_file)
-        figures["services"].setdefault(name, {})["grew_at"] = sites
-        for mib, count, site in sites:
-            print(f"soak_grew_{name} {mib:+.2f} MiB ({count:+d} blocks) at {site}")
+    memory_figures(samples, snaps, args.warm, figures)
     figures["rss"] = samples
     if args.json:
         Path(args.json).write_text(json.dumps(figures, indent=1))

@@ -1,4 +1,5 @@
-"""Every key expression on the bus, one function per port.
+"""Every key expression on the bus: a function per port the code names by key (the rest
+take ``rpc(service)`` or the port's template in the registry).
 
 Convention (YARP port names without the leading slash):
 ``<robot>/<segment>[/<instance>]/<port>``, robot ``icub`` by default; an unscaled
@@ -124,19 +125,11 @@ def kinect_info(robot: str = ROBOT, instance: str | None = None) -> str:
     return service_key("kinect", "info", robot, instance)
 
 
-def kinect_rpc(robot: str = ROBOT, instance: str | None = None) -> str:
-    return rpc("kinect", robot, instance)
-
-
 # --- calibration ----------------------------------------------------------------------
 
 
 def calibration_transform(robot: str = ROBOT, instance: str | None = None) -> str:
     return service_key("calibration", "transform", robot, instance)
-
-
-def calibration_rpc(robot: str = ROBOT, instance: str | None = None) -> str:
-    return rpc("calibration", robot, instance)
 
 
 # --- perception -----------------------------------------------------------------------
@@ -146,31 +139,11 @@ def perception_objects(robot: str = ROBOT, instance: str | None = None) -> str:
     return service_key("perception", "objects", robot, instance)
 
 
-def perception_layout(robot: str = ROBOT, instance: str | None = None) -> str:
-    return service_key("perception", "layout", robot, instance)
-
-
-def perception_rpc(robot: str = ROBOT, instance: str | None = None) -> str:
-    return rpc("perception", robot, instance)
-
-
 # --- learning, language, planning, experiment -----------------------------------------
-
-
-def affordance_rpc(robot: str = ROBOT) -> str:
-    return rpc("affordance", robot)
-
-
-def concept_rpc(robot: str = ROBOT) -> str:
-    return rpc("concept", robot)
 
 
 def language_rpc(robot: str = ROBOT) -> str:
     return rpc("language", robot)
-
-
-def planner_rpc(robot: str = ROBOT) -> str:
-    return rpc("planner", robot)
 
 
 def planner_progress(robot: str = ROBOT) -> str:
@@ -179,7 +152,3 @@ def planner_progress(robot: str = ROBOT) -> str:
 
 def experiment_progress(robot: str = ROBOT) -> str:
     return service_key("experiment", "progress", robot)
-
-
-def console_rpc(robot: str = ROBOT) -> str:
-    return rpc("console", robot)

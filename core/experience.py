@@ -67,7 +67,7 @@ def table_columns(
     the behavior's outcome (``reached``, ``touched``, ``reason``), the features
     before/after/effect by name, the ground-truth poses and, with ``samples``, the pose time
     series during the behavior (rows of t, x, y, z, qx, qy, qz, qw, flattened). Parquet
-    export and ``afford.data.load_run`` both take these columns."""
+    export and ``afford.experiment.data.load_run`` both take these columns."""
     items = list(items)
     truths = [i.truth for i in items]
     pairs = sorted({p for t in truths for p in t.get("adjectives", {})})

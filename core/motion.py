@@ -60,9 +60,6 @@ class Motion:
     turn: float  # rad about horizontal axes, summed over the series
     bursts: int  # runs of speed above half the peak, split by pauses >= PAUSE
 
-    def as_dict(self) -> dict[str, float]:
-        return {k: float(v) for k, v in dataclasses.asdict(self).items()}
-
 
 def _bursts(fast: np.ndarray, gap: int) -> int:
     """Runs of True in ``fast`` split by at least ``gap`` False samples."""

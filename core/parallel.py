@@ -28,9 +28,9 @@ JOBS = max(1, min(4, os.cpu_count() or 1))
 def _processes() -> int:
     """``AFFORD_LEARN_PROCESSES``: at most this many processes run a ``processes=True`` run's
     jobs at once (default ``JOBS``). Each worker holds its own imports and its jobs' data
-    (0.05-0.21 GiB here); 1 runs them in the calling process, with no worker at all: the
-    bound for a host short of memory, at the cost of the Python-bound stages running one
-    job at a time (the results are the same)."""
+    (docs/results.md, "Cost of a run"); 1 runs them in the calling process, with no worker
+    at all: the bound for a host short of memory, at the cost of the Python-bound stages
+    running one job at a time (the results are the same)."""
     value = os.environ.get("AFFORD_LEARN_PROCESSES", "")
     if not value:
         return JOBS

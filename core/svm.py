@@ -6,10 +6,10 @@ Each inner split is standardised once and every candidate (feature set, C, gamma
 on it: a scaler's statistics are column by column, so the columns of a candidate feature set
 scaled with the others are the same numbers as scaled alone. The choice is GridSearchCV's:
 the candidate of the highest mean accuracy over the splits, the first of equals in the
-grid's order (C, then gamma). Measured on the thesis-size run (2026-12-18): the same choice
-and the same predictions as GridSearchCV for every behavior and fold (tests/unit/
-test_svm.py keeps it so on real data), in about a quarter of the time: most of
-GridSearchCV's time went to cloning pipelines and re-validating arrays, not to LibSVM.
+grid's order (C, then gamma): the same choice and the same predictions as GridSearchCV
+(tests/unit/test_svm.py keeps it so on real data), in a fraction of its time (most of
+GridSearchCV's went to cloning pipelines and re-validating arrays, not to LibSVM; the
+figures: docs/results.md, "Measurements behind the code").
 """
 
 from __future__ import annotations
@@ -151,10 +151,9 @@ class _Rbf:
     LibSVM directly: the same calls with the same arguments as scikit-learn's own ``fit``
     and ``predict`` (sklearn.svm._base: c_svc, its defaults), without its per-call
     validation, which took as long as LibSVM at these sizes. The kernel matrices are
-    computed once per gamma by numpy and LibSVM is given them (kernel "precomputed"): for
-    2,000 effects x 130 features a fit 3 times faster; on the thesis-size run every Table
-    4.1 prediction is the RBF kernel's own (``tests/unit/test_svm.py`` checks the two
-    agree)."""
+    computed once per gamma by numpy and LibSVM is given them (kernel "precomputed"):
+    faster, and every prediction the RBF kernel's own (``tests/unit/test_svm.py`` checks the
+    two agree; the figures: docs/results.md, "Measurements behind the code")."""
 
     def __init__(self, a: np.ndarray, b: np.ndarray):
         self.a, self.b = np.ascontiguousarray(a), np.ascontiguousarray(b)

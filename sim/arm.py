@@ -205,11 +205,6 @@ class Arm:
         """To the parked posture: the hand raised high beside the body (``sim.reach.PARK``)."""
         self.posture(self.world.reach.park(self.side))
 
-    def joint_targets(self, q, seconds: float) -> None:
-        """Command joint angles ``q`` (rad) and hold them for ``seconds``."""
-        self.command(q)
-        self.hold(seconds)
-
     def command(self, q) -> None:
         """Set the torso + arm position targets to ``q`` (rad), clipped to the joint limits
         (in free space the joints are put there at once)."""

@@ -35,20 +35,28 @@ import numpy as np
 import pybullet as pb
 
 from bus_schema.sim import BEHAVIORS
-from sim.arm import FINGERS_DOWN, FINGERS_FORWARD, SAMPLE_EVERY, Arm, Touch
-from sim.objects import footprint_extents
+from sim.arm import FINGERS_DOWN, FINGERS_FORWARD, Arm
+from sim.clearance import (
+    Way,
+    half_extents,
+    line_clear,
+    nearer_hand,
+    object_box,
+    push_room,
+    sweep_clear,
+    way_in,
+    width_across,
+)
+from sim.episode import Result, let_go_first, perform
 from sim.reach import POSITION_TOLERANCE, VIA_TOLERANCE, Line
 from sim.robot_model import FINGER, HAND_APERTURE
-from sim.world import DT, TABLE_TOP, TABLE_X, TABLE_Y, World
+from sim.world import TABLE_TOP, World
 
 PUSH_DISTANCE = 0.20  # m, thesis 3.1.2
-STILL = 0.5  # s the pose series runs on when the arm stays still (nothing to reach)
 MIN_SHIFT = 0.08  # m: a push that would move the object less than this is not started
 RESERVE = 0.03  # m of reach a push keeps beyond its end (the arm is softest at its limits)
 PUSH_TOP = 0.06  # m above the table: the highest a push is made
 PUSH_CLEARANCE = 0.05  # m from the object's side to the fist's centre as it comes down
-PULL_MARGIN = 0.08  # m: a pulled object stops this far from the table's near edge
-EDGE_MARGIN = 0.10  # m: a pushed object stops this far from the table's other edges
 LIFT = 0.12  # m a grasped object is lifted
 LIFT_MIN = 0.06  # m: or as high as the arm reaches there, if that is at least this
 GRIP_CLEARANCE = 0.0075  # m between each open pad and the object, at least, to grasp it
@@ -60,15 +68,8 @@ APPROACH_SPEED = 0.4  # m/s down to the approach point of a grasp (it stops on t
 FIST_DESCENT = 0.2  # m/s down beside an object to push it (gently: a touch, not a blow)
 PUSH_SPEED = 0.15  # m/s while pushing or pulling (slowly: the outcome is the push, not a blow)
 GRASP_SPEED = 0.2  # m/s closing in (side grasp) and lifting
-VIA_OVER = 0.055  # m above an object's top where the hand travels over it
-VIA_HEIGHT = 0.10  # m above the table, at least, where the hand comes over an object
-VIA_BESIDE = 0.04  # m above a push's approach point where the fist comes down from
-PRE_HEIGHT = 0.16  # m (robot frame, 21 cm above the table): the highest a way in starts
 FIST_MARGIN = 0.035  # m a posture move keeps the fist's tool point from an object
 HAND_MARGIN = 0.065  # m, the same for the open hand (the pads stand 5 cm out)
-WRIST_MARGIN = 0.04  # m, the same for the wrist
-ARM_MARGIN = 0.01  # m the upper arm and forearm keep from an object (only the hand touches)
-SWEEP_END = 0.04  # m: how near the move's end the check stops (the end is planned)
 # Directions in the robot frame (x backward, y right): left is -y, forward is -x.
 DIRECTIONS = {
     "push-left": (0.0, -1.0),
@@ -76,34 +77,6 @@ DIRECTIONS = {
     "push-forward": (-1.0, 0.0),
     "pull": (1.0, 0.0),
 }
-
-
-@dataclasses.dataclass
-class Result:
-    """What happened: flags, touch events, duration (s), object pose samples at 30 Hz.
-
-    Times (touches, samples) are sim seconds from the start of the behavior.
-    samples: rows (t, x, y, z, qx, qy, qz, qw), sim time from the start of the behavior.
-    reached: the hand got to the approach point; touched: the hand touched the object;
-    closed_on_object: the hand closed on the object and holds it (grasps only).
-    reason: why the behavior did less than its whole motion (empty when it did it all).
-    """
-
-    behavior: str
-    object_id: int
-    hand: str
-    reached: bool = False
-    touched: bool = False
-    closed_on_object: bool = False
-    reason: str = ""
-    duration: float = 0.0
-    touches: list[Touch] = dataclasses.field(default_factory=list)
-    samples: list[tuple[float, ...]] = dataclasses.field(default_factory=list)
-
-
-def nearer_hand(world: World, oid: int) -> str:
-    """'r' for an object on the robot's right (y >= 0), else 'l'."""
-    return "r" if world.pose(oid)[0][1] >= 0 else "l"
 
 
 def _hands(first: str, only: str | None) -> tuple[str, ...]:
@@ -115,13 +88,13 @@ def _hands(first: str, only: str | None) -> tuple[str, ...]:
 @dataclasses.dataclass
 class _Plan:
     """A behavior's path, planned by the dry run: the hand, its orientation, its way in from
-    the parked posture to over the approach point (``_Way``) and the planned lines
+    the parked posture to over the approach point (``Way``) and the planned lines
     (``sim.reach.Line``) by name: ``down`` (to the object, or before it), ``in`` (side
     grasp: up to it), ``push`` and ``lift``. ``hand`` is empty when no hand can do it."""
 
     hand: str
     orn: tuple
-    way: _Way | None = None
+    way: Way | None = None
     lines: dict[str, Line] = dataclasses.field(default_factory=dict)
     grasp: bool = True
     travel: float = 0.0
@@ -138,52 +111,25 @@ def act(world: World, oid: int, behavior: str, hand: str | None = None, on_sampl
     if hand not in (None, "r", "l"):
         raise ValueError(f"hand must be 'r', 'l' or None, got {hand!r}")
     body = world.get(oid).body
-    if world.release() is not None:
-        world.settle(1.0)
+    let_go_first(world)
     plan = make_plan(world, oid, behavior, hand)
     result = Result(behavior, oid, plan.hand or hand or nearer_hand(world, oid), reason=plan.reason)
-    start = world.steps  # times below count whole steps from here: exact at any clock
-    arm: Arm | None = None
 
-    def sample() -> None:
-        if arm is not None:
-            arm.touching(body)  # touch sensing at 30 Hz through the whole behavior
-        pos, orn = world.pose(oid)
-        result.samples.append(((world.steps - start) * DT, *pos.tolist(), *orn.tolist()))
-        if on_sample is not None:
-            on_sample()
+    def motion(arm: Arm) -> None:
+        with arm.free_space():  # the way in, to the via point: planned clear of the object
+            # pushes with a fist (an open hand would straddle a narrow object)
+            arm.grip(behavior in DIRECTIONS, seconds=0.2)
+            arm.posture(plan.way.q_in)
+            if plan.way.pre is not None:
+                arm.follow(plan.way.pre, TRAVEL_SPEED / 2)
+        if behavior in DIRECTIONS:
+            _push(world, arm, oid, plan, result)
+        elif plan.grasp:
+            _grasp(world, arm, oid, body, plan, result)
+        else:
+            _touch(world, arm, oid, body, plan, result)
 
-    sample()
-    if not plan.hand:  # out of reach: the arm stays still; the time course goes on a while
-        still = world.resting()  # a world at rest stays so: its clock alone goes on
-        for k in range(1, round(STILL / DT) + 1):
-            world.advance() if still else world.step()
-            if k % SAMPLE_EVERY == 0:
-                sample()
-        result.duration = (world.steps - start) * DT
-        return result
-    for side in ("r", "l"):  # the plan starts from the parked arms (a reset parks them)
-        other = Arm(world, side, sample)
-        if np.abs(other.q_cmd - world.reach.park(side)).max() > 0.02:
-            with other.free_space():
-                other.park()
-    arm = Arm(world, plan.hand, sample)
-    with arm.free_space():  # the way in, to the via point: planned clear of the object
-        # pushes with a fist (an open hand would straddle a narrow object)
-        arm.grip(behavior in DIRECTIONS, seconds=0.2)
-        arm.posture(plan.way.q_in)
-        if plan.way.pre is not None:
-            arm.follow(plan.way.pre, TRAVEL_SPEED / 2)
-    if behavior in DIRECTIONS:
-        _push(world, arm, oid, plan, result)
-    elif plan.grasp:
-        _grasp(world, arm, oid, body, plan, result)
-    else:
-        _touch(world, arm, oid, body, plan, result)
-    result.touched = result.touched or bool(arm.touches)
-    result.touches = [Touch(round(t.time / DT - start) * DT, t.link, t.force) for t in arm.touches]
-    result.duration = (world.steps - start) * DT
-    return result
+    return perform(world, oid, result, plan.hand, motion, on_sample)
 
 
 # --- planning ---------------------------------------------------------------------------
@@ -201,17 +147,6 @@ def make_plan(world: World, oid: int, behavior: str, hand: str | None = None) ->
     raise ValueError(f"behavior must be one of {BEHAVIORS}, got {behavior!r}")
 
 
-def _push_room(pos, half, d) -> float:
-    """How far (m) the object can go along ``d`` and stay clear of the table's edge."""
-    if d[0] > 0:
-        return (TABLE_X[1] - PULL_MARGIN) - (pos[0] + half[0])
-    if d[0] < 0:
-        return (pos[0] - half[0]) - (TABLE_X[0] + EDGE_MARGIN)
-    if d[1] > 0:
-        return (TABLE_Y[1] - EDGE_MARGIN) - (pos[1] + half[1])
-    return (pos[1] - half[1]) - (TABLE_Y[0] + EDGE_MARGIN)
-
-
 def push_height(top: float) -> float:
     """The fist's height (m, robot frame) for an object whose top is at ``top``: half the
     object's height, with the pads clear of the table, and at most ``PUSH_TOP`` above it
@@ -219,115 +154,14 @@ def push_height(top: float) -> float:
     return TABLE_TOP + float(np.clip(0.5 * (top - TABLE_TOP), 0.026, PUSH_TOP))
 
 
-def _half_extents(world: World, oid: int) -> np.ndarray:
-    """Half the object's footprint along x and along y (m; its larger reach each way)."""
-    return np.array([_width_across(world, oid, 0.0), _width_across(world, oid, np.pi / 2)]) / 2
-
-
-def _footprint_box(world: World, oid: int) -> tuple[np.ndarray, np.ndarray]:
-    """The axis-aligned rectangle (x, y; m) around the object's footprint."""
-    pos, _ = world.pose(oid)
-    half = _half_extents(world, oid)
-    return pos[:2] - half, pos[:2] + half
-
-
-@dataclasses.dataclass
-class _Way:
-    """How the hand comes in from its parked posture: a posture move to ``q_in``, then, when
-    ``pre`` is set, the line ``pre`` down to the via point; ``via``/``q_via``: the point over
-    (or beside) the object the hand comes down from, and the joint angles there."""
-
-    via: np.ndarray
-    q_via: np.ndarray
-    q_in: np.ndarray
-    pre: Line | None = None
-
-
-def _object_box(world: World, oid: int) -> tuple[np.ndarray, np.ndarray]:
-    """The object's box (m): its footprint rectangle, from the table to its top."""
-    lo_xy, hi_xy = _footprint_box(world, oid)
-    top = world.aabb(oid)[1][2]
-    return np.array([*lo_xy, TABLE_TOP]), np.array([*hi_xy, top])
-
-
-def _arm_clear(world: World, side: str, q, box) -> bool:
-    """Whether the upper arm and forearm at ``q`` keep ``ARM_MARGIN`` (plus their radius)
-    from the object's box: only the hand may touch the object."""
-    lo, hi = box
-    points = world.reach.arm_points(side, q)
-    gaps = np.linalg.norm(points - np.clip(points, lo, hi), axis=1)
-    return bool(np.all(gaps > 0.028 + ARM_MARGIN))
-
-
-def _line_clear(world: World, side: str, line: Line, box) -> bool:
-    return all(_arm_clear(world, side, q, box) for q in line.qs)
-
-
-def _sweep_clear(world: World, side: str, q_from, q_to, oid: int, margin: float) -> bool:
-    """Whether a posture move from ``q_from`` to ``q_to`` keeps the hand and wrist
-    ``margin`` m clear of the object (its footprint, up to its top and a little over), and
-    the arm clear of it (``_arm_clear``), checked at twelve points of the move; the move's
-    end, which the plan puts beside or over the object, is exempt for the hand within
-    ``SWEEP_END`` of it."""
-    lo, hi = _footprint_box(world, oid)
-    box = _object_box(world, oid)
-    top = box[1][2] + 0.03
-    end, _ = world.reach.tool(side, q_to)
-    for f in np.linspace(0.0, 1.0, 13)[1:]:
-        q = q_from + f * (q_to - q_from)
-        if not _arm_clear(world, side, q, box):
-            return False
-        tool, orn = world.reach.tool(side, q)
-        wrist = tool + np.array(pb.getMatrixFromQuaternion(orn)).reshape(3, 3)[:, 2] * 0.0725
-        for point, room in ((tool, margin), (wrist, WRIST_MARGIN)):
-            if np.linalg.norm(point - end) < SWEEP_END:
-                continue
-            gap = np.linalg.norm(point[:2] - np.clip(point[:2], lo, hi))
-            if gap < room and point[2] < top:
-                return False
-    return True
-
-
-def _via(world: World, side: str, oid: int, point, orn, over: bool, margin: float) -> _Way | None:
-    """How the hand gets over (or beside) ``point`` to come down to it; None when it cannot.
-    Over the object (``over=True``: a top grasp) the hand comes down from ``VIA_OVER`` above
-    its top (at least ``VIA_HEIGHT`` above the table), else from as high as it reaches with
-    the pads still clear of the top. Beside it (``over=False``) it comes down from
-    ``VIA_BESIDE`` above the point, or higher if it must. The posture move from the parked
-    arm goes straight there when it keeps clear of the object (``_sweep_clear``), else to a
-    point higher above the via, and down from there. ``margin``: how far (m) the hand's
-    tool point keeps from the object on the way (the fist is narrower than the open hand)."""
-    _, hi = world.aabb(oid)
-    want = max(hi[2] + VIA_OVER, TABLE_TOP + VIA_HEIGHT)
-    if over:
-        heights = np.arange(want, hi[2] + FINGER / 2 + 0.01 - 1e-9, -0.02)
-    else:
-        heights = np.arange(point[2] + VIA_BESIDE, want + 1e-9, 0.02)
-    park = world.reach.park(side)
-    for z in heights:
-        via = np.array([point[0], point[1], z])
-        solution = world.reach.solve(side, via, orn)
-        if not solution.passes():
-            continue
-        if _sweep_clear(world, side, park, solution.q, oid, margin):
-            return _Way(via, solution.q, solution.q)
-        for z_pre in np.arange(PRE_HEIGHT, z + 0.04 - 1e-9, -0.02):
-            pre = world.reach.solve(side, (point[0], point[1], z_pre), orn)
-            if pre.passes() and _sweep_clear(world, side, park, pre.q, oid, margin):
-                down = world.reach.line(side, pre.q, via, orn)
-                if down.end.passes():
-                    return _Way(via, down.end.q, pre.q, down)
-    return None
-
-
 def _plan_push(world: World, oid: int, d: np.ndarray, only: str | None) -> _Plan:
     pos, _ = world.pose(oid)
     _, hi = world.aabb(oid)
-    half = _half_extents(world, oid)
+    half = half_extents(world, oid)
     along = half[1] if d[1] != 0 else half[0]
     clearance = along + PUSH_CLEARANCE
     at = np.array([pos[0] - d[0] * clearance, pos[1] - d[1] * clearance, push_height(hi[2])])
-    longest = float(min(PUSH_DISTANCE, _push_room(pos, half, d) + PUSH_CLEARANCE))
+    longest = float(min(PUSH_DISTANCE, push_room(pos, half, d) + PUSH_CLEARANCE))
     shortest = PUSH_CLEARANCE + MIN_SHIFT
     if longest < shortest:
         return _Plan("", FINGERS_DOWN, reason="no room on the table to push it")
@@ -340,13 +174,13 @@ def _plan_push(world: World, oid: int, d: np.ndarray, only: str | None) -> _Plan
     failure = "approach point out of reach of both hands (or only through the object)"
     reach = world.reach
     direction = np.array([d[0], d[1], 0.0])
-    box = _object_box(world, oid)
+    box = object_box(world, oid)
     for side in _hands(first, only):
-        way = _via(world, side, oid, at, FINGERS_DOWN, False, FIST_MARGIN)
+        way = way_in(world, side, oid, at, FINGERS_DOWN, False, FIST_MARGIN)
         if way is None:
             continue
         down = reach.line(side, way.q_via, at, FINGERS_DOWN)
-        if not down.end.reached(PUSH_TURN) or not _line_clear(world, side, down, box):
+        if not down.end.reached(PUSH_TURN) or not line_clear(world, side, down, box):
             continue
         failure = "push out of reach: no hand can move the object far enough"
         push = reach.line(side, down.end.q, at + (longest + RESERVE) * direction, FINGERS_DOWN)
@@ -398,39 +232,25 @@ def _half_turn(angle: float) -> float:
     return float((angle + np.pi / 2) % np.pi - np.pi / 2)
 
 
-def _width_across(world: World, oid: int, angle: float) -> float:
-    """The object's footprint width (m) along ``angle``, or for a grasp's check twice its
-    larger reach from the centre (the hand centres on the object, so a mug's handle must
-    fit inside one open pad)."""
-    return 2 * max(_extents(world, oid, angle))
-
-
-def _extents(world: World, oid: int, angle: float) -> tuple[float, float]:
-    spec = world.get(oid).spec
-    _, orn = world.pose(oid)
-    yaw = pb.getEulerFromQuaternion(orn)[2]
-    return footprint_extents(spec, yaw, angle, world.aabb(oid))
-
-
 def _plan_grasp(world, oid, only, points, orn, width) -> _Plan:
     """The first hand (nearer first) whose dry run gets over (or before) the object, to it,
     and for a grasp up with it."""
     grasp = width <= GRASP_WIDTH
     entry = points.get("start", points["at"])
     reach = world.reach
-    box = _object_box(world, oid)
+    box = object_box(world, oid)
     for side in _hands(nearer_hand(world, oid), only):
-        way = _via(world, side, oid, entry, orn, "start" not in points, HAND_MARGIN)
+        way = way_in(world, side, oid, entry, orn, "start" not in points, HAND_MARGIN)
         if way is None:
             continue
         lines = {"down": reach.line(side, way.q_via, entry, orn)}
-        if not lines["down"].end.reached(GRASP_TURN) or not _line_clear(
+        if not lines["down"].end.reached(GRASP_TURN) or not line_clear(
             world, side, lines["down"], box
         ):
             continue
         if "start" in points:
             lines["in"] = reach.line(side, lines["down"].end.q, points["at"], orn)
-            if not lines["in"].end.reached(GRASP_TURN) or not _line_clear(
+            if not lines["in"].end.reached(GRASP_TURN) or not line_clear(
                 world, side, lines["in"], box
             ):
                 continue
@@ -458,7 +278,7 @@ def _plan_top_grasp(world: World, oid: int, only: str | None) -> _Plan:
     _, hi = world.aabb(oid)
     yaw = _grip_yaw(world, oid)
     orn = tuple(pb.getQuaternionFromEuler((0.0, 0.0, yaw)))
-    width = _width_across(world, oid, yaw + np.pi / 2)  # the pads close along the tool's y
+    width = width_across(world, oid, yaw + np.pi / 2)  # the pads close along the tool's y
     at = np.array([pos[0], pos[1], max(TABLE_TOP + 0.03, hi[2] - 0.03)])
     points = {"at": at, "lift": at + np.array([0.0, 0.0, LIFT])}
     return _plan_grasp(world, oid, only, points, orn, width)
@@ -468,10 +288,10 @@ def _plan_side_grasp(world: World, oid: int, only: str | None) -> _Plan:
     pos, _ = world.pose(oid)
     _, hi = world.aabb(oid)
     height = TABLE_TOP + float(np.clip(0.5 * (hi[2] - TABLE_TOP), 0.025, 0.06))
-    depth = _width_across(world, oid, 0.0) / 2
+    depth = width_across(world, oid, 0.0) / 2
     start = np.array([pos[0] + depth + FINGER / 2 + 0.04, pos[1], height])
     centre = np.array([pos[0], pos[1], height])
-    width = _width_across(world, oid, np.pi / 2)  # from the front, the pads close along y
+    width = width_across(world, oid, np.pi / 2)  # from the front, the pads close along y
     points = {"start": start, "at": centre, "lift": centre + [0.0, 0.0, LIFT]}
     return _plan_grasp(world, oid, only, points, FINGERS_FORWARD, width)
 
@@ -544,7 +364,7 @@ def _home(world: World, arm: Arm, oid: int, plan: _Plan, margin: float) -> None:
     if plan.way.pre is not None:
         legs = [(arm.q_cmd, plan.way.pre.start_q), (plan.way.pre.start_q, park)]
     clear = world.resting() and all(
-        _sweep_clear(world, arm.side, a, b, oid, margin) for a, b in legs
+        sweep_clear(world, arm.side, a, b, oid, margin) for a, b in legs
     )
     with arm.free_space(clear):
         if plan.way.pre is not None:

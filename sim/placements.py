@@ -47,7 +47,10 @@ TURN = 0.1  # rad, the same for the yaw
 TRIES = 400  # draws per placement at most
 SHIPPED = Path(__file__).resolve().parent / "assets" / "placements.json"
 #: what a placement depends on: a change to any of these makes the shipped set stale
-SOURCES = ("behaviors.py", "reach.py", "robot_model.py", "objects.py", "placements.py", "world.py")
+SOURCES = (
+    "behaviors.py", "clearance.py", "reach.py", "robot_model.py", "objects.py", "placements.py",
+    "world.py",
+)  # fmt: skip
 
 
 @dataclasses.dataclass(frozen=True)

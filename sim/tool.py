@@ -38,7 +38,7 @@ import dataclasses
 import numpy as np
 import pybullet as pb
 
-from sim.arm import FINGERS_DOWN, SAMPLE_EVERY, Arm
+from sim.arm import FINGERS_DOWN, Arm
 from sim.behaviors import (
     FIST_DESCENT,
     FIST_MARGIN,
@@ -48,18 +48,13 @@ from sim.behaviors import (
     PUSH_SPEED,
     PUSH_TOP,
     RESERVE,
-    STILL,
     TRAVEL_SPEED,
-    Result,
-    _arm_clear,
-    _half_extents,
-    _object_box,
-    _push_room,
-    nearer_hand,
 )
+from sim.clearance import arm_clear, half_extents, nearer_hand, object_box, push_room
+from sim.episode import Result, let_go_first, perform
 from sim.objects import ObjectSpec
 from sim.reach import POSITION_TOLERANCE, Line
-from sim.world import DT, TABLE_TOP, World
+from sim.world import TABLE_TOP, World
 
 #: behavior -> the push's direction (robot frame: x backward, y right), as the hand's
 TOOL_DIRECTIONS = {
@@ -227,7 +222,7 @@ def _over(world: World, side: str, at: np.ndarray, z: float, oid: int, reach: fl
     and the arm clear of the object (``_sweep_clear``); None when none is."""
     top = world.aabb(oid)[1][2]
     park = world.reach.park(side)
-    box = _object_box(world, oid)
+    box = object_box(world, oid)
     for height in np.arange(max(top, z) + thick / 2 + OVER, z + OVER_MIN - 1e-9, -0.02):
         solution = world.reach.solve(side, (at[0], at[1], height), FINGERS_DOWN)
         if solution.passes() and _sweep_clear(world, side, park, solution.q, box, reach, thick):
@@ -243,7 +238,7 @@ def _sweep_clear(world: World, side: str, q_from, q_to, box, reach: float, thick
     hi = hi + np.array([0.0, 0.0, 0.01])
     for f in np.linspace(0.0, 1.0, 13)[1:]:
         q = q_from + f * (q_to - q_from)
-        if not _arm_clear(world, side, q, box):
+        if not arm_clear(world, side, q, box):
             return False
         fist, orn = world.reach.tool(side, q)
         along = np.array(pb.getMatrixFromQuaternion(orn)).reshape(3, 3) @ POINTING
@@ -268,7 +263,7 @@ def plan_tool(world: World, oid: int, behavior: str, reach: float, thickness: fl
     u = POINTING
     pos, _ = world.pose(oid)
     _, hi = world.aabb(oid)
-    half = _half_extents(world, oid)
+    half = half_extents(world, oid)
     z = stick_height(hi[2], thickness)
     centre = np.array([pos[0], pos[1], z])
     if d2[0] != 0:  # along the stick: poke with its end
@@ -287,7 +282,7 @@ def plan_tool(world: World, oid: int, behavior: str, reach: float, thickness: fl
         tips = [(beside, c) for c in contacts]
         gap = SIDE_CLEARANCE
         first = "l" if d2[1] > 0 else "r"  # the hand on the side the push comes from
-    longest = float(min(PUSH_DISTANCE, _push_room(pos, half, d2) + gap))
+    longest = float(min(PUSH_DISTANCE, push_room(pos, half, d2) + gap))
     if longest < gap + MIN_SHIFT:
         return ToolPlan("", reason="no room on the table to push it")
     failure = "the tool's approach is out of reach of both hands"
@@ -337,55 +332,24 @@ def act_with(world: World, oid: int, tool: int, behavior: str, on_sample=None) -
         raise ValueError("the tool and the object pushed must be two objects")
     spec = world.get(tool).spec
     _, length, thickness = tool_shape(spec)
-    body = world.get(oid).body
-    if world.release() is not None:
-        world.settle(1.0)
+    body, tool_body = world.get(oid).body, world.get(tool).body
+    let_go_first(world)
     plan = plan_tool(world, oid, behavior, length - GRIP, thickness)
     result = Result(behavior, oid, plan.hand or nearer_hand(world, oid), reason=plan.reason)
-    start = world.steps
-    arm: Arm | None = None
-    tool_body = world.get(tool).body
-    touched = [False]
 
-    def sample() -> None:
-        if arm is not None:
-            arm.touching(body)
-            touched[0] = touched[0] or bool(
-                pb.getContactPoints(body, tool_body, physicsClientId=world.client)
-            )
-        pos, orn = world.pose(oid)
-        result.samples.append(((world.steps - start) * DT, *pos.tolist(), *orn.tolist()))
-        if on_sample is not None:
-            on_sample()
+    def motion(arm: Arm) -> None:
+        held = take(world, tool, plan.hand, arm.on_sample)
+        arm.posture(plan.q_pre)
+        arm.follow(plan.lines["down"], FIST_DESCENT)
+        result.reached = True
+        arm.follow(plan.lines["push"], PUSH_SPEED)
+        arm.follow(plan.lines["push"].back(), TRAVEL_SPEED / 2)
+        arm.follow(plan.lines["down"].back(), TRAVEL_SPEED / 2)
+        arm.park()
+        put_back(world, held)
+        world.settle(1.0, tick=arm.tick)
 
-    sample()
-    if not plan.hand:  # no hand can: the arm stays still, the time course goes on a while
-        still = world.resting()  # a world at rest stays so: its clock alone goes on
-        for k in range(1, round(STILL / DT) + 1):
-            world.advance() if still else world.step()
-            if k % SAMPLE_EVERY == 0:
-                sample()
-        result.duration = (world.steps - start) * DT
-        return result
-    for side in ("r", "l"):
-        other = Arm(world, side, sample)
-        if np.abs(other.q_cmd - world.reach.park(side)).max() > 0.02:
-            with other.free_space():  # no tool in hand yet
-                other.park()
-    arm = Arm(world, plan.hand, sample)
-    held = take(world, tool, plan.hand, sample)
-    arm.posture(plan.q_pre)
-    arm.follow(plan.lines["down"], FIST_DESCENT)
-    result.reached = True
-    arm.follow(plan.lines["push"], PUSH_SPEED)
-    arm.follow(plan.lines["push"].back(), TRAVEL_SPEED / 2)
-    arm.follow(plan.lines["down"].back(), TRAVEL_SPEED / 2)
-    arm.park()
-    put_back(world, held)
-    world.settle(1.0, tick=arm.tick)
-    result.touched = touched[0] or bool(arm.touches)
-    result.touches = [
-        type(t)(round(t.time / DT - start) * DT, t.link, t.force) for t in arm.touches
-    ]
-    result.duration = (world.steps - start) * DT
-    return result
+    def tool_touches() -> bool:  # the stick's contact with the object: no sensor of the arm's
+        return bool(pb.getContactPoints(body, tool_body, physicsClientId=world.client))
+
+    return perform(world, oid, result, plan.hand, motion, on_sample, sensed=tool_touches)

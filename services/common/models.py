@@ -13,6 +13,7 @@ traceback at start-up).
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 import os
@@ -58,6 +59,13 @@ def remove_partial(folder: Path, log: logging.Logger) -> int:
     return removed
 
 
+def _missing_fields(model) -> list[str]:
+    """The dataclass fields a model unpickled from an older version lacks."""
+    if not dataclasses.is_dataclass(model):
+        return []
+    return [f.name for f in dataclasses.fields(model) if f.name not in vars(model)]
+
+
 def load_newest(folder: Path, pattern: str, kind: type, log: logging.Logger):
     """(model, record, problem): the newest loadable model of ``kind`` among the records
     matching ``pattern`` in ``folder`` (None, {} when none), and a sentence on the newest
@@ -75,6 +83,9 @@ def load_newest(folder: Path, pattern: str, kind: type, log: logging.Logger):
                 model = pickle.load(handle)
             if not isinstance(model, kind):
                 raise TypeError(f"holds a {type(model).__name__}, not a {kind.__name__}")
+            missing = _missing_fields(model)
+            if missing:  # pickled by older code: learn again (the main job does)
+                raise TypeError(f"made by an older version (no {', '.join(missing)}): learn again")
             return model, record, problem
         except Exception as exc:  # any unpickling failure: the file is skipped, not fatal
             why = f"{type(exc).__name__}: {exc}"

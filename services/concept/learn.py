@@ -40,13 +40,11 @@ from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
-from sklearn.model_selection import StratifiedKFold
 
 from bus_schema.sim import EFFECTS
-from core import distances, parallel, relief
-from core.parallel import delayed
+from core import distances, parallel
 from core.vocabulary import PAIR_OF, PAIRS
-from services.concept import adverbs, prototypes, relative, som, words
+from services.concept import adverbs, prototypes, relative, som, verbs, words
 
 #: objects' features (N x F) -> their A48 (N x 48) and A8 (N x 8) affordance vectors
 Affordances = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
@@ -147,129 +145,37 @@ def instances_of(items) -> list[Instance]:
 
 
 #: the surface features' name stems (each a histogram and its statistics: one family)
-SURFACES = ("azimuth", "zenith", "curv_min", "curv_max", "shape_index")
+@dataclasses.dataclass
+class _Run:
+    """What the stages of ``learn`` share: the run's interactions, scaled."""
+
+    items: list
+    names: list[str]
+    scale: Scale
+    effects: np.ndarray
+    labels: np.ndarray
+    presence: int
+    folds: int
+    seed: int
+    progress: Callable[[str], None]
+    seconds: dict[str, float] = dataclasses.field(default_factory=dict)
+
+    def stage(self, name: str, text: str | None = None):
+        """Time a stage into ``seconds[name]``; say ``text`` as its progress."""
+        if text:
+            self.progress(text)
+        return _Timed(self.seconds, name)
 
 
-def family(name: str) -> str:
-    """A feature's family: its surface (``SURFACES``: 20 bins and 5 statistics), ``pos``
-    (x, y, z), ``dim`` (x, y, z), or the feature itself (theta, presence)."""
-    for stem in (*SURFACES, "pos", "dim"):
-        if name.startswith(stem + "_"):
-            return stem
-    return name
+class _Timed:
+    def __init__(self, seconds: dict[str, float], name: str):
+        self.seconds, self.name = seconds, name
 
+    def __enter__(self):
+        self.started = time.perf_counter()
 
-def family_weights(names: list[str]) -> np.ndarray:
-    """The effect features' weights in every SOM (METHOD.md's reading: one stated rule for
-    all types): a feature of a family of k features weighs 1/sqrt(k), so each family has
-    the same squared length whatever its size, and the 125 surface slots do not drown the
-    3 position changes the effect words are about. Chosen on synthetic effects (the
-    labels in a few position slots, noise in the surfaces; tests/unit/test_concept.py)
-    before the run's accuracy was looked at: of none, 1/k and 1/sqrt(k) it gave the best
-    Type-0 maps of every kind on the harder set."""
-    sizes: dict[str, int] = {}
-    for name in names:
-        sizes[family(name)] = sizes.get(family(name), 0) + 1
-    return np.array([1.0 / np.sqrt(sizes[family(n)]) for n in names])
-
-
-def som_inputs(
-    effects: np.ndarray,
-    labels: np.ndarray,
-    presence: int,
-    language: bool,
-    weights: np.ndarray | None = None,
-):
-    """SOM input rows: continuous effects shifted to [0, 1] and weighted (``weights``, one
-    per feature; ``family_weights``), the presence change raw, and the label index last
-    when ``language``."""
-    x = (effects + 1.0) / 2.0
-    if weights is not None:
-        x = x * weights
-    x[:, presence] = effects[:, presence]
-    if language:
-        x = np.column_stack([x, [EFFECTS.index(lab) for lab in labels]])
-    return x
-
-
-def verb_jobs(
-    effects, labels, presence: int, weights, *, trials: int, epochs: int, seed: int
-) -> list:
-    """The SOM jobs: Types I-III with the language feature, then the same maps without it
-    (Type-0), then the ablation (Type-I as printed, with language), the best of ``trials``
-    seeded maps each."""
-    truth = np.array([EFFECTS.index(lab) for lab in labels])
-    jobs = []
-    for language, kinds in ((True, som.KINDS), (False, som.KINDS), (True, som.ABLATIONS)):
-        x = som_inputs(effects, labels, presence, language=language, weights=weights)
-        for kind in kinds:
-            jobs.append(delayed(som.best_of_trials)(
-                kind, x, truth, n_labels=len(EFFECTS), discrete=(presence,), language=language,
-                trials=trials, epochs=epochs, seed=seed,
-            ))  # fmt: skip
-    return jobs
-
-
-def verb_results(results: list, effects, labels, presence: int, weights):
-    """The SOM figures per type and the best map of each type with language, from the
-    results of ``verb_jobs`` (in its order)."""
-    truth = np.array([EFFECTS.index(lab) for lab in labels])
-    out, maps = {}, {}
-    x = som_inputs(effects, labels, presence, language=True, weights=weights)
-    kinds = som.KINDS + som.ABLATIONS
-    with_language = [*results[:3], *results[6:]]
-    for kind, (best, score, scores) in zip(kinds, with_language, strict=True):
-        out[f"Type-{kind}"] = {
-            "accuracy": 100 * score,
-            "effect_only": 100 * som.accuracy(best, x, truth, use_language=False),
-            "trials": [100 * s for s in scores],
-        }
-        maps[f"Type-{kind}"] = best
-    type0 = zip(som.KINDS, results[3:6], strict=True)
-    score, kind, scores = max((score, kind, scores) for kind, (_, score, scores) in type0)
-    out["Type-0"] = {"accuracy": 100 * score, "kind": kind, "trials": [100 * s for s in scores]}
-    return out, maps
-
-
-def svl_jobs(effects, labels, folds: int, seed: int) -> list:
-    """SVL (thesis 3.5): ReliefF on the effects -> the features of weight > 0 -> one
-    multi-class SVM, C and gamma by an inner search; one job per stratified fold, each
-    its fold's accuracy. Predictions only, so no probability calibration."""
-    labels = np.asarray(labels)
-    splitter = StratifiedKFold(folds, shuffle=True, random_state=seed)
-    return [delayed(_svl_fold)(effects, labels, train, test, seed)
-            for train, test in splitter.split(effects, labels)]  # fmt: skip
-
-
-def _svl_fold(effects, labels, train, test, seed: int) -> float:
-    selected = relief.selection(effects[train], labels[train])
-    x = effects[train][:, selected]
-    predicted = words.predict_fold(x, labels[train], effects[test][:, selected], seed)
-    return float(np.mean(predicted == labels[test]))
-
-
-def distance_accuracy(effects, labels, names, *, folds: int, seed: int) -> dict[str, float]:
-    """5-fold accuracy of categorising effects by each distance (prototypes from the other
-    folds; d_e's exemplars are the other folds' instances). In this process: as parallel
-    jobs the folds took twice as long (3.6-3.8 s against 6.4-7.7 on run B)."""
-    labels = np.asarray(labels)
-    splitter = StratifiedKFold(folds, shuffle=True, random_state=seed)
-    each = [_distance_fold(effects, labels, names, train, test, seed)
-            for train, test in splitter.split(effects, labels)]  # fmt: skip
-    right = {k: sum(fold[k] for fold in each) for k in distances.DISTANCES}
-    return {k: 100 * v / len(labels) for k, v in right.items()}
-
-
-def _distance_fold(effects, labels, names, train, test, seed: int) -> dict[str, int]:
-    p = prototypes.build(effects[train], labels[train], names, "effect", seed=seed)
-    members = [effects[train][labels[train] == c] for c in p.categories]
-    mask = p.symbols != "*"
-    right = {k: 0 for k in distances.DISTANCES}
-    for i in test:
-        for kind in distances.DISTANCES:
-            k, _ = distances.nearest(effects[i], kind, p.means, p.variances, mask, members)
-            right[kind] += int(p.categories[k] == labels[i])
-    return right
+    def __exit__(self, *_):
+        self.seconds[self.name] = time.perf_counter() - self.started
 
 
 def learn(
@@ -287,7 +193,6 @@ def learn(
     """The whole pass over a run's ``items`` (interactions); see the module docstring.
     ``catalogue``: object name -> (shape, true extents) for the relative adjectives' tutor
     (none: they are skipped, and the results say why)."""
-    seconds: dict[str, float] = {}
     items = [i for i in items if not i.truth.get("unseen")]
     if len(items) < 2 * folds:
         raise ValueError(
@@ -295,87 +200,34 @@ def learn(
         )
     scale = Scale.fit(np.vstack([np.vstack([i.before for i in items]),
                                  np.vstack([i.after for i in items])]))  # fmt: skip
-    effects = np.array([scale.effect(i.effect) for i in items])
-    labels = np.array([i.label for i in items])
-    presence = names.index("presence")
-
-    started = time.perf_counter()
-    progress("verb categories (SOM types 0, I, II, III) and the SVL baseline")
-    weights = family_weights(names)
-    maps_jobs = verb_jobs(
-        effects, labels, presence, weights, trials=trials, epochs=epochs, seed=seed
-    )
-    with ThreadPoolExecutor(1) as side:  # the maps (Python loops) on processes, meanwhile
-        maps_done = side.submit(parallel.run, maps_jobs, processes=True)
-        svl_scores = parallel.run(svl_jobs(effects, labels, folds, seed))  # LibSVM: threads
-        soms, maps = verb_results(maps_done.result(), effects, labels, presence, weights)
-    best_som = max(("Type-I", "Type-II", "Type-III"), key=lambda k: soms[k]["accuracy"])
-    svl = {"avg": 100 * float(np.mean(svl_scores)), "folds": [100 * s for s in svl_scores]}
-    seconds["verbs"] = time.perf_counter() - started
-
-    started = time.perf_counter()
-    progress("effect prototypes (RGNG) and distances")
-    chosen = maps[best_som]
-    x = som_inputs(effects, labels, presence, language=True, weights=weights)
-    category = np.array(EFFECTS)[chosen.categories(x)]
-    effect_protos = prototypes.build(effects, category, names, "effect", seed=seed)
-    members = {c: effects[category == c] for c in effect_protos.categories}
-    dist_acc = distance_accuracy(effects, labels, names, folds=folds, seed=seed)
-    seconds["prototypes"] = time.perf_counter() - started
-
-    insts = instances_of(items)
-    pose = {n: float(np.median([i.appearance[names.index(n)] for i in insts])) for n in WORD_POSE}
-    a48s, a8s = affordances(np.array([word_view(i.appearance, names, pose) for i in insts]))
-    for inst, a48, a8 in zip(insts, a48s, a8s, strict=True):
-        inst.a48, inst.a8 = a48, a8
+    run = _Run(
+        items=items, names=list(names), scale=scale,
+        effects=np.array([scale.effect(i.effect) for i in items]),
+        labels=np.array([i.label for i in items]), presence=names.index("presence"),
+        folds=folds, seed=seed, progress=progress,
+    )  # fmt: skip
+    with run.stage("verbs", "verb categories (SOM types 0, I, II, III) and the SVL baseline"):
+        soms, maps, best_som, svl = _verbs(run, trials, epochs)
+    with run.stage("prototypes", "effect prototypes (RGNG) and distances"):
+        chosen = maps[best_som]
+        x = verbs.som_inputs(run.effects, run.labels, run.presence, language=True,
+                             weights=verbs.family_weights(names))  # fmt: skip
+        category = np.array(EFFECTS)[chosen.categories(x)]
+        effect_protos = prototypes.build(run.effects, category, names, "effect", seed=seed)
+        members = {c: run.effects[category == c] for c in effect_protos.categories}
+        dist_acc = verbs.distance_accuracy(run.effects, run.labels, names, folds=folds, seed=seed)
+    insts, pose = _instances(items, names, affordances)
     objects = np.array([i.object for i in insts])
-    missing = sorted(set(objects) - set(catalogue or {}))
-    if catalogue is None:
-        truthless = "no simulator answered with the objects' sizes"
-    elif missing:
-        truthless = f"no true size for {', '.join(missing[:3])}"
-    else:
-        truthless = ""
-
-    started = time.perf_counter()
-    adverb_models: dict = {}
-    if truthless:  # the adverbs' tutor needs the objects' true sizes
-        adverb_acc: dict = {"skipped": truthless}
-    else:
-        progress("adverbs (how the moves went)")
-        adverb_models, adverb_acc = adverbs.learn_run(
-            items, affordances, scale, catalogue, folds=folds, seed=seed
+    truthless = _truthless(objects, catalogue)
+    with run.stage("adverbs"):
+        adverb_models, adverb_acc = _adverbs(run, affordances, catalogue, truthless)
+    with run.stage("words", "adjectives and nouns (A48, A8, appearance, both; A48 + manner)"):
+        word = _words(run, insts, adverb_models)
+    with run.stage("relative"):
+        relative_models, relative_acc = _relative(
+            run, insts, word[3], objects, catalogue, truthless
         )
-    seconds["adverbs"] = time.perf_counter() - started
-
-    started = time.perf_counter()
-    progress("adjectives and nouns (A48, A8, appearance, both; A48 + manner)")
-    extra = {}
-    if adverb_models:  # past the thesis: do affordances with how things move name objects?
-        a48 = np.array([i.a48 for i in insts])
-        extra["A48M"] = np.hstack([a48, adverbs.manner(adverb_models, a48)])
-    models, word_acc, adjective_protos, appearance, nouns = words.learn(
-        insts, scale, folds=folds, seed=seed, extra=extra
-    )
-    naming = {}
-    for target in ("noun", *PAIRS):
-        picked, held = words.choose(word_acc, target)
-        if picked is not None:
-            naming[target] = {"model": picked, "held_out": held}
-    noun_protos = prototypes.build(appearance, nouns, names, "noun", seed=seed)
-    seconds["words"] = time.perf_counter() - started
-
-    started = time.perf_counter()
-    relative_models: dict = {}
-    if truthless:
-        relative_acc: dict = {"skipped": truthless}
-    else:
-        progress("relative adjectives (pairs of objects)")
-        a48 = np.array([i.a48 for i in insts])
-        relative_models, relative_acc = relative.learn(
-            a48, appearance, list(names), objects, catalogue, folds=folds, seed=seed
-        )
-    seconds["relative"] = time.perf_counter() - started
+    models, word_acc, adjective_protos, noun_protos, naming = word[:3] + word[4:]
     return ConceptModel(
         names=list(names),
         scale=scale,
@@ -393,16 +245,91 @@ def learn(
         counts={
             "interactions": len(items),
             "instances": len(insts),
-            "labels": {str(k): int((labels == k).sum()) for k in np.unique(labels)},
+            "labels": {str(k): int((run.labels == k).sum()) for k in np.unique(run.labels)},
         },
         seed=seed,
-        seconds=seconds,
+        seconds=run.seconds,
         relative_models=relative_models,
         relative_accuracy=relative_acc,
         word_pose=pose,
         adverb_models=adverb_models,
         adverb_accuracy=adverb_acc,
         naming=naming,
+    )
+
+
+def _verbs(run: _Run, trials: int, epochs: int):
+    """The SOM types (their maps on processes) beside the SVL baseline (LibSVM: threads)."""
+    weights = verbs.family_weights(run.names)
+    maps_jobs = verbs.verb_jobs(run.effects, run.labels, run.presence, weights,
+                                trials=trials, epochs=epochs, seed=run.seed)  # fmt: skip
+    with ThreadPoolExecutor(1) as side:  # the maps (Python loops) on processes, meanwhile
+        maps_done = side.submit(parallel.run, maps_jobs, processes=True)
+        svl_scores = parallel.run(verbs.svl_jobs(run.effects, run.labels, run.folds, run.seed))
+        soms, maps = verbs.verb_results(
+            maps_done.result(), run.effects, run.labels, run.presence, weights
+        )
+    best_som = max(("Type-I", "Type-II", "Type-III"), key=lambda k: soms[k]["accuracy"])
+    svl = {"avg": 100 * float(np.mean(svl_scores)), "folds": [100 * s for s in svl_scores]}
+    return soms, maps, best_som, svl
+
+
+def _instances(items, names: list[str], affordances: Affordances):
+    """The noun instances with their words' A48 and A8 (the object at the run's median
+    perceived position: ``word_view``), and that position."""
+    insts = instances_of(items)
+    pose = {n: float(np.median([i.appearance[names.index(n)] for i in insts])) for n in WORD_POSE}
+    a48s, a8s = affordances(np.array([word_view(i.appearance, names, pose) for i in insts]))
+    for inst, a48, a8 in zip(insts, a48s, a8s, strict=True):
+        inst.a48, inst.a8 = a48, a8
+    return insts, pose
+
+
+def _truthless(objects: np.ndarray, catalogue) -> str:
+    """Why the tutors that need the objects' true sizes cannot run ("": they can)."""
+    missing = sorted(set(objects) - set(catalogue or {}))
+    if catalogue is None:
+        return "no simulator answered with the objects' sizes"
+    if missing:
+        return f"no true size for {', '.join(missing[:3])}"
+    return ""
+
+
+def _adverbs(run: _Run, affordances: Affordances, catalogue, truthless: str):
+    if truthless:  # the adverbs' tutor needs the objects' true sizes
+        return {}, {"skipped": truthless}
+    run.progress("adverbs (how the moves went)")
+    return adverbs.learn_run(
+        run.items, affordances, run.scale, catalogue, folds=run.folds, seed=run.seed
+    )
+
+
+def _words(run: _Run, insts: list[Instance], adverb_models: dict):
+    """The adjective and noun models, their accuracy, the adjective prototypes, the
+    instances' appearance, the noun prototypes, and the naming model chosen per target."""
+    extra = {}
+    if adverb_models:  # past the thesis: do affordances with how things move name objects?
+        a48 = np.array([i.a48 for i in insts])
+        extra["A48M"] = np.hstack([a48, adverbs.manner(adverb_models, a48)])
+    models, word_acc, adjective_protos, appearance, nouns = words.learn(
+        insts, run.scale, folds=run.folds, seed=run.seed, extra=extra
+    )
+    naming = {}
+    for target in ("noun", *PAIRS):
+        picked, held = words.choose(word_acc, target)
+        if picked is not None:
+            naming[target] = {"model": picked, "held_out": held}
+    noun_protos = prototypes.build(appearance, nouns, run.names, "noun", seed=run.seed)
+    return models, word_acc, adjective_protos, appearance, noun_protos, naming
+
+
+def _relative(run: _Run, insts, appearance, objects, catalogue, truthless: str):
+    if truthless:
+        return {}, {"skipped": truthless}
+    run.progress("relative adjectives (pairs of objects)")
+    a48 = np.array([i.a48 for i in insts])
+    return relative.learn(
+        a48, appearance, list(run.names), objects, catalogue, folds=run.folds, seed=run.seed
     )
 
 

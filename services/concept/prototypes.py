@@ -126,6 +126,20 @@ def category_stats(vectors: np.ndarray, labels: np.ndarray, categories: list[str
     return means, variances
 
 
+def _noise(vectors, categories: list[str], spread: np.ndarray, kind: str, noise):
+    """Each feature's noise unit (``build``'s docstring), floored where a feature never
+    jitters."""
+    if noise is None and kind != "effect":
+        noise = np.ones(spread.shape[1])  # one shared scale (see the module docstring)
+    if noise is None:
+        if "no-change" in categories:  # effects
+            noise = spread[categories.index("no-change")].copy()
+        else:
+            noise = np.full(spread.shape[1], np.median(spread))
+    floor = np.maximum(0.05 * vectors.std(axis=0), 1e-9)  # a feature that never jitters
+    return np.maximum(np.asarray(noise, dtype=float), floor)
+
+
 def build(
     vectors: np.ndarray,
     labels: np.ndarray,
@@ -156,15 +170,7 @@ def build(
     labels = np.asarray(labels).astype(str)
     means, variances = category_stats(vectors, labels, categories)
     spread = np.sqrt(variances)
-    if noise is None and kind != "effect":
-        noise = np.ones(means.shape[1])  # one shared scale (see the module docstring)
-    if noise is None:
-        if "no-change" in categories:  # effects
-            noise = spread[categories.index("no-change")].copy()
-        else:
-            noise = np.full(means.shape[1], np.median(spread))
-    floor = np.maximum(0.05 * vectors.std(axis=0), 1e-9)  # a feature that never jitters
-    noise = np.maximum(np.asarray(noise, dtype=float), floor)
+    noise = _noise(vectors, categories, spread, kind, noise)
     # sign(v) log(1 + |v|): keeps the order (and so the rule's decisions) while taming the
     # few points hundreds of noise units out, which would squash the rest together
     # Effects are clustered on the size of the change (|mean|): an increase and a decrease

@@ -114,7 +114,7 @@ class Concept:
 
     def _word_affordances_of_many(self, model, rows) -> tuple[np.ndarray, np.ndarray]:
         """``_word_affordances`` of several feature vectors, in one request."""
-        pose = getattr(model, "word_pose", {})
+        pose = model.word_pose
         views = [_learner().word_view(f, model.names, pose) for f in rows]
         return self._affordances_of_many(np.array(views))
 
@@ -282,7 +282,7 @@ class Concept:
                 for t, by_model in targets.items()
             },
             a8=a8.mean(axis=0).tolist(),
-            naming={t: c["model"] for t, c in getattr(model, "naming", {}).items()},
+            naming={t: c["model"] for t, c in model.naming.items()},
             views=len(rows),
         )
 
@@ -302,7 +302,7 @@ class Concept:
             req.adjective,
         )
         if not found:
-            why = getattr(model, "relative_accuracy", {}).get("skipped", "not learned")
+            why = model.relative_accuracy.get("skipped", "not learned")
             raise RequestError(
                 f"no relative adjectives in this model ({why}): `afford learn` with a "
                 "simulator up learns them",
@@ -316,11 +316,11 @@ class Concept:
         from services.concept import adverbs  # with the learner: see _learner
 
         found = adverbs.how_it_moves(
-            getattr(model, "adverb_models", {}), req.behavior, features,
+            model.adverb_models, req.behavior, features,
             self._affordances(features)[0], model.scale,
         )  # fmt: skip
         if found is None:
-            why = getattr(model, "adverb_accuracy", {}).get("skipped", "not learned")
+            why = model.adverb_accuracy.get("skipped", "not learned")
             raise RequestError(
                 f"no adverbs in this model ({why}): `afford learn` with a simulator up learns them",
                 code="not_ready",
@@ -360,9 +360,9 @@ def report_data(model: learner.ConceptModel) -> dict:
             for c in model.noun_prototypes.categories
         },
         "adjective_prototypes": {},
-        "relative": getattr(model, "relative_accuracy", {}),
-        "adverbs": getattr(model, "adverb_accuracy", {}),
-        "naming": getattr(model, "naming", {}),  # models learned before the choice: none
+        "relative": model.relative_accuracy,
+        "adverbs": model.adverb_accuracy,
+        "naming": model.naming,
     }
     for source, protos in model.adjective_prototypes.items():
         table = {}

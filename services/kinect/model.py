@@ -106,11 +106,6 @@ class KinectModel:
         m[3, 2] = -1
         return m.T.reshape(-1).tolist()
 
-    def deproject(self, u: np.ndarray, v: np.ndarray, z: np.ndarray) -> np.ndarray:
-        """Pixels (u right, v down) with depth z (m) -> N x 3 points in the camera's optical
-        frame (x right, y down, z forward), metres."""
-        return np.stack([(u - self.cx) * z / self.fx, (v - self.cy) * z / self.fy, z], axis=-1)
-
 
 # Where the Kinect stands by default (m, robot frame): across the table from the robot,
 # above it, looking at the workspace.

@@ -21,6 +21,7 @@ from bus_schema.sim import EFFECTS
 from core.vocabulary import PAIR_OF, PAIRS
 from services.language import grammar, manner, odd
 from services.language.actions import Actions, tool_behaviors, tool_phrase
+from services.language.lexicon import COMPARATIVE, SUPERLATIVE
 from services.language.terms import (
     EFFECT_WORDS,
     SURE,
@@ -127,104 +128,121 @@ class Answerer(Actions):
     # --- answers ------------------------------------------------------------------------
 
     def answer(self, meaning: grammar.Meaning, scene: list[Seen]) -> str:
-        kind = meaning.kind
-        if kind == "which":
-            if meaning.adjective:
-                hits = [s for s in scene if s.has(meaning.adjective)]
-                word = meaning.adjective
-                conf = [s.adjectives[PAIR_OF[word]][1] for s in hits]
-            else:
-                hits = [s for s in scene if s.noun[0] == meaning.noun]
-                word = f"{meaning.noun}es" if meaning.noun == "box" else f"{meaning.noun}s"
-                conf = [s.noun[1] for s in hits]
-            if not hits:
-                return f"None of the objects on the table is {word}."
-            listed = ", ".join(
-                f"object {s.id} ({percent(c)})" for s, c in zip(hits, conf, strict=True)
-            )
-            return f"{'These are' if len(hits) > 1 else 'This is'} {word}: {listed}."
-        if kind == "which_most":
-            candidates = [s for s in scene if not meaning.noun or s.noun[0] == meaning.noun]
-            candidates = [s for s in candidates if s.features is not None]
-            if not candidates:
-                what = f"no {meaning.noun}" if meaning.noun else "nothing"
-                raise Refusal(f"I see {what} on the table.")
-            best = self._remember(self.most(meaning.adjective, candidates))
-            others = ", ".join(
-                f"object {s.id}: {percent(degree(s, meaning.adjective))}"
-                for s in candidates
-                if s is not best
-            )
-            word = grammar.SUPERLATIVE[meaning.adjective]
-            return (
-                f"{best.sentence_start()} is the {word} "
-                f"({meaning.adjective} {percent(degree(best, meaning.adjective))}"
-                f"{'; ' + others if others else ''})."
-            )
-        if kind == "odd_one_out":
-            return self.odd_one_out(scene)
-        if kind == "compare":
-            return self.compare(meaning, scene)
+        """The answer to one clause: by its kind, a method of the table (``SCENE_ANSWERS``
+        over the whole table, ``OBJECT_ANSWERS`` over the object ``ref`` names)."""
+        over_table = SCENE_ANSWERS.get(meaning.kind)
+        if over_table is not None:
+            return over_table(self, meaning, scene)
+        over_object = OBJECT_ANSWERS.get(meaning.kind)
+        if over_object is None:
+            raise Refusal(f"I cannot answer a {meaning.kind} yet.")
         seen = self.resolve(meaning.ref, scene)
         tool = self._instrument(meaning, seen, scene)
-        if kind == "what_happens" and tool is not None:
+        return over_object(self, meaning, seen, tool)
+
+    def _which(self, meaning: grammar.Meaning, scene: list[Seen]) -> str:
+        """ "which objects are <adjective> / which are <nouns>"."""
+        if meaning.adjective:
+            hits = [s for s in scene if s.has(meaning.adjective)]
+            word = meaning.adjective
+            conf = [s.adjectives[PAIR_OF[word]][1] for s in hits]
+        else:
+            hits = [s for s in scene if s.noun[0] == meaning.noun]
+            word = f"{meaning.noun}es" if meaning.noun == "box" else f"{meaning.noun}s"
+            conf = [s.noun[1] for s in hits]
+        if not hits:
+            return f"None of the objects on the table is {word}."
+        listed = ", ".join(f"object {s.id} ({percent(c)})" for s, c in zip(hits, conf, strict=True))
+        return f"{'These are' if len(hits) > 1 else 'This is'} {word}: {listed}."
+
+    def _which_most(self, meaning: grammar.Meaning, scene: list[Seen]) -> str:
+        """ "which is the tallest (box)": the winner becomes "it"."""
+        candidates = [s for s in scene if not meaning.noun or s.noun[0] == meaning.noun]
+        candidates = [s for s in candidates if s.features is not None]
+        if not candidates:
+            what = f"no {meaning.noun}" if meaning.noun else "nothing"
+            raise Refusal(f"I see {what} on the table.")
+        best = self._remember(self.most(meaning.adjective, candidates))
+        others = ", ".join(
+            f"object {s.id}: {percent(degree(s, meaning.adjective))}"
+            for s in candidates
+            if s is not best
+        )
+        word = SUPERLATIVE[meaning.adjective]
+        return (
+            f"{best.sentence_start()} is the {word} "
+            f"({meaning.adjective} {percent(degree(best, meaning.adjective))}"
+            f"{'; ' + others if others else ''})."
+        )
+
+    def _odd_one_out(self, meaning: grammar.Meaning, scene: list[Seen]) -> str:
+        return self.odd_one_out(scene)
+
+    def _what_is(self, meaning: grammar.Meaning, seen: Seen, tool: Seen | None) -> str:
+        return self.what_is(seen)
+
+    def _is_adj(self, meaning: grammar.Meaning, seen: Seen, tool: Seen | None) -> str:
+        self._needs_words(seen)
+        pair = PAIR_OF[meaning.adjective]
+        if pair not in seen.adjectives:
+            raise Refusal(f"I have not learned {pair} yet.")
+        label, conf = seen.adjectives[pair]
+        yes = label == meaning.adjective
+        text = f"{'Yes' if yes else 'No'}: object {seen.id} is {label} ({percent(conf)})."
+        return text + (STALE if seen.stale else "")
+
+    def _what_happens(self, meaning: grammar.Meaning, seen: Seen, tool: Seen | None) -> str:
+        """What each behavior meant (by the hand, or pushing with ``tool``) would do."""
+        if tool is not None:
             per = self.tool_effects(seen, tool)
             lines = [
                 self._likely(f"if I {tool_phrase(b, seen.id, tool.id)}", per[b])
                 for b in tool_behaviors(meaning.behavior)
             ]
-            text = "; ".join(lines)
-            return text[0].upper() + text[1:] + "."
-        if kind == "what_is":
-            return self.what_is(seen)
-        if kind == "is_adj":
-            self._needs_words(seen)
-            pair = PAIR_OF[meaning.adjective]
-            if pair not in seen.adjectives:
-                raise Refusal(f"I have not learned {pair} yet.")
-            label, conf = seen.adjectives[pair]
-            yes = label == meaning.adjective
-            text = f"{'Yes' if yes else 'No'}: object {seen.id} is {label} ({percent(conf)})."
-            return text + (STALE if seen.stale else "")
-        if kind == "what_happens":
+        else:
             per = self.effects(seen)
-            behaviors = self._behaviors(meaning.behavior)
-            lines = []
-            for b in behaviors:
-                lines.append(self._likely(f"if I {b} object {seen.id}", per[b]))
-            text = "; ".join(lines)
-            return text[0].upper() + text[1:] + "."
-        if kind == "how_moves":
-            per, features = self.effects(seen), self._needs_features(seen)
             lines = [
-                manner.how_text(seen.id, b, per[b], lambda b: self.robot.adverbs(features, b))
+                self._likely(f"if I {b} object {seen.id}", per[b])
                 for b in self._behaviors(meaning.behavior)
             ]
-            return " ".join(lines)
-        if kind == "what_can":
-            ranked = self.ranked(seen, meaning.effect)
-            p, b = ranked[0]
-            goal = EFFECT_WORDS[meaning.effect]
-            if p >= SURE:
-                also = [f"{b2} ({percent(p2)})" for p2, b2 in ranked[1:3] if p2 >= 0.2]
-                more = f"; {', '.join(also)} might too" if also else ""
-                return f"To make object {seen.id} {goal}, {b} it ({percent(p)}){more}."
-            planned = " then ".join(self.robot.plan_effect(seen.id, meaning.effect))
-            if planned:
-                return (
-                    f"No single behavior makes object {seen.id} {goal} (best: {b}, "
-                    f"{percent(p)}), but in steps: {planned}."
-                )
-            return f"Nothing I can do makes object {seen.id} {goal} (best: {b}, {percent(p)})."
-        if kind == "act":
-            if tool is not None:
-                return self.act_with(seen, meaning.behavior, tool)
-            return self.act(seen, meaning.behavior)
-        if kind == "move":
-            return self.move(seen, meaning.directions, tool, meaning.amounts)
-        if kind == "effect":
-            return self.bring_about(seen, meaning.effect)
-        raise Refusal(f"I cannot answer a {kind} yet.")
+        text = "; ".join(lines)
+        return text[0].upper() + text[1:] + "."
+
+    def _how_moves(self, meaning: grammar.Meaning, seen: Seen, tool: Seen | None) -> str:
+        per, features = self.effects(seen), self._needs_features(seen)
+        lines = [
+            manner.how_text(seen.id, b, per[b], lambda b: self.robot.adverbs(features, b))
+            for b in self._behaviors(meaning.behavior)
+        ]
+        return " ".join(lines)
+
+    def _what_can(self, meaning: grammar.Meaning, seen: Seen, tool: Seen | None) -> str:
+        """The behavior most likely to bring ``effect`` about, else a plan of steps."""
+        ranked = self.ranked(seen, meaning.effect)
+        p, b = ranked[0]
+        goal = EFFECT_WORDS[meaning.effect]
+        if p >= SURE:
+            also = [f"{b2} ({percent(p2)})" for p2, b2 in ranked[1:3] if p2 >= 0.2]
+            more = f"; {', '.join(also)} might too" if also else ""
+            return f"To make object {seen.id} {goal}, {b} it ({percent(p)}){more}."
+        planned = " then ".join(self.robot.plan_effect(seen.id, meaning.effect))
+        if planned:
+            return (
+                f"No single behavior makes object {seen.id} {goal} (best: {b}, "
+                f"{percent(p)}), but in steps: {planned}."
+            )
+        return f"Nothing I can do makes object {seen.id} {goal} (best: {b}, {percent(p)})."
+
+    def _act(self, meaning: grammar.Meaning, seen: Seen, tool: Seen | None) -> str:
+        if tool is not None:
+            return self.act_with(seen, meaning.behavior, tool)
+        return self.act(seen, meaning.behavior)
+
+    def _move(self, meaning: grammar.Meaning, seen: Seen, tool: Seen | None) -> str:
+        return self.move(seen, meaning.directions, tool, meaning.amounts)
+
+    def _effect(self, meaning: grammar.Meaning, seen: Seen, tool: Seen | None) -> str:
+        return self.bring_about(seen, meaning.effect)
 
     def what_is(self, seen: Seen) -> str:
         """Its noun and adjectives with their probabilities, hedged by ``terms.certainty``;
@@ -274,12 +292,12 @@ class Answerer(Actions):
         )
         model = "AS" if "AS" in p else next(iter(p))
         more = p[model]
-        word = grammar.COMPARATIVE[meaning.adjective]
+        word = COMPARATIVE[meaning.adjective]
         if more >= 0.5:
             return f"Yes: object {first.id} is {word} than object {second.id} ({percent(more)})."
         opposite = next(a for a in PAIR_OF[meaning.adjective].split("-") if a != meaning.adjective)
         return (
-            f"No: object {first.id} is {grammar.COMPARATIVE[opposite]} than object "
+            f"No: object {first.id} is {COMPARATIVE[opposite]} than object "
             f"{second.id} ({percent(1.0 - more)})."
         )
 
@@ -344,6 +362,26 @@ class Answerer(Actions):
                     status = "refused"
                     break
         return " ".join(answers), status, clauses
+
+
+#: the answers over the whole table, by the meaning's kind
+SCENE_ANSWERS: dict[str, Callable[[Answerer, grammar.Meaning, list[Seen]], str]] = {
+    "which": Answerer._which,
+    "which_most": Answerer._which_most,
+    "odd_one_out": Answerer._odd_one_out,
+    "compare": Answerer.compare,
+}
+#: the answers about one object (and the one it is pushed with), by the meaning's kind
+OBJECT_ANSWERS: dict[str, Callable[[Answerer, grammar.Meaning, Seen, Seen | None], str]] = {
+    "what_is": Answerer._what_is,
+    "is_adj": Answerer._is_adj,
+    "what_happens": Answerer._what_happens,
+    "how_moves": Answerer._how_moves,
+    "what_can": Answerer._what_can,
+    "act": Answerer._act,
+    "move": Answerer._move,
+    "effect": Answerer._effect,
+}
 
 
 def meaning_map(meaning: grammar.Meaning) -> dict:

@@ -43,7 +43,6 @@ class Perception:
         self.transform: np.ndarray | None = None
         self._frame: dict | None = None
         self._skipped = 0
-        self.bad_frames = 0
         self._wake = threading.Event()
         self.pub = node.publisher(node.key("objects"), msg.Objects, congestion="drop")
         layout = msg.Layout(header=self.pub.header(), names=LAYOUT)
@@ -142,7 +141,6 @@ class Perception:
                 depth = decode_array(decoded.depth, "depth", dtype="uint16", shape=SHAPE)
                 detections, _ = self.process(depth, msgspec.structs.asdict(decoded.info))
             except RequestError as exc:
-                self.bad_frames += 1
                 self.node.log.debug("frame skipped: %s", exc)
                 continue
             self.pub.publish(

@@ -80,6 +80,24 @@ def reached(goal: Goal, state: np.ndarray, steps: list[Executed]) -> bool:
     return bool(np.all(left <= goal.tolerance))
 
 
+def _off_course(check: str, done: Executed, step: Step, state, goal: Goal, protos) -> bool:
+    """Whether a step went astray, by ``check``: the tutor's label, the observed effect's
+    category (always for an effect goal), or where the object went against the bound."""
+    if check == "label":
+        return done.label != step.effect
+    if check == "category" or goal.effect:
+        return done.observed != step.effect
+    miss = float(np.linalg.norm(state[goal.features] - step.state[goal.features]))
+    return miss > bound(protos, step.effect, goal)
+
+
+def _moved_by_hand(moved, state, goal: Goal) -> bool:
+    """Whether the object seen after the pause is not where the step left it."""
+    if not goal.features.size:
+        return False
+    return bool(np.linalg.norm(moved[goal.features] - state[goal.features]) > SURPRISE)
+
+
 def execute(
     world: World,
     state: np.ndarray,
@@ -129,25 +147,13 @@ def execute(
         state = after
         if reached(goal, state, steps):
             break  # the goal holds: the rest of the plan is not needed
-        if check == "label":
-            off_course = done.label != step.effect
-        elif check == "category" or goal.effect:
-            off_course = done.observed != step.effect
-        else:
-            miss = float(np.linalg.norm(state[goal.features] - step.state[goal.features]))
-            off_course = miss > bound(protos, step.effect, goal)
+        off_course = _off_course(check, done, step, state, goal, protos)
         moved_by_hand = False
         if pause:
             world.wait(pause)
             moved = world.look()
             if moved is not None:
-                shift = (
-                    np.linalg.norm(moved[goal.features] - state[goal.features])
-                    if goal.features.size
-                    else 0.0
-                )
-                moved_by_hand = shift > SURPRISE
-                state = moved
+                moved_by_hand, state = _moved_by_hand(moved, state, goal), moved
                 if reached(goal, state, steps):
                     break
         # re-plan from what is seen when the object is not where the step said, was moved,

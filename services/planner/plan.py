@@ -141,6 +141,42 @@ def _remaining(goal: Goal, state: np.ndarray) -> tuple[float, bool]:
 NOT_FOR_POSITION = ("grasped", "knocked", "disappeared")
 
 
+def _options(goal, protos, probabilities, f, on_goal, distance, min_probability, counter):
+    """The effects worth trying from a node, each with the behavior likeliest to bring it
+    about: (distance to what the goal names, -p, tie-break, j, effect, behavior, p)."""
+    options = []
+    for j, effect in enumerate(protos.categories):
+        if effect in NEVER_PLANNED and effect != goal.effect:
+            continue
+        if not goal.effect and effect in NOT_FOR_POSITION:
+            continue
+        column = EFFECTS.index(effect)
+        behavior, p = max(
+            ((b, float(v[column])) for b, v in probabilities.items()), key=lambda bp: bp[1]
+        )
+        if p < min_probability:
+            continue  # no behavior produces this effect here
+        if goal.effect:
+            d = 0.0 if effect == goal.effect else 1.0
+        else:
+            d = effect_distance(distance, f, protos, j, on_goal)  # what the goal names
+        options.append((d, -p, next(counter), j, effect, behavior, p))
+    return options
+
+
+def _successor(state, protos, j: int, on_goal, distance: str) -> np.ndarray:
+    """The state effect ``j`` is predicted to lead to. With d_mm (Fig. 3.11) the features
+    E_j marks '*' are not predicted (the search compares only the goal's features, so they
+    drop out of every later comparison); on the goal's own features the mean stays the best
+    guess (else a move that is '*' on x, as the thesis's moved-right, would leave x unknown
+    for good), and execution checks it against where the object went."""
+    mean = protos.means[j]
+    if distance == "d_mm":
+        keep = protos.consistent[j] | on_goal
+        return state + np.where(keep, mean, 0.0)
+    return state + mean
+
+
 def plan(
     state: np.ndarray,
     goal: Goal,
@@ -179,37 +215,11 @@ def plan(
             expanded += 1
             probabilities = predict(node_state)
             f = _needed(goal, node_state, size)
-            options = []
-            for j, effect in enumerate(protos.categories):
-                if effect in NEVER_PLANNED and effect != goal.effect:
-                    continue
-                if not goal.effect and effect in NOT_FOR_POSITION:
-                    continue
-                column = EFFECTS.index(effect)
-                behavior, p = max(
-                    ((b, float(v[column])) for b, v in probabilities.items()), key=lambda bp: bp[1]
-                )
-                if p < min_probability:
-                    continue  # no behavior produces this effect here
-                if goal.effect:
-                    d = 0.0 if effect == goal.effect else 1.0
-                else:
-                    d = effect_distance(distance, f, protos, j, on_goal)  # what the goal names
-                options.append((d, -p, next(counter), j, effect, behavior, p))
+            options = _options(goal, protos, probabilities, f, on_goal, distance,
+                               min_probability, counter)  # fmt: skip
             options.sort()
             for d, _, _, j, effect, behavior, p in options[:beam]:
-                mean = protos.means[j]
-                if distance == "d_mm":
-                    # Fig. 3.11: the features E_j marks '*' are not predicted (the search
-                    # compares only the goal's features, so they drop out of every later
-                    # comparison); on the goal's own features the mean stays the best guess
-                    # (else a move that is '*' on x, as the thesis's moved-right, would
-                    # leave x unknown for good), and execution checks it against where the
-                    # object went
-                    keep = protos.consistent[j] | on_goal
-                    nxt = node_state + np.where(keep, mean, 0.0)
-                else:
-                    nxt = node_state + mean
+                nxt = _successor(node_state, protos, j, on_goal, distance)
                 if bounds and any(not lo <= nxt[i] <= hi for i, (lo, hi) in bounds.items()):
                     continue  # the object would leave the table (or the arm's reach)
                 if goal.features.size:

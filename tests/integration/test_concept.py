@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-from afford.report import Report
+from afford.report.build import Report
 from bus_schema.errors import RpcError
 from bus_schema.sim import EFFECTS
 from core.motion import MOVES
@@ -147,7 +147,7 @@ def write_plan_success(path):
     """A plan benchmark's JSON as bench_plan_success writes it, from three replies."""
     import json
 
-    from afford.demo import plan_summary
+    from afford.experiment.demo import plan_summary
 
     step = {"behavior": "push-left", "planned": "moved-left", "observed": "moved-left"}
     step["label"] = "moved-left"

@@ -182,7 +182,7 @@ def test_a_full_store_stops_the_collection_and_loses_no_committed_row(
 
 
 def check_load_run(endpoint: str, path, env, n: int) -> None:
-    """afford.data.load_run over the bus round-trips the stored run, and afford export's
+    """afford.experiment.data.load_run over the bus round-trips the stored run, and afford export's
     Parquet reads back as the same DataFrame."""
     import subprocess
     import sys
@@ -191,7 +191,7 @@ def check_load_run(endpoint: str, path, env, n: int) -> None:
     import numpy as np
     import pandas as pd
 
-    from afford.data import load_run, read_parquet
+    from afford.experiment.data import load_run, read_parquet
     from tests.procs import REPO
 
     frame = load_run(endpoint, "p")

@@ -14,12 +14,12 @@ from collections import Counter
 import msgspec
 import pytest
 
-from afford.collect import preset_objects
+from afford.experiment.collect import preset_objects
+from afford.experiment.collector import Worker, collect, plan
 from bus_schema.errors import RpcError
 from core.features import LAYOUT
 from services.common.bus import close_session, open_session
 from services.common.client import Client
-from services.experiment.collect import Worker, collect, plan
 from tests.conftest import Services
 
 pytestmark = pytest.mark.timeout(600)

@@ -345,7 +345,8 @@ def test_novel_objects_are_seen_classified_and_acted_on(stack):
     """The die (a box smaller than any the models saw) and pybullet's duck mesh are seen,
     classified by every word model and acted on once per behavior; the report's section
     shows the predictions against what happened."""
-    from afford import novel, report_words
+    from afford.experiment import novel
+    from afford.report import words as report_words
 
     with pytest.raises(ValueError, match="no novel object"):
         novel.classify_novel(stack, "icub", only={"box-teapot"})

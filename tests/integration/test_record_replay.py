@@ -17,7 +17,7 @@ import msgpack
 import numpy as np
 import pytest
 
-from afford.record import read
+from afford.bus.record import read
 from services.common.client import call
 from tests.procs import REPO
 

@@ -23,7 +23,7 @@ def test_output_into_a_closed_pipe_ends_quietly():
 def test_progress_off_a_terminal_is_a_line_now_and_then_not_carriage_returns():
     import io
 
-    from afford.progress import Reporter
+    from afford.experiment.progress import Reporter
 
     out = io.StringIO()  # not a terminal: a log file, CI
     bar = Reporter(500, "collect r", every=3600, stream=out)
@@ -87,22 +87,23 @@ def test_the_main_job_runs_the_thesis_size_set_by_default_on_two_workers(monkeyp
     import pytest
 
     from afford.cli import build_parser
-    from afford.commands import run_workers
+    from afford.cli.commands.run import job
 
     parser = build_parser()
     monkeypatch.setattr("os.cpu_count", lambda: 2)
-    default = parser.parse_args(["run"])
-    assert not default.quick and run_workers(default) == 2
-    assert run_workers(parser.parse_args(["run", "--quick"])) == 1
-    assert run_workers(parser.parse_args(["run", "--workers", "3"])) == 3
+    default = job(parser.parse_args(["run"]))
+    assert default.full and default.workers == 2 and not default.uniform
+    quick = job(parser.parse_args(["run", "--quick", "--uniform"]))
+    assert (quick.full, quick.workers, quick.uniform) == (False, 1, True)
+    assert job(parser.parse_args(["run", "--workers", "3"])).workers == 3
     monkeypatch.setattr("os.cpu_count", lambda: 1)
-    assert run_workers(parser.parse_args(["run"])) == 1
+    assert job(parser.parse_args(["run"])).workers == 1
     with pytest.raises(SystemExit):
         parser.parse_args(["run", "--quick", "--full"])
 
 
 def test_the_learn_summary_line_of_the_adverbs():
-    from afford.collect import adverb_summary
+    from afford.experiment.learn import adverb_summary
 
     learned = {
         "push-left": {
@@ -119,9 +120,9 @@ def test_the_learn_summary_line_of_the_adverbs():
 
 
 def test_the_tool_run_takes_the_tools_in_turn_and_chance_is_the_commonest_effect():
-    from afford.collect import chance_line
+    from afford.experiment.collector import plan_tools
+    from afford.experiment.learn import chance_line
     from bus_schema.sim import TOOL_BEHAVIORS
-    from services.experiment.collect import plan_tools
 
     placements = [
         {"name": n, "index": 0, "x": -0.3, "y": 0.0, "yaw": 0.0} for n in ("ball-small", "box-cube")
@@ -138,3 +139,41 @@ def test_the_tool_run_takes_the_tools_in_turn_and_chance_is_the_commonest_effect
         plan_tools(placements, [], seed=0)
     labels = {"tool-push-left": {"moved-left": 3, "no-change": 1}, "tool-push-right": {}}
     assert chance_line(labels) == "tool-push-left 75.0"
+
+
+def test_every_command_is_a_module_with_register_and_run():
+    """Each file of afford/cli/commands is a command of the parser, listed once in
+    COMMANDS, with register(subparsers) and run(ctx, args); none takes an option that
+    would hide the handler the parser keeps."""
+    import inspect
+
+    from afford.cli import build_parser
+    from afford.cli.commands import COMMANDS, modules
+
+    folder = Path(__file__).resolve().parents[2] / "afford" / "cli" / "commands"
+    files = sorted(p.stem for p in folder.glob("*.py") if p.stem != "__init__")
+    assert sorted(COMMANDS) == files and len(set(COMMANDS)) == len(COMMANDS)
+    for module in modules():
+        assert list(inspect.signature(module.register).parameters) == ["sub"], module
+        assert list(inspect.signature(module.run).parameters) == ["ctx", "args"], module
+    parser = build_parser()
+    (sub,) = [a for a in parser._actions if a.dest == "command"]
+    assert list(sub.choices) == list(COMMANDS)
+    for name, command in sub.choices.items():
+        assert all(a.dest != "handler" for a in command._actions), name
+        assert command.get_default("handler").__module__ == f"afford.cli.commands.{name}"
+
+
+def test_a_bus_command_without_a_router_says_so_and_a_local_one_needs_none():
+    """The context opens the bus only for a command that talks on it: with no router there,
+    `afford list` names the endpoint it could not reach (exit 1) and `afford ports`
+    (the contract, read locally) works."""
+    from tests.procs import free_port
+
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    argv = [sys.executable, "-m", "afford.cli", "--router", endpoint]
+    down = subprocess.run([*argv, "list", "--timeout", "1"], capture_output=True, text=True,
+                          timeout=60)  # fmt: skip
+    assert down.returncode == 1 and f"cannot reach the Zenoh router at {endpoint}" in down.stderr
+    ports = subprocess.run([*argv, "ports", "--json"], capture_output=True, text=True, timeout=60)
+    assert ports.returncode == 0 and "icub/affordance/rpc" in ports.stdout, ports.stderr

@@ -286,7 +286,7 @@ def test_distances_compare_categories_with_different_numbers_of_star_features():
 
 def test_feature_families_weigh_alike_whatever_their_size():
     from core.features import LAYOUT
-    from services.concept.learn import family, family_weights
+    from services.concept.verbs import family, family_weights
 
     w = family_weights(LAYOUT)
     families = {family(n) for n in LAYOUT}
@@ -330,7 +330,7 @@ def test_the_family_rule_makes_unlabelled_maps_find_the_effects_on_synthetic_dat
     feature, maps of every kind on weighted effects match the labels better than on the
     unweighted ones, the surfaces' noise no longer drowning the moves."""
     from core.features import LAYOUT
-    from services.concept.learn import family_weights, som_inputs
+    from services.concept.verbs import family_weights, som_inputs
 
     effects, truth, presence = layout_effects()
     labels = np.array([str(t) for t in truth])

@@ -8,7 +8,7 @@ import subprocess
 
 import pytest
 
-from afford.compose import interpolate, load_compose, select
+from afford.stack.compose import interpolate, load_compose, select
 from services.common.config import ServiceConfig, load_config
 from tests.procs import REPO
 
@@ -112,7 +112,7 @@ def test_swarm_stack_file_from_compose(tmp_path):
     bind source is absolute; the file passes the Compose v3.8 schema check offline."""
     import yaml
 
-    from afford.swarm import stack
+    from afford.stack.swarm import stack
 
     env = {"AFFORD_ROUTER": "tcp/127.0.0.1:7999"}
     doc = stack(REPO / "compose.yaml", workers=2, environ=env)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-from afford.gym import AffordanceEnv
+from afford.experiment.gym import AffordanceEnv
 from bus_schema.sim import BEHAVIORS
 from core.features import LAYOUT
 

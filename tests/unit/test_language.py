@@ -311,3 +311,34 @@ def test_a_word_said_is_kept_while_a_rival_leads_by_less_than_the_robot_can_tell
     assert views.keep_said("cup", {"box": 0.42, "cup": 0.38}, 0.15) == "cup"  # a near tie
     assert views.keep_said("cup", {"box": 0.60, "cup": 0.30}, 0.15) == "box"  # told apart
     assert views.keep_said("ball", {"box": 0.6, "cup": 0.4}, 0.15) == "box"  # no such word
+
+
+#: one sentence of each kind of clause the grammar gives
+ONE_OF_EACH = {
+    "what_is": "what is object 1",
+    "is_adj": "is object 1 tall",
+    "which": "which objects are tall",
+    "which_most": "which is the tallest",
+    "compare": "is object 1 taller than object 2",
+    "odd_one_out": "which is the odd one out",
+    "what_happens": "what happens if i push object 1",
+    "how_moves": "how will object 1 move if i pull it",
+    "what_can": "how can i make object 1 move away",
+    "act": "push object 1 left",
+    "move": "move object 1 to the left",
+    "effect": "make object 1 come closer",
+}
+
+
+def test_every_kind_of_clause_has_one_answer_and_a_form():
+    """The answerer's dispatch tables cover the grammar's kinds exactly, once each, and
+    each kind is what some sentence of the grammar means."""
+    from services.language.answer import OBJECT_ANSWERS, SCENE_ANSWERS
+
+    assert not set(SCENE_ANSWERS) & set(OBJECT_ANSWERS)
+    assert sorted({*SCENE_ANSWERS, *OBJECT_ANSWERS}) == sorted(grammar.KINDS)
+    assert sorted(ONE_OF_EACH) == sorted(grammar.KINDS)
+    for kind, text in ONE_OF_EACH.items():
+        assert [m.kind for m in grammar.parse(text)] == [kind], text
+    with pytest.raises(ValueError, match="no clause of kind 'dance'"):
+        grammar.Meaning("dance")

@@ -15,20 +15,26 @@ OP = re.compile(r"\b([a-z]+)\.([a-z_]+)\(")
 
 
 def used_by_code() -> dict[str, set[str]]:
-    """port name -> the services whose package calls its key function."""
+    """port name -> the services (and the experiment's collector) whose code calls its key
+    function or its ops."""
     owners = {port.name: port.service for port in registry.all_ports()}
     ops = {p.name: set(p.op_names()) for p in registry.all_ports() if p.kind == "rpc"}
     used: dict[str, set[str]] = {}
-    for package in (REPO / "services").iterdir():
-        if not (package / "__init__.py").exists() or package.name == "common":
-            continue
-        for source in package.glob("*.py"):
+    users = {
+        package.name: sorted(package.glob("*.py"))
+        for package in (REPO / "services").iterdir()
+        if (package / "__init__.py").exists() and package.name != "common"
+    }
+    # the experiment is a client, not a service: its collector is what uses the ports
+    users["experiment"] = [REPO / "afford" / "experiment" / "collector.py"]
+    for user, sources in users.items():
+        for source in sources:
             text = source.read_text()
             names = [f"{segment}.{port}" for segment, port in CALL.findall(text)]
             names += [f"{p}.rpc" for p, op in OP.findall(text) if op in ops.get(f"{p}.rpc", ())]
             for name in names:
-                if name in owners and owners[name] != package.name:
-                    used.setdefault(name, set()).add(package.name)
+                if name in owners and owners[name] != user:
+                    used.setdefault(name, set()).add(user)
     return used
 
 

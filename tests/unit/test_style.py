@@ -57,10 +57,16 @@ def _lint_with(tmp_path: Path, module: str, line: str) -> subprocess.CompletedPr
             "services.planner.plan -> services.concept.som",
         ),
         (  # the CLI reaching into a service's handlers
-            "afford.demo",
+            "afford.experiment.demo",
             "import services.planner.service  # noqa",
             "the CLI reaches a service only over the bus",
-            "afford.demo -> services.planner.service",
+            "afford.experiment.demo -> services.planner.service",
+        ),
+        (  # a bus tool reaching up into the experiment's commands
+            "afford.bus.hz",
+            "import afford.experiment.collect  # noqa",
+            "the CLI's rooms are layered",
+            "afford.bus.hz -> afford.experiment.collect",
         ),
         (  # the shared maths opening the bus
             "core.matching",
@@ -95,7 +101,7 @@ def test_the_environment_is_the_lock_and_the_report_names_it():
     changed, fails here), and every package the report's provenance names is pinned."""
     from importlib.metadata import PackageNotFoundError, version
 
-    from afford.report_extras import PACKAGES
+    from afford.report.extras import PACKAGES
 
     pins = lock()
     assert {"pybullet", "scikit-learn", "numpy", "scipy", "eclipse-zenoh"} <= set(pins)
@@ -109,3 +115,30 @@ def test_the_environment_is_the_lock_and_the_report_names_it():
             wrong[name] = (pin, found)
     assert not wrong, f"installed versions differ from constraints.txt (pinned, found): {wrong}"
     assert set(PACKAGES) - {"afford"} <= set(pins)  # the provenance's are all locked
+
+
+#: the bounds on size the code keeps (outside tests): a module a reader takes in whole, a
+#: function that fits a screen
+MAX_MODULE_LINES, MAX_FUNCTION_LINES = 400, 80
+
+
+def _sources():
+    for folder in ("afford", "bus_schema", "core", "services", "sim", "benchmarks", "scripts"):
+        yield from sorted((REPO / folder).rglob("*.py"))
+
+
+def test_no_module_over_400_lines_and_no_function_over_80():
+    import ast
+
+    long_modules, long_functions = [], []
+    for path in _sources():
+        text = path.read_text()
+        name = path.relative_to(REPO)
+        if len(text.splitlines()) > MAX_MODULE_LINES:
+            long_modules.append(f"{name}: {len(text.splitlines())} lines")
+        for node in ast.walk(ast.parse(text)):
+            if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+                lines = node.end_lineno - node.lineno + 1
+                if lines > MAX_FUNCTION_LINES:
+                    long_functions.append(f"{name}:{node.lineno} {node.name}: {lines} lines")
+    assert not long_modules and not long_functions, "\n".join(long_modules + long_functions)

@@ -1,0 +1,68 @@
+# PYTHON_ARGCOMPLETE_OK  (argcomplete's global completion finds the marker here)
+"""``afford``: bring the stack up and down, and watch and poke its ports (the YARP tools).
+
+Stack: up [SERVICE...], down, status, restart SERVICE, logs [SERVICE...] [--tail N] [-f],
+       run (the main job).
+Experiment: collect [--full], export CSV/Parquet, learn (Table 4.1 + concepts), novel,
+       report (HTML).
+Bus:   list, ping SERVICE, wait SERVICE, read KEY [--field PATH], write KEY JSON [--rate HZ],
+       hz KEY, rpc KEY JSON|help, get KEY, ports, graph (services and keys), top (rates,
+       latency, CPU per service), record KEYS -o FILE.mcap, bag info FILE.mcap,
+       replay FILE.mcap [--speed X] [--keys ...] [--start S] [--loop] [--replace SERVICES],
+       view -o FILE.rrd (a 3-D view for the Rerun viewer).
+Shell: completion bash|zsh|fish (tab completion), --version.
+The router endpoint comes from ``--router`` or ``AFFORD_ROUTER`` (tcp/127.0.0.1:7447).
+Each command is a module of ``afford.cli.commands``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+from afford.cli import common
+from afford.cli.commands import modules
+from afford.cli.context import Context, NoBus
+from afford.stack.launcher import LauncherConfig
+from services.common.config import load_config
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="afford", description=__doc__.split("\n")[0])
+    parser.add_argument("--router", help="Zenoh router endpoint (default: $AFFORD_ROUTER)")
+    parser.add_argument(
+        "--version", action=common.Version, help="the package version, commit and Python; exit"
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for module in modules():
+        module.register(sub).set_defaults(handler=module.run)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    if "_ARGCOMPLETE" in os.environ:  # the shell asks for completions: answer and exit
+        import argcomplete
+
+        argcomplete.autocomplete(parser)
+    args = parser.parse_args(argv)
+    if args.router:
+        os.environ["AFFORD_ROUTER"] = args.router
+        os.environ.setdefault("AFFORD_ROUTER_LISTEN", args.router)
+    try:
+        ctx = Context(load_config(LauncherConfig, "launcher"))
+    except ValueError as exc:
+        print(f"afford: {exc}", file=sys.stderr)
+        return 2
+    try:
+        return args.handler(ctx, args)
+    except NoBus as exc:
+        print(f"afford: {exc}", file=sys.stderr)
+        return 1
+    except BrokenPipeError:  # the reader went away (`afford rpc ... | head`): stop quietly
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # so the interpreter's last flush is quiet too
+        return 141  # what a shell reports for SIGPIPE
+    finally:
+        ctx.close()

@@ -1,0 +1,91 @@
+"""``afford demo --tools N``: does offering the planner a tool reach goals the hand cannot?
+
+Thesis 5.1's tool sentences, as a benchmark: N seeded trials, each a catalogue object at
+the table's far end (beyond the arms' reach: x in ``FAR_X``) with the pole standing where
+the tool run stands its tools (``afford.experiment.collector.TOOL_SPOT``), and the goal
+that it move left, or right (an effect goal: reached when the observed effect is
+categorised so). Each trial is executed twice from the same fresh table: by the hand's
+six behaviors only, and with the pole offered (the planner then takes, for each effect,
+whichever of the six behaviors and the tool pushes its predictors give the likelier).
+Prints a line per trial and the two success rates with their 95 % Wilson intervals;
+writes ``<data dir>/tool_plan.json`` (the report shows it).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import msgspec
+import numpy as np
+import zenoh
+
+from afford.experiment.collector import TOOL_SPOT
+from afford.experiment.demo import _line, plan_summary, summary_line
+from afford.experiment.novel import calibrated_worker
+from bus_schema.errors import RpcError
+from bus_schema.planner import EffectGoal
+from services.common.client import Client
+
+TOOL = "cylinder-pole"  # the longest thin tool: 20 cm
+FAR_X = (-0.60, -0.53)  # m: beyond the arms' reach (the placements' far end is -0.63..-0.55)
+FAR_Y = (-0.10, 0.10)
+GOALS = ("moved-left", "moved-right")
+
+
+def tool_trials(names: list[str], n: int, seed: int) -> list[tuple[str, tuple, str]]:
+    """``n`` seeded (object, far start, goal effect)."""
+    rng = np.random.default_rng(seed)
+    return [
+        (
+            str(rng.choice(names)),
+            (float(rng.uniform(*FAR_X)), float(rng.uniform(*FAR_Y))),
+            str(rng.choice(GOALS)),
+        )
+        for _ in range(n)
+    ]
+
+
+def _trial(session, robot, instance, name, start, effect, with_tool: bool) -> dict:
+    bus = Client(session, robot, instance)
+    bus.sim.reset(seed=0)
+    bus.perception.reset_tracks()
+    oid = bus.sim.spawn(name=name, x=start[0], y=start[1]).object.id
+    tool = bus.sim.spawn(name=TOOL, x=TOOL_SPOT[0], y=TOOL_SPOT[1], yaw=TOOL_SPOT[2]).object.id
+    bus.sim.settle(max_time=2.0)
+    goal = EffectGoal(effect=effect)
+    try:
+        reply = Client(session, robot).planner.execute(
+            object=oid, goal=goal, tool=tool if with_tool else 0, max_replans=2, timeout=900
+        )
+        return msgspec.to_builtins(reply)
+    except RpcError as exc:
+        return {"success": False, "steps": [], "replans": 0, "reason": str(exc)}
+
+
+def cmd_demo_tools(session: zenoh.Session, config, n: int, seed: int) -> int:
+    robot, instance = config.robot, calibrated_worker(session, config)
+    catalogue = Client(session, robot, instance).sim.catalogue().objects
+    names = [o.name for o in catalogue if o.name != TOOL]
+    trials = tool_trials(names, n, seed)
+    replies: dict[str, list[dict]] = {"hand": [], "with the pole": []}
+    for k, (name, start, effect) in enumerate(trials):
+        for label, with_tool in (("hand", False), ("with the pole", True)):
+            reply = _trial(session, robot, instance, name, start, effect, with_tool)
+            replies[label].append(reply)
+            print(f"trial {k + 1:>2} {name:<20} {effect:<11} {label}: {_line(reply)}", flush=True)
+    summaries = [plan_summary(label, r, n) for label, r in replies.items()]
+    for s in summaries:
+        print(f"tool_plan {summary_line(s)}")
+    tool_steps = sum(
+        s["behavior"].startswith("tool-") for r in replies["with the pole"] for s in r["steps"]
+    )
+    print(f"tool pushes among the steps with the pole offered: {tool_steps}")
+    path = Path(config.data_dir) / "tool_plan.json"
+    doc = {"trials": n, "seed": seed, "tool": TOOL, "summaries": summaries,
+           "tool_steps": tool_steps}  # fmt: skip
+    tmp = path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(doc, indent=1) + "\n")
+    tmp.replace(path)
+    print(f"written to {path}")
+    return 0

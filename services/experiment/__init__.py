@@ -1,1 +1,0 @@
-"""The experiment: the data-collection routine over any number of simulator workers."""
