@@ -58,7 +58,7 @@ def bag_info(path: Path) -> dict:
                     if record.name == MANIFEST:
                         manifest = dict(record.metadata)
             except (McapError, ValueError, struct.error, EOFError):
-                pass
+                pass  # a cut recording: the manifest as far as it was written
     duration = (end - start) / 1e9 if start is not None and end is not None else 0.0
     keys = []
     for cid, info in sorted(channels.items(), key=lambda kv: kv[1]["key"]):

@@ -34,6 +34,7 @@ Features are scaled to [0, 1] by their range over the run (``Scale``), so effect
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import time
 from collections.abc import Callable
@@ -160,22 +161,14 @@ class _Run:
     progress: Callable[[str], None]
     seconds: dict[str, float] = dataclasses.field(default_factory=dict)
 
+    @contextlib.contextmanager
     def stage(self, name: str, text: str | None = None):
         """Time a stage into ``seconds[name]``; say ``text`` as its progress."""
         if text:
             self.progress(text)
-        return _Timed(self.seconds, name)
-
-
-class _Timed:
-    def __init__(self, seconds: dict[str, float], name: str):
-        self.seconds, self.name = seconds, name
-
-    def __enter__(self):
-        self.started = time.perf_counter()
-
-    def __exit__(self, *_):
-        self.seconds[self.name] = time.perf_counter() - self.started
+        started = time.perf_counter()
+        yield
+        self.seconds[name] = time.perf_counter() - started
 
 
 def learn(
@@ -222,12 +215,13 @@ def learn(
     with run.stage("adverbs"):
         adverb_models, adverb_acc = _adverbs(run, affordances, catalogue, truthless)
     with run.stage("words", "adjectives and nouns (A48, A8, appearance, both; A48 + manner)"):
-        word = _words(run, insts, adverb_models)
+        models, word_acc, adjective_protos, appearance, noun_protos, naming = _words(
+            run, insts, adverb_models
+        )
     with run.stage("relative"):
         relative_models, relative_acc = _relative(
-            run, insts, word[3], objects, catalogue, truthless
+            run, insts, appearance, objects, catalogue, truthless
         )
-    models, word_acc, adjective_protos, noun_protos, naming = word[:3] + word[4:]
     return ConceptModel(
         names=list(names),
         scale=scale,
