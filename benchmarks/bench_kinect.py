@@ -36,31 +36,23 @@ sys.path.insert(0, str(ROOT))
 from bus_schema import vision  # noqa: E402
 from bus_schema.arrays import encode_array  # noqa: E402
 from bus_schema.codec import encode  # noqa: E402
+from bus_schema.sim import Scene, StateMsg  # noqa: E402
 from services.kinect.mirror import GLMirror, Mirror, make_mirror  # noqa: E402
 from services.kinect.model import EYE, TARGET, KinectModel, look_at  # noqa: E402
 from services.kinect.raycast import Raycaster  # noqa: E402
-from services.simulator.scene import scene_bodies  # noqa: E402
+from services.simulator.scene import scene_message, state_message  # noqa: E402
 from sim.objects import load_catalogue  # noqa: E402
 from sim.world import World  # noqa: E402
 
 POSE = look_at(EYE, TARGET)
 
 
-def scene_of(world: World) -> tuple[dict, dict]:
+def scene_of(world: World) -> tuple[Scene, StateMsg]:
     """The scene description and state message a Kinect gets of ``world``."""
-    scene = {"bodies": msgspec.to_builtins(scene_bodies(world))}
-    state = {
-        "objects": [
-            {"id": o, "pos": world.pose(o)[0].tolist(), "orn": world.pose(o)[1].tolist()}
-            for o in world.bodies
-        ],
-        "joints": world.joint_angles(),
-        "header": {"sim_time": world.time},
-    }
-    return scene, state
+    return scene_message(world, "bench"), state_message(world, "bench")
 
 
-def three_objects() -> tuple[dict, dict]:
+def three_objects() -> tuple[Scene, StateMsg]:
     catalogue = load_catalogue()
     world = World(seed=0)
     for name, x, y in (
@@ -133,7 +125,7 @@ def agreement(scenes: int) -> dict[str, float]:
     model = KinectModel()
     gl, ray = GLMirror(model), Mirror(model)
     centred = Raycaster(model, offset=0.5)
-    intrinsics = {"fx": model.fx, "fy": model.fy, "cx": model.cx, "cy": model.cy}
+    intrinsics = model  # the model is its own pinhole
     world = World(seed=0)
     within, within_centred, diffs = [], [], []
     for p in chosen:

@@ -19,7 +19,6 @@ from pathlib import Path
 os.environ.setdefault("OMP_NUM_THREADS", "1")  # as the service runs (services/perception)
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-import msgspec  # noqa: E402
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
@@ -27,7 +26,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from services.kinect.mirror import Mirror  # noqa: E402
 from services.kinect.model import KinectModel, look_at  # noqa: E402
 from services.perception.pipeline import Settings, detect  # noqa: E402
-from services.simulator.scene import scene_bodies  # noqa: E402
+from services.simulator.scene import scene_message  # noqa: E402
 from sim.objects import load_catalogue  # noqa: E402
 from sim.world import World  # noqa: E402
 
@@ -42,7 +41,7 @@ def frames_of(n_objects: int, count: int):
     for name, x, y, yaw in OBJECTS[:n_objects]:
         world.spawn(catalogue[name], x, y, yaw)
     world.settle(1.0)
-    scene = {"bodies": msgspec.to_builtins(scene_bodies(world))}
+    scene = scene_message(world, "bench")
     world.close()
     model = KinectModel()
     mirror = Mirror(model)
@@ -52,7 +51,7 @@ def frames_of(n_objects: int, count: int):
     mirror.close()
     rng = np.random.default_rng(0)
     jitters = [model.jitter_map(rng, depth.shape) for _ in range(8)]
-    intrinsics = {"fx": model.fx, "fy": model.fy, "cx": model.cx, "cy": model.cy}
+    intrinsics = model  # the model is its own pinhole
     return [model.apply(depth, rng, jitters[i % 8]) for i in range(count)], intrinsics, pose
 
 

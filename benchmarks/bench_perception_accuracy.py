@@ -34,7 +34,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from services.kinect.mirror import Mirror  # noqa: E402
 from services.kinect.model import KinectModel, look_at  # noqa: E402
 from services.perception.pipeline import Settings, detect  # noqa: E402
-from services.simulator.scene import scene_bodies  # noqa: E402
+from services.simulator.scene import scene_message  # noqa: E402
 from sim.objects import load_catalogue  # noqa: E402
 from sim.placements import placements  # noqa: E402
 from sim.world import World  # noqa: E402
@@ -44,7 +44,7 @@ POSE = look_at((-1.0, 0.0, 0.45), (-0.3, 0.0, -0.05))
 
 
 def render(world: World, mirror: Mirror, model: KinectModel, rng) -> tuple[np.ndarray, np.ndarray]:
-    mirror.rebuild({"bodies": msgspec.to_builtins(scene_bodies(world))})
+    mirror.rebuild(scene_message(world, "bench"))
     _, depth = mirror.render(POSE)
     ideal = np.where(np.isfinite(depth), np.round(depth * 1000), 0).astype(np.uint16)
     return model.apply(depth, rng), ideal
@@ -54,10 +54,10 @@ def visible_pixels(world: World, mirror: Mirror, body: int, frame: np.ndarray) -
     """How many pixels show ``body`` in the Kinect's ``frame``: the body's pixels of the
     noise-free render (rendered with and without it) that the frame holds a depth for (the
     projector's shadow blanks some)."""
-    bodies = msgspec.to_builtins(scene_bodies(world))
-    mirror.rebuild({"bodies": bodies})
+    scene = scene_message(world, "bench")
+    mirror.rebuild(scene)
     _, full = mirror.render(POSE)
-    mirror.rebuild({"bodies": [b for b in bodies if b["id"] != body]})
+    mirror.rebuild(msgspec.structs.replace(scene, bodies=[b for b in scene.bodies if b.id != body]))
     _, without = mirror.render(POSE)
     with np.errstate(invalid="ignore"):
         changed = np.isfinite(full) & ~(np.abs(full - without) < 1e-4)
@@ -172,7 +172,7 @@ def main() -> int:
     catalogue = load_catalogue()
     model = KinectModel()
     mirror = Mirror(model)
-    intrinsics = {"fx": model.fx, "fy": model.fy, "cx": model.cx, "cy": model.cy}
+    intrinsics = model  # the model is its own pinhole
     rng = np.random.default_rng(0)
     world = World(seed=0)
     single_objects(world, mirror, model, rng, catalogue, intrinsics, args.placements)

@@ -54,6 +54,7 @@ from afford.experiment.demo import (  # noqa: E402
 from afford.experiment.novel import calibrated_worker  # noqa: E402
 from afford.stack.launcher import LauncherConfig  # noqa: E402
 from bus_schema import keys  # noqa: E402
+from bus_schema.planner import ExecuteReply  # noqa: E402
 from services.common.bus import close_session, open_session  # noqa: E402
 from services.common.client import call  # noqa: E402
 from services.common.config import load_config  # noqa: E402
@@ -133,7 +134,7 @@ def uniform_goals(session, robot, instance, n: int, seed: int) -> dict:
     ]
     trials = random_trials(names, n, seed)
     wins = collections.Counter()
-    replies: dict[str, list[dict]] = {d: [] for d in DISTANCES}
+    replies: dict[str, list[ExecuteReply]] = {d: [] for d in DISTANCES}
     for k, (name, start, goal) in enumerate(trials):
         found = oracle(session, robot, instance, name, start, goal)
         wins["oracle"] += found is not None
@@ -142,9 +143,9 @@ def uniform_goals(session, robot, instance, n: int, seed: int) -> dict:
             oid = place_alone(session, robot, instance, name, start[0], start[1])
             reply = execute(session, robot, oid, goal, distance, TOLERANCE)
             replies[distance].append(reply)
-            wins[distance] += bool(reply["success"])
-            wins[f"{distance}_where_oracle"] += bool(reply["success"]) and found is not None
-            line.append(f"{distance} {'reached' if reply['success'] else 'failed'}")
+            wins[distance] += reply.success
+            wins[f"{distance}_where_oracle"] += reply.success and found is not None
+            line.append(f"{distance} {'reached' if reply.success else 'failed'}")
         print(
             f"uniform goal {k + 1:>2} {name:<20} {start} -> {goal}: {'; '.join(line)}", flush=True
         )
@@ -210,8 +211,8 @@ def main() -> int:
                 goal = (float(end[0]), float(end[1]))
                 reply = execute(session, robot, oid, goal, distance, TOLERANCE, max_replans, check)
                 results[(distance, max_replans, check)].append(reply)
-                steps = " -> ".join(s["behavior"] for s in reply["steps"]) or "no step"
-                verdict = "reached" if reply["success"] else f"failed: {reply['reason']}"
+                steps = " -> ".join(s.behavior for s in reply.steps) or "no step"
+                verdict = "reached" if reply.success else f"failed: {reply.reason}"
                 print(
                     f"goal {k + 1:>2} {entry['name']:<20} made by {'+'.join(moves)}: "
                     f"{run_name(distance, max_replans, check)}: {steps}; {verdict}",

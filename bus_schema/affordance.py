@@ -1,5 +1,6 @@
 """Messages of the affordance service: the experience store it owns (begin_run, record,
-runs, keys, interactions), train, evaluate (Table 4.1), predict (A48, A8), info."""
+runs, keys, interactions), train, evaluate (Table 4.1) and the evaluations kept, predict
+(A48, A8), info."""
 
 from __future__ import annotations
 
@@ -11,6 +12,7 @@ from bus_schema.arrays import NDArray
 from bus_schema.registry import Port, register
 from bus_schema.rpc import Reply, Request
 from bus_schema.sim import BEHAVIORS, EFFECTS, TOOL_BEHAVIORS
+from core.experience import Truth
 
 #: Feature selections of ``train`` and ``evaluate``: the thesis's ReliefF weight > 0, every
 #: feature, or the box pose and size only (an ablation).
@@ -53,7 +55,8 @@ RunName = Annotated[str, msgspec.Meta(pattern=r"^[A-Za-z0-9_.-]{0,64}$")]
 class InteractionRecord(Reply):
     """One interaction as the store keeps it (thesis 3.2): its key (object, placement,
     behavior, seed), the tutor's label, the features before and after (the run's layout
-    order), ground truth (poses, flags, noun, adjectives; never a learner's input) and
+    order), ground truth (``core.experience.Truth``: noun, adjectives, ``unseen``, the
+    outcome's flags, the true poses; never a learner's input) and
     the object's pose series during the behavior (N x 8 float64: t, x, y, z, qx, qy, qz, qw;
     empty unless asked for)."""
 
@@ -64,13 +67,14 @@ class InteractionRecord(Reply):
     label: Literal[EFFECTS]
     before: list[float]
     after: list[float]
-    truth: dict
+    truth: Truth
     samples: NDArray
 
 
 class BeginRun(Request, tag="begin_run"):
     """Declare a run and its feature layout (a second call must give the same layout);
-    config: the collection's settings, kept with the run."""
+    config: the collection's settings, kept with the run (free-form: the settings of
+    whichever collector made it, stored and given back as they came)."""
 
     run: NewRunName
     layout: Annotated[list[str], msgspec.Meta(min_length=1)]
@@ -78,6 +82,9 @@ class BeginRun(Request, tag="begin_run"):
 
 
 class RunInfo(Reply):
+    """A run in the store: its ``config`` as ``begin_run`` got it (free-form), its layout's
+    length (``features``) and how many interactions it holds."""
+
     run: str
     created: float
     config: dict
@@ -192,6 +199,48 @@ class EvaluateReply(Reply):
     skipped: dict[str, str] = {}
 
 
+class Evaluation(Reply):
+    """One ``evaluate`` as the affordance service keeps it (its ``models/`` folder) and
+    serves it (``evaluations``): the request's parameters, the run and its data hash, the
+    tutor's labels per behavior (effect -> count), each behavior's fold figures, the
+    behaviors skipped and why, and each behavior's out-of-fold confusion matrix (rows:
+    the tutor's label, columns: the prediction, both in ``effects`` order)."""
+
+    run: str
+    data_hash: str
+    folds: int
+    seed: int
+    selection: str
+    by_object: bool
+    labels: dict[str, dict[str, int]]
+    seconds: float
+    behaviors: dict[str, FoldStats]
+    skipped: dict[str, str] = {}
+    confusion: dict[str, list[list[int]]] = {}
+    effects: list[str] = msgspec.field(default_factory=lambda: list(EFFECTS))
+
+
+#: Which runs' evaluations ``evaluations`` looks among: the hand's behaviors on the
+#: placements with margins, the same on uniform placements, or the tool pushes.
+EvaluationKind = Literal["hand", "uniform", "tools"]
+
+
+class Evaluations(Request, tag="evaluations"):
+    """The newest group of evaluations of one kind: those of one data hash (the newest
+    evaluated), one per fold seed, in seed order. ``run``: that run's newest (default:
+    whichever run of ``kind`` was evaluated last); ``selection`` and ``by_object`` as
+    ``evaluate`` took them. An empty list when none was made."""
+
+    run: RunName = ""
+    kind: EvaluationKind = "hand"
+    selection: Selection = "relief"
+    by_object: bool = False
+
+
+class EvaluationsReply(Reply):
+    evaluations: list[Evaluation]
+
+
 class Predict(Request, tag="predict"):
     """Effect probabilities of an object (its feature vector, the perception layout) for
     every behavior, with the A48 and A8 affordance vectors (thesis 3.4.2)."""
@@ -239,11 +288,24 @@ class Info(Request, tag="info"):
     """The current model: file, run, data hash, parameters, metrics."""
 
 
+class BehaviorInfo(Reply):
+    """One behavior's predictor: its training samples and their effect labels (commonest
+    first), the features ReliefF kept (layout indices), the parameters the inner
+    cross-validation chose (free-form: the SVM's, by name, and the feature counts tried) and
+    ``constant``: the one label of a behavior that only ever had one ('' when fitted)."""
+
+    samples: int
+    labels: dict[str, int]
+    selected: list[int]
+    params: dict
+    constant: str = ""
+
+
 class InfoReply(Reply):
     model: str
     run: str
     data_hash: str
-    behaviors: dict[str, dict]
+    behaviors: dict[str, BehaviorInfo]
 
 
 AFFORDANCE_RPC = register(
@@ -254,8 +316,8 @@ AFFORDANCE_RPC = register(
         service="affordance",
         users=("experiment", "concept", "planner", "language", "console"),
         doc="the experience store (begin_run, record, runs, keys, interactions) and the "
-        "per-behavior effect predictors: train, evaluate, predict (A48, A8), predict_many, "
-        "predict_tools (the tool pushes'), info",
+        "per-behavior effect predictors: train, evaluate (evaluations: those kept), "
+        "predict (A48, A8), predict_many, predict_tools (the tool pushes'), info",
         ops={
             BeginRun: RunInfo,
             Record: RecordReply,
@@ -264,6 +326,7 @@ AFFORDANCE_RPC = register(
             Interactions: InteractionsReply,
             Train: TrainReply,
             Evaluate: EvaluateReply,
+            Evaluations: EvaluationsReply,
             Predict: PredictReply,
             PredictMany: PredictManyReply,
             PredictTools: PredictToolsReply,

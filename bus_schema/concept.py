@@ -6,6 +6,29 @@ from typing import Annotated, Literal
 
 import msgspec
 
+from bus_schema.concept_results import (  # noqa: F401 (the port's replies, re-exported)
+    AdverbLearned,
+    AdverbScore,
+    AdverbSkipped,
+    AdverbsLearned,
+    Clusters,
+    ConceptFigures,
+    ConceptRecord,
+    CostRow,
+    Counts,
+    FoldFigure,
+    InstanceDistances,
+    LearnReply,
+    NamingChoice,
+    PrototypeScatter,
+    PrototypeTables,
+    RelativeFigure,
+    RelativeLearned,
+    Skipped,
+    SomFigure,
+    SomMap,
+    WordFigure,
+)
 from bus_schema.registry import Port, register
 from bus_schema.rpc import Reply, Request
 from core.distances import DISTANCES
@@ -28,31 +51,22 @@ class Learn(Request, tag="learn"):
     epochs: Annotated[int, msgspec.Meta(ge=1, le=200)] = 10
 
 
-class LearnReply(Reply):
-    """model: the model file written; soms: per type, accuracy vs ground truth in %
-    (``effect_only``: with the language feature withheld); svl: the SVM baseline's 5-fold
-    accuracy; distance_accuracy: % of effects categorised right by each distance (5-fold);
-    words: per model and target, 5-fold accuracy (``by_object``: folds grouped by object);
-    seconds: per stage; relative: per adjective pair and model (AS, P) the accuracy of
-    the relative adjectives over pairs and on novel pairs (or why they were skipped);
-    adverbs: per moving behavior and adverb pair, the words' counts, chance and each
-    model's (A48, S) accuracy, stratified and by object (or why they were skipped);
-    naming: per target (noun, each adjective pair) the model that names by default (the
-    first of A48, A8, S, AS by the by-object cross-validation) and ``held_out``, the
-    by-object figure of that choice made without the fold it is scored on."""
+class Results(Request, tag="results"):
+    """The newest group of learned results: those of one data hash (the newest learned;
+    of ``run`` if given), one per seed, in seed order, and the figures of the first one's
+    model (``figures``: False leaves them out, they take a few seconds to measure)."""
 
-    model: str
-    run: str
-    counts: dict
-    soms: dict[str, dict]
-    svl: dict
-    best_som: str
-    distance_accuracy: dict[str, float]
-    words: dict[str, dict]
-    seconds: dict[str, float]
-    relative: dict = {}
-    adverbs: dict = {}
-    naming: dict[str, dict] = {}
+    run: str = ""
+    figures: bool = True
+
+
+class ResultsReply(Reply):
+    """records: empty when nothing was learned; figures: None when not asked for or when
+    the first record's model could not be loaded (``problem`` says why)."""
+
+    records: list[ConceptRecord]
+    figures: ConceptFigures | None = None
+    problem: str = ""
 
 
 class Categories(Request, tag="categories"):
@@ -69,7 +83,7 @@ class CategoriesReply(Reply):
     model: str
     best_som: str
     categories: list[Category]
-    soms: dict[str, dict]
+    soms: dict[str, SomFigure]
 
 
 class Prototype(Request, tag="prototype"):
@@ -195,7 +209,7 @@ CONCEPT_RPC = register(
         service="concept",
         users=("planner", "language"),
         doc="verb categories, prototypes, adjective and noun classification, categorisation, "
-        "relative adjectives, adverbs",
+        "relative adjectives, adverbs, the results kept",
         ops={
             Learn: LearnReply,
             Categories: CategoriesReply,
@@ -204,6 +218,7 @@ CONCEPT_RPC = register(
             Categorise: CategoriseReply,
             Compare: CompareReply,
             Adverbs: AdverbsReply,
+            Results: ResultsReply,
         },
     )
 )

@@ -16,7 +16,9 @@ class Ask(Request, tag="ask"):
 class Clause(Reply):
     """One clause: its form (what_is, is_adj, which, which_most, odd_one_out,
     what_happens, what_can, act, move, effect),
-    status (ok, ambiguous, refused), structured meaning and answer."""
+    status (ok, ambiguous, refused), structured meaning and answer. ``meaning`` is free-form:
+    its keys are the form's slots (an object's words, a behavior, a goal), one shape per
+    ``kind``, as the grammar parsed them."""
 
     kind: str
     status: str

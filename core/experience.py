@@ -13,7 +13,35 @@ import json
 from collections.abc import Iterable
 from pathlib import Path
 
+import msgspec
 import numpy as np
+
+
+class TruePose(msgspec.Struct, frozen=True, kw_only=True):
+    """A pose as only the simulator knows it: pos (m), orn (quaternion x, y, z, w)."""
+
+    pos: list[float]
+    orn: list[float]
+
+
+class Truth(msgspec.Struct, frozen=True, kw_only=True):
+    """What only the simulator knows of an interaction, kept beside it for analysis and
+    the report and never a learner's input: the object's noun and adjectives (the tutor's),
+    ``unseen`` (perception did not see the object before acting: its features are zeros
+    and no learner takes the interaction), the behavior's outcome (``reached``,
+    ``touched``, the plan's ``reason`` when it did not reach), the true poses before and
+    after, and for a tool push the ``hand`` that held the ``tool``."""
+
+    noun: str = ""
+    adjectives: dict[str, str] = {}
+    unseen: bool = False
+    reached: bool = False
+    touched: bool = False
+    reason: str = ""
+    before: TruePose | None = None
+    after: TruePose | None = None
+    hand: str = ""
+    tool: str = ""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -29,7 +57,7 @@ class Interaction:
     label: str
     before: np.ndarray
     after: np.ndarray
-    truth: dict
+    truth: Truth
     samples: np.ndarray
 
     @property
@@ -70,7 +98,7 @@ def table_columns(
     export and ``afford.experiment.data.load_run`` both take these columns."""
     items = list(items)
     truths = [i.truth for i in items]
-    pairs = sorted({p for t in truths for p in t.get("adjectives", {})})
+    pairs = sorted({p for t in truths for p in t.adjectives})
     columns: dict[str, list | np.ndarray] = {
         "object": [i.object for i in items],
         "action": [i.behavior for i in items],
@@ -78,14 +106,14 @@ def table_columns(
         "run": [i.run for i in items],
         "placement": np.array([i.placement for i in items], dtype=np.int64),
         "seed": np.array([i.seed for i in items], dtype=np.int64),
-        "noun": [t.get("noun", "") for t in truths],
+        "noun": [t.noun for t in truths],
     }
     for pair in pairs:
-        columns[f"adjective.{pair}"] = [t.get("adjectives", {}).get(pair) for t in truths]
-    columns["unseen"] = np.array([bool(t.get("unseen", False)) for t in truths])
-    columns["reached"] = np.array([bool(t.get("reached", False)) for t in truths])
-    columns["touched"] = np.array([bool(t.get("touched", False)) for t in truths])
-    columns["reason"] = [str(t.get("reason", "")) for t in truths]
+        columns[f"adjective.{pair}"] = [t.adjectives.get(pair) for t in truths]
+    columns["unseen"] = np.array([t.unseen for t in truths], dtype=bool)
+    columns["reached"] = np.array([t.reached for t in truths], dtype=bool)
+    columns["touched"] = np.array([t.touched for t in truths], dtype=bool)
+    columns["reason"] = [t.reason for t in truths]
     for prefix, vectors in (
         ("before", [i.before for i in items]),
         ("after", [i.after for i in items]),
@@ -95,8 +123,11 @@ def table_columns(
         for k, name in enumerate(names):
             columns[f"{prefix}.{name}"] = matrix[:, k]
     for when in ("before", "after"):
+        poses = [getattr(t, when) for t in truths]
         for field in ("pos", "orn"):
-            columns[f"truth.{when}.{field}"] = [t.get(when, {}).get(field) for t in truths]
+            columns[f"truth.{when}.{field}"] = [
+                None if pose is None else getattr(pose, field) for pose in poses
+            ]
     if samples:
         columns["samples"] = [i.samples.ravel().tolist() for i in items]
     return columns

@@ -23,9 +23,9 @@ from bus_schema.arrays import DTYPES, is_array_map
 from bus_schema.codec import encode
 from bus_schema.errors import RpcError
 from bus_schema.header import SeqTracker
-from bus_schema.rpc import Help, Ping
+from bus_schema.rpc import Help, HelpReply, Ping, Pong
 from services.common.bus import alive_instances, close_session, open_session
-from services.common.client import Client, call, call_raw, get_latched
+from services.common.client import Client, call, get_latched
 
 
 def to_json(value: Any, envelope: bool = False) -> str:
@@ -110,21 +110,21 @@ def cmd_ping(
     """Round trips to a service's RPC port (``ping`` op); ``rate`` pings flat out for 3 s."""
     service, instance = _service_instance(target)
     key = keys.rpc(service, robot, instance)
-    request = encode(Ping())
+    request = Ping()
     times: list[float] = []
     deadline = time.monotonic() + 3.0
     n = 0
     while (rate and time.monotonic() < deadline) or (not rate and n < count):
         started = time.perf_counter()
         try:
-            reply = msgspec.msgpack.decode(call_raw(session, key, request, timeout))
+            reply = call(session, key, request, Pong, timeout=timeout)
         except RpcError as exc:
             print(f"ping {key}: {exc}", file=sys.stderr)
             return 1
         times.append(1e3 * (time.perf_counter() - started))
         n += 1
         if not rate:
-            who = f"{reply.get('service')}/{reply.get('instance')}"
+            who = f"{reply.service}/{reply.instance}"
             print(f"{key}: reply from {who} time={times[-1]:.2f} ms")
             if n < count:
                 time.sleep(0.2)
@@ -139,23 +139,23 @@ def cmd_ping(
 
 def cmd_rpc(session: zenoh.Session, key: str, text: str, timeout: float) -> int:
     """Send one request (JSON, or ``help``), print the reply; exit 1 on an Error reply."""
-    wants_help = text.strip() == "help"
-    request = Help() if wants_help else parse_json(text)
+    request = Help() if text.strip() == "help" else parse_json(text)
+    wants_help = isinstance(request, Help) or request == {"op": "help"}
     try:
-        reply = call(session, key, request, timeout=timeout)
+        if wants_help:
+            print(format_help(call(session, key, Help(), HelpReply, timeout=timeout)))
+            return 0
+        reply = call(session, key, request, timeout=timeout)  # any op: printed as it came
     except RpcError as exc:
         print(json.dumps({"error": msgspec.to_builtins(exc.error)}))
         return 1
-    if (wants_help or request == msgspec.to_builtins(Help())) and "ops" in reply:
-        print(format_help(reply))
-    else:
-        print(to_json(reply, envelope=True))
+    print(to_json(reply, envelope=True))
     return 0
 
 
 def cmd_get(session: zenoh.Session, key: str, timeout: float) -> int:
     """Print what the queryable on ``key`` serves (intrinsics, a transform, a scene)."""
-    value = get_latched(session, key, timeout)
+    value = get_latched(session, key, Any, timeout)
     if value is not None:
         print(to_json(value, envelope=True))
         return 0
@@ -163,16 +163,15 @@ def cmd_get(session: zenoh.Session, key: str, timeout: float) -> int:
     return 1
 
 
-def format_help(reply: dict) -> str:
-    lines = [f"{reply['key']} ({reply['service']}):"]
-    for op in reply["ops"]:
+def format_help(reply: HelpReply) -> str:
+    lines = [f"{reply.key} ({reply.service}):"]
+    for op in reply.ops:
         fields = ", ".join(
-            f"{f['name']}: {f['type']}" + ("" if f["required"] else f" = {f['default']}")
-            for f in op["fields"]
+            f"{f.name}: {f.type}" + ("" if f.required else f" = {f.default}") for f in op.fields
         )
-        lines.append(f"  {op['op']}({fields}) -> {op['reply']}")
-        if op["doc"]:
-            lines.append(f"      {op['doc']}")
+        lines.append(f"  {op.op}({fields}) -> {op.reply}")
+        if op.doc:
+            lines.append(f"      {op.doc}")
     return "\n".join(lines)
 
 

@@ -10,23 +10,32 @@ timelines ``frame`` (the Kinect's frame number) and ``sim_time`` into an .rrd fi
 
 from __future__ import annotations
 
+import sys
 import threading
 import time
 from pathlib import Path
 
-import msgspec
 import numpy as np
 import rerun as rr
 import zenoh
 
 from bus_schema import keys
+from bus_schema.calibration import Transform
+from bus_schema.codec import Codec
+from bus_schema.errors import BadRequest
+from bus_schema.header import Header
+from bus_schema.perception import Objects
+from bus_schema.sim import StateMsg
+from bus_schema.vision import DepthFrame
 from services.calibration.markers import Kinematics
 from services.common.client import get_latched
-from services.perception.frames import depth_array, transform_matrix
+from services.common.transform import transform_matrix
+from services.perception.frames import depth_array
 from services.perception.pipeline import Settings, cloud
 from sim.robot_model import write_if_stale
 
 HANDS = ("led_r_hand", "led_l_hand")
+CODECS = {"depth": Codec(DepthFrame), "objects": Codec(Objects), "state": Codec(StateMsg)}
 
 
 def heights_to_colors(z: np.ndarray, lo: float = -0.06, hi: float = 0.25) -> np.ndarray:
@@ -44,7 +53,7 @@ class Viewer:
         self.frames = 0
         self.counts = {"cloud": 0, "objects": 0, "hands": 0}
         self._transform: np.ndarray | None = None
-        self._latest: dict[str, dict] = {}
+        self._latest: dict[str, object] = {}
         self._wake = threading.Event()
         self._lock = threading.Lock()
         self.kinematics = Kinematics(str(write_if_stale()), list(HANDS))
@@ -54,14 +63,24 @@ class Viewer:
 
     def transform(self) -> np.ndarray | None:
         if self._transform is None:
-            message = get_latched(self.session, keys.calibration_transform(self.robot))
-            self._transform = transform_matrix(message)
+            key = keys.calibration_transform(self.robot)
+            try:
+                self._transform = transform_matrix(get_latched(self.session, key, Transform))
+            except BadRequest as exc:
+                print(f"afford view: {key} serves no Transform: {exc}", file=sys.stderr)
         return self._transform
 
     def on_sample(self, kind: str):
+        codec = CODECS[kind]
+
         def queue(sample: zenoh.Sample) -> None:
+            try:
+                message = codec.decode(sample.payload.to_bytes())
+            except BadRequest as exc:
+                print(f"afford view: skipping a bad {kind} message: {exc}", file=sys.stderr)
+                return
             with self._lock:  # only the newest of each kind: the viewer never falls behind
-                self._latest[kind] = msgspec.msgpack.decode(sample.payload.to_bytes())
+                self._latest[kind] = message
             self._wake.set()
 
         return queue
@@ -83,16 +102,21 @@ class Viewer:
         if "state" in latest:
             self._log_hands(latest["state"])
 
-    def _at(self, header: dict) -> None:
-        self.recording.set_time("sim_time", duration=max(0.0, float(header.get("sim_time", 0))))
+    def _at(self, header: Header) -> None:
+        self.recording.set_time("sim_time", duration=max(0.0, header.sim_time))
 
-    def _log_cloud(self, frame: dict) -> None:
+    def _log_cloud(self, frame: DepthFrame) -> None:
         transform = self.transform()
         if transform is None:
             return  # no calibration yet: no robot frame to draw in
-        self.recording.set_time("frame", sequence=int(frame["header"]["seq"]))
-        self._at(frame["header"])
-        points = cloud(depth_array(frame), frame["info"], transform, self.stride)
+        self.recording.set_time("frame", sequence=frame.header.seq)
+        self._at(frame.header)
+        try:
+            depth = depth_array(frame)
+        except BadRequest as exc:
+            print(f"afford view: skipping a depth frame: {exc}", file=sys.stderr)
+            return
+        points = cloud(depth, frame.info, transform, self.stride)
         s = Settings()
         keep = (points[:, 0] >= s.x[0] - 0.1) & (points[:, 0] <= s.x[1])
         keep &= (np.abs(points[:, 1]) <= s.y[1]) & (points[:, 2] >= s.z[0])
@@ -102,13 +126,13 @@ class Viewer:
         self.frames += 1
         self.counts["cloud"] += 1
 
-    def _log_objects(self, message: dict) -> None:
-        self.recording.set_time("frame", sequence=int(message["frame_seq"]))
-        self._at(message["header"])
-        seen = [o for o in message["objects"] if o["presence"] > 0]
-        boxes = np.array([o["box"] for o in seen]).reshape(-1, 7)
+    def _log_objects(self, message: Objects) -> None:
+        self.recording.set_time("frame", sequence=message.frame_seq)
+        self._at(message.header)
+        seen = [o for o in message.objects if o.presence > 0]
+        boxes = np.array([o.box for o in seen]).reshape(-1, 7)
         labels = [
-            f"id {o['id']}: {100 * b[4]:.0f}x{100 * b[5]:.0f}x{100 * b[6]:.0f} cm"
+            f"id {o.id}: {100 * b[4]:.0f}x{100 * b[5]:.0f}x{100 * b[6]:.0f} cm"
             for o, b in zip(seen, boxes, strict=True)
         ]
         self.recording.log(
@@ -124,9 +148,9 @@ class Viewer:
         )
         self.counts["objects"] += 1
 
-    def _log_hands(self, state: dict) -> None:
-        self._at(state["header"])
-        hands = self.kinematics.markers(state["joints"])
+    def _log_hands(self, state: StateMsg) -> None:
+        self._at(state.header)
+        hands = self.kinematics.markers(state.joints)
         positions = np.array([hands[name] for name in HANDS])
         self.recording.log(
             "world/hands",

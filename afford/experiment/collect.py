@@ -8,7 +8,6 @@ import sys
 import time
 from pathlib import Path
 
-import msgspec
 import zenoh
 
 from afford.bus import introspect
@@ -24,6 +23,7 @@ from bus_schema.affordance import (
 )
 from bus_schema.errors import RpcError
 from bus_schema.experiment import Progress as ProgressMsg
+from bus_schema.sim import PlacementEntry
 from core.experience import write_csv, write_parquet
 from core.features import LAYOUT
 from services.common.bus import StreamPublisher
@@ -76,20 +76,19 @@ def preset_objects(catalogue: list[dict], n: int) -> list[str]:
     return order[:n]
 
 
-def choose_placements(first, settings: Settings) -> list[dict]:
+def choose_placements(first, settings: Settings) -> list[PlacementEntry]:
     """The placements the collection takes from the simulator's set (computed, minutes,
     when the shipped set is stale for the code, else read at once)."""
-    placements = msgspec.to_builtins(
-        first.placements(seed=settings.seed, uniform=settings.uniform, timeout=900).placements
-    )
+    reply = first.placements(seed=settings.seed, uniform=settings.uniform, timeout=900)
+    placements = reply.placements
     if settings.tools and settings.full:  # the first few of each object (some far: 14 of 105)
         per = settings.tool_placements or TOOL_PLACEMENTS
-        return [p for p in placements if p["index"] < per]
+        return [p for p in placements if p.index < per]
     if settings.full:
         return placements
     chosen = []
     for name in preset_objects(first.catalogue().objects, settings.objects):
-        mine = [p for p in placements if p["name"] == name and p["reachable"]]
+        mine = [p for p in placements if p.name == name and p.reachable]
         chosen += mine[: settings.placements]
     return chosen
 

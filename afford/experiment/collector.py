@@ -17,15 +17,14 @@ import time
 from collections import Counter
 from collections.abc import Callable
 
-import msgspec
 import numpy as np
 import zenoh
 
 from bus_schema import keys
 from bus_schema.arrays import decode_array
 from bus_schema.errors import RpcError
-from bus_schema.sim import BEHAVIORS, TOOL_BEHAVIORS
-from core.experience import Interaction
+from bus_schema.sim import BEHAVIORS, TOOL_BEHAVIORS, PlacementEntry
+from core.experience import Interaction, TruePose, Truth
 from core.matching import nearest
 from services.common.bus import alive_instances
 from services.common.client import Client
@@ -99,18 +98,18 @@ class Progress:
         return f"{self.rate:.1f}/s, ETA {eta}, {labels}"
 
 
-def plan(placements: list[dict], seed: int) -> list[Task]:
+def plan(placements: list[PlacementEntry], seed: int) -> list[Task]:
     """Every placement x every behavior, each with its own seed derived from ``seed``."""
     tasks = []
     for i, p in enumerate(placements):
         for j, behavior in enumerate(BEHAVIORS):
             tasks.append(
                 Task(
-                    p["name"],
-                    p["index"],
-                    p["x"],
-                    p["y"],
-                    p["yaw"],
+                    p.name,
+                    p.index,
+                    p.x,
+                    p.y,
+                    p.yaw,
                     behavior,
                     seed * 100_003 + i * len(BEHAVIORS) + j,
                 )
@@ -118,7 +117,7 @@ def plan(placements: list[dict], seed: int) -> list[Task]:
     return tasks
 
 
-def plan_tools(placements: list[dict], tools: list[str], seed: int) -> list[Task]:
+def plan_tools(placements: list[PlacementEntry], tools: list[str], seed: int) -> list[Task]:
     """Every placement x every tool push, the tools taken in turn (placement i, push j:
     tool ``(i * 3 + j) mod len(tools)``), each task with its own seed."""
     if not tools:
@@ -129,7 +128,7 @@ def plan_tools(placements: list[dict], tools: list[str], seed: int) -> list[Task
         for j, behavior in enumerate(TOOL_BEHAVIORS):
             tasks.append(
                 Task(
-                    p["name"], p["index"], p["x"], p["y"], p["yaw"], behavior,
+                    p.name, p.index, p.x, p.y, p.yaw, behavior,
                     seed * 100_003 + i * n + j, tools[(i * n + j) % len(tools)],
                 )
             )  # fmt: skip
@@ -185,7 +184,7 @@ class Worker:
         perceived in one snapshot, the push, the object perceived again. The features are
         the object's followed by the tool's (both as perception saw them before the push);
         an interaction where either was not seen is stored with zero features and
-        ``truth["unseen"]`` set, as the hand's are."""
+        ``truth.unseen`` set, as the hand's are."""
         sim, half = self.bus.sim, size // 2
         spawned, _ = self.place(task.object, task.x, task.y, task.yaw, task.seed)
         tool = sim.spawn(name=task.tool, x=TOOL_SPOT[0], y=TOOL_SPOT[1], yaw=TOOL_SPOT[2]).object
@@ -214,7 +213,7 @@ class Worker:
     def run(self, task: Task, run: str, size: int) -> Interaction:
         """One interaction (a tool push: ``run_tool``). When perception does not see the
         object before the behavior (twice), the interaction is still carried out and
-        stored, its features all zero and ``truth["unseen"]`` set, so the run stays
+        stored, its features all zero and ``truth.unseen`` set, so the run stays
         complete; learners leave it out."""
         if task.tool:
             return self.run_tool(task, run, size)
@@ -242,17 +241,17 @@ def _interaction(task: Task, run: str, act, spawned, before, after, unseen: bool
     the simulator's label, and what only the simulator knows (``truth``: the true poses,
     the plan's flags and reason, the noun and adjectives, whether perception missed it,
     and ``more``), which no learner reads; the pose series of the behavior."""
-    truth = {
-        "before": msgspec.to_builtins(act.before),
-        "after": msgspec.to_builtins(act.after),
-        "reached": act.reached,
-        "touched": act.touched,
-        "reason": act.reason,
+    truth = Truth(
+        before=TruePose(pos=act.before.pos, orn=act.before.orn),
+        after=TruePose(pos=act.after.pos, orn=act.after.orn),
+        reached=act.reached,
+        touched=act.touched,
+        reason=act.reason,
+        adjectives=dict(spawned.adjectives),
+        noun=spawned.noun,
+        unseen=unseen,
         **more,
-        "adjectives": dict(spawned.adjectives),
-        "noun": spawned.noun,
-        "unseen": unseen,
-    }
+    )
     samples = decode_array(act.samples, "samples", dtype="float64", shape=(None, 8))
     return Interaction(
         run=run,
@@ -374,7 +373,7 @@ class _Collection:
         with self.lock:
             self.last_success = time.monotonic()
             self.progress.labels[item.label] += 1
-            self.progress.unseen += item.truth["unseen"]
+            self.progress.unseen += item.truth.unseen
             self.progress.done += 1
             if self.on_progress is not None:
                 self.on_progress(self.progress)

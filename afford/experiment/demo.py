@@ -14,13 +14,12 @@ from __future__ import annotations
 
 import collections
 
-import msgspec
 import numpy as np
 import zenoh
 
 from afford.experiment.novel import calibrated_worker
 from bus_schema.errors import RpcError
-from bus_schema.planner import PositionGoal
+from bus_schema.planner import ExecuteReply, PositionGoal
 from core.distances import DISTANCES
 from services.common.client import Client
 
@@ -40,7 +39,7 @@ def place_alone(session, robot, instance, name, x, y, yaw=0.0) -> int:
 
 def execute(
     session, robot, oid, goal, distance, tolerance=0.06, max_replans=3, check="position"
-) -> dict:
+) -> ExecuteReply:
     """The planner's execute to the position ``goal``; a refusal reads as a failed reply.
     ``check``: what judges a step (bus_schema.planner.Execute)."""
     planner = Client(session, robot).planner
@@ -54,41 +53,46 @@ def execute(
             check=check,
             timeout=900,
         )
-        return msgspec.to_builtins(reply)
+        return reply
     except RpcError as exc:
-        return {"success": False, "steps": [], "replans": 0, "reason": str(exc)}
+        return refused(exc)
 
 
-def _trial(session, robot, instance, name, start, goal, distance) -> dict:
+def refused(exc: RpcError) -> ExecuteReply:
+    """A planner's refusal (no plan, a bad goal) as the failed reply it amounts to."""
+    return ExecuteReply(success=False, steps=[], replans=0, final=[], reason=str(exc))
+
+
+def _trial(session, robot, instance, name, start, goal, distance) -> ExecuteReply:
     oid = place_alone(session, robot, instance, name, start[0], start[1])
     return execute(session, robot, oid, goal, distance)
 
 
-def _line(reply: dict) -> str:
-    steps = " -> ".join(f"{s['behavior']} ({s['planned']}/{s['observed']})" for s in reply["steps"])
-    verdict = "reached" if reply["success"] else f"failed: {reply.get('reason', '')}"
-    return f"{steps or 'no step'}; re-plans {reply['replans']}; {verdict}"
+def line_of(reply: ExecuteReply) -> str:
+    steps = " -> ".join(f"{s.behavior} ({s.planned}/{s.observed})" for s in reply.steps)
+    verdict = "reached" if reply.success else f"failed: {reply.reason}"
+    return f"{steps or 'no step'}; re-plans {reply.replans}; {verdict}"
 
 
-def plan_summary(name: str, replies: list[dict], n: int, within: int | None = None) -> dict:
+def plan_summary(name: str, replies: list[ExecuteReply], n: int, within: int | None = None) -> dict:
     """One run of a plan benchmark (replies of execute): successes of ``n`` with the 95 %
     Wilson interval, steps and re-plans per success, failure reasons, and over the executed
     steps how often the planned effect, the tutor's label and the observed category agree.
     ``within``: of an oracle's successes, how many this run had too."""
     from scipy.stats import binomtest
 
-    wins = [r for r in replies if r["success"]]
+    wins = [r for r in replies if r.success]
     ci = binomtest(len(wins), n).proportion_ci(0.95, method="wilson")
     reasons = collections.Counter(
-        r["reason"].split(":")[0].split(" (")[0] for r in replies if not r["success"]
+        r.reason.split(":")[0].split(" (")[0] for r in replies if not r.success
     )
-    executed = [s for r in replies for s in r["steps"]]
+    executed = [s for r in replies for s in r.steps]
     agree = {}
     if executed:
         agree = {
-            "planned=tutor": float(np.mean([s["planned"] == s["label"] for s in executed])),
-            "observed=tutor": float(np.mean([s["observed"] == s["label"] for s in executed])),
-            "planned=observed": float(np.mean([s["planned"] == s["observed"] for s in executed])),
+            "planned=tutor": float(np.mean([s.planned == s.label for s in executed])),
+            "observed=tutor": float(np.mean([s.observed == s.label for s in executed])),
+            "planned=observed": float(np.mean([s.planned == s.observed for s in executed])),
         }
     out = {
         "name": name,
@@ -96,8 +100,8 @@ def plan_summary(name: str, replies: list[dict], n: int, within: int | None = No
         "n": n,
         "low": float(ci.low),
         "high": float(ci.high),
-        "steps": float(np.mean([len(r["steps"]) for r in wins])) if wins else None,
-        "replans": float(np.mean([r["replans"] for r in wins])) if wins else None,
+        "steps": float(np.mean([len(r.steps) for r in wins])) if wins else None,
+        "replans": float(np.mean([r.replans for r in wins])) if wins else None,
         "failures": dict(reasons),
         "executed": len(executed),
         "agree": agree,
@@ -144,7 +148,7 @@ def cmd_demo(session: zenoh.Session, config, goals: int, seed: int) -> int:
         reply = _trial(
             session, robot, instance, FIG_4_3["object"], FIG_4_3["start"], FIG_4_3["goal"], distance
         )
-        print(f"  {distance}: {_line(reply)}")
+        print(f"  {distance}: {line_of(reply)}")
     if goals <= 0:
         return 0
     names = [o.name for o in Client(session, robot, instance).sim.catalogue().objects]
@@ -153,8 +157,8 @@ def cmd_demo(session: zenoh.Session, config, goals: int, seed: int) -> int:
     for k, (name, start, goal) in enumerate(trials):
         for distance in DISTANCES:
             reply = _trial(session, robot, instance, name, start, goal, distance)
-            wins[distance] += bool(reply["success"])
-            print(f"trial {k + 1:>2} {name:<20} {distance}: {_line(reply)}", flush=True)
+            wins[distance] += reply.success
+            print(f"trial {k + 1:>2} {name:<20} {distance}: {line_of(reply)}", flush=True)
     for distance in DISTANCES:
         print(
             f"plan_success_{distance} {wins[distance]}/{goals} "

@@ -16,15 +16,14 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import msgspec
 import numpy as np
 import zenoh
 
 from afford.experiment.collector import TOOL_SPOT
-from afford.experiment.demo import _line, plan_summary, summary_line
+from afford.experiment.demo import line_of, plan_summary, refused, summary_line
 from afford.experiment.novel import calibrated_worker
 from bus_schema.errors import RpcError
-from bus_schema.planner import EffectGoal
+from bus_schema.planner import EffectGoal, ExecuteReply
 from services.common.client import Client
 
 TOOL = "cylinder-pole"  # the longest thin tool: 20 cm
@@ -46,7 +45,7 @@ def tool_trials(names: list[str], n: int, seed: int) -> list[tuple[str, tuple, s
     ]
 
 
-def _trial(session, robot, instance, name, start, effect, with_tool: bool) -> dict:
+def _trial(session, robot, instance, name, start, effect, with_tool: bool) -> ExecuteReply:
     bus = Client(session, robot, instance)
     bus.sim.reset(seed=0)
     bus.perception.reset_tracks()
@@ -58,9 +57,9 @@ def _trial(session, robot, instance, name, start, effect, with_tool: bool) -> di
         reply = Client(session, robot).planner.execute(
             object=oid, goal=goal, tool=tool if with_tool else 0, max_replans=2, timeout=900
         )
-        return msgspec.to_builtins(reply)
+        return reply
     except RpcError as exc:
-        return {"success": False, "steps": [], "replans": 0, "reason": str(exc)}
+        return refused(exc)
 
 
 def cmd_demo_tools(session: zenoh.Session, config, n: int, seed: int) -> int:
@@ -68,17 +67,17 @@ def cmd_demo_tools(session: zenoh.Session, config, n: int, seed: int) -> int:
     catalogue = Client(session, robot, instance).sim.catalogue().objects
     names = [o.name for o in catalogue if o.name != TOOL]
     trials = tool_trials(names, n, seed)
-    replies: dict[str, list[dict]] = {"hand": [], "with the pole": []}
+    replies: dict[str, list[ExecuteReply]] = {"hand": [], "with the pole": []}
     for k, (name, start, effect) in enumerate(trials):
         for label, with_tool in (("hand", False), ("with the pole", True)):
             reply = _trial(session, robot, instance, name, start, effect, with_tool)
             replies[label].append(reply)
-            print(f"trial {k + 1:>2} {name:<20} {effect:<11} {label}: {_line(reply)}", flush=True)
+            print(f"trial {k + 1:>2} {name:<20} {effect:<11} {label}: {line_of(reply)}", flush=True)
     summaries = [plan_summary(label, r, n) for label, r in replies.items()]
     for s in summaries:
         print(f"tool_plan {summary_line(s)}")
     tool_steps = sum(
-        s["behavior"].startswith("tool-") for r in replies["with the pole"] for s in r["steps"]
+        s.behavior.startswith("tool-") for r in replies["with the pole"] for s in r.steps
     )
     print(f"tool pushes among the steps with the pole offered: {tool_steps}")
     path = Path(config.data_dir) / "tool_plan.json"

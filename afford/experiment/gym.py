@@ -47,13 +47,14 @@ class InProcess:
         from services.kinect.mirror import Mirror
         from services.kinect.model import EYE, TARGET, KinectModel, look_at
         from services.perception.pipeline import Settings, detect
-        from services.simulator.scene import scene_bodies
+        from services.simulator.scene import scene_message, state_message
         from sim.interaction import perform
         from sim.objects import load_catalogue
         from sim.placements import placements
         from sim.world import World
 
-        self.detect, self.scene_bodies, self.perform = detect, scene_bodies, perform
+        self.detect, self.perform = detect, perform
+        self.scene_message, self.state_message = scene_message, state_message
         self.catalogue = load_catalogue()
         self.entries = [
             {"name": p.name, "index": p.index, "x": p.x, "y": p.y, "yaw": p.yaw}
@@ -68,7 +69,7 @@ class InProcess:
         self.mirror = _RENDER.mirror
         self.camera = look_at(EYE, TARGET)
         m = self.model
-        self.intrinsics = {"fx": m.fx, "fy": m.fy, "cx": m.cx, "cy": m.cy}
+        self.intrinsics = m  # the model is its own pinhole
         self.settings = Settings()
         self.frames = frames
         self.oid = 0
@@ -88,23 +89,11 @@ class InProcess:
     def observe(self) -> np.ndarray | None:
         """The perceived features of the object (nearest the last place it was seen),
         averaged over the frames; None when no frame shows it."""
-        from msgspec import to_builtins
-
         world = self.world
         if _RENDER.scene_of is not self:  # the bodies of this world (shared renderer)
-            self.mirror.rebuild({"bodies": to_builtins(self.scene_bodies(world))})
+            self.mirror.rebuild(self.scene_message(world, "gym"))
             _RENDER.scene_of = self
-        poses = {oid: world.pose(oid) for oid in world.bodies}
-        self.mirror.update(  # the poses and joint angles now, as the state stream carries them
-            {
-                "objects": [
-                    {"id": oid, "pos": p.tolist(), "orn": o.tolist()}
-                    for oid, (p, o) in poses.items()
-                ],
-                "joints": world.joint_angles(),
-                "header": {"sim_time": world.time},
-            }
-        )
+        self.mirror.update(self.state_message(world, "gym"))  # the poses and joints now
         sums, boxes, seen = np.zeros(len(LAYOUT)), np.zeros(7), 0
         for _ in range(self.frames):
             _, depth = self.mirror.render(self.camera)
@@ -146,16 +135,15 @@ class Bus:
     the collector drives them (``afford.experiment.collector.Worker``)."""
 
     def __init__(self, client, instance: str | None = None, frames: int = 1):
-        import msgspec
 
         from afford.experiment.collector import Worker
 
         self.worker = Worker(client, instance, frames)
         self.sim = self.worker.bus.sim
         self.entries = [
-            {k: p[k] for k in ("name", "index", "x", "y", "yaw")}
-            for p in msgspec.to_builtins(self.sim.placements(timeout=900).placements)
-            if p["reachable"]
+            {"name": p.name, "index": p.index, "x": p.x, "y": p.y, "yaw": p.yaw}
+            for p in self.sim.placements(timeout=900).placements
+            if p.reachable
         ]
         self.worker.calibrate()  # perception sees nothing without it
         self.sim_id, self.track, self.seed = 0, None, 0

@@ -9,6 +9,7 @@ import zenoh
 
 from afford.experiment import profile as profiling
 from bus_schema.affordance import TOOLS_SUFFIX, is_tools_run, tools_run
+from bus_schema.concept import AdverbLearned, AdverbsLearned, LearnReply, Skipped, WordFigure
 from bus_schema.errors import RpcError
 from services.common.bus import alive_instances
 from services.common.client import Client
@@ -93,28 +94,32 @@ def cmd_evaluate(session: zenoh.Session, config, run: str, seeds: int = 3) -> in
     return 0
 
 
-def print_concepts(seed: int, learned) -> None:
+def print_concepts(seed: int, learned: LearnReply) -> None:
     """The figures of one seed's concept learning (a ``learn`` reply), a few lines."""
-    soms = " ".join(f"{k} {v['accuracy']:.1f}" for k, v in learned.soms.items())
+    soms = " ".join(f"{k} {v.accuracy:.1f}" for k, v in learned.soms.items())
     words = " ".join(
-        f"{v['model']}:{v['target']} {v['avg']:.0f}" for v in learned.words.values() if "avg" in v
-    )
+        f"{v.model}:{v.target} {v.avg:.0f}"
+        for v in learned.words.values() if isinstance(v, WordFigure)
+    )  # fmt: skip
     dist = " ".join(f"{k} {v:.1f}" for k, v in learned.distance_accuracy.items())
-    print(f"concepts, seed {seed}: SOM % {soms}; SVL {learned.svl['avg']:.1f}")
+    print(f"concepts, seed {seed}: SOM % {soms}; SVL {learned.svl.avg:.1f}")
     print(f"  distances % {dist}")
     print(f"  words % {words}")
     chosen = " ".join(
-        f"{target}:{c['model']} (by object, chosen without the fold: {c['held_out']:.1f})"
+        f"{target}:{c.model} (by object, chosen without the fold: {c.held_out:.1f})"
         for target, c in learned.naming.items()
     )
     print(f"  naming models {chosen or 'none chosen'}")
-    relative = " ".join(
-        f"{pair}:{name} {r['avg']:.0f}/{r['novel_pairs'] or 0:.0f}"
-        for pair, models in learned.relative.items() if isinstance(models, dict)
-        for name, r in models.items() if r.get("avg") is not None
-    )  # fmt: skip
-    skipped = learned.relative.get("skipped", "")
-    print(f"  relative adjectives % (pairs / novel pairs) {relative or skipped}")
+    relative = learned.relative
+    if isinstance(relative, Skipped):
+        said = relative.why
+    else:
+        said = " ".join(
+            f"{pair}:{name} {r.avg:.0f}/{r.novel_pairs or 0:.0f}"
+            for pair, models in relative.pairs.items()
+            for name, r in models.items() if r.avg is not None
+        )  # fmt: skip
+    print(f"  relative adjectives % (pairs / novel pairs) {said}")
     print(f"  adverbs % (S / S-all / chance) {adverb_summary(learned.adverbs)}")
 
 
@@ -158,12 +163,14 @@ def chance_line(labels: dict[str, dict[str, int]]) -> str:
     )
 
 
-def adverb_summary(adverbs: dict) -> str:
+def adverb_summary(adverbs: AdverbsLearned | Skipped) -> str:
     """One line of a learn reply's adverb figures: per behavior and pair learned, the
     appearance model's, the baseline's and chance's accuracy (%); else why none."""
+    if isinstance(adverbs, Skipped):
+        return adverbs.why
     cells = " ".join(
-        f"{behavior}:{pair} {r['S']['avg']:.0f}/{r['S-all']['avg']:.0f}/{r['chance']:.0f}"
-        for behavior, pairs in adverbs.items() if isinstance(pairs, dict)
-        for pair, r in pairs.items() if "S" in r and "S-all" in r
+        f"{behavior}:{pair} {r.models['S'].avg:.0f}/{r.models['S-all'].avg:.0f}/{r.chance:.0f}"
+        for behavior, pairs in adverbs.behaviors.items()
+        for pair, r in pairs.items() if isinstance(r, AdverbLearned)
     )  # fmt: skip
-    return cells or adverbs.get("skipped", "") or "none learned"
+    return cells or "none learned"

@@ -10,7 +10,6 @@ answers, with the simulator's ground truth, go to ``<data_dir>/novel.json`` for 
 
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 
@@ -18,7 +17,8 @@ import msgspec
 import zenoh
 
 from afford.experiment.collector import workers
-from bus_schema.sim import BEHAVIORS, Body
+from bus_schema.concept import WordGuess
+from bus_schema.sim import BEHAVIORS, Body, ObjectInfo
 from core.matching import nearest
 from core.vocabulary import NOUNS
 from services.common.client import Client
@@ -44,6 +44,44 @@ NOVEL = [
 #: The mesh's up is its y axis, so on the table the duck lies on its side.
 DUCK_SCALE = 0.06
 POSE = (-0.30, 0.0, 0.3)  # x, y, yaw: in reach of every behavior of both hands
+
+
+class Placed(msgspec.Struct, kw_only=True):
+    """Where and what was spawned (the simulator's ``spawn`` request)."""
+
+    x: float
+    y: float
+    yaw: float
+    body: Body
+
+
+class Truth(msgspec.Struct, kw_only=True):
+    """The simulator's ground truth for the report (never a learner's input): the noun a
+    person would use ('' for none of the four) and the tutor's adjectives."""
+
+    noun: str
+    adjectives: dict[str, str]
+
+
+class Check(msgspec.Struct, kw_only=True):
+    """One behavior on a novel object: the predicted effect and its probability, and the
+    tutor's label of what happened."""
+
+    predicted: str
+    probability: float
+    observed: str
+
+
+class Novel(msgspec.Struct, kw_only=True):
+    """One novel object perception saw: its classification by every model (the concept
+    service's ``targets``, and its A8) and, when acted on, each behavior's check."""
+
+    name: str
+    spec: Placed
+    truth: Truth
+    targets: dict[str, dict[str, WordGuess]]
+    a8: list[float]
+    affordances: dict[str, Check] = {}
 
 
 def mesh_object() -> dict | None:
@@ -72,32 +110,32 @@ def noun_of(label: str) -> str:
     return first if first in NOUNS else ""
 
 
-def put(bus: Client, body: Body, seed: int) -> tuple[dict, float]:
+def put(bus: Client, body: Body, seed: int) -> tuple[ObjectInfo, float]:
     """A fresh world (seeded) with ``body`` alone at ``POSE``, settled: the simulator's
     object and the sim time it settled at."""
     x, y, yaw = POSE
     bus.sim.reset(seed=seed)
     bus.perception.reset_tracks()
-    spawned = msgspec.to_builtins(bus.sim.spawn(x=x, y=y, yaw=yaw, body=body).object)
+    spawned = bus.sim.spawn(x=x, y=y, yaw=yaw, body=body).object
     return spawned, bus.sim.settle(max_time=2.0).sim_time
 
 
-def check_affordances(bus: Client, body: Body, prediction, seed: int) -> dict:
+def check_affordances(bus: Client, body: Body, prediction, seed: int) -> dict[str, Check]:
     """Each behavior acted once on ``body`` put back at ``POSE`` (a fresh world each): per
     behavior the predictor's effect (``prediction``: the affordance service's reply), its
     probability, and the tutor's label of what happened."""
     out = {}
     for k, behavior in enumerate(BEHAVIORS):
         spawned, _ = put(bus, body, seed + k)
-        act = bus.sim.act(behavior=behavior, object=spawned["id"], timeout=120)
+        act = bus.sim.act(behavior=behavior, object=spawned.id, timeout=120)
         bus.sim.settle(max_time=2.0)
         probabilities = prediction.behaviors[behavior]
         best = max(range(len(probabilities)), key=lambda i: probabilities[i])
-        out[behavior] = {
-            "predicted": prediction.effects[best],
-            "probability": float(probabilities[best]),
-            "observed": act.effect,
-        }
+        out[behavior] = Check(
+            predicted=prediction.effects[best],
+            probability=float(probabilities[best]),
+            observed=act.effect,
+        )
     return out
 
 
@@ -107,7 +145,7 @@ def classify_novel(
     instance: str | None = None,
     only: set[str] | None = None,
     act: bool = True,
-) -> list:
+) -> list[Novel]:
     """Every novel object (``only``: those labels) seen, classified and, with ``act``, its
     predicted affordances checked by acting; one entry per object perception saw."""
     bus = Client(session, robot, instance)
@@ -125,28 +163,26 @@ def classify_novel(
         body = msgspec.convert({k: v for k, v in spec.items() if k != "label"}, Body)
         spawned, t0 = put(bus, body, 1000 + k)
         x, y, yaw = POSE
-        request = {"x": x, "y": y, "yaw": yaw, "body": msgspec.to_builtins(body)}
         snap = bus.perception.snapshot(frames=2, min_sim_time=t0, timeout=120).objects
         seen = nearest([o for o in snap if o.presence > 0], (x, y), within=None)
         if seen is None:
             print(f"novel object {spec['label']}: not seen by perception", file=sys.stderr)
             continue
-        answer = msgspec.to_builtins(bus.concept.classify(features=seen.features, timeout=60))
-        entry = {
-            "name": spec["label"],
-            "spec": request,
-            "truth": {"noun": noun_of(spec["label"]),
-                      "adjectives": spawned.get("adjectives", {})},
-            "targets": answer["targets"],
-            "a8": answer["a8"],
-        }  # fmt: skip
-        for name, guess in answer["targets"].get("noun", {}).items():
-            print(f"novel {spec['label']:<18} noun ({name}): {guess['label']} "
-                  f"({100 * guess['confidence']:.0f} %)")  # fmt: skip
+        answer = bus.concept.classify(features=seen.features, timeout=60)
+        entry = Novel(
+            name=spec["label"],
+            spec=Placed(x=x, y=y, yaw=yaw, body=body),
+            truth=Truth(noun=noun_of(spec["label"]), adjectives=spawned.adjectives),
+            targets=answer.targets,
+            a8=answer.a8,
+        )
+        for name, guess in answer.targets.get("noun", {}).items():
+            print(f"novel {spec['label']:<18} noun ({name}): {guess.label} "
+                  f"({100 * guess.confidence:.0f} %)")  # fmt: skip
         if act:
             prediction = bus.affordance.predict(features=seen.features, timeout=60)
-            entry["affordances"] = check_affordances(bus, body, prediction, 2000 + 10 * k)
-            right = sum(a["predicted"] == a["observed"] for a in entry["affordances"].values())
+            entry.affordances = check_affordances(bus, body, prediction, 2000 + 10 * k)
+            right = sum(a.predicted == a.observed for a in entry.affordances.values())
             print(
                 f"novel {spec['label']:<18} affordances: {right} of {len(BEHAVIORS)} "
                 "predicted effects happened"
@@ -155,17 +191,17 @@ def classify_novel(
     return out
 
 
-def affordance_summary(objects: list, majority: dict[str, str] | None = None) -> dict:
+def affordance_summary(objects: list[Novel], majority: dict[str, str] | None = None) -> dict:
     """Over the objects acted on: predicted effects that happened, per behavior and in
     all; with ``majority`` (behavior -> the effect it had most often in the training run),
     the baseline that always guesses that effect, scored on the same acts."""
     per = {b: {"right": 0, "total": 0, "majority": 0} for b in BEHAVIORS}
     for entry in objects:
-        for behavior, a in entry.get("affordances", {}).items():
-            per[behavior]["right"] += a["predicted"] == a["observed"]
+        for behavior, a in entry.affordances.items():
+            per[behavior]["right"] += a.predicted == a.observed
             per[behavior]["total"] += 1
             if majority:
-                per[behavior]["majority"] += majority.get(behavior) == a["observed"]
+                per[behavior]["majority"] += majority.get(behavior) == a.observed
     out = {key: sum(p[key] for p in per.values()) for key in ("right", "total", "majority")}
     if not majority:
         del out["majority"]
@@ -175,10 +211,9 @@ def affordance_summary(objects: list, majority: dict[str, str] | None = None) ->
 
 
 def majority_effects(bus: Client) -> dict[str, str]:
-    """Per behavior the effect it had most often in the predictor's training run ({} for a
-    model trained before the label counts were kept)."""
+    """Per behavior the effect it had most often in the predictor's training run."""
     behaviors = bus.affordance.info(timeout=30).behaviors
-    return {b: next(iter(meta["labels"])) for b, meta in behaviors.items() if meta.get("labels")}
+    return {b: next(iter(meta.labels)) for b, meta in behaviors.items() if meta.labels}
 
 
 def first_worker(session: zenoh.Session, config) -> str | None:
@@ -210,7 +245,8 @@ def cmd_novel(session: zenoh.Session, config) -> int:
     path = Path(config.data_dir) / "novel.json"
     tmp = path.with_suffix(".json.tmp")
     summary = affordance_summary(objects, majority_effects(Client(session, config.robot)))
-    tmp.write_text(json.dumps({"objects": objects, "affordances": summary}, indent=1))
+    doc = {"objects": objects, "affordances": summary}
+    tmp.write_bytes(msgspec.json.format(msgspec.json.encode(doc), indent=1))
     tmp.replace(path)
     baseline = ""
     if "majority" in summary:

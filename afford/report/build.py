@@ -1,21 +1,20 @@
 """``afford report``: the thesis's tables regenerated from a stored run, beside its numbers.
 
-Reads the run's interactions from the affordance service (the store's owner, over the
-bus) and result files from the models folders (``--models``, default the data folder's
-``models/``; on two hosts, name both services' folders): the newest affordance
-evaluations (``models/evaluation-<hash>-seed<k>.json``, Table 4.1 with one file per
-seed), the concept results of the same run (``models/concept-<hash>-seed<k>.json``), the
-concept model itself (for the SOM map and the cost curves), and, when the main job made
-them, the novel-object answers (``novel.json``, Tables 4.7 and 4.9). Writes
-``index.html`` and PNG figures (matplotlib) to the output folder. Every stochastic table
-shows the mean and the spread over the seeds found.
+A bus client like any other: the run's interactions and its evaluations come from the
+affordance service (``interactions``, ``evaluations``: Table 4.1, one per fold seed), the
+learned results and the figures drawn from the model from the concept service
+(``results``), wherever each runs and whatever folder it keeps them in. From the data
+folder of the command itself come what the experiment's own commands wrote there: the
+novel-object answers (``novel.json``, Tables 4.7 and 4.9), the benchmarks' JSON (label
+repeatability, plan success, names kept, the odd one out). Writes ``index.html`` and PNG
+figures (matplotlib) to the output folder. Every stochastic table shows the mean and the
+spread over the seeds found.
 """
 
 from __future__ import annotations
 
 import html
 import json
-import pickle
 from collections import Counter
 from pathlib import Path
 
@@ -25,7 +24,8 @@ from afford.report import extras as report_extras
 from afford.report import tool_use as report_tools
 from afford.report import verbs as report_verbs
 from afford.report import words as report_words
-from afford.report.html import mean_sd, newest_group, table_html
+from afford.report.html import mean_sd, table_html
+from bus_schema.affordance import Evaluation
 from bus_schema.errors import RpcError
 from bus_schema.sim import BEHAVIORS, EFFECTS
 from services.common.client import Client
@@ -35,10 +35,9 @@ THESIS = Path(__file__).with_name("assets") / "thesis_figures.json"
 
 
 class Report:
-    def __init__(self, data_dir: Path, out: Path, client: Client, models: list[Path] | None = None):
+    def __init__(self, data_dir: Path, out: Path, client: Client):
         self.data = Path(data_dir)
         self.client = client
-        self.models = [Path(m) for m in models] if models else [self.data / "models"]
         self.out = Path(out)
         self.out.mkdir(parents=True, exist_ok=True)
         self.thesis = json.loads(THESIS.read_text())
@@ -46,6 +45,15 @@ class Report:
         self.figures: list[str] = []
 
     # --- helpers ----------------------------------------------------------------------
+
+    def evaluations(
+        self, kind: str = "hand", selection: str = "relief", by_object: bool = False
+    ) -> list[Evaluation]:
+        """The affordance service's newest evaluations of that kind, one per fold seed."""
+        reply = self.client.affordance.evaluations(
+            kind=kind, selection=selection, by_object=by_object, timeout=60
+        )
+        return reply.evaluations
 
     def section(self, title: str, *parts: str) -> None:
         self.sections.append(f"<h2>{html.escape(title)}</h2>" + "".join(parts))
@@ -69,7 +77,7 @@ class Report:
         counts = {b: Counter() for b in BEHAVIORS}
         unseen = 0
         for item in items:
-            if item.truth.get("unseen"):
+            if item.truth.unseen:
                 unseen += 1
                 continue
             counts[item.behavior][item.label] += 1
@@ -98,48 +106,42 @@ class Report:
         self.section("Data set", text, table_html(["behavior", *EFFECTS, "total"], rows), fig_html)
 
     def table_4_1(self) -> None:
-        evals = newest_group(self.models, "evaluation")
+        evals = self.evaluations()
         thesis = self.thesis["table_4_1_effect_prediction_5fold_pct"]
         if not evals:
             self.section("Table 4.1: effect prediction", "<p>No evaluation yet.</p>")
             return
-        grouped = newest_group(self.models, "evaluation-object")
-        ablation = newest_group(self.models, "evaluation-geometry")
+        grouped = self.evaluations(by_object=True)
+        ablation = self.evaluations(selection="geometry")
         ceiling_path = self.data / "label_repeatability.json"
         ceiling = json.loads(ceiling_path.read_text()) if ceiling_path.exists() else None
         rows = []
         for b in BEHAVIORS:
-            runs = [e["behaviors"].get(b) for e in evals if b in e["behaviors"]]
+            runs = [e.behaviors[b] for e in evals if b in e.behaviors]
             if not runs:
                 rows.append([b, "not evaluated"] + [""] * 8)
                 continue
             t = thesis.get(b, {})
-            labels = evals[0].get("labels", {}).get(b, {})
-            total = sum(labels.values()) or 1
-            top = ", ".join(
-                f"{k} {100 * v / total:.0f}"
-                for k, v in sorted(labels.items(), key=lambda kv: -kv[1])
-            )
-            by_object = [e["behaviors"][b]["avg"] for e in grouped if b in e["behaviors"]]
+            by_object = [e.behaviors[b].avg for e in grouped if b in e.behaviors]
             rows.append(
                 [
                     b,
-                    runs[0]["samples"],
-                    top or "–",
-                    mean_sd([r["avg"] for r in runs]),
-                    mean_sd([r["max"] for r in runs]),
-                    mean_sd([r["min"] for r in runs]),
+                    runs[0].samples,
+                    label_shares(evals[0].labels.get(b, {})),
+                    mean_sd([r.avg for r in runs]),
+                    mean_sd([r.max for r in runs]),
+                    mean_sd([r.min for r in runs]),
                     mean_sd(by_object),
                     f"{ceiling['repeatability'][b]:.1f}" if ceiling else "–",
                     f"{t.get('avg')}/{t.get('max')}/{t.get('min')}",
-                    "yes" if np.mean([r["avg"] for r in runs]) >= t.get("avg", 90) else "no",
+                    "yes" if np.mean([r.avg for r in runs]) >= t.get("avg", 90) else "no",
                 ]
             )
         if ablation:
             for row in rows:
-                runs = [e["behaviors"].get(row[0]) for e in ablation if row[0] in e["behaviors"]]
-                row.append(mean_sd([r["avg"] for r in runs]) if runs else "–")
-        seeds = ", ".join(str(e["seed"]) for e in evals)
+                runs = [e.behaviors[row[0]] for e in ablation if row[0] in e.behaviors]
+                row.append(mean_sd([r.avg for r in runs]) if runs else "–")
+        seeds = ", ".join(str(e.seed) for e in evals)
         note = (
             f"ceiling: label repeatability, {ceiling['placements']} placements nudged "
             f"{'4 ways' if ceiling['directions'] == 4 else 'once'} "
@@ -171,26 +173,16 @@ class Report:
     def table_4_1_uniform(self) -> None:
         """Table 4.1 of the uniform run beside the margin run's (``afford run --uniform``,
         or ``afford collect --full --uniform`` and ``afford evaluate --run ...``)."""
-        flat = newest_group(self.models, "evaluation-uniform")
+        flat = self.evaluations("uniform")
         if not flat:
             return
-        flat_object = newest_group(self.models, "evaluation-uniform-object")
-        margin = newest_group(self.models, "evaluation")
-        margin_object = newest_group(self.models, "evaluation-object")
+        groups = (flat, self.evaluations("uniform", by_object=True), self.evaluations(),
+                  self.evaluations(by_object=True))  # fmt: skip
         rows = []
         for b in BEHAVIORS:
-            cells = []
-            for group in (flat, flat_object, margin, margin_object):
-                values = [e["behaviors"][b]["avg"] for e in group if b in e["behaviors"]]
-                cells.append(mean_sd(values))
-            labels = flat[0].get("labels", {}).get(b, {})
-            total = sum(labels.values()) or 1
-            top = ", ".join(
-                f"{k} {100 * v / total:.0f}"
-                for k, v in sorted(labels.items(), key=lambda kv: -kv[1])
-            )
-            rows.append([b, top or "–", *cells])
-        seeds = ", ".join(str(e["seed"]) for e in flat)
+            cells = [mean_sd([e.behaviors[b].avg for e in g if b in e.behaviors]) for g in groups]
+            rows.append([b, label_shares(flat[0].labels.get(b, {})), *cells])
+        seeds = ", ".join(str(e.seed) for e in flat)
         self.section(
             "Table 4.1 without the placements' margins (uniform placements)",
             table_html(
@@ -203,18 +195,27 @@ class Report:
                     "margins by object %",
                 ],
                 rows,
-                f"Run {flat[0]['run']}: the same number of placements drawn uniformly over the "
+                f"Run {flat[0].run}: the same number of placements drawn uniformly over the "
                 "table in front of the robot with no margin to the arms' reach "
                 f"(sim/uniform.py); 5-fold CV, fold seeds {seeds}",
             ),  # fmt: skip
         )
 
+    def concepts(self):
+        """The concept service's newest results (one per seed) and figures; (None, why)
+        when it does not answer."""
+        try:
+            return self.client.concept.results(timeout=300), ""
+        except RpcError as exc:
+            return None, str(exc)
+
     # --- the page ---------------------------------------------------------------------
 
     def build(self) -> Path:
-        concepts = newest_group(self.models, "concept")
+        concepts, why = self.concepts()
+        records = concepts.records if concepts else []
         try:
-            run, _, items = iter_run(self.client.affordance, concepts[0]["run"] if concepts else "")
+            run, _, items = iter_run(self.client.affordance, records[0].run if records else "")
             items = list(items)
         except RpcError as exc:  # no store, no run, or no affordance service up
             raise FileNotFoundError(exc.message) from None
@@ -223,19 +224,18 @@ class Report:
         report_extras.relief_families(self, items)
         self.table_4_1()
         self.table_4_1_uniform()
-        model = None
-        if concepts:
-            with open(Path(concepts[0]["_dir"]) / concepts[0]["file"], "rb") as handle:
-                model = pickle.load(handle)
-            report_verbs.verbs(self, concepts, model)
-            report_verbs.table_4_2(self, concepts, model)
-            report_verbs.distances(self, concepts, model)
-            report_words.words(self, concepts)
-            report_words.word_prototypes(self, concepts)
-            report_words.relative(self, concepts)
-            report_words.adverbs(self, concepts)
+        if records:
+            figures = concepts.figures
+            report_verbs.verbs(self, records, figures)
+            report_verbs.table_4_2(self, records, figures)
+            report_verbs.distances(self, records, figures)
+            report_words.words(self, records)
+            report_words.word_prototypes(self, records)
+            report_words.relative(self, records)
+            report_words.adverbs(self, records)
         else:
-            self.section("Concepts", "<p>No concepts learned yet (`afford learn`).</p>")
+            text = why or "none learned yet (`afford learn`)"
+            self.section("Concepts", f"<p>No concepts: {html.escape(text)}.</p>")
         report_words.novel(self)
         report_extras.plan_success(self)
         report_tools.tool_pushes(self)
@@ -260,14 +260,21 @@ class Report:
         return index
 
 
-def confusion_figure(evals: list[dict]):
+def label_shares(labels: dict[str, int]) -> str:
+    """A behavior's labels as shares in %, the commonest first ("–" when none)."""
+    total = sum(labels.values()) or 1
+    ranked = sorted(labels.items(), key=lambda kv: -kv[1])
+    return ", ".join(f"{k} {100 * v / total:.0f}" for k, v in ranked) or "–"
+
+
+def confusion_figure(evals: list[Evaluation]):
     """Table 4.1's out-of-fold confusion matrices, per behavior, rows normalised."""
     import matplotlib.pyplot as plt
     from sklearn.metrics import ConfusionMatrixDisplay
 
     fig, axes = plt.subplots(2, 3, figsize=(14, 9))
     for ax, b in zip(axes.ravel(), BEHAVIORS, strict=True):
-        counts = sum(np.array(e["confusion"].get(b, np.zeros((8, 8))), float) for e in evals)
+        counts = sum(np.array(e.confusion.get(b, np.zeros((8, 8))), float) for e in evals)
         seen = counts.sum(axis=1) > 0  # the labels this behavior gave at all
         shown = [k for k, e in enumerate(EFFECTS) if seen[k] or counts[:, k].sum() > 0]
         matrix = counts[np.ix_(shown, shown)]
@@ -284,13 +291,13 @@ def confusion_figure(evals: list[dict]):
     return fig
 
 
-def cmd_report(session, config, output=None, models=None) -> int:
+def cmd_report(session, config, output=None) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
     out = Path(output or Path(config.data_dir) / "report")
     try:
-        index = Report(Path(config.data_dir), out, Client(session, config.robot), models).build()
+        index = Report(Path(config.data_dir), out, Client(session, config.robot)).build()
     except FileNotFoundError as exc:
         print(f"afford report: {exc}")
         return 1

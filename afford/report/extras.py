@@ -51,11 +51,11 @@ def placement_map(report, items) -> None:
     colours = dict(zip(EFFECTS, plt.get_cmap("tab10").colors, strict=False))
     fig, axes = plt.subplots(2, 3, figsize=(13, 8.5), sharex=True, sharey=True)
     for ax, behavior in zip(axes.ravel(), BEHAVIORS, strict=True):
-        mine = [i for i in items if i.behavior == behavior and i.truth.get("before")]
+        mine = [i for i in items if i.behavior == behavior and i.truth.before is not None]
         for effect in EFFECTS:
-            points = np.array(
-                [i.truth["before"]["pos"][:2] for i in mine if i.label == effect]
-            ).reshape(-1, 2)
+            points = np.array([i.truth.before.pos[:2] for i in mine if i.label == effect]).reshape(
+                -1, 2
+            )
             if len(points):
                 ax.scatter(points[:, 1], points[:, 0], s=9, color=colours[effect], label=effect)
         ax.set_title(f"{behavior} ({len(mine)})", fontsize=9)
@@ -89,7 +89,7 @@ def relief_families(report, items) -> None:
     families = [family(n) for n in LAYOUT]
     rows, matrix = [], []
     for behavior in BEHAVIORS:
-        mine = [i for i in items if i.behavior == behavior and not i.truth.get("unseen")]
+        mine = [i for i in items if i.behavior == behavior and not i.truth.unseen]
         y = np.array([i.label for i in mine])
         if len(mine) < 6 or len(set(y)) < 2:
             continue
@@ -130,8 +130,10 @@ def kinect_frame(report) -> None:
     """The Kinect's RGB frame now, with perception's boxes projected into it."""
     from bus_schema import keys
     from bus_schema.arrays import decode_array
-    from bus_schema.errors import RpcError
+    from bus_schema.calibration import Transform
+    from bus_schema.errors import BadRequest, RpcError
     from services.common.client import get_latched
+    from services.common.transform import transform_matrix
 
     client = report.client
     try:
@@ -140,7 +142,12 @@ def kinect_frame(report) -> None:
     except RpcError as exc:
         report.section("What the Kinect sees", f"<p>No frame: {html.escape(exc.message)}.</p>")
         return
-    transform = get_latched(client.session, keys.calibration_transform(client.robot), 5.0)
+    try:
+        matrix = transform_matrix(
+            get_latched(client.session, keys.calibration_transform(client.robot), Transform, 5.0)
+        )
+    except BadRequest:
+        matrix = None
     rgb = decode_array(grab.rgb, "rgb", dtype="uint8", shape=(None, None, 3))
     import matplotlib.pyplot as plt
 
@@ -149,8 +156,7 @@ def kinect_frame(report) -> None:
     ax.set_axis_off()
     k = grab.info
     drawn = 0
-    if transform and transform.get("valid"):
-        matrix = np.array(transform["camera_to_robot"], dtype=float).reshape(4, 4)
+    if matrix is not None:
         to_camera = np.linalg.inv(matrix)
         for obj in snap.objects:
             if obj.presence <= 0:

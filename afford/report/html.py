@@ -1,30 +1,10 @@
-"""Small helpers of the report: finding the newest group of result files, HTML tables."""
+"""Small helpers of the report: HTML tables and their cells."""
 
 from __future__ import annotations
 
 import html
-import json
-import re
-from pathlib import Path
 
 import numpy as np
-
-
-def newest_group(models: Path | list[Path], prefix: str) -> list[dict]:
-    """The files ``<prefix>-<hash>-seed<k>.json`` of the newest hash, one per seed, found
-    in any of the ``models`` folders; each record gets ``_dir``, the folder it came from."""
-    pattern = re.compile(rf"^{re.escape(prefix)}-[0-9a-f]{{16}}-seed\d+\.json$")
-    folders = [models] if isinstance(models, Path) else models
-    files = [
-        p for folder in folders for p in folder.glob(f"{prefix}-*-seed*.json")
-        if pattern.match(p.name)
-    ]  # fmt: skip
-    files.sort(key=lambda p: p.stat().st_mtime)
-    if not files:
-        return []
-    newest = files[-1].name.rsplit("-seed", 1)[0]
-    group = [p for p in files if p.name.rsplit("-seed", 1)[0] == newest]
-    return [{**json.loads(p.read_text()), "_dir": str(p.parent)} for p in sorted(group)]
 
 
 def mean_sd(values: list[float]) -> str:

@@ -1,7 +1,7 @@
 """The report's section on pushes with a held tool (thesis 5.1's tool sentences).
 
-From the tool run's evaluations (``models/evaluation-tools[-object]-<hash>-seed<k>.json``,
-``afford learn`` writes them when a tool run was collected), the tool pushes' label
+From the tool run's evaluations (the affordance service's ``evaluations`` of kind
+``tools``: ``afford learn`` makes them when a tool run was collected), the tool pushes' label
 repeatability (``label_repeatability.json``'s ``tools``, ``bench_labels.py --tools``) and
 the planner's far-object benchmark (``tool_plan.json``, ``afford demo --tools N``).
 """
@@ -13,14 +13,14 @@ import json
 
 import numpy as np
 
-from afford.report.html import mean_sd, newest_group, table_html
+from afford.report.html import mean_sd, table_html
 from bus_schema.sim import TOOL_BEHAVIORS
 
 TITLE = "Pushes with a held tool (5.1)"
 
 
 def tool_pushes(report) -> None:
-    evals = newest_group(report.models, "evaluation-tools")
+    evals = report.evaluations("tools")
     if not evals:
         report.section(
             TITLE,
@@ -28,29 +28,29 @@ def tool_pushes(report) -> None:
             "<code>afford learn</code>.</p>",
         )
         return
-    grouped = newest_group(report.models, "evaluation-tools-object")
-    ablation = newest_group(report.models, "evaluation-tools-geometry")
+    grouped = report.evaluations("tools", by_object=True)
+    ablation = report.evaluations("tools", selection="geometry")
     path = report.data / "label_repeatability.json"
     ceiling = json.loads(path.read_text()).get("tools") if path.exists() else None
     rows, bars = [], []
     for b in TOOL_BEHAVIORS:
-        runs = [e["behaviors"][b]["avg"] for e in evals if b in e["behaviors"]]
-        labels = evals[0].get("labels", {}).get(b, {})
+        runs = [e.behaviors[b].avg for e in evals if b in e.behaviors]
+        labels = evals[0].labels.get(b, {})
         total = sum(labels.values())
         if not runs or not total:
             rows.append([b, total, "–", "not evaluated", "–", "–", "–", "–"])
             continue
         chance = 100 * max(labels.values()) / total
-        by_object = [e["behaviors"][b]["avg"] for e in grouped if b in e["behaviors"]]
+        by_object = [e.behaviors[b].avg for e in grouped if b in e.behaviors]
         top = ", ".join(f"{k} {100 * v / total:.0f}" for k, v in
                         sorted(labels.items(), key=lambda kv: -kv[1]))  # fmt: skip
         cap = ceiling["repeatability"].get(b) if ceiling else None
-        pose = [e["behaviors"][b]["avg"] for e in ablation if b in e["behaviors"]]
+        pose = [e.behaviors[b].avg for e in ablation if b in e.behaviors]
         rows.append([b, total, top, mean_sd(runs), mean_sd(by_object), f"{chance:.1f}",
                      "–" if cap is None else f"{cap:.1f}", mean_sd(pose)])  # fmt: skip
         bars.append((b, float(np.mean(runs)), float(np.mean(by_object)) if by_object else 0.0,
                      chance, cap))  # fmt: skip
-    seeds = ", ".join(str(e["seed"]) for e in evals)
+    seeds = ", ".join(str(e.seed) for e in evals)
     note = (
         f"ceiling: label repeatability of {ceiling['placements']} of the tool run's "
         "placements nudged 5 mm and 0.05 rad (benchmarks/bench_labels.py --tools)"

@@ -7,6 +7,14 @@ from __future__ import annotations
 import json
 
 from afford.report.html import guess, mean_sd, table_html
+from bus_schema.concept import (
+    AdverbLearned,
+    AdverbsLearned,
+    ConceptRecord,
+    RelativeLearned,
+    Skipped,
+    WordFigure,
+)
 from bus_schema.sim import BEHAVIORS, EFFECTS
 
 #: the word models in the report's columns: the thesis's three, then past it the naming
@@ -19,27 +27,28 @@ def _name(source: str, target: str) -> str:
     return f"{source}{suffix}" if source == "S" else f"{source}-{suffix}"
 
 
-def words(report, concepts: list[dict]) -> None:
+def words(report, concepts: list[ConceptRecord]) -> None:
     thesis = report.thesis["table_4_4_adjective_accuracy_5fold_pct"]
     nouns = report.thesis["noun_accuracy_5fold_pct"]
     rows = []
     for target in ("edgy-round", "short-tall", "thin-thick", "noun"):
         for source in WORD_INPUTS:
             name = _name(source, target)
-            cells = [c["results"]["words"].get(f"{name}:{target}", {}) for c in concepts]
-            if not any("avg" in cell for cell in cells):
+            found = [c.learned.words.get(f"{name}:{target}") for c in concepts]
+            cells = [cell for cell in found if isinstance(cell, WordFigure)]
+            if not cells:
                 continue
-            chosen = [c["results"].get("naming", {}).get(target, {}) for c in concepts]
-            picked = sum(ch.get("model") == name for ch in chosen)
-            held = [ch.get("held_out") for ch in chosen if ch.get("model") == name]
+            chosen = [c.learned.naming.get(target) for c in concepts]
+            held = [ch.held_out for ch in chosen if ch is not None and ch.model == name]
+            picked = len(held)
             mark = f"{picked} of {len(concepts)}" if picked else ""
             if held:
                 mark += f" (held out {mean_sd(held)})"
             source_thesis = nouns if target == "noun" else thesis[target]
             rows.append([
                 target if source == WORD_INPUTS[0] else "", name,
-                mean_sd([cell.get("avg") for cell in cells]),
-                mean_sd([cell.get("by_object") for cell in cells]),
+                mean_sd([cell.avg for cell in cells]),
+                mean_sd([cell.by_object for cell in cells]),
                 source_thesis.get(name, "–"), mark,
             ])  # fmt: skip
     report.section(
@@ -58,18 +67,18 @@ def words(report, concepts: list[dict]) -> None:
     )
 
 
-def word_prototypes(report, concepts: list[dict]) -> None:
-    ours = concepts[0]["results"]["adjective_prototypes"]
+def word_prototypes(report, concepts: list[ConceptRecord]) -> None:
+    ours = concepts[0].prototypes
     t45 = report.thesis["table_4_5_adjective_prototypes_A48"]
     rows = []
     for adjective in t45:
-        mine = ours.get("A48", {}).get(adjective, {})
+        mine = ours.adjectives_a48.get(adjective, {})
         rows.append([adjective, "ours", *(mine.get(b, "") for b in BEHAVIORS)])
         rows.append(["", "thesis", *(t45[adjective].get(b, "") for b in BEHAVIORS)])
     t46 = report.thesis["table_4_6_adjective_prototypes_A8"]
-    rows8 = [[a, ours.get("A8", {}).get(a, ""), t46[a]] for a in t46]
+    rows8 = [[a, ours.adjectives_a8.get(a, ""), t46[a]] for a in t46]
     t48 = report.thesis["table_4_8_noun_prototypes"]
-    mine = concepts[0]["results"]["noun_prototypes"]
+    mine = ours.nouns
     columns = list(next(iter(t48.values())).keys())
     noun_rows = []
     for noun in t48:
@@ -85,32 +94,29 @@ def word_prototypes(report, concepts: list[dict]) -> None:
     )  # fmt: skip
 
 
-def _learned(report, concepts: list[dict], key: str, title: str) -> list[dict]:
-    """The seeds' ``key`` figures that were learned; none: the section says why not."""
-    found = [c["results"].get(key, {}) for c in concepts]
-    learned = [r for r in found if r and "skipped" not in r]
+def _learned(report, found: list, kind: type, title: str) -> list:
+    """The seeds' figures of ``kind`` that were learned; none: the section says why not."""
+    learned = [r for r in found if isinstance(r, kind)]
     if not learned:
-        why = next((r["skipped"] for r in found if r.get("skipped")), "not learned")
+        why = next((r.why for r in found if isinstance(r, Skipped)), "not learned")
         report.section(title, f"<p>Not learned: {why}.</p>")
     return learned
 
 
-def relative(report, concepts: list[dict]) -> None:
+def relative(report, concepts: list[ConceptRecord]) -> None:
     """Relative adjectives (thesis 5.1, Figure 5.1): per pair, the affordance + spatial
     model (AS) against the appearance baseline (P), over pairs and on novel pairs."""
-    learned = _learned(report, concepts, "relative", "Relative adjectives (5.1)")
+    found = [c.learned.relative for c in concepts]
+    learned = _learned(report, found, RelativeLearned, "Relative adjectives (5.1)")
     if not learned:
         return
     rows = []
-    for pair in learned[0]:
-        word = pair.split("-")[1]
-        row = [pair, f"more {word}"]
+    for pair, first in learned[0].pairs.items():
+        row = [pair, f"more {pair.split('-')[1]}"]
         for name in ("AS", "P"):
-            row.append(mean_sd([r[pair][name]["avg"] for r in learned]))
-            row.append(mean_sd([r[pair][name]["novel_pairs"] for r in learned]))
-        row.append(
-            f"{learned[0][pair]['AS']['pairs']:.0f} / {learned[0][pair]['AS']['novel_tested']:.0f}"
-        )
+            row.append(mean_sd([r.pairs[pair][name].avg for r in learned]))
+            row.append(mean_sd([r.pairs[pair][name].novel_pairs for r in learned]))
+        row.append(f"{first['AS'].pairs:.0f} / {first['AS'].novel_tested:.0f}")
         rows.append(row)
     headers = ["pair", "asks", "AS %", "AS novel pairs %", "P %", "P novel pairs %",
                "pairs / novel tested"]  # fmt: skip
@@ -127,31 +133,34 @@ def relative(report, concepts: list[dict]) -> None:
     )
 
 
-def adverbs(report, concepts: list[dict]) -> None:
+def adverbs(report, concepts: list[ConceptRecord]) -> None:
     """Adverbs (thesis 5.1): per moving behavior and pair, the words' counts, chance, the
     A48 and appearance (S) models and the appearance-without-the-behavior baseline
     (S-all), stratified and by object, and the ceiling where bench_labels measured it."""
-    learned = _learned(report, concepts, "adverbs", "Adverbs (5.1)")
+    found = [c.learned.adverbs for c in concepts]
+    learned = _learned(report, found, AdverbsLearned, "Adverbs (5.1)")
     if not learned:
         return
     path = report.data / "label_repeatability.json"
     ceiling = json.loads(path.read_text()).get("adverbs", {}) if path.exists() else {}
     rows, bars = [], []
-    for behavior, pairs in learned[0].items():
+    for behavior, pairs in learned[0].behaviors.items():
         for pair, first in pairs.items():
-            counts = ", ".join(f"{w} {n}" for w, n in sorted(first["counts"].items()))
-            row = [behavior, pair, counts, f"{first['chance']:.1f}"]
-            if "skipped" in first:
-                rows.append([*row, *(["–"] * 6), first["skipped"]])
+            counts = ", ".join(f"{w} {n}" for w, n in sorted(first.counts.items()))
+            row = [behavior, pair, counts, f"{first.chance:.1f}"]
+            if not isinstance(first, AdverbLearned):
+                rows.append([*row, *(["–"] * 6), first.why])
                 continue
+            each = [r.behaviors[behavior][pair] for r in learned]
+            each = [e for e in each if isinstance(e, AdverbLearned)]
             for name in ("A48", "S", "S-all"):
-                for how in ("avg", "by_object"):
-                    row.append(mean_sd([r[behavior][pair][name][how] for r in learned]))
+                row.append(mean_sd([e.models[name].avg for e in each]))
+                row.append(mean_sd([e.models[name].by_object for e in each]))
             share = ceiling.get(behavior, {}).get(pair)
             rows.append([*row, "–" if share is None else f"{share:.1f}"])
-            mean = {n: sum(r[behavior][pair][n]["avg"] for r in learned) / len(learned)
+            mean = {n: sum(e.models[n].avg for e in each) / len(each)
                     for n in ("A48", "S", "S-all")}  # fmt: skip
-            bars.append((f"{behavior}\n{pair}", first["chance"], mean, share))
+            bars.append((f"{behavior}\n{pair}", first.chance, mean, share))
     headers = ["behavior", "pair", "words (seed 0)", "chance %", "A48 %", "A48 by object %",
                "S %", "S by object %", "S-all %", "S-all by object %", "ceiling %"]  # fmt: skip
     where = (

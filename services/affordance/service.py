@@ -17,7 +17,6 @@ import time
 from collections import Counter
 from pathlib import Path
 
-import msgspec
 import numpy as np
 
 from bus_schema import affordance as msg
@@ -25,6 +24,8 @@ from bus_schema.affordance import is_tools_run, is_uniform_run
 from bus_schema.errors import BadRequest, NotFound, RequestError
 from bus_schema.sim import BEHAVIORS, EFFECTS, TOOL_BEHAVIORS
 from core import parallel
+from services.affordance import evaluation
+from services.affordance.evaluation import confusion_matrix, label_counts
 from services.affordance.store import ExperienceStore, StoreError, StoreFull, default_path
 from services.common.experience import from_record, to_record
 from services.common.models import load_newest, save, save_json, why_not
@@ -39,14 +40,6 @@ def _learners():
     return model
 
 
-def confusion_matrix(truth: list[str], predicted: list[str]) -> list[list[int]]:
-    """Counts, rows the true effect, columns the predicted one, both in EFFECTS order."""
-    matrix = np.zeros((len(EFFECTS), len(EFFECTS)), dtype=int)
-    for t, p in zip(truth, predicted, strict=True):
-        matrix[EFFECTS.index(t), EFFECTS.index(p)] += 1
-    return matrix.tolist()
-
-
 def training_data(items) -> tuple[dict[str, tuple], str]:
     """Per behavior (features, labels, object names) of the interactions, and a hash of
     what the learners see. A learner sees what perception saw and the tutor's label, and
@@ -57,7 +50,7 @@ def training_data(items) -> tuple[dict[str, tuple], str]:
     by_behavior: dict[str, tuple[list, list, list]] = {}
     digest = hashlib.sha256()
     for item in items:
-        if item.truth.get("unseen"):  # perception never saw the object: no features
+        if item.truth.unseen:  # perception never saw the object: no features
             continue
         by_behavior.setdefault(item.behavior, ([], [], []))
         by_behavior[item.behavior][0].append(item.before)
@@ -67,11 +60,6 @@ def training_data(items) -> tuple[dict[str, tuple], str]:
     order = [b for b in BEHAVIORS + TOOL_BEHAVIORS if b in by_behavior]  # A48's block order
     data = {b: tuple(np.array(v) for v in by_behavior[b]) for b in order}
     return data, digest.hexdigest()[:16]
-
-
-def label_counts(y: np.ndarray) -> dict[str, int]:
-    labels, counts = np.unique(y, return_counts=True)
-    return {str(k): int(v) for k, v in zip(labels, counts, strict=True)}
 
 
 class Affordance:
@@ -106,6 +94,7 @@ class Affordance:
                 msg.Interactions: self.handle_interactions,
                 msg.Train: self.handle_train,
                 msg.Evaluate: self.handle_evaluate,
+                msg.Evaluations: self.handle_evaluations,
                 msg.Predict: self.handle_predict,
                 msg.PredictMany: self.handle_predict_many,
                 msg.PredictTools: self.handle_predict_tools,
@@ -297,30 +286,26 @@ class Affordance:
                 avg=float(np.mean(pct)), max=max(pct), min=min(pct), folds=pct, samples=len(y)
             )
             confusion[behavior] = confusion_matrix(list(y), predicted)
-        # kept for the report: the table, each behavior's confusion matrix (truth x predicted)
-        record = {
-            "run": run,
-            "data_hash": data_hash,
-            "folds": req.folds,
-            "seed": req.seed,
-            "selection": req.selection,
-            "by_object": req.by_object,
-            "labels": {b: label_counts(y) for b, (_, y, _) in data.items()},
-            "seconds": time.perf_counter() - started,
-            "behaviors": {b: msgspec.to_builtins(s) for b, s in out.items()},
-            "skipped": skipped,
-            "confusion": confusion,
-            "effects": list(EFFECTS),
-        }
-        tag = (
-            ("-tools" if is_tools_run(run) else "")
-            + ("-uniform" if is_uniform_run(run) else "")
-            + ("" if req.selection == "relief" else f"-{req.selection}")
-            + ("-object" if req.by_object else "")
+        record = msg.Evaluation(
+            run=run,
+            data_hash=data_hash,
+            folds=req.folds,
+            seed=req.seed,
+            selection=req.selection,
+            by_object=req.by_object,
+            labels={b: label_counts(y) for b, (_, y, _) in data.items()},
+            seconds=time.perf_counter() - started,
+            behaviors=out,
+            skipped=skipped,
+            confusion=confusion,
         )
-        path = self.models_dir / f"evaluation{tag}-{data_hash}-seed{req.seed}.json"
-        save_json(path, record)
+        evaluation.keep(self.models_dir, record)  # `evaluations` serves it
         return msg.EvaluateReply(run=run, behaviors=out, skipped=skipped)
+
+    def handle_evaluations(self, req: msg.Evaluations) -> msg.EvaluationsReply:
+        return msg.EvaluationsReply(
+            evaluations=evaluation.newest(self.models_dir, req, self.node.log)
+        )
 
     def _predictors(self) -> dict:
         with self.lock:
@@ -396,5 +381,14 @@ class Affordance:
             model=meta["file"],
             run=meta["run"],
             data_hash=meta["data_hash"],
-            behaviors=meta["behaviors"],
+            behaviors={
+                b: msg.BehaviorInfo(
+                    samples=v["samples"],
+                    labels=v["labels"],
+                    selected=v["selected"],
+                    params=v["params"],
+                    constant=v["constant"] or "",
+                )
+                for b, v in meta["behaviors"].items()
+            },
         )

@@ -22,9 +22,12 @@ import time
 from collections.abc import Iterator
 from pathlib import Path
 
+import msgspec
 import numpy as np
 
-from core.experience import Interaction, write_csv, write_parquet
+from core.experience import Interaction, Truth, write_csv, write_parquet
+
+TRUTH = msgspec.json.Decoder(Truth)  # a stored interaction's ground truth
 
 #: The schema this code reads and writes (``PRAGMA user_version``).
 SCHEMA_VERSION = 1
@@ -151,7 +154,7 @@ class ExperienceStore:
                         item.label,
                         _blob(item.before),
                         _blob(item.after),
-                        json.dumps(item.truth),
+                        msgspec.json.encode(item.truth).decode(),
                         _blob(item.samples),
                         time.time(),
                     ),
@@ -203,7 +206,7 @@ class ExperienceStore:
                 label=r[5],
                 before=np.frombuffer(r[6], "<f8"),
                 after=np.frombuffer(r[7], "<f8"),
-                truth=json.loads(r[8]),
+                truth=TRUTH.decode(r[8]),
                 samples=samples.reshape(-1, 8),
             )
 

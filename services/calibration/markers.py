@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from core.urdf import Urdf
+from services.common.transform import Pinhole
 
 HIGH, LOW = 120, 70  # channel thresholds (0-255) for a marker's colour
 MIN_PIXELS = 12
@@ -26,12 +27,12 @@ def detect(
     rgb: np.ndarray,
     depth_mm: np.ndarray,
     colors: dict[str, tuple],
-    intrinsics: dict,
+    intrinsics: Pinhole,
     radius: float,
 ) -> dict[str, np.ndarray]:
     """Camera-frame centres (m) of the markers seen in one registered RGB + depth frame.
 
-    intrinsics: fx, fy, cx, cy in pixels (from the Kinect's info port)."""
+    intrinsics: the Kinect's (its info port's CameraInfo)."""
     found = {}
     channels = [rgb[..., i].astype(np.int16) for i in range(3)]
     for name, color in colors.items():
@@ -45,7 +46,7 @@ def detect(
         z = np.median(depth_mm[rows, cols]) / 1000.0
         u, v = cols.mean(), rows.mean()
         k = intrinsics
-        surface = np.array([(u - k["cx"]) * z / k["fx"], (v - k["cy"]) * z / k["fy"], z])
+        surface = np.array([(u - k.cx) * z / k.fx, (v - k.cy) * z / k.fy, z])
         found[name] = surface + radius * surface / np.linalg.norm(surface)
     return found
 

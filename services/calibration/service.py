@@ -21,6 +21,7 @@ from bus_schema import keys
 from bus_schema.arrays import decode_array
 from bus_schema.codec import encode
 from bus_schema.errors import BadRequest, RequestError
+from bus_schema.vision import KinectInfo
 from services.calibration.markers import Kinematics, detect, robust_fit
 from services.common.client import Client, get_latched, relay
 from services.common.node import Node
@@ -69,7 +70,7 @@ class Calibration:
                     f"`poses[{i}]` must be [hand 0|1, x, y, z], got {pose}", f"poses[{i}]"
                 )
         self._refuse_unless_clear()
-        intrinsics = self._query(self.kinect_info)["info"]
+        intrinsics = self._kinect_info().info
         camera, robot, seen = [], [], {m: 0 for m in MARKERS}
         for hand, x, y, z in poses:
             self.sim.reach(hand="rl"[int(hand)], x=x, y=y, z=z)
@@ -144,9 +145,13 @@ class Calibration:
             code="conflict",
         )
 
-    def _query(self, key: str) -> dict:
-        """The value another service serves on a queryable (the Kinect's info)."""
-        value = get_latched(self.node.session, key, timeout=10.0)
+    def _kinect_info(self) -> KinectInfo:
+        """What the Kinect serves on its info queryable (its intrinsics)."""
+        key = self.kinect_info
+        try:
+            value = get_latched(self.node.session, key, KinectInfo, timeout=10.0)
+        except BadRequest as exc:
+            raise RequestError(f"{key} serves no KinectInfo: {exc}", code="unavailable") from None
         if value is None:
             raise RequestError(f"nothing is served on {key}; is the Kinect up?", code="unavailable")
         return value

@@ -4,6 +4,7 @@ returns its reply Struct) and the plain ``call`` under it; Error replies are rai
 
 from __future__ import annotations
 
+import functools
 import time
 from collections.abc import Callable
 from typing import Any, TypeVar
@@ -12,7 +13,7 @@ import msgspec
 import zenoh
 
 from bus_schema import keys, registry
-from bus_schema.codec import encode
+from bus_schema.codec import Codec, encode
 from bus_schema.errors import Error, RequestError, RpcError
 from bus_schema.rpc import op_name
 from services.common.bus import close_session, open_session
@@ -48,13 +49,20 @@ def call_raw(session: zenoh.Session, key: str, payload: bytes, timeout: float = 
     raise RpcError(Error(code="unavailable", message=why), key)
 
 
-def get_latched(session: zenoh.Session, key: str, timeout: float = 2.0) -> dict | None:
-    """What the queryable on ``key`` serves (state late joiners need), decoded; None if
-    nothing answers within ``timeout`` seconds."""
+def get_latched(session: zenoh.Session, key: str, type_: Any, timeout: float = 2.0) -> Any:
+    """What the queryable on ``key`` serves (state late joiners need) decoded as ``type_``
+    (a message Struct; ``Any`` for whatever it is, as the CLI's ``get`` prints it); None if
+    nothing answers within ``timeout`` seconds. Raises BadRequest naming the first bad
+    field when the value served is not a ``type_``."""
     for reply in session.get(key, timeout=timeout):
         if reply.ok is not None:
-            return msgspec.msgpack.decode(reply.ok.payload.to_bytes())
+            return _codec(type_).decode(reply.ok.payload.to_bytes())
     return None
+
+
+@functools.cache
+def _codec(type_: Any) -> Codec:
+    return Codec(type_, finite=type_ is not Any)
 
 
 def call(

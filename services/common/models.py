@@ -18,8 +18,10 @@ import json
 import logging
 import os
 import pickle
+import re
 from pathlib import Path
 
+import msgspec
 import psutil
 
 
@@ -39,8 +41,32 @@ def save(path: Path, model) -> None:
 
 
 def save_json(path: Path, record) -> None:
-    """Write ``record`` as JSON to ``path`` whole or not at all."""
-    _write(path, json.dumps(record, indent=1).encode())
+    """Write ``record`` (a typed struct, or plain JSON data) as JSON to ``path`` whole or
+    not at all."""
+    _write(path, msgspec.json.format(msgspec.json.encode(record), indent=1))
+
+
+def newest_group(folder: Path, prefix: str, run: str = "") -> list[Path]:
+    """The files ``<prefix>-<hash>-seed<k>.json`` in ``folder`` of the hash written last
+    (of a record of ``run``, when given): one result per seed of the newest data (the
+    report's mean and spread)."""
+    pattern = re.compile(rf"^{re.escape(prefix)}-[0-9a-f]{{16}}-seed\d+\.json$")
+    files = [p for p in folder.glob(f"{prefix}-*-seed*.json") if pattern.match(p.name)]
+    if run:
+        files = [p for p in files if _run_of(p) == run]
+    files.sort(key=lambda p: p.stat().st_mtime)
+    if not files:
+        return []
+    newest = files[-1].name.rsplit("-seed", 1)[0]
+    return sorted(p for p in files if p.name.rsplit("-seed", 1)[0] == newest)
+
+
+def _run_of(path: Path) -> str | None:
+    """The ``run`` a JSON record names (None when it cannot be read)."""
+    try:
+        return json.loads(path.read_text()).get("run")
+    except (OSError, ValueError, AttributeError):
+        return None
 
 
 def remove_partial(folder: Path, log: logging.Logger) -> int:

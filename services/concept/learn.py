@@ -134,13 +134,13 @@ def instances_of(items) -> list[Instance]:
     seen: dict[tuple[str, int], Instance] = {}
     for item in items:
         key = (item.object, item.placement)
-        if key not in seen and not item.truth.get("unseen"):
+        if key not in seen and not item.truth.unseen:
             seen[key] = Instance(
                 item.object,
                 item.placement,
                 np.asarray(item.before),
-                item.truth.get("noun", ""),
-                item.truth.get("adjectives", {}),
+                item.truth.noun,
+                item.truth.adjectives,
             )
     return list(seen.values())
 
@@ -186,7 +186,7 @@ def learn(
     """The whole pass over a run's ``items`` (interactions); see the module docstring.
     ``catalogue``: object name -> (shape, true extents) for the relative adjectives' tutor
     (none: they are skipped, and the results say why)."""
-    items = [i for i in items if not i.truth.get("unseen")]
+    items = [i for i in items if not i.truth.unseen]
     if len(items) < 2 * folds:
         raise ValueError(
             f"{len(items)} interactions: too few to learn concepts from (`afford collect` more)"

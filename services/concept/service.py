@@ -2,8 +2,9 @@
 
 ``learn`` fetches a run's interactions from the affordance service (the experience store's
 owner, over the bus) and asks it for every noun instance's A48 and A8 vectors; the model goes to
-``<data_dir>/models/concept-<run hash>-seed<k>.pkl`` beside a ``.json`` with every figure the
-report prints. The newest model is loaded at start.
+``<data_dir>/models/concept-<run hash>-seed<k>.pkl`` beside a ``.json`` record of every
+figure (``ConceptRecord``), which ``results`` serves with the figures drawn from the model
+(the report's, over the bus). The newest model is loaded at start.
 """
 
 from __future__ import annotations
@@ -14,18 +15,19 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+import msgspec
 import numpy as np
 
 from bus_schema import concept as msg
 from bus_schema.errors import BadRequest, NotFound, RequestError, RpcError
-from bus_schema.sim import BEHAVIORS
 from core import parallel
 from core.vocabulary import PAIR_OF as ADJECTIVES
 from services.common.bus import live_instances
 from services.common.client import Client
 from services.common.experience import iter_run
-from services.common.models import load_newest, save, save_json, why_not
+from services.common.models import load_newest, newest_group, save, save_json, why_not
 from services.common.node import Node
+from services.concept import results
 from services.concept.prototypes import TABLE_COLUMNS
 
 if TYPE_CHECKING:
@@ -65,6 +67,7 @@ class Concept:
                 msg.Categorise: self.handle_categorise,
                 msg.Compare: self.handle_compare,
                 msg.Adverbs: self.handle_adverbs,
+                msg.Results: self.handle_results,
             },
         )
 
@@ -180,34 +183,42 @@ class Concept:
             ) from None
         data_hash = digest.hexdigest()[:16]
         stem = f"concept-{data_hash}-seed{req.seed}"
-        meta = {
-            "file": f"{stem}.pkl",
-            "run": run,
-            "data_hash": data_hash,
-            "seed": req.seed,
-            "trials": req.trials,
-            "epochs": req.epochs,
-            "learned_at": time.time(),
-            "results": report_data(model),
-        }
-        save(self.models_dir / meta["file"], model)  # the pickle whole, then its record
-        save_json(self.models_dir / f"{stem}.json", meta)
+        reply = results.learn_reply(model, f"{stem}.pkl", run)
+        record = msg.ConceptRecord(
+            file=reply.model, run=run, data_hash=data_hash, seed=req.seed, trials=req.trials,
+            epochs=req.epochs, learned_at=time.time(), learned=reply,
+            prototypes=results.prototype_tables(model),
+        )  # fmt: skip
+        save(self.models_dir / record.file, model)  # the pickle whole, then its record
+        save_json(self.models_dir / f"{stem}.json", record)
         with self.lock:
-            self.model, self.meta = model, meta
-        return msg.LearnReply(
-            model=meta["file"],
-            run=run,
-            counts=model.counts,
-            soms=model.soms,
-            svl=model.svl,
-            best_som=model.best_som,
-            distance_accuracy=model.distance_accuracy,
-            words=model.word_accuracy,
-            seconds=model.seconds,
-            relative=model.relative_accuracy,
-            adverbs=model.adverb_accuracy,
-            naming=model.naming,
-        )
+            self.model, self.meta = model, {"file": record.file}
+        return reply
+
+    def handle_results(self, req: msg.Results) -> msg.ResultsReply:
+        records = []
+        for path in newest_group(self.models_dir, "concept", run=req.run):
+            try:
+                records.append(msgspec.json.decode(path.read_bytes(), type=msg.ConceptRecord))
+            except (OSError, msgspec.DecodeError, msgspec.ValidationError) as exc:
+                self.node.log.warning("skipping the concept record %s: %s", path.name, exc)
+        records.sort(key=lambda r: r.seed)
+        if not req.figures or not records:
+            return msg.ResultsReply(records=records)
+        model, problem = self._model_of(records[0].file)
+        figures = results.figures(model) if model is not None else None
+        return msg.ResultsReply(records=records, figures=figures, problem=problem)
+
+    def _model_of(self, file: str):
+        """The model saved as ``file`` (the one served when it is that), and why not."""
+        with self.lock:
+            if self.model is not None and self.meta.get("file") == file:
+                return self.model, ""
+        model, _, problem = load_newest(
+            self.models_dir, file.replace(".pkl", ".json"), _learner().ConceptModel,
+            self.node.log,
+        )  # fmt: skip
+        return model, problem or ("" if model is not None else f"no model {file}")
 
     def handle_categories(self, _: msg.Categories) -> msg.CategoriesReply:
         model = self._current()
@@ -221,7 +232,7 @@ class Concept:
                 )
                 for c in p.categories
             ],
-            soms=model.soms,
+            soms=results.soms(model),
         )
 
     def handle_prototype(self, req: msg.Prototype) -> msg.PrototypeReply:
@@ -335,42 +346,3 @@ class Concept:
                 for pair, by_source in found.items()
             },
         )
-
-
-def report_data(model: learner.ConceptModel) -> dict:
-    """Every figure of a learned model the report prints, as plain JSON."""
-    ep = model.effect_prototypes
-    out = {
-        "counts": model.counts,
-        "soms": model.soms,
-        "svl": model.svl,
-        "best_som": model.best_som,
-        "distance_accuracy": model.distance_accuracy,
-        "words": model.word_accuracy,
-        "seconds": model.seconds,
-        "effect_prototypes": {c: ep.string(c, TABLE_COLUMNS) for c in ep.categories},
-        "effect_clusters": {
-            "k": ep.clusters.k,
-            "mdl": ep.clusters.mdl,
-            "centres": ep.clusters.centres.tolist(),
-            "symbols": ep.cluster_symbols,
-        },
-        "noun_prototypes": {
-            c: model.noun_prototypes.string(c, TABLE_COLUMNS)
-            for c in model.noun_prototypes.categories
-        },
-        "adjective_prototypes": {},
-        "relative": model.relative_accuracy,
-        "adverbs": model.adverb_accuracy,
-        "naming": model.naming,
-    }
-    for source, protos in model.adjective_prototypes.items():
-        table = {}
-        for adjective in protos.categories:
-            row = protos.string(adjective)["all"]
-            if source == "A48":  # 6 behaviors x 8 effects, as Table 4.5
-                table[adjective] = {b: row[8 * i : 8 * i + 8] for i, b in enumerate(BEHAVIORS)}
-            else:
-                table[adjective] = row
-        out["adjective_prototypes"][source] = table
-    return out

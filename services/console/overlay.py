@@ -14,6 +14,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from services.common.transform import Pinhole
+
 #: m: a stream box this near the box a label was made for is that label's object, when
 #: perception's track id changed in between (half the smallest catalogue object's size)
 RELABEL_RADIUS = 0.05
@@ -30,7 +32,7 @@ def box_corners(box: Sequence[float]) -> np.ndarray:
 
 
 def project(
-    points: np.ndarray, camera_to_robot: np.ndarray, intrinsics: Mapping[str, float]
+    points: np.ndarray, camera_to_robot: np.ndarray, intrinsics: Pinhole
 ) -> np.ndarray | None:
     """Pixels (n x 2: u right, v down) of robot-frame points; None when any point is
     behind the camera or too near it (1 cm) to project."""
@@ -39,8 +41,8 @@ def project(
     cam = homogeneous @ robot_to_camera.T
     if (cam[:, 2] < 0.01).any():
         return None
-    u = intrinsics["fx"] * cam[:, 0] / cam[:, 2] + intrinsics["cx"]
-    v = intrinsics["fy"] * cam[:, 1] / cam[:, 2] + intrinsics["cy"]
+    u = intrinsics.fx * cam[:, 0] / cam[:, 2] + intrinsics.cx
+    v = intrinsics.fy * cam[:, 1] / cam[:, 2] + intrinsics.cy
     return np.c_[u, v]
 
 
@@ -112,7 +114,7 @@ def overlay(
     objects: Sequence[tuple[int, Sequence[float]]],
     labels: Mapping[int, Label],
     camera_to_robot: np.ndarray | None,
-    intrinsics: Mapping[str, float] | None,
+    intrinsics: Pinhole | None,
 ) -> list[dict]:
     """What the page draws per stream object: its track id, the 8 projected corners
     (``corners``: [[u, v], ...], empty when it cannot be projected: no calibration yet),

@@ -18,7 +18,6 @@ from collections import deque
 from collections.abc import Callable
 from pathlib import Path
 
-import msgspec
 import numpy as np
 import zenoh
 
@@ -29,11 +28,11 @@ from bus_schema.errors import RpcError
 from bus_schema.experiment import Progress
 from bus_schema.perception import Objects
 from bus_schema.planner import PlannerProgress
-from bus_schema.vision import DepthFrame, RgbFrame
+from bus_schema.vision import CameraInfo, DepthFrame, RgbFrame
 from services.common import stats
-from services.common.client import Client, get_latched
+from services.common.client import Client
 from services.common.node import Node
-from services.common.transform import transform_matrix
+from services.common.transform import fetch_transform, transform_of
 from services.console import images
 from services.console.overlay import Label, Labeller, overlay
 
@@ -69,7 +68,7 @@ class Feed:
         self.raw: dict[str, bytes | None] = {"rgb": None, "depth": None}
         self.jpeg: dict[str, tuple[int, float, bytes] | None] = {"rgb": None, "depth": None}
         self.boxes: tuple[int, list[dict]] = (0, [])
-        self.intrinsics: dict | None = None
+        self.intrinsics: CameraInfo | None = None
         self.transform: np.ndarray | None = None
         self.labeller = Labeller()
         self._subs: dict[str, zenoh.Subscriber] = {}
@@ -141,15 +140,16 @@ class Feed:
         self._wake.set()
 
     def _on_transform(self, sample: zenoh.Sample) -> None:
-        self._set_transform(msgspec.msgpack.decode(sample.payload.to_bytes()))
+        matrix = transform_of(
+            sample.payload.to_bytes(), self.keys["transform"], self.console.node.log
+        )
+        if matrix is not None:
+            self.transform = matrix
 
     def _fetch_transform(self) -> None:
-        latched = get_latched(self.console.node.session, self.keys["transform"])
-        if latched is not None:
-            self._set_transform(latched)
-
-    def _set_transform(self, message: dict) -> None:
-        matrix = transform_matrix(message)
+        matrix = fetch_transform(
+            self.console.node.session, self.keys["transform"], self.console.node.log
+        )
         if matrix is not None:
             self.transform = matrix
 
@@ -202,7 +202,7 @@ class Feed:
             else:
                 frame = DEPTH.decode(raw)
                 image = images.depth_colour(decode_array(frame.depth, "depth", dtype="uint16"))
-            self.intrinsics = msgspec.structs.asdict(frame.info)
+            self.intrinsics = frame.info
             self.jpeg[kind] = (frame.header.seq, frame.header.sim_time, images.jpeg(image))
 
 

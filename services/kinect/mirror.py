@@ -18,6 +18,7 @@ import pkgutil
 import numpy as np
 import pybullet as pb  # GLMirror's: a client of it holds ~30 MB, so Mirror makes none
 
+from bus_schema.sim import Scene, SceneBody, ScenePart, StateMsg
 from core.urdf import Urdf, pose_matrix
 from services.kinect.model import KinectModel, view_matrix
 from services.kinect.raycast import Hits, Raycaster, Shape, load_obj
@@ -43,9 +44,9 @@ def make_mirror(model: KinectModel, renderer: str = "raycast"):
     return GLMirror(model, use_egl=renderer == "egl")
 
 
-def part_shape(part: dict, color, meshes: dict) -> Shape:
-    """A scene part (``ScenePart`` as a map) as a ray-cast Shape."""
-    shape, dims, rgb = part["shape"], part["dims"], tuple(color[:3])
+def part_shape(part: ScenePart, color, meshes: dict) -> Shape:
+    """A scene part as a ray-cast Shape."""
+    shape, dims, rgb = part.shape, part.dims, tuple(color[:3])
     if shape == "box":
         return Shape("box", tuple(dims[:3]), rgb)
     if shape == "sphere":
@@ -53,7 +54,7 @@ def part_shape(part: dict, color, meshes: dict) -> Shape:
     if shape == "cylinder":
         return Shape("cylinder", (dims[0], dims[1] / 2), rgb)
     if shape == "mesh":
-        return Shape("mesh", (), rgb, _mesh(meshes, part["path"], dims[0]))
+        return Shape("mesh", (), rgb, _mesh(meshes, part.path, dims[0]))
     raise ValueError(f"no ray-cast shape for a {shape!r} part")
 
 
@@ -105,31 +106,31 @@ class Mirror:
         self._behind: tuple[tuple, Hits] | None = None  # (scenery and camera, its hits)
         log.info("renderer: %s", self.renderer_name)
 
-    def rebuild(self, scene: dict) -> None:
-        """Replace every body by those of a scene description (a decoded map)."""
+    def rebuild(self, scene: Scene) -> None:
+        """Replace every body by those of a scene description."""
         self.bodies.clear()
         self.parts.clear()
         self.linked.clear()
         scenery = 0
         self._scenery = tuple(
-            (spec["name"], tuple(spec["pose"]["pos"]), tuple(spec["pose"]["orn"]))
-            for spec in scene["bodies"]
-            if spec["kind"] == "scenery"
+            (spec.name, tuple(spec.pose.pos), tuple(spec.pose.orn))
+            for spec in scene.bodies
+            if spec.kind == "scenery"
         )
-        for spec in scene["bodies"]:
-            if spec["kind"] == "object":
-                key = spec["id"]
+        for spec in scene.bodies:
+            if spec.kind == "object":
+                key = spec.id
             else:
                 scenery -= 1
                 key = scenery  # negative keys: never moved by the state stream
-            self.bodies[key] = pose_matrix(spec["pose"]["pos"], spec["pose"]["orn"])
-            if spec["kind"] == "robot" or (not spec["parts"] and spec["path"]):
-                self.linked[key] = self._urdf(spec["path"], spec.get("scale") or 1.0)
+            self.bodies[key] = pose_matrix(spec.pose.pos, spec.pose.orn)
+            if spec.kind == "robot" or (not spec.parts and spec.path):
+                self.linked[key] = self._urdf(spec.path, spec.scale or 1.0)
             else:
-                color = spec["color"] or [0.7, 0.7, 0.7, 1.0]
+                color = spec.color or [0.7, 0.7, 0.7, 1.0]
                 self.parts[key] = [
-                    (part_shape(p, color, self.meshes), pose_matrix(p["pos"], p["orn"]))
-                    for p in spec["parts"]
+                    (part_shape(p, color, self.meshes), pose_matrix(p.pos, p.orn))
+                    for p in spec.parts
                 ]
 
     def _urdf(self, path: str, scale: float) -> tuple[Urdf, list]:
@@ -139,13 +140,13 @@ class Mirror:
             self.urdfs[key] = (urdf, visual_shapes(urdf, self.meshes))
         return self.urdfs[key]
 
-    def update(self, state: dict) -> None:
-        """Apply a state message (decoded map): object poses and joint angles."""
-        for obj in state["objects"]:
-            if obj["id"] in self.bodies:
-                self.bodies[obj["id"]] = pose_matrix(obj["pos"], obj["orn"])
-        self.joints = dict(state["joints"])
-        self.sim_time = state["header"]["sim_time"]
+    def update(self, state: StateMsg) -> None:
+        """Apply a state message: object poses and joint angles."""
+        for obj in state.objects:
+            if obj.id in self.bodies:
+                self.bodies[obj.id] = pose_matrix(obj.pos, obj.orn)
+        self.joints = dict(state.joints)
+        self.sim_time = state.header.sim_time
 
     def shapes(self, still: bool | None = None) -> list[tuple[Shape, np.ndarray]]:
         """Every shape of the scene with its pose (robot frame) now; ``still``: only the
@@ -220,8 +221,8 @@ class GLMirror:
         self.sim_time = -1.0
         self.projection = model.projection(NEAR, FAR)
 
-    def rebuild(self, scene: dict) -> None:
-        """Replace everything with the bodies of a scene description (a decoded map).
+    def rebuild(self, scene: Scene) -> None:
+        """Replace everything with the bodies of a scene description.
 
         The whole client is reset: removing bodies one by one leaves pybullet's visual
         shapes behind, and a Kinect mirroring thousands of interactions grew by ~0.25 MB
@@ -230,13 +231,13 @@ class GLMirror:
         self.robot = -1
         self.bodies.clear()
         scenery = 0
-        for spec in scene["bodies"]:
-            pose = spec["pose"]
-            if spec["kind"] == "robot":
+        for spec in scene.bodies:
+            pose = spec.pose
+            if spec.kind == "robot":
                 self.robot = pb.loadURDF(
-                    spec["path"],
-                    pose["pos"],
-                    pose["orn"],
+                    spec.path,
+                    pose.pos,
+                    pose.orn,
                     useFixedBase=True,
                     physicsClientId=self.client,
                 )
@@ -246,20 +247,20 @@ class GLMirror:
                 }
                 continue
             body = self._visual_body(spec)
-            if spec["kind"] == "object":
-                self.bodies[spec["id"]] = body
+            if spec.kind == "object":
+                self.bodies[spec.id] = body
             else:
                 scenery -= 1
                 self.bodies[scenery] = body  # negative keys: never moved by the state stream
 
-    def _visual_body(self, spec: dict) -> int:
-        pose = spec["pose"]
-        if not spec["parts"] and spec["path"]:
+    def _visual_body(self, spec: SceneBody) -> int:
+        pose = spec.pose
+        if not spec.parts and spec.path:
             return pb.loadURDF(
-                spec["path"],
-                pose["pos"],
-                pose["orn"],
-                globalScaling=spec["scale"],
+                spec.path,
+                pose.pos,
+                pose.orn,
+                globalScaling=spec.scale,
                 physicsClientId=self.client,
             )
         args: dict[str, list] = {
@@ -273,40 +274,40 @@ class GLMirror:
                 "visualFrameOrientations",
             )
         }
-        meshes = any(p["shape"] == "mesh" for p in spec["parts"])
+        meshes = any(p.shape == "mesh" for p in spec.parts)
         if meshes:
             args["fileNames"], args["meshScales"] = [], []
-        for part in spec["parts"]:
-            shape, dims = part["shape"], part["dims"]
+        for part in spec.parts:
+            shape, dims = part.shape, part.dims
             args["shapeTypes"].append(_GEOM[shape])
             args["radii"].append(dims[0] if shape in ("cylinder", "sphere") else 0.0)
             args["halfExtents"].append(list(dims) if shape == "box" else [0.0, 0.0, 0.0])
             args["lengths"].append(dims[1] if shape == "cylinder" else 0.0)
-            args["visualFramePositions"].append(part["pos"])
-            args["visualFrameOrientations"].append(part["orn"])
+            args["visualFramePositions"].append(part.pos)
+            args["visualFrameOrientations"].append(part.orn)
             if meshes:
-                args["fileNames"].append(part["path"])
+                args["fileNames"].append(part.path)
                 args["meshScales"].append([dims[0]] * 3 if shape == "mesh" else [1.0] * 3)
-        color = spec["color"] or [0.7, 0.7, 0.7, 1.0]
+        color = spec.color or [0.7, 0.7, 0.7, 1.0]
         vis = pb.createVisualShapeArray(
-            rgbaColors=[color] * len(spec["parts"]), physicsClientId=self.client, **args
+            rgbaColors=[color] * len(spec.parts), physicsClientId=self.client, **args
         )
-        return pb.createMultiBody(0, -1, vis, pose["pos"], pose["orn"], physicsClientId=self.client)
+        return pb.createMultiBody(0, -1, vis, pose.pos, pose.orn, physicsClientId=self.client)
 
-    def update(self, state: dict) -> None:
-        """Apply a state message (decoded map): object poses and joint angles."""
-        for obj in state["objects"]:
-            body = self.bodies.get(obj["id"])
+    def update(self, state: StateMsg) -> None:
+        """Apply a state message: object poses and joint angles."""
+        for obj in state.objects:
+            body = self.bodies.get(obj.id)
             if body is not None:
                 pb.resetBasePositionAndOrientation(
-                    body, obj["pos"], obj["orn"], physicsClientId=self.client
+                    body, obj.pos, obj.orn, physicsClientId=self.client
                 )
         if self.robot >= 0:
-            for name, angle in state["joints"].items():
+            for name, angle in state.joints.items():
                 joint = self.robot_joints.get(name)
                 if joint is not None:
                     pb.resetJointState(self.robot, joint, angle, physicsClientId=self.client)
-        self.sim_time = state["header"]["sim_time"]
+        self.sim_time = state.header.sim_time
 
     def cast(self, pose: np.ndarray) -> Rendered:
         """The render from ``pose`` as the ray caster's ``Hits`` are used: ``depth``, ``rgb()``."""

@@ -12,14 +12,14 @@ import time
 from collections import OrderedDict
 from concurrent.futures import Future
 
-import msgspec
 import numpy as np
 
 from bus_schema import keys
 from bus_schema import vision as msg
 from bus_schema.arrays import encode_array
-from bus_schema.codec import encode
+from bus_schema.codec import Codec, encode
 from bus_schema.errors import BadRequest, RequestError
+from bus_schema.sim import Scene, StateMsg
 from services.common import stats
 from services.common.client import get_latched
 from services.common.node import Node
@@ -29,6 +29,8 @@ from services.kinect.model import KinectModel, look_at
 JITTER_MAPS = 16
 RENDER_CACHE = 4  # ideal renders kept by what they show (~2.5 MB each, ~3.4 with RGB)
 NO_RGB = np.zeros((0, 0, 3), dtype=np.uint8)
+SCENE: Codec[Scene] = Codec(Scene)
+STATE: Codec[StateMsg] = Codec(StateMsg)
 
 
 class Kinect:
@@ -50,7 +52,7 @@ class Kinect:
         self.grabs: list[tuple[msg.Grab, Future, float]] = []
         self.pose = look_at(eye, target)
         self.eye, self.target = list(eye), list(target)
-        self._scene: dict | None = None
+        self._scene: Scene | None = None
         self._state: bytes | None = None  # the newest state message, decoded when used
         self._synced: bytes | None = None  # the one the mirror was last brought to
         self._wake = threading.Event()  # a grab came, or a state a pending grab may need
@@ -91,7 +93,11 @@ class Kinect:
     # --- inputs -------------------------------------------------------------------------
 
     def on_scene(self, sample) -> None:
-        self._scene = msgspec.msgpack.decode(sample.payload.to_bytes())
+        try:
+            self._scene = SCENE.decode(sample.payload.to_bytes())
+        except BadRequest as exc:
+            self.node.log.warning("%s: ignoring a bad scene: %s", self.scene_key, exc)
+            return
         self.have_scene.set()
         if self.grabs:
             self._wake.set()
@@ -105,7 +111,11 @@ class Kinect:
 
     def _fetch_scene(self) -> None:
         """Ask the simulator's scene queryable (a late joiner's first scene)."""
-        scene = get_latched(self.node.session, self.scene_key)
+        try:
+            scene = get_latched(self.node.session, self.scene_key, Scene)
+        except BadRequest as exc:
+            self.node.log.warning("%s: ignoring a bad scene: %s", self.scene_key, exc)
+            return
         if scene is not None:
             self._scene = scene
             self.have_scene.set()
@@ -115,32 +125,39 @@ class Kinect:
         raw = self._state
         state = None
         if raw is not None and raw is not self._synced:
-            state = msgspec.msgpack.decode(raw)
+            state = self._decode_state(raw)
             self._synced = raw
-        if state is not None and any(o["id"] not in self.mirror.bodies for o in state["objects"]):
+        if state is not None and any(o.id not in self.mirror.bodies for o in state.objects):
             self._fetch_scene()  # the state names a body the scene publication has not brought
         scene, self._scene = self._scene, None
-        if scene is not None and scene["bodies"] == self._bodies:
+        if scene is not None and scene.bodies == self._bodies:
             scene = None  # the same bodies again (a reset and the same spawn): keep them
         if scene is not None:
-            self._bodies = scene["bodies"]
+            self._bodies = scene.bodies
             with stats.stage("rebuild"):
                 self.mirror.rebuild(scene)
             self._scene_version += 1
             self._applied, self._posed = None, ()  # new bodies: the newest state goes on them
             if state is None and raw is not None:
-                state = msgspec.msgpack.decode(raw)
+                state = self._decode_state(raw)
         if state is not None:
-            content = (state["objects"], state["joints"])
+            content = (state.objects, state.joints)
             if content != self._applied:  # the idle stream repeats a still world's state
                 with stats.stage("sync"):
                     self.mirror.update(state)
                 self._applied = content
                 self._posed = (
-                    tuple((o["id"], *o["pos"], *o["orn"]) for o in state["objects"]),
-                    tuple(sorted(state["joints"].items())),
+                    tuple((o.id, *o.pos, *o.orn) for o in state.objects),
+                    tuple(sorted(state.joints.items())),
                 )
-            self.mirror.sim_time = state["header"]["sim_time"]
+            self.mirror.sim_time = state.header.sim_time
+
+    def _decode_state(self, raw: bytes) -> StateMsg | None:
+        try:
+            return STATE.decode(raw)
+        except BadRequest as exc:
+            self.node.log.warning("ignoring a bad state message: %s", exc)
+            return None
 
     # --- outputs ------------------------------------------------------------------------
 

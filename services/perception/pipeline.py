@@ -18,6 +18,7 @@ import numpy as np
 from scipy.spatial import ConvexHull, QhullError, cKDTree
 
 from core.features import feature_vector
+from services.common.transform import Pinhole
 from services.perception.geometry import dbscan, pca_normals, voxel_down_sample
 
 
@@ -54,7 +55,7 @@ class Detection:
 
 def cloud(
     depth_mm: np.ndarray,
-    intrinsics: dict,
+    intrinsics: Pinhole,
     camera_to_robot: np.ndarray,
     stride: int = 1,
     crop: Settings | None = None,
@@ -66,8 +67,8 @@ def cloud(
     rows, cols = np.nonzero(sub)
     z = sub[rows, cols] / 1000.0
     k = intrinsics
-    x = (cols * stride - k["cx"]) * z / k["fx"]
-    y = (rows * stride - k["cy"]) * z / k["fy"]
+    x = (cols * stride - k.cx) * z / k.fx
+    y = (rows * stride - k.cy) * z / k.fy
     r, t = camera_to_robot[:3, :3], camera_to_robot[:3, 3]
     out = [r[a, 0] * x + r[a, 1] * y + r[a, 2] * z + t[a] for a in range(3)]
     if crop is not None:
@@ -269,7 +270,7 @@ def _rectangle_rms(xy: np.ndarray) -> float:
 
 
 def detect(
-    depth_mm: np.ndarray, intrinsics: dict, camera_to_robot: np.ndarray, settings: Settings
+    depth_mm: np.ndarray, intrinsics: Pinhole, camera_to_robot: np.ndarray, settings: Settings
 ) -> tuple[list[Detection], dict[str, float]]:
     """Objects in one frame, and the time each stage took (ms)."""
     times: dict[str, float] = {}

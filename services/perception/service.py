@@ -10,20 +10,19 @@ from __future__ import annotations
 
 import threading
 
-import msgspec
 import numpy as np
 
 from bus_schema import keys
 from bus_schema import perception as msg
-from bus_schema.arrays import decode_array
 from bus_schema.codec import Codec, encode
 from bus_schema.errors import RequestError
 from bus_schema.vision import DepthFrame
 from core.features import LAYOUT, absent
 from services.common import stats
-from services.common.client import Client, get_latched, relay
+from services.common.client import Client, relay
 from services.common.node import Node
-from services.perception.frames import SHAPE, transform_matrix
+from services.common.transform import Pinhole, fetch_transform, transform_of
+from services.perception.frames import depth_array
 from services.perception.pipeline import Detection, Settings, detect
 from services.perception.tracker import Tracker
 
@@ -63,20 +62,17 @@ class Perception:
     # --- inputs -------------------------------------------------------------------------
 
     def on_transform(self, sample) -> None:
-        self._set_transform(msgspec.msgpack.decode(sample.payload.to_bytes()))
+        self._set_transform(
+            transform_of(sample.payload.to_bytes(), self.transform_key, self.node.log)
+        )
 
-    def _set_transform(self, message: dict) -> None:
-        matrix = transform_matrix(message)
-        if matrix is None:
-            self.node.log.warning("%s: ignoring an invalid transform", self.transform_key)
-            return
-        with self.lock:
-            self.transform = matrix
+    def _set_transform(self, matrix: np.ndarray | None) -> None:
+        if matrix is not None:
+            with self.lock:
+                self.transform = matrix
 
     def _fetch_transform(self) -> None:
-        transform = get_latched(self.node.session, self.transform_key)
-        if transform is not None:
-            self._set_transform(transform)
+        self._set_transform(fetch_transform(self.node.session, self.transform_key, self.node.log))
 
     def on_depth(self, sample) -> None:
         if self._frame is not None:
@@ -86,7 +82,7 @@ class Perception:
 
     # --- processing ---------------------------------------------------------------------
 
-    def process(self, depth: np.ndarray, intrinsics: dict) -> tuple[list[Detection], dict]:
+    def process(self, depth: np.ndarray, intrinsics: Pinhole) -> tuple[list[Detection], dict]:
         if self.transform is None:
             self._fetch_transform()
         with self.lock:
@@ -138,8 +134,8 @@ class Perception:
                 continue
             try:
                 decoded = DEPTH_FRAME.decode(frame)  # the contract's type: names a bad field
-                depth = decode_array(decoded.depth, "depth", dtype="uint16", shape=SHAPE)
-                detections, _ = self.process(depth, msgspec.structs.asdict(decoded.info))
+                depth = depth_array(decoded)
+                detections, _ = self.process(depth, decoded.info)
             except RequestError as exc:
                 self.node.log.debug("frame skipped: %s", exc)
                 continue
@@ -169,9 +165,9 @@ class Perception:
             with stats.stage("grab"):
                 frame = self.kinect.grab(min_sim_time=req.min_sim_time, seed=seed, rgb=False)
             sim_time = frame.sim_time
-            depth = decode_array(frame.depth, "depth", dtype="uint16", shape=SHAPE)
+            depth = depth_array(frame)
             with stats.stage("detect"):
-                detections, times = self.process(depth, msgspec.structs.asdict(frame.info))
+                detections, times = self.process(depth, frame.info)
             for name, ms in times.items():  # the pipeline's own stages, for the profile
                 stats.add_stage(f"detect:{name}", ms / 1e3)
             for obj in self._track(detections):

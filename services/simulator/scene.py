@@ -1,8 +1,10 @@
-"""The scene description of a world: what another process needs to rebuild it."""
+"""The scene description of a world: what another process needs to rebuild it, and the
+poses and joint angles that move it (the scene and state streams' contents)."""
 
 from __future__ import annotations
 
 from bus_schema import sim as msg
+from services.common.bus import make_header
 from sim.objects import parts
 from sim.robot_model import URDF
 from sim.world import World
@@ -69,3 +71,24 @@ def scene_bodies(world: World) -> list[msg.SceneBody]:
             )
         )
     return bodies
+
+
+def object_poses(world: World) -> list[msg.ObjectPose]:
+    """Every object's pose now (its centre of mass's, as pybullet gives it)."""
+    out = []
+    for oid in world.bodies:
+        pos, orn = world.pose(oid)
+        out.append(msg.ObjectPose(id=oid, pos=pos.tolist(), orn=orn.tolist()))
+    return out
+
+
+def scene_message(world: World, source: str, seq: int = 0) -> msg.Scene:
+    """The world's scene as the scene stream carries it (for a renderer fed in-process)."""
+    header = make_header(msg.Scene, seq, source, world.time)
+    return msg.Scene(header=header, bodies=scene_bodies(world))
+
+
+def state_message(world: World, source: str, seq: int = 0) -> msg.StateMsg:
+    """The world's poses and joint angles now, as the state stream carries them."""
+    header = make_header(msg.StateMsg, seq, source, world.time)
+    return msg.StateMsg(header=header, objects=object_poses(world), joints=world.joint_angles())

@@ -20,7 +20,7 @@ from bus_schema.codec import encode
 from bus_schema.errors import BadRequest, NotFound, RequestError
 from services.common import stats
 from services.common.node import Node
-from services.simulator.scene import scene_bodies
+from services.simulator.scene import object_poses, scene_bodies
 from sim import uniform
 from sim.arm import FINGERS_DOWN, Arm
 from sim.interaction import perform, perform_with
@@ -102,11 +102,7 @@ class Simulator:
             self._publish_state()
 
     def _publish_state(self) -> None:
-        poses = []
-        for oid in self.world.bodies:
-            pos, orn = self.world.pose(oid)
-            poses.append(msg.ObjectPose(id=oid, pos=pos.tolist(), orn=orn.tolist()))
-        fields = {"objects": poses, "joints": self.world.joint_angles()}
+        fields = {"objects": object_poses(self.world), "joints": self.world.joint_angles()}
         self.state_pub.publish(sim_time=self.world.time, **fields)
         self._still = (self.world.time, fields)
 
@@ -184,12 +180,12 @@ class Simulator:
                     field="name",
                 )
             return self.catalogue[req.name]
-        body = msgspec.structs.asdict(req.body)  # the contract checked each shape's fields
         shape = req.body.__struct_config__.tag
-        if "size" in body:
-            body["size"] = tuple(body["size"])
+        fields = msgspec.structs.asdict(req.body)  # the spec's keywords, each checked
+        if hasattr(req.body, "size"):
+            fields["size"] = tuple(req.body.size)
         try:
-            return ObjectSpec(name=f"custom-{shape}", shape=shape, **body)
+            return ObjectSpec(name=f"custom-{shape}", shape=shape, **fields)
         except SpecError as exc:  # what the contract cannot know: a path that is not there
             raise BadRequest(str(exc), field=f"body.{exc.field}") from None
 

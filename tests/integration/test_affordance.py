@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from bus_schema.errors import RpcError
+from core.experience import Truth
 from core.features import LAYOUT
 from services.affordance.store import ExperienceStore, Interaction
 from services.common.client import call
@@ -136,7 +137,7 @@ def test_the_store_is_served_over_the_bus(bus, affordance, tmp_path):
         before = np.full(size, float(i))
         return InteractionRecord(
             object=f"obj{i}", placement=0, behavior=behavior, seed=i, label="moved-left",
-            before=before.tolist(), after=(before + 1).tolist(), truth={"noun": "box"},
+            before=before.tolist(), after=(before + 1).tolist(), truth=Truth(noun="box"),
             samples=encode_array(np.arange(16, dtype=float).reshape(2, 8)),
         )  # fmt: skip
 
@@ -155,7 +156,7 @@ def test_the_store_is_served_over_the_bus(bus, affordance, tmp_path):
         and [i.object for i in items] == [f"obj{i}" for i in range(7)]
     )
     assert items[2].after[0] == 3.0 and items[2].effect[5] == 1.0
-    assert items[0].samples.shape == (2, 8) and items[0].truth == {"noun": "box"}
+    assert items[0].samples.shape == (2, 8) and items[0].truth == Truth(noun="box")
     assert list(iter_run(store)[2])[0].samples.shape == (0, 8)  # no series unless asked
     for call_, field, code in (
         (lambda: store.record(run="nope", interaction=record(9)), "run", "not_found"),

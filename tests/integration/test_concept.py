@@ -44,7 +44,7 @@ def learned(stack, start_service, bus):
     assert (concept_dir / "models" / reply["model"]).exists()
     assert not (concept_dir / "experience.sqlite").exists()
     store = ExperienceStore(path)  # the test reads the affordance host's file to check
-    items = [i for i in store.interactions("c") if not i.truth["unseen"]]
+    items = [i for i in store.interactions("c") if not i.truth.unseen]
     store.close()
     return reply, items, path.parent, concept_dir
 
@@ -76,7 +76,8 @@ def ask(learned, bus):
     assert set(reply["distance_accuracy"]) == {"d_mm", "d_pm", "d_e"}
     assert (data_dir / "models" / reply["model"]).exists()
     # adverbs: each moving behavior's moves, the words from the stored pose series
-    adverbs = reply["adverbs"]
+    assert reply["adverbs"]["result"] == "learned", reply["adverbs"]  # or why skipped
+    adverbs = reply["adverbs"]["behaviors"]
     assert set(adverbs) == {"push-left", "push-right", "push-forward", "pull"}, adverbs
     moves = {b: sum(i.behavior == b and i.label in MOVES for i in items) for b in adverbs}
     learned = 0
@@ -84,10 +85,14 @@ def ask(learned, bus):
         for pair, row in pairs.items():
             assert row["n"] == moves[behavior] == sum(row["counts"].values()), (behavior, row)
             assert set(row["counts"]) <= set(pair.split("-"))
-            if "skipped" not in row:
+            assert row["result"] in ("learned", "skipped"), row
+            if row["result"] == "learned":
                 learned += 1
                 for name in ("A48", "S", "S-all"):
-                    assert 0 <= row[name]["avg"] <= 100 and 0 <= row[name]["by_object"] <= 100
+                    score = row["models"][name]
+                    assert 0 <= score["avg"] <= 100 and 0 <= score["by_object"] <= 100
+            else:
+                assert row["why"], row
     assert learned >= 1, adverbs
 
     categories = call(bus, CON, {"op": "categories"})["categories"]
@@ -148,11 +153,13 @@ def write_plan_success(path):
     import json
 
     from afford.experiment.demo import plan_summary
+    from bus_schema.planner import ExecuteReply, TraceStep
 
-    step = {"behavior": "push-left", "planned": "moved-left", "observed": "moved-left"}
-    step["label"] = "moved-left"
-    won = {"success": True, "steps": [step], "replans": 0, "reason": ""}
-    lost = {"success": False, "steps": [], "replans": 0, "reason": "no plan (none found)"}
+    moved = "moved-left"
+    step = TraceStep(behavior="push-left", planned=moved, observed=moved, label=moved,
+                     predicted=[], before=[], after=[], replanned=False)  # fmt: skip
+    won = ExecuteReply(success=True, steps=[step], replans=0, final=[])
+    lost = ExecuteReply(success=False, steps=[], replans=0, final=[], reason="no plan (none found)")
     replies = [won, won, lost]
     doc = {
         "measured": "2026-12-16",
@@ -169,16 +176,22 @@ def report(learned, bus, tmp_path):
 
     matplotlib.use("Agg")
     _, items, affordance_dir, concept_dir = learned
-    models = [affordance_dir / "models", concept_dir / "models"]  # each host's result files
-    write_plan_success(tmp_path / "plan_success.json")
+    # each service keeps its results in its own folder; the report, on a host of its own,
+    # asks them over the bus: its folder holds only what the CLI's commands wrote
+    assert list((affordance_dir / "models").glob("evaluation-*.json"))
+    assert list((concept_dir / "models").glob("concept-*.json"))
+    here = tmp_path / "report-host"
+    here.mkdir()
+    write_plan_success(here / "plan_success.json")
     odd = {"measured": "2026-12-17", "command": "python benchmarks/bench_odd_one_out.py",
            "naming": {"noun": "SNL", "adjective": "SAL"},
            "noun": {"right": 9, "scenes": 10, "chance": 0.25},
            "adjective": {"right": 8, "scenes": 10, "chance": 0.3},
            "all": {"right": 17, "scenes": 20, "chance": 0.275},
            "transcript": '$ afford ask "which one is the odd one out?"\nObject 2 ...'}  # fmt: skip
-    (tmp_path / "odd_one_out_s.json").write_text(json.dumps(odd))
-    index = Report(tmp_path, tmp_path / "report", Client(bus), models).build()
+    (here / "odd_one_out_s.json").write_text(json.dumps(odd))
+    index = Report(here, here / "report", Client(bus)).build()
+    assert not (here / "models").exists()
     page = index.read_text()
     plans = page.split("Plan success (3.6, 4.4)</h2>")[1].split("<h2>")[0]
     assert "2/3 (67 %)" in plans and "of the oracle" in plans and "no plan 1" in plans
@@ -191,16 +204,16 @@ def report(learned, bus, tmp_path):
     pngs = ("labels.png", "confusion.png", "som.png", "prototypes.png", "costs.png")
     pngs += ("placements.png", "relief.png", "kinect.png", "adverbs.png")
     for png in pngs:
-        assert (tmp_path / "report" / png).stat().st_size > 1000
+        assert (here / "report" / png).stat().st_size > 1000
     for title in ("Where each behavior was tried", "ReliefF by feature family", "Provenance"):
         assert title in page
     assert "box(es) drawn" in page and "0 box(es) drawn" not in page  # the Kinect frame's
     images = page.count("<img ")
     tables = page.count("</table>")
-    csvs = sorted(p.name for p in (tmp_path / "report").glob("table-*.csv"))
+    csvs = sorted(p.name for p in (here / "report").glob("table-*.csv"))
     assert len(csvs) == tables and f'href="{csvs[-1]}"' in page  # every table as CSV
     assert browser_check(index) == f"images {images}, broken 0: "
-    broken = tmp_path / "report" / "relief.png"  # a broken image is found
+    broken = here / "report" / "relief.png"  # a broken image is found
     broken.write_bytes(b"\x89PNG\r\n\x1a\n" + bytes(range(256)) * 8)  # a header, then junk
     assert browser_check(index) == f"images {images}, broken 1: relief.png"
     assert "99.9" in page  # the thesis's Type-II figure beside ours

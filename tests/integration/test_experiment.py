@@ -214,7 +214,7 @@ def check_load_run(endpoint: str, path, env, n: int) -> None:
     slot = frame.attrs["layout"].index("pos_x")
     stored = np.array([items[k].effect[slot] for k in keys])
     assert np.array_equal(frame["effect.pos_x"].to_numpy(), stored)  # the store's, exactly
-    assert list(frame["noun"]) == [items[k].truth["noun"] for k in keys]
+    assert list(frame["noun"]) == [items[k].truth.noun for k in keys]
 
     parquet = path.parent / "p.parquet"
     done = subprocess.run(

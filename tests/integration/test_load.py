@@ -11,7 +11,6 @@ import threading
 import time
 from collections import Counter
 
-import msgspec
 import pytest
 
 from afford.experiment.collect import preset_objects
@@ -85,10 +84,10 @@ def test_a_collection_on_two_workers_holds_under_four_flat_out_clients(router, b
 
         client = Client(bus)
         sim = client.sim
-        placements = msgspec.to_builtins(sim.placements(seed=0, timeout=900).placements)
+        placements = sim.placements(seed=0, timeout=900).placements
         chosen = []
         for name in preset_objects(sim.catalogue().objects, OBJECTS):
-            chosen += [p for p in placements if p["name"] == name and p["reachable"]][:PLACEMENTS]
+            chosen += [p for p in placements if p.name == name and p.reachable][:PLACEMENTS]
         tasks = plan(chosen, 0)
         client.affordance.begin_run(run="load", layout=LAYOUT, config={})
         for instance in (None, "w2"):

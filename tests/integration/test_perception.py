@@ -141,9 +141,10 @@ def test_an_id_survives_the_hand_passing_in_front(bus, stack):
 
 
 def renders(bus) -> int:
+    from bus_schema.vision import KinectInfo
     from services.common.client import get_latched
 
-    return get_latched(bus, "icub/kinect/info")["renders"]
+    return get_latched(bus, "icub/kinect/info", KinectInfo).renders
 
 
 def test_an_unwatched_stack_renders_only_what_snapshots_grab(bus, stack):

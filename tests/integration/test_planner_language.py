@@ -5,10 +5,12 @@ ambiguity, a sentence mixing a question and a command, and bad requests."""
 
 from __future__ import annotations
 
+import json
 import os
 import threading
 
 import msgpack
+import msgspec
 import numpy as np
 import pytest
 
@@ -351,22 +353,23 @@ def test_novel_objects_are_seen_classified_and_acted_on(stack):
     with pytest.raises(ValueError, match="no novel object"):
         novel.classify_novel(stack, "icub", only={"box-teapot"})
     objects = novel.classify_novel(stack, "icub", only={"box-die", "mesh-duck"})
-    assert [e["name"] for e in objects] == ["box-die", "mesh-duck"]  # the duck is seen
-    assert [e["truth"]["noun"] for e in objects] == ["box", ""]
+    assert [e.name for e in objects] == ["box-die", "mesh-duck"]  # the duck is seen
+    assert [e.truth.noun for e in objects] == ["box", ""]
     for entry in objects:
         # the thesis's three, the naming candidate on both, and A48 + manner (adverbs learned)
-        assert set(entry["targets"]["noun"]) == {"A48-NL", "A8-NL", "SNL", "AS-NL", "A48M-NL"}
-        assert list(entry["affordances"]) == list(BEHAVIORS)
-        for check in entry["affordances"].values():
-            assert check["predicted"] in EFFECTS and check["observed"] in EFFECTS
-            assert 0.0 < check["probability"] <= 1.0
+        assert set(entry.targets["noun"]) == {"A48-NL", "A8-NL", "SNL", "AS-NL", "A48M-NL"}
+        assert list(entry.affordances) == list(BEHAVIORS)
+        for check in entry.affordances.values():
+            assert check.predicted in EFFECTS and check.observed in EFFECTS
+            assert 0.0 < check.probability <= 1.0
     majority = novel.majority_effects(Client(stack))
     assert set(majority) == set(BEHAVIORS) and set(majority.values()) <= set(EFFECTS)
     summary = novel.affordance_summary(objects, majority)
-    right = sum(a["predicted"] == a["observed"] for e in objects for a in e["affordances"].values())
+    right = sum(a.predicted == a.observed for e in objects for a in e.affordances.values())
     assert summary["total"] == 12 and summary["right"] == right
     assert 0 <= summary["majority"] <= 12
-    html = "".join(report_words.novel_affordances({"objects": objects, "affordances": summary}))
+    doc = json.loads(msgspec.json.encode({"objects": objects, "affordances": summary}))
+    html = "".join(report_words.novel_affordances(doc))  # the report reads novel.json
     assert f"{right} of 12" in html and "Predicted affordances of novel objects" in html
 
 

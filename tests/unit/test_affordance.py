@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from core import relief
+from core.experience import TruePose, Truth
 from core.features import LAYOUT
 from core.relief import selection as relief_selection
 from services.affordance.model import (
@@ -126,7 +127,7 @@ def test_the_learners_see_perceptions_features_and_nothing_of_the_truth():
 
     rng = np.random.default_rng(0)
 
-    def item(k: int, truth: dict) -> Interaction:
+    def item(k: int, truth: Truth) -> Interaction:
         features = rng.normal(size=len(LAYOUT))
         return Interaction(run="r", object=f"o{k % 3}", placement=k, behavior="push-left",
                            seed=k, label="moved-left" if k % 2 else "no-change",
@@ -134,14 +135,15 @@ def test_the_learners_see_perceptions_features_and_nothing_of_the_truth():
                            samples=np.zeros((1, 8)))  # fmt: skip
 
     items = [
-        item(k, {"before": {"pos": [0.1 * k, 0, 0]}, "reached": bool(k % 2)}) for k in range(6)
+        item(k, Truth(before=TruePose(pos=[0.1 * k, 0, 0], orn=[0, 0, 0, 1]), reached=bool(k % 2)))
+        for k in range(6)
     ]
     data, digest = training_data(items)
     x, y, objects = data["push-left"]
     assert x.shape == (6, len(LAYOUT)) and np.array_equal(x, [i.before for i in items])
-    poisoned = [dataclasses.replace(i, truth={"reached": "x", "noun": "ball"}) for i in items]
+    poisoned = [dataclasses.replace(i, truth=Truth(reached=True, noun="ball")) for i in items]
     assert training_data(poisoned)[1] == digest  # the truth changes nothing they see
-    unseen = [*items, item(9, {"unseen": True})]
+    unseen = [*items, item(9, Truth(unseen=True))]
     assert len(training_data(unseen)[0]["push-left"][1]) == 6
 
 
@@ -155,7 +157,7 @@ def test_the_behaviors_keep_the_order_of_a48s_blocks_whatever_the_store_order():
     names = sorted([*BEHAVIORS, TOOL_BEHAVIORS[0]])
     items = [
         Interaction(run="r", object="o", placement=k, behavior=b, seed=k, label="no-change",
-                    before=np.full(len(LAYOUT), k), after=np.zeros(len(LAYOUT)), truth={},
+                    before=np.full(len(LAYOUT), k), after=np.zeros(len(LAYOUT)), truth=Truth(),
                     samples=np.zeros((1, 8)))
         for k, b in enumerate(names)
     ]  # fmt: skip

@@ -103,29 +103,46 @@ def test_the_main_job_runs_the_thesis_size_set_by_default_on_two_workers(monkeyp
 
 
 def test_the_learn_summary_line_of_the_adverbs():
-    from afford.experiment.learn import adverb_summary
+    """The learner's adverb figures, typed as the concept port sends them (learned or
+    skipped, tagged), then summed up in the line ``afford learn`` prints."""
+    import msgspec
 
-    learned = {
+    from afford.experiment.learn import adverb_summary
+    from bus_schema.concept import AdverbSkipped, AdverbsLearned, Skipped
+    from services.concept.results import adverbs_of
+
+    found = {
         "push-left": {
-            "near-far": {"n": 317, "chance": 57.7, "A48": {"avg": 70.4, "by_object": 63.2},
+            "near-far": {"n": 317, "counts": {"near": 183, "far": 134}, "chance": 57.7,
+                         "A48": {"avg": 70.4, "by_object": 63.2},
                          "S": {"avg": 75.4, "by_object": 66.0},
                          "S-all": {"avg": 72.2, "by_object": 66.6}},
-            "smoothly-jerkily": {"n": 317, "chance": 100.0, "skipped": "0 examples"},
+            "smoothly-jerkily": {"n": 317, "counts": {"smoothly": 317}, "chance": 100.0,
+                                 "skipped": "0 examples"},
         },
         "pull": {},
     }  # fmt: skip
+    learned = adverbs_of(found)
+    assert isinstance(learned, AdverbsLearned)
+    skipped = learned.behaviors["push-left"]["smoothly-jerkily"]
+    assert isinstance(skipped, AdverbSkipped) and skipped.why == "0 examples"
+    wire = msgspec.msgpack.decode(msgspec.msgpack.encode(learned), type=AdverbsLearned | Skipped)
+    assert wire == learned  # the tagged union comes back as it went
     assert adverb_summary(learned) == "push-left:near-far 75/72/58"
-    assert adverb_summary({"skipped": "no simulator answered"}) == "no simulator answered"
-    assert adverb_summary({"pull": {}}) == "none learned"
+    assert adverb_summary(adverbs_of({"skipped": "no simulator answered"})) == (
+        "no simulator answered"
+    )
+    assert adverb_summary(adverbs_of({"pull": {}})) == "none learned"
 
 
 def test_the_tool_run_takes_the_tools_in_turn_and_chance_is_the_commonest_effect():
     from afford.experiment.collector import plan_tools
     from afford.experiment.learn import chance_line
-    from bus_schema.sim import TOOL_BEHAVIORS
+    from bus_schema.sim import TOOL_BEHAVIORS, PlacementEntry
 
     placements = [
-        {"name": n, "index": 0, "x": -0.3, "y": 0.0, "yaw": 0.0} for n in ("ball-small", "box-cube")
+        PlacementEntry(name=n, index=0, x=-0.3, y=0.0, yaw=0.0, reachable=True)
+        for n in ("ball-small", "box-cube")
     ]
     tasks = plan_tools(placements, ["cylinder-pole", "box-long"], seed=2)
     assert [(t.object, t.behavior, t.tool) for t in tasks[:4]] == [

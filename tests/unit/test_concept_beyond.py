@@ -59,7 +59,7 @@ def test_adverbs_are_learned_per_behavior_beside_chance_and_the_appearance_alone
     per-behavior models must get both, the baseline without the behavior cannot get
     near/far for both behaviors at once."""
     from core import motion
-    from core.experience import Interaction
+    from core.experience import Interaction, Truth
     from services.concept import adverbs
 
     rng = np.random.default_rng(0)
@@ -77,10 +77,10 @@ def test_adverbs_are_learned_per_behavior_beside_chance_and_the_appearance_alone
                                            np.cos(turn / 2)])  # fmt: skip
                 before = np.array([k % 2, side, rng.random()]) + 0.05 * rng.normal(size=3)
                 items.append(Interaction("r", f"o{k}", placement, behavior, 0, label,
-                                         before, before, {}, samples))  # fmt: skip
+                                         before, before, Truth(), samples))  # fmt: skip
     items.append(
         Interaction(
-            "r", "o0", 9, "push-left", 0, "no-change", before, before, {}, np.zeros((30, 8))
+            "r", "o0", 9, "push-left", 0, "no-change", before, before, Truth(), np.zeros((30, 8))
         )
     )  # fmt: skip  (no move: no adverb)
     found = adverbs.examples(items, catalogue)

@@ -11,11 +11,12 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from bus_schema.vision import CameraInfo
 from services.console import images
 from services.console.overlay import Label, Labeller, box_corners, overlay, project
 from services.console.web import COOKIE, TokenGate, bind, is_loopback, make_token, parse_listen
 
-INTRINSICS = {"fx": 580.0, "fy": 580.0, "cx": 319.5, "cy": 239.5}
+INTRINSICS = CameraInfo(fx=580.0, fy=580.0, cx=319.5, cy=239.5, width=640, height=480)
 
 
 def camera_looking_along_x() -> np.ndarray:

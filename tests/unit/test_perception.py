@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
+from bus_schema.arrays import NDArray
 from bus_schema.errors import BadRequest
+from bus_schema.vision import CameraInfo, DepthFrame
 from core.features import (
     LAYOUT,
     RANGES,
@@ -17,6 +19,7 @@ from core.features import (
     feature_vector,
     shape_index,
 )
+from services.common.bus import make_header
 from services.perception.frames import depth_array
 from services.perception.pipeline import (
     Settings,
@@ -119,11 +122,12 @@ def test_tracker_keeps_ids_through_motion_and_reports_the_vanished():
 
 
 def test_bad_frames_are_refused_or_empty():
+    small = NDArray(dtype="uint16", shape=[10, 10], data=b"\0" * 200)
+    intr = CameraInfo(fx=580.0, fy=580.0, cx=319.5, cy=239.5, width=640, height=480)
     with pytest.raises(BadRequest) as info:
-        depth_array({"depth": {"dtype": "uint16", "shape": [10, 10], "data": b"\0" * 200}})
-    assert info.value.field == "depth"
+        depth_array(DepthFrame(header=make_header(DepthFrame, 0, "test"), depth=small, info=intr))
+    assert info.value.field == "depth.shape"
     empty = np.zeros((480, 640), np.uint16)
-    intr = {"fx": 580.0, "fy": 580.0, "cx": 319.5, "cy": 239.5}
     found, _ = detect(empty, intr, np.eye(4), Settings())
     assert found == []
 

@@ -8,7 +8,9 @@ import numpy as np
 import pybullet as pb
 import pytest
 
+from bus_schema.sim import Pose, Scene, SceneBody, StateMsg
 from core.urdf import Urdf, pose_matrix
+from services.common.bus import make_header
 from services.kinect.mirror import Mirror
 from services.kinect.model import KinectModel, look_at
 from services.kinect.raycast import Raycaster, Shape, load_obj
@@ -120,14 +122,14 @@ def test_urdf_link_poses_and_visuals_are_pybullets():
 
 def test_the_mirrored_robot_is_where_the_kinematics_puts_it():
     mirror = Mirror(MODEL)
-    scene = {"bodies": [{"id": 0, "kind": "robot", "name": "icub", "color": [], "parts": [],
-                         "path": str(URDF), "scale": 1.0,
-                         "pose": {"pos": [0, 0, 0], "orn": [0, 0, 0, 1]}}]}  # fmt: skip
-    mirror.rebuild(scene)
+    robot = SceneBody(id=0, kind="robot", name="icub", color=[], parts=[], path=str(URDF),
+                      scale=1.0, pose=Pose(pos=[0, 0, 0], orn=[0, 0, 0, 1]))  # fmt: skip
+    mirror.rebuild(Scene(header=make_header(Scene, 0, "test"), bodies=[robot]))
     camera = look_at((-1.0, 0.0, 0.45), (-0.3, 0.0, -0.05))
     _, still = mirror.render(camera)
-    mirror.update({"objects": [], "joints": {"r_elbow": 1.5, "l_elbow": 1.5},
-                   "header": {"sim_time": 1.0}})  # fmt: skip
+    joints = {"r_elbow": 1.5, "l_elbow": 1.5}
+    header = make_header(StateMsg, 1, "test", sim_time=1.0)
+    mirror.update(StateMsg(header=header, objects=[], joints=joints))
     _, moved = mirror.render(camera)
     assert mirror.sim_time == 1.0
     assert np.isfinite(still).sum() > 5000  # the robot's body is in view

@@ -10,6 +10,7 @@ import signal
 import numpy as np
 import pytest
 
+from core.experience import TruePose, Truth
 from services.affordance.store import ExperienceStore, Interaction
 
 LAYOUT = ["pos_x", "pos_y", "presence"]
@@ -26,11 +27,11 @@ def item(obj: str, placement: int, behavior: str, label: str = "moved-left") -> 
         label=label,
         before=rng.normal(size=3),
         after=rng.normal(size=3),
-        truth={
-            "before": {"pos": [-0.3, 0.1, 0.0], "orn": [0.0, 0.0, 0.0, 1.0]},
-            "after": {"pos": [-0.3, -0.1, 0.0], "orn": [0.0, 0.0, 0.0, 1.0]},
-            "noun": obj.split("-")[0],
-        },
+        truth=Truth(
+            before=TruePose(pos=[-0.3, 0.1, 0.0], orn=[0.0, 0.0, 0.0, 1.0]),
+            after=TruePose(pos=[-0.3, -0.1, 0.0], orn=[0.0, 0.0, 0.0, 1.0]),
+            noun=obj.split("-")[0],
+        ),
         samples=rng.normal(size=(5, 8)),
     )
 
@@ -46,7 +47,19 @@ def test_records_once_and_round_trips(tmp_path):
     assert back.key == first.key and back.label == "moved-left"
     assert np.array_equal(back.before, first.before) and np.array_equal(back.samples, first.samples)
     assert np.allclose(back.effect, first.after - first.before)
+    assert back.truth == first.truth and back.truth.before.pos == [-0.3, 0.1, 0.0]
     store.close()
+
+
+def test_a_stored_truth_reads_as_a_truth_with_its_missing_fields_defaulted():
+    """A truth stored before a field existed (no ``tool``, an ``unseen`` left out) or with
+    a key this code does not know reads with the defaults: ``unseen`` False."""
+    from services.affordance.store import TRUTH
+
+    old = b'{"noun": "box", "adjectives": {"edgy-round": "edgy"}, "reached": true, "x": 1}'
+    truth = TRUTH.decode(old)
+    assert truth == Truth(noun="box", adjectives={"edgy-round": "edgy"}, reached=True)
+    assert truth.unseen is False and truth.before is None and truth.tool == ""
 
 
 def test_layout_is_fixed_per_run_and_vectors_must_match_it(tmp_path):

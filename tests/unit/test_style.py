@@ -68,6 +68,18 @@ def _lint_with(tmp_path: Path, module: str, line: str) -> subprocess.CompletedPr
             "the CLI's rooms are layered",
             "afford.bus.hz -> afford.experiment.collect",
         ),
+        (  # the report reading a service's model from its module, not over the bus
+            "afford.report.words",
+            "import services.concept.som  # noqa",
+            "the report reads the services' results over the bus",
+            "afford.report.words -> services.concept.som",
+        ),
+        (  # the simulation reaching up into the CLI
+            "sim.world",
+            "import afford.bus.hz  # noqa",
+            "core, bus_schema and sim import no service and no CLI",
+            "sim.world -> afford.bus.hz",
+        ),
         (  # the shared maths opening the bus
             "core.matching",
             "import zenoh  # noqa",
@@ -142,3 +154,33 @@ def test_no_module_over_400_lines_and_no_function_over_80():
                 if lines > MAX_FUNCTION_LINES:
                     long_functions.append(f"{name}:{node.lineno} {node.name}: {lines} lines")
     assert not long_modules and not long_functions, "\n".join(long_modules + long_functions)
+
+
+def test_no_typed_reply_is_turned_back_into_a_dict():
+    """In services/ and afford/ a typed message is read by attribute: ``to_builtins`` only
+    inside a ``json.dumps`` (JSON printed or written), never to index a reply by key."""
+    import ast
+
+    def is_call(node: ast.AST, name: str) -> bool:
+        if not isinstance(node, ast.Call):
+            return False
+        func = node.func
+        return (isinstance(func, ast.Attribute) and func.attr == name) or (
+            isinstance(func, ast.Name) and func.id == name
+        )
+
+    found, bad = 0, []
+    for folder in ("afford", "services"):
+        for path in sorted((REPO / folder).rglob("*.py")):
+            tree = ast.parse(path.read_text())
+            inside_dumps = set()
+            for node in ast.walk(tree):
+                if is_call(node, "dumps"):
+                    inside_dumps |= {id(n) for n in ast.walk(node)}
+            for node in ast.walk(tree):
+                if is_call(node, "to_builtins"):
+                    found += 1
+                    if id(node) not in inside_dumps:
+                        bad.append(f"{path.relative_to(REPO)}:{node.lineno}")
+    assert found > 0  # the check sees the JSON printers' calls
+    assert not bad, "to_builtins outside json.dumps: " + ", ".join(bad)

@@ -1,0 +1,65 @@
+"""The affordance service's evaluations (thesis Table 4.1): the confusion matrix and label
+counts an ``evaluate`` keeps, and the files it keeps them in, one per fold seed
+(``models/evaluation[-tools|-uniform][-<selection>][-object]-<data hash>-seed<k>.json``),
+which ``evaluations`` serves."""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+import msgspec
+import numpy as np
+
+from bus_schema import affordance as msg
+from bus_schema.affordance import is_tools_run, is_uniform_run
+from bus_schema.sim import EFFECTS
+from services.common.models import newest_group, save_json
+
+
+def confusion_matrix(truth: list[str], predicted: list[str]) -> list[list[int]]:
+    """Counts, rows the true effect, columns the predicted one, both in EFFECTS order."""
+    matrix = np.zeros((len(EFFECTS), len(EFFECTS)), dtype=int)
+    for t, p in zip(truth, predicted, strict=True):
+        matrix[EFFECTS.index(t), EFFECTS.index(p)] += 1
+    return matrix.tolist()
+
+
+def kind_of(run: str) -> str:
+    """The ``EvaluationKind`` of a run, from its name."""
+    return "tools" if is_tools_run(run) else "uniform" if is_uniform_run(run) else "hand"
+
+
+def prefix_of(kind: str, selection: str, by_object: bool) -> str:
+    """The stem an evaluation's files start with: ``evaluation[-tools|-uniform][-<selection
+    other than relief>][-object]``, then ``-<data hash>-seed<k>.json``."""
+    tag = "" if kind == "hand" else f"-{kind}"
+    return f"evaluation{tag}{'' if selection == 'relief' else f'-{selection}'}" + (
+        "-object" if by_object else ""
+    )
+
+
+def label_counts(y: np.ndarray) -> dict[str, int]:
+    labels, counts = np.unique(y, return_counts=True)
+    return {str(k): int(v) for k, v in zip(labels, counts, strict=True)}
+
+
+def keep(folder: Path, evaluation: msg.Evaluation) -> Path:
+    """Write ``evaluation`` to its file in ``folder`` (whole or not at all)."""
+    prefix = prefix_of(kind_of(evaluation.run), evaluation.selection, evaluation.by_object)
+    path = folder / f"{prefix}-{evaluation.data_hash}-seed{evaluation.seed}.json"
+    save_json(path, evaluation)
+    return path
+
+
+def newest(folder: Path, req: msg.Evaluations, log: logging.Logger) -> list[msg.Evaluation]:
+    """The newest group of evaluations ``req`` asks for, in seed order (a file that cannot
+    be read is skipped with a warning naming it)."""
+    prefix = prefix_of(kind_of(req.run) if req.run else req.kind, req.selection, req.by_object)
+    found = []
+    for path in newest_group(folder, prefix, run=req.run):
+        try:
+            found.append(msgspec.json.decode(path.read_bytes(), type=msg.Evaluation))
+        except (OSError, msgspec.DecodeError, msgspec.ValidationError) as exc:
+            log.warning("skipping the evaluation %s: %s", path.name, exc)
+    return sorted(found, key=lambda e: e.seed)
