@@ -1,19 +1,19 @@
 """Concept learning, one seed, split by stage: where `afford learn`'s concept time goes.
 
-    python benchmarks/bench_learn.py [--data DATA_DIR] [--run RUN] [--seed 0]
+    python benchmarks/bench_learn.py [--run RUN] [--seed 0]
 
 Runs the concept service's whole pass (``services.concept.learn.learn``) in this process on
-a stored run (default: the newest) with the newest affordance model of DATA_DIR as the
-affordance predictor (as the service does over the bus, minus the bus), and prints the
-seconds of each stage and the figures it learned, as ``name value unit`` lines. Needs a
-collected run and a trained affordance model (`afford collect`, `afford learn`).
+a run of the live stack (default: the newest), fetched over the bus from the affordance
+service (``interactions``, in chunks, with the pose series), the A48/A8 of every instance
+asked of it (``predict_many``), as the concept service does; prints the seconds of each
+stage and the figures it learned, as ``name value unit`` lines. Needs the stack up
+(`afford up`) with a collected run and trained affordance predictors (`afford collect`,
+`afford learn`); no file of a service is opened.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
-import pickle
 import sys
 import time
 from pathlib import Path
@@ -22,37 +22,45 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from services.affordance.model import affordance_vectors  # noqa: E402
-from services.affordance.store import ExperienceStore, default_path  # noqa: E402
+from afford.stack.launcher import LauncherConfig  # noqa: E402
+from bus_schema.errors import RpcError  # noqa: E402
+from services.common.bus import close_session, open_session  # noqa: E402
+from services.common.client import Client  # noqa: E402
+from services.common.config import load_config  # noqa: E402
+from services.common.experience import iter_run  # noqa: E402
 from services.concept import learn as learner  # noqa: E402
 from sim.objects import load_catalogue  # noqa: E402
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--data", default="data")
     parser.add_argument("--run", default="")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
-    data = Path(args.data)
-    metas = sorted((data / "models").glob("affordance-*.json"), key=lambda p: p.stat().st_mtime)
-    if not metas or not default_path(data).exists():
-        print(f"no store or affordance model under {data}: collect, learn", file=sys.stderr)
+    config = load_config(LauncherConfig, "launcher")
+    session = open_session(config.router)
+    try:
+        return learn(Client(session, config.robot), args)
+    except RpcError as exc:
+        print(
+            f"bench_learn: {exc} (is the stack up, a run collected and learned?)", file=sys.stderr
+        )
         return 1
-    meta = json.loads(metas[-1].read_text())
-    with open(data / "models" / meta["file"], "rb") as handle:
-        models = pickle.load(handle)
-    store = ExperienceStore(default_path(data))
-    run = args.run or store.runs()[-1]
-    names, items = store.layout(run), list(store.interactions(run))
-    store.close()
+    finally:
+        close_session(session, config.close_timeout)
+
+
+def learn(client: Client, args) -> int:
+    run, names, fetched = iter_run(client.affordance, args.run, samples=True)
+    items = list(fetched)
     calls = []
 
     def affordances(features: np.ndarray):
         started = time.perf_counter()
-        out = affordance_vectors(models, features)
+        rows = np.asarray(features, dtype=float).tolist()  # every row in one request
+        reply = client.affordance.predict_many(features=rows, timeout=120)
         calls.append(time.perf_counter() - started)
-        return out
+        return np.array(reply.a48), np.array(reply.a8)
 
     started = time.perf_counter()
     catalogue = {name: (e.shape, tuple(e.extents)) for name, e in load_catalogue().items()}
