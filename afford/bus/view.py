@@ -10,7 +10,7 @@ timelines ``frame`` (the Kinect's frame number) and ``sim_time`` into an .rrd fi
 
 from __future__ import annotations
 
-import sys
+import logging
 import threading
 import time
 from pathlib import Path
@@ -20,7 +20,6 @@ import rerun as rr
 import zenoh
 
 from bus_schema import keys
-from bus_schema.calibration import Transform
 from bus_schema.codec import Codec
 from bus_schema.errors import BadRequest
 from bus_schema.header import Header
@@ -28,12 +27,12 @@ from bus_schema.perception import Objects
 from bus_schema.sim import StateMsg
 from bus_schema.vision import DepthFrame
 from services.calibration.markers import Kinematics
-from services.common.client import get_latched
-from services.common.transform import transform_matrix
+from services.common.transform import fetch_transform
 from services.perception.frames import depth_array
 from services.perception.pipeline import Settings, cloud
 from sim.robot_model import write_if_stale
 
+LOG = logging.getLogger("afford.view")
 HANDS = ("led_r_hand", "led_l_hand")
 CODECS = {"depth": Codec(DepthFrame), "objects": Codec(Objects), "state": Codec(StateMsg)}
 
@@ -64,10 +63,7 @@ class Viewer:
     def transform(self) -> np.ndarray | None:
         if self._transform is None:
             key = keys.calibration_transform(self.robot)
-            try:
-                self._transform = transform_matrix(get_latched(self.session, key, Transform))
-            except BadRequest as exc:
-                print(f"afford view: {key} serves no Transform: {exc}", file=sys.stderr)
+            self._transform = fetch_transform(self.session, key, LOG)
         return self._transform
 
     def on_sample(self, kind: str):
@@ -77,7 +73,7 @@ class Viewer:
             try:
                 message = codec.decode(sample.payload.to_bytes())
             except BadRequest as exc:
-                print(f"afford view: skipping a bad {kind} message: {exc}", file=sys.stderr)
+                LOG.warning("skipping a bad %s message: %s", kind, exc)
                 return
             with self._lock:  # only the newest of each kind: the viewer never falls behind
                 self._latest[kind] = message
@@ -114,7 +110,7 @@ class Viewer:
         try:
             depth = depth_array(frame)
         except BadRequest as exc:
-            print(f"afford view: skipping a depth frame: {exc}", file=sys.stderr)
+            LOG.warning("skipping a depth frame: %s", exc)
             return
         points = cloud(depth, frame.info, transform, self.stride)
         s = Settings()
@@ -183,7 +179,7 @@ def cmd_view(session: zenoh.Session, robot: str, output: Path, duration: float, 
             if viewer.wait(0.2):
                 viewer.log_pending()
     except KeyboardInterrupt:
-        pass
+        pass  # Ctrl-C ends the recording; what was logged is written below
     finally:
         for sub in subs:
             sub.undeclare()

@@ -8,6 +8,7 @@ from __future__ import annotations
 import csv
 import html
 import json
+import logging
 import os
 import platform
 import sys
@@ -53,9 +54,8 @@ def placement_map(report, items) -> None:
     for ax, behavior in zip(axes.ravel(), BEHAVIORS, strict=True):
         mine = [i for i in items if i.behavior == behavior and i.truth.before is not None]
         for effect in EFFECTS:
-            points = np.array([i.truth.before.pos[:2] for i in mine if i.label == effect]).reshape(
-                -1, 2
-            )
+            points = [i.truth.before.pos[:2] for i in mine if i.label == effect]
+            points = np.array(points).reshape(-1, 2)
             if len(points):
                 ax.scatter(points[:, 1], points[:, 0], s=9, color=colours[effect], label=effect)
         ax.set_title(f"{behavior} ({len(mine)})", fontsize=9)
@@ -130,10 +130,8 @@ def kinect_frame(report) -> None:
     """The Kinect's RGB frame now, with perception's boxes projected into it."""
     from bus_schema import keys
     from bus_schema.arrays import decode_array
-    from bus_schema.calibration import Transform
-    from bus_schema.errors import BadRequest, RpcError
-    from services.common.client import get_latched
-    from services.common.transform import transform_matrix
+    from bus_schema.errors import RpcError
+    from services.common.transform import fetch_transform
 
     client = report.client
     try:
@@ -142,12 +140,8 @@ def kinect_frame(report) -> None:
     except RpcError as exc:
         report.section("What the Kinect sees", f"<p>No frame: {html.escape(exc.message)}.</p>")
         return
-    try:
-        matrix = transform_matrix(
-            get_latched(client.session, keys.calibration_transform(client.robot), Transform, 5.0)
-        )
-    except BadRequest:
-        matrix = None
+    key = keys.calibration_transform(client.robot)
+    matrix = fetch_transform(client.session, key, logging.getLogger("afford.report"), 5.0)
     rgb = decode_array(grab.rgb, "rgb", dtype="uint8", shape=(None, None, 3))
     import matplotlib.pyplot as plt
 

@@ -8,13 +8,12 @@ from __future__ import annotations
 import logging
 from pathlib import Path
 
-import msgspec
 import numpy as np
 
 from bus_schema import affordance as msg
 from bus_schema.affordance import is_tools_run, is_uniform_run
 from bus_schema.sim import EFFECTS
-from services.common.models import newest_group, save_json
+from services.common.models import load_group, save_json
 
 
 def confusion_matrix(truth: list[str], predicted: list[str]) -> list[list[int]]:
@@ -56,10 +55,4 @@ def newest(folder: Path, req: msg.Evaluations, log: logging.Logger) -> list[msg.
     """The newest group of evaluations ``req`` asks for, in seed order (a file that cannot
     be read is skipped with a warning naming it)."""
     prefix = prefix_of(kind_of(req.run) if req.run else req.kind, req.selection, req.by_object)
-    found = []
-    for path in newest_group(folder, prefix, run=req.run):
-        try:
-            found.append(msgspec.json.decode(path.read_bytes(), type=msg.Evaluation))
-        except (OSError, msgspec.DecodeError, msgspec.ValidationError) as exc:
-            log.warning("skipping the evaluation %s: %s", path.name, exc)
-    return sorted(found, key=lambda e: e.seed)
+    return load_group(folder, prefix, msg.Evaluation, log, run=req.run)

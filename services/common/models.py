@@ -20,9 +20,12 @@ import os
 import pickle
 import re
 from pathlib import Path
+from typing import TypeVar
 
 import msgspec
 import psutil
+
+T = TypeVar("T")
 
 
 def _write(path: Path, data: bytes) -> None:
@@ -48,8 +51,7 @@ def save_json(path: Path, record) -> None:
 
 def newest_group(folder: Path, prefix: str, run: str = "") -> list[Path]:
     """The files ``<prefix>-<hash>-seed<k>.json`` in ``folder`` of the hash written last
-    (of a record of ``run``, when given): one result per seed of the newest data (the
-    report's mean and spread)."""
+    (of a record of ``run``, when given): one result per seed of the newest data."""
     pattern = re.compile(rf"^{re.escape(prefix)}-[0-9a-f]{{16}}-seed\d+\.json$")
     files = [p for p in folder.glob(f"{prefix}-*-seed*.json") if pattern.match(p.name)]
     if run:
@@ -59,6 +61,18 @@ def newest_group(folder: Path, prefix: str, run: str = "") -> list[Path]:
         return []
     newest = files[-1].name.rsplit("-seed", 1)[0]
     return sorted(p for p in files if p.name.rsplit("-seed", 1)[0] == newest)
+
+
+def load_group(folder: Path, prefix: str, type_: type[T], log: logging.Logger, run: str = ""):
+    """``newest_group``'s records decoded as ``type_`` (a Struct with a ``seed``), in seed
+    order; a file that cannot be read or decoded is skipped with a warning naming it."""
+    records: list[T] = []
+    for path in newest_group(folder, prefix, run):
+        try:
+            records.append(msgspec.json.decode(path.read_bytes(), type=type_))
+        except (OSError, msgspec.DecodeError, msgspec.ValidationError) as exc:
+            log.warning("skipping the record %s: %s", path.name, exc)
+    return sorted(records, key=lambda r: r.seed)
 
 
 def _run_of(path: Path) -> str | None:

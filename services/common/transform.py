@@ -12,6 +12,7 @@ import zenoh
 from bus_schema.calibration import Transform
 from bus_schema.codec import Codec
 from bus_schema.errors import BadRequest
+from services.common.client import get_latched
 
 
 class Pinhole(Protocol):
@@ -46,19 +47,26 @@ def transform_of(payload: bytes, key: str, log: logging.Logger) -> np.ndarray | 
     """The matrix of a Transform message's bytes (the calibration's stream on ``key``);
     None, with a warning, when they are not a valid Transform."""
     try:
-        matrix = transform_matrix(TRANSFORM.decode(payload))
+        return _valid(transform_matrix(TRANSFORM.decode(payload)), key, log)
     except BadRequest as exc:
         log.warning("%s: ignoring a bad transform: %s", key, exc)
         return None
+
+
+def fetch_transform(
+    session: zenoh.Session, key: str, log: logging.Logger, timeout: float = 2.0
+) -> np.ndarray | None:
+    """The matrix of what the calibration serves on ``key`` (a late joiner's first
+    transform); None when nothing answers or it is no valid Transform (warned)."""
+    try:
+        message = get_latched(session, key, Transform, timeout)
+    except BadRequest as exc:
+        log.warning("%s: ignoring a bad transform: %s", key, exc)
+        return None
+    return None if message is None else _valid(transform_matrix(message), key, log)
+
+
+def _valid(matrix: np.ndarray | None, key: str, log: logging.Logger) -> np.ndarray | None:
     if matrix is None:
         log.warning("%s: ignoring an invalid transform (no calibration yet?)", key)
     return matrix
-
-
-def fetch_transform(session: zenoh.Session, key: str, log: logging.Logger) -> np.ndarray | None:
-    """The matrix of what the calibration serves on ``key`` (a late joiner's first
-    transform); None when nothing answers or it is no valid Transform (warned)."""
-    for reply in session.get(key, timeout=2.0):
-        if reply.ok is not None:
-            return transform_of(reply.ok.payload.to_bytes(), key, log)
-    return None

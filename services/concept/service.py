@@ -15,7 +15,6 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import msgspec
 import numpy as np
 
 from bus_schema import concept as msg
@@ -25,7 +24,7 @@ from core.vocabulary import PAIR_OF as ADJECTIVES
 from services.common.bus import live_instances
 from services.common.client import Client
 from services.common.experience import iter_run
-from services.common.models import load_newest, newest_group, save, save_json, why_not
+from services.common.models import load_group, load_newest, save, save_json, why_not
 from services.common.node import Node
 from services.concept import results
 from services.concept.prototypes import TABLE_COLUMNS
@@ -196,13 +195,7 @@ class Concept:
         return reply
 
     def handle_results(self, req: msg.Results) -> msg.ResultsReply:
-        records = []
-        for path in newest_group(self.models_dir, "concept", run=req.run):
-            try:
-                records.append(msgspec.json.decode(path.read_bytes(), type=msg.ConceptRecord))
-            except (OSError, msgspec.DecodeError, msgspec.ValidationError) as exc:
-                self.node.log.warning("skipping the concept record %s: %s", path.name, exc)
-        records.sort(key=lambda r: r.seed)
+        records = load_group(self.models_dir, "concept", msg.ConceptRecord, self.node.log, req.run)
         if not req.figures or not records:
             return msg.ResultsReply(records=records)
         model, problem = self._model_of(records[0].file)

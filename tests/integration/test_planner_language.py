@@ -1,128 +1,35 @@
 """The planner and the language service over the whole real stack, on a small preset the
-real workers collect once for the module: plans, execution with a re-plan forced by
-moving the object by hand mid-plan, every question and command form, unknown words,
-ambiguity, a sentence mixing a question and a command, and bad requests."""
+real workers collect once for the module (``tests/integration/learned.py``): every op in
+every state, plans, execution with a re-plan forced by moving the object by hand mid-plan,
+every question and command form, unknown words, ambiguity, a sentence mixing a question and
+a command, the odd one out, names that stay put, and bad requests."""
 
 from __future__ import annotations
 
-import json
-import os
 import threading
 
 import msgpack
-import msgspec
 import numpy as np
 import pytest
 
 from bus_schema.errors import RpcError
-from bus_schema.sim import BEHAVIORS, EFFECTS, TOOL_BEHAVIORS
-from core.features import LAYOUT
-from services.common.client import Client, call
-from tests.conftest import Services
-from tests.integration.experiment import collect
-from tests.procs import REPO
-
-SIM, PLAN, LANG = "icub/sim/rpc", "icub/planner/rpc", "icub/language/rpc"
+from services.common.client import call
+from tests.integration.learned import LANG, PLAN, SIM, Replies, ask, learned_stack, table
 
 # The module's stack (8 services, a preset collected, trained and learned) takes a few
 # minutes to build, in the first test's setup: more than the suite's 120 s per test.
 pytestmark = pytest.mark.timeout(900)
 
-
 # What every state of the stack answers to a valid request of every op (the every-state
 # test below): filled in while the module's stack is built.
-STATES: dict[str, dict[tuple[str, str], tuple[str, str]]] = {}
-
-
-def every_op(bus, learn: bool = False) -> dict[tuple[str, str], tuple[str, str]]:
-    """A valid request to every op of every RPC port, on a table with one box: (port, op)
-    -> ("ok", "") or (error code, message). ``learn``: train and learn too (only where
-    they cannot succeed: they would replace the models the later tests use)."""
-    out = {}
-
-    def send(key: str, request: dict) -> None:
-        try:
-            call(bus, key, request, timeout=600)
-            out[(key, request["op"])] = ("ok", "")
-        except RpcError as exc:
-            out[(key, request["op"])] = (exc.code, exc.message)
-
-    call(bus, SIM, {"op": "reset", "seed": 5})
-    send("icub/calibration/rpc", {"op": "calibrate"})  # on a clear table, arms parked
-    oid = call(bus, SIM, {"op": "spawn", "name": "box-cube", "x": -0.30, "y": 0.0})["object"]["id"]
-    pole = call(bus, SIM, {"op": "spawn", "name": "cylinder-pole", "x": -0.2, "y": 0.36})["object"]
-    call(bus, SIM, {"op": "settle", "max_time": 2.0})
-    n = len(LAYOUT)
-    offset = {"kind": "offset", "dy": 0.05}
-    requests = {
-        "icub/router/rpc": [{"op": "info"}],
-        SIM: [
-            {"op": "objects"}, {"op": "state"}, {"op": "catalogue"}, {"op": "placements"},
-            {"op": "place", "object": oid, "x": -0.30, "y": 0.02},
-            {"op": "act", "behavior": "push-left", "object": oid}, {"op": "settle"},
-            {"op": "tool_act", "behavior": "tool-push-right", "object": oid, "tool": pole["id"]},
-            {"op": "reach", "hand": "r", "x": -0.30, "y": 0.15, "z": 0.10},
-        ],
-        "icub/kinect/rpc": [
-            {"op": "grab"},
-            {"op": "move_camera", "eye": [-1.0, 0.0, 0.45], "target": [-0.3, 0.0, -0.05]},
-        ],
-        "icub/calibration/rpc": [],
-        "icub/perception/rpc": [{"op": "snapshot", "frames": 1}, {"op": "reset_tracks"}],
-        "icub/affordance/rpc": [
-            {"op": "runs"}, {"op": "keys"}, {"op": "interactions", "limit": 5}, {"op": "info"},
-            {"op": "predict", "features": [0.0] * n}, {"op": "evaluate", "folds": 2},
-            {"op": "predict_many", "features": [[0.0] * n, [0.5] * n]},
-            {"op": "predict_tools", "features": [0.0] * n, "tool": [0.5] * n},
-            {"op": "begin_run", "run": "p", "layout": LAYOUT},
-            {"op": "record", "run": "nope", "interaction": {
-                "object": "box-cube", "placement": 0, "behavior": "pull", "seed": 0,
-                "label": "pulled", "before": [0.0] * n, "after": [0.0] * n, "truth": {},
-                "samples": {"dtype": "float64", "shape": [0, 8], "data": b""}}},
-            *([{"op": "train"}] if learn else []),
-        ],
-        "icub/concept/rpc": [
-            {"op": "categories"}, {"op": "prototype", "kind": "effect", "name": "moved-left"},
-            {"op": "classify", "features": [0.0] * n}, {"op": "categorise", "effect": [0.0] * n},
-            {"op": "compare", "a": [0.0] * n, "b": [0.0] * n, "adjective": "tall"},
-            {"op": "adverbs", "features": [0.0] * n, "behavior": "push-left"},
-            *([{"op": "learn", "trials": 1, "epochs": 1}] if learn else []),
-        ],
-        PLAN: [{"op": "plan", "goal": offset, "object": oid},
-               {"op": "execute", "goal": offset, "object": oid, "max_replans": 0}],
-        LANG: [{"op": "ask", "text": "what is object 1?"}, {"op": "odd_one_out"}],
-    }  # fmt: skip
-    for key, ops in requests.items():
-        for request in [*ops, {"op": "help"}, {"op": "ping"}, {"op": "stats"}]:
-            send(key, request)
-    call(bus, SIM, {"op": "reset", "seed": 5})
-    return out
+STATES: dict[str, Replies] = {}
 
 
 @pytest.fixture(scope="module")
 def stack(module_router, module_bus, tmp_path_factory):
     data = tmp_path_factory.mktemp("pipeline")
-    services = Services(module_router, module_bus)
-    try:
-        services.start_stack(data)
-        env = dict(os.environ, PYTHONPATH=str(REPO), AFFORD_DATA_DIR=str(data), **module_router.env)
-        STATES["fresh"] = every_op(module_bus, learn=True)  # an empty data folder
-        collect(env, "--run", "p", "--objects", "4", "--placements", "2")
-        STATES["collected"] = every_op(module_bus)  # nothing learned yet
-        call(module_bus, "icub/affordance/rpc", {"op": "train"}, timeout=600)
-        call(module_bus, "icub/concept/rpc", {"op": "learn", "trials": 2, "epochs": 5}, timeout=900)
-        # the pushes with a held tool: their own run (p-tools) and predictor, collected after
-        # a grasp left the arm up holding a box (before the markers: the collection's
-        # calibration must clear the table first)
-        (box,) = table(module_bus, ("box-cube-small", -0.30, 0.10))
-        call(module_bus, SIM, {"op": "act", "behavior": "top-grasp", "object": box}, timeout=120)
-        collect(env, "--run", "p", "--tools", "--objects", "4", "--placements", "2")
-        call(module_bus, "icub/affordance/rpc", {"op": "train", "run": "p-tools"}, timeout=600)
-        STATES["learned"] = every_op(module_bus)
-        yield module_bus
-    finally:
-        failures = services.stop_all()
-        assert not failures, "\n".join(failures)
+    with learned_stack(module_router, module_bus, data, STATES) as bus:
+        yield bus
 
 
 def test_every_op_answers_clearly_in_every_state(stack):
@@ -150,20 +57,6 @@ def test_every_op_answers_clearly_in_every_state(stack):
     assert learned[(LANG, "odd_one_out")][0] == "conflict"  # one box: 3 are needed
     not_ok = {k: v for k, v in learned.items() if v[0] != "ok"}
     assert set(not_ok) == {("icub/affordance/rpc", "record"), (LANG, "odd_one_out")}, not_ok
-
-
-def table(bus, *objects):
-    """A reset table with catalogue objects at (x, y); returns their ids."""
-    call(bus, SIM, {"op": "reset", "seed": 3})
-    ids = []
-    for name, x, y in objects:
-        ids.append(call(bus, SIM, {"op": "spawn", "name": name, "x": x, "y": y})["object"]["id"])
-    call(bus, SIM, {"op": "settle", "max_time": 2.0})
-    return ids
-
-
-def ask(bus, text):
-    return call(bus, LANG, {"op": "ask", "text": text}, timeout=600)
 
 
 # --- planner --------------------------------------------------------------------------------
@@ -343,36 +236,6 @@ def test_unknown_words_ambiguity_and_bad_references(stack):
     assert info.value.field == "text"
 
 
-def test_novel_objects_are_seen_classified_and_acted_on(stack):
-    """The die (a box smaller than any the models saw) and pybullet's duck mesh are seen,
-    classified by every word model and acted on once per behavior; the report's section
-    shows the predictions against what happened."""
-    from afford.experiment import novel
-    from afford.report import words as report_words
-
-    with pytest.raises(ValueError, match="no novel object"):
-        novel.classify_novel(stack, "icub", only={"box-teapot"})
-    objects = novel.classify_novel(stack, "icub", only={"box-die", "mesh-duck"})
-    assert [e.name for e in objects] == ["box-die", "mesh-duck"]  # the duck is seen
-    assert [e.truth.noun for e in objects] == ["box", ""]
-    for entry in objects:
-        # the thesis's three, the naming candidate on both, and A48 + manner (adverbs learned)
-        assert set(entry.targets["noun"]) == {"A48-NL", "A8-NL", "SNL", "AS-NL", "A48M-NL"}
-        assert list(entry.affordances) == list(BEHAVIORS)
-        for check in entry.affordances.values():
-            assert check.predicted in EFFECTS and check.observed in EFFECTS
-            assert 0.0 < check.probability <= 1.0
-    majority = novel.majority_effects(Client(stack))
-    assert set(majority) == set(BEHAVIORS) and set(majority.values()) <= set(EFFECTS)
-    summary = novel.affordance_summary(objects, majority)
-    right = sum(a.predicted == a.observed for e in objects for a in e.affordances.values())
-    assert summary["total"] == 12 and summary["right"] == right
-    assert 0 <= summary["majority"] <= 12
-    doc = json.loads(msgspec.json.encode({"objects": objects, "affordances": summary}))
-    html = "".join(report_words.novel_affordances(doc))  # the report reads novel.json
-    assert f"{right} of 12" in html and "Predicted affordances of novel objects" in html
-
-
 def test_the_odd_one_out_op_and_question(stack):
     """Two cubes and a ball: the op names one object (or none) with every object's score
     and standouts, the question gives the same answer in words, and bad requests are
@@ -409,128 +272,6 @@ def test_the_odd_one_out_op_and_question(stack):
     with pytest.raises(RpcError) as info:
         call(stack, LANG, {"op": "odd_one_out", "objects": "all"}, timeout=30)
     assert info.value.field == "objects"
-
-
-def test_relative_adjectives_over_the_stack(stack):
-    """The concept service learned taller / thicker / rounder from pairs of the preset's
-    objects (the simulator's catalogue for the truth); the compare op and the question."""
-    ids = table(stack, ("cylinder-can", -0.30, -0.12), ("box-cube", -0.30, 0.12))
-    said = ask(stack, f"is object {ids[0]} taller than object {ids[1]}?")
-    assert said["status"] == "ok" and said["clauses"][0]["kind"] == "compare", said
-    assert said["answer"].startswith(
-        (f"Yes: object {ids[0]} is taller than object {ids[1]} (",
-         f"No: object {ids[0]} is shorter than object {ids[1]} (")
-    ), said  # fmt: skip
-    assert said["clauses"][0]["meaning"]["other"] == f"object {ids[1]}"
-    n = len(LAYOUT)
-    request = {"op": "compare", "a": [0.1] * n, "b": [0.2] * n, "adjective": "thin"}
-    reply = call(stack, "icub/concept/rpc", request)
-    assert set(reply["probability"]) == {"AS", "P"}
-    assert all(0.0 <= p <= 1.0 for p in reply["probability"].values())
-    for request, field in (({"adjective": "heavy"}, "adjective"), ({"a": [0.0] * 3}, "a")):
-        body = {"op": "compare", "a": [0.0] * n, "b": [0.0] * n, "adjective": "tall", **request}
-        with pytest.raises(RpcError) as info:
-            call(stack, "icub/concept/rpc", body)
-        assert info.value.field == field, info.value
-
-
-def test_adverbs_over_the_stack(stack):
-    """The concept service learned how the preset's pushes and pulls moved things (the
-    stored pose series, the simulator's catalogue for the sizes): the op, the question,
-    and what it refuses."""
-    (oid,) = table(stack, ("ball-large", -0.30, 0.05))
-    n = len(LAYOUT)
-    features = [0.3] * n
-    reply = call(stack, "icub/concept/rpc", {"op": "adverbs", "features": features,
-                                             "behavior": "push-left"})  # fmt: skip
-    assert reply["behavior"] == "push-left" and reply["words"], reply
-    for pair, guesses in reply["words"].items():
-        assert set(guesses) == {"A48", "S"}
-        for guess in guesses.values():
-            assert guess["label"] in pair.split("-") and 0.0 <= guess["confidence"] <= 1.0
-    said = ask(stack, f"how will object {oid} move if i push it left?")
-    assert said["status"] == "ok" and said["clauses"][0]["kind"] == "how_moves", said
-    assert said["answer"].startswith(f"If I push object {oid} left, it will most likely "), said
-    spoken = said["answer"].split("(")[-1]  # the last brackets: each adverb's confidence
-    assert all(any(w in spoken for w in pair.split("-")) for pair in reply["words"]), said
-    said = ask(stack, "how would it move if you grasped it")
-    assert said["status"] == "refused" and "grasps lift them" in said["answer"], said
-    nan = {"features": [float("nan")] * n}  # refused by the codec, before any field
-    for body, field in (({"behavior": "top-grasp"}, "behavior"), ({"features": [0.0]}, "features"),
-                        (nan, None)):  # fmt: skip
-        with pytest.raises(RpcError) as info:
-            call(stack, "icub/concept/rpc",
-                 {"op": "adverbs", "features": features, "behavior": "pull", **body})  # fmt: skip
-        assert info.value.code == "bad_request", info.value
-        assert field is None or info.value.field == field, info.value
-    many = call(stack, "icub/affordance/rpc", {"op": "predict_many",
-                                               "features": [features, features]})  # fmt: skip
-    one = call(stack, "icub/affordance/rpc", {"op": "predict", "features": features})
-    assert many["a48"] == [one["a48"], one["a48"]] and many["a8"][1] == one["a8"]
-    with pytest.raises(RpcError) as info:
-        call(stack, "icub/affordance/rpc", {"op": "predict_many", "features": [features, [0.0]]})
-    assert info.value.field == "features" and "features[1]" in info.value.message
-
-
-# --- tool pushes (thesis 5.1) ---------------------------------------------------------------
-
-
-def test_a_push_with_a_held_tool_over_the_bus(stack):
-    """The simulator's tool push moves the box and stands the pole back; the language
-    service does "push ... with ..."; bad tools are refused naming the field."""
-    box, pole = table(stack, ("box-cube", -0.30, 0.05), ("cylinder-pole", -0.20, 0.36))
-    reply = call(stack, SIM, {"op": "tool_act", "behavior": "tool-push-left", "object": box,
-                              "tool": pole}, timeout=120)  # fmt: skip
-    assert reply["effect"] == "moved-left" and reply["behavior"] == "tool-push-left"
-    assert reply["after"]["pos"][1] < reply["before"]["pos"][1] - 0.08 and reply["touched"]
-    objects = {o["id"]: o for o in call(stack, SIM, {"op": "objects"})["objects"]}
-    assert objects[pole]["pose"]["pos"][:2] == pytest.approx([-0.20, 0.36], abs=0.005)
-    for tool, code, field in ((box, "bad_request", "tool"), (99, "not_found", "tool")):
-        with pytest.raises(RpcError) as bad:
-            call(stack, SIM, {"op": "tool_act", "behavior": "tool-push-left", "object": box,
-                              "tool": tool})  # fmt: skip
-        assert (bad.value.code, bad.value.field) == (code, field)
-    spawned = call(stack, SIM, {"op": "spawn", "name": "ball-tennis", "x": -0.4, "y": -0.2})
-    ball = spawned["object"]["id"]
-    with pytest.raises(RpcError, match="not a tool") as bad:
-        call(stack, SIM, {"op": "tool_act", "behavior": "tool-push-left", "object": box,
-                          "tool": ball})  # fmt: skip
-    assert bad.value.field == "tool"
-    box, pole = table(stack, ("box-cube", -0.30, 0.05), ("cylinder-pole", -0.20, 0.36))
-    reply = ask(stack, f"push object {box} left with object {pole}")
-    assert reply["status"] == "ok", reply
-    assert reply["answer"] == f"I pushed object {box} left with object {pole}: it moved left."
-    assert reply["clauses"][0]["meaning"]["tool"] == f"object {pole}"
-    refused = ask(stack, f"pull object {box} with object {pole}")
-    assert refused["status"] == "refused" and "no hook" in refused["answer"]
-
-
-def test_the_tool_predictor_and_the_planner_with_a_tool(stack):
-    """predict_tools answers from the tool run's predictor (and refuses bad rows); the
-    planner offered a tool plans with the tool pushes beside the six behaviors."""
-    n = len(LAYOUT)
-    reply = call(stack, "icub/affordance/rpc",
-                 {"op": "predict_tools", "features": [0.1] * n, "tool": [0.2] * n})  # fmt: skip
-    assert reply["model"].startswith("tools-") and set(reply["behaviors"]) == set(TOOL_BEHAVIORS)
-    for row in reply["behaviors"].values():
-        assert len(row) == len(EFFECTS) and sum(row) == pytest.approx(1.0)
-    for request, field in (
-        ({"features": [0.1] * n, "tool": [0.2] * (n - 1)}, "tool"),
-        ({"features": [float("nan")] * n, "tool": [0.2] * n}, "features"),
-    ):
-        with pytest.raises(RpcError) as bad:
-            call(stack, "icub/affordance/rpc", {"op": "predict_tools", **request})
-        assert bad.value.code == "bad_request" and bad.value.field.startswith(field)
-    ball, pole = table(stack, ("ball-small", -0.58, -0.05), ("cylinder-pole", -0.20, 0.36))
-    goal = {"kind": "effect", "effect": "moved-left"}
-    plan = call(stack, PLAN, {"op": "plan", "object": ball, "tool": pole, "goal": goal},
-                timeout=120)  # fmt: skip
-    assert plan["found"] or plan["reason"]
-    assert all(s["behavior"] in BEHAVIORS + TOOL_BEHAVIORS for s in plan["steps"])
-    for tool, code in ((ball, "bad_request"), (99, "not_found")):
-        with pytest.raises(RpcError) as bad:
-            call(stack, PLAN, {"op": "plan", "object": ball, "tool": tool, "goal": goal})
-        assert (bad.value.code, bad.value.field) == (code, "tool")
 
 
 # --- names that stay put --------------------------------------------------------------------
