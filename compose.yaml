@@ -46,6 +46,7 @@ services:
     environment:
       <<: *env
       AFFORD_SEED: ${AFFORD_SEED:-0}
+      AFFORD_ENGINE: ${AFFORD_ENGINE:-pybullet}  # the physics engine: pybullet or mujoco
       AFFORD_INSTANCE: ${AFFORD_INSTANCE:-}
     depends_on:
       router:

@@ -2,6 +2,7 @@
 
     python benchmarks/bench_labels.py [--placements 60] [--seed 1] [--directions 1|4]
                                       [--uniform] [--tools] [--json PATH]
+                                      [--engine pybullet|mujoco]
 
 For a seeded sample of the experiment's placements, every behavior is run in the bare
 simulator (no Kinect) at the placement and with the object nudged by about perception's
@@ -42,6 +43,7 @@ from afford.experiment.collector import TOOL_SPOT, plan_tools  # noqa: E402
 from bus_schema.sim import BEHAVIORS  # noqa: E402
 from core import motion  # noqa: E402
 from sim import uniform  # noqa: E402
+from sim.engine import ENGINES  # noqa: E402
 from sim.interaction import perform_with  # noqa: E402
 from sim.objects import load_catalogue  # noqa: E402
 from sim.placements import Placement, placements  # noqa: E402
@@ -130,10 +132,12 @@ def main() -> int:
     parser.add_argument("--uniform", action="store_true", help="no workspace margins")
     parser.add_argument("--tools", action="store_true", help="the tool pushes' ceiling too")
     parser.add_argument("--json", type=Path, help="also write the figures here")
+    parser.add_argument("--engine", choices=ENGINES, default=None, help="the physics engine")
     args = parser.parse_args()
     catalogue = load_catalogue()
     chosen = sample(args, catalogue)
-    world = World(seed=0)
+    world = World(seed=0, engine=args.engine)
+    print(f"engine {world.engine.name}")
     same = {b: 0 for b in BEHAVIORS}
     labels = {b: Counter() for b in BEHAVIORS}
     flips = Counter()

@@ -1,7 +1,7 @@
 """Simulator throughput: whole interactions per second of wall time, one instance and two
 side by side, over a spread of the thesis-size placements.
 
-    python benchmarks/bench_sim.py [--every 14]
+    python benchmarks/bench_sim.py [--every 14] [--engine pybullet|mujoco|both]
 
 An interaction is what the experiment asks of a simulator (reset with the task's seed,
 spawn the object at its placement, settle, the behavior and its tutor label, settle), on
@@ -11,7 +11,9 @@ reach). Each instance is its own process (``spawn``) with its own pybullet world
 the same tasks; the two instances' labels and final poses must be the same bit for bit
 (printed). Prints ``name value unit`` lines: the rate of one instance, of two side by side,
 the speed-up, and the physics steps taken and counted per interaction (free-space moves
-count sim time without stepping).
+count sim time without stepping). ``--engine`` picks the physics engine (``sim.engine``);
+``both`` runs the same tasks on each, back to back, and prints MuJoCo's rate over
+pybullet's and each simulator process's peak resident memory.
 """
 
 from __future__ import annotations
@@ -39,13 +41,15 @@ def tasks(every: int) -> list[tuple[str, float, float, float, str, int]]:
     return out[::every]
 
 
-def worker(todo: list, out) -> None:
+def worker(todo: list, out, engine: str) -> None:
+    import resource
+
     from sim.interaction import perform
     from sim.objects import load_catalogue
     from sim.world import World
 
     catalogue = load_catalogue()
-    world = World(seed=0)
+    world = World(seed=0, engine=engine)
     stepped = [0]
     step = world.step
 
@@ -63,14 +67,15 @@ def worker(todo: list, out) -> None:
         outcome = perform(world, oid, behavior)
         world.settle(2.0)
         finals.append((outcome.label, *world.pose(oid)[0].tolist(), *world.pose(oid)[1].tolist()))
-    out.put((time.perf_counter() - started, finals, stepped[0], world.steps - clock))
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # MiB
+    out.put((time.perf_counter() - started, finals, stepped[0], world.steps - clock, peak))
     world.close()
 
 
-def run(instances: int, todo: list) -> tuple[float, list, int, int]:
+def run(instances: int, todo: list, engine: str = "pybullet") -> tuple:
     ctx = mp.get_context("spawn")
     out = ctx.Queue()
-    procs = [ctx.Process(target=worker, args=(todo, out)) for _ in range(instances)]
+    procs = [ctx.Process(target=worker, args=(todo, out, engine)) for _ in range(instances)]
     for p in procs:
         p.start()
     results = [out.get(timeout=1800) for _ in procs]
@@ -78,25 +83,38 @@ def run(instances: int, todo: list) -> tuple[float, list, int, int]:
         p.join()
     wall = max(r[0] for r in results)
     same = all(r[1] == results[0][1] for r in results)
-    return instances * len(todo) / wall, same, results[0][2], results[0][3]
+    peak = max(r[4] for r in results)
+    return instances * len(todo) / wall, same, results[0][2], results[0][3], peak
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--every", type=int, default=14, help="every N-th task of the 2,478")
+    parser.add_argument("--engine", choices=("pybullet", "mujoco", "both"), default="pybullet")
     args = parser.parse_args()
     todo = tasks(args.every)
-    one, _, stepped, counted = run(1, todo)
-    two, same, _, _ = run(2, todo)
     objects = len({t[0] for t in todo})
     print(f"sim_tasks {len(todo)} interactions ({objects} catalogue objects)")
-    print(f"sim_1_instance {one:.2f} interactions/s")
-    print(f"sim_2_instances {two:.2f} interactions/s")
-    print(f"sim_2_vs_1 {two / one:.2f} x")
-    print(f"sim_steps_stepped {stepped / len(todo):.0f} steps/interaction")
-    print(f"sim_steps_counted {counted / len(todo):.0f} steps/interaction (sim time)")
-    print(f"sim_same_seed_same_poses {'yes' if same else 'NO'} (two instances, bit for bit)")
-    return 0 if same else 1
+    engines = ("pybullet", "mujoco") if args.engine == "both" else (args.engine,)
+    rates, ok = {}, True
+    for engine in engines:
+        prefix = "sim" if len(engines) == 1 else f"sim_{engine}"
+        one, _, stepped, counted, peak = run(1, todo, engine)
+        two, same, _, _, _ = run(2, todo, engine)
+        rates[engine] = one
+        ok = ok and same
+        print(f"{prefix}_1_instance {one:.2f} interactions/s")
+        print(f"{prefix}_2_instances {two:.2f} interactions/s")
+        print(f"{prefix}_2_vs_1 {two / one:.2f} x")
+        print(f"{prefix}_steps_stepped {stepped / len(todo):.0f} steps/interaction")
+        print(f"{prefix}_steps_counted {counted / len(todo):.0f} steps/interaction (sim time)")
+        print(f"{prefix}_peak_rss {peak:.0f} MiB (one simulator process)")
+        print(
+            f"{prefix}_same_seed_same_poses {'yes' if same else 'NO'} (two instances, bit for bit)"
+        )
+    if len(rates) == 2:
+        print(f"sim_mujoco_vs_pybullet {rates['mujoco'] / rates['pybullet']:.2f} x (one instance)")
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":

@@ -44,6 +44,9 @@ ToolBehavior = Literal[TOOL_BEHAVIORS]
 #: The shapes a custom object may have (``spawn``); each one's own fields are in Spawn's doc.
 #: The same as ``sim.objects.SHAPES`` (a test keeps them equal: that module's code is part of
 #: the shipped placements' fingerprint, and importing the contract there would stale them).
+#: The physics engines a simulator may run (``sim.engine.ENGINES``; ``AFFORD_ENGINE``).
+ENGINES = ("pybullet", "mujoco")
+Engine = Literal[ENGINES]
 SHAPES = ("box", "cylinder", "sphere", "cup", "mesh", "urdf")
 
 
@@ -222,6 +225,18 @@ class ActReply(Reply):
     after: Pose
     touches: list[TouchEvent]
     samples: NDArray
+    engine: Engine = "pybullet"  # the physics engine that carried it out
+
+
+class Info(Request, tag="info"):
+    """Which physics engine this simulator runs, and its version."""
+
+
+class InfoReply(Reply):
+    engine: Engine
+    version: str
+    dt: float  # s: the physics step
+    seed: int  # the world's seed now
 
 
 class SettleReply(Reply):
@@ -317,7 +332,7 @@ SIM_RPC = register(
         service="simulator",
         users=("calibration", "experiment", "planner", "language", "concept"),
         doc="the simulated world: reset, spawn, remove, objects, state, act, tool_act, settle, "
-        "reach",
+        "reach, info (its engine)",
         ops={
             Reset: ResetReply,
             Spawn: SpawnReply,
@@ -331,6 +346,7 @@ SIM_RPC = register(
             Reach: ReachReply,
             Catalogue: CatalogueReply,
             Placements: PlacementsReply,
+            Info: InfoReply,
         },
     )
 )

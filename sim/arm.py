@@ -25,10 +25,10 @@ import dataclasses
 from collections.abc import Callable, Iterator
 
 import numpy as np
-import pybullet as pb
 
+from sim.geometry import quat_from_euler
 from sim.reach import Line
-from sim.robot_model import ARM_JOINTS, HAND_APERTURE, TORSO_JOINTS
+from sim.robot_model import HAND_APERTURE, chain, hand_links, pads, tool_link
 from sim.world import DT, World
 
 CONTROL_HZ = 60.0  # IK updates per second of sim time
@@ -40,7 +40,7 @@ PROXIMITY = 0.02  # m: a kinematic (free-space) move goes back to the physics th
 
 #: Tool orientations (x, y, z, w): fingers down (top grasp, pushes); fingers forward (side grasp).
 FINGERS_DOWN = (0.0, 0.0, 0.0, 1.0)
-FINGERS_FORWARD = tuple(pb.getQuaternionFromEuler((0.0, np.pi / 2, 0.0)))
+FINGERS_FORWARD = quat_from_euler((0.0, np.pi / 2, 0.0))
 #: Where ``ready`` raises the hand to (m; right arm, the left mirrors y).
 READY_TOOL = (-0.22, 0.18, 0.12)
 JOINT_SPEED = 1.5  # rad/s of the fastest joint in a posture change
@@ -62,21 +62,12 @@ class Arm:
         self.world = world
         self.side = side
         self.on_sample = on_sample
-        c = world.client
-        names = [n for n, *_ in TORSO_JOINTS] + [f"{side}_{n}" for n, *_ in ARM_JOINTS]
-        self.chain = [world.joints[n] for n in names]
-        self.movable = [j for _, j in world.movable]
-        self.columns = [self.movable.index(j) for j in self.chain]
-        info = [pb.getJointInfo(world.robot, j, physicsClientId=c) for j in self.chain]
-        self.lower = np.array([i[8] for i in info])
-        self.upper = np.array([i[9] for i in info])
-        self.tool = world.joints[f"{side}_tool_fixed"]
-        self.fingers = [world.joints[f"{side}_thumb_slide"], world.joints[f"{side}_fingers_slide"]]
-        self.hand_links = {
-            world.joints[f"{side}_wrist_fixed"]: "palm",
-            self.fingers[0]: "thumb",
-            self.fingers[1]: "fingers",
-        }
+        self.engine = world.engine
+        self.chain = chain(side)
+        self.lower, self.upper = self.engine.joint_limits(self.chain)
+        self.tool = tool_link(side)
+        self.fingers = pads(side)
+        self.hand_links = hand_links(side)
         self.q_cmd = self.measured()
         self.free = False  # in free space: kinematic, no physics steps (``free_space``)
         self.free_when: Callable[[], bool] | None = None  # ``free_once``'s condition
@@ -85,25 +76,12 @@ class Arm:
         self._steps = 0
         self._last_touch = 0  # world step of the last logged touch
 
-    def _all_positions(self) -> list[float]:
-        """Angles of every movable joint of the robot (one pybullet call)."""
-        states = pb.getJointStates(
-            self.world.robot, self.movable, physicsClientId=self.world.client
-        )
-        return [s[0] for s in states]
-
     def measured(self) -> np.ndarray:
         """Angles (rad) of the torso + arm chain."""
-        return np.array(self._all_positions())[self.columns]
+        return self.engine.positions(self.chain)
 
     def tool_pose(self) -> tuple[np.ndarray, np.ndarray]:
-        st = pb.getLinkState(
-            self.world.robot,
-            self.tool,
-            computeForwardKinematics=True,
-            physicsClientId=self.world.client,
-        )
-        return np.array(st[4]), np.array(st[5])
+        return self.engine.link_pose(self.tool)
 
     def command_pose(self) -> tuple[np.ndarray, tuple]:
         """Where the tool is commanded to be: the kinematics at the commanded angles."""
@@ -143,7 +121,7 @@ class Arm:
     ) -> tuple[float, bool]:
         """Move the tool point in a straight line to ``goal`` at ``speed`` m/s.
 
-        stop_on_touch: an object's pybullet body id; the move stops when the hand touches it.
+        stop_on_touch: an object's id; the move stops when the hand touches it.
         tolerance: the move ends once the tool is this close to the goal (m).
         Returns (remaining distance to the goal in m, whether it stopped on touch).
         """
@@ -185,7 +163,7 @@ class Arm:
     def follow(self, line: Line, speed: float, stop_on_touch: int | None = None) -> int:
         """Carry out a planned line at ``speed`` m/s of the hand: the commanded angles run
         through the line's waypoints, interpolated at 60 Hz. Returns how many waypoints
-        were passed: fewer than the line has when the hand touched body ``stop_on_touch``
+        were passed: fewer than the line has when the hand touched object ``stop_on_touch``
         (the joints then stop where they are)."""
         q, point = self.q_cmd.copy(), self.command_pose()[0]
         for index, (q_next, p_next) in enumerate(zip(line.qs, line.points, strict=True)):
@@ -209,29 +187,18 @@ class Arm:
         """Set the torso + arm position targets to ``q`` (rad), clipped to the joint limits
         (in free space the joints are put there at once)."""
         self.q_cmd = np.clip(np.asarray(q, dtype=float), self.lower, self.upper)
-        pb.setJointMotorControlArray(
-            self.world.robot,
-            self.chain,
-            pb.POSITION_CONTROL,
-            targetPositions=self.q_cmd.tolist(),
-            forces=[80.0] * len(self.chain),
-            physicsClientId=self.world.client,
-        )
+        self.engine.drive(self.chain, self.q_cmd.tolist(), 80.0)
         if self.free:
             self._put(self.chain, self.q_cmd.tolist())
 
-    def _put(self, joints: list[int], angles: list[float]) -> None:
+    def _put(self, joints: list[str], angles: list[float]) -> None:
         """Set joints to angles (rad, or m for the pads), at rest."""
-        pb.resetJointStatesMultiDof(
-            self.world.robot, joints, [[a] for a in angles], [[0.0]] * len(joints),
-            physicsClientId=self.world.client,
-        )  # fmt: skip
+        self.engine.put(joints, angles)
 
     def clear(self) -> bool:
         """Whether no part of the robot is within ``PROXIMITY`` of any object."""
-        w = self.world
-        for b in w.bodies.values():
-            if pb.getClosestPoints(w.robot, b.body, PROXIMITY, physicsClientId=w.client):
+        for b in self.world.bodies.values():
+            if self.engine.near(b.handle, PROXIMITY):
                 return False
         return True
 
@@ -269,42 +236,27 @@ class Arm:
 
     def grip(self, close: bool, seconds: float = 0.5, force: float = 15.0) -> None:
         target = HAND_APERTURE / 2 if close else 0.0
-        pb.setJointMotorControlArray(
-            self.world.robot,
-            self.fingers,
-            pb.POSITION_CONTROL,
-            targetPositions=[target, target],
-            forces=[force, force],
-            physicsClientId=self.world.client,
-        )
+        self.engine.drive(self.fingers, [target, target], force)
         if self.free:  # nothing between the pads: they close (or open) all the way
             self._put(self.fingers, [target, target])
         self.hold(seconds)
 
     def aperture(self) -> float:
-        c = self.world.client
-        closed = sum(
-            pb.getJointState(self.world.robot, j, physicsClientId=c)[0] for j in self.fingers
-        )
-        return HAND_APERTURE - closed
+        return HAND_APERTURE - float(self.engine.positions(self.fingers).sum())
 
-    def contact_force(self, body: int) -> dict[str, float]:
-        """Summed normal force (N) of each hand link in contact with ``body``.
+    def contact_force(self, oid: int) -> dict[str, float]:
+        """Summed normal force (N) of each hand link in contact with object ``oid``.
 
         A link in contact appears even at 0 N: pybullet's solver reports no force at some
         steps of a sliding contact, while the skin still touches.
         """
-        forces: dict[str, float] = {}
-        for cp in pb.getContactPoints(self.world.robot, body, physicsClientId=self.world.client):
-            link = self.hand_links.get(cp[3])
-            if link is not None and cp[8] <= TOUCH_GAP:
-                forces[link] = forces.get(link, 0.0) + cp[9]
-        return forces
+        handle = self.world.get(oid).handle
+        return self.engine.hand_contacts(handle, self.hand_links, TOUCH_GAP)
 
-    def touching(self, body: int) -> bool:
-        """Touch sensing: a hand link in contact with ``body`` (pressing or sliding on it,
+    def touching(self, oid: int) -> bool:
+        """Touch sensing: a hand link in contact with object ``oid`` (pressing or sliding on it,
         thesis 3.1.2's tactile feedback); logs a Touch event with the force."""
-        forces = self.contact_force(body)
+        forces = self.contact_force(oid)
         total = sum(forces.values())
         if forces:
             link = max(forces, key=forces.get)

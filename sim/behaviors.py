@@ -32,7 +32,6 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-import pybullet as pb
 
 from bus_schema.sim import BEHAVIORS
 from sim.arm import FINGERS_DOWN, FINGERS_FORWARD, Arm
@@ -48,6 +47,7 @@ from sim.clearance import (
     width_across,
 )
 from sim.episode import Result, let_go_first, perform
+from sim.geometry import quat_from_euler, yaw_of
 from sim.reach import POSITION_TOLERANCE, VIA_TOLERANCE, Line
 from sim.robot_model import FINGER, HAND_APERTURE
 from sim.world import TABLE_TOP, World
@@ -110,7 +110,7 @@ def act(world: World, oid: int, behavior: str, hand: str | None = None, on_sampl
         raise ValueError(f"behavior must be one of {BEHAVIORS}, got {behavior!r}")
     if hand not in (None, "r", "l"):
         raise ValueError(f"hand must be 'r', 'l' or None, got {hand!r}")
-    body = world.get(oid).body
+    world.get(oid)  # an unknown object is refused before anything moves
     let_go_first(world)
     plan = make_plan(world, oid, behavior, hand)
     result = Result(behavior, oid, plan.hand or hand or nearer_hand(world, oid), reason=plan.reason)
@@ -125,9 +125,9 @@ def act(world: World, oid: int, behavior: str, hand: str | None = None, on_sampl
         if behavior in DIRECTIONS:
             _push(world, arm, oid, plan, result)
         elif plan.grasp:
-            _grasp(world, arm, oid, body, plan, result)
+            _grasp(world, arm, oid, plan, result)
         else:
-            _touch(world, arm, oid, body, plan, result)
+            _touch(world, arm, oid, plan, result)
 
     return perform(world, oid, result, plan.hand, motion, on_sample)
 
@@ -218,7 +218,7 @@ def _grip_yaw(world: World, oid: int) -> float:
     handle; other round objects are the same from any side."""
     spec = world.get(oid).spec
     _, orn = world.pose(oid)
-    yaw = pb.getEulerFromQuaternion(orn)[2]
+    yaw = yaw_of(orn)
     if spec.shape == "box":
         sides = [(spec.size[1], yaw), (spec.size[0], yaw - np.pi / 2)]  # (width, tool yaw)
         fits = [t for w, t in sides if w <= GRASP_WIDTH] or [min(sides)[1]]
@@ -277,7 +277,7 @@ def _plan_top_grasp(world: World, oid: int, only: str | None) -> _Plan:
     pos, _ = world.pose(oid)
     _, hi = world.aabb(oid)
     yaw = _grip_yaw(world, oid)
-    orn = tuple(pb.getQuaternionFromEuler((0.0, 0.0, yaw)))
+    orn = quat_from_euler((0.0, 0.0, yaw))
     width = width_across(world, oid, yaw + np.pi / 2)  # the pads close along the tool's y
     at = np.array([pos[0], pos[1], max(TABLE_TOP + 0.03, hi[2] - 0.03)])
     points = {"at": at, "lift": at + np.array([0.0, 0.0, LIFT])}
@@ -313,16 +313,16 @@ def _push(world: World, arm: Arm, oid: int, plan: _Plan, result: Result) -> None
     world.settle(1.0, tick=arm.tick)  # the time course goes on while the object comes to rest
 
 
-def _grasp(world: World, arm: Arm, oid: int, body: int, plan: _Plan, result: Result) -> None:
+def _grasp(world: World, arm: Arm, oid: int, plan: _Plan, result: Result) -> None:
     """To the object (stopping on touch), close, hold what the pads closed on, lift."""
     if "in" in plan.lines:  # side grasp: down in front of the object, then in to it
         arm.follow(plan.lines["down"], APPROACH_SPEED)
-        arm.follow(plan.lines["in"], GRASP_SPEED, stop_on_touch=body)
+        arm.follow(plan.lines["in"], GRASP_SPEED, stop_on_touch=oid)
     else:
-        arm.follow(plan.lines["down"], APPROACH_SPEED, stop_on_touch=body)
+        arm.follow(plan.lines["down"], APPROACH_SPEED, stop_on_touch=oid)
     result.reached = True
     arm.grip(True, seconds=0.4)
-    pads = arm.contact_force(body)
+    pads = arm.contact_force(oid)
     result.closed_on_object = "thumb" in pads and "fingers" in pads
     if result.closed_on_object:
         world.hold(oid, arm.tool)
@@ -330,17 +330,17 @@ def _grasp(world: World, arm: Arm, oid: int, body: int, plan: _Plan, result: Res
     arm.hold(0.2)
 
 
-def _touch(world: World, arm: Arm, oid: int, body: int, plan: _Plan, result: Result) -> None:
+def _touch(world: World, arm: Arm, oid: int, plan: _Plan, result: Result) -> None:
     """The grasp's approach on an object too wide for the hand: to the object, stopping on
     touching it, and back the way the hand came without closing."""
     if "in" in plan.lines:
         arm.follow(plan.lines["down"], APPROACH_SPEED)
-        passed = arm.follow(plan.lines["in"], GRASP_SPEED, stop_on_touch=body)
+        passed = arm.follow(plan.lines["in"], GRASP_SPEED, stop_on_touch=oid)
         with arm.free_once(lambda: _let_go(world, arm, oid)):
             arm.follow(plan.lines["in"].back(passed), GRASP_SPEED)
             arm.follow(plan.lines["down"].back(), TRAVEL_SPEED / 2)
     else:
-        passed = arm.follow(plan.lines["down"], APPROACH_SPEED, stop_on_touch=body)
+        passed = arm.follow(plan.lines["down"], APPROACH_SPEED, stop_on_touch=oid)
         with arm.free_once(lambda: _let_go(world, arm, oid)):
             arm.follow(plan.lines["down"].back(passed), TRAVEL_SPEED / 2)
     result.reached = True
@@ -352,7 +352,7 @@ def _let_go(world: World, arm: Arm, oid: int) -> bool:
     nothing of the robot touching it (the way back is the way in, away from it)."""
     if not world.resting():
         return False
-    return not pb.getContactPoints(world.robot, world.get(oid).body, physicsClientId=world.client)
+    return not world.robot_touches(oid)
 
 
 def _home(world: World, arm: Arm, oid: int, plan: _Plan, margin: float) -> None:

@@ -9,8 +9,8 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-import pybullet as pb
 
+from sim.geometry import matrix_from_quat, yaw_of
 from sim.objects import footprint_extents
 from sim.reach import Line
 from sim.robot_model import FINGER
@@ -65,7 +65,7 @@ def width_across(world: World, oid: int, angle: float) -> float:
 def extents(world: World, oid: int, angle: float) -> tuple[float, float]:
     spec = world.get(oid).spec
     _, orn = world.pose(oid)
-    yaw = pb.getEulerFromQuaternion(orn)[2]
+    yaw = yaw_of(orn)
     return footprint_extents(spec, yaw, angle, world.aabb(oid))
 
 
@@ -104,7 +104,7 @@ def sweep_clear(world: World, side: str, q_from, q_to, oid: int, margin: float) 
         if not arm_clear(world, side, q, box):
             return False
         tool, orn = world.reach.tool(side, q)
-        wrist = tool + np.array(pb.getMatrixFromQuaternion(orn)).reshape(3, 3)[:, 2] * 0.0725
+        wrist = tool + matrix_from_quat(orn)[:, 2] * 0.0725
         for point, room in ((tool, margin), (wrist, WRIST_MARGIN)):
             if np.linalg.norm(point - end) < SWEEP_END:
                 continue

@@ -60,14 +60,14 @@ def perform(
     """Carry out a planned behavior on ``oid`` with ``hand`` ("": no hand can, the arm
     stays still) by ``motion(arm)``; ``sensed``: a touch of the object the arm's sensors
     do not feel (a held tool's), polled with every sample. Returns ``result``, filled in."""
-    body = world.get(oid).body
+    world.get(oid)  # an unknown object is refused before anything moves
     start = world.steps  # times below count whole steps from here: exact at any clock
     moving: list[Arm] = []
     felt = [False]
 
     def sample() -> None:
         if moving:
-            moving[0].touching(body)  # touch sensing at 30 Hz through the whole behavior
+            moving[0].touching(oid)  # touch sensing at 30 Hz through the whole behavior
             if sensed is not None:
                 felt[0] = felt[0] or sensed()
         pos, orn = world.pose(oid)

@@ -49,7 +49,7 @@ SHIPPED = Path(__file__).resolve().parent / "assets" / "placements.json"
 #: what a placement depends on: a change to any of these makes the shipped set stale
 SOURCES = (
     "behaviors.py", "clearance.py", "reach.py", "robot_model.py", "objects.py", "placements.py",
-    "world.py",
+    "world.py", "geometry.py", "engine.py",
 )  # fmt: skip
 
 

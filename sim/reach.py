@@ -3,26 +3,33 @@
 A behavior plans its motion before the arm moves: every point of it is solved here, by the
 damped least-squares inverse kinematics of the torso + arm chain (Wampler 1986; Buss 2004,
 "Introduction to inverse kinematics with Jacobian transpose, pseudoinverse and damped least
-squares methods"; a null-space term pulls toward the READY posture, joint limits clip) on
-a kinematic copy of the robot in a pybullet client of its own, with no physics and no
-objects. A straight line of the hand becomes a list of joint angles, one every ``STEP`` m
-along it (``Reach.line``); the arm then follows exactly those angles (``Arm.follow``) and
-the physics only adds the motors' lag and the load. A point the dry run does not reach is
-one the arm does not go to: a behavior whose path no hand reaches leaves the arm still
-(thesis 3.2, footnote 1 of 3.4.1: what the robot cannot reach does not change). The copy
-never touches the world, so the world's physics is the same with or without it, and the
-same question always gets the same answer.
+squares methods"; a null-space term pulls toward the READY posture, joint limits clip) on a
+kinematic copy of the robot (the engine's ``sim.engine.Kinematics``: forward kinematics and
+the tool's Jacobian), with no physics and no objects. The damped least squares are on the
+engine's analytic Jacobian (pybullet's ``calculateJacobian``, MuJoCo's ``mj_jacBody``), not
+a library's IK: the same nine-joint chain, the same steps on either engine, and the two
+copies agree to 1e-9 (``tests/unit/test_reach_tutor.py``), so the plans, and the shipped
+placements made from them, are the same on both. A straight line of the hand becomes a list
+of joint angles, one every ``STEP`` m along it (``Reach.line``); the arm then follows
+exactly those angles (``Arm.follow``) and the physics only adds the motors' lag and the
+load. A point the dry run does not reach is one the arm does not go to: a behavior whose
+path no hand reaches leaves the arm still (thesis 3.2, footnote 1 of 3.4.1: what the robot
+cannot reach does not change). The copy never touches the world, so the world's physics is
+the same with or without it, and the same question always gets the same answer.
 """
 
 from __future__ import annotations
 
 import dataclasses
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pybullet as pb
 
-from sim import robot_model
-from sim.robot_model import ARM_JOINTS, TORSO_JOINTS
+from sim.geometry import rotation_error
+from sim.robot_model import arm_links
+
+if TYPE_CHECKING:
+    from sim.engine import Kinematics
 
 DAMPING = 0.05
 ROT_WEIGHT = 0.3  # metres per radian when mixing position and orientation errors
@@ -108,62 +115,26 @@ class Line:
 
 
 class Reach:
-    """A kinematic copy of the robot for IK dry runs. Not thread-safe (one per world)."""
+    """A kinematic copy of the robot for IK dry runs, on the engine's ``Kinematics``. Not
+    thread-safe (one per world)."""
 
-    def __init__(self) -> None:
-        self.client = c = pb.connect(pb.DIRECT)
-        robot_model.write_if_stale()
-        self.robot = pb.loadURDF(str(robot_model.URDF), useFixedBase=True, physicsClientId=c)
-        joints = {
-            pb.getJointInfo(self.robot, i, physicsClientId=c)[1].decode(): i
-            for i in range(pb.getNumJoints(self.robot, physicsClientId=c))
-        }
-        movable = [
-            j
-            for j in joints.values()
-            if pb.getJointInfo(self.robot, j, physicsClientId=c)[2] != pb.JOINT_FIXED
-        ]
-        self.dofs = len(movable)
-        self.chains = {}
-        for side in ("r", "l"):
-            names = [n for n, *_ in TORSO_JOINTS] + [f"{side}_{n}" for n, *_ in ARM_JOINTS]
-            chain = [joints[n] for n in names]
-            info = [pb.getJointInfo(self.robot, j, physicsClientId=c) for j in chain]
-            self.chains[side] = (
-                chain,
-                [movable.index(j) for j in chain],
-                np.array([i[8] for i in info]),
-                np.array([i[9] for i in info]),
-                joints[f"{side}_tool_fixed"],
-            )
+    def __init__(self, kinematics: Kinematics) -> None:
+        self.kinematics = kinematics
+        self.limits = {side: kinematics.limits(side) for side in ("r", "l")}
 
     # --- kinematics ---------------------------------------------------------------------
 
     def tool(self, side: str, q: np.ndarray) -> tuple[np.ndarray, tuple]:
         """Forward kinematics: the tool's position (m) and orientation (x, y, z, w) at the
         chain's angles ``q`` (rad)."""
-        chain, _, _, _, tool = self.chains[side]
-        c = self.client
-        if len(q) != len(chain):
-            raise ValueError(f"q must have {len(chain)} angles, got {len(q)}")
-        # one call for the chain (nine resetJointState calls cost six times as much)
-        pb.resetJointStatesMultiDof(self.robot, chain, [[float(v)] for v in q], physicsClientId=c)
-        state = pb.getLinkState(self.robot, tool, computeForwardKinematics=True, physicsClientId=c)
-        return np.array(state[4]), state[5]
+        return self.kinematics.tool(side, q)
 
     def arm_points(self, side: str, q: np.ndarray) -> np.ndarray:
         """Points along the upper arm and the forearm (m) at the angles ``q``: five on each,
         shoulder to elbow and elbow to three quarters of the way to the wrist (the rest is
         next to the hand, which may touch what it acts on); upper arm radius 0.028 m,
         forearm 0.024."""
-        self.tool(side, q)  # sets the copy's joints
-        chain = self.chains[side][0]
-        c = self.client
-        shoulder, elbow, wrist = (
-            np.array(pb.getLinkState(self.robot, j, computeForwardKinematics=True,
-                                     physicsClientId=c)[4])
-            for j in (chain[4], chain[5], chain[7])
-        )  # fmt: skip
+        shoulder, elbow, wrist = self.kinematics.link_positions(side, q, arm_links(side))
         f = np.linspace(0.0, 1.0, 5)[:, None]
         return np.vstack([shoulder + f * (elbow - shoulder), elbow + 0.75 * f * (wrist - elbow)])
 
@@ -171,25 +142,16 @@ class Reach:
         """One damped least-squares step from ``q`` toward ``target`` with ``orn``.
         Returns (new q, or ``q`` itself once there; the tool position and the orientation
         error (rad) at ``q``)."""
-        _, columns, lower, upper, tool = self.chains[side]
+        lower, upper = self.limits[side]
         pos, cur = self.tool(side, q)
-        axis, angle = pb.getAxisAngleFromQuaternion(pb.getDifferenceQuaternion(cur, tuple(orn)))
-        if angle > np.pi:
-            angle -= 2 * np.pi
+        axis, angle = rotation_error(cur, orn)
         # (the same arithmetic as whole-array numpy, in fewer calls: a step runs ~200
         # times per behavior's plan)
         error = np.array([t - p for t, p in zip(target, pos.tolist(), strict=True)]
-                         + [ROT_WEIGHT * a * angle for a in axis])  # fmt: skip
+                         + [ROT_WEIGHT * a * angle for a in axis.tolist()])  # fmt: skip
         if np.linalg.norm(error[:3]) < 0.001 and abs(angle) < 0.01:
             return q, pos, abs(float(angle))
-        q_all = [0.0] * self.dofs
-        for k, v in zip(columns, q, strict=True):
-            q_all[k] = float(v)
-        zeros = [0.0] * self.dofs
-        lin, ang = pb.calculateJacobian(
-            self.robot, tool, [0, 0, 0], q_all, zeros, zeros, physicsClientId=self.client
-        )
-        jac = np.array((*lin, *ang))[:, columns]
+        jac = self.kinematics.jacobian(side, q)
         jac[3:] *= ROT_WEIGHT
         pinv = jac.T @ np.linalg.inv(jac @ jac.T + _DAMPED)
         null = (_IDENTITY - pinv @ jac) @ (POSTURE_GAIN * (READY - q))
@@ -208,8 +170,7 @@ class Reach:
             if len(errors) > STALL and errors[-STALL - 1] - errors[-1] < STALL_GAIN:
                 break
         pos, cur = self.tool(side, q)
-        angle = pb.getAxisAngleFromQuaternion(pb.getDifferenceQuaternion(cur, tuple(orn)))[1]
-        angle = abs(float(angle - 2 * np.pi if angle > np.pi else angle))
+        angle = abs(float(rotation_error(cur, orn)[1]))
         return Solution(q, pos, float(np.linalg.norm(np.asarray(target) - pos)), angle)
 
     # --- dry runs -----------------------------------------------------------------------
@@ -246,5 +207,4 @@ class Reach:
         return q
 
     def close(self) -> None:
-        if pb.isConnected(self.client):
-            pb.disconnect(self.client)
+        self.kinematics.close()

@@ -56,6 +56,32 @@ ARM_JOINTS = [
 ]
 
 
+def chain(side: str) -> list[str]:
+    """The names of the torso + arm chain's joints of one side ('r' or 'l'), base first:
+    what the IK solves for."""
+    return [n for n, *_ in TORSO_JOINTS] + [f"{side}_{n}" for n, *_ in ARM_JOINTS]
+
+
+def tool_link(side: str) -> str:
+    """The hand's tool frame: between the pads, where a grasped object sits."""
+    return f"{side}_hand_tool"
+
+
+#: The links whose frames ``sim.reach.Reach.arm_points`` reads: shoulder, elbow, wrist.
+def arm_links(side: str) -> list[str]:
+    return [f"{side}_shoulder_yaw_link", f"{side}_elbow_link", f"{side}_wrist_pitch_link"]
+
+
+def hand_links(side: str) -> dict[str, str]:
+    """The hand's links (the palm and the two pads) by the names touches are reported by."""
+    return {f"{side}_hand": "palm", f"{side}_thumb": "thumb", f"{side}_fingers": "fingers"}
+
+
+def pads(side: str) -> list[str]:
+    """The two pads' slide joints (0 = open, HAND_APERTURE / 2 = closed)."""
+    return [f"{side}_thumb_slide", f"{side}_fingers_slide"]
+
+
 def _box(size: tuple[float, float, float], xyz=(0.0, 0.0, 0.0), rgba="0.8 0.8 0.8 1") -> str:
     s = " ".join(f"{v:.4f}" for v in size)
     o = " ".join(f"{v:.4f}" for v in xyz)

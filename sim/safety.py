@@ -50,7 +50,7 @@ def reach_problem(world: World, side: str, target, here=None) -> tuple[str, str]
     start = world.reach.solve(side, ready, FINGERS_DOWN)
     line = world.reach.line(side, start.q, target, FINGERS_DOWN)  # the arm's way, as planned
     arm_points = np.vstack([world.reach.arm_points(side, q) for q in [start.q, *line.qs]])
-    held = world.held[0] if world.held is not None else None
+    held = world.held
     for oid in sorted(world.bodies):
         if oid == held:
             continue

@@ -36,7 +36,6 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-import pybullet as pb
 
 from sim.arm import FINGERS_DOWN, Arm
 from sim.behaviors import (
@@ -52,6 +51,7 @@ from sim.behaviors import (
 )
 from sim.clearance import arm_clear, half_extents, nearer_hand, object_box, push_room
 from sim.episode import Result, let_go_first, perform
+from sim.geometry import compose, invert, matrix_from_quat, yaw_of
 from sim.objects import ObjectSpec
 from sim.reach import POSITION_TOLERANCE, Line
 from sim.world import TABLE_TOP, World
@@ -140,7 +140,7 @@ def take(world: World, tool: int, side: str, on_sample=None) -> Held:
     spec = world.get(tool).spec
     axis, length, thickness = tool_shape(spec)
     pos, orn = world.pose(tool)
-    taken = (float(pos[0]), float(pos[1]), float(pb.getEulerFromQuaternion(orn)[2]))
+    taken = (float(pos[0]), float(pos[1]), yaw_of(orn))
     arm = Arm(world, side, on_sample)
     hand_pos, hand_orn = arm.tool_pose()
     u = POINTING
@@ -148,17 +148,10 @@ def take(world: World, tool: int, side: str, on_sample=None) -> Held:
     # the tool's pose with the hand fingers down, then carried into the hand's actual pose
     body_orn = _rotation_between(local, u)
     centre = u * (length / 2 - GRIP)
-    rel_pos, rel_orn = pb.multiplyTransforms(
-        *pb.invertTransform((0, 0, 0), FINGERS_DOWN), centre.tolist(), body_orn
-    )
-    world_pos, world_orn = pb.multiplyTransforms(
-        hand_pos.tolist(), hand_orn.tolist(), rel_pos, rel_orn
-    )
-    body = world.get(tool).body
-    c = world.client
-    pb.resetBasePositionAndOrientation(body, world_pos, world_orn, physicsClientId=c)
-    pb.resetBaseVelocity(body, (0, 0, 0), (0, 0, 0), physicsClientId=c)
-    _collide_with_robot(world, body, False)
+    rel_pos, rel_orn = compose(*invert((0, 0, 0), FINGERS_DOWN), centre, body_orn)
+    world_pos, world_orn = compose(hand_pos, hand_orn, rel_pos, rel_orn)
+    world.set_pose(tool, world_pos, world_orn)
+    world.collide_with_robot(tool, False)
     world.hold(tool, arm.tool)
     arm.grip(True, seconds=0.2)
     return Held(tool, side, length - GRIP, thickness, taken)
@@ -167,14 +160,8 @@ def take(world: World, tool: int, side: str, on_sample=None) -> Held:
 def put_back(world: World, held: Held) -> None:
     """Let go of the tool and stand it back where it was taken from."""
     world.release()
-    _collide_with_robot(world, world.get(held.oid).body, True)
+    world.collide_with_robot(held.oid, True)
     world.place(held.oid, *held.taken_from)
-
-
-def _collide_with_robot(world: World, body: int, enable: bool) -> None:
-    c = world.client
-    for link in range(-1, pb.getNumJoints(world.robot, physicsClientId=c)):
-        pb.setCollisionFilterPair(world.robot, body, link, -1, int(enable), physicsClientId=c)
 
 
 @dataclasses.dataclass
@@ -241,7 +228,7 @@ def _sweep_clear(world: World, side: str, q_from, q_to, box, reach: float, thick
         if not arm_clear(world, side, q, box):
             return False
         fist, orn = world.reach.tool(side, q)
-        along = np.array(pb.getMatrixFromQuaternion(orn)).reshape(3, 3) @ POINTING
+        along = matrix_from_quat(orn) @ POINTING
         points = fist + np.outer(np.linspace(-GRIP, reach, 8), along)
         gaps = np.linalg.norm(points - np.clip(points, lo, hi), axis=1)
         if gaps.min() < thick / 2 + STICK_MARGIN:
@@ -332,7 +319,6 @@ def act_with(world: World, oid: int, tool: int, behavior: str, on_sample=None) -
         raise ValueError("the tool and the object pushed must be two objects")
     spec = world.get(tool).spec
     _, length, thickness = tool_shape(spec)
-    body, tool_body = world.get(oid).body, world.get(tool).body
     let_go_first(world)
     plan = plan_tool(world, oid, behavior, length - GRIP, thickness)
     result = Result(behavior, oid, plan.hand or nearer_hand(world, oid), reason=plan.reason)
@@ -350,6 +336,6 @@ def act_with(world: World, oid: int, tool: int, behavior: str, on_sample=None) -
         world.settle(1.0, tick=arm.tick)
 
     def tool_touches() -> bool:  # the stick's contact with the object: no sensor of the arm's
-        return bool(pb.getContactPoints(body, tool_body, physicsClientId=world.client))
+        return world.objects_touch(oid, tool)
 
     return perform(world, oid, result, plan.hand, motion, on_sample, sensed=tool_touches)

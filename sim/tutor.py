@@ -28,8 +28,8 @@ The thresholds were fixed from these physical margins before any accuracy was me
 from __future__ import annotations
 
 import numpy as np
-import pybullet as pb
 
+from sim.geometry import matrix_from_quat
 from sim.world import TABLE_TOP, TABLE_X, TABLE_Y
 
 MOVE_MIN = 0.04  # m
@@ -39,9 +39,7 @@ GRASP_LIFT = 0.03  # m
 
 def up_axis_turn(before_orn, after_orn) -> float:
     """Angle (rad) between the object's up axis before and after."""
-    up = [
-        np.array(pb.getMatrixFromQuaternion(o)).reshape(3, 3)[:, 2] for o in (before_orn, after_orn)
-    ]
+    up = [matrix_from_quat(o)[:, 2] for o in (before_orn, after_orn)]
     return float(np.arccos(np.clip(np.dot(up[0], up[1]), -1.0, 1.0)))
 
 

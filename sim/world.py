@@ -1,9 +1,12 @@
-"""The deterministic pybullet world: floor, table, the iCub-like upper body, objects.
+"""The deterministic world: floor, table, the iCub-like upper body, objects, on an engine.
 
 World frame = the iCub root frame (x backward, away from the table; y to the robot's
 right; z up; metres), so poses read off the simulator are already in the robot base frame.
-Physics runs at a fixed 240 Hz step; the same seed and the same calls give the same poses,
-bit for bit. ``AFFORD_SIM_GUI=1`` opens the pybullet window.
+The physics is the engine's (``sim.engine``: pybullet or MuJoCo, ``AFFORD_ENGINE``) at a
+fixed 240 Hz step; this class keeps what is the same on every engine: the objects' ids,
+the sim clock, the hold, whether the world is at rest. The same seed and the same calls
+give the same poses, bit for bit, on one engine. ``AFFORD_SIM_GUI=1`` opens pybullet's
+window.
 """
 
 from __future__ import annotations
@@ -14,15 +17,14 @@ import math
 import os
 
 import numpy as np
-import pybullet as pb
 
 from bus_schema.sim import TABLE_TOP, TABLE_X, TABLE_Y  # the contract's table: goals use it
 from sim import robot_model
-from sim.objects import ObjectSpec, create_body
+from sim.engine import DT, Engine, make_engine
+from sim.geometry import quat_from_euler
+from sim.objects import ObjectSpec
 from sim.reach import Reach
 
-DT = 1.0 / 240.0
-FLOOR_Z = -0.60
 STILL_SPEED = 0.005  # m/s (and 10x in rad/s): below it an object is nearly still
 #: m/s: the fastest any point of a resting object may move (its centre's speed plus its
 #: spin times its half diagonal). An object truly at rest here moves under 0.4 mm/s (p99
@@ -37,6 +39,7 @@ REST = 0.1
 #: m/s: below it the solver's jitter, not a motion: a creep is a speed over it that grows
 #: more than REST_GROWTH-fold within REST.
 REST_FLOOR, REST_GROWTH = 2e-5, 2.0
+SCENERY_COLORS = {"floor": [0.35, 0.35, 0.4, 1.0], "table": [0.62, 0.45, 0.3, 1.0]}
 
 
 class UnknownObject(KeyError):
@@ -45,27 +48,27 @@ class UnknownObject(KeyError):
 
 @dataclasses.dataclass
 class Body:
-    """An object in the world: its id, what it was spawned from, pybullet's body id."""
+    """An object in the world: its id, what it was spawned from, its engine's handle
+    (``sim.engine``; it never leaves ``sim``)."""
 
     id: int
     spec: ObjectSpec
-    body: int
+    handle: int
     radius: float = 0.0  # m: half its bounding box's diagonal as spawned (its points' reach)
 
 
 class World:
     """One simulated world. Not thread-safe: callers serialise access."""
 
-    def __init__(self, seed: int = 0, gui: bool | None = None):
+    def __init__(self, seed: int = 0, gui: bool | None = None, engine: str | None = None):
         gui = os.environ.get("AFFORD_SIM_GUI", "") == "1" if gui is None else gui
-        self.client = pb.connect(pb.GUI if gui else pb.DIRECT)
+        self.engine: Engine = make_engine(engine, gui=gui)
         self.gui = gui
         self.bodies: dict[int, Body] = {}
-        self.scenery_colors: dict[str, list[float]] = {}
+        self.scenery_colors = {k: list(v) for k, v in SCENERY_COLORS.items()}
         self.steps = 0  # physics steps since the world was made: the sim clock
-        self.robot = -1
         self._reach: Reach | None = None
-        self.held: tuple[int, int] | None = None  # (object id, constraint id) in a hand
+        self.held: int | None = None  # the object id in a hand
         self._quiet: collections.deque[float] = collections.deque(maxlen=round(REST / DT) + 1)
         self.reset(seed)
 
@@ -76,92 +79,27 @@ class World:
 
         The sim clock keeps counting: sim time never goes back, so whoever waits for "a
         Kinect frame of sim time >= t" after a reset is never served one from before it.
-        Every loop counts whole steps, so the clock's offset changes nothing in the physics."""
-        pb.resetSimulation(physicsClientId=self.client)
-        pb.setPhysicsEngineParameter(
-            fixedTimeStep=DT,
-            numSolverIterations=20,
-            deterministicOverlappingPairs=1,
-            physicsClientId=self.client,
-        )
-        pb.setGravity(0, 0, -9.81, physicsClientId=self.client)
+        Every loop counts whole steps, so the clock's offset changes nothing in the physics.
+        Both arms start parked, raised beside the body (``Reach.park``), the motors holding
+        them there."""
         self.rng = np.random.default_rng(seed)
         self.seed = seed
         self.bodies.clear()
-        self.shapes: dict = {}  # per spec, its (collision, visual) shapes: freed by the reset
-        self.held = None  # resetSimulation removed the constraint with everything else
+        self.held = None
         self._quiet.clear()
         self._next_id = 1
-        self._scenery: list[tuple[str, int, tuple[float, float, float]]] = []
-        floor_at = (0.0, 0.0, FLOOR_Z - 0.01)
-        self.floor = self._box_body("floor", (2.0, 2.0, 0.02), floor_at, "0.35 0.35 0.4 1")
-        tx, ty = sum(TABLE_X) / 2, sum(TABLE_Y) / 2
-        size = (TABLE_X[1] - TABLE_X[0], TABLE_Y[1] - TABLE_Y[0], 0.03)
-        self.table = self._box_body("table", size, (tx, ty, TABLE_TOP - 0.015), "0.62 0.45 0.3 1")
-        # a cloth-covered table: with an object's own 0.6 (pybullet multiplies the two), an
-        # object slides on it at a friction coefficient of 0.6
-        pb.changeDynamics(self.table, -1, lateralFriction=1.0, physicsClientId=self.client)
         robot_model.write_if_stale()
-        self.robot = pb.loadURDF(
-            str(robot_model.URDF),
-            useFixedBase=True,
-            flags=pb.URDF_USE_INERTIA_FROM_FILE,
-            physicsClientId=self.client,
-        )
-        self.joints = {
-            pb.getJointInfo(self.robot, i, physicsClientId=self.client)[1].decode(): i
-            for i in range(pb.getNumJoints(self.robot, physicsClientId=self.client))
-        }
-        #: the robot's movable joints (name, index), in index order: pybullet's DOF order
-        self.movable = [
-            (name, j)
-            for name, j in self.joints.items()
-            if pb.getJointInfo(self.robot, j, physicsClientId=self.client)[2] != pb.JOINT_FIXED
-        ]
-        self._park_arms()
-        for pad in ("r_thumb", "r_fingers", "l_thumb", "l_fingers"):
-            pb.changeDynamics(
-                self.robot,
-                self.joints[f"{pad}_slide"],
-                lateralFriction=1.0,
-                physicsClientId=self.client,
-            )
-
-    def _park_arms(self) -> None:
-        """Both arms start parked, raised beside the body (``Reach.park``), the motors
-        holding them there."""
+        park: dict[str, float] = {}
         for side in ("r", "l"):
-            chain = self.reach.chains[side][0][len(robot_model.TORSO_JOINTS) :]
-            q = self.reach.park(side)[len(robot_model.TORSO_JOINTS) :]
-            for joint, angle in zip(chain, q, strict=True):
-                pb.resetJointState(self.robot, joint, float(angle), physicsClientId=self.client)
-            pb.setJointMotorControlArray(
-                self.robot, chain, pb.POSITION_CONTROL, targetPositions=[float(a) for a in q],
-                forces=[80.0] * len(chain), physicsClientId=self.client,
-            )  # fmt: skip
+            park.update(zip(robot_model.chain(side), self.reach.park(side).tolist(), strict=True))
+        self.engine.reset(park)
+        #: the robot's movable joints, in the engine's order
+        self.movable = self.engine.joint_names()
 
-    def _box_body(self, name: str, size, pos, color: str) -> int:
-        """A static box (mass 0) that belongs to the scenery."""
-        half = [s / 2 for s in size]
-        self.scenery_colors[name] = [float(c) for c in color.split()]
-        col = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=half, physicsClientId=self.client)
-        vis = pb.createVisualShape(
-            pb.GEOM_BOX,
-            halfExtents=half,
-            rgbaColor=[float(c) for c in color.split()],
-            physicsClientId=self.client,
-        )
-        body = pb.createMultiBody(0, col, vis, pos, physicsClientId=self.client)
-        self._scenery.append((name, body, tuple(size)))
-        return body
-
-    def scenery(self) -> list[tuple[str, int, tuple[float, float, float]]]:
-        """(name, body id, full size in m) of each static box: the floor and the table."""
-        return list(self._scenery)
-
-    def body_pose(self, body: int) -> tuple[list[float], list[float]]:
-        pos, orn = pb.getBasePositionAndOrientation(body, physicsClientId=self.client)
-        return list(pos), list(orn)
+    def scenery(self) -> list[tuple[str, tuple[float, float, float], list[float], list[float]]]:
+        """(name, full size in m, position, orientation) of each static box: the floor and
+        the table."""
+        return self.engine.scenery()
 
     # --- objects ----------------------------------------------------------------------
 
@@ -169,42 +107,44 @@ class World:
         self, spec: ObjectSpec, x: float, y: float, yaw: float = 0.0, z: float | None = None
     ) -> int:
         """Place ``spec`` resting on the table at (x, y) with ``yaw`` (rad); returns its id."""
-        orn = pb.getQuaternionFromEuler((0.0, 0.0, yaw))
+        orn = quat_from_euler((0.0, 0.0, yaw))
         if z is None:
             z = TABLE_TOP + spec.extents[2] / 2 + 0.001 if spec.extents[2] > 0 else TABLE_TOP + 0.2
-        body = create_body(self.client, spec, (x, y, z), orn, self.shapes)
+        handle = self.engine.add(spec, (x, y, z), orn)
         if spec.extents[2] == 0:  # a mesh or URDF of unknown size: drop it onto the table
-            lo, _ = pb.getAABB(body, physicsClientId=self.client)
-            pos, _ = pb.getBasePositionAndOrientation(body, physicsClientId=self.client)
-            pb.resetBasePositionAndOrientation(
-                body, (x, y, pos[2] - lo[2] + TABLE_TOP + 0.001), orn, physicsClientId=self.client
-            )
+            lo, _ = self.engine.aabb(handle)
+            pos, _ = self.engine.pose(handle)
+            self.engine.set_pose(handle, (x, y, pos[2] - lo[2] + TABLE_TOP + 0.001), orn)
         oid = self._next_id
         self._next_id += 1
-        lo, hi = pb.getAABB(body, physicsClientId=self.client)
+        lo, hi = self.engine.aabb(handle)
         radius = 0.5 * math.dist(lo, hi)
-        self.bodies[oid] = Body(oid, spec, body, radius)
+        self.bodies[oid] = Body(oid, spec, handle, radius)
         self._quiet.clear()  # dropped from a millimetre: at rest once stepped to rest
         return oid
 
     def place(self, oid: int, x: float, y: float, yaw: float = 0.0) -> None:
         """Move an object (upright, at rest) to (x, y) on the table with ``yaw``: what a
         person moving it by hand would do."""
-        body = self.get(oid).body
-        if self.held is not None and self.held[0] == oid:
+        handle = self.get(oid).handle
+        if self.held == oid:
             self.release()
-        orn = pb.getQuaternionFromEuler((0.0, 0.0, yaw))
-        pb.resetBasePositionAndOrientation(body, (x, y, 0.5), orn, physicsClientId=self.client)
-        lo, _ = pb.getAABB(body, physicsClientId=self.client)
+        orn = quat_from_euler((0.0, 0.0, yaw))
+        self.engine.set_pose(handle, (x, y, 0.5), orn)
+        lo, _ = self.engine.aabb(handle)
         z = 0.5 - lo[2] + TABLE_TOP + 0.001
-        pb.resetBasePositionAndOrientation(body, (x, y, z), orn, physicsClientId=self.client)
-        pb.resetBaseVelocity(body, (0, 0, 0), (0, 0, 0), physicsClientId=self.client)
+        self.engine.set_pose(handle, (x, y, z), orn)
+        self._quiet.clear()
+
+    def set_pose(self, oid: int, pos, orn) -> None:
+        """Put an object at ``pos``/``orn`` at once, at rest (a tool put into the hand)."""
+        self.engine.set_pose(self.get(oid).handle, pos, orn)
         self._quiet.clear()
 
     def remove(self, oid: int) -> None:
-        if self.held is not None and self.held[0] == oid:
+        if self.held == oid:
             self.release()
-        pb.removeBody(self.get(oid).body, physicsClientId=self.client)
+        self.engine.remove(self.get(oid).handle)
         del self.bodies[oid]
         self._quiet.clear()  # what it held up may fall
 
@@ -216,46 +156,42 @@ class World:
 
     def pose(self, oid: int) -> tuple[np.ndarray, np.ndarray]:
         """Position (m) and orientation quaternion (x, y, z, w) of an object."""
-        pos, orn = pb.getBasePositionAndOrientation(self.get(oid).body, physicsClientId=self.client)
-        return np.array(pos), np.array(orn)
+        return self.engine.pose(self.get(oid).handle)
 
     def aabb(self, oid: int) -> tuple[np.ndarray, np.ndarray]:
-        lo, hi = pb.getAABB(self.get(oid).body, physicsClientId=self.client)
-        return np.array(lo), np.array(hi)
+        return self.engine.aabb(self.get(oid).handle)
+
+    # --- contacts -----------------------------------------------------------------------
+
+    def robot_touches(self, oid: int) -> bool:
+        """Whether any part of the robot is in contact with the object."""
+        return self.engine.robot_touches(self.get(oid).handle)
+
+    def objects_touch(self, a: int, b: int) -> bool:
+        """Whether objects ``a`` and ``b`` are in contact."""
+        return self.engine.objects_touch(self.get(a).handle, self.get(b).handle)
+
+    def collide_with_robot(self, oid: int, enable: bool) -> None:
+        """Whether the object collides with the robot (a tool in the hand does not)."""
+        self.engine.collide_with_robot(self.get(oid).handle, enable)
 
     # --- the hand's hold ---------------------------------------------------------------
 
-    def hold(self, oid: int, link: int) -> None:
-        """Fix object ``oid`` to the robot's link ``link`` where it is now: a closed hand
-        holds what it closed on, without slipping (thesis 3.1.2: the grasp closes the hand
-        on the object). ``release`` lets go."""
+    def hold(self, oid: int, link: str) -> None:
+        """Fix object ``oid`` to the robot's link ``link`` (a name) where it is now: a
+        closed hand holds what it closed on, without slipping (thesis 3.1.2: the grasp
+        closes the hand on the object). ``release`` lets go."""
         self.release()
-        body = self.get(oid).body
-        c = self.client
-        state = pb.getLinkState(self.robot, link, computeForwardKinematics=True, physicsClientId=c)
-        obj_pos, obj_orn = pb.getBasePositionAndOrientation(body, physicsClientId=c)
-        inv_pos, inv_orn = pb.invertTransform(state[4], state[5])
-        rel_pos, rel_orn = pb.multiplyTransforms(inv_pos, inv_orn, obj_pos, obj_orn)
-        # the link frame is the link's centre of mass frame in pybullet's constraint API
-        com_pos, com_orn = state[2], state[3]
-        inv_com = pb.invertTransform(com_pos, com_orn)
-        frame_pos, frame_orn = pb.multiplyTransforms(*inv_com, rel_pos, rel_orn)
-        cid = pb.createConstraint(
-            self.robot, link, body, -1, pb.JOINT_FIXED, (0, 0, 0),
-            parentFramePosition=frame_pos, childFramePosition=(0, 0, 0),
-            parentFrameOrientation=frame_orn, childFrameOrientation=(0, 0, 0, 1),
-            physicsClientId=c,
-        )  # fmt: skip
-        pb.changeConstraint(cid, maxForce=200.0, physicsClientId=c)
-        self.held = (oid, cid)
+        self.engine.hold(self.get(oid).handle, link)
+        self.held = oid
         self._quiet.clear()
 
     def release(self) -> int | None:
         """Let go of a held object; returns its id (None if the hand held nothing)."""
         if self.held is None:
             return None
-        oid, cid = self.held
-        pb.removeConstraint(cid, physicsClientId=self.client)
+        oid = self.held
+        self.engine.release()
         self.held = None
         self._quiet.clear()
         return oid
@@ -264,7 +200,7 @@ class World:
     def reach(self) -> Reach:
         """The IK dry run (``sim.reach``), made on first use."""
         if self._reach is None:
-            self._reach = Reach()
+            self._reach = Reach(self.engine.kinematics())
         return self._reach
 
     # --- stepping ---------------------------------------------------------------------
@@ -276,7 +212,7 @@ class World:
 
     def step(self, n: int = 1) -> None:
         for _ in range(n):
-            pb.stepSimulation(physicsClientId=self.client)
+            self.engine.step()
             self.steps += 1
             speed = self._fastest()
             if speed > REST_SPEED:
@@ -294,7 +230,7 @@ class World:
         rad/s. One look: ``resting`` is the test for a world at rest."""
         lin_max, ang_max = speed * speed, 100 * speed * speed
         for b in self.bodies.values():
-            (vx, vy, vz), (wx, wy, wz) = pb.getBaseVelocity(b.body, physicsClientId=self.client)
+            (vx, vy, vz), (wx, wy, wz) = self.engine.velocity(b.handle)
             if vx * vx + vy * vy + vz * vz > lin_max or wx * wx + wy * wy + wz * wz > ang_max:
                 return False
         return True
@@ -303,7 +239,7 @@ class World:
         """The speed (m/s) of the fastest point of any object now (``REST_SPEED``)."""
         fastest = 0.0
         for b in self.bodies.values():
-            (vx, vy, vz), (wx, wy, wz) = pb.getBaseVelocity(b.body, physicsClientId=self.client)
+            (vx, vy, vz), (wx, wy, wz) = self.engine.velocity(b.handle)
             speed = math.sqrt(vx * vx + vy * vy + vz * vz)
             fastest = max(fastest, speed + math.sqrt(wx * wx + wy * wy + wz * wz) * b.radius)
         return fastest
@@ -334,9 +270,8 @@ class World:
 
     def joint_angles(self) -> dict[str, float]:
         """Angle (rad; m for the finger slides) of every movable joint, by name."""
-        indices = [j for _, j in self.movable]
-        states = pb.getJointStates(self.robot, indices, physicsClientId=self.client)
-        return {name: s[0] for (name, _), s in zip(self.movable, states, strict=True)}
+        angles = self.engine.positions(self.movable).tolist()
+        return dict(zip(self.movable, angles, strict=True))
 
     def on_table(self, oid: int) -> bool:
         x, y, z = self.pose(oid)[0].tolist()
@@ -346,5 +281,4 @@ class World:
     def close(self) -> None:
         if self._reach is not None:
             self._reach.close()
-        if pb.isConnected(self.client):
-            pb.disconnect(self.client)
+        self.engine.close()

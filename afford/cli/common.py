@@ -7,6 +7,8 @@ import argparse
 import os
 import sys
 
+from bus_schema.sim import ENGINES  # noqa: F401  (the simulator's engines, for --engine)
+
 
 def timed() -> argparse.ArgumentParser:
     """The parent parser of ``--timeout`` (seconds to wait on the bus)."""
@@ -83,3 +85,10 @@ def fail(command: str, message: str, code: int = 2) -> int:
     """Say why a command refused (on stderr, named by the command) and return its status."""
     print(f"afford {command}: {message}", file=sys.stderr)
     return code
+
+
+def use_engine(engine: str | None) -> None:
+    """``--engine``: the simulators this command starts run it (``AFFORD_ENGINE``, which
+    compose.yaml hands to every simulator)."""
+    if engine:
+        os.environ["AFFORD_ENGINE"] = engine

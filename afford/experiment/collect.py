@@ -158,6 +158,8 @@ def cmd_collect(session: zenoh.Session, config, settings: Settings) -> int:
     except ValueError as exc:
         print(f"afford collect: {exc}", file=sys.stderr)
         return 2
+    # each worker's physics engine, kept with the run (a run may mix engines)
+    record["engines"] = {i or keys.MAIN: client.of(i).sim.info().engine for i in instances}
     try:
         client.affordance.begin_run(run=run, layout=layout, config=record)
         store = client.affordance.runs().store

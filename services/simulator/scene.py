@@ -25,9 +25,8 @@ def scene_bodies(world: World) -> list[msg.SceneBody]:
             pose=msg.Pose(pos=[0.0, 0.0, 0.0], orn=[0.0, 0.0, 0.0, 1.0]),
         )
     ]
-    for name, body, size in world.scenery():
+    for name, size, pos, orn in world.scenery():
         half = [s / 2 for s in size]
-        pos, orn = world.body_pose(body)
         part = msg.ScenePart(shape="box", dims=half, pos=[0.0] * 3, orn=[0.0, 0.0, 0.0, 1.0])
         bodies.append(
             msg.SceneBody(
@@ -74,7 +73,7 @@ def scene_bodies(world: World) -> list[msg.SceneBody]:
 
 
 def object_poses(world: World) -> list[msg.ObjectPose]:
-    """Every object's pose now (its centre of mass's, as pybullet gives it)."""
+    """Every object's pose now (its centre of mass's, as every engine gives it)."""
     out = []
     for oid in world.bodies:
         pos, orn = world.pose(oid)

@@ -28,7 +28,17 @@ from sim.objects import ObjectSpec, SpecError, adjectives, load_catalogue
 from sim.placements import placements
 from sim.safety import reach_problem
 from sim.tool import NotATool, is_tool
-from sim.world import TABLE_X, TABLE_Y, UnknownObject, World
+from sim.world import DT, TABLE_X, TABLE_Y, UnknownObject, World
+
+
+def engine_version(world: World) -> str:
+    """The version of the world's engine package (the provenance a run records)."""
+    from importlib import metadata
+
+    try:
+        return metadata.version(world.engine.name)
+    except metadata.PackageNotFoundError:
+        return "unknown"
 
 
 def _timed(step):
@@ -43,11 +53,14 @@ def _timed(step):
 
 
 class Simulator:
-    def __init__(self, node: Node, seed: int, gui: bool, state_hz: float):
+    def __init__(
+        self, node: Node, seed: int, gui: bool, state_hz: float, engine: str | None = None
+    ):
         self.node = node
         self.lock = threading.Lock()
         self.resets = 0  # reset ops served: a new table each (the objects reply says so)
-        self.world = World(seed=seed, gui=gui)
+        self.world = World(seed=seed, gui=gui, engine=engine)
+        node.log.info("physics engine: %s %s", self.world.engine.name, engine_version(self.world))
         self.world.step = _timed(self.world.step)  # the profile's `physics` stage
         self.catalogue = load_catalogue()
         node.on_close(self.world.close)
@@ -69,8 +82,9 @@ class Simulator:
                 msg.Reach: self.handle_reach,
                 msg.Catalogue: self.handle_catalogue,
                 msg.Placements: self.handle_placements,
+                msg.Info: self.handle_info,
             },
-            errors={UnknownObject: "not_found"},
+            errors={UnknownObject: "not_found", SpecError: "bad_request"},
         )
         self._still: tuple[float, dict] | None = None  # the last state published
         self._idle = threading.Thread(target=self._idle_loop, args=(state_hz,), daemon=True)
@@ -254,6 +268,15 @@ class Simulator:
                 msg.TouchEvent(time=t.time, link=t.link, force=t.force) for t in result.touches
             ],
             samples=encode_array(samples),
+            engine=self.world.engine.name,
+        )
+
+    def handle_info(self, _: msg.Info) -> msg.InfoReply:
+        return msg.InfoReply(
+            engine=self.world.engine.name,
+            version=engine_version(self.world),
+            dt=DT,
+            seed=self.world.seed,
         )
 
     def handle_settle(self, req: msg.Settle) -> msg.SettleReply:

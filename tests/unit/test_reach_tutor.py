@@ -11,6 +11,7 @@ import pytest
 
 from sim import tutor
 from sim.arm import FINGERS_DOWN
+from sim.engine import ENGINES, make_kinematics
 from sim.objects import footprint_extents, footprint_width, load_catalogue
 from sim.reach import POSITION_TOLERANCE, STEP, Reach
 from sim.world import TABLE_TOP
@@ -18,11 +19,32 @@ from sim.world import TABLE_TOP
 CATALOGUE = load_catalogue()
 
 
-@pytest.fixture(scope="module")
-def reach():
-    r = Reach()
+@pytest.fixture(scope="module", params=ENGINES)
+def reach(request):
+    r = Reach(make_kinematics(request.param))
     yield r
     r.close()
+
+
+def test_the_engines_kinematics_agree():
+    """The dry runs plan on either engine's copy of the robot: the same URDF gives the
+    same tool pose and the same Jacobian at any angles (so the same plans)."""
+    copies = {name: make_kinematics(name) for name in ENGINES}
+    rng = np.random.default_rng(0)
+    try:
+        for side in ("r", "l"):
+            lo, hi = copies["pybullet"].limits(side)
+            assert np.allclose(copies["mujoco"].limits(side), (lo, hi), atol=1e-12)
+            for _ in range(20):
+                q = rng.uniform(lo, hi)
+                (p1, o1), (p2, o2) = (copies[n].tool(side, q) for n in ENGINES)
+                assert np.allclose(p1, p2, atol=1e-9)
+                assert min(np.abs(np.subtract(o1, o2)).max(), np.abs(np.add(o1, o2)).max()) < 1e-6
+                j1, j2 = (copies[n].jacobian(side, q) for n in ENGINES)
+                assert np.allclose(j1, j2, atol=1e-9)
+    finally:
+        for copy in copies.values():
+            copy.close()
 
 
 def test_a_point_in_front_is_reached_and_one_at_the_far_end_is_not(reach):

@@ -56,9 +56,9 @@ def test_cups_are_open_and_hollow(world):
     hit = pb.rayTest(
         (pos[0], pos[1], top + 0.05),
         (pos[0], pos[1], top - spec.height),
-        physicsClientId=world.client,
+        physicsClientId=world.engine.client,
     )[0]
-    assert hit[0] == world.get(oid).body
+    assert hit[0] == world.get(oid).handle
     assert hit[3][2] < pos[2] - spec.height / 2 + 0.01  # the ray falls to the base: no lid
     assert any(p.shape == "box" for p in parts(CATALOGUE["cup-mug"]))  # handle and walls
 
@@ -66,12 +66,12 @@ def test_cups_are_open_and_hollow(world):
 def test_robot_has_a_torso_two_seven_dof_arms_and_hands(world):
     arm_joints = [
         n
-        for n in world.joints
+        for n in world.movable
         if n.startswith("r_") and n.endswith(("pitch", "roll", "yaw", "elbow", "prosup"))
     ]
     assert len(arm_joints) == 7
     assert {"torso_yaw", "torso_pitch", "l_elbow", "r_thumb_slide", "l_fingers_slide"} <= set(
-        world.joints
+        world.movable
     )
     assert 0.06 < HAND_APERTURE <= 0.1  # about an iCub hand
 
@@ -170,7 +170,7 @@ def test_a_grasp_closes_on_the_object_and_holds_it_through_the_lift(world):
     world.settle(1.0)
     z0 = world.pose(oid)[0][2]
     result = act(world, oid, "top-grasp")
-    assert result.closed_on_object and world.held is not None and world.held[0] == oid
+    assert result.closed_on_object and world.held == oid
     assert world.pose(oid)[0][2] - z0 > 0.06  # lifted, not slipped
     world.step(240)  # a second later it is still in the hand
     assert world.pose(oid)[0][2] - z0 > 0.06
@@ -216,7 +216,7 @@ def test_the_world_is_at_rest_only_after_every_object_stayed_still(world):
     world.advance(240)  # nothing stepped, nothing moved: still at rest
     assert world.resting()
     pb.resetBaseVelocity(
-        world.get(oid).body, (0.0, 0.1, 0.0), (0, 0, 0), physicsClientId=world.client
+        world.get(oid).handle, (0.0, 0.1, 0.0), (0, 0, 0), physicsClientId=world.engine.client
     )
     world.step()
     assert not world.resting()

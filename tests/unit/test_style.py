@@ -80,6 +80,18 @@ def _lint_with(tmp_path: Path, module: str, line: str) -> subprocess.CompletedPr
             "core, bus_schema and sim import no service and no CLI",
             "sim.world -> afford.bus.hz",
         ),
+        (  # the neutral simulation calling an engine's package past the seam
+            "sim.behaviors",
+            "import pybullet  # noqa",
+            "the neutral sim imports no engine",
+            "sim.behaviors -> pybullet",
+        ),
+        (  # one engine borrowing another's code
+            "sim.engines.mujoco.engine",
+            "import sim.engines.pybullet.bodies  # noqa",
+            "one engine imports no other",
+            "sim.engines.mujoco.engine -> sim.engines.pybullet.bodies",
+        ),
         (  # the shared maths opening the bus
             "core.matching",
             "import zenoh  # noqa",

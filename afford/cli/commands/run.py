@@ -7,9 +7,14 @@ from afford.cli import common
 
 def register(sub):
     parser = sub.add_parser(
-        "run", help="the main job: bring the stack up, show its health, take it down"
+        "run", help="the main job: bring the stack up, collect, learn, report, take it down"
     )
     parser.add_argument("-f", "--file", help="compose file (default: compose.yaml)")
+    parser.add_argument(
+        "--engine",
+        choices=common.ENGINES,
+        help="the simulators' physics engine (AFFORD_ENGINE; default pybullet)",
+    )
     size = parser.add_mutually_exclusive_group()
     size.add_argument(
         "--quick",
@@ -41,6 +46,7 @@ def job(args):
 
 
 def run(ctx, args) -> int:
+    common.use_engine(args.engine)
     settings = job(args)
     if settings.workers < 1:
         return common.fail("run", f"--workers must be at least 1, got {settings.workers}")

@@ -11,6 +11,11 @@ def register(sub):
         "services", nargs="*", help="only these (and what they depend on)"
     ).completer = common.service_names
     parser.add_argument("-f", "--file", help="compose file (default: compose.yaml)")
+    parser.add_argument(
+        "--engine",
+        choices=common.ENGINES,
+        help="the simulators' physics engine (AFFORD_ENGINE; default pybullet)",
+    )
     parser.add_argument("--foreground", action="store_true", help="stay attached; Ctrl-C stops")
     parser.add_argument(
         "--workers",
@@ -23,6 +28,7 @@ def register(sub):
 
 
 def run(ctx, args) -> int:
+    common.use_engine(args.engine)
     from afford.stack import local
 
     return local.cmd_up(

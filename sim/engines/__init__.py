@@ -1,0 +1,1 @@
+"""The physics engines behind ``sim.engine``'s protocols, one room each."""
