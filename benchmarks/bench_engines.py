@@ -1,6 +1,6 @@
 """Do the two engines label the same tasks alike? Agreement per behavior, and why not.
 
-    python benchmarks/bench_engines.py [--every 1] [--json PATH]
+    python benchmarks/bench_engines.py [--every 1] [--behavior B ...] [--json PATH]
 
 Runs the same tasks of the thesis-size set (the shipped placements x the six behaviors,
 every ``--every``-th, the seeds ``afford collect --full`` gives them: ``bench_sim.tasks``)
@@ -8,8 +8,10 @@ on the pybullet and the MuJoCo engine, one process each side by side, each task 
 experiment runs it (reset with the task's seed, spawn, settle, the behavior, the tutor's
 label). Prints the share of tasks whose labels agree per behavior, the cross-engine
 confusion matrix (rows pybullet, columns MuJoCo), the tasks the MuJoCo arm could not do
-(no plan) where pybullet's could, and the wall time; ``--json`` writes them. A task the
-MuJoCo arm cannot do counts against it.
+(no plan) where pybullet's could, every task whose labels differ (object, placement,
+behavior, the two labels, the final tilt on each) and the wall time; ``--json`` writes
+them. A task the MuJoCo arm cannot do counts against it. ``--behavior`` keeps only those
+behaviors' tasks.
 """
 
 from __future__ import annotations
@@ -26,26 +28,27 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "benchmarks"))
 
-from bench_sim import tasks  # noqa: E402
+from bench_sim import interact, tasks  # noqa: E402
 
 from bus_schema.sim import BEHAVIORS, EFFECTS  # noqa: E402
 
 
 def label_all(todo: list, engine: str, out) -> None:
-    from sim.interaction import perform
+    import numpy as np
+
     from sim.objects import load_catalogue
+    from sim.tutor import up_axis_turn
     from sim.world import World
 
     catalogue = load_catalogue()
     world = World(seed=0, engine=engine)
     labels = []
     started = time.perf_counter()
-    for name, x, y, yaw, behavior, seed in todo:
-        world.reset(seed)
-        oid = world.spawn(catalogue[name], x, y, yaw)
-        world.settle(2.0)
-        outcome = perform(world, oid, behavior)
-        labels.append((outcome.label, outcome.result.hand if outcome.result.reached else ""))
+    for task in todo:
+        _, outcome = interact(world, catalogue, task)
+        tilt = float(np.degrees(up_axis_turn(outcome.before[1], outcome.after[1])))
+        labels.append((outcome.label, outcome.result.hand if outcome.result.reached else "",
+                       round(tilt), outcome.result.closed_on_object))  # fmt: skip
     out.put((engine, time.perf_counter() - started, labels))
     world.close()
 
@@ -54,8 +57,10 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--every", type=int, default=1, help="every N-th task of the 2,478")
     parser.add_argument("--json", type=Path, help="also write the figures here")
+    parser.add_argument("--behavior", action="append", choices=BEHAVIORS, help="only these")
     args = parser.parse_args()
-    todo = tasks(args.every)
+    chosen = [t for t in tasks(1) if not args.behavior or t[4] in args.behavior]
+    todo = chosen[:: args.every]
     ctx = mp.get_context("spawn")
     out = ctx.Queue()
     procs = [ctx.Process(target=label_all, args=(todo, e, out)) for e in ("pybullet", "mujoco")]
@@ -68,9 +73,10 @@ def main() -> int:
     for p in procs:
         p.join()
     pb, mj = results["pybullet"][1], results["mujoco"][1]
-    agree: dict[str, list[int]] = {b: [0, 0] for b in BEHAVIORS}
+    agree: dict[str, list[int]] = {b: [0, 0] for b in {t[4] for t in todo}}
     confusion: Counter = Counter()
     undone = Counter()
+    differ = []
     for task, (a, b) in zip(todo, zip(pb, mj, strict=True), strict=True):
         behavior = task[4]
         agree[behavior][0] += a[0] == b[0]
@@ -78,10 +84,14 @@ def main() -> int:
         confusion[(a[0], b[0])] += 1
         if a[1] and not b[1]:
             undone[behavior] += 1
-    print(f"engines_tasks {len(todo)} (every {args.every}-th of the 2,478)")
+        if a[0] != b[0]:
+            differ.append({"object": task[0], "seed": task[5], "behavior": behavior,
+                           "pybullet": a[0], "mujoco": b[0], "tilt": [a[2], b[2]],
+                           "closed": [a[3], b[3]]})  # fmt: skip
+    print(f"engines_tasks {len(todo)} (every {args.every}-th of {len(chosen)})")
     for engine, (wall, _) in results.items():
         print(f"engines_wall_{engine} {wall:.0f} s")
-    for behavior, (same, total) in agree.items():
+    for behavior, (same, total) in sorted(agree.items(), key=lambda kv: BEHAVIORS.index(kv[0])):
         print(f"engines_agree {behavior:12s} {100 * same / total:5.1f} % of {total}"
               f"  (MuJoCo arm did not reach: {undone[behavior]})")  # fmt: skip
     same = sum(s for s, _ in agree.values())
@@ -91,6 +101,12 @@ def main() -> int:
     print(" " * 14 + " ".join(f"{e[:9]:>9s}" for e in used))
     for a in used:
         print(f"{a:14s}" + " ".join(f"{confusion[(a, b)]:9d}" for b in used))
+    print("differ (object, task seed, behavior: pybullet -> mujoco, final tilt in degrees):")
+    for d in differ:
+        print(
+            f"  {d['object']:20s} {d['seed']:5d} {d['behavior']:12s} {d['pybullet']} -> "
+            f"{d['mujoco']}  tilt {d['tilt'][0]} / {d['tilt'][1]}  closed {d['closed']}"
+        )
     if args.json:
         doc = {
             "tasks": len(todo),
@@ -99,6 +115,7 @@ def main() -> int:
             "confusion": [[a, b, n] for (a, b), n in sorted(confusion.items())],
             "not_reached_by_mujoco": dict(undone),
             "wall": {e: w for e, (w, _) in results.items()},
+            "differ": differ,
         }
         args.json.write_text(json.dumps(doc, indent=1) + "\n")
     return 0

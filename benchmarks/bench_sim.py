@@ -41,10 +41,21 @@ def tasks(every: int) -> list[tuple[str, float, float, float, str, int]]:
     return out[::every]
 
 
+def interact(world, catalogue, task: tuple):
+    """One task as the experiment runs it: reset with its seed, spawn the object at its
+    placement, settle, the behavior and the tutor's label. Returns (object id, Outcome)."""
+    from sim.interaction import perform
+
+    name, x, y, yaw, behavior, seed = task
+    world.reset(seed)
+    oid = world.spawn(catalogue[name], x, y, yaw)
+    world.settle(2.0)
+    return oid, perform(world, oid, behavior)
+
+
 def worker(todo: list, out, engine: str) -> None:
     import resource
 
-    from sim.interaction import perform
     from sim.objects import load_catalogue
     from sim.world import World
 
@@ -60,11 +71,8 @@ def worker(todo: list, out, engine: str) -> None:
     world.step = counted
     finals, clock = [], world.steps
     started = time.perf_counter()
-    for name, x, y, yaw, behavior, seed in todo:
-        world.reset(seed)
-        oid = world.spawn(catalogue[name], x, y, yaw)
-        world.settle(2.0)
-        outcome = perform(world, oid, behavior)
+    for task in todo:
+        oid, outcome = interact(world, catalogue, task)
         world.settle(2.0)
         finals.append((outcome.label, *world.pose(oid)[0].tolist(), *world.pose(oid)[1].tolist()))
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # MiB

@@ -30,7 +30,8 @@ class Truth(msgspec.Struct, frozen=True, kw_only=True):
     ``unseen`` (perception did not see the object before acting: its features are zeros
     and no learner takes the interaction), the behavior's outcome (``reached``,
     ``touched``, the plan's ``reason`` when it did not reach), the true poses before and
-    after, and for a tool push the ``hand`` that held the ``tool``."""
+    after, for a tool push the ``hand`` that held the ``tool``, and the physics ``engine``
+    that carried it out (``bus_schema.sim.ENGINES``; empty in a run from before engines)."""
 
     noun: str = ""
     adjectives: dict[str, str] = {}
@@ -42,6 +43,7 @@ class Truth(msgspec.Struct, frozen=True, kw_only=True):
     after: TruePose | None = None
     hand: str = ""
     tool: str = ""
+    engine: str = ""
 
 
 @dataclasses.dataclass(frozen=True)

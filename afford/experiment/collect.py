@@ -48,6 +48,7 @@ class Settings:
     tool: tuple[str, ...] | None = None  # with ``tools``: only these (default: all)
     tool_placements: int | None = None  # with ``tools`` and ``full``: the first K of each
     profile: Path | None = None  # write where the time went here
+    engine: str | None = None  # every worker must run this physics engine (None: any)
 
     def run_name(self) -> str:
         run = self.run or f"seed{self.seed}-{'full' if self.full else 'quick'}"
@@ -160,6 +161,11 @@ def cmd_collect(session: zenoh.Session, config, settings: Settings) -> int:
         return 2
     # each worker's physics engine, kept with the run (a run may mix engines)
     record["engines"] = {i or keys.MAIN: client.of(i).sim.info().engine for i in instances}
+    other = {i: e for i, e in record["engines"].items() if settings.engine not in (None, e)}
+    if other:
+        print(f"afford collect: --engine {settings.engine}, but worker(s) {other} run another "
+              "(`afford up --engine ...` starts them)", file=sys.stderr)  # fmt: skip
+        return 2
     try:
         client.affordance.begin_run(run=run, layout=layout, config=record)
         store = client.affordance.runs().store

@@ -250,6 +250,7 @@ def _interaction(task: Task, run: str, act, spawned, before, after, unseen: bool
         adjectives=dict(spawned.adjectives),
         noun=spawned.noun,
         unseen=unseen,
+        engine=act.engine,
         **more,
     )
     samples = decode_array(act.samples, "samples", dtype="float64", shape=(None, 8))

@@ -11,13 +11,20 @@ import pytest
 
 from bus_schema.errors import RpcError
 from services.common.client import call
+from sim.engine import ENGINES
 
 SIM = "icub/sim/rpc"
 
 
+@pytest.fixture(params=ENGINES)
+def engine(request) -> str:
+    """Every test of the simulator's ports runs on each physics engine."""
+    return request.param
+
+
 @pytest.fixture
-def sim(start_service):
-    return start_service("services.simulator", "simulator", timeout=60)
+def sim(start_service, engine):
+    return start_service("services.simulator", "simulator", timeout=60, AFFORD_ENGINE=engine)
 
 
 def wait_for(condition, timeout: float) -> bool:
@@ -97,11 +104,20 @@ def test_help_catalogue_placements_objects_state(bus, sim):
     assert call(bus, SIM, {"op": "remove", "object": cup["id"]})["objects"] == []
 
 
-def test_custom_primitive_over_the_bus(bus, sim):
+def test_custom_primitive_over_the_bus(bus, sim, engine, request):
+    if engine == "mujoco":  # strict: the day MuJoCo slides it, this fails and is looked at
+        request.applymarker(pytest.mark.xfail(strict=True, reason=TIPPING))
     reply = spawn_and_act(
         bus, SIM, "push-right", -0.28, 0.10, shape="box", size=[0.05, 0.05, 0.05], mass=0.1
     )
     assert reply["effect"] == "moved-right"
+
+
+#: the one disagreement of the simulator's tests between the engines (docs/engines.md)
+TIPPING = (
+    "a 5 cm cube pushed 1 mm above its centre is at the edge of tipping (pybullet tilts it "
+    "6 degrees as it slides); MuJoCo tips it over: knocked"
+)
 
 
 def test_bad_requests_name_the_problem_and_the_service_keeps_serving(bus, sim):
@@ -208,8 +224,11 @@ def test_state_stream_runs_idle_and_through_a_behavior(bus, sim):
     assert len(during) >= 0.8 * 30 * reply["duration"]  # 30 Hz of sim time while acting
 
 
-def test_same_seed_same_final_pose_and_instances_are_separate_worlds(bus, start_service, sim):
-    start_service("services.simulator", "simulator", instance="w2", timeout=60)
+def test_same_seed_same_final_pose_and_instances_are_separate_worlds(
+    bus, start_service, sim, engine
+):
+    start_service("services.simulator", "simulator", instance="w2", timeout=60,
+                  AFFORD_ENGINE=engine)  # fmt: skip
     finals = [
         spawn_and_act(bus, key, "push-left", -0.3, 0.12, name="cylinder-can")["after"]
         for key in (SIM, "icub/sim/w2/rpc", SIM)
@@ -244,3 +263,24 @@ def test_reach_refuses_a_way_through_an_object_before_anything_moves(bus, sim):
     assert call(bus, SIM, {"op": "state"})["joints"] == before_joints
     reply = call(bus, SIM, {"op": "reach", **target})
     assert reply["reached"] and reply["error"] < 0.01, reply
+
+
+def test_info_names_the_engine_and_every_act_reply_carries_it(bus, sim, engine):
+    info = call(bus, SIM, {"op": "info"})
+    assert info["engine"] == engine and info["dt"] == pytest.approx(1 / 240)
+    assert info["version"] and info["version"] != "unknown"
+    assert spawn_and_act(bus, SIM, "pull", -0.28, 0.10, name="box-cube")["engine"] == engine
+
+
+def test_an_unknown_engine_is_refused_by_name_before_the_bus_opens(router):
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    env = {**os.environ, **router.env, "AFFORD_ENGINE": "bullet3"}
+    out = subprocess.run([sys.executable, "-m", "services.simulator"], env=env,
+                         cwd=Path(__file__).resolve().parents[2], capture_output=True,
+                         text=True, timeout=60)  # fmt: skip
+    assert out.returncode == 2
+    assert "engine must be one of ['pybullet', 'mujoco'], got 'bullet3'" in out.stderr

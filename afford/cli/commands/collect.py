@@ -41,6 +41,11 @@ def register(sub):
         help="with --tools --full: the first K placements of each object (default 3)",
     )
     parser.add_argument(
+        "--engine",
+        choices=common.ENGINES,
+        help="refuse to start unless every worker's simulator runs this physics engine",
+    )
+    parser.add_argument(
         "--profile",
         type=Path,
         metavar="FILE.json",
@@ -64,5 +69,6 @@ def run(ctx, args) -> int:
         tool=tuple(args.tool) if args.tool else None,
         tool_placements=args.tool_placements,
         profile=args.profile,
+        engine=args.engine,
     )
     return cmd_collect(ctx.session, ctx.config, settings)

@@ -19,7 +19,6 @@ from sim.engine import EngineError
 from sim.engines.mujoco import model as mm
 from sim.objects import ObjectSpec, parts
 
-
 log = logging.getLogger("afford.sim.mujoco")
 
 
@@ -79,15 +78,22 @@ class MujocoEngine:
         self.geoms_of = {
             h: [g for g in range(m.ngeom) if m.geom_bodyid[g] == b] for h, b in self.body_of.items()
         }
+        self.addr = {}
         for h, o in self.objects.items():
-            adr = int(m.jnt_dofadr[m.body_jntadr[self.body_of[h]]])
-            m.dof_damping[adr : adr + 6] = o["damping"]
+            j = m.body_jntadr[self.body_of[h]]
+            self.addr[h] = int(m.jnt_qposadr[j]), int(m.jnt_dofadr[j])
+            m.dof_damping[self.addr[h][1] : self.addr[h][1] + 6] = o["damping"]
+        self.joint_qpos = np.array([self.qadr[n] for n in self.joint_list])
+        self.joint_act = np.array([self.act[n] for n in self.joint_list])
         eq = m.equality("hold").id
         self.hold_id = eq
 
     def _recompile(self) -> None:
         self.model, self.data = self.spec.recompile(self.model, self.data)
         self._index()
+        # the servos' force limits are the last commands', not the spec's
+        for k, name in enumerate(self.joint_list):
+            self.model.actuator_forcerange[self.act[name]] = (-self.force[k], self.force[k])
         mujoco.mj_forward(self.model, self.data)
 
     def scenery(self):
@@ -134,9 +140,12 @@ class MujocoEngine:
         handle = self._next
         name = f"obj{handle}"
         body = mm.add_object(self.spec, name, spec, pos, orn)
-        lo, hi = self._local_box(spec)
+        vertices = None
+        if spec.shape == "mesh":  # its box comes from its vertices, turned with it
+            part = parts(spec)[0]
+            vertices = mm.mesh_vertices(part.path, part.dims[0])
         self.objects[handle] = {
-            "name": name, "spec": spec, "box": (lo, hi),
+            "name": name, "spec": spec, "vertices": vertices,
             "damping": np.array(mm.damping(list(body.inertia), spec.mass)),
         }  # fmt: skip
         self._next += 1
@@ -149,13 +158,6 @@ class MujocoEngine:
             raise
         return handle
 
-    def _local_box(self, spec: ObjectSpec):
-        shape_parts = parts(spec)
-        if spec.shape == "mesh":
-            v = mm.mesh_vertices(shape_parts[0].path, shape_parts[0].dims[0])
-            return v.min(axis=0), v.max(axis=0)
-        return mm.local_box(shape_parts, spec)
-
     def remove(self, handle: int) -> None:
         if self.held == handle:
             self.release()
@@ -165,9 +167,8 @@ class MujocoEngine:
         self._recompile()
 
     def _qadr(self, handle: int) -> tuple[int, int]:
-        m = self.model
-        j = m.body_jntadr[self.body_of[handle]]
-        return int(m.jnt_qposadr[j]), int(m.jnt_dofadr[j])
+        """The object's free joint's first qpos and first dof address."""
+        return self.addr[handle]
 
     def set_pose(self, handle: int, pos, orn) -> None:
         q, v = self._qadr(handle)
@@ -194,8 +195,8 @@ class MujocoEngine:
         b = self.body_of[handle]
         rot = self.data.xmat[b].reshape(3, 3)
         pos = self.data.xpos[b]
-        if obj["spec"].shape == "mesh":
-            v = mm.mesh_vertices(*parts_path(obj["spec"])) @ rot.T + pos
+        if obj["vertices"] is not None:
+            v = obj["vertices"] @ rot.T + pos
             return v.min(axis=0), v.max(axis=0)
         lows, highs = [], []
         for part in parts(obj["spec"]):
@@ -208,12 +209,9 @@ class MujocoEngine:
 
     def step(self) -> None:
         m, d = self.model, self.data
-        for k, name in enumerate(self.joint_list):
-            a = self.act[name]
-            if self.driven[k]:
-                d.ctrl[a] = mm.POSITION_GAIN * (self.targets[k] - d.qpos[self.qadr[name]])
-            else:
-                d.ctrl[a] = 0.0  # an undriven joint's motor holds its velocity at 0
+        error = mm.POSITION_GAIN * (self.targets - d.qpos[self.joint_qpos])
+        # an undriven joint's motor holds its velocity at 0
+        d.ctrl[self.joint_act] = np.where(self.driven, error, 0.0)
         self._quadratic_damping()
         mujoco.mj_step(m, d)
 
@@ -312,11 +310,6 @@ class MujocoEngine:
 
     def close(self) -> None:
         self.model = self.data = self.spec = None
-
-
-def parts_path(spec: ObjectSpec) -> tuple[str, float]:
-    part = parts(spec)[0]
-    return part.path, part.dims[0]
 
 
 class MujocoKinematics:
