@@ -1,6 +1,7 @@
 """Do the two engines label the same tasks alike? Agreement per behavior, and why not.
 
     python benchmarks/bench_engines.py [--every 1] [--behavior B ...] [--json PATH]
+    python benchmarks/bench_engines.py --trace SEED [SEED ...]
 
 Runs the same tasks of the thesis-size set (the shipped placements x the six behaviors,
 every ``--every``-th, the seeds ``afford collect --full`` gives them: ``bench_sim.tasks``)
@@ -12,6 +13,12 @@ confusion matrix (rows pybullet, columns MuJoCo), the tasks the MuJoCo arm could
 behavior, the two labels, the final tilt on each) and the wall time; ``--json`` writes
 them. A task the MuJoCo arm cannot do counts against it. ``--behavior`` keeps only those
 behaviors' tasks.
+
+``--trace``: the tasks of those seeds (as the differ list names them) on each engine, one
+line per task and engine: the label, the object's height, how high the pushing hand's
+frame stood over the object's base when it first touched, the largest tilt the object
+reached during the behavior (degrees) and whether the pads closed on it: what a
+disagreement's cause is read from (docs/engines.md).
 """
 
 from __future__ import annotations
@@ -53,12 +60,70 @@ def label_all(todo: list, engine: str, out) -> None:
     world.close()
 
 
+def trace(seeds: list[int]) -> None:
+    """Each task of ``seeds`` on both engines, with what happened on the way (``--trace``)."""
+    from sim.objects import load_catalogue
+    from sim.world import World
+
+    by_seed = {t[5]: t for t in tasks(1)}
+    catalogue = load_catalogue()
+    for engine in ("pybullet", "mujoco"):
+        world = World(seed=0, engine=engine)
+        for seed in seeds:
+            label, height, touch, tilt, closed = watch(world, catalogue, by_seed[seed])
+            name, behavior = by_seed[seed][0], by_seed[seed][4]
+            print(f"trace {engine:8s} {seed:5d} {name:20s} {behavior:12s} {label:13s} "
+                  f"height {height:.3f} m  hand over base at touch {touch:.3f} m  "
+                  f"largest tilt {tilt:3.0f}  closed {closed}")  # fmt: skip
+        world.close()
+
+
+def watch(world, catalogue, task: tuple) -> tuple:
+    """One task, every step watched: (label, the object's height, the pushing hand's frame
+    over the object's base at the first touch, the largest tilt in degrees, pads closed)."""
+    import numpy as np
+
+    from sim.interaction import perform
+    from sim.tutor import up_axis_turn
+
+    name, x, y, yaw, behavior, seed = task
+    world.reset(seed)
+    oid = world.spawn(catalogue[name], x, y, yaw)
+    world.settle(2.0)
+    start = world.pose(oid)[1]
+    low, high = world.aabb(oid)
+    seen = {"tilt": 0.0, "touch": float("nan")}
+    step = world.step
+
+    def watched(n: int = 1) -> None:
+        for _ in range(n):
+            step(1)
+            pos, orn = world.pose(oid)
+            seen["tilt"] = max(seen["tilt"], float(np.degrees(up_axis_turn(start, orn))))
+            if np.isnan(seen["touch"]) and world.robot_touches(oid):
+                hands = [np.asarray(world.engine.link_pose(f"{s}_hand")[0]) for s in "lr"]
+                hand = min(hands, key=lambda h: np.linalg.norm(h[:2] - pos[:2]))
+                seen["touch"] = float(hand[2] - low[2])
+
+    world.step = watched
+    try:
+        outcome = perform(world, oid, behavior)
+    finally:
+        world.step = step
+    closed = outcome.result.closed_on_object
+    return outcome.label, float(high[2] - low[2]), seen["touch"], seen["tilt"], closed
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--every", type=int, default=1, help="every N-th task of the 2,478")
     parser.add_argument("--json", type=Path, help="also write the figures here")
     parser.add_argument("--behavior", action="append", choices=BEHAVIORS, help="only these")
+    parser.add_argument("--trace", type=int, nargs="+", metavar="SEED", help="trace these tasks")
     args = parser.parse_args()
+    if args.trace:
+        trace(args.trace)
+        return 0
     chosen = [t for t in tasks(1) if not args.behavior or t[4] in args.behavior]
     todo = chosen[:: args.every]
     ctx = mp.get_context("spawn")

@@ -82,11 +82,16 @@ DEFAULT = {"svc__C": 1.0, "svc__gamma": "scale"}  # SVC's own, where no inner se
 
 def inner_splits(x: np.ndarray, y: np.ndarray, seed: int, most: int = 3) -> list:
     """The inner search's stratified, shuffled folds (train, test index pairs): ``most``, or
-    as many as the rarest class has rows; none when that is under two."""
+    as many as the rarest class of two or more rows has; none when no class has two. A
+    class of one row (one odd label among hundreds: an object that rolled off under a top
+    grasp) lands in one fold and does not count: letting it count took the search away,
+    the SVM falling back to its defaults for the whole behavior (MuJoCo's top-grasp, one
+    moved-left among 413: Table 4.1 5 points down, docs/engines.md)."""
     _, counts = np.unique(y, return_counts=True)
-    folds = int(min(most, counts.min()))
-    if folds < 2:
+    counted = counts[counts >= 2]
+    if len(counted) < 2:
         return []
+    folds = int(min(most, counted.min()))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)
         return list(StratifiedKFold(folds, shuffle=True, random_state=seed).split(x, y))

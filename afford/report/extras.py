@@ -21,7 +21,7 @@ import numpy as np
 from bus_schema.sim import BEHAVIORS, EFFECTS
 
 FAMILIES = ("azimuth", "zenith", "curv_min", "curv_max", "shape_index", "box pose", "box size")
-PACKAGES = ("afford", "eclipse-zenoh", "pybullet", "scikit-learn", "numpy", "scipy")
+PACKAGES = ("afford", "eclipse-zenoh", "pybullet", "mujoco", "scikit-learn", "numpy", "scipy")
 # after load, the page writes what became of its images into #image-check (a browser test
 # reads it with --dump-dom): "images N, broken M: names"
 IMAGE_CHECK = (

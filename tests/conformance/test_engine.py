@@ -70,6 +70,13 @@ def test_a_can_top_grasped_is_lifted_in_the_hand(world):
     assert world.held == oid and outcome.moved[2] > 0.06
 
 
+@pytest.mark.parametrize("y", [-0.10, 0.12])
+def test_a_can_side_grasped_is_lifted_in_the_hand(world, y):
+    oid, outcome = interact(world, "cylinder-can", -0.28, y, "side-grasp", yaw=0.3)
+    assert outcome.label == "grasped" and outcome.result.closed_on_object
+    assert world.held == oid and outcome.moved[2] > 0.06
+
+
 def test_an_object_too_wide_for_the_hand_is_touched_and_left(world):
     oid, outcome = interact(world, "box-big", -0.30, 0.05, "top-grasp", yaw=0.2)
     assert outcome.label == "no-change" and "too wide" in outcome.result.reason

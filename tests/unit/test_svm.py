@@ -104,3 +104,23 @@ def test_fits_on_threads_give_the_numbers_they_give_in_turn():
     threaded = parallel.run(calls)
     for k, out in enumerate(threaded):
         assert np.array_equal(out, alone[k % len(data)])
+
+
+def test_one_odd_label_leaves_the_inner_search_in_place():
+    x, y = effects(150, 0)
+    common = svm.inner_splits(x, y, seed=0)
+    y_odd = y.copy()
+    y_odd[7] = "moved-left"  # one row of a fourth effect, as MuJoCo's top-grasp had
+    odd = svm.inner_splits(x, y_odd, seed=0)
+    assert len(common) == len(odd) == 3
+    assert sum(7 in test for _, test in odd) == 1  # the odd row is tested in one fold
+    assert svm.inner_splits(x[:2], np.array(["a", "b"]), seed=0) == []  # no class of two
+
+
+def test_an_affordance_model_with_one_odd_label_is_still_searched():
+    from services.affordance.model import fit_behavior
+
+    x, y = effects(150, 1)
+    y[3] = "moved-left"
+    model = fit_behavior(x, y, seed=0, selection="all", probability=False)
+    assert model.params and model.params["keep"] == 8  # a search chose; not the defaults
