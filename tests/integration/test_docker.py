@@ -108,7 +108,9 @@ def image(engine) -> str:
     return "afford:latest"
 
 
-def test_compose_up_behavior_snapshot_scale_down(image, tmp_path):
+def compose_env(tmp_path, **extra: str) -> tuple[str, dict[str, str]]:
+    """(the router's endpoint on a free port, the environment a compose project of its
+    own runs with: its data in ``tmp_path``, one unscaled instance of each service)."""
     port = free_port()
     endpoint = f"tcp/127.0.0.1:{port}"
     env = dict(
@@ -118,7 +120,13 @@ def test_compose_up_behavior_snapshot_scale_down(image, tmp_path):
         AFFORD_ROUTER_LISTEN=endpoint,
         AFFORD_DATA_DIR=str(tmp_path),
         AFFORD_INSTANCE="",
+        **extra,
     )
+    return endpoint, env
+
+
+def test_compose_up_behavior_snapshot_scale_down(image, tmp_path):
+    endpoint, env = compose_env(tmp_path)
     try:
         compose(env, "up", "-d", "--no-build")
         session = open_session(endpoint, attempts=120)
@@ -147,6 +155,30 @@ def test_compose_up_behavior_snapshot_scale_down(image, tmp_path):
             for name in found["simulator"]:
                 key = sim if name == "main" else f"icub/sim/{name}/rpc"
                 assert call(session, key, {"op": "ping"})["instance"] == name
+        finally:
+            close_session(session, 2.0)
+    finally:
+        compose(env, "down", "--timeout", "20")
+
+
+def test_compose_runs_the_simulator_on_mujoco(image, tmp_path):
+    """The image carries the second physics engine: compose hands AFFORD_ENGINE to the
+    simulator, which says so and pushes a box left on it."""
+    endpoint, env = compose_env(tmp_path, AFFORD_ENGINE="mujoco")
+    try:
+        compose(env, "up", "-d", "--no-build", "router", "simulator")
+        session = open_session(endpoint, attempts=120)
+        try:
+            wait_for(session, {"router": 1, "simulator": 1})
+            sim = "icub/sim/rpc"
+            info = call(session, sim, {"op": "info"})
+            assert info["engine"] == "mujoco" and info["version"] not in ("", "unknown")
+            call(session, sim, {"op": "reset", "seed": 0})
+            box = call(session, sim, {"op": "spawn", "name": "box-cube", "x": -0.28, "y": 0.1})
+            call(session, sim, {"op": "settle", "max_time": 2.0})
+            act = {"op": "act", "behavior": "push-left", "object": box["object"]["id"]}
+            acted = call(session, sim, act, timeout=120)
+            assert acted["effect"] == "moved-left" and acted["engine"] == "mujoco"
         finally:
             close_session(session, 2.0)
     finally:
