@@ -24,11 +24,23 @@ from typing import Protocol
 
 import numpy as np
 
+from bus_schema.sim import TABLE_TOP, TABLE_X, TABLE_Y
 from sim.objects import ObjectSpec
 
 DT = 1.0 / 240.0  # s: every engine steps its physics at 240 Hz
 ENGINES = ("pybullet", "mujoco")
 DEFAULT_ENGINE = "pybullet"
+FLOOR_Z = -0.60  # m: the floor's top
+
+
+def scenery_boxes() -> list[tuple[str, tuple[float, float, float], tuple[float, float, float]]]:
+    """(name, full size (m), centre) of each static box every engine builds on a reset:
+    the floor and the table (the contract's table: its top at ``TABLE_TOP``)."""
+    table = (TABLE_X[1] - TABLE_X[0], TABLE_Y[1] - TABLE_Y[0], 0.03)
+    return [
+        ("floor", (2.0, 2.0, 0.02), (0.0, 0.0, FLOOR_Z - 0.01)),
+        ("table", table, (sum(TABLE_X) / 2, sum(TABLE_Y) / 2, TABLE_TOP - 0.015)),
+    ]
 
 
 class EngineError(ValueError):

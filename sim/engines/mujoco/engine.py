@@ -45,7 +45,7 @@ class MujocoEngine:
 
     def reset(self, park: dict[str, float]) -> None:
         self.spec = mm.world_spec()
-        self.objects: dict[int, dict] = {}  # handle -> name, spec, damping, box
+        self.objects: dict[int, dict] = {}  # handle -> name, spec, parts, vertices, damping
         self.held: int | None = None
         self._next = 1
         self.model = self.spec.compile()
@@ -78,15 +78,14 @@ class MujocoEngine:
         self.geoms_of = {
             h: [g for g in range(m.ngeom) if m.geom_bodyid[g] == b] for h, b in self.body_of.items()
         }
-        self.addr = {}
+        self.addr = {}  # handle -> its free joint's first qpos and first dof address
         for h, o in self.objects.items():
             j = m.body_jntadr[self.body_of[h]]
             self.addr[h] = int(m.jnt_qposadr[j]), int(m.jnt_dofadr[j])
             m.dof_damping[self.addr[h][1] : self.addr[h][1] + 6] = o["damping"]
         self.joint_qpos = np.array([self.qadr[n] for n in self.joint_list])
         self.joint_act = np.array([self.act[n] for n in self.joint_list])
-        eq = m.equality("hold").id
-        self.hold_id = eq
+        self.hold_id = m.equality("hold").id
 
     def _recompile(self) -> None:
         self.model, self.data = self.spec.recompile(self.model, self.data)
@@ -140,12 +139,12 @@ class MujocoEngine:
         handle = self._next
         name = f"obj{handle}"
         body = mm.add_object(self.spec, name, spec, pos, orn)
+        shape_parts = parts(spec)
         vertices = None
         if spec.shape == "mesh":  # its box comes from its vertices, turned with it
-            part = parts(spec)[0]
-            vertices = mm.mesh_vertices(part.path, part.dims[0])
+            vertices = mm.mesh_vertices(shape_parts[0].path, shape_parts[0].dims[0])
         self.objects[handle] = {
-            "name": name, "spec": spec, "vertices": vertices,
+            "name": name, "spec": spec, "parts": shape_parts, "vertices": vertices,
             "damping": np.array(mm.damping(list(body.inertia), spec.mass)),
         }  # fmt: skip
         self._next += 1
@@ -166,23 +165,19 @@ class MujocoEngine:
         del self.objects[handle]
         self._recompile()
 
-    def _qadr(self, handle: int) -> tuple[int, int]:
-        """The object's free joint's first qpos and first dof address."""
-        return self.addr[handle]
-
     def set_pose(self, handle: int, pos, orn) -> None:
-        q, v = self._qadr(handle)
+        q, v = self.addr[handle]
         self.data.qpos[q : q + 3] = [float(p) for p in pos]
         self.data.qpos[q + 3 : q + 7] = mm.wxyz(orn)
         self.data.qvel[v : v + 6] = 0.0
         mujoco.mj_forward(self.model, self.data)
 
     def pose(self, handle: int):
-        q, _ = self._qadr(handle)
+        q, _ = self.addr[handle]
         return self.data.qpos[q : q + 3].copy(), mm.xyzw(self.data.qpos[q + 3 : q + 7])
 
     def velocity(self, handle: int):
-        _, v = self._qadr(handle)
+        _, v = self.addr[handle]
         lin = tuple(float(x) for x in self.data.qvel[v : v + 3])
         # the free joint's angular velocity is in the body's frame: turn it into the world's
         b = self.body_of[handle]
@@ -199,10 +194,10 @@ class MujocoEngine:
             v = obj["vertices"] @ rot.T + pos
             return v.min(axis=0), v.max(axis=0)
         lows, highs = [], []
-        for part in parts(obj["spec"]):
+        for part in obj["parts"]:
             centre = pos + rot @ np.asarray(part.pos)
-            turn = np.abs(rot @ mm._matrix(part.orn))
-            reach = turn @ mm._part_half(part, obj["spec"])
+            turn = np.abs(rot @ mm.quat_matrix(part.orn))
+            reach = turn @ mm.part_half(part, obj["spec"])
             lows.append(centre - reach)
             highs.append(centre + reach)
         return np.min(lows, axis=0), np.max(highs, axis=0)
@@ -220,7 +215,7 @@ class MujocoEngine:
         the free joint's damping): -k m v |v| and -k I w |w| (``sim.engines.mujoco.model``)."""
         d = self.data
         for handle, obj in self.objects.items():
-            _, v = self._qadr(handle)
+            _, v = self.addr[handle]
             lin, ang = d.qvel[v : v + 3], d.qvel[v + 3 : v + 6]
             d.qfrc_applied[v : v + 3] = -obj["damping"][:3] * lin * np.sqrt(lin @ lin)
             d.qfrc_applied[v + 3 : v + 6] = -obj["damping"][3:] * ang * np.sqrt(ang @ ang)

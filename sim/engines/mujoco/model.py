@@ -42,10 +42,9 @@ import mujoco
 import numpy as np
 
 from sim import robot_model
-from sim.engine import DT
+from sim.engine import DT, scenery_boxes
 from sim.objects import ObjectSpec, Part, SpecError, parts
 
-FLOOR_Z = -0.60
 ROBOT_TYPE, ROBOT_AFFINITY = 2, 1
 OBJECT_TYPE, OBJECT_AFFINITY = 1, 3
 TOOL_TYPE = 4  # a held tool: collides with objects and the table, not with the robot
@@ -97,8 +96,6 @@ def robot_spec() -> mujoco.MjSpec:
 
 def world_spec() -> mujoco.MjSpec:
     """The robot, its servos, the floor and the table: the world a reset makes."""
-    from bus_schema.sim import TABLE_TOP, TABLE_X, TABLE_Y
-
     spec = robot_spec()
     opt = spec.option
     opt.gravity = [0.0, 0.0, -9.81]
@@ -123,9 +120,8 @@ def world_spec() -> mujoco.MjSpec:
         act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
         effort = 25.0 if kind == "slide" else 200.0
         act.forcerange = [-effort, effort]
-    _box(spec, "floor", (2.0, 2.0, 0.02), (0.0, 0.0, FLOOR_Z - 0.01))
-    size = (TABLE_X[1] - TABLE_X[0], TABLE_Y[1] - TABLE_Y[0], 0.03)
-    _box(spec, "table", size, (sum(TABLE_X) / 2, sum(TABLE_Y) / 2, TABLE_TOP - 0.015))
+    for name, size, pos in scenery_boxes():
+        _box(spec, name, size, pos)
     weld = spec.add_equality(name="hold", type=mujoco.mjtEq.mjEQ_WELD)
     weld.objtype = mujoco.mjtObj.mjOBJ_BODY
     weld.name1, weld.name2 = robot_model.tool_link("r"), "world"  # a placeholder, inactive
@@ -148,21 +144,24 @@ def local_box(shape_parts: list[Part], spec: ObjectSpec) -> tuple[np.ndarray, np
     boxes each part."""
     lows, highs = [], []
     for part in shape_parts:
-        half = _part_half(part, spec)
-        rot = np.abs(_matrix(part.orn))
+        half = part_half(part, spec)
+        rot = np.abs(quat_matrix(part.orn))
         reach = rot @ half
         lows.append(np.asarray(part.pos) - reach)
         highs.append(np.asarray(part.pos) + reach)
     return np.min(lows, axis=0), np.max(highs, axis=0)
 
 
-def _matrix(q) -> np.ndarray:
+def quat_matrix(q) -> np.ndarray:
+    """The 3 x 3 rotation of a quaternion (x, y, z, w), by MuJoCo's own routine (its last
+    bits are not ``sim.geometry``'s, and the boxes must be what the physics sees)."""
     mat = np.zeros(9)
     mujoco.mju_quat2Mat(mat, np.array(wxyz(q)))
     return mat.reshape(3, 3)
 
 
-def _part_half(part: Part, spec: ObjectSpec) -> np.ndarray:
+def part_half(part: Part, spec: ObjectSpec) -> np.ndarray:
+    """A primitive part's half extents in its own frame (a cylinder's as a box)."""
     if part.shape == "box":
         return np.array(part.dims, dtype=float)
     if part.shape == "cylinder":

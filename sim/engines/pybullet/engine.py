@@ -14,11 +14,9 @@ import numpy as np
 import pybullet as pb
 
 from sim import robot_model
-from sim.engine import DT
+from sim.engine import DT, scenery_boxes
 from sim.engines.pybullet.bodies import create_body
 from sim.objects import ObjectSpec
-
-FLOOR_Z = -0.60
 
 
 class PybulletEngine:
@@ -34,8 +32,6 @@ class PybulletEngine:
     # --- set-up -------------------------------------------------------------------------
 
     def reset(self, park: dict[str, float]) -> None:
-        from bus_schema.sim import TABLE_TOP, TABLE_X, TABLE_Y
-
         c = self.client
         pb.resetSimulation(physicsClientId=c)
         pb.setPhysicsEngineParameter(
@@ -46,13 +42,10 @@ class PybulletEngine:
         self.shapes = {}  # per spec, its (collision, visual) shapes: freed by the reset
         self.held = None  # resetSimulation removed the constraint with everything else
         self._scenery = []
-        self._box_body("floor", (2.0, 2.0, 0.02), (0.0, 0.0, FLOOR_Z - 0.01))
-        tx, ty = sum(TABLE_X) / 2, sum(TABLE_Y) / 2
-        size = (TABLE_X[1] - TABLE_X[0], TABLE_Y[1] - TABLE_Y[0], 0.03)
-        table = self._box_body("table", size, (tx, ty, TABLE_TOP - 0.015))
+        boxes = {name: self._box_body(name, size, pos) for name, size, pos in scenery_boxes()}
         # a cloth-covered table: with an object's own 0.6 (pybullet multiplies the two), an
         # object slides on it at a friction coefficient of 0.6
-        pb.changeDynamics(table, -1, lateralFriction=1.0, physicsClientId=c)
+        pb.changeDynamics(boxes["table"], -1, lateralFriction=1.0, physicsClientId=c)
         robot_model.write_if_stale()
         self.robot = pb.loadURDF(
             str(robot_model.URDF), useFixedBase=True, flags=pb.URDF_USE_INERTIA_FROM_FILE,
