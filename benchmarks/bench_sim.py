@@ -98,12 +98,14 @@ def run(instances: int, todo: list, engine: str = "pybullet") -> tuple:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--every", type=int, default=14, help="every N-th task of the 2,478")
-    parser.add_argument("--engine", choices=("pybullet", "mujoco", "both"), default="pybullet")
+    from bus_schema.sim import ENGINES
+
+    parser.add_argument("--engine", choices=(*ENGINES, "both"), default="pybullet")
     args = parser.parse_args()
     todo = tasks(args.every)
     objects = len({t[0] for t in todo})
     print(f"sim_tasks {len(todo)} interactions ({objects} catalogue objects)")
-    engines = ("pybullet", "mujoco") if args.engine == "both" else (args.engine,)
+    engines = ENGINES if args.engine == "both" else (args.engine,)
     rates, ok = {}, True
     for engine in engines:
         prefix = "sim" if len(engines) == 1 else f"sim_{engine}"

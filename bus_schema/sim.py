@@ -41,12 +41,13 @@ Behavior = Literal[BEHAVIORS]
 #: ``sim.tool.TOOL_BEHAVIORS``).
 TOOL_BEHAVIORS = ("tool-push-left", "tool-push-right", "tool-push-forward")
 ToolBehavior = Literal[TOOL_BEHAVIORS]
+#: The physics engines a simulator may run (``AFFORD_ENGINE``; ``sim.engine`` loads each
+#: from ``sim/engines/<name>/``).
+ENGINES = ("pybullet", "mujoco")
+Engine = Literal[ENGINES]
 #: The shapes a custom object may have (``spawn``); each one's own fields are in Spawn's doc.
 #: The same as ``sim.objects.SHAPES`` (a test keeps them equal: that module's code is part of
 #: the shipped placements' fingerprint, and importing the contract there would stale them).
-#: The physics engines a simulator may run (``sim.engine.ENGINES``; ``AFFORD_ENGINE``).
-ENGINES = ("pybullet", "mujoco")
-Engine = Literal[ENGINES]
 SHAPES = ("box", "cylinder", "sphere", "cup", "mesh", "urdf")
 
 

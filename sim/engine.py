@@ -24,11 +24,10 @@ from typing import Protocol
 
 import numpy as np
 
-from bus_schema.sim import TABLE_TOP, TABLE_X, TABLE_Y
+from bus_schema.sim import ENGINES, TABLE_TOP, TABLE_X, TABLE_Y  # ENGINES: the contract's names
 from sim.objects import ObjectSpec
 
 DT = 1.0 / 240.0  # s: every engine steps its physics at 240 Hz
-ENGINES = ("pybullet", "mujoco")
 DEFAULT_ENGINE = "pybullet"
 FLOOR_Z = -0.60  # m: the floor's top
 

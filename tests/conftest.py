@@ -17,6 +17,7 @@ import pytest
 import zenoh
 
 from bus_schema import keys
+from bus_schema.sim import ENGINES
 from services.common.bus import close_session, open_session
 from tests.procs import Proc, free_port, wait_tcp
 
@@ -200,3 +201,10 @@ def module_bus(module_router: Router) -> Iterator[zenoh.Session]:
         yield session
     finally:
         close_session(session, 2.0)
+
+
+@pytest.fixture(scope="module", params=ENGINES)
+def engine(request) -> str:
+    """Each physics engine in turn (``bus_schema.sim.ENGINES``): a test that takes it runs
+    on every engine, the module's tests grouped by engine."""
+    return request.param

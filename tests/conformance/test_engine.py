@@ -1,10 +1,11 @@
 """The conformance suite: what any engine behind ``sim.engine`` must do, run on each.
 
-Each test takes the ``engine`` fixture (every name in ``sim.engine.ENGINES``) and drives
-the engine-neutral world, the behaviors and the tutor on it, as the simulator service does:
-objects spawned at rest, each behavior on a fixed placement giving the effect a person
-would expect, refusals before anything moves, the same calls giving the same poses bit for
-bit, bad input refused by name. docs/engines.md says how to add an engine to it.
+Each test takes the ``engine`` fixture (``tests/conftest.py``: every name in
+``bus_schema.sim.ENGINES``) and drives the engine-neutral world, the behaviors and the tutor
+on it, as the simulator service does: objects spawned at rest, each behavior on a fixed
+placement giving the effect a person would expect, refusals before anything moves, the same
+calls giving the same poses bit for bit, bad input refused by name. docs/engines.md says how
+to add an engine to it.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim.engine import ENGINES, EngineError, engine_name, make_engine
+from sim.engine import EngineError, engine_name, make_engine
 from sim.interaction import perform
 from sim.objects import SpecError, load_catalogue
 from sim.world import UnknownObject, World
@@ -20,9 +21,9 @@ from sim.world import UnknownObject, World
 CATALOGUE = load_catalogue()
 
 
-@pytest.fixture(scope="module", params=ENGINES)
-def world(request):
-    w = World(seed=0, engine=request.param)
+@pytest.fixture(scope="module")
+def world(engine):
+    w = World(seed=0, engine=engine)
     yield w
     w.close()
 

@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 
 from services.common.client import call
-from sim.engine import ENGINES
 from sim.objects import load_catalogue
 
 SIM, CAL, PER = "icub/sim/rpc", "icub/calibration/rpc", "icub/perception/rpc"
@@ -15,13 +14,13 @@ SIM, CAL, PER = "icub/sim/rpc", "icub/calibration/rpc", "icub/perception/rpc"
 SPOTS = [(-0.28, 0.15, 0.3), (-0.45, -0.15, 0.8)]
 
 
-@pytest.fixture(params=ENGINES)
-def stack(request, start_service, tmp_path):
-    start_service("services.simulator", "simulator", timeout=60, AFFORD_ENGINE=request.param)
+@pytest.fixture
+def stack(engine, start_service, tmp_path):
+    start_service("services.simulator", "simulator", timeout=60, AFFORD_ENGINE=engine)
     start_service("services.kinect", "kinect", timeout=60, AFFORD_RATE_HZ=10)
     start_service("services.calibration", "calibration", timeout=60, AFFORD_DATA_DIR=tmp_path)
     start_service("services.perception", "perception", timeout=60)
-    return request.param
+    return engine
 
 
 @pytest.mark.timeout(600)

@@ -11,19 +11,12 @@ import pytest
 
 from bus_schema.errors import RpcError
 from services.common.client import call
-from sim.engine import ENGINES
 
 SIM = "icub/sim/rpc"
 
 
-@pytest.fixture(params=ENGINES)
-def engine(request) -> str:
-    """Every test of the simulator's ports runs on each physics engine."""
-    return request.param
-
-
 @pytest.fixture
-def sim(start_service, engine):
+def sim(start_service, engine):  # every test of the simulator's ports, on each engine
     return start_service("services.simulator", "simulator", timeout=60, AFFORD_ENGINE=engine)
 
 

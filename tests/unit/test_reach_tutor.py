@@ -19,9 +19,9 @@ from sim.world import TABLE_TOP
 CATALOGUE = load_catalogue()
 
 
-@pytest.fixture(scope="module", params=ENGINES)
-def reach(request):
-    r = Reach(make_kinematics(request.param))
+@pytest.fixture(scope="module")
+def reach(engine):
+    r = Reach(make_kinematics(engine))
     yield r
     r.close()
 

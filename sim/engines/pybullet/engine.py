@@ -59,15 +59,13 @@ class PybulletEngine:
         self.limits = {i[1].decode(): (i[8], i[9]) for i in info}
         self.movable = [i[1].decode() for i in info if i[2] != pb.JOINT_FIXED]
         for side in ("r", "l"):  # both arms parked, the motors holding them there
-            chain = [n for n in robot_model.chain(side)[len(robot_model.TORSO_JOINTS) :]]
+            chain = robot_model.chain(side)[len(robot_model.TORSO_JOINTS) :]
             for name in chain:
                 pb.resetJointState(self.robot, self.joints[name], float(park[name]),
                                    physicsClientId=c)  # fmt: skip
             self.drive(chain, [park[n] for n in chain], 80.0)
-        for pad in ("r_thumb", "r_fingers", "l_thumb", "l_fingers"):
-            pb.changeDynamics(
-                self.robot, self.joints[f"{pad}_slide"], lateralFriction=1.0, physicsClientId=c
-            )
+        for pad in robot_model.pads("r") + robot_model.pads("l"):
+            pb.changeDynamics(self.robot, self.joints[pad], lateralFriction=1.0, physicsClientId=c)
 
     def _box_body(self, name: str, size, pos) -> int:
         """A static box (mass 0) that belongs to the scenery."""
