@@ -11,7 +11,13 @@ import msgspec
 from bus_schema.arrays import NDArray
 from bus_schema.registry import Port, register
 from bus_schema.rpc import Reply, Request
-from bus_schema.sim import BEHAVIORS, EFFECTS, TOOL_BEHAVIORS
+from bus_schema.words import (
+    EFFECTS,
+    AnyBehavior,
+    Behavior,
+    Effect,
+    ToolBehavior,
+)
 from core.experience import Truth
 
 #: Feature selections of ``train`` and ``evaluate``: the thesis's ReliefF weight > 0, every
@@ -24,8 +30,6 @@ Selection = Literal[SELECTIONS]
 #: object's (the perception layout) followed by the tool's (``TOOL_PREFIX`` + each name).
 TOOLS_SUFFIX = "-tools"
 TOOL_PREFIX = "tool."
-#: What an interaction's behavior may be: the six of the hand, or a tool push.
-AnyBehavior = Literal[BEHAVIORS + TOOL_BEHAVIORS]
 
 
 def tools_run(run: str) -> str:
@@ -168,7 +172,7 @@ class TrainReply(Reply):
     samples: dict[str, int]
     selected: dict[str, int]
     seconds: float
-    labels: dict[str, dict[str, int]] = {}
+    labels: dict[AnyBehavior, dict[Effect, int]] = {}
 
 
 class Evaluate(Request, tag="evaluate"):
@@ -195,7 +199,7 @@ class EvaluateReply(Reply):
     """skipped: behaviors with too few interactions to cross-validate, and why."""
 
     run: str
-    behaviors: dict[str, FoldStats]
+    behaviors: dict[AnyBehavior, FoldStats]
     skipped: dict[str, str] = {}
 
 
@@ -212,12 +216,12 @@ class Evaluation(Reply):
     seed: int
     selection: str
     by_object: bool
-    labels: dict[str, dict[str, int]]
+    labels: dict[AnyBehavior, dict[Effect, int]]
     seconds: float
-    behaviors: dict[str, FoldStats]
+    behaviors: dict[AnyBehavior, FoldStats]
     skipped: dict[str, str] = {}
     confusion: dict[str, list[list[int]]] = {}
-    effects: list[str] = msgspec.field(default_factory=lambda: list(EFFECTS))
+    effects: list[Effect] = msgspec.field(default_factory=lambda: list(EFFECTS))
 
 
 #: Which runs' evaluations ``evaluations`` looks among: the hand's behaviors on the
@@ -249,8 +253,8 @@ class Predict(Request, tag="predict"):
 
 
 class PredictReply(Reply):
-    effects: list[str]
-    behaviors: dict[str, list[float]]
+    effects: list[Effect]
+    behaviors: dict[Behavior, list[float]]
     a48: list[float]
     a8: list[float]
 
@@ -280,8 +284,8 @@ class PredictToolsReply(Reply):
     """model: the tool predictor's file; behaviors: per tool push, 8 probabilities."""
 
     model: str
-    effects: list[str]
-    behaviors: dict[str, list[float]]
+    effects: list[Effect]
+    behaviors: dict[ToolBehavior, list[float]]
 
 
 class Info(Request, tag="info"):
@@ -295,7 +299,7 @@ class BehaviorInfo(Reply):
     ``constant``: the one label of a behavior that only ever had one ('' when fitted)."""
 
     samples: int
-    labels: dict[str, int]
+    labels: dict[Effect, int]
     selected: list[int]
     params: dict
     constant: str = ""
@@ -305,7 +309,7 @@ class InfoReply(Reply):
     model: str
     run: str
     data_hash: str
-    behaviors: dict[str, BehaviorInfo]
+    behaviors: dict[AnyBehavior, BehaviorInfo]
 
 
 AFFORDANCE_RPC = register(

@@ -1,4 +1,5 @@
-"""The custom objects ``sim.spawn`` takes, tagged by ``shape`` (``bus_schema.sim.SHAPES``)."""
+"""Shapes on the wire, each tagged by ``shape``: the custom objects ``sim.spawn`` takes
+(``bus_schema.sim.SHAPES``), and the primitive parts of the scene's bodies (``sim.scene``)."""
 
 from __future__ import annotations
 
@@ -62,3 +63,39 @@ class UrdfBody(_Body, tag="urdf", kw_only=True):
 
 #: A custom object on the wire: ``{"shape": "box", "size": [0.05, 0.05, 0.1]}``, ...
 Body = BoxBody | CylinderBody | SphereBody | CupBody | MeshBody | UrdfBody
+
+
+class _ScenePart(Reply, tag_field="shape"):
+    """A primitive of a body to rebuild, tagged by ``shape``; pos (m) and orn (quaternion
+    x, y, z, w) in the body's frame."""
+
+    pos: list[float]
+    orn: list[float]
+
+
+class BoxPart(_ScenePart, tag="box", kw_only=True):
+    """half: the box's half extents (x, y, z), m."""
+
+    half: list[float]
+
+
+class CylinderPart(_ScenePart, tag="cylinder", kw_only=True):
+    """A cylinder along its frame's z: radius and full length, m."""
+
+    radius: float
+    length: float
+
+
+class SpherePart(_ScenePart, tag="sphere", kw_only=True):
+    radius: float
+
+
+class MeshPart(_ScenePart, tag="mesh", kw_only=True):
+    """An OBJ or STL file on the simulator's host, scaled alike on every axis."""
+
+    path: str
+    scale: float
+
+
+#: A scene part on the wire: ``{"shape": "box", "half": [...], "pos": [...], "orn": [...]}``
+ScenePart = BoxPart | CylinderPart | SpherePart | MeshPart

@@ -31,9 +31,8 @@ from bus_schema.concept_results import (  # noqa: F401 (the port's replies, re-e
 )
 from bus_schema.registry import Port, register
 from bus_schema.rpc import Reply, Request
+from bus_schema.words import Adjective, Adverb, AdverbPair, MovingBehavior, Noun
 from core.distances import DISTANCES
-from core.motion import MOVING
-from core.vocabulary import PAIR_OF
 
 PROTOTYPE_KINDS = ("effect", "adjective", "noun")
 #: A distance of thesis 3.5 (core.distances).
@@ -124,7 +123,7 @@ class Classify(Request, tag="classify"):
 
 
 class WordGuess(Reply):
-    label: str
+    label: Noun | Adjective
     confidence: float
     probabilities: dict[str, float]
 
@@ -156,9 +155,6 @@ class CategoriseReply(Reply):
     distances: dict[str, float]
 
 
-Adjective = Literal[tuple(PAIR_OF)]
-
-
 class Compare(Request, tag="compare"):
     """Is object a more ``adjective`` than object b (thesis 5.1: "is the box taller than
     the cup?")? ``a``, ``b``: their feature vectors (the perception layout)."""
@@ -172,11 +168,8 @@ class CompareReply(Reply):
     """probability: P(a is more ``adjective`` than b) by each relative model (AS: the
     affordances and the position and size; P: the appearance alone)."""
 
-    adjective: str
+    adjective: Adjective
     probability: dict[str, float]
-
-
-MovingBehavior = Literal[MOVING]
 
 
 class Adverbs(Request, tag="adverbs"):
@@ -188,7 +181,7 @@ class Adverbs(Request, tag="adverbs"):
 
 
 class AdverbGuess(Reply):
-    label: str
+    label: Adverb
     confidence: float
 
 
@@ -197,8 +190,8 @@ class AdverbsReply(Reply):
     each model's word (A48: the affordances where the object stands; S: the appearance);
     a pair is absent where the run held too few examples of one word for ``behavior``."""
 
-    behavior: str
-    words: dict[str, dict[str, AdverbGuess]]
+    behavior: MovingBehavior
+    words: dict[AdverbPair, dict[str, AdverbGuess]]
 
 
 CONCEPT_RPC = register(

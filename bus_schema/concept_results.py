@@ -7,6 +7,7 @@ or "skipped")."""
 from __future__ import annotations
 
 from bus_schema.rpc import Reply
+from bus_schema.words import AdverbPair, Effect, MovingBehavior
 
 
 class Skipped(Reply, tag="skipped", tag_field="result"):
@@ -38,7 +39,7 @@ class Counts(Reply):
 
     interactions: int
     instances: int
-    labels: dict[str, int]
+    labels: dict[Effect, int]
 
 
 class WordFigure(Reply, tag="learned", tag_field="result"):
@@ -108,7 +109,7 @@ class AdverbSkipped(Reply, tag="skipped", tag_field="result"):
 class AdverbsLearned(Reply, tag="learned", tag_field="result"):
     """Moving behavior -> adverb pair -> learned or skipped."""
 
-    behaviors: dict[str, dict[str, AdverbLearned | AdverbSkipped]]
+    behaviors: dict[MovingBehavior, dict[AdverbPair, AdverbLearned | AdverbSkipped]]
 
 
 class LearnReply(Reply):
@@ -179,7 +180,7 @@ class SomMap(Reply):
 
     rows: int
     cols: int
-    labels: list[str]
+    labels: list[Effect]
     won: list[int]
 
 

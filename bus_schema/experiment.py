@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from bus_schema.header import Message
 from bus_schema.registry import Port, register
+from bus_schema.words import Effect
 
 
 class Progress(Message, frozen=True, kw_only=True):
@@ -26,7 +27,7 @@ class Progress(Message, frozen=True, kw_only=True):
     unseen: int
     rate: float
     eta: float
-    labels: dict[str, int]
+    labels: dict[Effect, int]
     workers: list[str]
     finished: bool = False
 

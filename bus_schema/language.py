@@ -2,8 +2,66 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 from bus_schema.registry import Port, register
 from bus_schema.rpc import Reply, Request
+from bus_schema.words import (
+    BEHAVIORS,
+    KINDS,
+    TOOL_BEHAVIORS,
+    Adjective,
+    Effect,
+    Kind,
+    Noun,
+    NoWord,
+    Pair,
+)
+
+#: What a clause asks the robot to do: a behavior, or a push or a grasp left to the robot
+#: to pick (``push``: the direction the goal needs, ``grasp``: either grasp).
+Action = Literal[BEHAVIORS + TOOL_BEHAVIORS + ("push", "grasp")]
+Direction = Literal["left", "right", "forward", "back"]
+#: How a clause ended: answered, a question back, or refused (no such object, not learned).
+ClauseStatus = Literal["ok", "ambiguous", "refused"]
+AskStatus = Literal["ok", "unknown_words", "not_understood", "ambiguous", "refused"]
+
+
+class Ref(Reply):
+    """Which object a clause is about: by ``number`` (the simulator's id), ``it`` (the one
+    last talked about), or by description (``noun``, ``adjectives``, and ``most``: "the
+    tallest box", the one most ``most`` of those described)."""
+
+    number: int | None = None
+    it: bool = False
+    noun: Noun | NoWord = ""
+    adjectives: tuple[Adjective, ...] = ()
+    most: Adjective | NoWord = ""
+
+
+class Meaning(Reply):
+    """One clause as the grammar parsed it, one of ``KINDS``: what_is, is_adj, which,
+    which_most (the one most ``adjective``, of ``noun`` if given), compare (is ``ref``
+    more ``adjective`` than ``other``), odd_one_out (the object that does not belong),
+    what_happens, how_moves (the manner of the move ``behavior`` would make), what_can,
+    act, move (``directions``, each step's multiple in ``amounts``: "a bit" 0.5), effect
+    (make ``ref`` show ``effect``). ``tool``: act, move, what_happens: the object held
+    to push with."""
+
+    kind: Kind
+    ref: Ref | None = None
+    adjective: Adjective | NoWord = ""
+    noun: Noun | NoWord = ""
+    behavior: Action | NoWord = ""
+    effect: Effect | NoWord = ""
+    directions: tuple[Direction, ...] = ()
+    amounts: tuple[float, ...] = ()
+    other: Ref | None = None
+    tool: Ref | None = None
+
+    def __post_init__(self):
+        if self.kind not in KINDS:
+            raise ValueError(f"no clause of kind {self.kind!r} (kinds: {', '.join(KINDS)})")
 
 
 class Ask(Request, tag="ask"):
@@ -14,15 +72,12 @@ class Ask(Request, tag="ask"):
 
 
 class Clause(Reply):
-    """One clause: its form (what_is, is_adj, which, which_most, odd_one_out,
-    what_happens, what_can, act, move, effect),
-    status (ok, ambiguous, refused), structured meaning and answer. ``meaning`` is free-form:
-    its keys are the form's slots (an object's words, a behavior, a goal), one shape per
-    ``kind``, as the grammar parsed them."""
+    """One clause: its ``kind`` (``KINDS``), status (ok, ambiguous, refused), its meaning
+    as parsed (``Meaning``; the objects as said, not yet resolved to ids) and answer."""
 
-    kind: str
-    status: str
-    meaning: dict
+    kind: Kind
+    status: ClauseStatus
+    meaning: Meaning
     answer: str
 
 
@@ -37,12 +92,12 @@ class Named(Reply):
     empty: not seen alone then), by which a viewer finds it in the objects stream."""
 
     id: int
-    noun: str
+    noun: Noun | NoWord
     confidence: float
-    certainty: str = "sure"
-    alternative: str = ""
-    adjectives: dict[str, str] = {}
-    confidences: dict[str, float] = {}
+    certainty: Literal["sure", "probably", "unsure"] = "sure"
+    alternative: Noun | NoWord = ""
+    adjectives: dict[Pair, Adjective] = {}
+    confidences: dict[Pair, float] = {}
     views: int = 0
     stale: bool = False
     track: int = -1
@@ -55,7 +110,7 @@ class AskReply(Reply):
     ``objects``: the table as the answer saw it (empty when it looked at none)."""
 
     answer: str
-    status: str
+    status: AskStatus
     clauses: list[Clause] = []
     unknown: list[str] = []
     objects: list[Named] = []
@@ -75,7 +130,7 @@ class Standout(Reply):
     other object shares (``others``)."""
 
     key: str
-    kind: str
+    kind: Literal["noun", "adjective", "affordance"]
     value: str
     others: str
 

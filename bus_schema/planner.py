@@ -10,7 +10,7 @@ from bus_schema.concept import Distance
 from bus_schema.header import Message
 from bus_schema.registry import Port, register
 from bus_schema.rpc import Reply, Request
-from bus_schema.sim import EFFECTS
+from bus_schema.words import EFFECTS, AnyBehavior, Effect, NoWord
 
 #: How close (m) a position goal must be reached.
 Tolerance = Annotated[float, msgspec.Meta(ge=0.005, le=0.2)]
@@ -67,8 +67,8 @@ class PlanRequest(Request, tag="plan"):
 
 
 class PlannedStep(Reply):
-    behavior: str
-    effect: str
+    behavior: AnyBehavior
+    effect: Effect
     probability: float
     distance: float
     position: list[float]  # predicted x, y, z after the step (m)
@@ -115,10 +115,10 @@ class TraceStep(Reply):
     """One executed step: planned vs observed effect (the observed one categorised by the
     request's distance; ``label``: the simulator tutor's), positions (m)."""
 
-    behavior: str
-    planned: str
-    observed: str
-    label: str
+    behavior: AnyBehavior
+    planned: Effect
+    observed: Effect
+    label: Effect | NoWord  # "" unless ``check`` is ``label``
     predicted: list[float]
     before: list[float]
     after: list[float]
@@ -141,9 +141,9 @@ class PlannerProgress(Message, frozen=True, kw_only=True):
 
     request: int
     step: int
-    behavior: str
-    planned: str
-    observed: str
+    behavior: AnyBehavior | NoWord  # "" on a done message with no step
+    planned: Effect | NoWord
+    observed: Effect | NoWord
     replanned: bool
     done: bool = False
     success: bool = False

@@ -14,33 +14,39 @@ from bus_schema.arrays import NDArray
 from bus_schema.bodies import (  # noqa: F401  (the contract's names, here as before)
     Body,
     BoxBody,
+    BoxPart,
     CupBody,
     CylinderBody,
+    CylinderPart,
     MeshBody,
+    MeshPart,
+    ScenePart,
     SphereBody,
+    SpherePart,
     UrdfBody,
 )
 from bus_schema.header import Message
 from bus_schema.registry import Port, register
 from bus_schema.rpc import Reply, Request
+from bus_schema.words import (  # noqa: F401  (the contract's word lists, here as before)
+    BEHAVIORS,
+    EFFECTS,
+    TOOL_BEHAVIORS,
+    Adjective,
+    AnyBehavior,
+    Behavior,
+    Effect,
+    Noun,
+    NoWord,
+    Pair,
+    ToolBehavior,
+)
 
 #: The table the simulator offers (m, robot frame): its top's height and extent.
 TABLE_TOP = -0.05  # an iCub's workspace, a little below the waist
 TABLE_X = (-0.66, -0.05)  # near edge 5 cm in front of the waist, against the robot
 TABLE_Y = (-0.40, 0.40)
 
-BEHAVIORS = ("top-grasp", "side-grasp", "push-left", "push-right", "push-forward", "pull")
-EFFECTS = (
-    "moved-left", "moved-right", "moved-forward", "pulled", "grasped", "knocked",
-    "disappeared", "no-change",
-)  # fmt: skip
-#: The behavior names, as the contract checks them.
-Behavior = Literal[BEHAVIORS]
-#: Pushes made with a held object (thesis 5.1's tool sentences; ``sim.tool``): the same
-#: effect labels, a predictor of their own beside the six (a test keeps the names equal to
-#: ``sim.tool.TOOL_BEHAVIORS``).
-TOOL_BEHAVIORS = ("tool-push-left", "tool-push-right", "tool-push-forward")
-ToolBehavior = Literal[TOOL_BEHAVIORS]
 #: The physics engines a simulator may run (``AFFORD_ENGINE``; ``sim.engine`` loads each
 #: from ``sim/engines/<name>/``).
 ENGINES = ("pybullet", "mujoco")
@@ -49,6 +55,7 @@ Engine = Literal[ENGINES]
 #: The same as ``sim.objects.SHAPES`` (a test keeps them equal: that module's code is part of
 #: the shipped placements' fingerprint, and importing the contract there would stale them).
 SHAPES = ("box", "cylinder", "sphere", "cup", "mesh", "urdf")
+Shape = Literal[SHAPES]
 
 
 class Pose(Reply):
@@ -63,9 +70,9 @@ class ObjectInfo(Reply):
 
     id: int
     name: str
-    noun: str
-    shape: str
-    adjectives: dict[str, str]
+    noun: Noun | NoWord  # "" for a custom object: no noun is given to it
+    shape: Shape
+    adjectives: dict[Pair, Adjective]
     pose: Pose
     on_table: bool
 
@@ -206,17 +213,17 @@ class TouchEvent(Reply):
     """time: sim s from the start of the behavior; link: palm, thumb or fingers; force: N."""
 
     time: float
-    link: str
+    link: Literal["palm", "thumb", "fingers"]
     force: float
 
 
 class ActReply(Reply):
     """samples: float64 N x 8 rows (t, x, y, z, qx, qy, qz, qw) at 30 Hz of sim time."""
 
-    behavior: str
+    behavior: AnyBehavior
     object: int
-    hand: str
-    effect: str
+    hand: Literal["r", "l"]
+    effect: Effect
     reached: bool
     touched: bool
     closed_on_object: bool
@@ -249,11 +256,11 @@ class CatalogueEntry(Reply):
     """tool: whether the hand can hold it to push with (``tool_act``)."""
 
     name: str
-    noun: str
-    shape: str
+    noun: Noun | NoWord
+    shape: Shape
     extents: list[float]
     mass: float
-    adjectives: dict[str, str]
+    adjectives: dict[Pair, Adjective]
     tool: bool = False
 
 
@@ -277,23 +284,12 @@ class PlacementsReply(Reply):
 # --- published / served -----------------------------------------------------------------
 
 
-class ScenePart(Reply):
-    """A primitive: shape box|cylinder|sphere|mesh; dims: box half extents, cylinder
-    (radius, length), sphere (radius,), mesh (scale,); pose in the body frame."""
-
-    shape: str
-    dims: list[float]
-    pos: list[float]
-    orn: list[float]
-    path: str = ""
-
-
 class SceneBody(Reply):
     """A body to rebuild elsewhere: parts (or a URDF path + scale), colour, pose. id 0 is
     static scenery (table, floor); the robot is kind 'robot' with its URDF."""
 
     id: int
-    kind: str
+    kind: Literal["robot", "scenery", "object"]
     name: str
     color: list[float]
     parts: list[ScenePart]
@@ -306,7 +302,7 @@ class Scene(Message):
     """The scene description (served on a queryable; republished when bodies change)."""
 
     SCHEMA = "sim.Scene"
-    VERSION = 1
+    VERSION = 2  # 2: each part tagged by its shape, with named sizes (1: positional dims)
     bodies: list[SceneBody]
 
 

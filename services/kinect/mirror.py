@@ -18,7 +18,16 @@ import pkgutil
 import numpy as np
 import pybullet as pb  # GLMirror's: a client of it holds ~30 MB, so Mirror makes none
 
-from bus_schema.sim import Scene, SceneBody, ScenePart, StateMsg
+from bus_schema.sim import (
+    BoxPart,
+    CylinderPart,
+    MeshPart,
+    Scene,
+    SceneBody,
+    ScenePart,
+    SpherePart,
+    StateMsg,
+)
 from core.urdf import Urdf, pose_matrix
 from services.kinect.model import KinectModel, view_matrix
 from services.kinect.raycast import Hits, Raycaster, Shape, load_obj
@@ -46,16 +55,14 @@ def make_mirror(model: KinectModel, renderer: str = "raycast"):
 
 def part_shape(part: ScenePart, color, meshes: dict) -> Shape:
     """A scene part as a ray-cast Shape."""
-    shape, dims, rgb = part.shape, part.dims, tuple(color[:3])
-    if shape == "box":
-        return Shape("box", tuple(dims[:3]), rgb)
-    if shape == "sphere":
-        return Shape("sphere", (dims[0],), rgb)
-    if shape == "cylinder":
-        return Shape("cylinder", (dims[0], dims[1] / 2), rgb)
-    if shape == "mesh":
-        return Shape("mesh", (), rgb, _mesh(meshes, part.path, dims[0]))
-    raise ValueError(f"no ray-cast shape for a {shape!r} part")
+    rgb = tuple(color[:3])
+    if isinstance(part, BoxPart):
+        return Shape("box", tuple(part.half), rgb)
+    if isinstance(part, SpherePart):
+        return Shape("sphere", (part.radius,), rgb)
+    if isinstance(part, CylinderPart):
+        return Shape("cylinder", (part.radius, part.length / 2), rgb)
+    return Shape("mesh", (), rgb, _mesh(meshes, part.path, part.scale))
 
 
 def _mesh(meshes: dict, path: str, scale: float) -> np.ndarray:
@@ -274,20 +281,19 @@ class GLMirror:
                 "visualFrameOrientations",
             )
         }
-        meshes = any(p.shape == "mesh" for p in spec.parts)
+        meshes = any(isinstance(p, MeshPart) for p in spec.parts)
         if meshes:
             args["fileNames"], args["meshScales"] = [], []
         for part in spec.parts:
-            shape, dims = part.shape, part.dims
-            args["shapeTypes"].append(_GEOM[shape])
-            args["radii"].append(dims[0] if shape in ("cylinder", "sphere") else 0.0)
-            args["halfExtents"].append(list(dims) if shape == "box" else [0.0, 0.0, 0.0])
-            args["lengths"].append(dims[1] if shape == "cylinder" else 0.0)
+            args["shapeTypes"].append(_GEOM[part.__struct_config__.tag])
+            args["radii"].append(getattr(part, "radius", 0.0))
+            args["halfExtents"].append(getattr(part, "half", [0.0, 0.0, 0.0]))
+            args["lengths"].append(getattr(part, "length", 0.0))
             args["visualFramePositions"].append(part.pos)
             args["visualFrameOrientations"].append(part.orn)
             if meshes:
-                args["fileNames"].append(part.path)
-                args["meshScales"].append([dims[0]] * 3 if shape == "mesh" else [1.0] * 3)
+                args["fileNames"].append(getattr(part, "path", ""))
+                args["meshScales"].append([getattr(part, "scale", 1.0)] * 3)
         color = spec.color or [0.7, 0.7, 0.7, 1.0]
         vis = pb.createVisualShapeArray(
             rgbaColors=[color] * len(spec.parts), physicsClientId=self.client, **args

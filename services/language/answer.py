@@ -12,7 +12,6 @@ what the concept service calls them).
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Callable
 
 import numpy as np
@@ -382,17 +381,3 @@ OBJECT_ANSWERS: dict[str, Callable[[Answerer, grammar.Meaning, Seen, Seen | None
     "move": Answerer._move,
     "effect": Answerer._effect,
 }
-
-
-def meaning_map(meaning: grammar.Meaning) -> dict:
-    out = {k: v for k, v in dataclasses.asdict(meaning).items() if v not in ("", (), None)}
-    if meaning.ref is not None:
-        out["ref"] = meaning.ref.words()
-    if meaning.other is not None:
-        out["other"] = meaning.other.words()
-    if meaning.tool is not None:
-        out["tool"] = meaning.tool.words()
-    for key in ("directions", "amounts"):
-        if key in out:
-            out[key] = list(out[key])
-    return out

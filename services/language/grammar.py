@@ -66,7 +66,7 @@ from services.language.lexicon import (
     normalise,
     unknown_words,
 )
-from services.language.meaning import KINDS, Meaning, Ref  # noqa: F401  (grammar.Meaning, ...)
+from services.language.meaning import KINDS, Meaning, Ref, ref_words  # noqa: F401
 
 
 def _alternatives(words) -> str:
@@ -206,17 +206,19 @@ class _ToMeaning(Transformer):
         return Ref(noun=noun, adjectives=plain, most=graded[0] if graded else "")
 
     def odd_one_out(self, _):
-        return Meaning("odd_one_out")
+        return Meaning(kind="odd_one_out")
 
     def which_most(self, items):
         graded = next(t for t in items if t.type == "GRADEDW")
         nouns = [str(t) for t in items if t.type == "NOUN"]
-        return Meaning("which_most", adjective=GRADED[str(graded)], noun=nouns[0] if nouns else "")
+        return Meaning(
+            kind="which_most", adjective=GRADED[str(graded)], noun=nouns[0] if nouns else ""
+        )
 
     def effect(self, items):
         ref = next(i for i in items if isinstance(i, Ref))
         done = next((i for i in items if isinstance(i, str) and i in EFFECT_GOALS), "knocked")
-        return Meaning("effect", ref=ref, effect=done)
+        return Meaning(kind="effect", ref=ref, effect=done)
 
     def happening(self, items):  # an effect that is no move in a direction (OUTCOMES)
         words = tuple(str(t) for t in items)
@@ -287,7 +289,7 @@ class _ToMeaning(Transformer):
         return OUTCOMES[words]
 
     def what_is(self, items):
-        return Meaning("what_is", ref=items[0])
+        return Meaning(kind="what_is", ref=items[0])
 
     def compare(self, items):
         first, word, second = (
@@ -297,21 +299,21 @@ class _ToMeaning(Transformer):
             raise NotUnderstood(
                 f"'{word} than' is not English: say '{COMPARATIVE[GRADED[str(word)]]} than'"
             )
-        return Meaning("compare", ref=first, adjective=GRADED[str(word)], other=second)
+        return Meaning(kind="compare", ref=first, adjective=GRADED[str(word)], other=second)
 
     def is_adj(self, items):
-        return Meaning("is_adj", ref=items[0], adjective=str(items[1]))
+        return Meaning(kind="is_adj", ref=items[0], adjective=str(items[1]))
 
     def which(self, items):
         word = str(items[0])
         if word in ADJECTIVES:
-            return Meaning("which", adjective=word)
-        return Meaning("which", noun=PLURALS.get(word, word))
+            return Meaning(kind="which", adjective=word)
+        return Meaning(kind="which", noun=PLURALS.get(word, word))
 
     def what_happens(self, items):
         self._no_amount(items[0], "'what happens if'")
         _, behavior, ref, tool = items[0]
-        return Meaning("what_happens", ref=ref, behavior=behavior, tool=tool)
+        return Meaning(kind="what_happens", ref=ref, behavior=behavior, tool=tool)
 
     def how_moves(self, items):
         self._no_amount(items[-1], "'how will it move'")
@@ -322,28 +324,28 @@ class _ToMeaning(Transformer):
             )
         if not ref.it and ref != named:
             raise NotUnderstood(
-                f"one object at a time, please: 'how will {named.words()} move if I "
+                f"one object at a time, please: 'how will {ref_words(named)} move if I "
                 f"{behavior.split('-')[0]} it'"
             )
-        return Meaning("how_moves", ref=named, behavior=behavior)
+        return Meaning(kind="how_moves", ref=named, behavior=behavior)
 
     def what_can(self, items):
         if isinstance(items[0], Token):  # "to grasp the cup"
-            return Meaning("what_can", ref=items[1], effect="grasped")
-        return Meaning("what_can", ref=items[0], effect=items[1])
+            return Meaning(kind="what_can", ref=items[1], effect="grasped")
+        return Meaning(kind="what_can", ref=items[0], effect=items[1])
 
     def act(self, items):
         if items[0][0] == "moving":
             _, ref, ways, amounts, tool = items[0]
-            return Meaning("move", ref=ref, directions=ways, amounts=amounts, tool=tool)
+            return Meaning(kind="move", ref=ref, directions=ways, amounts=amounts, tool=tool)
         _, behavior, ref, tool = items[0]
-        return Meaning("act", ref=ref, behavior=behavior, tool=tool)
+        return Meaning(kind="act", ref=ref, behavior=behavior, tool=tool)
 
     def move(self, items):
         ways = items[1]
         amounts = tuple(w.amount for w in ways)
         return Meaning(
-            "move",
+            kind="move",
             ref=items[0],
             directions=tuple(w.way for w in ways),
             amounts=() if all(a == 1.0 for a in amounts) else amounts,

@@ -24,7 +24,7 @@ from core.vocabulary import PAIRS
 from services.common.client import Client
 from services.common.node import Node
 from services.language import grammar, lexicon, views
-from services.language.answer import Answerer, Refusal, Seen, meaning_map
+from services.language.answer import Answerer, Refusal, Seen
 from services.language.terms import TELL
 
 #: name objects with the models the learner chose by objects never seen (per target)
@@ -223,7 +223,7 @@ class Language:
             status=status,
             objects=self.named(last),
             clauses=[
-                msg.Clause(kind=m.kind, status=st, meaning=meaning_map(m), answer=text)
+                msg.Clause(kind=m.kind, status=st, meaning=m, answer=text)
                 for m, st, text in clauses
             ],
         )

@@ -27,7 +27,7 @@ def scene_bodies(world: World) -> list[msg.SceneBody]:
     ]
     for name, size, pos, orn in world.scenery():
         half = [s / 2 for s in size]
-        part = msg.ScenePart(shape="box", dims=half, pos=[0.0] * 3, orn=[0.0, 0.0, 0.0, 1.0])
+        part = msg.BoxPart(half=half, pos=[0.0] * 3, orn=[0.0, 0.0, 0.0, 1.0])
         bodies.append(
             msg.SceneBody(
                 id=0,
@@ -42,20 +42,7 @@ def scene_bodies(world: World) -> list[msg.SceneBody]:
         )
     for oid, body in world.bodies.items():
         spec = body.spec
-        prims = (
-            []
-            if spec.shape == "urdf"
-            else [
-                msg.ScenePart(
-                    shape=p.shape,
-                    dims=list(p.dims),
-                    pos=list(p.pos),
-                    orn=list(p.orn),
-                    path=p.path,
-                )
-                for p in parts(spec)
-            ]
-        )
+        prims = [] if spec.shape == "urdf" else [scene_part(p) for p in parts(spec)]
         pos, orn = world.pose(oid)
         bodies.append(
             msg.SceneBody(
@@ -91,3 +78,18 @@ def state_message(world: World, source: str, seq: int = 0) -> msg.StateMsg:
     """The world's poses and joint angles now, as the state stream carries them."""
     header = make_header(msg.StateMsg, seq, source, world.time)
     return msg.StateMsg(header=header, objects=object_poses(world), joints=world.joint_angles())
+
+
+def scene_part(part) -> msg.ScenePart:
+    """A primitive of ``sim.objects.parts`` (positional dims: box half extents, cylinder
+    radius and length, sphere radius, mesh scale) as the scene's tagged part."""
+    pos, orn, dims = list(part.pos), list(part.orn), part.dims
+    if part.shape == "box":
+        return msg.BoxPart(half=list(dims), pos=pos, orn=orn)
+    if part.shape == "cylinder":
+        return msg.CylinderPart(radius=dims[0], length=dims[1], pos=pos, orn=orn)
+    if part.shape == "sphere":
+        return msg.SpherePart(radius=dims[0], pos=pos, orn=orn)
+    if part.shape == "mesh":
+        return msg.MeshPart(path=part.path, scale=dims[0], pos=pos, orn=orn)
+    raise ValueError(f"no scene part for a {part.shape!r} primitive")

@@ -71,7 +71,7 @@ def test_relative_adjectives_over_the_stack(stack):
         (f"Yes: object {ids[0]} is taller than object {ids[1]} (",
          f"No: object {ids[0]} is shorter than object {ids[1]} (")
     ), said  # fmt: skip
-    assert said["clauses"][0]["meaning"]["other"] == f"object {ids[1]}"
+    assert said["clauses"][0]["meaning"]["other"]["number"] == ids[1]
     n = len(LAYOUT)
     request = {"op": "compare", "a": [0.1] * n, "b": [0.2] * n, "adjective": "thin"}
     reply = call(stack, "icub/concept/rpc", request)
@@ -150,7 +150,7 @@ def test_a_push_with_a_held_tool_over_the_bus(stack):
     reply = ask(stack, f"push object {box} left with object {pole}")
     assert reply["status"] == "ok", reply
     assert reply["answer"] == f"I pushed object {box} left with object {pole}: it moved left."
-    assert reply["clauses"][0]["meaning"]["tool"] == f"object {pole}"
+    assert reply["clauses"][0]["meaning"]["tool"]["number"] == pole
     refused = ask(stack, f"pull object {box} with object {pole}")
     assert refused["status"] == "refused" and "no hook" in refused["answer"]
 

@@ -188,7 +188,7 @@ def test_the_meanings_of_the_plain_forms():
     (can,) = grammar.parse("how can i make it move away")
     assert can.kind == "what_can" and can.effect == "moved-forward" and can.ref.it
     (one,) = grammar.parse("push the tall one right")
-    assert one.ref == grammar.Ref(noun="", adjectives=("tall",)) and one.ref.words() == (
+    assert one.ref == grammar.Ref(noun="", adjectives=("tall",)) and grammar.ref_words(one.ref) == (
         "the tall one"
     )
     (bit,) = grammar.parse("move the cup a bit to my left then far forward")
@@ -203,7 +203,7 @@ def test_the_meanings_of_the_plain_forms():
 
 def test_graded_references_and_effect_commands():
     (act,) = grammar.parse("pull the shortest one")
-    assert act.ref == grammar.Ref(most="short") and act.ref.words() == "the shortest one"
+    assert act.ref == grammar.Ref(most="short") and grammar.ref_words(act.ref) == "the shortest one"
     (which,) = grammar.parse("which cylinder is the thinnest")
     assert which == grammar.Meaning("which_most", adjective="thin", noun="cylinder")
     (what,) = grammar.parse("what is the edgier box")
