@@ -116,7 +116,7 @@ def memory(renderer: str) -> float:
 def agreement(scenes: int) -> dict[str, float]:
     """Depth agreement and perception's features, ray caster vs EGL (see the docstring)."""
     from core.features import LAYOUT
-    from services.perception.pipeline import Settings, detect
+    from services.perception.pipeline import PipelineSettings, detect
     from sim.placements import Placement
 
     catalogue = load_catalogue()
@@ -142,8 +142,9 @@ def agreement(scenes: int) -> dict[str, float]:
         for ours, out in ((depth, within), (shifted, within_centred)):
             both = np.isfinite(reference) & np.isfinite(ours)
             out.append(float(np.mean(np.abs(reference[both] - ours[both]) < 0.001)))
+        settings = PipelineSettings()
         found = [detect(np.where(np.isfinite(d), np.round(d * 1000), 0).astype(np.uint16),
-                        intrinsics, POSE, Settings())[0] for d in (reference, depth)]  # fmt: skip
+                        intrinsics, POSE, settings)[0] for d in (reference, depth)]  # fmt: skip
         if len(found[0]) == len(found[1]) == 1:
             diffs.append(np.abs(found[0][0].features - found[1][0].features))
     world.close()

@@ -25,7 +25,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from services.kinect.mirror import Mirror  # noqa: E402
 from services.kinect.model import KinectModel, look_at  # noqa: E402
-from services.perception.pipeline import Settings, detect  # noqa: E402
+from services.perception.pipeline import PipelineSettings, detect  # noqa: E402
 from services.simulator.scene import scene_message  # noqa: E402
 from sim.objects import load_catalogue  # noqa: E402
 from sim.world import World  # noqa: E402
@@ -64,7 +64,7 @@ def main() -> int:
         totals, stages, found = [], {}, []
         for i, depth in enumerate(frames):
             started = time.perf_counter()
-            detections, times = detect(depth, intrinsics, pose, Settings())
+            detections, times = detect(depth, intrinsics, pose, PipelineSettings())
             if i < 5:
                 continue  # warm-up
             totals.append(1e3 * (time.perf_counter() - started))

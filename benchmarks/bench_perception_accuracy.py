@@ -33,7 +33,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from services.kinect.mirror import Mirror  # noqa: E402
 from services.kinect.model import KinectModel, look_at  # noqa: E402
-from services.perception.pipeline import Settings, detect  # noqa: E402
+from services.perception.pipeline import PipelineSettings, detect  # noqa: E402
 from services.simulator.scene import scene_message  # noqa: E402
 from sim.objects import load_catalogue  # noqa: E402
 from sim.placements import placements  # noqa: E402
@@ -89,8 +89,8 @@ def single_objects(world, mirror, model, rng, catalogue, intrinsics, per_object:
         oid = world.spawn(catalogue[p.name], p.x, p.y, p.yaw)
         world.settle(1.0)
         noisy, ideal = render(world, mirror, model, rng)
-        found, _ = detect(noisy, intrinsics, POSE, Settings())
-        visible, _ = detect(ideal, intrinsics, POSE, Settings())
+        found, _ = detect(noisy, intrinsics, POSE, PipelineSettings())
+        visible, _ = detect(ideal, intrinsics, POSE, PipelineSettings())
         by_name.setdefault(p.name, []).append(1)
         if len(found) != 1 or len(visible) != 1:
             missed.append(f"{p.name}#{p.index}: found {len(found)}")
@@ -142,7 +142,7 @@ def scenes(world, mirror, model, rng, catalogue, intrinsics, args) -> None:
                 discs.append((x, y, radius))
         world.settle(1.0)
         noisy, _ = render(world, mirror, model, rng)
-        found, _ = detect(noisy, intrinsics, POSE, Settings())
+        found, _ = detect(noisy, intrinsics, POSE, PipelineSettings())
         shown = [visible_pixels(world, mirror, body, noisy) for body in ids]
         visible = sum(pixels >= VISIBLE for pixels in shown)
         counts[n][0] += 1

@@ -55,7 +55,7 @@ def synthetic():
     members = [
         m + rng.normal(0, np.sqrt(v), (200, n)) for m, v in zip(means, variances, strict=True)
     ]
-    protos = planning.Prototypes(cats, means, variances, variances < 0.01, members)
+    protos = planning.PlanPrototypes(cats, means, variances, variances < 0.01, members)
 
     def predict(_state):
         out = {}
@@ -81,7 +81,7 @@ def learned(data: Path):
     with open(affordances[-1], "rb") as handle:
         aff = pickle.load(handle)
     p, span = con.effect_prototypes, con.scale.span
-    protos = planning.Prototypes(
+    protos = planning.PlanPrototypes(
         p.categories,
         p.means * span,
         p.variances * span**2,
@@ -107,7 +107,7 @@ def main() -> int:
     protos, predict, state, (ix, iy), source = world
     print(f"planner_models {source} -")
     for depth in range(1, 6):
-        goal = planning.Goal(
+        goal = planning.PlanGoal(
             np.array([ix, iy]),
             np.array([state[ix], state[iy] + 0.2 * depth]),
             tolerance=np.full(2, 0.06),

@@ -25,7 +25,7 @@ class PerceivedObject(Reply):
     presence: float
 
 
-class Objects(Message):
+class PerceivedObjects(Message):
     """Per processed Kinect frame: the objects, the frame's own sequence number, and how
     many frames were skipped since the last one (the stream outpaced perception)."""
 
@@ -86,7 +86,7 @@ PERCEPTION_OBJECTS = register(
         service="perception",
         users=("console",),
         doc="tracked objects with boxes and features, per processed frame",
-        message=Objects,
+        message=PerceivedObjects,
         congestion="drop",
     )
 )

@@ -50,7 +50,7 @@ TABLE_Y = (-0.40, 0.40)
 #: The physics engines a simulator may run (``AFFORD_ENGINE``; ``sim.engine`` loads each
 #: from ``sim/engines/<name>/``).
 ENGINES = ("pybullet", "mujoco")
-Engine = Literal[ENGINES]
+EngineName = Literal[ENGINES]
 #: The shapes a custom object may have (``spawn``); each one's own fields are in Spawn's doc.
 #: The same as ``sim.objects.SHAPES`` (a test keeps them equal: that module's code is part of
 #: the shipped placements' fingerprint, and importing the contract there would stale them).
@@ -233,15 +233,15 @@ class ActReply(Reply):
     after: Pose
     touches: list[TouchEvent]
     samples: NDArray
-    engine: Engine = "pybullet"  # the physics engine that carried it out
+    engine: EngineName = "pybullet"  # the physics engine that carried it out
 
 
-class Info(Request, tag="info"):
+class EngineInfo(Request, tag="info"):
     """Which physics engine this simulator runs, and its version."""
 
 
-class InfoReply(Reply):
-    engine: Engine
+class EngineInfoReply(Reply):
+    engine: EngineName
     version: str
     dt: float  # s: the physics step
     seed: int  # the world's seed now
@@ -343,7 +343,7 @@ SIM_RPC = register(
             Reach: ReachReply,
             Catalogue: CatalogueReply,
             Placements: PlacementsReply,
-            Info: InfoReply,
+            EngineInfo: EngineInfoReply,
         },
     )
 )

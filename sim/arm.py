@@ -5,7 +5,7 @@ waypoints of straight lines): ``follow`` commands them at a set speed of the han
 joints' position motors carry them out, so the arm does what the dry run checked whatever
 the load on it (the physics only adds the motors' lag). ``move`` is the same controller
 closed on a target: at 60 Hz the commanded angles take a damped least-squares step toward
-the next point of a straight line (``Reach.step``, on the commanded angles). Joint limits
+the next point of a straight line (``ReachModel.step``, on the commanded angles). Joint limits
 clip the angles, so a point outside the workspace is simply not reached, and the move
 reports its error.
 

@@ -46,7 +46,7 @@ from sim.clearance import (
     way_in,
     width_across,
 )
-from sim.episode import Result, let_go_first, perform
+from sim.episode import Result, let_go_first, run_motion
 from sim.geometry import quat_from_euler, yaw_of
 from sim.reach import POSITION_TOLERANCE, VIA_TOLERANCE, Line
 from sim.robot_model import FINGER, HAND_APERTURE
@@ -129,7 +129,7 @@ def act(world: World, oid: int, behavior: str, hand: str | None = None, on_sampl
         else:
             _touch(world, arm, oid, plan, result)
 
-    return perform(world, oid, result, plan.hand, motion, on_sample)
+    return run_motion(world, oid, result, plan.hand, motion, on_sample)
 
 
 # --- planning ---------------------------------------------------------------------------

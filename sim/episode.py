@@ -1,6 +1,6 @@
 """One behavior carried out, the same for the hand's six (``sim.behaviors``) and the pushes
 with a held tool (``sim.tool``): the caller checks its arguments, lets go of a held object
-and plans; ``perform`` then samples the object's pose at 30 Hz (with touch sensing from the
+and plans; ``run_motion`` then samples the object's pose at 30 Hz (with touch sensing from the
 moment the arm moves), keeps the arm still for ``STILL`` s when no hand can do it (the time
 course goes on), else parks both arms, runs the behavior's own motion and fills in the
 touches and the duration. (Not in the shipped placements' fingerprint: a placement depends
@@ -48,7 +48,7 @@ def let_go_first(world: World) -> None:
         world.settle(1.0)
 
 
-def perform(
+def run_motion(
     world: World,
     oid: int,
     result: Result,

@@ -10,7 +10,7 @@ engine's analytic Jacobian (pybullet's ``calculateJacobian``, MuJoCo's ``mj_jacB
 a library's IK: the same nine-joint chain, the same steps on either engine, and the two
 copies agree to 1e-9 (``tests/unit/test_reach_tutor.py``), so the plans, and the shipped
 placements made from them, are the same on both. A straight line of the hand becomes a list
-of joint angles, one every ``STEP`` m along it (``Reach.line``); the arm then follows
+of joint angles, one every ``STEP`` m along it (``ReachModel.line``); the arm then follows
 exactly those angles (``Arm.follow``) and the physics only adds the motors' lag and the
 load. A point the dry run does not reach is one the arm does not go to: a behavior whose
 path no hand reaches leaves the arm still (thesis 3.2, footnote 1 of 3.4.1: what the robot
@@ -114,7 +114,7 @@ class Line:
         )
 
 
-class Reach:
+class ReachModel:
     """A kinematic copy of the robot for IK dry runs, on the engine's ``Kinematics``. Not
     thread-safe (one per world)."""
 

@@ -67,7 +67,7 @@ def tool_link(side: str) -> str:
     return f"{side}_hand_tool"
 
 
-#: The links whose frames ``sim.reach.Reach.arm_points`` reads: shoulder, elbow, wrist.
+#: The links whose frames ``sim.reach.ReachModel.arm_points`` reads: shoulder, elbow, wrist.
 def arm_links(side: str) -> list[str]:
     return [f"{side}_shoulder_yaw_link", f"{side}_elbow_link", f"{side}_wrist_pitch_link"]
 

@@ -50,7 +50,7 @@ from sim.behaviors import (
     TRAVEL_SPEED,
 )
 from sim.clearance import arm_clear, half_extents, nearer_hand, object_box, push_room
-from sim.episode import Result, let_go_first, perform
+from sim.episode import Result, let_go_first, run_motion
 from sim.geometry import compose, invert, matrix_from_quat, yaw_of
 from sim.objects import ObjectSpec
 from sim.reach import POSITION_TOLERANCE, Line
@@ -338,4 +338,4 @@ def act_with(world: World, oid: int, tool: int, behavior: str, on_sample=None) -
     def tool_touches() -> bool:  # the stick's contact with the object: no sensor of the arm's
         return world.objects_touch(oid, tool)
 
-    return perform(world, oid, result, plan.hand, motion, on_sample, sensed=tool_touches)
+    return run_motion(world, oid, result, plan.hand, motion, on_sample, sensed=tool_touches)

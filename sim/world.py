@@ -23,7 +23,7 @@ from sim import robot_model
 from sim.engine import DT, Engine, make_engine
 from sim.geometry import quat_from_euler
 from sim.objects import ObjectSpec
-from sim.reach import Reach
+from sim.reach import ReachModel
 
 STILL_SPEED = 0.005  # m/s (and 10x in rad/s): below it an object is nearly still
 #: m/s: the fastest any point of a resting object may move (its centre's speed plus its
@@ -47,7 +47,7 @@ class UnknownObject(KeyError):
 
 
 @dataclasses.dataclass
-class Body:
+class WorldBody:
     """An object in the world: its id, what it was spawned from, its engine's handle
     (``sim.engine``; it never leaves ``sim``)."""
 
@@ -64,10 +64,10 @@ class World:
         gui = os.environ.get("AFFORD_SIM_GUI", "") == "1" if gui is None else gui
         self.engine: Engine = make_engine(engine, gui=gui)
         self.gui = gui
-        self.bodies: dict[int, Body] = {}
+        self.bodies: dict[int, WorldBody] = {}
         self.scenery_colors = {k: list(v) for k, v in SCENERY_COLORS.items()}
         self.steps = 0  # physics steps since the world was made: the sim clock
-        self._reach: Reach | None = None
+        self._reach: ReachModel | None = None
         self.held: int | None = None  # the object id in a hand
         self._quiet: collections.deque[float] = collections.deque(maxlen=round(REST / DT) + 1)
         self.reset(seed)
@@ -80,7 +80,7 @@ class World:
         The sim clock keeps counting: sim time never goes back, so whoever waits for "a
         Kinect frame of sim time >= t" after a reset is never served one from before it.
         Every loop counts whole steps, so the clock's offset changes nothing in the physics.
-        Both arms start parked, raised beside the body (``Reach.park``), the motors holding
+        Both arms start parked, raised beside the body (``ReachModel.park``), the motors holding
         them there."""
         self.rng = np.random.default_rng(seed)
         self.seed = seed
@@ -119,7 +119,7 @@ class World:
         self._next_id += 1
         lo, hi = self.engine.aabb(handle)
         radius = 0.5 * math.dist(lo, hi)
-        self.bodies[oid] = Body(oid, spec, handle, radius)
+        self.bodies[oid] = WorldBody(oid, spec, handle, radius)
         self._quiet.clear()  # dropped from a millimetre: at rest once stepped to rest
         return oid
 
@@ -148,7 +148,7 @@ class World:
         del self.bodies[oid]
         self._quiet.clear()  # what it held up may fall
 
-    def get(self, oid: int) -> Body:
+    def get(self, oid: int) -> WorldBody:
         try:
             return self.bodies[oid]
         except KeyError:
@@ -197,10 +197,10 @@ class World:
         return oid
 
     @property
-    def reach(self) -> Reach:
+    def reach(self) -> ReachModel:
         """The IK dry run (``sim.reach``), made on first use."""
         if self._reach is None:
-            self._reach = Reach(self.engine.kinematics())
+            self._reach = ReachModel(self.engine.kinematics())
         return self._reach
 
     # --- stepping ---------------------------------------------------------------------

@@ -23,18 +23,18 @@ from bus_schema import keys
 from bus_schema.codec import Codec
 from bus_schema.errors import BadRequest
 from bus_schema.header import Header
-from bus_schema.perception import Objects
+from bus_schema.perception import PerceivedObjects
 from bus_schema.sim import StateMsg
 from bus_schema.vision import DepthFrame
-from services.calibration.markers import Kinematics
+from services.calibration.markers import MarkerKinematics
 from services.common.transform import fetch_transform
 from services.perception.frames import depth_array
-from services.perception.pipeline import Settings, cloud
+from services.perception.pipeline import PipelineSettings, cloud
 from sim.robot_model import write_if_stale
 
 LOG = logging.getLogger("afford.view")
 HANDS = ("led_r_hand", "led_l_hand")
-CODECS = {"depth": Codec(DepthFrame), "objects": Codec(Objects), "state": Codec(StateMsg)}
+CODECS = {"depth": Codec(DepthFrame), "objects": Codec(PerceivedObjects), "state": Codec(StateMsg)}
 
 
 def heights_to_colors(z: np.ndarray, lo: float = -0.06, hi: float = 0.25) -> np.ndarray:
@@ -55,7 +55,7 @@ class Viewer:
         self._latest: dict[str, object] = {}
         self._wake = threading.Event()
         self._lock = threading.Lock()
-        self.kinematics = Kinematics(str(write_if_stale()), list(HANDS))
+        self.kinematics = MarkerKinematics(str(write_if_stale()), list(HANDS))
         self.recording = rr.RecordingStream("afford", recording_id=f"afford-{time.time_ns()}")
         self.recording.save(str(output))
         self.recording.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
@@ -113,7 +113,7 @@ class Viewer:
             LOG.warning("skipping a depth frame: %s", exc)
             return
         points = cloud(depth, frame.info, transform, self.stride)
-        s = Settings()
+        s = PipelineSettings()
         keep = (points[:, 0] >= s.x[0] - 0.1) & (points[:, 0] <= s.x[1])
         keep &= (np.abs(points[:, 1]) <= s.y[1]) & (points[:, 2] >= s.z[0])
         points = points[keep]
@@ -122,7 +122,7 @@ class Viewer:
         self.frames += 1
         self.counts["cloud"] += 1
 
-    def _log_objects(self, message: Objects) -> None:
+    def _log_objects(self, message: PerceivedObjects) -> None:
         self.recording.set_time("frame", sequence=message.frame_seq)
         self._at(message.header)
         seen = [o for o in message.objects if o.presence > 0]

@@ -18,6 +18,7 @@ Each command is a module of ``afford.cli.commands``.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import sys
 
@@ -47,11 +48,11 @@ def main(argv: list[str] | None = None) -> int:
 
         argcomplete.autocomplete(parser)
     args = parser.parse_args(argv)
-    if args.router:
-        os.environ["AFFORD_ROUTER"] = args.router
-        os.environ.setdefault("AFFORD_ROUTER_LISTEN", args.router)
     try:
-        ctx = Context(load_config(LauncherConfig, "launcher"))
+        config = load_config(LauncherConfig, "launcher")
+        if args.router:  # the command's own endpoint; the launcher's children are told it
+            config = dataclasses.replace(config, router=args.router)
+        ctx = Context(config)
     except ValueError as exc:
         print(f"afford: {exc}", file=sys.stderr)
         return 2

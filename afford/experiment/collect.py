@@ -34,7 +34,7 @@ TOOL_PLACEMENTS = 3  # placements of each object a thesis-size tool run pushes w
 
 
 @dataclasses.dataclass(frozen=True)
-class Settings:
+class CollectSettings:
     """What a collection collects: ``afford collect``'s options, the main job's preset."""
 
     run: str | None = None  # default: seed<N>-quick or -full (+ -uniform, -tools)
@@ -77,7 +77,7 @@ def preset_objects(catalogue: list[dict], n: int) -> list[str]:
     return order[:n]
 
 
-def choose_placements(first, settings: Settings) -> list[PlacementEntry]:
+def choose_placements(first, settings: CollectSettings) -> list[PlacementEntry]:
     """The placements the collection takes from the simulator's set (computed, minutes,
     when the shipped set is stale for the code, else read at once)."""
     reply = first.placements(seed=settings.seed, uniform=settings.uniform, timeout=900)
@@ -94,7 +94,7 @@ def choose_placements(first, settings: Settings) -> list[PlacementEntry]:
     return chosen
 
 
-def plan_run(first, settings: Settings):
+def plan_run(first, settings: CollectSettings):
     """The run's name, layout, settings kept and tasks; a ``ValueError`` names a tool that is
     none."""
     placements = choose_placements(first, settings)
@@ -145,7 +145,7 @@ class Announcer:
         self.stream.undeclare()
 
 
-def cmd_collect(session: zenoh.Session, config, settings: Settings) -> int:
+def cmd_collect(session: zenoh.Session, config, settings: CollectSettings) -> int:
     instances = workers(session, config.robot)
     if not instances:
         print(

@@ -50,7 +50,7 @@ TOOL_SPOT = (-0.20, 0.36, 0.0)
 
 
 @dataclasses.dataclass
-class Progress:
+class CollectionProgress:
     total: int
     done: int = 0
     skipped: int = 0
@@ -275,10 +275,10 @@ def collect(
     instances: list[str | None],
     *,
     frames: int = 1,
-    on_progress: Callable[[Progress], None] | None = None,
+    on_progress: Callable[[CollectionProgress], None] | None = None,
     patience: float = 120.0,
     max_attempts: int = 5,
-) -> Progress:
+) -> CollectionProgress:
     """Run the tasks not yet stored over the instances in parallel, recording each
     interaction through the affordance service (which owns the store); returns the progress.
 
@@ -288,7 +288,7 @@ def collect(
     store cannot keep what it is given (``storage``: a full disk). A task that fails
     ``max_attempts`` times is abandoned (listed in ``progress.abandoned``, not stored). What
     was stored stays stored: the same call again resumes."""
-    progress = Progress(total=len(tasks))
+    progress = CollectionProgress(total=len(tasks))
     client = client.observed(progress.observe)  # every call of the collection timed
     affordance = client.affordance  # the store's owner
     done = {tuple(k) for k in affordance.keys(run=run, timeout=60).keys}

@@ -46,7 +46,7 @@ class InProcess:
     def __init__(self, frames: int = 1):
         from services.kinect.mirror import Mirror
         from services.kinect.model import EYE, TARGET, KinectModel, look_at
-        from services.perception.pipeline import Settings, detect
+        from services.perception.pipeline import PipelineSettings, detect
         from services.simulator.scene import scene_message, state_message
         from sim.interaction import perform
         from sim.objects import load_catalogue
@@ -70,7 +70,7 @@ class InProcess:
         self.camera = look_at(EYE, TARGET)
         m = self.model
         self.intrinsics = m  # the model is its own pinhole
-        self.settings = Settings()
+        self.settings = PipelineSettings()
         self.frames = frames
         self.oid = 0
         self.rng = np.random.default_rng(0)

@@ -9,7 +9,7 @@ import os
 import sys
 
 from afford.experiment import learn, novel
-from afford.experiment.collect import Settings, cmd_collect
+from afford.experiment.collect import CollectSettings, cmd_collect
 from afford.report.build import cmd_report
 from afford.stack import local
 from afford.stack.launcher import LauncherConfig
@@ -20,7 +20,7 @@ from services.common.client import Client
 #: what the main job collects: one Kinect frame per snapshot (a second one, averaged, added
 #: nothing measurable to Table 4.1 and cost a quarter of the collection's CPU:
 #: docs/results.md); the quick preset's 8 objects x 2 placements
-PRESET = Settings(seed=0, objects=8, placements=2, frames=1)
+PRESET = CollectSettings(seed=0, objects=8, placements=2, frames=1)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -55,7 +55,7 @@ class Placed(msgspec.Struct, kw_only=True):
     body: Body
 
 
-class Truth(msgspec.Struct, kw_only=True):
+class NovelTruth(msgspec.Struct, kw_only=True):
     """The simulator's ground truth for the report (never a learner's input): the noun a
     person would use ('' for none of the four) and the tutor's adjectives."""
 
@@ -78,7 +78,7 @@ class Novel(msgspec.Struct, kw_only=True):
 
     name: str
     spec: Placed
-    truth: Truth
+    truth: NovelTruth
     targets: dict[str, dict[str, WordGuess]]
     a8: list[float]
     affordances: dict[str, Check] = {}
@@ -172,7 +172,7 @@ def classify_novel(
         entry = Novel(
             name=spec["label"],
             spec=Placed(x=x, y=y, yaw=yaw, body=body),
-            truth=Truth(noun=noun_of(spec["label"]), adjectives=spawned.adjectives),
+            truth=NovelTruth(noun=noun_of(spec["label"]), adjectives=spawned.adjectives),
             targets=answer.targets,
             a8=answer.a8,
         )

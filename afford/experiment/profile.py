@@ -46,8 +46,8 @@ def service_delta(before: dict[str, tuple], after: dict[str, tuple]) -> dict[str
 
 
 def client_totals(latency: dict[str, dict]) -> dict[str, dict]:
-    """The collector's own timing of each op (``Progress.latency``) in the profile's terms:
-    calls, total seconds, p50/p99/max ms."""
+    """The collector's own timing of each op (``CollectionProgress.latency``) in the
+    profile's terms: calls, total seconds, p50/p99/max ms."""
     return {
         op: {
             "count": t["n"],

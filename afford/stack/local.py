@@ -46,6 +46,15 @@ def launcher_pid(config: LauncherConfig) -> int | None:
     return pid
 
 
+def launcher_env(config: LauncherConfig) -> dict[str, str]:
+    """The launcher process's environment: this one's, with the router endpoint of
+    ``config`` (which ``--router`` may have set) that it and every service it starts use."""
+    env = dict(os.environ)
+    env["AFFORD_ROUTER"] = config.router
+    env.setdefault("AFFORD_ROUTER_LISTEN", config.router)
+    return env
+
+
 def cmd_up(
     config: LauncherConfig,
     compose: Path,
@@ -65,11 +74,13 @@ def cmd_up(
     (config.run_dir / "state.json").unlink(missing_ok=True)
     command = [sys.executable, "-m", "afford.stack.launcher", "--compose", str(compose)]
     command += ["--workers", str(workers), *services]
+    env = launcher_env(config)
     if foreground:
-        return subprocess.call(command)
+        return subprocess.call(command, env=env)
     with open(config.run_dir / "launcher.log", "ab") as logfile:
         launcher = subprocess.Popen(
             command,
+            env=env,
             stdin=subprocess.DEVNULL,
             stdout=logfile,
             stderr=subprocess.STDOUT,

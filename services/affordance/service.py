@@ -21,7 +21,7 @@ import numpy as np
 
 from bus_schema import affordance as msg
 from bus_schema.affordance import is_tools_run, is_uniform_run
-from bus_schema.errors import BadRequest, NotFound, RequestError
+from bus_schema.errors import BadRequest, NotFound, NotReady, RequestError
 from bus_schema.sim import BEHAVIORS, EFFECTS, TOOL_BEHAVIORS
 from core import parallel
 from services.affordance import evaluation
@@ -127,9 +127,8 @@ class Affordance:
         """``run``, or the newest when empty; not_ready / not_found say what to do."""
         runs = store.runs()
         if not runs:
-            raise RequestError(
-                f"the experience store ({self.store_path}) has no runs: `afford collect` first",
-                code="not_ready",
+            raise NotReady(
+                f"the experience store ({self.store_path}) has no runs: `afford collect` first"
             )
         if not run:
             hand = [r for r in runs if not is_tools_run(r) and not is_uniform_run(r)]
@@ -204,9 +203,8 @@ class Affordance:
         finally:
             store.close()
         if not items:
-            raise RequestError(
-                f"run {run!r} has no interactions yet: `afford collect --run {run}` records them",
-                code="not_ready",
+            raise NotReady(
+                f"run {run!r} has no interactions yet: `afford collect --run {run}` records them"
             )
         data, digest = training_data(items)
         return run, data, digest
@@ -312,10 +310,7 @@ class Affordance:
             models = self.models
         if models is None:
             why = why_not(self.load_problem)
-            raise RequestError(
-                f"no trained model yet: the `train` op (`afford learn`) makes one{why}",
-                code="not_ready",
-            )
+            raise NotReady(f"no trained model yet: the `train` op (`afford learn`) makes one{why}")
         return models
 
     def _rows(self, rows: list[list[float]], field: str, size: int = 0) -> np.ndarray:
@@ -356,10 +351,9 @@ class Affordance:
             models, meta = self.tool_models, self.tool_meta
         if models is None:
             why = why_not(self.tool_problem)
-            raise RequestError(
+            raise NotReady(
                 "no tool predictor yet: `train` on a tool run (`afford collect --tools`, then "
-                f"`afford learn`) makes one{why}",
-                code="not_ready",
+                f"`afford learn`) makes one{why}"
             )
         half = meta["features"] // 2  # the object's features, then the tool's
         x = np.concatenate(
@@ -376,7 +370,7 @@ class Affordance:
             meta = self.meta
         if not meta:
             why = why_not(self.load_problem)
-            raise RequestError(f"no trained model yet{why}", code="not_ready")
+            raise NotReady(f"no trained model yet{why}")
         return msg.InfoReply(
             model=meta["file"],
             run=meta["run"],

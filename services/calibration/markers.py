@@ -51,7 +51,7 @@ def detect(
     return found
 
 
-class Kinematics:
+class MarkerKinematics:
     """The robot's body schema: where each marker is for given joint angles."""
 
     def __init__(self, urdf: str, markers: list[str]):

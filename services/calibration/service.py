@@ -20,9 +20,9 @@ from bus_schema import calibration as msg
 from bus_schema import keys
 from bus_schema.arrays import decode_array
 from bus_schema.codec import encode
-from bus_schema.errors import BadRequest, RequestError
+from bus_schema.errors import BadRequest, RequestError, Unreachable
 from bus_schema.vision import KinectInfo
-from services.calibration.markers import Kinematics, detect, robust_fit
+from services.calibration.markers import MarkerKinematics, detect, robust_fit
 from services.common.client import Client, get_latched, relay
 from services.common.node import Node
 from sim.robot_model import MARKER_RADIUS, MARKERS, URDF
@@ -39,7 +39,7 @@ class Calibration:
         bus = Client(node.session, robot, instance, errors=relay)
         self.sim, self.kinect = bus.sim, bus.kinect
         self.kinect_info = keys.kinect_info(robot, instance)
-        self.kinematics = Kinematics(str(URDF), list(MARKERS))
+        self.kinematics = MarkerKinematics(str(URDF), list(MARKERS))
         node.on_close(self.kinematics.close)
         self.path = Path(node.config.data_dir) / "calibration" / f"{node.config.instance_name}.json"
         self.current = self._load()
@@ -90,17 +90,14 @@ class Calibration:
                 robot.append(truth[name])
                 seen[name] += 1
         if len(camera) < 3:
-            raise RequestError(
-                f"only {len(camera)} marker sightings; the fit needs 3", code="unreachable"
-            )
+            raise Unreachable(f"only {len(camera)} marker sightings; the fit needs 3")
         transform, rms, rejected = robust_fit(np.array(camera), np.array(robot))
         if rms > req.max_rms:
-            raise RequestError(
+            raise Unreachable(
                 f"the fit's rms residual is {1000 * rms:.0f} mm (> {1000 * req.max_rms:.0f} mm): "
                 "something hides or mimics the markers; clear the table and park the arms "
                 "(the simulator's `reset`), then calibrate again. The previous calibration "
                 "is kept.",
-                code="unreachable",
             )
         self.current = {
             "camera_to_robot": transform.ravel().tolist(),

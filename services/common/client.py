@@ -86,12 +86,15 @@ def call(
     return msgspec.convert(reply, reply_type)
 
 
-def relay(exc: RpcError) -> RequestError:
+def relay(exc: RpcError, message: str = "", field: str | None = None) -> RequestError:
     """A dependency's Error reply as this service's own: ``not_ready`` and ``not_found``
     pass through with their field (the user has something to do, or named something that
-    is not there), anything else is ``unavailable``; the message names the port."""
+    is not there), anything else is ``unavailable``. The message names the port, or is
+    ``message`` where the service says it in its own words; ``field`` replaces the
+    dependency's."""
     code = exc.code if exc.code in ("not_ready", "not_found") else "unavailable"
-    return RequestError(f"{exc.key}: {exc.error.message}", code=code, field=exc.field)
+    text = message or f"{exc.key}: {exc.error.message}"
+    return RequestError(text, code=code, field=exc.field if field is None else field)
 
 
 class Op:

@@ -18,11 +18,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from bus_schema import concept as msg
-from bus_schema.errors import BadRequest, NotFound, RequestError, RpcError
+from bus_schema.errors import BadRequest, NotFound, NotReady, RequestError, RpcError
 from core import parallel
 from core.vocabulary import PAIR_OF as ADJECTIVES
 from services.common.bus import live_instances
-from services.common.client import Client
+from services.common.client import Client, relay
 from services.common.experience import iter_run
 from services.common.models import load_group, load_newest, save, save_json, why_not
 from services.common.node import Node
@@ -85,9 +85,8 @@ class Concept:
             model = self.model
         if model is None:
             why = why_not(self.load_problem)
-            raise RequestError(
-                f"no concepts learned yet: the `learn` op (`afford learn`) makes them{why}",
-                code="not_ready",
+            raise NotReady(
+                f"no concepts learned yet: the `learn` op (`afford learn`) makes them{why}"
             )
         return model
 
@@ -102,10 +101,7 @@ class Concept:
             rows = np.asarray(features, dtype=float).tolist()
             reply = self.affordance.predict_many(features=rows, timeout=120)
         except RpcError as exc:
-            raise RequestError(
-                f"{exc} (train the affordance predictors first)",
-                code="not_ready" if exc.code == "not_ready" else "unavailable",
-            ) from None
+            raise relay(exc, f"{exc} (train the affordance predictors first)") from None
         return np.array(reply.a48), np.array(reply.a8)
 
     def _word_affordances(self, model, features: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -152,12 +148,9 @@ class Concept:
             run, names, fetched = iter_run(self.affordance, req.run, samples=True)
             items = list(fetched)
         except RpcError as exc:  # no store or run there, or no affordance service up
-            code = exc.code if exc.code in ("not_ready", "not_found") else "unavailable"
-            raise RequestError(
-                f"the experience store is the affordance service's: {exc}",
-                field="run" if exc.code == "not_found" else "",
-                code=code,
-            ) from None
+            field = "run" if exc.code == "not_found" else ""
+            why = f"the experience store is the affordance service's: {exc}"
+            raise relay(exc, why, field) from None
         digest = hashlib.sha256(run.encode())
         for item in items:
             digest.update(item.before.tobytes() + item.after.tobytes() + item.label.encode())
@@ -173,7 +166,7 @@ class Concept:
                 catalogue=self._catalogue(),
             )
         except ValueError as exc:
-            raise RequestError(str(exc), code="not_ready") from None
+            raise NotReady(str(exc)) from None
         except parallel.WorkerLost as exc:  # killed, or out of memory: the model kept is the last
             raise RequestError(
                 f"learning was cut off: {exc}; the model served is still the last one learned "
@@ -307,10 +300,9 @@ class Concept:
         )
         if not found:
             why = model.relative_accuracy.get("skipped", "not learned")
-            raise RequestError(
+            raise NotReady(
                 f"no relative adjectives in this model ({why}): `afford learn` with a "
-                "simulator up learns them",
-                code="not_ready",
+                "simulator up learns them"
             )
         return msg.CompareReply(adjective=req.adjective, probability=found)
 
@@ -325,9 +317,8 @@ class Concept:
         )  # fmt: skip
         if found is None:
             why = model.adverb_accuracy.get("skipped", "not learned")
-            raise RequestError(
-                f"no adverbs in this model ({why}): `afford learn` with a simulator up learns them",
-                code="not_ready",
+            raise NotReady(
+                f"no adverbs in this model ({why}): `afford learn` with a simulator up learns them"
             )
         return msg.AdverbsReply(
             behavior=req.behavior,

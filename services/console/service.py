@@ -26,7 +26,7 @@ from bus_schema.arrays import decode_array
 from bus_schema.codec import Codec
 from bus_schema.errors import RpcError
 from bus_schema.experiment import Progress
-from bus_schema.perception import Objects
+from bus_schema.perception import PerceivedObjects
 from bus_schema.planner import PlannerProgress
 from bus_schema.vision import CameraInfo, DepthFrame, RgbFrame
 from services.common import stats
@@ -38,7 +38,7 @@ from services.console.overlay import Label, Labeller, overlay
 
 RGB: Codec[RgbFrame] = Codec(RgbFrame)
 DEPTH: Codec[DepthFrame] = Codec(DepthFrame)
-OBJECTS: Codec[Objects] = Codec(Objects)
+OBJECTS: Codec[PerceivedObjects] = Codec(PerceivedObjects)
 PLAN: Codec[PlannerProgress] = Codec(PlannerProgress)
 COLLECT: Codec[Progress] = Codec(Progress)
 

@@ -18,7 +18,7 @@ from bus_schema import keys
 from bus_schema import vision as msg
 from bus_schema.arrays import encode_array
 from bus_schema.codec import Codec, encode
-from bus_schema.errors import BadRequest, RequestError
+from bus_schema.errors import BadRequest, NotReady, RequestError
 from bus_schema.sim import Scene, StateMsg
 from services.common import stats
 from services.common.client import get_latched
@@ -288,9 +288,7 @@ class Kinect:
         for req, future, deadline in pending:
             if not self.have_scene.is_set():
                 if time.monotonic() > deadline:
-                    future.set_exception(
-                        RequestError("no scene from the simulator yet", code="not_ready")
-                    )
+                    future.set_exception(NotReady("no scene from the simulator yet"))
                 else:
                     keep.append((req, future, deadline))
             elif self.mirror.sim_time >= req.min_sim_time:

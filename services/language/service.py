@@ -18,7 +18,7 @@ import numpy as np
 
 from bus_schema import concept as msg_concept
 from bus_schema import language as msg
-from bus_schema.errors import RequestError, RpcError
+from bus_schema.errors import NotFound, NotReady, RequestError, RpcError
 from bus_schema.planner import EffectGoal, OffsetGoal
 from core.vocabulary import PAIRS
 from services.common.client import Client
@@ -244,10 +244,9 @@ class Language:
                 ids = {s.id for s in scene}
                 missing = [i for i in req.objects if i not in ids]
                 if missing:
-                    raise RequestError(
-                        f"no object {missing[0]} on the table (there are {sorted(ids)})",
-                        field="objects", code="not_found",
-                    )  # fmt: skip
+                    raise NotFound(
+                        f"no object {missing[0]} on the table (there are {sorted(ids)})", "objects"
+                    )
                 scene = [s for s in scene if s.id in set(req.objects)]
             seen_count = sum(s.features is not None for s in scene)
             if seen_count < 3:
@@ -258,7 +257,7 @@ class Language:
                 )  # fmt: skip
             seen, verdict = self.answerer.judge_odd(scene)
         except Refusal as exc:  # a service it needs cannot answer (nothing learned yet)
-            raise RequestError(str(exc), code="not_ready") from None
+            raise NotReady(str(exc)) from None
         return msg.OddOneOutReply(
             odd=-1 if verdict.odd is None else seen[verdict.odd].id,
             answer=self.answerer.odd_text(seen, verdict),

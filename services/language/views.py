@@ -42,7 +42,7 @@ def match(positions: Sequence[Sequence[float]], perceived: Sequence) -> list:
 
 
 @dataclasses.dataclass
-class Track:
+class NameTrack:
     """``said``: per target (noun, each pair), the word last said of the object."""
 
     box: np.ndarray
@@ -67,7 +67,7 @@ class Tracks:
     def __init__(self) -> None:
         self._tracks: dict = {}
 
-    def get(self, object_id) -> Track | None:
+    def get(self, object_id) -> NameTrack | None:
         return self._tracks.get(object_id)
 
     def update(self, seen: dict) -> None:
@@ -79,7 +79,7 @@ class Tracks:
             box, features = np.array(item.box), np.array(item.features)
             track = self._tracks.get(object_id)
             if track is None or moved(track.box, box):
-                self._tracks[object_id] = Track(box, [features])
+                self._tracks[object_id] = NameTrack(box, [features])
                 continue
             track.box = box
             track.views = [*track.views, features][-VIEWS:]

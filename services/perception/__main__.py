@@ -17,7 +17,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from services.common.config import ServiceConfig, load_config  # noqa: E402
 from services.common.node import run_service  # noqa: E402
-from services.perception.pipeline import Settings  # noqa: E402
+from services.perception.pipeline import PipelineSettings  # noqa: E402
 from services.perception.service import Perception  # noqa: E402
 
 
@@ -36,7 +36,7 @@ class PerceptionConfig(ServiceConfig):
 
 def main() -> int:
     config = load_config(PerceptionConfig, "perception")
-    settings = Settings(
+    settings = PipelineSettings(
         voxel=config.voxel, cluster_eps=config.cluster_eps, max_extent=config.max_extent
     )
     return run_service("perception", config, lambda node: Perception(node, settings, config.lazy))

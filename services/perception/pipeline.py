@@ -23,7 +23,7 @@ from services.perception.geometry import dbscan, pca_normals, voxel_down_sample
 
 
 @dataclasses.dataclass(frozen=True)
-class Settings:
+class PipelineSettings:
     """Workspace crop (m, robot frame), voxel size, RANSAC and DBSCAN parameters, the width
     and height above which a cluster is a hand or arm rather than an object, and the
     normal/curvature neighbourhood size."""
@@ -58,7 +58,7 @@ def cloud(
     intrinsics: Pinhole,
     camera_to_robot: np.ndarray,
     stride: int = 1,
-    crop: Settings | None = None,
+    crop: PipelineSettings | None = None,
 ) -> np.ndarray:
     """Valid depth pixels (every ``stride``-th row and column) as N x 3 points in the robot
     frame (m); only those inside ``crop``'s workspace box when given. Column by column
@@ -270,7 +270,10 @@ def _rectangle_rms(xy: np.ndarray) -> float:
 
 
 def detect(
-    depth_mm: np.ndarray, intrinsics: Pinhole, camera_to_robot: np.ndarray, settings: Settings
+    depth_mm: np.ndarray,
+    intrinsics: Pinhole,
+    camera_to_robot: np.ndarray,
+    settings: PipelineSettings,
 ) -> tuple[list[Detection], dict[str, float]]:
     """Objects in one frame, and the time each stage took (ms)."""
     times: dict[str, float] = {}

@@ -15,7 +15,7 @@ import numpy as np
 from bus_schema import keys
 from bus_schema import perception as msg
 from bus_schema.codec import Codec, encode
-from bus_schema.errors import RequestError
+from bus_schema.errors import NotReady, RequestError
 from bus_schema.vision import DepthFrame
 from core.features import LAYOUT, absent
 from services.common import stats
@@ -23,14 +23,14 @@ from services.common.client import Client, relay
 from services.common.node import Node
 from services.common.transform import Pinhole, fetch_transform, transform_of
 from services.perception.frames import depth_array
-from services.perception.pipeline import Detection, Settings, detect
+from services.perception.pipeline import Detection, PipelineSettings, detect
 from services.perception.tracker import Tracker
 
 DEPTH_FRAME: Codec[DepthFrame] = Codec(DepthFrame)
 
 
 class Perception:
-    def __init__(self, node: Node, settings: Settings, lazy: bool = True):
+    def __init__(self, node: Node, settings: PipelineSettings, lazy: bool = True):
         self.node = node
         self.settings = settings
         self.lazy = lazy  # follow the depth stream only while the objects stream has listeners
@@ -43,7 +43,7 @@ class Perception:
         self._frame: dict | None = None
         self._skipped = 0
         self._wake = threading.Event()
-        self.pub = node.publisher(node.key("objects"), msg.Objects, congestion="drop")
+        self.pub = node.publisher(node.key("objects"), msg.PerceivedObjects, congestion="drop")
         layout = msg.Layout(header=self.pub.header(), names=LAYOUT)
         node.queryable(node.key("layout"), lambda: encode(layout))
         node.subscriber(self.transform_key, self.on_transform)
@@ -88,9 +88,7 @@ class Perception:
         with self.lock:
             transform = self.transform
         if transform is None:
-            raise RequestError(
-                "no valid calibration yet: calibrate the Kinect first", code="not_ready"
-            )
+            raise NotReady("no valid calibration yet: calibrate the Kinect first")
         return detect(depth, intrinsics, transform, self.settings)
 
     def _track(self, detections: list[Detection]) -> list[msg.PerceivedObject]:

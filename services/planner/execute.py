@@ -8,7 +8,7 @@ stops as soon as the goal holds, after ``max_replans`` re-plans or ``MAX_STEPS``
 The thesis's own check, the observed effect's category, is reported beside each step (and
 is the judge for an effect goal, which has no place).
 
-The world is a small protocol (``World``): the service implements it over the bus
+The world is a small protocol (``ExecutionWorld``): the service implements it over the bus
 (simulator, perception, concept), the unit tests over a fake table.
 """
 
@@ -21,13 +21,13 @@ from typing import Protocol
 import numpy as np
 
 from bus_schema.planner import CHECKS
-from services.planner.plan import Goal, Plan, Prototypes, Step
+from services.planner.plan import Plan, PlanGoal, PlanPrototypes, Step
 
 SURPRISE = 0.03  # m: the least miss (or move by hand) that counts as a surprise
 MAX_STEPS = 10  # behaviors one execute runs at most, re-plans included
 
 
-class World(Protocol):
+class ExecutionWorld(Protocol):
     def act(self, behavior: str) -> tuple[str, np.ndarray | None]:
         """Run ``behavior`` on the object, let it settle, look: the tutor's label of what
         happened (reported, never used to judge) and the object's perceived features
@@ -58,7 +58,7 @@ class Executed:
 
 
 @dataclasses.dataclass
-class Outcome:
+class ExecutionOutcome:
     success: bool
     steps: list[Executed]
     replans: int
@@ -66,21 +66,21 @@ class Outcome:
     reason: str = ""
 
 
-def bound(protos: Prototypes, effect: str, goal: Goal) -> float:
+def bound(protos: PlanPrototypes, effect: str, goal: PlanGoal) -> float:
     """How far from its predicted place an object may end after ``effect`` and still be on
     plan: twice the effect's own spread on the goal's features, at least ``SURPRISE``."""
     var = protos.variances[protos.index(effect)][goal.features]
     return max(SURPRISE, 2.0 * float(np.sqrt(var.sum())))
 
 
-def reached(goal: Goal, state: np.ndarray, steps: list[Executed]) -> bool:
+def reached(goal: PlanGoal, state: np.ndarray, steps: list[Executed]) -> bool:
     if goal.effect:
         return bool(steps) and steps[-1].observed == goal.effect
     left = np.abs(goal.values - state[goal.features])
     return bool(np.all(left <= goal.tolerance))
 
 
-def _off_course(check: str, done: Executed, step: Step, state, goal: Goal, protos) -> bool:
+def _off_course(check: str, done: Executed, step: Step, state, goal: PlanGoal, protos) -> bool:
     """Whether a step went astray, by ``check``: the tutor's label, the observed effect's
     category (always for an effect goal), or where the object went against the bound."""
     if check == "label":
@@ -91,7 +91,7 @@ def _off_course(check: str, done: Executed, step: Step, state, goal: Goal, proto
     return miss > bound(protos, step.effect, goal)
 
 
-def _moved_by_hand(moved, state, goal: Goal) -> bool:
+def _moved_by_hand(moved, state, goal: PlanGoal) -> bool:
     """Whether the object seen after the pause is not where the step left it."""
     if not goal.features.size:
         return False
@@ -99,10 +99,10 @@ def _moved_by_hand(moved, state, goal: Goal) -> bool:
 
 
 def execute(
-    world: World,
+    world: ExecutionWorld,
     state: np.ndarray,
-    goal: Goal,
-    protos: Prototypes,
+    goal: PlanGoal,
+    protos: PlanPrototypes,
     first: Plan,
     search: Callable[[np.ndarray], Plan],
     *,
@@ -110,7 +110,7 @@ def execute(
     pause: float = 0.0,
     on_step: Callable[[Executed], None] | None = None,
     check: str = "position",
-) -> Outcome:
+) -> ExecutionOutcome:
     """Carry out ``first`` (a found plan from ``state``) in ``world``; ``search(state)``
     plans again from a perceived state. ``on_step`` hears of each behavior as it is done.
     ``check``: what judges a step (``CHECKS``): where the object went (the default), the
@@ -174,4 +174,6 @@ def execute(
     success = reached(goal, state, steps)
     if not success and not reason:
         reason = "the plan ran out before the goal held"
-    return Outcome(success=success, steps=steps, replans=replans, final=state, reason=reason)
+    return ExecutionOutcome(
+        success=success, steps=steps, replans=replans, final=state, reason=reason
+    )

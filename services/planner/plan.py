@@ -41,7 +41,7 @@ NEVER_PLANNED = ("no-change",)  # changes nothing: never a step towards a goal
 
 
 @dataclasses.dataclass
-class Prototypes:
+class PlanPrototypes:
     """What the planner needs of the effect prototypes, in raw feature units."""
 
     categories: list[str]
@@ -62,7 +62,7 @@ class Prototypes:
 
 
 @dataclasses.dataclass
-class Goal:
+class PlanGoal:
     """Target values of some features (``features``: indices, ``values``: raw), or an
     effect to bring about (``effect``: its name; reached when a step predicts it)."""
 
@@ -95,7 +95,7 @@ class Plan:
 
 
 def effect_distance(
-    kind: str, f: np.ndarray, protos: Prototypes, j: int, compare: np.ndarray
+    kind: str, f: np.ndarray, protos: PlanPrototypes, j: int, compare: np.ndarray
 ) -> float:
     """d(f, E_j) over the compared features (thesis Eq. 3.11-3.13; the Gaussian form and
     the '*' features' background are ``core.distances``'s)."""
@@ -112,7 +112,7 @@ def effect_distance(
     raise ValueError(f"distance must be one of {distances.DISTANCES}, got {kind!r}")
 
 
-def _seen(goal: Goal, seen: list[np.ndarray], state: np.ndarray) -> bool:
+def _seen(goal: PlanGoal, seen: list[np.ndarray], state: np.ndarray) -> bool:
     """Whether a state already reached lies within half the goal's tolerance of ``state``
     on every goal feature (to the goal they are the same place)."""
     near = goal.tolerance / 2 if goal.tolerance is not None else 0.005
@@ -120,13 +120,13 @@ def _seen(goal: Goal, seen: list[np.ndarray], state: np.ndarray) -> bool:
     return any(bool(np.all(np.abs(here - other) <= near)) for other in seen)
 
 
-def _needed(goal: Goal, state: np.ndarray, size: int) -> np.ndarray:
+def _needed(goal: PlanGoal, state: np.ndarray, size: int) -> np.ndarray:
     f = np.zeros(size)
     f[goal.features] = goal.values - state[goal.features]
     return f
 
 
-def _remaining(goal: Goal, state: np.ndarray) -> tuple[float, bool]:
+def _remaining(goal: PlanGoal, state: np.ndarray) -> tuple[float, bool]:
     """(norm of what is left on the goal's features, whether the goal holds). Every goal
     feature is predicted at every step (see ``plan``), so none is ever skipped here."""
     if goal.features.size == 0:
@@ -179,8 +179,8 @@ def _successor(state, protos, j: int, on_goal, distance: str) -> np.ndarray:
 
 def plan(
     state: np.ndarray,
-    goal: Goal,
-    protos: Prototypes,
+    goal: PlanGoal,
+    protos: PlanPrototypes,
     predict: Predictor,
     *,
     distance: str = "d_mm",

@@ -18,7 +18,7 @@ import numpy as np
 
 from bus_schema import keys
 from bus_schema import planner as msg
-from bus_schema.errors import BadRequest, NotFound, RequestError
+from bus_schema.errors import BadRequest, NotFound
 from bus_schema.sim import TABLE_X, TABLE_Y, TOOL_BEHAVIORS, ObjectInfo
 from core.matching import nearest
 from services.common.client import Client, relay
@@ -37,7 +37,7 @@ class Planner:
         self.sim, self.perception = bus.sim, bus.perception
         self.concept, self.affordance = bus.concept, bus.affordance
         self.lock = threading.Lock()
-        self._protos: tuple[str, planning.Prototypes, list[str]] | None = None
+        self._protos: tuple[str, planning.PlanPrototypes, list[str]] | None = None
         self._requests = itertools.count(1)
         self.progress = node.publisher(keys.planner_progress(robot), msg.PlannerProgress)
         node.rpc(
@@ -46,7 +46,7 @@ class Planner:
 
     # --- what the other services know ---------------------------------------------------
 
-    def prototypes(self) -> tuple[planning.Prototypes, list[str]]:
+    def prototypes(self) -> tuple[planning.PlanPrototypes, list[str]]:
         """The effect prototypes in raw units, cached per concept model."""
         categories = self.concept.categories()
         with self.lock:
@@ -62,7 +62,7 @@ class Planner:
             consistent.append(np.array([c != "*" for c in p.string]))
             members.append(np.array(p.members).reshape(-1, len(span)) * span)
             names = p.features
-        protos = planning.Prototypes(
+        protos = planning.PlanPrototypes(
             order, np.array(means), np.array(variances), np.array(consistent), members,
             floor=planning.distances.VARIANCE_FLOOR * span**2,  # the concept's floor, raw units
         )  # fmt: skip
@@ -122,9 +122,9 @@ class Planner:
 
     # --- goals --------------------------------------------------------------------------
 
-    def goal(self, spec: msg.Goal, state: np.ndarray, names: list[str]) -> planning.Goal:
+    def goal(self, spec: msg.Goal, state: np.ndarray, names: list[str]) -> planning.PlanGoal:
         if isinstance(spec, msg.EffectGoal):
-            return planning.Goal(effect=spec.effect)
+            return planning.PlanGoal(effect=spec.effect)
         ix, iy = names.index("pos_x"), names.index("pos_y")
         if isinstance(spec, msg.PositionGoal):
             x, y = spec.x, spec.y
@@ -136,7 +136,7 @@ class Planner:
                 f"(x in {list(TABLE_X)}, y in {list(TABLE_Y)}): no plan can reach it",
                 "goal",
             )
-        return planning.Goal(
+        return planning.PlanGoal(
             features=np.array([ix, iy]),
             values=np.array([x, y]),
             tolerance=np.full(2, spec.tolerance),
@@ -148,7 +148,12 @@ class Planner:
         return self._search(req, state, goal, protos, tool), goal, names, protos
 
     def _search(
-        self, req, state: np.ndarray, goal: planning.Goal, protos, tool: np.ndarray | None = None
+        self,
+        req,
+        state: np.ndarray,
+        goal: planning.PlanGoal,
+        protos,
+        tool: np.ndarray | None = None,
     ) -> planning.Plan:
         return planning.plan(
             state,
@@ -182,9 +187,7 @@ class Planner:
         obj = self.target(req.object)
         state = self.perceive(obj)
         if state is None:
-            raise RequestError(
-                f"perception does not see object {obj.id}", code="not_found", field="object"
-            )
+            raise NotFound(f"perception does not see object {obj.id}", field="object")
         return obj, state
 
     def _tool(self, req, obj: ObjectInfo) -> np.ndarray | None:
@@ -196,8 +199,8 @@ class Planner:
         tool = self.target(req.tool, "tool")
         features = self.perceive(tool)
         if features is None:
-            raise RequestError(
-                f"perception does not see the tool, object {tool.id}", code="not_found",
+            raise NotFound(
+                f"perception does not see the tool, object {tool.id}",
                 field="tool",
             )  # fmt: skip
         return features

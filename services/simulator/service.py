@@ -82,7 +82,7 @@ class Simulator:
                 msg.Reach: self.handle_reach,
                 msg.Catalogue: self.handle_catalogue,
                 msg.Placements: self.handle_placements,
-                msg.Info: self.handle_info,
+                msg.EngineInfo: self.handle_info,
             },
             errors={UnknownObject: "not_found", SpecError: "bad_request"},
         )
@@ -271,8 +271,8 @@ class Simulator:
             engine=self.world.engine.name,
         )
 
-    def handle_info(self, _: msg.Info) -> msg.InfoReply:
-        return msg.InfoReply(
+    def handle_info(self, _: msg.EngineInfo) -> msg.EngineInfoReply:
+        return msg.EngineInfoReply(
             engine=self.world.engine.name,
             version=engine_version(self.world),
             dt=DT,

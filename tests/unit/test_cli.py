@@ -194,3 +194,23 @@ def test_a_bus_command_without_a_router_says_so_and_a_local_one_needs_none():
     assert down.returncode == 1 and f"cannot reach the Zenoh router at {endpoint}" in down.stderr
     ports = subprocess.run([*argv, "ports", "--json"], capture_output=True, text=True, timeout=60)
     assert ports.returncode == 0 and "icub/affordance/rpc" in ports.stdout, ports.stderr
+
+
+def test_the_router_option_travels_in_the_context_and_to_the_launcher_not_in_os_environ(
+    monkeypatch, capsys
+):
+    import dataclasses
+    import os
+
+    from afford import cli
+    from afford.stack.launcher import LauncherConfig
+    from afford.stack.local import launcher_env
+
+    monkeypatch.delenv("AFFORD_ROUTER", raising=False)
+    monkeypatch.delenv("AFFORD_ROUTER_LISTEN", raising=False)
+    assert cli.main(["--router", "tcp/127.0.0.1:1", "ports", "--json"]) == 0
+    assert "icub/affordance/rpc" in capsys.readouterr().out
+    assert "AFFORD_ROUTER" not in os.environ and "AFFORD_ROUTER_LISTEN" not in os.environ
+    config = dataclasses.replace(LauncherConfig(), router="tcp/127.0.0.1:1")
+    env = launcher_env(config)
+    assert env["AFFORD_ROUTER"] == env["AFFORD_ROUTER_LISTEN"] == "tcp/127.0.0.1:1"

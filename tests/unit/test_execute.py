@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from services.planner import execute as ex
-from services.planner.plan import Goal, Plan, Prototypes, Step
+from services.planner.plan import Plan, PlanGoal, PlanPrototypes, Step
 
 PUSH = 0.10  # m per push-right (the effect's mean)
-PROTOS = Prototypes(
+PROTOS = PlanPrototypes(
     ["moved-right", "no-change"],
     np.array([[0.0, PUSH, 0.0], [0.0, 0.0, 0.0]]),
     np.array([[1e-4, 1e-4, 0.0], [1e-6, 1e-6, 0.0]]),  # sd 1 cm: bound = 3 cm (SURPRISE)
@@ -67,8 +67,8 @@ def pushes_to(goal_y: float):
     return search
 
 
-def goal_y(y: float) -> Goal:
-    return Goal(features=np.array([1]), values=np.array([y]), tolerance=np.array([0.04]))
+def goal_y(y: float) -> PlanGoal:
+    return PlanGoal(features=np.array([1]), values=np.array([y]), tolerance=np.array([0.04]))
 
 
 def run(table, goal, **kw):
@@ -133,7 +133,7 @@ def test_the_total_number_of_behaviors_is_capped():
 
 def test_an_effect_goal_is_judged_by_the_observed_category():
     table = Table(moves=[0.0, PUSH])  # the first push does nothing
-    goal = Goal(effect="moved-right")
+    goal = PlanGoal(effect="moved-right")
 
     def search(state):
         return Plan(True, [Step("push-right", "moved-right", 0.9, 0.0, state)], 0.0, 1)

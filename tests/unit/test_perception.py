@@ -22,7 +22,7 @@ from core.features import (
 from services.common.bus import make_header
 from services.perception.frames import depth_array
 from services.perception.pipeline import (
-    Settings,
+    PipelineSettings,
     attach_fragments,
     detect,
     fit_sphere,
@@ -128,7 +128,7 @@ def test_bad_frames_are_refused_or_empty():
         depth_array(DepthFrame(header=make_header(DepthFrame, 0, "test"), depth=small, info=intr))
     assert info.value.field == "depth.shape"
     empty = np.zeros((480, 640), np.uint16)
-    found, _ = detect(empty, intr, np.eye(4), Settings())
+    found, _ = detect(empty, intr, np.eye(4), PipelineSettings())
     assert found == []
 
 

@@ -29,7 +29,7 @@ def world(reach_x=(-0.55, -0.1)):
     members = [
         m + rng.normal(0, np.sqrt(v), (20, 4)) for m, v in zip(means, variances, strict=True)
     ]
-    protos = planning.Prototypes(cats, means, variances, consistent, members)
+    protos = planning.PlanPrototypes(cats, means, variances, consistent, members)
 
     def predict(state):
         reachable = reach_x[0] <= state[X] <= reach_x[1]
@@ -45,7 +45,7 @@ def world(reach_x=(-0.55, -0.1)):
 
 
 def goal_at(x, y, tol=0.04):
-    return planning.Goal(np.array([X, Y]), np.array([x, y]), tolerance=np.full(2, tol))
+    return planning.PlanGoal(np.array([X, Y]), np.array([x, y]), tolerance=np.full(2, tol))
 
 
 def test_push_right_then_forward_as_in_fig_4_3():
@@ -99,7 +99,7 @@ def test_the_reach_limit_shapes_the_plan():
 def test_an_effect_goal_and_a_goal_that_holds_already():
     protos, predict = world()
     start = np.array([-0.3, 0.0, 0.0, 1.0])
-    grasp = planning.plan(start, planning.Goal(effect="grasped"), protos, predict)
+    grasp = planning.plan(start, planning.PlanGoal(effect="grasped"), protos, predict)
     assert grasp.found and [s.behavior for s in grasp.steps] == ["top-grasp"]
     here = planning.plan(start, goal_at(-0.3, 0.0), protos, predict)
     assert here.found and here.steps == [] and here.reason == "the goal holds already"

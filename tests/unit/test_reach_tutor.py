@@ -13,7 +13,7 @@ from sim import tutor
 from sim.arm import FINGERS_DOWN
 from sim.engine import ENGINES, make_kinematics
 from sim.objects import footprint_extents, footprint_width, load_catalogue
-from sim.reach import POSITION_TOLERANCE, STEP, Reach
+from sim.reach import POSITION_TOLERANCE, STEP, ReachModel
 from sim.world import TABLE_TOP
 
 CATALOGUE = load_catalogue()
@@ -21,7 +21,7 @@ CATALOGUE = load_catalogue()
 
 @pytest.fixture(scope="module")
 def reach(engine):
-    r = Reach(make_kinematics(engine))
+    r = ReachModel(make_kinematics(engine))
     yield r
     r.close()
 

@@ -196,3 +196,68 @@ def test_no_typed_reply_is_turned_back_into_a_dict():
                         bad.append(f"{path.relative_to(REPO)}:{node.lineno}")
     assert found > 0  # the check sees the JSON printers' calls
     assert not bad, "to_builtins outside json.dumps: " + ", ".join(bad)
+
+
+#: top-level names defined in two modules on purpose, and why (none now: each was renamed
+#: for its room; a name added here says why two things share it)
+SAME_NAME_ALLOWED: dict[str, str] = {}
+
+
+def _defined_twice(paths, root: Path = REPO) -> dict[str, list[str]]:
+    """Top-level class names (and type aliases of the form ``Name = A | B``) defined in
+    more than one module of ``paths``, with the modules."""
+    import ast
+    from collections import defaultdict
+
+    where = defaultdict(list)
+    for path in paths:
+        for node in ast.parse(path.read_text()).body:
+            names = []
+            if isinstance(node, ast.ClassDef):
+                names = [node.name]
+            elif isinstance(node, ast.Assign) and isinstance(node.value, ast.BinOp):
+                names = [t.id for t in node.targets if isinstance(t, ast.Name)]
+            for name in names:
+                where[name].append(str(path.relative_to(root)))
+    return {n: ms for n, ms in where.items() if len(set(ms)) > 1}
+
+
+def test_no_class_name_is_defined_twice_for_two_things():
+    twice = _defined_twice(_sources())
+    assert set(twice) <= set(SAME_NAME_ALLOWED), {
+        n: ms for n, ms in twice.items() if n not in SAME_NAME_ALLOWED
+    }
+    assert set(SAME_NAME_ALLOWED) <= set(twice)  # the allow-list holds no stale name
+
+
+def test_a_class_defined_twice_is_found(tmp_path):
+    first, second, third = (tmp_path / f"{n}.py" for n in "abc")
+    first.write_text("class Planted:\n    pass\n\n\nclass Alone:\n    pass\n")
+    second.write_text("Planted = int | str\n")
+    third.write_text("def Planted():\n    pass\n")  # a function: not a class
+    assert _defined_twice([first, second, third], tmp_path) == {"Planted": ["a.py", "b.py"]}
+
+
+def test_an_error_code_with_its_own_exception_is_raised_by_it():
+    """``NotReady(...)``, not ``RequestError(..., code="not_ready")``: each code that has an
+    exception of its own (``bus_schema.errors``) is raised through it."""
+    import ast
+
+    from bus_schema import errors
+
+    own = {
+        cls.code
+        for cls in vars(errors).values()
+        if isinstance(cls, type) and issubclass(cls, errors.RequestError)
+        if cls is not errors.RequestError
+    }
+    assert {"not_ready", "not_found", "bad_request"} <= own
+    by_hand = []
+    for path in _sources():
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Call) and getattr(node.func, "id", "") == "RequestError":
+                for kw in node.keywords:
+                    if kw.arg == "code" and isinstance(kw.value, ast.Constant):
+                        if kw.value.value in own:
+                            by_hand.append(f"{path.relative_to(REPO)}:{node.lineno}")
+    assert not by_hand, by_hand

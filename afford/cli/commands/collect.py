@@ -55,9 +55,9 @@ def register(sub):
 
 
 def run(ctx, args) -> int:
-    from afford.experiment.collect import Settings, cmd_collect
+    from afford.experiment.collect import CollectSettings, cmd_collect
 
-    settings = Settings(
+    settings = CollectSettings(
         run=args.run,
         seed=args.seed,
         objects=args.objects,
