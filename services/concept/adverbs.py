@@ -30,6 +30,7 @@ from collections import Counter
 import numpy as np
 from sklearn.model_selection import GroupKFold, StratifiedKFold
 
+from bus_schema.concept import AdverbLearned, AdverbScore, AdverbSkipped, AdverbsLearned, Skipped
 from core import motion, parallel
 from core.parallel import delayed
 from services.concept import words
@@ -77,13 +78,16 @@ def _pooled(x, y, groups, folds: int, seed: int, how: str) -> np.ndarray:
 
 def learn(
     items, found: list, inputs: dict[str, np.ndarray], *, folds: int = 5, seed: int = 0
-) -> tuple[dict, dict]:
+) -> tuple[dict, AdverbsLearned]:
     """Per behavior and pair: the fitted models (source -> SVM) and the figures (the words'
-    counts, chance, and per source its stratified and by-object accuracy, %).
+    counts, chance, and per source its stratified and by-object accuracy, %; or why the
+    pair was not learned there).
     ``found``: ``examples(items, ...)``; ``inputs``: source -> one row per item (A48 where
     the object stood; scaled appearance; rows of items that are no example are unread)."""
     models: dict[str, dict] = {}
-    results: dict[str, dict] = {}
+    counted: dict[str, dict[str, tuple[int, dict[str, int], float]]] = {}  # n, counts, chance
+    skipped: dict[tuple[str, str], str] = {}  # (behavior, pair) -> why
+    scores: dict[tuple[str, str], dict[str, AdverbScore]] = {}  # ... -> source -> score
     jobs, keys = [], []
     # the baseline's jobs first: the largest (every behavior's moves), so the cores end together
     every = np.array([k for k, _ in found])
@@ -98,7 +102,7 @@ def learn(
             )
     for behavior in MOVING:
         rows = [(k, said) for k, said in found if items[k].behavior == behavior]
-        results[behavior], models[behavior] = {}, {}
+        counted[behavior], models[behavior] = {}, {}
         if not rows:
             continue
         index = np.array([k for k, _ in rows])
@@ -106,35 +110,47 @@ def learn(
         for pair in motion.PAIRS:
             y = np.array([said[pair] for _, said in rows])
             counts = Counter(y.tolist())
-            entry = {"n": len(y), "counts": dict(counts),
-                     "chance": 100 * max(counts.values()) / len(y)}  # fmt: skip
-            results[behavior][pair] = entry
+            chance = 100 * max(counts.values()) / len(y)
+            counted[behavior][pair] = (len(y), dict(counts), chance)
+            scores[behavior, pair] = {}
             if len(counts) < 2 or min(counts.values()) < RARE_MIN:
                 rarer = min(counts.values()) if len(counts) > 1 else 0
-                entry["skipped"] = f"{rarer} examples of the rarer word (fewer than {RARE_MIN})"
+                why = f"{rarer} examples of the rarer word (fewer than {RARE_MIN})"
+                skipped[behavior, pair] = why
                 continue
             if len(set(groups)) < 2:
-                entry["skipped"] = "the moves of one object only (no by-object folds)"
+                skipped[behavior, pair] = "the moves of one object only (no by-object folds)"
                 continue
             for source in SOURCES:
                 keys.append((behavior, pair, source))
                 jobs.append(delayed(words.model)(inputs[source][index], y, groups, folds, seed))
+    baseline: dict[tuple[str, str], dict[str, float]] = {}  # (behavior, pair) -> how -> %
     for (behavior, pair, source), out in zip(keys, parallel.run(jobs), strict=True):
         if behavior is None:  # the baseline (``source``: how): scored on each behavior's moves
             y = pooled[pair]
-            for b, entry in results.items():
-                if pair in entry and "skipped" not in entry[pair]:
+            for b, pairs in counted.items():
+                if pair in pairs and (b, pair) not in skipped:
                     mine = of == b
                     score = 100 * float(np.mean(out[mine] == y[mine]))
-                    entry[pair].setdefault(BASELINE, {})[source] = score
+                    baseline.setdefault((b, pair), {})[source] = score
             continue
-        scores, grouped, fitted = out
-        results[behavior][pair][source] = {
-            "avg": 100 * float(np.mean(scores)),
-            "by_object": 100 * float(np.mean(grouped)),
-        }
+        stratified, grouped, fitted = out
+        scores[behavior, pair][source] = AdverbScore(
+            avg=100 * float(np.mean(stratified)), by_object=100 * float(np.mean(grouped))
+        )
         models[behavior].setdefault(pair, {})[source] = fitted
-    return models, results
+    for key, how in baseline.items():
+        scores[key][BASELINE] = AdverbScore(**how)
+    figures = {
+        b: {
+            pair: AdverbSkipped(n=n, counts=c, chance=chance, why=skipped[b, pair])
+            if (b, pair) in skipped
+            else AdverbLearned(n=n, counts=c, chance=chance, models=scores[b, pair])
+            for pair, (n, c, chance) in pairs.items()
+        }
+        for b, pairs in counted.items()
+    }
+    return models, AdverbsLearned(behaviors=figures)
 
 
 def learn_run(items, affordances, scale, catalogue: dict, *, folds: int, seed: int):
@@ -143,7 +159,7 @@ def learn_run(items, affordances, scale, catalogue: dict, *, folds: int, seed: i
     by ``scale`` (the concept learner's)."""
     found = examples(items, catalogue)
     if not found:
-        return {}, {"skipped": "no behavior moved an object in this run"}
+        return {}, Skipped(why="no behavior moved an object in this run")
     moves = [k for k, _ in found]
     vectors = affordances(np.array([items[k].before for k in moves]))[0]
     a48 = np.zeros((len(items), vectors.shape[1]))

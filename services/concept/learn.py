@@ -42,6 +42,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
+from bus_schema.concept import AdverbsLearned, RelativeLearned, Skipped, WordFigure
 from bus_schema.sim import EFFECTS
 from core import distances, parallel
 from core.vocabulary import PAIR_OF, PAIRS
@@ -86,6 +87,10 @@ class Instance:
     a8: np.ndarray | None = None
 
 
+#: The figures of a part not learned (an old model, or one learned before it existed).
+NOT_LEARNED = Skipped(why="not learned")
+
+
 @dataclasses.dataclass
 class ConceptModel:
     names: list[str]
@@ -98,17 +103,17 @@ class ConceptModel:
     members: dict[str, np.ndarray]  # effect category -> scaled effect vectors
     distance_accuracy: dict[str, float]
     word_models: dict[str, object]  # model name (+ pair) -> fitted SVM
-    word_accuracy: dict[str, dict]
+    word_accuracy: dict[str, WordFigure | Skipped]  # model:target -> figure, or why not
     adjective_prototypes: dict[str, prototypes.Prototypes]
     noun_prototypes: prototypes.Prototypes
     counts: dict
     seed: int
     seconds: dict[str, float]
     relative_models: dict = dataclasses.field(default_factory=dict)  # pair -> model -> fit
-    relative_accuracy: dict = dataclasses.field(default_factory=dict)
+    relative_accuracy: RelativeLearned | Skipped = NOT_LEARNED
     word_pose: dict = dataclasses.field(default_factory=dict)  # WORD_POSE -> the run's median
     adverb_models: dict = dataclasses.field(default_factory=dict)  # behavior -> pair -> fit
-    adverb_accuracy: dict = dataclasses.field(default_factory=dict)
+    adverb_accuracy: AdverbsLearned | Skipped = NOT_LEARNED
     #: target (noun, each pair) -> {"model": the naming model, "held_out": its honest figure}
     naming: dict = dataclasses.field(default_factory=dict)
 
@@ -291,7 +296,7 @@ def _truthless(objects: np.ndarray, catalogue) -> str:
 
 def _adverbs(run: _Run, affordances: Affordances, catalogue, truthless: str):
     if truthless:  # the adverbs' tutor needs the objects' true sizes
-        return {}, {"skipped": truthless}
+        return {}, Skipped(why=truthless)
     run.progress("adverbs (how the moves went)")
     return adverbs.learn_run(
         run.items, affordances, run.scale, catalogue, folds=run.folds, seed=run.seed
@@ -319,7 +324,7 @@ def _words(run: _Run, insts: list[Instance], adverb_models: dict):
 
 def _relative(run: _Run, insts, appearance, objects, catalogue, truthless: str):
     if truthless:
-        return {}, {"skipped": truthless}
+        return {}, Skipped(why=truthless)
     run.progress("relative adjectives (pairs of objects)")
     a48 = np.array([i.a48 for i in insts])
     return relative.learn(

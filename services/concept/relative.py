@@ -30,6 +30,7 @@ import numpy as np
 from sklearn.linear_model import LogisticRegressionCV
 from sklearn.model_selection import KFold, StratifiedKFold
 
+from bus_schema.concept import RelativeFigure, RelativeLearned
 from core import parallel
 from core.parallel import delayed
 from core.vocabulary import PAIRS
@@ -103,10 +104,9 @@ def more(model, x: np.ndarray) -> np.ndarray:
     return model.predict_proba(np.atleast_2d(x))[:, list(model.classes_).index(1)]
 
 
-def accuracy(vectors: np.ndarray, ps: PairSet, *, folds: int, seed: int) -> dict[str, float | None]:
+def accuracy(vectors: np.ndarray, ps: PairSet, *, folds: int, seed: int) -> RelativeFigure:
     """5-fold over pairs and on novel pairs (objects in 5 groups), in per cent."""
     x = vectors[ps.first] - vectors[ps.second]
-    out: dict[str, float | None] = {"pairs": float(len(ps.answer))}
     right = total = 0
     splitter = KFold(min(folds, len(x)), shuffle=True, random_state=seed)
     for train, test in splitter.split(x):
@@ -115,7 +115,7 @@ def accuracy(vectors: np.ndarray, ps: PairSet, *, folds: int, seed: int) -> dict
             continue
         right += int(np.sum((more(model, x[test]) > 0.5) == ps.answer[test]))
         total += len(test)
-    out["avg"] = 100 * right / total if total else None
+    avg = 100 * right / total if total else None
     names = np.unique(ps.objects)
     groups = np.random.default_rng(seed).permutation(len(names)) % folds
     group_of = dict(zip(names.tolist(), groups.tolist(), strict=True))
@@ -132,9 +132,12 @@ def accuracy(vectors: np.ndarray, ps: PairSet, *, folds: int, seed: int) -> dict
             continue
         right += int(np.sum((more(model, x[test]) > 0.5) == ps.answer[test]))
         total += int(test.sum())
-    out["novel_pairs"] = 100 * right / total if total else None
-    out["novel_tested"] = float(total)
-    return out
+    return RelativeFigure(
+        pairs=float(len(ps.answer)),
+        avg=avg,
+        novel_pairs=100 * right / total if total else None,
+        novel_tested=float(total),
+    )
 
 
 def inputs(a48: np.ndarray, appearance: np.ndarray, names: list[str]) -> dict[str, np.ndarray]:
@@ -153,12 +156,12 @@ def learn(
     *,
     folds: int = 5,
     seed: int = 0,
-) -> tuple[dict, dict]:
+) -> tuple[dict, RelativeLearned]:
     """Per adjective pair and model: the accuracy and the model fitted on all pairs.
     ``truth``: object name -> (shape, true extents), the tutor's."""
     vectors = inputs(a48, appearance, names)
     models: dict[str, dict] = {pair: {} for pair in PAIRS}
-    results: dict[str, dict] = {pair: {} for pair in PAIRS}
+    results: dict[str, dict[str, RelativeFigure]] = {pair: {} for pair in PAIRS}
     jobs, keys = [], []
     for pair in PAIRS:
         degrees = np.array([degree(pair, *truth[o]) for o in objects])
@@ -169,7 +172,7 @@ def learn(
     done = parallel.run(jobs, processes=True)  # scikit-learn's logistic fits: Python-bound
     for (pair, name), (figures, fitted) in zip(keys, done, strict=True):
         results[pair][name], models[pair][name] = figures, fitted
-    return models, results
+    return models, RelativeLearned(pairs=results)
 
 
 def _one(vectors: np.ndarray, ps: PairSet, folds: int, seed: int):

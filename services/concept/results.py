@@ -18,39 +18,6 @@ if TYPE_CHECKING:
     from services.concept.learn import ConceptModel
 
 
-def _skipped_or(found: dict, learned):
-    """``Skipped`` when the learner's figures say ``{"skipped": why}``, else ``learned()``."""
-    if "skipped" in found:
-        return msg.Skipped(why=found["skipped"])
-    return learned()
-
-
-def _word(entry: dict) -> msg.WordFigure | msg.Skipped:
-    if "skipped" in entry:
-        return msg.Skipped(why=entry["skipped"])
-    return msgspec.convert(entry, msg.WordFigure)
-
-
-def _adverb_pair(entry: dict) -> msg.AdverbLearned | msg.AdverbSkipped:
-    counts = {"n": entry["n"], "counts": entry["counts"], "chance": entry["chance"]}
-    if "skipped" in entry:
-        return msg.AdverbSkipped(**counts, why=entry["skipped"])
-    models = {k: v for k, v in entry.items() if k not in ("n", "counts", "chance")}
-    return msg.AdverbLearned(**counts, models=msgspec.convert(models, dict[str, msg.AdverbScore]))
-
-
-def adverbs_of(found: dict) -> msg.AdverbsLearned | msg.Skipped:
-    return _skipped_or(found, lambda: msg.AdverbsLearned(behaviors={
-        b: {pair: _adverb_pair(e) for pair, e in pairs.items()} for b, pairs in found.items()
-    }))  # fmt: skip
-
-
-def relative_of(found: dict) -> msg.RelativeLearned | msg.Skipped:
-    return _skipped_or(found, lambda: msg.RelativeLearned(
-        pairs=msgspec.convert(found, dict[str, dict[str, msg.RelativeFigure]])
-    ))  # fmt: skip
-
-
 def learn_reply(model: ConceptModel, file: str, run: str) -> msg.LearnReply:
     """The ``learn`` reply of ``model`` (saved as ``file``, learned from ``run``)."""
     return msg.LearnReply(
@@ -61,10 +28,10 @@ def learn_reply(model: ConceptModel, file: str, run: str) -> msg.LearnReply:
         svl=msgspec.convert(model.svl, msg.FoldFigure),
         best_som=model.best_som,
         distance_accuracy=model.distance_accuracy,
-        words={k: _word(v) for k, v in model.word_accuracy.items()},
+        words=model.word_accuracy,
         seconds=model.seconds,
-        relative=relative_of(model.relative_accuracy),
-        adverbs=adverbs_of(model.adverb_accuracy),
+        relative=model.relative_accuracy,
+        adverbs=model.adverb_accuracy,
         naming=msgspec.convert(model.naming, dict[str, msg.NamingChoice]),
     )
 

@@ -299,7 +299,7 @@ class Concept:
             req.adjective,
         )
         if not found:
-            why = model.relative_accuracy.get("skipped", "not learned")
+            why = getattr(model.relative_accuracy, "why", "not learned")
             raise NotReady(
                 f"no relative adjectives in this model ({why}): `afford learn` with a "
                 "simulator up learns them"
@@ -316,7 +316,7 @@ class Concept:
             self._affordances(features)[0], model.scale,
         )  # fmt: skip
         if found is None:
-            why = model.adverb_accuracy.get("skipped", "not learned")
+            why = getattr(model.adverb_accuracy, "why", "not learned")
             raise NotReady(
                 f"no adverbs in this model ({why}): `afford learn` with a simulator up learns them"
             )

@@ -29,6 +29,7 @@ import warnings
 import numpy as np
 from sklearn.model_selection import GroupKFold, StratifiedKFold
 
+from bus_schema.concept import Skipped, WordFigure
 from core import parallel, svm
 from core.parallel import delayed
 from core.vocabulary import PAIRS
@@ -108,18 +109,20 @@ def model(x, y, groups, folds: int, seed: int):
     return scores, grouped, fit_svm(x, y, seed)
 
 
-def choose(accuracy: dict, target: str) -> tuple[str | None, float | None]:
+def choose(
+    accuracy: dict[str, WordFigure | Skipped], target: str
+) -> tuple[str | None, float | None]:
     """The naming model of ``target`` (``CANDIDATES``' by-object ranking: the model name) and
     an honest figure for the choice: per by-object fold, the model chosen on the other folds'
     scores, scored on that fold (the choice never sees the objects it is scored on). (None,
     None) when no candidate was learned."""
     rows = [(accuracy.get(f"{model_name(c, target)}:{target}"), model_name(c, target))
             for c in CANDIDATES]  # fmt: skip
-    rows = [(r, name) for r, name in rows if r and "by_object_folds" in r]
+    rows = [(r, name) for r, name in rows if isinstance(r, WordFigure)]
     if not rows:
         return None, None
-    best = max(rows, key=lambda rn: (rn[0]["by_object"], -rows.index(rn)))[1]
-    folds = np.array([r["by_object_folds"] for r, _ in rows])  # models x folds
+    best = max(rows, key=lambda rn: (rn[0].by_object, -rows.index(rn)))[1]
+    folds = np.array([r.by_object_folds for r, _ in rows])  # models x folds
     held = []
     for k in range(folds.shape[1]):
         others = np.delete(folds, k, axis=1).mean(axis=1) if folds.shape[1] > 1 else folds[:, 0]
@@ -149,20 +152,20 @@ def learn(instances: list, scale, *, folds: int, seed: int, extra: dict | None =
             name = model_name(source, target)
             key = f"{name}:{target}"
             if len(set(y)) < 2:  # a small preset may hold one side of a pair only
-                accuracy[key] = {"model": name, "target": target, "skipped": f"only {y[0]!r}"}
+                accuracy[key] = Skipped(why=f"only {y[0]!r}")
                 continue
             keys.append((key, name, target))
             jobs.append(delayed(model)(x, y, groups, folds, seed))
     done = parallel.run(jobs)
     for (key, name, target), (scores, grouped, fitted) in zip(keys, done, strict=True):
-        accuracy[key] = {
-            "model": name,
-            "target": target,
-            "avg": 100 * float(np.mean(scores)),
-            "folds": [100 * s for s in scores],
-            "by_object": 100 * float(np.mean(grouped)),
-            "by_object_folds": [100 * s for s in grouped],
-        }
+        accuracy[key] = WordFigure(
+            model=name,
+            target=target,
+            avg=100 * float(np.mean(scores)),
+            folds=[100 * s for s in scores],
+            by_object=100 * float(np.mean(grouped)),
+            by_object_folds=[100 * s for s in grouped],
+        )
         models[key] = fitted
     adjective_protos = {}
     for source in ("A48", "A8"):  # every adjective seen, over the instances it names

@@ -6,6 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from bus_schema.concept import AdverbSkipped
+
 
 def test_relative_adjectives_rank_pairs_and_hold_on_novel_pairs():
     """Twelve objects, four instances each: height is what dim_z perceives (with noise),
@@ -26,8 +28,8 @@ def test_relative_adjectives_rank_pairs_and_hold_on_novel_pairs():
     a48[:, 0] = np.repeat([s != "box" for s in shapes], 4)  # round things roll
     models, results = relative.learn(a48, app, names, objects, truth, seed=0)
     for pair in ("short-tall", "thin-thick", "edgy-round"):
-        assert results[pair]["AS"]["novel_pairs"] >= 95.0, (pair, results[pair])
-        assert results[pair]["AS"]["novel_tested"] > 0
+        assert results.pairs[pair]["AS"].novel_pairs >= 95.0, (pair, results.pairs[pair])
+        assert results.pairs[pair]["AS"].novel_tested > 0
     ps = relative.pairs(objects, np.repeat(heights, 4), "short-tall", 0)
     assert np.all(objects[ps.first] != objects[ps.second])  # never an object with itself
     gap = np.abs(np.repeat(heights, 4)[ps.first] - np.repeat(heights, 4)[ps.second])
@@ -91,13 +93,15 @@ def test_adverbs_are_learned_per_behavior_beside_chance_and_the_appearance_alone
     }  # fmt: skip
     x = np.array([i.before for i in items])
     models, results = adverbs.learn(items, found, {"A48": x[:, :1], "S": x}, seed=0)
-    left, pull = results["push-left"], results["pull"]
-    assert left["near-far"]["S"]["avg"] >= 95.0 and left["near-far"]["chance"] == 50.0
-    assert left["sliding-rolling"]["S"]["by_object"] >= 95.0  # objects it never saw
-    assert left["near-far"]["S"]["avg"] > left["near-far"][adverbs.BASELINE]["avg"]
-    assert pull["near-far"]["skipped"].startswith("0 examples")  # all near
-    assert "skipped" in left["smoothly-jerkily"] and "smoothly-jerkily" not in models["push-left"]
-    assert left["near-far"]["A48"]["avg"] < 75.0  # feature 0 alone says nothing of the side
+    left, pull = results.behaviors["push-left"], results.behaviors["pull"]
+    near_far = left["near-far"].models
+    assert near_far["S"].avg >= 95.0 and left["near-far"].chance == 50.0
+    assert left["sliding-rolling"].models["S"].by_object >= 95.0  # objects it never saw
+    assert near_far["S"].avg > near_far[adverbs.BASELINE].avg
+    assert pull["near-far"].why.startswith("0 examples")  # all near
+    assert isinstance(left["smoothly-jerkily"], AdverbSkipped)
+    assert "smoothly-jerkily" not in models["push-left"]
+    assert near_far["A48"].avg < 75.0  # feature 0 alone says nothing of the side
     guess = adverbs.predict(models, "push-left", {"A48": x[1, :1], "S": x[1]})
     assert set(guess) == {"near-far", "sliding-rolling"}
     assert guess["sliding-rolling"]["S"]["label"] in motion.WORDS["sliding-rolling"]
