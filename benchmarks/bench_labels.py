@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import sys
 import time
 from collections import Counter
@@ -40,6 +39,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from afford.experiment.collector import TOOL_SPOT, plan_tools  # noqa: E402
+from afford.report import inputs  # noqa: E402
+from afford.report.inputs import LabelRepeatability, ToolRepeatability  # noqa: E402
 from bus_schema.sim import BEHAVIORS  # noqa: E402
 from core import motion  # noqa: E402
 from sim import uniform  # noqa: E402
@@ -100,27 +101,25 @@ def tool_repeatability(args, catalogue, world: World) -> dict:
             if b != a:
                 flips[(task.behavior, task.object, task.tool, *sorted((a, b)))] += 1
     n = len(chosen)
-    return {
-        "placements": n,
-        "repeatability": {b: 100 * same[b] / n for b in TOOL_BEHAVIORS},
-        "labels": {b: dict(labels[b]) for b in TOOL_BEHAVIORS},
-        "flips": [[*k, v] for k, v in flips.most_common()],
-    }
+    return ToolRepeatability(
+        placements=n,
+        repeatability={b: 100 * same[b] / n for b in TOOL_BEHAVIORS},
+        labels={b: dict(labels[b]) for b in TOOL_BEHAVIORS},
+        flips=[[*k, v] for k, v in flips.most_common()],
+    )
 
 
-def _print_tools(tools: dict | None, n: int, directions: int) -> int:
+def _print_tools(tools: ToolRepeatability | None, n: int, directions: int) -> int:
     """The tool pushes' figures, printed; the interactions of the whole run."""
     if tools is not None:
-        for behavior, share in tools["repeatability"].items():
-            counts = " ".join(
-                f"{k}:{v}" for k, v in Counter(tools["labels"][behavior]).most_common()
-            )
+        for behavior, share in tools.repeatability.items():
+            counts = " ".join(f"{k}:{v}" for k, v in Counter(tools.labels[behavior]).most_common())
             print(f"label_repeatability_{behavior} {share:.1f} % ({counts})")
-        for flip in tools["flips"][:8]:
+        for flip in tools.flips[:8]:
             print("flip " + " ".join(str(v) for v in flip))
     interactions = n * len(BEHAVIORS) * (1 + len(NUDGES[directions]))
     if tools is not None:
-        interactions += tools["placements"] * len(TOOL_BEHAVIORS) * (1 + len(NUDGES[directions]))
+        interactions += tools.placements * len(TOOL_BEHAVIORS) * (1 + len(NUDGES[directions]))
     return interactions
 
 
@@ -188,21 +187,19 @@ def main() -> int:
     interactions = _print_tools(tools, n, args.directions)
     print(f"wall {wall:.0f} s for {interactions} interactions ({interactions / wall:.1f}/s)")
     if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        doc = {
-            "placements": n,
-            "seed": args.seed,
-            "directions": args.directions,
-            "uniform": args.uniform,
-            "repeatability": shares,
-            "labels": {b: dict(labels[b]) for b in BEHAVIORS},
-            "flips": [[*k, v] for k, v in flips.most_common()],
-            "adverbs": adverbs,
-            "adverbs_moved": dict(moved),
-        }
-        if tools is not None:
-            doc["tools"] = tools
-        args.json.write_text(json.dumps(doc, indent=1) + "\n")
+        doc = LabelRepeatability(
+            placements=n,
+            seed=args.seed,
+            directions=args.directions,
+            uniform=args.uniform,
+            repeatability=shares,
+            labels={b: dict(labels[b]) for b in BEHAVIORS},
+            flips=[[*k, v] for k, v in flips.most_common()],
+            adverbs=adverbs,
+            adverbs_moved=dict(moved),
+            tools=tools,
+        )
+        inputs.write(args.json, doc)
     return 0
 
 

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import argparse
 import datetime
-import json
 import re
 import sys
 from pathlib import Path
@@ -34,6 +33,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from afford.experiment.novel import calibrated_worker  # noqa: E402
+from afford.report import inputs  # noqa: E402
+from afford.report.inputs import Kept, NamesKept  # noqa: E402
 from afford.stack.launcher import LauncherConfig  # noqa: E402
 from services.common.bus import close_session, open_session  # noqa: E402
 from services.common.client import Client  # noqa: E402
@@ -53,20 +54,22 @@ def words_of(answer: str) -> str:
 
 def report(kept: dict[str, list], stale: int, transcript: list[str], path: str | None) -> None:
     """Print the figures (and write them as JSON to ``path``)."""
-    figures = {
-        "measured": datetime.date.today().isoformat(),
-        "command": " ".join(["python benchmarks/bench_names.py", *sys.argv[1:]]),
-    }
+    counts = {}
     for how, hits in kept.items():
         share = 100 * float(np.mean(hits)) if hits else float("nan")
         print(f"names_kept_{how} {sum(hits)}/{len(hits)} ({share:.1f} %)")
-        figures[how] = {"kept": int(sum(hits)), "of": len(hits)}
+        counts[how] = Kept(kept=int(sum(hits)), of=len(hits))
     print(f"answers_not_seen_clearly {stale}")
-    figures["not_seen_clearly"] = stale
-    figures["transcript"] = "\n".join(transcript)
     print("\n".join(transcript))
     if path:
-        Path(path).write_text(json.dumps(figures, indent=1))
+        figures = NamesKept(
+            measured=datetime.date.today().isoformat(),
+            command=" ".join(["python benchmarks/bench_names.py", *sys.argv[1:]]),
+            not_seen_clearly=stale,
+            transcript="\n".join(transcript),
+            **counts,
+        )
+        inputs.write(Path(path), figures)
 
 
 def main() -> int:

@@ -27,7 +27,6 @@ from __future__ import annotations
 import argparse
 import datetime
 import itertools
-import json
 import sys
 from pathlib import Path
 
@@ -37,6 +36,8 @@ from scipy.stats import binomtest
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from afford.experiment.novel import calibrated_worker  # noqa: E402
+from afford.report import inputs  # noqa: E402
+from afford.report.inputs import OddOneOutRuns, OddScore  # noqa: E402
 from afford.stack.launcher import LauncherConfig  # noqa: E402
 from bus_schema.errors import RpcError  # noqa: E402
 from core.vocabulary import PAIRS  # noqa: E402
@@ -147,11 +148,7 @@ def main() -> int:
                 text = "which one is the odd one out?"
                 said = language.ask(text=text, timeout=120).answer
                 transcript = f'$ afford ask "{text}"\n{said}'
-        figures = {
-            "measured": datetime.date.today().isoformat(),
-            "command": " ".join(["python benchmarks/bench_odd_one_out.py", *sys.argv[1:]]),
-            "naming": naming,
-        }
+        scores = {}
         print(f"naming {naming.get('noun', '?')} {naming.get('adjective', '?')}")
         for kind in ("noun", "adjective", "all"):
             hits = (results["noun"] + results["adjective"]) if kind == "all" else results[kind]
@@ -161,12 +158,18 @@ def main() -> int:
             print(f"odd_one_out_{kind} {sum(hits)}/{len(hits)} "
                   f"({100 * sum(hits) / max(1, len(hits)):.0f} %, 95 % {100 * lo:.0f}-"
                   f"{100 * hi:.0f} %; chance {100 * np.mean(odds):.0f} %)")  # fmt: skip
-            figures[kind] = {"right": int(sum(hits)), "scenes": len(hits),
-                             "chance": float(np.mean(odds))}  # fmt: skip
+            scores[kind] = OddScore(right=int(sum(hits)), scenes=len(hits),
+                                    chance=float(np.mean(odds)))  # fmt: skip
         print(transcript)
-        figures["transcript"] = transcript
         if args.json:
-            Path(args.json).write_text(json.dumps(figures, indent=1))
+            figures = OddOneOutRuns(
+                measured=datetime.date.today().isoformat(),
+                command=" ".join(["python benchmarks/bench_odd_one_out.py", *sys.argv[1:]]),
+                naming=naming,
+                transcript=transcript,
+                **scores,
+            )
+            inputs.write(Path(args.json), figures)
         return 0
     finally:
         close_session(session, config.close_timeout)

@@ -34,7 +34,6 @@ from __future__ import annotations
 import argparse
 import collections
 import datetime
-import json
 import sys
 from pathlib import Path
 
@@ -52,6 +51,8 @@ from afford.experiment.demo import (  # noqa: E402
     summary_line,
 )
 from afford.experiment.novel import calibrated_worker  # noqa: E402
+from afford.report import inputs  # noqa: E402
+from afford.report.inputs import PlanSuccess, UniformGoals  # noqa: E402
 from afford.stack.launcher import LauncherConfig  # noqa: E402
 from bus_schema import keys  # noqa: E402
 from bus_schema.planner import ExecuteReply  # noqa: E402
@@ -127,7 +128,7 @@ def oracle(session, robot, instance, name, start, goal, depth=3) -> list[str] | 
     return None
 
 
-def uniform_goals(session, robot, instance, n: int, seed: int) -> dict:
+def uniform_goals(session, robot, instance, n: int, seed: int) -> UniformGoals:
     names = [
         o["name"]
         for o in call(session, keys.sim_rpc(robot, instance), {"op": "catalogue"})["objects"]
@@ -157,8 +158,8 @@ def uniform_goals(session, robot, instance, n: int, seed: int) -> dict:
             f"uniform_{distance}", replies[distance], n, wins[f"{distance}_where_oracle"]
         )
         runs.append(summary)
-        print(f"{summary_line(summary)}; of the oracle's {reached}: {summary['within_oracle']}")
-    return {"n": n, "oracle": reached, "runs": runs}
+        print(f"{summary_line(summary)}; of the oracle's {reached}: {summary.within_oracle}")
+    return UniformGoals(n=n, oracle=reached, runs=runs)
 
 
 def run_name(distance: str, max_replans: int, check: str) -> str:
@@ -177,11 +178,11 @@ def main() -> int:
     )
     args = parser.parse_args()
     config = load_config(LauncherConfig, "launcher")
-    report = {
-        "measured": datetime.date.today().isoformat(),
-        "command": " ".join(["python benchmarks/bench_plan_success.py", *sys.argv[1:]]),
-        "tolerance": TOLERANCE,
-    }
+    report = PlanSuccess(
+        measured=datetime.date.today().isoformat(),
+        command=" ".join(["python benchmarks/bench_plan_success.py", *sys.argv[1:]]),
+        tolerance=TOLERANCE,
+    )
     session = open_session(config.router)
     try:
         instance = calibrated_worker(session, config)
@@ -225,17 +226,17 @@ def main() -> int:
             summary = plan_summary(name, results[(distance, max_replans, check)], n)
             summaries.append(summary)
             print(summary_line(summary))
-            print(f"{name}_failures {summary['failures']}")
-            if summary["agree"]:  # planned effect vs the tutor's label vs the observed category
-                text = " ".join(f"{k} {100 * v:.0f} %" for k, v in summary["agree"].items())
-                print(f"{name}_labels {summary['executed']} steps: {text}")
-        report["reachable"] = summaries
+            print(f"{name}_failures {summary.failures}")
+            if summary.agree:  # planned effect vs the tutor's label vs the observed category
+                text = " ".join(f"{k} {100 * v:.0f} %" for k, v in summary.agree.items())
+                print(f"{name}_labels {summary.executed} steps: {text}")
+        report.reachable = summaries
         if args.uniform:
-            report["uniform"] = uniform_goals(session, robot, instance, args.uniform, args.seed)
+            report.uniform = uniform_goals(session, robot, instance, args.uniform, args.seed)
     finally:
         close_session(session, config.close_timeout)
     if args.json:
-        Path(args.json).write_text(json.dumps(report, indent=1))
+        inputs.write(Path(args.json), report)
         print(f"written to {args.json} (afford report shows it)")
     return 0
 

@@ -16,7 +16,6 @@ docs/results.md's table of the two engines is made from.
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 import sys
 from pathlib import Path
@@ -26,6 +25,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from afford.report import inputs  # noqa: E402
 from bus_schema.affordance import Evaluation  # noqa: E402
 from bus_schema.concept_results import ConceptRecord, WordFigure  # noqa: E402
 from bus_schema.sim import BEHAVIORS  # noqa: E402
@@ -84,9 +84,10 @@ def figures(folder: Path) -> dict[str, str]:
             )
     novel = folder / "novel.json"
     if novel.exists():
-        summary = json.loads(novel.read_text())["affordances"]
+        summary = inputs.read(novel, inputs.NovelFile).affordances
+        commonest = "-" if summary.majority is None else summary.majority
         out["novel objects' effects predicted"] = (
-            f"{summary['right']} of {summary['total']} (commonest {summary.get('majority', '-')})"
+            f"{summary.right} of {summary.total} (commonest {commonest})"
         )
     return out
 

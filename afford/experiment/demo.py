@@ -18,6 +18,7 @@ import numpy as np
 import zenoh
 
 from afford.experiment.novel import calibrated_worker
+from afford.report.inputs import PlanRun
 from bus_schema.errors import RpcError
 from bus_schema.planner import ExecuteReply, PositionGoal
 from core.distances import DISTANCES
@@ -74,7 +75,9 @@ def line_of(reply: ExecuteReply) -> str:
     return f"{steps or 'no step'}; re-plans {reply.replans}; {verdict}"
 
 
-def plan_summary(name: str, replies: list[ExecuteReply], n: int, within: int | None = None) -> dict:
+def plan_summary(
+    name: str, replies: list[ExecuteReply], n: int, within: int | None = None
+) -> PlanRun:
     """One run of a plan benchmark (replies of execute): successes of ``n`` with the 95 %
     Wilson interval, steps and re-plans per success, failure reasons, and over the executed
     steps how often the planned effect, the tutor's label and the observed category agree.
@@ -94,29 +97,27 @@ def plan_summary(name: str, replies: list[ExecuteReply], n: int, within: int | N
             "observed=tutor": float(np.mean([s.observed == s.label for s in executed])),
             "planned=observed": float(np.mean([s.planned == s.observed for s in executed])),
         }
-    out = {
-        "name": name,
-        "wins": len(wins),
-        "n": n,
-        "low": float(ci.low),
-        "high": float(ci.high),
-        "steps": float(np.mean([len(r.steps) for r in wins])) if wins else None,
-        "replans": float(np.mean([r.replans for r in wins])) if wins else None,
-        "failures": dict(reasons),
-        "executed": len(executed),
-        "agree": agree,
-    }
-    if within is not None:
-        out["within_oracle"] = within
-    return out
+    return PlanRun(
+        name=name,
+        wins=len(wins),
+        n=n,
+        low=float(ci.low),
+        high=float(ci.high),
+        steps=float(np.mean([len(r.steps) for r in wins])) if wins else None,
+        replans=float(np.mean([r.replans for r in wins])) if wins else None,
+        failures=dict(reasons),
+        executed=len(executed),
+        agree=agree,
+        within_oracle=within,
+    )
 
 
-def summary_line(s: dict) -> str:
-    steps = "-" if s["steps"] is None else f"{s['steps']:.2f}"
-    replans = "-" if s["replans"] is None else f"{s['replans']:.2f}"
+def summary_line(s: PlanRun) -> str:
+    steps = "-" if s.steps is None else f"{s.steps:.2f}"
+    replans = "-" if s.replans is None else f"{s.replans:.2f}"
     return (
-        f"{s['name']} {s['wins']}/{s['n']} ({100 * s['wins'] / s['n']:.0f} %, 95 % Wilson "
-        f"{100 * s['low']:.0f}-{100 * s['high']:.0f} %) steps/success {steps} "
+        f"{s.name} {s.wins}/{s.n} ({100 * s.wins / s.n:.0f} %, 95 % Wilson "
+        f"{100 * s.low:.0f}-{100 * s.high:.0f} %) steps/success {steps} "
         f"re-plans/success {replans}"
     )
 

@@ -13,7 +13,6 @@ writes ``<data dir>/tool_plan.json`` (the report shows it).
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +21,8 @@ import zenoh
 from afford.experiment.collector import TOOL_SPOT
 from afford.experiment.demo import line_of, plan_summary, refused, summary_line
 from afford.experiment.novel import calibrated_worker
+from afford.report import inputs
+from afford.report.inputs import ToolPlan
 from bus_schema.errors import RpcError
 from bus_schema.planner import EffectGoal, ExecuteReply
 from services.common.client import Client
@@ -81,10 +82,7 @@ def cmd_demo_tools(session: zenoh.Session, config, n: int, seed: int) -> int:
     )
     print(f"tool pushes among the steps with the pole offered: {tool_steps}")
     path = Path(config.data_dir) / "tool_plan.json"
-    doc = {"trials": n, "seed": seed, "tool": TOOL, "summaries": summaries,
-           "tool_steps": tool_steps}  # fmt: skip
-    tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(doc, indent=1) + "\n")
-    tmp.replace(path)
+    doc = ToolPlan(trials=n, seed=seed, tool=TOOL, summaries=summaries, tool_steps=tool_steps)
+    inputs.write(path, doc)
     print(f"written to {path}")
     return 0

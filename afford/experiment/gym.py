@@ -32,7 +32,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from bus_schema.sim import BEHAVIORS
+from bus_schema.sim import BEHAVIORS, PlacementEntry
 from core.features import LAYOUT
 from core.matching import nearest
 
@@ -57,7 +57,7 @@ class InProcess:
         self.scene_message, self.state_message = scene_message, state_message
         self.catalogue = load_catalogue()
         self.entries = [
-            {"name": p.name, "index": p.index, "x": p.x, "y": p.y, "yaw": p.yaw}
+            PlacementEntry(name=p.name, index=p.index, x=p.x, y=p.y, yaw=p.yaw, reachable=True)
             for p in placements(self.catalogue)
             if p.reachable
         ]
@@ -76,13 +76,13 @@ class InProcess:
         self.rng = np.random.default_rng(0)
         self.near = (0.0, 0.0)
 
-    def place(self, entry: dict, seed: int) -> np.ndarray | None:
+    def place(self, entry: PlacementEntry, seed: int) -> np.ndarray | None:
         self.world.reset(seed=seed)
         self.rng = np.random.default_rng(seed)
-        spec = self.catalogue[entry["name"]]
-        self.oid = self.world.spawn(spec, entry["x"], entry["y"], entry["yaw"])
+        spec = self.catalogue[entry.name]
+        self.oid = self.world.spawn(spec, entry.x, entry.y, entry.yaw)
         self.world.settle(2.0)
-        self.near = (entry["x"], entry["y"])
+        self.near = (entry.x, entry.y)
         _RENDER.scene_of = None  # new bodies: the renderer rebuilds before the next frame
         return self.observe()
 
@@ -140,18 +140,14 @@ class Bus:
 
         self.worker = Worker(client, instance, frames)
         self.sim = self.worker.bus.sim
-        self.entries = [
-            {"name": p.name, "index": p.index, "x": p.x, "y": p.y, "yaw": p.yaw}
-            for p in self.sim.placements(timeout=900).placements
-            if p.reachable
-        ]
+        self.entries = [p for p in self.sim.placements(timeout=900).placements if p.reachable]
         self.worker.calibrate()  # perception sees nothing without it
         self.sim_id, self.track, self.seed = 0, None, 0
 
-    def place(self, entry: dict, seed: int) -> np.ndarray | None:
-        spawned, t0 = self.worker.place(entry["name"], entry["x"], entry["y"], entry["yaw"], seed)
+    def place(self, entry: PlacementEntry, seed: int) -> np.ndarray | None:
+        spawned, t0 = self.worker.place(entry.name, entry.x, entry.y, entry.yaw, seed)
         self.sim_id, self.seed = spawned.id, seed
-        seen = self.worker.perceive(t0, (entry["x"], entry["y"]), None, self._next_seed())
+        seen = self.worker.perceive(t0, (entry.x, entry.y), None, self._next_seed())
         self.track = None if seen is None else seen.id
         return None if seen is None else np.array(seen.features)
 
@@ -217,17 +213,17 @@ class AffordanceEnv(gym.Env):
             self.backend = InProcess(frames)
         entries = self.backend.entries
         if objects is not None:
-            unknown = sorted(set(objects) - {e["name"] for e in entries})
+            unknown = sorted(set(objects) - {e.name for e in entries})
             if unknown:
                 raise ValueError(f"no reachable placements for {unknown}")
-            entries = [e for e in entries if e["name"] in objects]
+            entries = [e for e in entries if e.name in objects]
         self.entries = entries
         self.max_steps = max_steps
         self.target_effect = target_effect
         self.action_space = gym.spaces.Discrete(len(BEHAVIORS))
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (len(LAYOUT),), np.float64)
         self.steps = 0
-        self.entry: dict = {}
+        self.entry: PlacementEntry | None = None
         self.last = np.zeros(len(LAYOUT))
         self.closed = False
 
@@ -238,9 +234,9 @@ class AffordanceEnv(gym.Env):
         options = options or {}
         chosen = self.entries
         if "object" in options:
-            chosen = [e for e in chosen if e["name"] == options["object"]]
+            chosen = [e for e in chosen if e.name == options["object"]]
             if "placement" in options:
-                chosen = [e for e in chosen if e["index"] == options["placement"]]
+                chosen = [e for e in chosen if e.index == options["placement"]]
             if not chosen:
                 raise ValueError(f"no reachable placement matches {options}")
         self.entry = chosen[int(self.np_random.integers(len(chosen)))]
@@ -271,7 +267,7 @@ class AffordanceEnv(gym.Env):
         return self.last.copy(), reward, terminated, truncated, info
 
     def _truth(self) -> dict:
-        return {"object": self.entry["name"], "placement": self.entry["index"]}
+        return {"object": self.entry.name, "placement": self.entry.index}
 
     def close(self) -> None:
         if self.closed:

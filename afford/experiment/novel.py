@@ -17,7 +17,8 @@ import msgspec
 import zenoh
 
 from afford.experiment.collector import workers
-from bus_schema.concept import WordGuess
+from afford.report import inputs
+from afford.report.inputs import Check, Novel, NovelFile, NovelSummary, NovelTruth, Placed, Tally
 from bus_schema.sim import BEHAVIORS, Body, ObjectInfo
 from core.matching import nearest
 from core.vocabulary import NOUNS
@@ -44,44 +45,6 @@ NOVEL = [
 #: The mesh's up is its y axis, so on the table the duck lies on its side.
 DUCK_SCALE = 0.06
 POSE = (-0.30, 0.0, 0.3)  # x, y, yaw: in reach of every behavior of both hands
-
-
-class Placed(msgspec.Struct, kw_only=True):
-    """Where and what was spawned (the simulator's ``spawn`` request)."""
-
-    x: float
-    y: float
-    yaw: float
-    body: Body
-
-
-class NovelTruth(msgspec.Struct, kw_only=True):
-    """The simulator's ground truth for the report (never a learner's input): the noun a
-    person would use ('' for none of the four) and the tutor's adjectives."""
-
-    noun: str
-    adjectives: dict[str, str]
-
-
-class Check(msgspec.Struct, kw_only=True):
-    """One behavior on a novel object: the predicted effect and its probability, and the
-    tutor's label of what happened."""
-
-    predicted: str
-    probability: float
-    observed: str
-
-
-class Novel(msgspec.Struct, kw_only=True):
-    """One novel object perception saw: its classification by every model (the concept
-    service's ``targets``, and its A8) and, when acted on, each behavior's check."""
-
-    name: str
-    spec: Placed
-    truth: NovelTruth
-    targets: dict[str, dict[str, WordGuess]]
-    a8: list[float]
-    affordances: dict[str, Check] = {}
 
 
 def mesh_object() -> dict | None:
@@ -191,23 +154,26 @@ def classify_novel(
     return out
 
 
-def affordance_summary(objects: list[Novel], majority: dict[str, str] | None = None) -> dict:
+def affordance_summary(
+    objects: list[Novel], majority: dict[str, str] | None = None
+) -> NovelSummary:
     """Over the objects acted on: predicted effects that happened, per behavior and in
     all; with ``majority`` (behavior -> the effect it had most often in the training run),
-    the baseline that always guesses that effect, scored on the same acts."""
-    per = {b: {"right": 0, "total": 0, "majority": 0} for b in BEHAVIORS}
-    for entry in objects:
-        for behavior, a in entry.affordances.items():
-            per[behavior]["right"] += a.predicted == a.observed
-            per[behavior]["total"] += 1
-            if majority:
-                per[behavior]["majority"] += majority.get(behavior) == a.observed
-    out = {key: sum(p[key] for p in per.values()) for key in ("right", "total", "majority")}
-    if not majority:
-        del out["majority"]
-        for p in per.values():
-            del p["majority"]
-    return {**out, "per_behavior": per}
+    the baseline that always guesses that effect, scored on the same acts (else None)."""
+    per = {}
+    for behavior in BEHAVIORS:
+        acts = [e.affordances[behavior] for e in objects if behavior in e.affordances]
+        per[behavior] = Tally(
+            right=sum(a.predicted == a.observed for a in acts),
+            total=len(acts),
+            majority=sum(majority.get(behavior) == a.observed for a in acts) if majority else None,
+        )
+    return NovelSummary(
+        right=sum(t.right for t in per.values()),
+        total=sum(t.total for t in per.values()),
+        majority=sum(t.majority for t in per.values()) if majority else None,
+        per_behavior=per,
+    )
 
 
 def majority_effects(bus: Client) -> dict[str, str]:
@@ -243,16 +209,13 @@ def cmd_novel(session: zenoh.Session, config) -> int:
     instance = calibrated_worker(session, config)
     objects = classify_novel(session, config.robot, instance)
     path = Path(config.data_dir) / "novel.json"
-    tmp = path.with_suffix(".json.tmp")
     summary = affordance_summary(objects, majority_effects(Client(session, config.robot)))
-    doc = {"objects": objects, "affordances": summary}
-    tmp.write_bytes(msgspec.json.format(msgspec.json.encode(doc), indent=1))
-    tmp.replace(path)
+    inputs.write(path, NovelFile(objects=objects, affordances=summary))
     baseline = ""
-    if "majority" in summary:
-        baseline = f" (each behavior's most frequent effect: {summary['majority']})"
+    if summary.majority is not None:
+        baseline = f" (each behavior's most frequent effect: {summary.majority})"
     print(
-        f"{len(objects)} novel objects classified, {summary['right']} of "
-        f"{summary['total']} predicted effects happened{baseline}: {path}"
+        f"{len(objects)} novel objects classified, {summary.right} of "
+        f"{summary.total} predicted effects happened{baseline}: {path}"
     )
     return 0 if objects else 1

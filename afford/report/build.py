@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from afford.report import extras as report_extras
+from afford.report import inputs
 from afford.report import tool_use as report_tools
 from afford.report import verbs as report_verbs
 from afford.report import words as report_words
@@ -119,7 +120,9 @@ class Report:
         grouped = self.evaluations(by_object=True)
         ablation = self.evaluations(selection="geometry")
         ceiling_path = self.data / "label_repeatability.json"
-        ceiling = json.loads(ceiling_path.read_text()) if ceiling_path.exists() else None
+        ceiling = (
+            inputs.read(ceiling_path, inputs.LabelRepeatability) if ceiling_path.exists() else None
+        )
         rows = []
         for b in BEHAVIORS:
             runs = [e.behaviors[b] for e in evals if b in e.behaviors]
@@ -137,7 +140,7 @@ class Report:
                     mean_sd([r.max for r in runs]),
                     mean_sd([r.min for r in runs]),
                     mean_sd(by_object),
-                    f"{ceiling['repeatability'][b]:.1f}" if ceiling else "–",
+                    f"{ceiling.repeatability[b]:.1f}" if ceiling else "–",
                     f"{t.get('avg')}/{t.get('max')}/{t.get('min')}",
                     "yes" if np.mean([r.avg for r in runs]) >= t.get("avg", 90) else "no",
                 ]
@@ -148,8 +151,8 @@ class Report:
                 row.append(mean_sd([r.avg for r in runs]) if runs else "–")
         seeds = ", ".join(str(e.seed) for e in evals)
         note = (
-            f"ceiling: label repeatability, {ceiling['placements']} placements nudged "
-            f"{'4 ways' if ceiling['directions'] == 4 else 'once'} "
+            f"ceiling: label repeatability, {ceiling.placements} placements nudged "
+            f"{'4 ways' if ceiling.directions == 4 else 'once'} "
             "(benchmarks/bench_labels.py --json data/label_repeatability.json)"
             if ceiling
             else "ceiling: run benchmarks/bench_labels.py --json data/label_repeatability.json"
@@ -306,5 +309,8 @@ def cmd_report(session, config, output=None) -> int:
     except FileNotFoundError as exc:
         print(f"afford report: {exc}")
         return 1
+    except inputs.BadFile as exc:  # a data file of another shape: named, not half a page
+        print(f"afford report: {exc}")
+        return 2
     print(f"report written to {index}")
     return 0

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import csv
 import html
-import json
 import logging
 import os
 import platform
@@ -18,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from afford.report import inputs
 from bus_schema.sim import BEHAVIORS, EFFECTS
 
 FAMILIES = ("azimuth", "zenith", "curv_min", "curv_max", "shape_index", "box pose", "box size")
@@ -277,13 +277,11 @@ def names_kept(report) -> None:
         return
     rows = []
     for path in paths:
-        doc = json.loads(path.read_text())
-        cells = [path.name, doc.get("command", "?")]
-        for how in ("unmoved", "unmoved_description", "moved"):
-            k = doc.get(how, {})
-            n = k.get("of", 0)
-            cells.append(f"{k.get('kept', 0)}/{n} ({100 * k.get('kept', 0) / max(1, n):.1f} %)")
-        cells.append(doc.get("measured", "?"))
+        doc = inputs.read(path, inputs.NamesKept)
+        cells = [path.name, doc.command]
+        for k in (doc.unmoved, doc.unmoved_description, doc.moved):
+            cells.append(f"{k.kept}/{k.of} ({100 * k.kept / max(1, k.of):.1f} %)")
+        cells.append(doc.measured)
         rows.append(cells)
     report.section(
         title,
@@ -314,19 +312,17 @@ def odd_one_out(report) -> None:
         return
     rows, transcript = [], ""
     for path in paths:
-        doc = json.loads(path.read_text())
-        naming = doc.get("naming", {})
+        doc = inputs.read(path, inputs.OddOneOutRuns)
+        naming = doc.naming
         said = f"{naming.get('noun', '?')} / {naming.get('adjective', '?')}"
         used = [f"{k[5:]} {v}" for k, v in naming.items() if k.startswith("used:")]
         cells = [path.name, said + (f" ({', '.join(used)})" if used else "")]
-        for kind in ("noun", "adjective", "all"):
-            k = doc.get(kind, {})
-            n = k.get("scenes", 0)
-            cells.append(f"{k.get('right', 0)}/{n} ({100 * k.get('right', 0) / max(1, n):.0f} %)")
-        cells.append(f"{100 * doc.get('all', {}).get('chance', 0):.0f} %")
-        cells.append(doc.get("measured", "?"))
+        for k in (doc.noun, doc.adjective, doc.all):
+            cells.append(f"{k.right}/{k.scenes} ({100 * k.right / max(1, k.scenes):.0f} %)")
+        cells.append(f"{100 * doc.all.chance:.0f} %")
+        cells.append(doc.measured)
         rows.append(cells)
-        transcript = transcript or doc.get("transcript", "")
+        transcript = transcript or doc.transcript
     head = ["run", "naming models", "odd by noun", "odd by adjective", "all", "chance",
             "measured"]  # fmt: skip
     parts = [
@@ -352,16 +348,16 @@ def plan_success(report) -> None:
             "bench_plan_success.py --goals 50 --uniform 20 --json data/plan_success.json",
         )
         return
-    doc = json.loads(path.read_text())
+    doc = inputs.read(path, inputs.PlanSuccess)
 
-    def row(s: dict) -> list:
-        steps = "–" if s["steps"] is None else f"{s['steps']:.2f}"
-        replans = "–" if s["replans"] is None else f"{s['replans']:.2f}"
-        failures = ", ".join(f"{k} {v}" for k, v in s["failures"].items()) or "–"
+    def row(s: inputs.PlanRun) -> list:
+        steps = "–" if s.steps is None else f"{s.steps:.2f}"
+        replans = "–" if s.replans is None else f"{s.replans:.2f}"
+        failures = ", ".join(f"{k} {v}" for k, v in s.failures.items()) or "–"
         return [
-            s["name"],
-            f"{s['wins']}/{s['n']} ({100 * s['wins'] / s['n']:.0f} %)",
-            f"{100 * s['low']:.0f}-{100 * s['high']:.0f}",
+            s.name,
+            f"{s.wins}/{s.n} ({100 * s.wins / s.n:.0f} %)",
+            f"{100 * s.low:.0f}-{100 * s.high:.0f}",
             steps,
             replans,
             failures,
@@ -369,21 +365,21 @@ def plan_success(report) -> None:
 
     head = ["run", "reached", "95 % Wilson", "steps / success", "re-plans / success", "failures"]
     parts = [
-        f"<p>Measured {html.escape(doc.get('measured', '?'))}: "
-        f"<code>{html.escape(doc.get('command', ''))}</code>; success = the perceived final "
-        f"position within {100 * doc.get('tolerance', 0.06):.0f} cm of the goal on each axis. "
+        f"<p>Measured {html.escape(doc.measured)}: "
+        f"<code>{html.escape(doc.command)}</code>; success = the perceived final "
+        f"position within {100 * doc.tolerance:.0f} cm of the goal on each axis. "
         "Reachable goals: each the end position of 1-3 random moves run in the simulator "
         "from one of the experiment's placements.</p>"
     ]
-    if doc.get("reachable"):
-        parts.append(report.table(head, [row(s) for s in doc["reachable"]], "Reachable goals"))
-    uniform = doc.get("uniform")
+    if doc.reachable:
+        parts.append(report.table(head, [row(s) for s in doc.reachable], "Reachable goals"))
+    uniform = doc.uniform
     if uniform:
-        rows = [row(s) + [f"{s.get('within_oracle', '–')} of {uniform['oracle']}"]
-                for s in uniform["runs"]]  # fmt: skip
+        rows = [row(s) + [f"{'–' if s.within_oracle is None else s.within_oracle} of "
+                          f"{uniform.oracle}"] for s in uniform.runs]  # fmt: skip
         caption = (
-            f"Uniform random goals ({uniform['n']}): the oracle (every plan of up to 3 moves "
-            f"in the simulator, true poses) reaches {uniform['oracle']}"
+            f"Uniform random goals ({uniform.n}): the oracle (every plan of up to 3 moves "
+            f"in the simulator, true poses) reaches {uniform.oracle}"
         )
         parts.append(report.table([*head, "of the oracle's"], rows, caption))
     report.section("Plan success (3.6, 4.4)", *parts)

@@ -6,6 +6,8 @@ import html
 
 import numpy as np
 
+from bus_schema.concept import WordGuess
+
 
 def mean_sd(values: list[float]) -> str:
     values = [v for v in values if v is not None]
@@ -16,8 +18,8 @@ def mean_sd(values: list[float]) -> str:
     return f"{np.mean(values):.1f} ± {np.std(values):.1f}"
 
 
-def guess(guess: dict | None) -> str:
-    return "–" if guess is None else f"{guess['label']} ({100 * guess['confidence']:.0f} %)"
+def guess(guess: WordGuess | None) -> str:
+    return "–" if guess is None else f"{guess.label} ({100 * guess.confidence:.0f} %)"
 
 
 def table_html(headers: list[str], rows: list[list], caption: str = "") -> str:

@@ -9,10 +9,10 @@ the planner's far-object benchmark (``tool_plan.json``, ``afford demo --tools N`
 from __future__ import annotations
 
 import html
-import json
 
 import numpy as np
 
+from afford.report import inputs
 from afford.report.html import mean_sd, table_html
 from bus_schema.sim import TOOL_BEHAVIORS
 
@@ -31,7 +31,7 @@ def tool_pushes(report) -> None:
     grouped = report.evaluations("tools", by_object=True)
     ablation = report.evaluations("tools", selection="geometry")
     path = report.data / "label_repeatability.json"
-    ceiling = json.loads(path.read_text()).get("tools") if path.exists() else None
+    ceiling = inputs.read(path, inputs.LabelRepeatability).tools if path.exists() else None
     rows, bars = [], []
     for b in TOOL_BEHAVIORS:
         runs = [e.behaviors[b].avg for e in evals if b in e.behaviors]
@@ -44,7 +44,7 @@ def tool_pushes(report) -> None:
         by_object = [e.behaviors[b].avg for e in grouped if b in e.behaviors]
         top = ", ".join(f"{k} {100 * v / total:.0f}" for k, v in
                         sorted(labels.items(), key=lambda kv: -kv[1]))  # fmt: skip
-        cap = ceiling["repeatability"].get(b) if ceiling else None
+        cap = ceiling.repeatability.get(b) if ceiling else None
         pose = [e.behaviors[b].avg for e in ablation if b in e.behaviors]
         rows.append([b, total, top, mean_sd(runs), mean_sd(by_object), f"{chance:.1f}",
                      "–" if cap is None else f"{cap:.1f}", mean_sd(pose)])  # fmt: skip
@@ -52,7 +52,7 @@ def tool_pushes(report) -> None:
                      chance, cap))  # fmt: skip
     seeds = ", ".join(str(e.seed) for e in evals)
     note = (
-        f"ceiling: label repeatability of {ceiling['placements']} of the tool run's "
+        f"ceiling: label repeatability of {ceiling.placements} of the tool run's "
         "placements nudged 5 mm and 0.05 rad (benchmarks/bench_labels.py --tools)"
         if ceiling
         else "ceiling: run benchmarks/bench_labels.py --tools --json data/label_repeatability.json"
@@ -105,17 +105,17 @@ def _plan_part(report) -> str:
             "<p>The planner with a tool on far objects: not measured for this data folder "
             "(<code>afford demo --tools 20</code> with the stack up).</p>"
         )
-    doc = json.loads(path.read_text())
+    doc = inputs.read(path, inputs.ToolPlan)
     rows = [
-        [s["name"], f"{s['wins']}/{s['n']} ({100 * s['wins'] / s['n']:.0f} %)",
-         f"{100 * s['low']:.0f}-{100 * s['high']:.0f}",
-         ", ".join(f"{k} {v}" for k, v in s["failures"].items()) or "–"]
-        for s in doc["summaries"]
+        [s.name, f"{s.wins}/{s.n} ({100 * s.wins / s.n:.0f} %)",
+         f"{100 * s.low:.0f}-{100 * s.high:.0f}",
+         ", ".join(f"{k} {v}" for k, v in s.failures.items()) or "–"]
+        for s in doc.summaries
     ]  # fmt: skip
     caption = (
-        f"{doc['trials']} objects at the table's far end (beyond the arms' reach), the goal "
-        f"that each move left, or right (seed {doc['seed']}), by the six behaviors only and "
-        f"with the {html.escape(doc['tool'])} offered; {doc['tool_steps']} tool pushes among "
+        f"{doc.trials} objects at the table's far end (beyond the arms' reach), the goal "
+        f"that each move left, or right (seed {doc.seed}), by the six behaviors only and "
+        f"with the {html.escape(doc.tool)} offered; {doc.tool_steps} tool pushes among "
         "the steps (afford demo --tools)"
     )
     return table_html(["planner", "reached", "95 % Wilson", "failures"], rows, caption)

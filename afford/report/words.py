@@ -4,8 +4,7 @@ relative adjectives and the adverbs."""
 
 from __future__ import annotations
 
-import json
-
+from afford.report import inputs
 from afford.report.html import guess, mean_sd, table_html
 from bus_schema.concept import (
     AdverbLearned,
@@ -142,7 +141,7 @@ def adverbs(report, concepts: list[ConceptRecord]) -> None:
     if not learned:
         return
     path = report.data / "label_repeatability.json"
-    ceiling = json.loads(path.read_text()).get("adverbs", {}) if path.exists() else {}
+    ceiling = inputs.read(path, inputs.LabelRepeatability).adverbs if path.exists() else {}
     rows, bars = [], []
     for behavior, pairs in learned[0].behaviors.items():
         for pair, first in pairs.items():
@@ -212,15 +211,15 @@ def novel(report) -> None:
         text = "<p>No novel-object answers yet (the main job writes novel.json).</p>"
         report.section("Tables 4.7 and 4.9: novel objects", text)
         return
-    novel = json.loads(path.read_text())
+    novel = inputs.read(path, inputs.NovelFile)
     rows = []
-    for entry in novel["objects"]:
-        t = entry["targets"]
-        cells = [entry["name"], entry["truth"].get("noun", "")]
+    for entry in novel.objects:
+        t = entry.targets
+        cells = [entry.name, entry.truth.noun]
         for name in ("A48-NL", "A8-NL", "SNL"):
             cells.append(guess(t.get("noun", {}).get(name)))
         for pair in ("edgy-round", "short-tall", "thin-thick"):
-            truth = entry["truth"].get("adjectives", {}).get(pair, "")
+            truth = entry.truth.adjectives.get(pair, "")
             guesses = [guess(t.get(pair, {}).get(n)) for n in ("A48-AL", "A8-AL", "SAL")]
             cells.append(f"{truth}: " + " / ".join(guesses))
         rows.append(cells)
@@ -236,36 +235,36 @@ def novel(report) -> None:
     )
 
 
-def novel_affordances(novel: dict) -> list[str]:
+def novel_affordances(novel: inputs.NovelFile) -> list[str]:
     """The novel objects' predicted affordances checked by acting: per object and behavior
     the predicted effect, and the tutor's label where it differs; the totals beside the
     baseline that always guesses each behavior's most frequent effect."""
-    acted = [e for e in novel["objects"] if e.get("affordances")]
+    acted = [e for e in novel.objects if e.affordances]
     if not acted:
         return []
     rows = []
     for entry in acted:
-        cells = [entry["name"]]
+        cells = [entry.name]
         for behavior in BEHAVIORS:
-            a = entry["affordances"].get(behavior)
+            a = entry.affordances.get(behavior)
             if a is None:
                 cells.append("")
-            elif a["predicted"] == a["observed"]:
-                cells.append(f"{a['predicted']} ✓")
+            elif a.predicted == a.observed:
+                cells.append(f"{a.predicted} ✓")
             else:
-                cells.append(f"{a['predicted']} (was {a['observed']})")
+                cells.append(f"{a.predicted} (was {a.observed})")
         rows.append(cells)
-    summary = novel.get("affordances", {})
-    per = summary.get("per_behavior", {})
+    summary = novel.affordances
+    per = summary.per_behavior
     counts = [("predicted right", "right")]
-    if "majority" in summary:
+    if summary.majority is not None:
         counts.append(("most frequent effect", "majority"))
     for name, key in counts:
-        rows.append([name, *(f"{per[b][key]}/{per[b]['total']}" if b in per else ""
+        rows.append([name, *(f"{getattr(per[b], key)}/{per[b].total}" if b in per else ""
                              for b in BEHAVIORS)])  # fmt: skip
-    total = f"{summary.get('right', 0)} of {summary.get('total', 0)}"
-    if "majority" in summary:
-        total += f" (always the behavior's most frequent effect: {summary['majority']})"
+    total = f"{summary.right} of {summary.total}"
+    if summary.majority is not None:
+        total += f" (always the behavior's most frequent effect: {summary.majority})"
     return [
         f"<p>Each novel object acted on once per behavior at the pose it was seen at: the "
         f"affordance predictors' effect against the tutor's label, {total}.</p>",

@@ -4,9 +4,6 @@ saw, relative adjectives, adverbs, pushes with a held tool and plans that offer 
 
 from __future__ import annotations
 
-import json
-
-import msgspec
 import pytest
 
 from bus_schema.errors import RpcError
@@ -28,11 +25,12 @@ def stack(module_router, module_bus, tmp_path_factory):
 # --- objects never seen ---------------------------------------------------------------------
 
 
-def test_novel_objects_are_seen_classified_and_acted_on(stack):
+def test_novel_objects_are_seen_classified_and_acted_on(stack, tmp_path):
     """The die (a box smaller than any the models saw) and pybullet's duck mesh are seen,
     classified by every word model and acted on once per behavior; the report's section
     shows the predictions against what happened."""
     from afford.experiment import novel
+    from afford.report import inputs
     from afford.report import words as report_words
 
     with pytest.raises(ValueError, match="no novel object"):
@@ -51,10 +49,11 @@ def test_novel_objects_are_seen_classified_and_acted_on(stack):
     assert set(majority) == set(BEHAVIORS) and set(majority.values()) <= set(EFFECTS)
     summary = novel.affordance_summary(objects, majority)
     right = sum(a.predicted == a.observed for e in objects for a in e.affordances.values())
-    assert summary["total"] == 12 and summary["right"] == right
-    assert 0 <= summary["majority"] <= 12
-    doc = json.loads(msgspec.json.encode({"objects": objects, "affordances": summary}))
-    html = "".join(report_words.novel_affordances(doc))  # the report reads novel.json
+    assert summary.total == 12 and summary.right == right
+    assert 0 <= summary.majority <= 12
+    path = tmp_path / "novel.json"  # written and read back as the main job and report do
+    inputs.write(path, inputs.NovelFile(objects=objects, affordances=summary))
+    html = "".join(report_words.novel_affordances(inputs.read(path, inputs.NovelFile)))
     assert f"{right} of 12" in html and "Predicted affordances of novel objects" in html
 
 

@@ -150,9 +150,8 @@ def refuse(learned, bus):
 
 def write_plan_success(path):
     """A plan benchmark's JSON as bench_plan_success writes it, from three replies."""
-    import json
-
     from afford.experiment.demo import plan_summary
+    from afford.report import inputs
     from bus_schema.planner import ExecuteReply, TraceStep
 
     moved = "moved-left"
@@ -161,14 +160,16 @@ def write_plan_success(path):
     won = ExecuteReply(success=True, steps=[step], replans=0, final=[])
     lost = ExecuteReply(success=False, steps=[], replans=0, final=[], reason="no plan (none found)")
     replies = [won, won, lost]
-    doc = {
-        "measured": "2026-12-16",
-        "command": "python benchmarks/bench_plan_success.py --goals 3",
-        "tolerance": 0.06,
-        "reachable": [plan_summary("reachable_d_mm", replies, 3)],
-        "uniform": {"n": 3, "oracle": 2, "runs": [plan_summary("uniform_d_mm", replies, 3, 2)]},
-    }
-    path.write_text(json.dumps(doc))
+    doc = inputs.PlanSuccess(
+        measured="2026-12-16",
+        command="python benchmarks/bench_plan_success.py --goals 3",
+        tolerance=0.06,
+        reachable=[plan_summary("reachable_d_mm", replies, 3)],
+        uniform=inputs.UniformGoals(
+            n=3, oracle=2, runs=[plan_summary("uniform_d_mm", replies, 3, 2)]
+        ),
+    )
+    inputs.write(path, doc)
 
 
 def report(learned, bus, tmp_path):
