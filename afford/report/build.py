@@ -20,8 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
-from afford.report import extras as report_extras
-from afford.report import inputs
+from afford.report import benchmarks as report_benchmarks
+from afford.report import inputs, kinect, provenance, setting
+from afford.report import page as report_page
 from afford.report import tool_use as report_tools
 from afford.report import verbs as report_verbs
 from afford.report import words as report_words
@@ -228,8 +229,8 @@ class Report:
         except RpcError as exc:  # no store, no run, or no affordance service up
             raise FileNotFoundError(exc.message) from None
         self.data_set(run, items)
-        report_extras.placement_map(self, items)
-        report_extras.relief_families(self, items)
+        setting.placement_map(self, items)
+        setting.relief_families(self, items)
         self.table_4_1()
         self.table_4_1_uniform()
         if records:
@@ -245,13 +246,13 @@ class Report:
             text = why or "none learned yet (`afford learn`)"
             self.section("Concepts", f"<p>No concepts: {html.escape(text)}.</p>")
         report_words.novel(self)
-        report_extras.plan_success(self)
+        report_benchmarks.plan_success(self)
         report_tools.tool_pushes(self)
-        report_extras.names_kept(self)
-        report_extras.odd_one_out(self)
-        report_extras.kinect_frame(self)
+        report_benchmarks.names_kept(self)
+        report_benchmarks.odd_one_out(self)
+        kinect.kinect_frame(self)
         config = next((r.config for r in self.client.affordance.runs().runs if r.run == run), {})
-        report_extras.provenance(self, run, config)
+        provenance.provenance(self, run, config)
         page = (
             "<!doctype html><meta charset=utf-8><title>Affordance concepts report</title>"
             "<style>body{font-family:sans-serif;max-width:1300px;margin:auto}"
@@ -260,9 +261,9 @@ class Report:
             "caption{text-align:left;font-style:italic}</style>"
             "<h1>Learning verb, noun and adjective concepts from affordances</h1>"
             "<p>Our figures beside those of Yuruten (2012), regenerated from the stored run."
-            "</p>" + "".join(self.sections) + report_extras.IMAGE_CHECK
+            "</p>" + "".join(self.sections) + report_page.IMAGE_CHECK
         )
-        page = report_extras.write_csvs(page, self.out)  # every table also as CSV
+        page = report_page.write_csvs(page, self.out)  # every table also as CSV
         index = self.out / "index.html"
         index.write_text(page)
         return index

@@ -1,6 +1,6 @@
-"""Answering a parsed question about the table (bus-free): resolve the object meant, then
-say what it is, whether it has an adjective, which is the most so, whether one is more so
-than another, which is the odd one out, what a behavior would do to it and how it would
+"""Answering a parsed question about the table (bus-free): resolve the object meant
+(``resolve.Resolver``), then say what it is, whether it has an adjective, which is the
+most so, whether one is more so than another, which is the odd one out, what a behavior would do to it and how it would
 move it, what makes an effect happen; commands are done by ``actions.Actions``.
 
 What the robot knows and does comes through a small protocol (``terms.Robot``: the
@@ -21,13 +21,12 @@ from core.vocabulary import PAIR_OF, PAIRS
 from services.language import grammar, manner, odd
 from services.language.actions import Actions, tool_behaviors, tool_phrase
 from services.language.lexicon import COMPARATIVE, SUPERLATIVE
+from services.language.resolve import Resolver
 from services.language.terms import (
     EFFECT_WORDS,
     SURE,
-    TIE,
     Clarify,
     Refusal,
-    Robot,
     Seen,
     degree,
     percent,
@@ -40,89 +39,9 @@ STALE = (
 )
 
 
-class Answerer(Actions):
-    """Answers meanings about a scene; remembers the object "it" refers to."""
-
-    def __init__(self, robot: Robot):
-        self.robot = robot
-        self.it: int | None = None
-
-    def resolve(self, ref: grammar.Ref, scene: list[Seen]) -> Seen:
-        if ref.number is not None:
-            found = [s for s in scene if s.id == ref.number]
-            if not found:
-                ids = ", ".join(str(s.id) for s in scene) or "none"
-                raise Refusal(f"There is no object {ref.number} on the table (objects: {ids}).")
-            return self._remember(found[0])
-        if ref.it:
-            found = [s for s in scene if s.id == self.it]
-            if not found:
-                raise Refusal("I do not know what 'it' is: name an object first.")
-            return found[0]
-        found = [s for s in scene if not ref.noun or s.noun[0] == ref.noun]  # "the tall one"
-        found = [s for s in found if all(s.has(a) for a in ref.adjectives)]
-        if not found:
-            seen = "; ".join(s.description() for s in scene) or "nothing"
-            raise Refusal(
-                f"I see no {' '.join([*ref.adjectives, ref.noun or 'one'])}. I see: {seen}."
-            )
-        if ref.most:  # graded among the objects perception sees (the others have no degree)
-            seen = [s for s in found if s.features is not None]
-            if not seen:
-                raise Refusal(f"I cannot see any {ref.noun or 'object'} from here.")
-            return self._remember(self.most(ref.most, seen))
-        if len(found) > 1:
-            options = "; ".join(s.description() for s in found)
-            raise Clarify(f"Which {ref.noun or 'one'} do you mean: {options}?")
-        return self._remember(found[0])
-
-    def most(self, adjective: str, candidates: list[Seen]) -> Seen:
-        """The candidate the adjective models call most ``adjective``; a near tie (within
-        ``TIE``) is asked back."""
-        pair = PAIR_OF[adjective]
-        if any(pair not in s.adjectives for s in candidates):
-            raise Refusal(f"I have not learned {pair} yet.")
-        ranked = sorted(candidates, key=lambda s: -degree(s, adjective))
-        if len(ranked) > 1 and degree(ranked[0], adjective) - degree(ranked[1], adjective) < TIE:
-            a, b = ranked[0], ranked[1]
-            raise Clarify(
-                f"Object {a.id} and object {b.id} look as {adjective} as each other to me "
-                f"({percent(degree(a, adjective))}, {percent(degree(b, adjective))}): "
-                "which do you mean?"
-            )
-        return ranked[0]
-
-    def _remember(self, seen: Seen) -> Seen:
-        self.it = seen.id
-        return seen
-
-    @staticmethod
-    def _needs_words(seen: Seen) -> None:
-        """Words need a view now or the views of before (``stale``: said so)."""
-        if seen.features is None and not seen.stale:
-            raise Refusal(f"I cannot see object {seen.id} from here.")
-
-    def _needs_features(self, seen: Seen) -> np.ndarray:
-        if seen.features is None:
-            raise Refusal(f"I cannot see object {seen.id} from here.")
-        return seen.features
-
-    def effects(self, seen: Seen) -> dict[str, np.ndarray]:
-        return self.robot.effects(self._needs_features(seen))
-
-    def tool_effects(self, seen: Seen, tool: Seen) -> dict[str, np.ndarray]:
-        return self.robot.tool_effects(self._needs_features(seen), self._needs_features(tool))
-
-    def _instrument(self, meaning: grammar.Meaning, seen: Seen, scene: list[Seen]) -> Seen | None:
-        """The object a clause pushes with (None: the hand); "it" stays the one pushed."""
-        if meaning.tool is None:
-            return None
-        tool = self.resolve(meaning.tool, scene)
-        self._remember(seen)
-        if tool.id == seen.id:
-            raise Refusal(f"I cannot push object {seen.id} with itself.")
-        self._needs_features(tool)  # a tool the robot does not see, it does not take
-        return tool
+class Answerer(Actions, Resolver):
+    """Answers meanings about a scene (its references resolved by ``Resolver``, which
+    remembers the object "it" refers to; its commands done by ``Actions``)."""
 
     # --- answers ------------------------------------------------------------------------
 

@@ -9,7 +9,7 @@ import json
 
 import pytest
 
-from afford.report import extras, inputs
+from afford.report import benchmarks, inputs
 from afford.report import words as report_words
 from tests.procs import REPO
 
@@ -84,14 +84,14 @@ def test_the_benchmark_sections_read_their_files(tmp_path):
                              all=inputs.OddScore(right=17, scenes=20, chance=0.275)),
     )  # fmt: skip
     page = _Page(tmp_path)
-    extras.names_kept(page)
-    extras.odd_one_out(page)
+    benchmarks.names_kept(page)
+    benchmarks.odd_one_out(page)
     names, odd = (body for _, body in page.sections)
     assert "9/10 (90.0 %)" in names and "2026-12-24" in names
     assert "SNL / SAL" in odd and "17/20 (85 %)" in odd and "28 %" in odd
     (tmp_path / "plan_success.json").write_text('{"reachable": [{"name": "x"}]}')
     with pytest.raises(inputs.BadFile, match=r"plan_success.json.*`wins`"):
-        extras.plan_success(page)
+        benchmarks.plan_success(page)
 
 
 def test_the_novel_section_reads_novel_json(tmp_path):

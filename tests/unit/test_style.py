@@ -125,7 +125,7 @@ def test_the_environment_is_the_lock_and_the_report_names_it():
     changed, fails here), and every package the report's provenance names is pinned."""
     from importlib.metadata import PackageNotFoundError, version
 
-    from afford.report.extras import PACKAGES
+    from afford.report.provenance import PACKAGES
 
     pins = lock()
     assert {"pybullet", "scikit-learn", "numpy", "scipy", "eclipse-zenoh"} <= set(pins)
