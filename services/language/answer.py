@@ -1,7 +1,8 @@
 """Answering a parsed question about the table (bus-free): resolve the object meant
 (``resolve.Resolver``), then say what it is, whether it has an adjective, which is the
-most so, whether one is more so than another, which is the odd one out, what a behavior would do to it and how it would
-move it, what makes an effect happen; commands are done by ``actions.Actions``.
+most so, whether one is more so than another, which is the odd one out, what a behavior
+would do to it and how it would move it, what makes an effect happen; commands are done by
+``actions.Actions``.
 
 What the robot knows and does comes through a small protocol (``terms.Robot``: the
 affordance predictions, a behavior done, a move planned and carried out, an effect
