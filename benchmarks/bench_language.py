@@ -21,9 +21,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from afford.experiment.novel import calibrated_worker  # noqa: E402
 from afford.stack.launcher import LauncherConfig  # noqa: E402
-from bus_schema import keys  # noqa: E402
 from services.common.bus import close_session, open_session  # noqa: E402
-from services.common.client import call  # noqa: E402
+from services.common.client import Client  # noqa: E402
 from services.common.config import load_config  # noqa: E402
 
 SCENE = (("box-cube", -0.30, -0.15), ("ball-tennis", -0.30, 0.0), ("cylinder-can", -0.30, 0.15))
@@ -42,31 +41,30 @@ def main() -> int:
     session = open_session(config.router)
     try:
         instance = calibrated_worker(session, config)
-        sim = keys.sim_rpc(config.robot, instance)
-        language = keys.language_rpc(config.robot)
-        call(session, sim, {"op": "reset", "seed": 0})
+        bus = Client(session, config.robot)
+        sim, language = bus.of(instance).sim, bus.language
+        sim.reset(seed=0)
         for name, x, y in SCENE:
-            call(session, sim, {"op": "spawn", "name": name, "x": x, "y": y})
-        call(session, sim, {"op": "settle", "max_time": 2.0})
+            sim.spawn(name=name, x=x, y=y)
+        sim.settle(max_time=2.0)
         for k, question in enumerate(QUESTIONS):
             # a new scene for the first ask: object 1 moved by a few mm (the service keys its
             # last look on the objects' poses)
-            call(session, sim, {"op": "place", "object": 1, "x": -0.30 + 0.003 * (k + 1),
-                                "y": SCENE[0][2]})  # fmt: skip
-            call(session, sim, {"op": "settle", "max_time": 2.0})
+            sim.place(object=1, x=-0.30 + 0.003 * (k + 1), y=SCENE[0][2])
+            sim.settle(max_time=2.0)
             started = time.perf_counter()
-            first = call(session, language, {"op": "ask", "text": question}, timeout=120)
+            first = language.ask(text=question, timeout=120)
             fresh = time.perf_counter() - started
             times = []
             for _ in range(args.repeats):
                 started = time.perf_counter()
-                again = call(session, language, {"op": "ask", "text": question}, timeout=120)
+                again = language.ask(text=question, timeout=120)
                 times.append(time.perf_counter() - started)
-                if again["answer"] != first["answer"]:
+                if again.answer != first.answer:
                     print(f"answer changed on an unchanged scene: {question!r}", file=sys.stderr)
                     return 1
             tag = "_".join(question.strip("?").split()[:2] + question.strip("?").split()[-1:])
-            print(f"ask_{tag}_fresh_scene {fresh:.3f} s ({first['status']}: {first['answer']!r})")
+            print(f"ask_{tag}_fresh_scene {fresh:.3f} s ({first.status}: {first.answer!r})")
             print(f"ask_{tag}_unchanged_median {statistics.median(times):.3f} s")
             print(f"ask_{tag}_unchanged_max {max(times):.3f} s")
     finally:

@@ -54,41 +54,43 @@ from afford.experiment.novel import calibrated_worker  # noqa: E402
 from afford.report import inputs  # noqa: E402
 from afford.report.inputs import PlanSuccess, UniformGoals  # noqa: E402
 from afford.stack.launcher import LauncherConfig  # noqa: E402
-from bus_schema import keys  # noqa: E402
 from bus_schema.planner import ExecuteReply  # noqa: E402
+from bus_schema.sim import ObjectInfo, PlacementEntry  # noqa: E402
 from services.common.bus import close_session, open_session  # noqa: E402
-from services.common.client import call  # noqa: E402
+from services.common.client import Client  # noqa: E402
 from services.common.config import load_config  # noqa: E402
 
 MOVES = ("push-left", "push-right", "push-forward", "pull")
 TOLERANCE = 0.06
 
 
-def _object(session, sim, oid) -> dict:
-    return next(o for o in call(session, sim, {"op": "objects"})["objects"] if o["id"] == oid)
+def _sim(session, robot, instance):
+    return Client(session, robot, instance).sim
 
 
-def _position(session, sim, oid):
-    obj = _object(session, sim, oid)
-    return obj["on_table"], np.array(obj["pose"]["pos"][:2])
+def _object(sim, oid: int) -> ObjectInfo:
+    return next(o for o in sim.objects().objects if o.id == oid)
 
 
-def _place(session, robot, instance, entry) -> int:
-    return place_alone(
-        session, robot, instance, entry["name"], entry["x"], entry["y"], entry["yaw"]
-    )
+def _position(sim, oid: int):
+    obj = _object(sim, oid)
+    return obj.on_table, np.array(obj.pose.pos[:2])
 
 
-def make_goal(session, robot, instance, entry, rng):
+def _place(session, robot, instance, entry: PlacementEntry) -> int:
+    return place_alone(session, robot, instance, entry.name, entry.x, entry.y, entry.yaw)
+
+
+def make_goal(session, robot, instance, entry: PlacementEntry, rng):
     """(behaviors run, goal position) or None when the moves left no usable goal."""
-    sim = keys.sim_rpc(robot, instance)
+    sim = _sim(session, robot, instance)
     oid = _place(session, robot, instance, entry)
-    _, start = _position(session, sim, oid)
+    _, start = _position(sim, oid)
     moves = [str(m) for m in rng.choice(MOVES, size=int(rng.integers(1, 4)))]
     for behavior in moves:
-        call(session, sim, {"op": "act", "behavior": behavior, "object": oid}, timeout=120)
-        call(session, sim, {"op": "settle", "max_time": 2.0})
-    on_table, end = _position(session, sim, oid)
+        sim.act(behavior=behavior, object=oid, timeout=120)
+        sim.settle(max_time=2.0)
+    on_table, end = _position(sim, oid)
     if not on_table or np.linalg.norm(end - start) <= TOLERANCE:
         return None
     return moves, start, end
@@ -98,7 +100,7 @@ def oracle(session, robot, instance, name, start, goal, depth=3) -> list[str] | 
     """The moves an exhaustive search over the simulator finds to within TOLERANCE of
     ``goal`` from ``start`` (true poses; states within 1 cm of one already reached at that
     depth merged), or None."""
-    sim = keys.sim_rpc(robot, instance)
+    sim = _sim(session, robot, instance)
     frontier = [((start[0], start[1], 0.0), [])]
     target = np.asarray(goal)
     for _ in range(depth):
@@ -106,16 +108,15 @@ def oracle(session, robot, instance, name, start, goal, depth=3) -> list[str] | 
         for (x, y, yaw), path in frontier:
             for move in MOVES:
                 oid = place_alone(session, robot, instance, name, x, y, yaw)
-                act = {"op": "act", "behavior": move, "object": oid}
-                effect = call(session, sim, act, timeout=120)["effect"]
-                call(session, sim, {"op": "settle", "max_time": 2.0})
-                obj = _object(session, sim, oid)
-                if effect in ("knocked", "disappeared") or not obj["on_table"]:
+                effect = sim.act(behavior=move, object=oid, timeout=120).effect
+                sim.settle(max_time=2.0)
+                obj = _object(sim, oid)
+                if effect in ("knocked", "disappeared") or not obj.on_table:
                     continue  # a dead end: the object cannot be put back as it lies
-                pos = np.array(obj["pose"]["pos"][:2])
+                pos = np.array(obj.pose.pos[:2])
                 if np.all(np.abs(pos - target) <= TOLERANCE):  # the planner's test: per axis
                     return [*path, move]
-                turned = float(Rotation.from_quat(obj["pose"]["orn"]).as_euler("xyz")[2])
+                turned = float(Rotation.from_quat(obj.pose.orn).as_euler("xyz")[2])
                 children.append((float(np.linalg.norm(pos - target)), pos, turned, [*path, move]))
         children.sort(key=lambda c: c[0])
         frontier, kept = [], []
@@ -129,10 +130,7 @@ def oracle(session, robot, instance, name, start, goal, depth=3) -> list[str] | 
 
 
 def uniform_goals(session, robot, instance, n: int, seed: int) -> UniformGoals:
-    names = [
-        o["name"]
-        for o in call(session, keys.sim_rpc(robot, instance), {"op": "catalogue"})["objects"]
-    ]
+    names = [o.name for o in _sim(session, robot, instance).catalogue().objects]
     trials = random_trials(names, n, seed)
     wins = collections.Counter()
     replies: dict[str, list[ExecuteReply]] = {d: [] for d in DISTANCES}
@@ -187,11 +185,8 @@ def main() -> int:
     try:
         instance = calibrated_worker(session, config)
         robot = config.robot
-        sim = keys.sim_rpc(robot, instance)
         placements = [
-            p
-            for p in call(session, sim, {"op": "placements", "seed": 0})["placements"]
-            if p["reachable"]
+            p for p in _sim(session, robot, instance).placements(seed=0).placements if p.reachable
         ]
         rng = np.random.default_rng(args.seed)
         goals = []
@@ -215,7 +210,7 @@ def main() -> int:
                 steps = " -> ".join(s.behavior for s in reply.steps) or "no step"
                 verdict = "reached" if reply.success else f"failed: {reply.reason}"
                 print(
-                    f"goal {k + 1:>2} {entry['name']:<20} made by {'+'.join(moves)}: "
+                    f"goal {k + 1:>2} {entry.name:<20} made by {'+'.join(moves)}: "
                     f"{run_name(distance, max_replans, check)}: {steps}; {verdict}",
                     flush=True,
                 )

@@ -30,7 +30,7 @@ sys.path.insert(0, str(REPO))
 from bus_schema import keys  # noqa: E402
 from bus_schema.errors import RpcError  # noqa: E402
 from services.common.bus import close_session, open_session  # noqa: E402
-from services.common.client import call  # noqa: E402
+from services.common.client import Client  # noqa: E402
 from tests.conftest import STOP_TIMEOUT, start_router, stop_router, wait_alive  # noqa: E402
 from tests.procs import Proc  # noqa: E402
 
@@ -38,11 +38,14 @@ SERVICES = ("simulator", "kinect", "calibration", "perception", "affordance", "c
             "planner", "language", "console", "router")  # fmt: skip
 
 
-def load(bus, key: str, stop: threading.Event) -> None:
+def load(bus, port: str, stop: threading.Event) -> None:
+    """``ping`` and ``stats`` on the RPC port ``port`` (``sim``, ``kinect``, ...) until
+    ``stop``."""
+    rpc = Client(bus).port(port)
     while not stop.is_set():
-        for op in ("ping", "stats"):
+        for op in (rpc.ping, rpc.stats):
             with contextlib.suppress(RpcError):
-                call(bus, key, {"op": op}, timeout=2)
+                op(timeout=2)
 
 
 def one_stop(router, bus, service: str, data: Path) -> tuple[int, float]:
@@ -52,8 +55,8 @@ def one_stop(router, bus, service: str, data: Path) -> tuple[int, float]:
         if not wait_alive(bus, keys.alive(service), 60):
             raise RuntimeError(f"{service} did not come up\n{proc.report()}")
         stop = threading.Event()
-        rpc = f"icub/{'sim' if service == 'simulator' else service}/rpc"
-        loaders = [threading.Thread(target=load, args=(bus, rpc, stop), daemon=True)]
+        port = "sim" if service == "simulator" else service
+        loaders = [threading.Thread(target=load, args=(bus, port, stop), daemon=True)]
         if service == "simulator":  # an op that runs for a minute, in its handler at the stop
             loaders.append(threading.Thread(target=_placements, args=(bus,), daemon=True))
         for t in loaders:
@@ -105,7 +108,7 @@ def router_stop() -> tuple[int, float]:
 
 def _placements(bus) -> None:
     with contextlib.suppress(RpcError):
-        call(bus, "icub/sim/rpc", {"op": "placements", "seed": 9, "total": 60}, timeout=120)
+        Client(bus).sim.placements(seed=9, total=60, timeout=120)
 
 
 def main() -> int:

@@ -1,18 +1,10 @@
 # PYTHON_ARGCOMPLETE_OK  (argcomplete's global completion finds the marker here)
 """``afford``: bring the stack up and down, and watch and poke its ports (the YARP tools).
 
-Stack: up [SERVICE...], down, status, restart SERVICE, logs [SERVICE...] [--tail N] [-f],
-       run (the main job).
-Experiment: collect [--full], export CSV/Parquet, learn (Table 4.1 + concepts), novel,
-       report (HTML).
-Bus:   list, ping SERVICE, wait SERVICE, read KEY [--field PATH], write KEY JSON [--rate HZ],
-       hz KEY, rpc KEY JSON|help, get KEY, ports, graph (services and keys), top (rates,
-       latency, CPU per service), record KEYS -o FILE.mcap, bag info FILE.mcap,
-       replay FILE.mcap [--speed X] [--keys ...] [--start S] [--loop] [--replace SERVICES],
-       view -o FILE.rrd (a 3-D view for the Rerun viewer).
-Shell: completion bash|zsh|fish (tab completion), --version.
-The router endpoint comes from ``--router`` or ``AFFORD_ROUTER`` (tcp/127.0.0.1:7447).
-Each command is a module of ``afford.cli.commands``.
+``afford --help`` lists every command (``afford.cli.commands.COMMANDS``, by room: the stack,
+the bus tools, the experiment) and ``afford COMMAND --help`` its options; each command is a
+module of ``afford.cli.commands``. The router endpoint comes from ``--router`` or
+``AFFORD_ROUTER`` (tcp/127.0.0.1:7447).
 """
 
 from __future__ import annotations

@@ -1,8 +1,8 @@
 """Start the affordance service: ``python -m services.affordance``.
 
-Serves ``icub/affordance/rpc`` (the experience store in
-``<AFFORD_DATA_DIR>/experience.sqlite``: begin_run, record, runs, keys, interactions; train,
-evaluate, predict, info); models go to ``<AFFORD_DATA_DIR>/models/``.
+Serves ``icub/affordance/rpc``: the experience store in
+``<AFFORD_DATA_DIR>/experience.sqlite`` and the predictors, whose models go to
+``<AFFORD_DATA_DIR>/models/``. Its ops: ``afford rpc icub/affordance/rpc help``.
 """
 
 from __future__ import annotations

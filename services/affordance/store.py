@@ -42,7 +42,8 @@ class StoreFull(StoreError):
 
 
 def default_path(data_dir: str | Path) -> Path:
-    """Where the store lives in a data folder (the experiment writes it, affordance reads it)."""
+    """Where the store lives in a data folder (the affordance service's: the only process
+    that opens it)."""
     return Path(data_dir) / "experience.sqlite"
 
 

@@ -1,7 +1,8 @@
 """Start the calibration service: ``python -m services.calibration`` (one per Kinect).
 
-Serves ``icub/calibration[/<i>]/rpc`` (calibrate) and ``.../transform`` (queryable, and
-published when it changes); keeps the transform in ``<data_dir>/calibration/<i>.json``.
+Serves ``icub/calibration[/<i>]/rpc`` (``afford rpc icub/calibration/rpc help``) and
+``.../transform`` (queryable, and published when it changes); keeps the transform in
+``<data_dir>/calibration/<i>.json``.
 """
 
 from __future__ import annotations

@@ -1,8 +1,8 @@
 """Start the concept service: ``python -m services.concept``.
 
-Serves ``icub/concept/rpc`` (learn, categories, prototype, classify, categorise) over the
-experience store in ``<AFFORD_DATA_DIR>/experience.sqlite`` and the affordance service's
-predictors; models go to ``<AFFORD_DATA_DIR>/models/concept-*``.
+Serves ``icub/concept/rpc`` over the affordance service's experience store and
+predictors; models go to ``<AFFORD_DATA_DIR>/models/concept-*``. Its ops: ``afford rpc
+icub/concept/rpc help``.
 """
 
 from __future__ import annotations

@@ -1,8 +1,9 @@
 """Start the language service: ``python -m services.language``.
 
-Serves ``icub/language/rpc`` (ask). Reads the table through the simulator and perception
-(the instance in AFFORD_INSTANCE), names objects with the concept service, predicts with
-the affordance service and moves objects with the planner.
+Serves ``icub/language/rpc`` (its ops: ``afford rpc icub/language/rpc help``). Reads the
+table through the simulator and perception (the instance in AFFORD_INSTANCE), names
+objects with the concept service, predicts with the affordance service and moves objects
+with the planner.
 """
 
 from __future__ import annotations

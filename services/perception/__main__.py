@@ -1,7 +1,8 @@
 """Start perception: ``python -m services.perception`` (one per Kinect instance).
 
 Reads ``icub/kinect[/<i>]/depth`` and ``icub/calibration[/<i>]/transform``; publishes
-``icub/perception[/<i>]/objects``; serves ``.../layout`` and ``.../rpc`` (snapshot).
+``icub/perception[/<i>]/objects``; serves ``.../layout`` and ``.../rpc`` (``afford rpc
+icub/perception/rpc help``).
 """
 
 from __future__ import annotations

@@ -1,9 +1,9 @@
 """Start the planner: ``python -m services.planner``.
 
-Serves ``icub/planner/rpc`` (plan, execute) and publishes ``icub/planner/progress``. It
-plans over the concept service's effect prototypes and the affordance service's
-predictors, perceives through perception and acts through the simulator (the instance in
-AFFORD_INSTANCE, default the unscaled one).
+Serves ``icub/planner/rpc`` (its ops: ``afford rpc icub/planner/rpc help``) and publishes
+``icub/planner/progress``. It plans over the concept service's effect prototypes and the
+affordance service's predictors, perceives through perception and acts through the
+simulator (the instance in AFFORD_INSTANCE, default the unscaled one).
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Start the Zenoh router: ``python -m services.router``.
 
 A Python session in router mode listening on ``AFFORD_ROUTER_LISTEN`` (default
-tcp/127.0.0.1:7447). It also serves ``icub/router/rpc`` (ping, help, info) and a
+tcp/127.0.0.1:7447). It also serves ``icub/router/rpc`` (``afford rpc icub/router/rpc help``) and a
 liveliness token, so ``afford list`` and the launcher see it like any other service.
 """
 
