@@ -32,6 +32,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from afford import ENV_ID
 from bus_schema.sim import BEHAVIORS, PlacementEntry
 from core.features import LAYOUT
 from core.matching import nearest
@@ -279,4 +280,4 @@ class AffordanceEnv(gym.Env):
             self._owned = None
 
 
-gym.register(id="afford/Affordance-v0", entry_point="afford.experiment.gym:AffordanceEnv")
+gym.register(id=ENV_ID, entry_point="afford.experiment.gym:AffordanceEnv")
