@@ -37,7 +37,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from afford.experiment.novel import calibrated_worker  # noqa: E402
 from afford.report import inputs  # noqa: E402
-from afford.report.inputs import OddOneOutRuns, OddScore  # noqa: E402
+from afford.report.inputs import OddOneOutRuns, OddOneOutScore  # noqa: E402
 from afford.stack.launcher import LauncherConfig  # noqa: E402
 from bus_schema.errors import RpcError  # noqa: E402
 from core.vocabulary import PAIRS  # noqa: E402
@@ -158,7 +158,7 @@ def main() -> int:
             print(f"odd_one_out_{kind} {sum(hits)}/{len(hits)} "
                   f"({100 * sum(hits) / max(1, len(hits)):.0f} %, 95 % {100 * lo:.0f}-"
                   f"{100 * hi:.0f} %; chance {100 * np.mean(odds):.0f} %)")  # fmt: skip
-            scores[kind] = OddScore(right=int(sum(hits)), scenes=len(hits),
+            scores[kind] = OddOneOutScore(right=int(sum(hits)), scenes=len(hits),
                                     chance=float(np.mean(odds)))  # fmt: skip
         print(transcript)
         if args.json:

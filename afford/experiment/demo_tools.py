@@ -22,7 +22,7 @@ from afford.experiment.collector import TOOL_SPOT
 from afford.experiment.demo import line_of, plan_summary, refused, summary_line
 from afford.experiment.novel import calibrated_worker
 from afford.report import inputs
-from afford.report.inputs import ToolPlan
+from afford.report.inputs import ToolPlanFigures
 from bus_schema.errors import RpcError
 from bus_schema.planner import EffectGoal, ExecuteReply
 from services.common.client import Client
@@ -82,7 +82,9 @@ def cmd_demo_tools(session: zenoh.Session, config, n: int, seed: int) -> int:
     )
     print(f"tool pushes among the steps with the pole offered: {tool_steps}")
     path = Path(config.data_dir) / "tool_plan.json"
-    doc = ToolPlan(trials=n, seed=seed, tool=TOOL, summaries=summaries, tool_steps=tool_steps)
+    doc = ToolPlanFigures(
+        trials=n, seed=seed, tool=TOOL, summaries=summaries, tool_steps=tool_steps
+    )
     inputs.write(path, doc)
     print(f"written to {path}")
     return 0

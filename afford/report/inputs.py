@@ -131,7 +131,7 @@ class NamesKept(_File):
 # --- odd_one_out*.json (benchmarks/bench_odd_one_out.py) -------------------------------
 
 
-class OddScore(msgspec.Struct, kw_only=True):
+class OddOneOutScore(msgspec.Struct, kw_only=True):
     right: int = 0
     scenes: int = 0
     chance: float = 0.0
@@ -141,9 +141,9 @@ class OddOneOutRuns(_File):
     measured: str = "?"
     command: str = "?"
     naming: dict[str, str] = {}
-    noun: OddScore = msgspec.field(default_factory=OddScore)
-    adjective: OddScore = msgspec.field(default_factory=OddScore)
-    all: OddScore = msgspec.field(default_factory=OddScore)
+    noun: OddOneOutScore = msgspec.field(default_factory=OddOneOutScore)
+    adjective: OddOneOutScore = msgspec.field(default_factory=OddOneOutScore)
+    all: OddOneOutScore = msgspec.field(default_factory=OddOneOutScore)
     transcript: str = ""
 
 
@@ -183,7 +183,7 @@ class PlanSuccess(_File):
     uniform: UniformGoals | None = None
 
 
-class ToolPlan(_File):
+class ToolPlanFigures(_File):
     """``afford demo --tools``: far objects' goals by the six behaviors only and with the
     ``tool`` offered; ``tool_steps``: tool pushes among the steps."""
 

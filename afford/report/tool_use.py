@@ -105,7 +105,7 @@ def _plan_part(report) -> str:
             "<p>The planner with a tool on far objects: not measured for this data folder "
             "(<code>afford demo --tools 20</code> with the stack up).</p>"
         )
-    doc = inputs.read(path, inputs.ToolPlan)
+    doc = inputs.read(path, inputs.ToolPlanFigures)
     rows = [
         [s.name, f"{s.wins}/{s.n} ({100 * s.wins / s.n:.0f} %)",
          f"{100 * s.low:.0f}-{100 * s.high:.0f}",

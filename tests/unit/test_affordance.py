@@ -122,7 +122,7 @@ def test_folds_grouped_by_object_never_test_on_a_seen_object():
 
 
 def test_the_learners_see_perceptions_features_and_nothing_of_the_truth():
-    from services.affordance.service import training_data
+    from services.affordance.predictors import training_data
     from services.affordance.store import Interaction
 
     rng = np.random.default_rng(0)
@@ -151,7 +151,7 @@ def test_the_behaviors_keep_the_order_of_a48s_blocks_whatever_the_store_order():
     """The store gives interactions in key order (pull before top-grasp); A48's blocks are
     in ``BEHAVIORS`` order, the tool pushes after them."""
     from bus_schema.sim import BEHAVIORS, TOOL_BEHAVIORS
-    from services.affordance.service import training_data
+    from services.affordance.predictors import training_data
     from services.affordance.store import Interaction
 
     names = sorted([*BEHAVIORS, TOOL_BEHAVIORS[0]])

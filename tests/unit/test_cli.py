@@ -108,31 +108,33 @@ def test_the_learn_summary_line_of_the_adverbs():
     import msgspec
 
     from afford.experiment.learn import adverb_summary
-    from bus_schema.concept import AdverbSkipped, AdverbsLearned, Skipped
-    from services.concept.results import adverbs_of
+    from bus_schema.concept import (
+        AdverbLearned,
+        AdverbScore,
+        AdverbSkipped,
+        AdverbsLearned,
+        Skipped,
+    )
 
-    found = {
+    score = AdverbScore
+    learned = AdverbsLearned(behaviors={
         "push-left": {
-            "near-far": {"n": 317, "counts": {"near": 183, "far": 134}, "chance": 57.7,
-                         "A48": {"avg": 70.4, "by_object": 63.2},
-                         "S": {"avg": 75.4, "by_object": 66.0},
-                         "S-all": {"avg": 72.2, "by_object": 66.6}},
-            "smoothly-jerkily": {"n": 317, "counts": {"smoothly": 317}, "chance": 100.0,
-                                 "skipped": "0 examples"},
+            "near-far": AdverbLearned(n=317, counts={"near": 183, "far": 134}, chance=57.7,
+                                      models={"A48": score(avg=70.4, by_object=63.2),
+                                              "S": score(avg=75.4, by_object=66.0),
+                                              "S-all": score(avg=72.2, by_object=66.6)}),
+            "smoothly-jerkily": AdverbSkipped(n=317, counts={"smoothly": 317}, chance=100.0,
+                                              why="0 examples"),
         },
         "pull": {},
-    }  # fmt: skip
-    learned = adverbs_of(found)
-    assert isinstance(learned, AdverbsLearned)
+    })  # fmt: skip
     skipped = learned.behaviors["push-left"]["smoothly-jerkily"]
     assert isinstance(skipped, AdverbSkipped) and skipped.why == "0 examples"
     wire = msgspec.msgpack.decode(msgspec.msgpack.encode(learned), type=AdverbsLearned | Skipped)
     assert wire == learned  # the tagged union comes back as it went
     assert adverb_summary(learned) == "push-left:near-far 75/72/58"
-    assert adverb_summary(adverbs_of({"skipped": "no simulator answered"})) == (
-        "no simulator answered"
-    )
-    assert adverb_summary(adverbs_of({"pull": {}})) == "none learned"
+    assert adverb_summary(Skipped(why="no simulator answered")) == "no simulator answered"
+    assert adverb_summary(AdverbsLearned(behaviors={"pull": {}})) == "none learned"
 
 
 def test_the_tool_run_takes_the_tools_in_turn_and_chance_is_the_commonest_effect():

@@ -146,8 +146,11 @@ def test_word_svm_learns_a_separable_adjective_and_names_its_models():
 
 
 def test_the_naming_model_is_the_first_by_object_and_its_figure_is_held_out():
+    from bus_schema.concept import Skipped, WordFigure
+
     def row(folds):
-        return {"by_object": float(np.mean(folds)), "by_object_folds": folds}
+        return WordFigure(model="", target="noun", avg=0.0, folds=[],
+                          by_object=float(np.mean(folds)), by_object_folds=folds)  # fmt: skip
 
     accuracy = {
         "A48-NL:noun": row([50.0, 60.0, 40.0]),
@@ -155,7 +158,7 @@ def test_the_naming_model_is_the_first_by_object_and_its_figure_is_held_out():
         "SNL:noun": row([90.0, 100.0, 80.0]),
         "AS-NL:noun": row([100.0, 70.0, 90.0]),  # the same mean as SNL: the tie goes to S
     }
-    chosen, held = words.choose(accuracy, "noun")
+    chosen, held = words.choose({**accuracy, "A48M-NL:noun": Skipped(why="only 'box'")}, "noun")
     assert chosen == "SNL"
     # fold 1: chosen on folds 0, 2 (S 85, AS 95): AS's 70; folds 0, 2: S's 90 and 80
     assert held == pytest.approx((90.0 + 70.0 + 80.0) / 3)

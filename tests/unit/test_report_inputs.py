@@ -81,7 +81,7 @@ def test_the_benchmark_sections_read_their_files(tmp_path):
     inputs.write(
         tmp_path / "odd_one_out_a.json",
         inputs.OddOneOutRuns(naming={"noun": "SNL", "adjective": "SAL"},
-                             all=inputs.OddScore(right=17, scenes=20, chance=0.275)),
+                             all=inputs.OddOneOutScore(right=17, scenes=20, chance=0.275)),
     )  # fmt: skip
     page = _Page(tmp_path)
     benchmarks.names_kept(page)
@@ -132,5 +132,6 @@ def test_no_report_module_reads_a_data_file_by_string_key():
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.Call) and getattr(node.func, "attr", "") in ("loads", "load"):
                 if getattr(node.func.value, "id", "") == "json":
-                    loads.append(f"{path.name}:{node.lineno}")
-    assert loads == ["build.py:44"]  # THESIS: the spec's figures, read as the spec has them
+                    loads.append((path.name, ast.unparse(node.args[0])))
+    # THESIS: the spec's figures (thesis_figures.json), read as the spec has them
+    assert loads == [("build.py", "THESIS.read_text()")]
