@@ -1,1 +1,21 @@
-"""One process per service; each folder holds one, started with ``python -m services.<name>``."""
+"""One process per service; each folder holds one, started with ``python -m services.<name>``.
+
+A service's stop request is taken from its first line of Python: while ``python -m
+services.<name>`` imports this package (before its own, slow imports: seconds on a busy
+machine), SIGTERM and SIGINT are given a handler that sets ``STOP``, which ``run_service``
+then serves, so a stop during start-up is a clean exit too. A spawner that starts a service
+with both signals blocked (``services.common.starting.hold_stop_signals``, as the launcher
+and the tests do) closes the last gap, the interpreter's own start: a signal sent then waits
+in the kernel until this handler is there."""
+
+import signal as _signal
+import sys as _sys
+import threading as _threading
+
+#: set by SIGTERM or SIGINT from the moment this package is imported by ``python -m``
+STOP = _threading.Event()
+
+if _sys.argv[:1] == ["-m"]:  # ``python -m services.<name>`` locating its module: a service
+    for _sig in (_signal.SIGTERM, _signal.SIGINT):
+        _signal.signal(_sig, lambda *_: STOP.set())
+    _signal.pthread_sigmask(_signal.SIG_UNBLOCK, {_signal.SIGTERM, _signal.SIGINT})

@@ -15,6 +15,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from services.common.starting import hold_stop_signals, is_service
+
 REPO = Path(__file__).resolve().parents[1]
 
 
@@ -57,6 +59,8 @@ class Proc:
             stdout=self.output,
             stderr=subprocess.STDOUT,
             start_new_session=True,
+            # a service's SIGTERM held until its handler is there: a stop at any moment
+            preexec_fn=hold_stop_signals if is_service(argv) else None,
         )
 
     @classmethod

@@ -157,6 +157,32 @@ def bounded(step: Callable[[], Any], timeout: float, what: str, log: logging.Log
     return True
 
 
+def stop_event() -> threading.Event:
+    """The process's stop request: ``services.STOP`` (set from the process's first line of
+    Python when it was started as ``python -m services.<name>``), its handlers installed
+    here for a service started another way (a test calling ``run_service`` in a thread's
+    process gets no handler: signals belong to the main thread)."""
+    import services
+
+    if threading.current_thread() is threading.main_thread():
+        for sig in (signal.SIGTERM, signal.SIGINT):
+            signal.signal(sig, lambda *_: services.STOP.set())
+    return services.STOP
+
+
+def watch_the_stop(config: ServiceConfig, log: logging.Logger) -> float:
+    """Arm a dump of every thread's stack for a stop that outlives its bound (undeclaring
+    and closing, each within ``close_timeout``, and half a second more): written to stderr
+    by faulthandler's own thread, so it comes even while a C call holds the interpreter.
+    Returns the bound (s)."""
+    import faulthandler
+
+    bound = 2 * config.close_timeout + 0.5
+    log.info("stopping (within %.1f s; past that, every thread's stack is dumped)", bound)
+    faulthandler.dump_traceback_later(bound, exit=False)
+    return bound
+
+
 def run_service(
     service: str,
     config: ServiceConfig,
@@ -167,15 +193,17 @@ def run_service(
 
     build(node) declares the service's ports. ``open_bus``, when given, opens the session
     instead of a client session to ``config.router`` (the router opens a router-mode one).
-    Signal handlers are installed before the session opens, so a stop request that comes
-    while connecting is still a clean exit.
+    A stop requested while the process starts (``services.STOP``: from its first line of
+    Python) is a clean exit: before the session opens, nothing is opened; after, what was
+    declared is undeclared and no liveliness token is declared.
     """
     log = setup_logging(service, config.log_level)
+    stop = stop_event()
+    if stop.is_set():
+        log.info("stopped while starting (nothing declared)")
+        return 0
     if service in memory.FRAME_SERVICES:
         memory.tune()  # before the first frame: see services/common/memory.py
-    stop = threading.Event()
-    for sig in (signal.SIGTERM, signal.SIGINT):
-        signal.signal(sig, lambda *_: stop.set())
     if open_bus is None:
         log.info("connecting to router %s", config.router)
         session = open_session(config.router, attempts=20)
@@ -188,19 +216,10 @@ def run_service(
     closed_in_time = True
     try:
         build(node)
-        # after the build: loading a model traced took minutes; growth is what is traced
-        memory.start_tracing(service, config.data_dir)  # only if AFFORD_TRACE_MEMORY names it
-        token = declare_alive(session, service, config.instance, config.robot)
-        node.on_close(token.undeclare)
-        log.info("up: %s", keys.alive(service, config.instance, config.robot))
-        next_trim = time.monotonic() + memory.TRIM_EVERY
-        while not stop.is_set():
-            stop.wait(0.5)  # a timeout keeps the main thread responsive to signals
-            if time.monotonic() > next_trim:  # freed pages back to the kernel (long runs)
-                memory.trim()
-                next_trim = time.monotonic() + memory.TRIM_EVERY
-        log.info("stopping")
+        if not stop.is_set():
+            _serve(node, service, config, log, stop)
     finally:
+        watch_the_stop(config, log)
         # each step bounded: undeclaring a port waits for its callbacks in flight, and an
         # op that runs for minutes (an act, a placements set computed, a learn) must not
         # hold the stop past its timeout (the process exits; the caller gets no reply)
@@ -210,4 +229,23 @@ def run_service(
     if not closed_in_time:
         logging.shutdown()
         os._exit(0)  # Zenoh's own threads may still hold the interpreter open
+    import faulthandler
+
+    faulthandler.cancel_dump_traceback_later()
     return 0
+
+
+def _serve(node: Node, service: str, config, log: logging.Logger, stop: threading.Event) -> None:
+    """Declare the liveliness token and wait for the stop, trimming the heap now and then."""
+    # after the build: loading a model traced took minutes; growth is what is traced
+    memory.start_tracing(service, config.data_dir)  # only if AFFORD_TRACE_MEMORY names it
+    token = declare_alive(node.session, service, config.instance, config.robot)
+    node.on_close(token.undeclare)
+    log.info("up: %s", keys.alive(service, config.instance, config.robot))
+    next_trim = time.monotonic() + memory.TRIM_EVERY
+    while not stop.is_set():
+        stop.wait(0.5)  # a timeout keeps the main thread responsive to signals
+        if time.monotonic() > next_trim:  # freed pages back to the kernel (long runs)
+            memory.trim()
+            next_trim = time.monotonic() + memory.TRIM_EVERY
+    log.info("stopping")

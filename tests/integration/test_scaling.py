@@ -4,56 +4,71 @@ pairs with a simulator that has none of its kind."""
 
 from __future__ import annotations
 
-import time
+import threading
 
 import pytest
 import zenoh
 
 from bus_schema.errors import RpcError
-from services.common.bus import alive_instances
 from services.common.client import call
 from tests.conftest import Services
 
 pytestmark = pytest.mark.timeout(300)
 
 
-def instances(bus, service: str) -> set[str]:
-    return {i for s, i in alive_instances(bus) if s == service}
+class Tokens:
+    """The liveliness tokens alive, kept from their events (history first): what the
+    pairing is read from, never from a liveliness query's snapshot (one once came back
+    with no reply at all, with every service answering pings). ``gone``: each token
+    undeclared (a rename drops one)."""
 
+    def __init__(self, bus: zenoh.Session):
+        self.live: set[str] = set()
+        self.gone: list[str] = []
+        self.changed = threading.Condition()
+        self.sub = bus.liveliness().declare_subscriber("icub/alive/**", self.on_token, history=True)
 
-def wait_count(bus, service: str, n: int, timeout: float = 90) -> set[str]:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        found = instances(bus, service)
-        if len(found) >= n:
-            return found
-        time.sleep(0.3)
-    raise AssertionError(f"{n} {service} instances not up in {timeout} s: {found}")
+    def on_token(self, sample: zenoh.Sample) -> None:
+        key = str(sample.key_expr)
+        with self.changed:
+            if sample.kind == zenoh.SampleKind.DELETE:
+                self.gone.append(key)
+                self.live.discard(key)
+            else:
+                self.live.add(key)
+            self.changed.notify_all()
+
+    def instances(self, service: str) -> set[str]:
+        return {k.rsplit("/", 1)[1] for k in self.live if k.split("/")[2] == service}
+
+    def wait(self, service: str, n: int, timeout: float = 90) -> set[str]:
+        """The instances of ``service`` once ``n`` are alive (AssertionError naming what
+        was alive after ``timeout`` s)."""
+        with self.changed:
+            if not self.changed.wait_for(lambda: len(self.instances(service)) >= n, timeout):
+                raise AssertionError(f"{n} {service} instances not up in {timeout} s: {self.live}")
+            return self.instances(service)
+
+    def close(self) -> None:
+        self.sub.undeclare()
 
 
 def test_replicas_with_auto_instances_pair_into_workers(router, bus):
+    """Two simulators, then two Kinects and two perceptions started at once (they race):
+    one of each per simulator, read from the token events. The teardown is each service's
+    SIGTERM within the suite's stop bound; one that outlives it is reported with its log,
+    whose end is its thread dump (``services.common.node.watch_the_stop``)."""
     services = Services(router, bus)  # names are chosen by the replicas: nothing to wait for
-    gone: list[str] = []  # every token undeclared while the test runs (a rename drops one)
-    live: set[str] = set()  # the tokens alive, from the events (not a query's snapshot)
-
-    def on_token(sample: zenoh.Sample) -> None:
-        key = str(sample.key_expr)
-        if sample.kind == zenoh.SampleKind.DELETE:
-            gone.append(key)
-            live.discard(key)
-        else:
-            live.add(key)
-
-    watch = bus.liveliness().declare_subscriber("icub/alive/**", on_token, history=True)
+    tokens = Tokens(bus)
     try:
         env = {"AFFORD_INSTANCE": "auto", "AFFORD_RATE_HZ": "2"}
         for _ in range(2):
             services.start("services.simulator", "simulator", wait=False, **env)
-        sims = wait_count(bus, "simulator", 2)
+        sims = tokens.wait("simulator", 2)
         for service in ("kinect", "kinect", "perception", "perception"):  # at once: they race
             services.start(f"services.{service}", service, wait=False, **env)
-        kinects = wait_count(bus, "kinect", 2)
-        perceptions = wait_count(bus, "perception", 2)
+        kinects = tokens.wait("kinect", 2)
+        perceptions = tokens.wait("perception", 2)
         assert "main" in sims and len(sims) == 2
         assert kinects == sims and perceptions == sims  # one of each per simulator
         other = (sims - {"main"}).pop()
@@ -61,13 +76,10 @@ def test_replicas_with_auto_instances_pair_into_workers(router, bus):
         for name in sims:  # each answers on its worker's keys
             key = "icub/kinect/rpc" if name == "main" else f"icub/kinect/{name}/rpc"
             assert call(bus, key, {"op": "ping"})["instance"] == name
-        assert gone == [], gone  # no token was given up on the way (a rename drops one)
-        # and the live simulators are the two named (from the token events: a liveliness
-        # query's snapshot once came back with no reply at all, not even the router's own
-        # token, with both simulators answering pings: an unanswered query, not a rename)
-        assert {k.rsplit("/", 1)[1] for k in live if k.split("/")[2] == "simulator"} == sims
+        assert tokens.gone == [], tokens.gone  # no token was given up (a rename drops one)
+        assert tokens.instances("simulator") == sims  # still the two named
     finally:
-        watch.undeclare()
+        tokens.close()
         failures = services.stop_all()
         assert not failures, "\n".join(failures)
 

@@ -65,3 +65,47 @@ def test_a_service_killed_mid_op_gives_its_caller_a_clear_error_at_once(bus, sta
     assert result["error"].code == "unavailable" and "went away" in str(result["error"])
     with pytest.raises(RpcError, match="no service serves icub/nobody/rpc"):
         call(bus, "icub/nobody/rpc", {"op": "ping"}, timeout=5)
+
+
+def _caught(pid: int) -> set[int]:
+    """The signals process ``pid`` has a handler for (Linux: /proc/<pid>/status SigCgt)."""
+    for line in open(f"/proc/{pid}/status"):
+        if line.startswith("SigCgt:"):
+            mask = int(line.split()[1], 16)
+            return {n for n in range(1, 65) if mask >> (n - 1) & 1}
+    return set()
+
+
+@pytest.mark.parametrize("moment", ["at_once", "handler_in", "connected"])
+def test_a_stop_while_starting_is_a_clean_exit_and_leaves_nothing_declared(router, bus, moment):
+    """SIGTERM at three moments of a Kinect's start: the instant it is spawned (the signal
+    held blocked by the spawner until the service's first line installs its handler), as
+    soon as the handler is in (mid-imports: numpy, the renderer), and once it has connected
+    to the router (ports being declared). Each time: exit 0 within the bound, and no
+    liveliness token of it on the bus."""
+    import signal
+
+    from bus_schema import keys
+    from tests.conftest import wait_alive
+    from tests.procs import Proc
+
+    proc = Proc.module("services.kinect", router.env)
+    try:
+        deadline = time.monotonic() + 60
+        if moment == "handler_in":
+            while signal.SIGTERM not in _caught(proc.pid):
+                assert proc.alive() and time.monotonic() < deadline, proc.report()
+                time.sleep(0.002)
+        elif moment == "connected":
+            while "connecting to router" not in proc.text():
+                assert proc.alive() and time.monotonic() < deadline, proc.report()
+                time.sleep(0.005)
+        started = time.monotonic()
+        code = proc.terminate(STOP_TIMEOUT)
+        took = time.monotonic() - started
+        assert code == 0, proc.report()
+        assert took < STOP_TIMEOUT, (took, proc.report())
+        assert not wait_alive(bus, keys.alive("kinect"), 1.0), proc.report()
+    finally:
+        proc.terminate(1.0)
+        proc.discard()

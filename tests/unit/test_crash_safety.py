@@ -117,3 +117,31 @@ def test_a_bad_process_bound_is_refused_by_name(monkeypatch):
         parallel._processes()
     monkeypatch.setenv("AFFORD_LEARN_PROCESSES", "3")
     assert parallel._processes() == 3
+
+
+def test_a_stop_that_outlives_its_bound_dumps_every_threads_stack():
+    """A process whose stop is held past its bound (here its main thread stuck in a long
+    call, as a C call holding the interpreter would hold it) says so before it is killed:
+    every thread's stack on stderr, written by faulthandler's own thread, naming the call."""
+    import subprocess
+    import sys
+
+    from tests.procs import REPO
+
+    code = (
+        "import logging, threading, time\n"
+        "from services.common.config import ServiceConfig\n"
+        "from services.common.node import watch_the_stop\n"
+        "threading.Thread(target=lambda: time.sleep(30), name='an op', daemon=True).start()\n"
+        "bound = watch_the_stop(ServiceConfig(close_timeout=0.25), logging.getLogger('t'))\n"
+        "print(f'bound {bound}', flush=True)\n"
+        "def stuck_in_a_long_call():\n"
+        "    time.sleep(3)\n"
+        "stuck_in_a_long_call()\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=60
+    )
+    assert done.returncode == 0 and "bound 1.0" in done.stdout, done.stderr
+    assert "Timeout (0:00:01)!" in done.stderr, done.stderr
+    assert "stuck_in_a_long_call" in done.stderr and "Thread" in done.stderr, done.stderr
