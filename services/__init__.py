@@ -12,10 +12,20 @@ import signal as _signal
 import sys as _sys
 import threading as _threading
 
-#: set by SIGTERM or SIGINT from the moment this package is imported by ``python -m``
+#: set by SIGTERM or SIGINT from the moment ``python -m services.<name>`` imports this package
 STOP = _threading.Event()
 
-if _sys.argv[:1] == ["-m"]:  # ``python -m services.<name>`` locating its module: a service
+
+def _started_as_a_service(argv: list[str]) -> bool:
+    """Whether the interpreter's own command line runs a service: ``python [options] -m
+    services.<name>`` (not ``python -m afford.cli``, which imports this package too)."""
+    if "-m" not in argv:
+        return False
+    k = argv.index("-m")
+    return k + 1 < len(argv) and argv[k + 1].startswith("services.")
+
+
+if _started_as_a_service(getattr(_sys, "orig_argv", [])):
     for _sig in (_signal.SIGTERM, _signal.SIGINT):
         _signal.signal(_sig, lambda *_: STOP.set())
     _signal.pthread_sigmask(_signal.SIG_UNBLOCK, {_signal.SIGTERM, _signal.SIGINT})

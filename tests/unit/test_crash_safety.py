@@ -145,3 +145,23 @@ def test_a_stop_that_outlives_its_bound_dumps_every_threads_stack():
     assert done.returncode == 0 and "bound 1.0" in done.stdout, done.stderr
     assert "Timeout (0:00:01)!" in done.stderr, done.stderr
     assert "stuck_in_a_long_call" in done.stderr and "Thread" in done.stderr, done.stderr
+
+
+def test_only_a_service_process_takes_its_stop_signals_from_its_first_line():
+    """``python -m services.<name>`` (with or without interpreter options) is a service; the
+    CLI (``python -m afford.cli``, which imports ``services`` too), pytest and a worker
+    process are not: their SIGINT stays theirs."""
+    import services
+
+    started = services._started_as_a_service
+    assert started(["python", "-m", "services.kinect"])
+    assert started(["/usr/bin/python3", "-X", "dev", "-m", "services.router"])
+    assert not started(["python", "-m", "afford.cli", "write", "demo/rate", "{}"])
+    assert not started(["python", "-m", "pytest", "tests"])
+    assert not started(["python", "-c", "from multiprocessing.spawn import spawn_main"])
+    assert not started(["python", "-m"])
+    done = subprocess.run(  # the CLI's SIGINT is still a KeyboardInterrupt
+        [sys.executable, "-c", "import services, signal; print(signal.getsignal(signal.SIGINT))"],
+        capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    assert "default_int_handler" in done.stdout, done.stdout + done.stderr
