@@ -10,6 +10,7 @@ code is 0.
 
 from __future__ import annotations
 
+import faulthandler
 import logging
 import os
 import signal
@@ -160,8 +161,8 @@ def bounded(step: Callable[[], Any], timeout: float, what: str, log: logging.Log
 def stop_event() -> threading.Event:
     """The process's stop request: ``services.STOP`` (set from the process's first line of
     Python when it was started as ``python -m services.<name>``), its handlers installed
-    here for a service started another way (a test calling ``run_service`` in a thread's
-    process gets no handler: signals belong to the main thread)."""
+    here too for a service started another way (``python -m tests.echo_service``); none
+    off the main thread, which alone may take signals."""
     import services
 
     if threading.current_thread() is threading.main_thread():
@@ -175,8 +176,6 @@ def watch_the_stop(config: ServiceConfig, log: logging.Logger) -> float:
     and closing, each within ``close_timeout``, and half a second more): written to stderr
     by faulthandler's own thread, so it comes even while a C call holds the interpreter.
     Returns the bound (s)."""
-    import faulthandler
-
     bound = 2 * config.close_timeout + 0.5
     log.info("stopping (within %.1f s; past that, every thread's stack is dumped)", bound)
     faulthandler.dump_traceback_later(bound, exit=False)
@@ -229,8 +228,6 @@ def run_service(
     if not closed_in_time:
         logging.shutdown()
         os._exit(0)  # Zenoh's own threads may still hold the interpreter open
-    import faulthandler
-
     faulthandler.cancel_dump_traceback_later()
     return 0
 
