@@ -66,16 +66,8 @@ def one_stop(router, bus, service: str, data: Path, moment: float | None = None)
     env = {**router.env, "AFFORD_DATA_DIR": str(data), "AFFORD_CONSOLE_LISTEN": "127.0.0.1:0"}
     proc = Proc.module(f"services.{service}", env)
     try:
-        if moment is not None:
-            time.sleep(moment)
-            started = time.monotonic()
-            code = proc.terminate(STOP_TIMEOUT)
-            took = time.monotonic() - started
-            left = wait_alive(bus, keys.alive(service), 0.5)  # a token left behind?
-            text = proc.text()
-            stop = Stop(code, took, moment, left, "" if code == 0 else text[-3000:])
-            stop.served = "up: " in text.split("stopping")[0]  # its token was declared
-            return stop
+        if moment is not None:  # a token left behind?
+            return sigterm_at(proc, moment, lambda: wait_alive(bus, keys.alive(service), 0.5))
         if not wait_alive(bus, keys.alive(service), 60):
             raise RuntimeError(f"{service} did not come up\n{proc.report()}")
         stop = threading.Event()
@@ -110,6 +102,18 @@ class Stop:
     served: bool = True  # the stop came once the service was up (else: while starting)
 
 
+def sigterm_at(proc: Proc, moment: float, token_left=lambda: False) -> Stop:
+    """SIGTERM ``proc`` ``moment`` s after its spawn, whatever it does then, and time its
+    exit; up by then when its log said so before it said it was stopping."""
+    time.sleep(moment)
+    started = time.monotonic()
+    code = proc.terminate(STOP_TIMEOUT)
+    took = time.monotonic() - started
+    text = proc.text()
+    served = "up: " in text.split("stopping")[0]
+    return Stop(code, took, moment, token_left(), text[-3000:] if code else "", served)
+
+
 def hog(stop) -> None:
     """A CPU hog: a busy loop in its own process until ``stop`` is set."""
     while not stop.is_set():
@@ -132,15 +136,7 @@ def router_stop(moment: float | None = None) -> Stop:
             "services.router", {"AFFORD_ROUTER_LISTEN": endpoint, "AFFORD_ROUTER": endpoint}
         )
         try:
-            time.sleep(moment)
-            started = time.monotonic()
-            code = proc.terminate(STOP_TIMEOUT)
-            text = proc.text()
-            stop = Stop(
-                code, time.monotonic() - started, moment, False, text[-3000:] if code else ""
-            )
-            stop.served = "up: " in text.split("stopping")[0]
-            return stop
+            return sigterm_at(proc, moment)
         finally:
             proc.terminate(1.0)
             proc.discard()
@@ -155,7 +151,7 @@ def router_stop(moment: float | None = None) -> Stop:
     try:
         for t in loaders:
             t.start()
-        time.sleep(0.5 if moment is None else moment)  # the load flowing
+        time.sleep(0.5)  # the load flowing
         started = time.monotonic()
         code = stop_router(router)
         tail = "" if code == 0 else router.proc.text()[-3000:]

@@ -2,7 +2,7 @@
 typed by: the behaviors, the effects, the nouns, the adjectives and their pairs, the adverbs,
 the kinds of a clause. A request and a reply that carry one of these words share its type,
 so a client decoding a reply learns a misspelt word as early as a service decoding a
-request (``tests/unit/test_style.py`` walks every Struct of the contract for it)."""
+request (``tests/unit/test_contract_words.py`` walks every Struct of the contract for it)."""
 
 from __future__ import annotations
 

@@ -16,16 +16,17 @@ import threading as _threading
 STOP = _threading.Event()
 
 
-def _started_as_a_service(argv: list[str]) -> bool:
-    """Whether the interpreter's own command line runs a service: ``python [options] -m
-    services.<name>`` (not ``python -m afford.cli``, which imports this package too)."""
+def is_service_command(argv: list[str]) -> bool:
+    """Whether a command line runs a service: ``python [options] -m services.<name>`` (not
+    ``python -m afford.cli``, which imports this package too). Read here on the
+    interpreter's own command line, and by the spawners on the one they start."""
     if "-m" not in argv:
         return False
     k = argv.index("-m")
     return k + 1 < len(argv) and argv[k + 1].startswith("services.")
 
 
-if _started_as_a_service(getattr(_sys, "orig_argv", [])):
+if is_service_command(getattr(_sys, "orig_argv", [])):
     for _sig in (_signal.SIGTERM, _signal.SIGINT):
         _signal.signal(_sig, lambda *_: STOP.set())
     _signal.pthread_sigmask(_signal.SIG_UNBLOCK, {_signal.SIGTERM, _signal.SIGINT})

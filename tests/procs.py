@@ -15,7 +15,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from services.common.starting import hold_stop_signals, is_service
+from services import is_service_command
+from services.common.starting import hold_stop_signals
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -60,7 +61,7 @@ class Proc:
             stderr=subprocess.STDOUT,
             start_new_session=True,
             # a service's SIGTERM held until its handler is there: a stop at any moment
-            preexec_fn=hold_stop_signals if is_service(argv) else None,
+            preexec_fn=hold_stop_signals if is_service_command(argv) else None,
         )
 
     @classmethod

@@ -15,6 +15,7 @@ import msgspec
 from bus_schema.bodies import Body
 from bus_schema.concept import WordGuess
 from bus_schema.words import AnyBehavior, Effect, MovingBehavior, Noun, NoWord, Pair
+from services.common.models import save_json
 
 
 class _File(msgspec.Struct, kw_only=True):
@@ -212,8 +213,6 @@ def read(path: Path, kind: type[F]) -> F:
 
 
 def write(path: Path, doc: _File) -> None:
-    """``doc`` as indented JSON at ``path``, whole or not at all (a temporary file first)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_bytes(msgspec.json.format(msgspec.json.encode(doc), indent=1) + b"\n")
-    tmp.replace(path)
+    """``doc`` as indented JSON at ``path``, whole or not at all (the models' writer:
+    ``services.common.models.save_json``)."""
+    save_json(path, doc)

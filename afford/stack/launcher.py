@@ -28,9 +28,10 @@ import zenoh
 
 from afford.stack.compose import ServiceSpec, load_compose, replicate, select
 from bus_schema import keys
+from services import is_service_command
 from services.common.bus import close_session, open_session
 from services.common.config import ServiceConfig, load_config
-from services.common.starting import hold_stop_signals, is_service
+from services.common.starting import hold_stop_signals
 
 log = logging.getLogger("afford.stack.launcher")
 
@@ -135,7 +136,7 @@ class Supervisor:
             stderr=subprocess.STDOUT,
             start_new_session=True,  # own process group: signals reach its children too
             # a service's SIGTERM held until its handler is there: a stop at any moment
-            preexec_fn=hold_stop_signals if is_service(command) else None,
+            preexec_fn=hold_stop_signals if is_service_command(command) else None,
         )
         logfile.close()
         proc.pid = proc.popen.pid

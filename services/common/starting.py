@@ -9,10 +9,6 @@ def hold_stop_signals() -> None:
     """A ``preexec_fn`` for a ``python -m services.<name>`` child: SIGTERM and SIGINT
     blocked across the exec, so one sent before the service installs its handler waits in
     the kernel and is handled then (the service unblocks them once it can). Only for
-    service processes: another program would never unblock them."""
+    service processes (``services.is_service_command``): another program would never
+    unblock them."""
     signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGTERM, signal.SIGINT})
-
-
-def is_service(argv: list[str]) -> bool:
-    """Whether ``argv`` starts a service: ``python -m services.<name>``."""
-    return len(argv) >= 3 and argv[1] == "-m" and argv[2].startswith("services.")

@@ -153,7 +153,7 @@ def test_only_a_service_process_takes_its_stop_signals_from_its_first_line():
     process are not: their SIGINT stays theirs."""
     import services
 
-    started = services._started_as_a_service
+    started = services.is_service_command
     assert started(["python", "-m", "services.kinect"])
     assert started(["/usr/bin/python3", "-X", "dev", "-m", "services.router"])
     assert not started(["python", "-m", "afford.cli", "write", "demo/rate", "{}"])
