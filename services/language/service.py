@@ -124,7 +124,7 @@ class Language:
         return [
             msg.Named(
                 id=s.id,
-                noun=s.noun[0],
+                noun=s.said_noun(),
                 confidence=s.noun[1],
                 certainty=s.noun_certainty(),
                 alternative=s.noun_alt[0],

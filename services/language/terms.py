@@ -10,7 +10,7 @@ from typing import Protocol
 
 import numpy as np
 
-from core.vocabulary import PAIR_OF, PAIRS
+from core.vocabulary import NOUNS, PAIR_OF, PAIRS
 
 EFFECT_WORDS = {
     "moved-left": "move left",
@@ -67,6 +67,11 @@ class Seen:
     noun_alt: tuple[str, float] = ("", 0.0)
     stale: bool = False
     views: int = 1
+
+    def said_noun(self) -> str:
+        """The noun as the port says it: a learned noun, or "" (the contract's no-word)
+        for an object not named yet (``noun`` is then the placeholder "thing")."""
+        return self.noun[0] if self.noun[0] in NOUNS else ""
 
     def noun_certainty(self) -> str:
         return certainty(self.noun[1], self.noun_alt[1]) if self.noun_alt[0] else "sure"

@@ -389,3 +389,21 @@ def test_a_tool_push_that_cannot_be_done_is_refused(text, refusal):
     answer, status, _ = ask(Answerer(robot), text)
     assert status == "refused" and answer.startswith(refusal), answer
     assert robot.done == []
+
+
+def test_an_object_not_named_yet_goes_out_with_no_noun_as_the_contract_types_it():
+    """Before words are learned an object's noun is the placeholder "thing"; the table's
+    reply says "" (``NoWord``), which a typed client decodes, not a word off the list."""
+    import msgspec
+
+    from bus_schema.language import Named
+
+    unnamed = Seen(id=1, position=(-0.3, 0.0), features=None)
+    named = Seen(id=2, position=(-0.3, 0.1), features=None, noun=("cup", 0.9))
+    assert unnamed.noun[0] == "thing" and unnamed.said_noun() == ""
+    assert named.said_noun() == "cup"
+    for seen in (unnamed, named):
+        wire = {"id": seen.id, "noun": seen.said_noun(), "confidence": seen.noun[1]}
+        assert msgspec.convert(wire, Named).noun == seen.said_noun()
+    with pytest.raises(msgspec.ValidationError, match="noun"):
+        msgspec.convert({"id": 1, "noun": "thing", "confidence": 0.0}, Named)
