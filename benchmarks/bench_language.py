@@ -1,6 +1,14 @@
-"""How long the language service takes to answer, on a fresh and on an unchanged scene.
+"""How long the language service takes to answer, on a fresh and on an unchanged scene; or
+(``--corpus``) how much of the frozen corpus the grammar understands.
 
     afford up && python benchmarks/bench_language.py [--repeats 10]
+    python benchmarks/bench_language.py --corpus [--misses]
+
+``--corpus`` needs no stack: every sentence of ``tests/fixtures/language_corpus.json`` is
+parsed by the grammar (``services.language.grammar.parse``) and scored against its label
+(``services.language.corpus``). Prints per half (dev, held_out) and family: understood (a
+meaning given where one is labelled), right meaning, refused correctly (of those labelled to
+be refused); ``--misses`` lists every sentence not scored right, with what the grammar gave.
 
 Needs a stack with learned models (`afford collect`, `afford learn`). Three catalogue
 objects are put on the table; each question is asked once on a changed scene (object 1
@@ -33,10 +41,41 @@ QUESTIONS = (
 )
 
 
+def corpus_figures(misses: bool) -> int:
+    """The grammar on the frozen corpus: per half and family, ``name value unit`` lines."""
+    from services.language import corpus
+    from services.language.grammar import parse
+
+    book = corpus.load()
+    scored = [corpus.score(s, parse) for s in book.sentences]
+    counts = corpus.tally(scored)
+    print(f"corpus_sentences {len(book.sentences)} (split seed {book.split_seed})")
+    for half, family in sorted(counts, key=lambda k: (k[0], k[1] != "all", k[1])):
+        c = counts[(half, family)]
+        meant = c["right"] + c["wrong_meaning"] + c["missed"]
+        refusals = c["refused_right"] + c["refused_wrong"] + c["accepted"]
+        right = c["right"] + c["refused_right"]
+        print(
+            f"corpus_{half}_{family} {100 * right / c.total():.1f} % right of {c.total()}"
+            f" (understood {meant - c['missed']}/{meant}, right meaning {c['right']}/{meant},"
+            f" refused correctly {c['refused_right']}/{refusals})"
+        )
+    if misses:
+        for s in scored:
+            if not s.ok:
+                print(f"miss [{s.sentence.half} {s.sentence.family}] {s.outcome}: "
+                      f"{s.sentence.text[:80]!r} -> {s.got[:160]}")  # fmt: skip
+    return 0
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=10)
+    parser.add_argument("--corpus", action="store_true", help="the grammar on the corpus")
+    parser.add_argument("--misses", action="store_true", help="with --corpus: list the misses")
     args = parser.parse_args()
+    if args.corpus:
+        return corpus_figures(args.misses)
     config = load_config(LauncherConfig, "launcher")
     session = open_session(config.router)
     try:

@@ -1,0 +1,97 @@
+"""The language corpus (issue 43): frozen, split by its seed, labelled in the contract's
+terms (or the corpus's named proposals), and scored as labelled."""
+
+from __future__ import annotations
+
+import msgspec
+import pytest
+
+from bus_schema.language import Meaning, Ref
+from bus_schema.words import KINDS
+from services.language import corpus
+from services.language.grammar import parse
+
+BOOK = corpus.load()
+
+
+def test_the_corpus_is_large_and_each_sentence_is_there_once():
+    texts = [s.text for s in BOOK.sentences]
+    assert len(texts) >= 300
+    assert len(set(texts)) == len(texts)
+    families = {s.family for s in BOOK.sentences}
+    assert len(families) >= 10
+    for family in families:
+        halves = {s.half for s in BOOK.sentences if s.family == family}
+        assert halves == {"dev", "held_out"}, family
+
+
+def test_the_split_is_the_one_its_seed_makes():
+    assert [s.half for s in BOOK.sentences] == corpus.halves(BOOK.sentences, BOOK.split_seed)
+    moved = corpus.halves(BOOK.sentences, BOOK.split_seed + 1)
+    assert moved != [s.half for s in BOOK.sentences]  # the check can fail
+
+
+def _refs(clause: dict):
+    for key in ("ref", "other", "tool"):
+        if key in clause:
+            yield clause[key]
+
+
+def _ref_fields(ref: dict):
+    yield from ref
+    for key in ("of", "near"):
+        if key in ref:
+            yield from _ref_fields(ref[key])
+    for inner in ref.get("between", ()):
+        yield from _ref_fields(inner)
+
+
+def test_every_label_is_the_contracts_or_a_named_proposal():
+    kinds = set(KINDS) | set(BOOK.proposed.kinds)
+    fields = set(Meaning.__struct_fields__) | set(BOOK.proposed.meaning_fields)
+    ref_fields = set(Ref.__struct_fields__) | set(BOOK.proposed.ref_fields)
+    for s in BOOK.sentences:
+        assert bool(s.expect.clauses) != (s.expect.refuse is not None), s.text
+        for clause in s.expect.clauses:
+            assert clause["kind"] in kinds, s.text
+            assert set(clause) <= fields, s.text
+            for ref in _refs(clause):
+                assert set(_ref_fields(ref)) <= ref_fields, s.text
+            if (
+                clause["kind"] in KINDS
+                and set(clause) <= set(Meaning.__struct_fields__)
+                and all(set(_ref_fields(r)) <= set(Ref.__struct_fields__) for r in _refs(clause))
+            ):
+                msgspec.convert(clause, Meaning)  # the contract takes it: the words on its lists
+
+
+@pytest.mark.parametrize(
+    ("text", "outcome"),
+    [
+        ("push the ball left", "right"),  # the grammar gives the label
+        ("what is the shortest object?", "wrong_meaning"),  # what_is, labelled which_most
+        ("shove the box left", "missed"),  # an unknown word where a meaning is labelled
+        ("asdf qwerty", "refused_right"),
+        ("what is object -1", "accepted"),  # a meaning where a refusal is labelled
+    ],
+)
+def test_the_grammar_is_scored_against_the_labels(text, outcome):
+    sentence = next(s for s in BOOK.sentences if s.text == text)
+    assert corpus.score(sentence, parse).outcome == outcome
+
+
+def test_a_parser_that_gives_every_label_scores_everything_right():
+    by_text = {s.text: s for s in BOOK.sentences}
+
+    def oracle(text):
+        s = by_text[text]
+        if s.expect.refuse == "not_understood":
+            raise corpus.NotUnderstood(s.expect.why)
+        if s.expect.refuse == "unknown_words":
+            raise corpus.UnknownWords(s.expect.unknown)
+        return s.expect.clauses or [{"kind": "act"}]
+
+    scored = [corpus.score(s, oracle) for s in BOOK.sentences]
+    assert all(s.ok for s in scored)
+    counts = corpus.tally(scored)
+    assert sum(counts[(h, "all")].total() for h in ("dev", "held_out")) == len(BOOK.sentences)
