@@ -105,15 +105,19 @@ class Named(Reply):
 
 
 class AskReply(Reply):
-    """status: ok; unknown_words (``unknown`` lists them); not_understood; ambiguous (a
-    question back, e.g. which of two boxes); refused (no such object, not learned yet).
-    ``objects``: the table as the answer saw it (empty when it looked at none)."""
+    """status: ok; unknown_words (``unknown`` lists them, ``nearest`` the words the robot
+    knows nearest each); not_understood; ambiguous (a question back, e.g. which of two
+    boxes); refused (no such object, not learned yet). ``objects``: the table as the answer
+    saw it (empty when it looked at none); ``corrected``: each misspelt word and the word it
+    was read as (the answer says so too)."""
 
     answer: str
     status: AskStatus
     clauses: list[Clause] = []
     unknown: list[str] = []
     objects: list[Named] = []
+    corrected: dict[str, str] = {}
+    nearest: dict[str, list[str]] = {}
 
 
 class OddOneOut(Request, tag="odd_one_out"):

@@ -20,6 +20,7 @@ from typing import Any, Literal
 import msgspec
 import numpy as np
 
+from bus_schema.language import Meaning
 from services.language.grammar import NotUnderstood, UnknownWords
 
 PATH = Path(__file__).resolve().parents[2] / "tests" / "fixtures" / "language_corpus.json"
@@ -81,14 +82,26 @@ def halves(sentences: list[Sentence], seed: int) -> list[Half]:
     return out
 
 
-def trimmed(value: Any) -> Any:
-    """A meaning (or a ref) as builtins, without the fields left at their defaults."""
-    if isinstance(value, dict):
-        out = {k: trimmed(v) for k, v in value.items()}
-        return {k: v for k, v in out.items() if v not in (None, "", [], (), False, {})}
-    if isinstance(value, list | tuple):
-        return [trimmed(v) for v in value]
-    return value
+def meaning_of(label: dict[str, Any]) -> Meaning | None:
+    """A label as the contract's ``Meaning``; None when it uses a kind or field the
+    contract does not have yet (a proposal: no parse can give it)."""
+    try:
+        return msgspec.convert(label, Meaning)
+    except msgspec.ValidationError:
+        return None
+
+
+def said(value: Any) -> str:
+    """A meaning (or a ref) in short: its fields that differ from their defaults."""
+    if not isinstance(value, msgspec.Struct):
+        return repr(value)
+    parts = []
+    for name in value.__struct_fields__:
+        v = getattr(value, name)
+        if v not in (None, "", (), [], False):
+            inner = "(" + ", ".join(said(x) for x in v) + ")" if isinstance(v, tuple) else said(v)
+            parts.append(f"{name}={inner}")
+    return f"{type(value).__name__}({', '.join(parts)})"
 
 
 Outcome = Literal["right", "wrong_meaning", "missed", "refused_right", "refused_wrong",
@@ -117,18 +130,19 @@ def score(sentence: Sentence, parse: Callable[[str], list]) -> Scored:
     answer) is right here when the sentence parses: the refusal itself is the service's."""
     expect = sentence.expect
     try:
-        got = [trimmed(msgspec.to_builtins(m)) for m in parse(sentence.text)]
+        got = list(parse(sentence.text))
     except UnknownWords as exc:
         refusal, words = "unknown_words", f"unknown words {exc.words}"
     except NotUnderstood:
         refusal, words = "not_understood", "not understood"
     else:
-        text = msgspec.json.encode(got).decode()
+        text = "; ".join(said(m) for m in got)
         if expect.refuse == "refused":
             return Scored(sentence, "refused_right", text)
         if expect.refuse is not None:
             return Scored(sentence, "accepted", text)
-        return Scored(sentence, "right" if got == expect.clauses else "wrong_meaning", text)
+        right = got == [meaning_of(label) for label in expect.clauses]
+        return Scored(sentence, "right" if right else "wrong_meaning", text)
     if expect.refuse is None:
         return Scored(sentence, "missed", words)
     return Scored(sentence, "refused_right" if refusal == expect.refuse else "refused_wrong",

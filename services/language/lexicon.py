@@ -63,7 +63,12 @@ def vocabulary() -> dict[str, list[str]]:
     }  # fmt: skip
 
 
-FORM_WORDS = ("odd", "out", "does", "doesnt", "belong", "than", "with", "using")
+FORM_WORDS = ("odd", "out", "does", "doesnt", "belong", "than", "with", "using", "show", "any",
+              "them", "there", "fit", "in", "others", "rest", "fast", "roll", "rolls", "go",
+              "should", "needs", "further", "bring", "want", "need", "like", "lets", "ahead",
+              "try", "mind", "about", "wonder", "know", "same", "this", "above", "pushing",
+              "pulling", "grasping", "grabbing", "take", "takes", "took", "taking", "picking",
+              "all")  # fmt: skip
 KNOWN = (
     set(NOUNS) | set(PLURALS) | set(ADJECTIVES) | set(GRADED) | set(DIRECTIONS) | set(FILLER)
     | set(FORM_WORDS) | {"happens"}
@@ -74,6 +79,8 @@ EFFECT_GOALS = ("knocked", "disappeared", "grasped", "pulled")  # what "make X .
 def normalise(text: str) -> str:
     text = text.lower().replace("-", " ").replace("\u2019", "'").replace("what's", "whats")
     text = text.replace("doesn't", "doesnt")
+    text = re.sub(r"\bi'd\b", "i would", text)
+    text = re.sub(r"\blet's\b", "lets", text)
     text = re.sub(r"[?!.,;:]", " ", text)
     return " ".join(text.split())
 

@@ -8,6 +8,16 @@ from bus_schema.language import KINDS, Meaning, Ref  # noqa: F401  (grammar.Mean
 from services.language.lexicon import SUPERLATIVE
 
 
+class UnknownWords(ValueError):
+    def __init__(self, words: list[str]):
+        self.words = words
+        super().__init__(f"unknown words: {words}")
+
+
+class NotUnderstood(ValueError):
+    """Every word is known but the sentence is none of the forms."""
+
+
 def ref_words(ref: Ref) -> str:
     """The reference as said back: "object 3", "it", "the tallest box"."""
     if ref.number is not None:

@@ -23,7 +23,7 @@ from bus_schema.planner import EffectGoal, OffsetGoal
 from core.vocabulary import PAIRS
 from services.common.client import Client
 from services.common.node import Node
-from services.language import grammar, lexicon, views
+from services.language import grammar, lexicon, spelling, views
 from services.language.answer import Answerer, Refusal, Seen
 from services.language.terms import TELL
 
@@ -201,16 +201,20 @@ class Language:
 
     def handle_ask(self, req: msg.Ask) -> msg.AskReply:
         try:
-            meanings = grammar.parse(req.text)
+            meanings, reading = grammar.understand(req.text)
         except grammar.UnknownWords as exc:
             known = lexicon.vocabulary()
+            nearest = {w: spelling.nearest_known(w) for w in exc.words[:10]}
+            near = "; ".join(f"{w!r}: {' or '.join(ws)}?" for w, ws in nearest.items())
             text = (
                 f"I do not know the word{'s' if len(exc.words) > 1 else ''} "
-                f"{', '.join(repr(w) for w in exc.words)}. I know the nouns "
-                f"{', '.join(known['nouns'])}; the adjectives {', '.join(known['adjectives'])}; "
-                f"the verbs {', '.join(known['verbs'])}."
+                f"{', '.join(repr(w[:40]) for w in exc.words[:10])} (nearest I know: {near}). "
+                f"I know the nouns {', '.join(known['nouns'])}; the adjectives "
+                f"{', '.join(known['adjectives'])}; the verbs {', '.join(known['verbs'])}."
             )
-            return msg.AskReply(answer=text, status="unknown_words", unknown=exc.words)
+            return msg.AskReply(
+                answer=text, status="unknown_words", unknown=exc.words, nearest=nearest
+            )
         except grammar.NotUnderstood as exc:
             return msg.AskReply(
                 answer=f"{exc}. Ask me, say, 'what is object 1?' or 'push the ball left'.",
@@ -218,9 +222,13 @@ class Language:
             )
         last: list[Seen] = []
         answer, status, clauses = self.answerer.ask(meanings, self._scene_seen(last))
+        if reading.corrected:
+            read_as = ", ".join(f"{w!r} as {c!r}" for w, c in reading.corrected.items())
+            answer = f"(I read {read_as}.) {answer}"
         return msg.AskReply(
             answer=answer,
             status=status,
+            corrected=reading.corrected,
             objects=self.named(last),
             clauses=[
                 msg.Clause(kind=m.kind, status=st, meaning=m, answer=text)

@@ -215,6 +215,11 @@ def test_unknown_words_ambiguity_and_bad_references(stack):
     unknown = ask(stack, "push the purple box")
     assert unknown["status"] == "unknown_words" and unknown["unknown"] == ["purple"]
     assert "cylinder" in unknown["answer"]  # the known words are listed
+    near = unknown["nearest"]["purple"]  # and the nearest of them named back
+    assert near and all(w in unknown["answer"] for w in near), unknown
+    typo = ask(stack, "what is objcet 1")  # a misspelling read as the known word, said so
+    assert typo["status"] == "ok" and typo["corrected"] == {"objcet": "object"}, typo
+    assert typo["answer"].startswith("(I read 'objcet' as 'object'.)"), typo
     assert ask(stack, "box the push")["status"] == "not_understood"
     table(stack, ("box-cube", -0.30, -0.10), ("box-cube", -0.30, 0.10))  # two alike
     nouns = [

@@ -65,22 +65,36 @@ def test_every_label_is_the_contracts_or_a_named_proposal():
                 msgspec.convert(clause, Meaning)  # the contract takes it: the words on its lists
 
 
+def _gives(*clauses):
+    return lambda _text: list(clauses)
+
+
+def _raises(exc):
+    def parse(_text):
+        raise exc
+
+    return parse
+
+
 @pytest.mark.parametrize(
-    ("text", "outcome"),
+    ("text", "parse", "outcome"),
     [
-        ("push the ball left", "right"),  # the grammar gives the label
-        ("what is the shortest object?", "wrong_meaning"),  # what_is, labelled which_most
-        ("shove the box left", "missed"),  # an unknown word where a meaning is labelled
-        ("asdf qwerty", "refused_right"),
-        ("what is object -1", "accepted"),  # a meaning where a refusal is labelled
+        ("push the ball left", parse, "right"),  # the grammar gives the label
+        ("push the ball left", _gives(Meaning(kind="act", behavior="push-left")), "wrong_meaning"),
+        ("push the ball left", _raises(corpus.UnknownWords(["push"])), "missed"),
+        ("asdf qwerty", parse, "refused_right"),
+        ("asdf qwerty", _raises(corpus.NotUnderstood("no")), "refused_wrong"),
+        ("asdf qwerty", _gives(Meaning(kind="odd_one_out")), "accepted"),
+        ("grasp the ball with the cylinder", parse, "refused_right"),  # parsed: the answer refuses
     ],
 )
-def test_the_grammar_is_scored_against_the_labels(text, outcome):
+def test_a_parse_is_scored_against_the_labels(text, parse, outcome):
     sentence = next(s for s in BOOK.sentences if s.text == text)
     assert corpus.score(sentence, parse).outcome == outcome
 
 
 def test_a_parser_that_gives_every_label_scores_everything_right():
+    """Every sentence whose label the contract can say (a proposal's cannot be parsed yet)."""
     by_text = {s.text: s for s in BOOK.sentences}
 
     def oracle(text):
@@ -89,9 +103,11 @@ def test_a_parser_that_gives_every_label_scores_everything_right():
             raise corpus.NotUnderstood(s.expect.why)
         if s.expect.refuse == "unknown_words":
             raise corpus.UnknownWords(s.expect.unknown)
-        return s.expect.clauses or [{"kind": "act"}]
+        return [corpus.meaning_of(label) for label in s.expect.clauses] or [Meaning(kind="act")]
 
-    scored = [corpus.score(s, oracle) for s in BOOK.sentences]
+    sayable = [s for s in BOOK.sentences if all(corpus.meaning_of(c) for c in s.expect.clauses)]
+    assert 150 < len(sayable) < len(BOOK.sentences)  # the proposals are left out
+    scored = [corpus.score(s, oracle) for s in sayable]
     assert all(s.ok for s in scored)
     counts = corpus.tally(scored)
-    assert sum(counts[(h, "all")].total() for h in ("dev", "held_out")) == len(BOOK.sentences)
+    assert sum(counts[(h, "all")].total() for h in ("dev", "held_out")) == len(sayable)

@@ -237,9 +237,11 @@ def test_how_a_behavior_would_move_an_object():
     assert grab.behavior == "grasp"  # parsed; the answer says grasps are not moves
     with pytest.raises(grammar.NotUnderstood, match="one object at a time"):
         grammar.parse("how will object 1 move if i push object 2 left")
+    (rolls,) = grammar.parse("how fast will the ball roll if i push it")  # issue 43's corpus
+    assert rolls == grammar.Meaning("how_moves", ref=grammar.Ref(noun="ball"), behavior="push")
     with pytest.raises(grammar.UnknownWords) as exc:
-        grammar.parse("how fast will the ball roll if i push it")
-    assert exc.value.words == ["fast", "roll"]
+        grammar.parse("how will the ball wobble if i push it")
+    assert exc.value.words == ["wobble"]
 
 
 def test_an_instrument_goes_with_a_push_a_move_and_a_question():

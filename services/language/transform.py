@@ -1,0 +1,237 @@
+"""The grammar's parse tree -> the contract's ``Meaning`` objects (lark's ``Transformer``):
+references, directions and amounts, instruments, and each form's clause
+(``services.language.grammar`` holds the forms)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+from lark import Token, Transformer
+
+from services.language.lexicon import (
+    ADJECTIVES,
+    AMOUNTS,
+    COMPARATIVE,
+    DIRECTIONS,
+    EFFECT_GOALS,
+    GRADED,
+    MIRROR,
+    OUTCOMES,
+    PLURALS,
+)
+from services.language.meaning import Meaning, NotUnderstood, Ref, ref_words
+
+
+@dataclasses.dataclass(frozen=True)
+class _Dir:
+    """A direction in the robot's frame and how far ("a bit": 0.5 of a step) while parsed."""
+
+    way: str
+    amount: float = 1.0
+
+
+@dataclasses.dataclass(frozen=True)
+class _Kind:
+    """A grasp's kind said after its object ("from the top", "from the side")."""
+
+    kind: str
+
+
+@dataclasses.dataclass(frozen=True)
+class _Tool:
+    """The instrument of a clause while it is parsed ("with the thin cylinder")."""
+
+    ref: Ref
+
+
+class ToMeaning(Transformer):
+    """A parse tree -> the clauses it means (a list of ``Meaning``)."""
+
+    def ref_number(self, items):
+        return Ref(number=int(items[0]))
+
+    def ref_it(self, _):
+        return Ref(it=True)
+
+    def ref_description(self, items):
+        last = items[-1]
+        head = last.type in ("NOUN", "GENERIC")
+        noun = str(last) if last.type == "NOUN" else ""  # "the tall one": any noun
+        modifiers = items[:-1] if head else items
+        plain = tuple(str(t) for t in modifiers if t.type == "ADJ")
+        graded = [GRADED[str(t)] for t in modifiers if t.type == "GRADEDW"]
+        if len(graded) > 1:
+            raise NotUnderstood("one comparative or superlative at a time, please")
+        return Ref(noun=noun, adjectives=plain, most=graded[0] if graded else "")
+
+    def odd_one_out(self, _):
+        return Meaning(kind="odd_one_out")
+
+    def which_most(self, items):
+        graded = next(t for t in items if t.type == "GRADEDW")
+        nouns = [str(t) for t in items if t.type == "NOUN"]
+        return Meaning(
+            kind="which_most", adjective=GRADED[str(graded)], noun=nouns[0] if nouns else ""
+        )
+
+    def effect(self, items):
+        ref = next(i for i in items if isinstance(i, Ref))
+        done = next((i for i in items if isinstance(i, str) and i in EFFECT_GOALS), "knocked")
+        return Meaning(kind="effect", ref=ref, effect=done)
+
+    def happening(self, items):  # an effect that is no move in a direction (OUTCOMES)
+        words = tuple(str(t) for t in items)
+        if OUTCOMES.get(words) not in EFFECT_GOALS:
+            raise NotUnderstood(f"I do not know the effect {' '.join(words)!r}")
+        return OUTCOMES[words]
+
+    @staticmethod
+    def _tool(items) -> Ref | None:
+        return next((i.ref for i in items if isinstance(i, _Tool)), None)
+
+    def tool(self, items):
+        return _Tool(items[0])
+
+    def push(self, items):
+        ref = items[1]
+        way = next((i for i in items if isinstance(i, _Dir)), _Dir(""))
+        if way.amount != 1.0:  # "push the ball far left": as far as that, in steps
+            return ("moving", ref, (way.way,), (way.amount,), self._tool(items))
+        behavior = {"left": "push-left", "right": "push-right", "forward": "push-forward",
+                    "back": "pull", "": "push"}[way.way]  # fmt: skip
+        return ("action", behavior, ref, self._tool(items))
+
+    def pull(self, items):
+        way = next((i for i in items if isinstance(i, str) and not isinstance(i, Token)), "back")
+        if way != "back":  # "pull the cup towards you" says what a pull does anyway
+            raise NotUnderstood(f"a pull brings an object towards me: to move it {way}, push it")
+        return ("action", "pull", items[1], self._tool(items))
+
+    def from_side(self, items):  # "from the top" / "from above" / "from the side"
+        return _Kind("top" if items[-1].type == "ABOVE" else str(items[-1]))
+
+    def grasp(self, items):
+        kinds = [str(i) for i in items if isinstance(i, Token) and i.type == "GRASP_KIND"]
+        kinds += [i.kind for i in items if isinstance(i, _Kind)]
+        if len(set(kinds)) > 1:
+            raise NotUnderstood("a grasp is from the top or from the side, not both")
+        ref = next(i for i in items if isinstance(i, Ref))
+        return ("action", f"{kinds[0]}-grasp" if kinds else "grasp", ref, self._tool(items))
+
+    def dir_word(self, items):
+        return DIRECTIONS[str(items[0])]
+
+    def dir_mine(self, items):  # the person's own frame: they face the robot
+        return MIRROR[DIRECTIONS[str(items[0])]]
+
+    def dir(self, items):
+        way = next(i for i in items if isinstance(i, str) and not isinstance(i, Token))
+        amounts = [AMOUNTS[str(t)] for t in items if isinstance(t, Token)]
+        if len(amounts) > 1:
+            raise NotUnderstood("one amount per direction, please ('a bit left')")
+        return _Dir(way, amounts[0] if amounts else 1.0)
+
+    def dir_back(self, _):  # towards the robot: what a pull does
+        return "back"
+
+    def dir_away(self, _):  # away from the robot
+        return "forward"
+
+    def dirs(self, items):
+        return tuple(items)
+
+    @staticmethod
+    def _no_amount(action, what: str) -> None:
+        if action[0] == "moving":
+            raise NotUnderstood(
+                f"{what} takes no amount (a push has one strength): ask without 'a bit'"
+            )
+
+    def outcome(self, items):
+        words = tuple(DIRECTIONS.get(str(t), str(t)) for t in items)
+        words = tuple("move" if w == "moves" else w for w in words)
+        if words not in OUTCOMES:
+            raise NotUnderstood(f"I do not know the effect {' '.join(words)!r}")
+        return OUTCOMES[words]
+
+    def what_is(self, items):
+        return Meaning(kind="what_is", ref=items[0])
+
+    def compare(self, items):
+        first, word, second = (
+            i for i in items if isinstance(i, Ref) or getattr(i, "type", "") == "GRADEDW"
+        )
+        if str(word).endswith("est"):
+            raise NotUnderstood(
+                f"'{word} than' is not English: say '{COMPARATIVE[GRADED[str(word)]]} than'"
+            )
+        return Meaning(kind="compare", ref=first, adjective=GRADED[str(word)], other=second)
+
+    def is_adj(self, items):
+        return Meaning(kind="is_adj", ref=items[0], adjective=str(items[1]))
+
+    def which(self, items):
+        word = str(items[0])
+        if word in ADJECTIVES:
+            return Meaning(kind="which", adjective=word)
+        return Meaning(kind="which", noun=PLURALS.get(word, word))
+
+    def what_happens_if(self, items):  # "would the cup fall over if you pushed it"
+        named, action = items[0], items[-1]
+        self._no_amount(action, "'what happens if'")
+        _, behavior, ref, tool = action
+        if not ref.it and ref != named:
+            raise NotUnderstood(f"one object at a time, please: say 'it' for {ref_words(named)}")
+        return Meaning(kind="what_happens", ref=named, behavior=behavior, tool=tool)
+
+    def compare_or(self, items):  # "which is taller, the box or the cup"
+        word, first, second = items
+        return self.compare([first, word, second])
+
+    def bring(self, items):  # "bring the ball closer": what a pull does
+        return Meaning(kind="effect", ref=items[0], effect="pulled")
+
+    def what_happens(self, items):
+        self._no_amount(items[0], "'what happens if'")
+        _, behavior, ref, tool = items[0]
+        return Meaning(kind="what_happens", ref=ref, behavior=behavior, tool=tool)
+
+    def how_moves(self, items):
+        self._no_amount(items[-1], "'how will it move'")
+        named, (_, behavior, ref, tool) = items[0], items[-1]
+        if tool is not None:
+            raise NotUnderstood(
+                "how a tool push moves an object is not learned: ask without the tool"
+            )
+        if not ref.it and ref != named:
+            raise NotUnderstood(
+                f"one object at a time, please: 'how will {ref_words(named)} move if I "
+                f"{behavior.split('-')[0]} it'"
+            )
+        return Meaning(kind="how_moves", ref=named, behavior=behavior)
+
+    def what_can(self, items):
+        if isinstance(items[0], Token):  # "to grasp the cup"
+            return Meaning(kind="what_can", ref=items[1], effect="grasped")
+        return Meaning(kind="what_can", ref=items[0], effect=items[1])
+
+    def act(self, items):
+        if items[0][0] == "moving":
+            _, ref, ways, amounts, tool = items[0]
+            return Meaning(kind="move", ref=ref, directions=ways, amounts=amounts, tool=tool)
+        _, behavior, ref, tool = items[0]
+        return Meaning(kind="act", ref=ref, behavior=behavior, tool=tool)
+
+    def move(self, items):
+        ways = items[1]
+        amounts = tuple(w.amount for w in ways)
+        return Meaning(
+            kind="move",
+            ref=items[0],
+            directions=tuple(w.way for w in ways),
+            amounts=() if all(a == 1.0 for a in amounts) else amounts,
+            tool=self._tool(items),
+        )
+
+    def start(self, items):
+        return list(items)
