@@ -29,26 +29,37 @@ CONGESTION = {"block": zenoh.CongestionControl.BLOCK, "drop": zenoh.CongestionCo
 #: this, at the same latency (2026-12-18; 39 MB with shared memory off, at 4.5x the latency
 #: and twice the CPU per frame). Frames are at most 1.5 MB.
 SHM_POOL_BYTES = 4 * 1024 * 1024
+#: Zenoh's shared memory for the services' sessions: off unless ``AFFORD_SHM=1``. With it on,
+#: a thesis-size collection (2,478 interactions, ``bench_soak.py``) left each perception's
+#: C heap 10-12 MB larger after 2,478 than after 250 (Python's heap flat under tracemalloc)
+#: and the router's resident size at 95 MiB; with it off, perceptions +2-4 MB and the router
+#: 38 MiB. Alone, 12,000 gets of a 600 kB reply grew a session's live C heap by 10.5 MB
+#: with it (levelling off after about 5,000) and by 0.7 MB without (2026-12-24).
+SHM_ENV = "AFFORD_SHM"
 
 
-def base_config(shm: bool = True) -> zenoh.Config:
+def shm_wanted() -> bool:
+    """Whether the services' sessions use shared memory (``AFFORD_SHM=1``; default off)."""
+    return os.environ.get(SHM_ENV, "0").strip() == "1"
+
+
+def base_config(shm: bool | None = None) -> zenoh.Config:
     """The Zenoh config every session starts from: the JSON5 file named by
     ``AFFORD_ZENOH_CONFIG`` (TLS, access control, anything Zenoh takes), else Zenoh's
     defaults; with ``AFFORD_ZENOH_USER`` / ``AFFORD_ZENOH_PASSWORD``, the credentials this
     process authenticates with (a router checks them against its dictionary file).
-    ``shm=False``: no shared memory, for a short-lived session (a command): a receiver
-    keeps a sender's pool mapped after the sender has gone, so each command that sent
-    through the router left up to the pool's 4 MiB resident in the router and in the
-    services it spoke to (measured: RssShmem +3-4 MiB per `afford collect` in both the
-    router and the affordance service, 2026-12-18); the services' own long-lived
-    sessions, which pass the frames, keep it."""
+    ``shm``: shared memory for large messages (None: ``shm_wanted()``, off by default; see
+    ``SHM_ENV``). A command's short-lived session never takes it: a receiver keeps a
+    sender's pool mapped after the sender has gone, so each command that sent through the
+    router left up to the pool's 4 MiB resident in the router and in the services it spoke
+    to (measured: RssShmem +3-4 MiB per `afford collect` in both, 2026-12-18)."""
     path = os.environ.get("AFFORD_ZENOH_CONFIG", "")
     conf = zenoh.Config.from_file(path) if path else zenoh.Config()
     if not path:
         conf.insert_json5(
             "transport/shared_memory/transport_optimization/pool_size", str(SHM_POOL_BYTES)
         )
-    if not shm:
+    if not (shm_wanted() if shm is None else shm):
         conf.insert_json5("transport/shared_memory/enabled", "false")
     user = os.environ.get("AFFORD_ZENOH_USER", "")
     if user:
@@ -58,7 +69,7 @@ def base_config(shm: bool = True) -> zenoh.Config:
     return conf
 
 
-def client_config(router: str, shm: bool = True) -> zenoh.Config:
+def client_config(router: str, shm: bool | None = None) -> zenoh.Config:
     """Client-mode config that connects to ``router`` only (multicast scouting off);
     ``shm``: as ``base_config``'s."""
     conf = base_config(shm)
@@ -77,7 +88,7 @@ def router_config(listen: list[str]) -> zenoh.Config:
     return conf
 
 
-def open_session(router: str, attempts: int = 0, shm: bool = True) -> zenoh.Session:
+def open_session(router: str, attempts: int = 0, shm: bool | None = None) -> zenoh.Session:
     """Open a client session to ``router``; retry every 0.5 s up to ``attempts`` extra times.
     ``shm=False`` for a command's short-lived session (``base_config``).
 
