@@ -44,7 +44,8 @@ def call_raw(session: zenoh.Session, key: str, payload: bytes, timeout: float = 
         why = f"no service answered on {key} within {timeout:g} s"
     elif took > QUERY_SETTLE:  # a queryable took the query, then its session ended
         why = f"the service answering {key} went away after {took:.1f} s (stopped or crashed)"
-    else:  # Zenoh ends a query that no queryable matches at once
+    else:  # Zenoh ends a query that no queryable matches at once (and one whose service
+        # went away within QUERY_SETTLE of the query: not served then either)
         why = f"no service serves {key} (is it up? `afford status`)"
     raise RpcError(Error(code="unavailable", message=why), key)
 

@@ -45,6 +45,7 @@ def test_a_service_killed_mid_op_gives_its_caller_a_clear_error_at_once(bus, sta
     result: dict = {}
 
     def long_op() -> None:
+        result["sent"] = time.monotonic()
         try:
             call(bus, "icub/sim/rpc", {"op": "placements", "seed": 4, "total": 60}, timeout=120)
         except RpcError as exc:
@@ -57,6 +58,10 @@ def test_a_service_killed_mid_op_gives_its_caller_a_clear_error_at_once(bus, sta
     while "placements: computing" not in sim.text():
         assert time.monotonic() < deadline, sim.report()
         time.sleep(0.05)
+    # a query that ends empty within QUERY_SETTLE of its start reads as "no service serves"
+    # (true then too): the op here has run longer than that, as a long op has (seen 2 in 50
+    # beside two CPU hogs, killed 20-40 ms after the query was sent)
+    time.sleep(max(0.0, result["sent"] + 0.3 - time.monotonic()))
     killed = time.monotonic()
     sim.popen.kill()
     sim.popen.wait(30)  # reaped: the stop at teardown must not find it still exiting
