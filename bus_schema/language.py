@@ -45,8 +45,9 @@ class Meaning(Reply):
     more ``adjective`` than ``other``), odd_one_out (the object that does not belong),
     what_happens, how_moves (the manner of the move ``behavior`` would make), what_can,
     act, move (``directions``, each step's multiple in ``amounts``: "a bit" 0.5), effect
-    (make ``ref`` show ``effect``). ``tool``: act, move, what_happens: the object held
-    to push with."""
+    (make ``ref`` show ``effect``), cancel ("don't push the ball": what is not to be done,
+    ``ref``, ``behavior`` or ``effect`` where said; nothing moves), social (a greeting or
+    thanks). ``tool``: act, move, what_happens: the object held to push with."""
 
     kind: Kind
     ref: Ref | None = None

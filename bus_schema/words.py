@@ -29,7 +29,7 @@ ADVERBS = tuple(w for p in motion.PAIRS for w in motion.WORDS[p])
 #: Every kind of clause the language's grammar gives (``language.Meaning.kind``).
 KINDS = (
     "what_is", "is_adj", "which", "which_most", "compare", "odd_one_out", "what_happens",
-    "how_moves", "what_can", "act", "move", "effect",
+    "how_moves", "what_can", "act", "move", "effect", "cancel", "social",
 )  # fmt: skip
 
 Behavior = Literal[BEHAVIORS]

@@ -19,7 +19,7 @@ import numpy as np
 
 from bus_schema.sim import EFFECTS
 from core.vocabulary import PAIR_OF, PAIRS
-from services.language import grammar, manner, odd
+from services.language import grammar, manner, odd, talk
 from services.language.actions import Actions, tool_behaviors, tool_phrase
 from services.language.lexicon import COMPARATIVE, SUPERLATIVE
 from services.language.resolve import Resolver
@@ -251,19 +251,26 @@ class Answerer(Actions, Resolver):
         return odd.explain(best.sentence_start(), verdict.reasons[verdict.odd], EFFECT_WORDS)
 
     def ask(
-        self, meanings: list[grammar.Meaning], scene: Callable[[], list[Seen]]
+        self, meanings: list[grammar.Meaning], scene: Callable[[], list[Seen]], said: str = ""
     ) -> tuple[str, str, list[tuple[grammar.Meaning, str, str]]]:
         """Answer each clause in turn over the table ``scene()`` returns (looked at again
-        after an act or a move); stops at the first clause that is refused or needs an
-        answer first. Returns the answer, its status and (meaning, status, text) per clause."""
-        try:
-            table = scene()
-        except Refusal as exc:  # the table cannot be seen or named (nothing learned yet)
-            return str(exc), "refused", []
+        after an act or a move; not at all when every clause is one of ``talk.KINDS``);
+        stops at the first clause that is refused or needs an answer first. ``said``: the
+        sentence as read. Returns the answer, its status and (meaning, status, text) per
+        clause."""
+        table: list[Seen] = []
+        if any(m.kind not in talk.KINDS for m in meanings):
+            try:
+                table = scene()
+            except Refusal as exc:  # the table cannot be seen or named (nothing learned yet)
+                return str(exc), "refused", []
         answers, clauses, status = [], [], "ok"
         for meaning in meanings:
             try:
-                text, clause_status = self.answer(meaning, table), "ok"
+                if meaning.kind in talk.KINDS:
+                    text, clause_status = talk.answer(meaning, said), "ok"
+                else:
+                    text, clause_status = self.answer(meaning, table), "ok"
             except Clarify as exc:
                 text, clause_status = str(exc), "ambiguous"
             except Refusal as exc:

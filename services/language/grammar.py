@@ -87,7 +87,7 @@ def _alternatives(words) -> str:
 GRAMMAR = rf"""
 start: clause (_then clause)*
 ?clause: what_is | is_adj | compare | which | which_most | odd_one_out | what_happens
-       | how_moves | what_can | act | move | effect
+       | how_moves | what_can | act | move | effect | cancel | social
 
 what_is: _what ("is" | "are") ref
        | "whats" ref
@@ -128,6 +128,12 @@ effect: _ask? "make" ref happening "please"?
       | _ask? ("knock" | "tip") "over" ref "please"? -> effect
       | _ask? "bring" ref ("closer" ("to" "you")? | ("towards" | "toward") "you") "please"? -> bring
 happening: HAPPENWORD+
+cancel: _neg (action | effect | "do" ("that" | "it"))
+      | "stop" ("it" | "that" | "moving")? | "never" "mind" | "forget" ("it" | "that")
+      | "cancel" ("that" | "it")? | "no" ("dont" | "wait")? | "hold" "on" | "wait"
+      | "leave" ref "alone"
+_neg: "please"? "actually"? ("dont" | "do" "not" | "never")
+social: ("hello" | "hi" "there"? | "thank" "you" | "thanks" | "good" "job") "done"?
 
 _what: "what"
 _odd: "odd" ("one" | "object" | "thing") "out"

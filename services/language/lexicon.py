@@ -68,7 +68,9 @@ FORM_WORDS = ("odd", "out", "does", "doesnt", "belong", "than", "with", "using",
               "should", "needs", "further", "bring", "want", "need", "like", "lets", "ahead",
               "try", "mind", "about", "wonder", "know", "same", "this", "above", "pushing",
               "pulling", "grasping", "grabbing", "take", "takes", "took", "taking", "picking",
-              "all")  # fmt: skip
+              "all", "dont", "stop", "moving", "never", "forget", "cancel", "no", "hold",
+              "wait", "leave", "alone", "actually", "hello", "hi", "thank", "thanks", "good",
+              "job", "done")  # fmt: skip
 KNOWN = (
     set(NOUNS) | set(PLURALS) | set(ADJECTIVES) | set(GRADED) | set(DIRECTIONS) | set(FILLER)
     | set(FORM_WORDS) | {"happens"}
@@ -78,7 +80,7 @@ EFFECT_GOALS = ("knocked", "disappeared", "grasped", "pulled")  # what "make X .
 
 def normalise(text: str) -> str:
     text = text.lower().replace("-", " ").replace("\u2019", "'").replace("what's", "whats")
-    text = text.replace("doesn't", "doesnt")
+    text = text.replace("doesn't", "doesnt").replace("don't", "dont")
     text = re.sub(r"\bi'd\b", "i would", text)
     text = re.sub(r"\blet's\b", "lets", text)
     text = re.sub(r"[?!.,;:]", " ", text)

@@ -221,7 +221,7 @@ class Language:
                 status="not_understood",
             )
         last: list[Seen] = []
-        answer, status, clauses = self.answerer.ask(meanings, self._scene_seen(last))
+        answer, status, clauses = self.answerer.ask(meanings, self._scene_seen(last), reading.text)
         if reading.corrected:
             read_as = ", ".join(f"{w!r} as {c!r}" for w, c in reading.corrected.items())
             answer = f"(I read {read_as}.) {answer}"

@@ -188,6 +188,21 @@ class ToMeaning(Transformer):
         word, first, second = items
         return self.compare([first, word, second])
 
+    def cancel(self, items):  # what is not to be done, as said (nothing moves)
+        said = next((i for i in items if isinstance(i, tuple | Meaning | Ref)), None)
+        if isinstance(said, Ref):  # "leave the ball alone"
+            return Meaning(kind="cancel", ref=said)
+        if isinstance(said, Meaning):  # "don't knock over the cup"
+            return Meaning(kind="cancel", ref=said.ref, effect=said.effect)
+        if isinstance(said, tuple) and said[0] == "action":
+            return Meaning(kind="cancel", ref=said[2], behavior=said[1])
+        if isinstance(said, tuple):  # "don't push the ball a bit left": a move not to make
+            return Meaning(kind="cancel", ref=said[1])
+        return Meaning(kind="cancel")
+
+    def social(self, _):
+        return Meaning(kind="social")
+
     def bring(self, items):  # "bring the ball closer": what a pull does
         return Meaning(kind="effect", ref=items[0], effect="pulled")
 

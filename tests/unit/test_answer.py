@@ -407,3 +407,40 @@ def test_an_object_not_named_yet_goes_out_with_no_noun_as_the_contract_types_it(
         assert msgspec.convert(wire, Named).noun == seen.said_noun()
     with pytest.raises(msgspec.ValidationError, match="noun"):
         msgspec.convert({"id": 1, "noun": "thing", "confidence": 0.0}, Named)
+
+
+def _unseeable():
+    raise Refusal("nothing learned yet")
+
+
+@pytest.mark.parametrize(
+    ("text", "said"),
+    [
+        ("don't push the ball", "All right: I will not push the ball."),
+        ("do not push object 2 left", "All right: I will not push object 2 left."),
+        (
+            "please don't knock over the tall box",
+            "All right: I will not make the tall box fall over.",
+        ),
+        ("leave the cup alone", "All right: I will leave the cup alone."),
+        ("stop", "All right: I will not move anything."),
+        ("never mind", "All right: I will not move anything."),
+        ("hello", "Hello! Ask me about the objects"),
+        ("thank you", "You are welcome."),
+    ],
+)
+def test_a_cancellation_or_a_greeting_is_acknowledged_without_the_table_and_nothing_moves(
+    text, said
+):
+    robot = FakeRobot()
+    (meaning,), reading = grammar.understand(text)
+    answer, status, clauses = Answerer(robot).ask([meaning], _unseeable, reading.text)
+    assert status == "ok" and answer.startswith(said), answer  # the table was not needed
+    assert robot.done == [] and robot.moves == []
+
+
+def test_a_cancellation_beside_a_question_still_looks_at_the_table():
+    robot = FakeRobot()
+    answer, status, _ = ask(Answerer(robot), "don't push it then what is object 1")
+    assert status == "ok" and answer.endswith("(box 90 %, short 80 %)."), answer
+    assert robot.done == []

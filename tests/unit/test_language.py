@@ -329,16 +329,20 @@ ONE_OF_EACH = {
     "act": "push object 1 left",
     "move": "move object 1 to the left",
     "effect": "make object 1 come closer",
+    "cancel": "don't push object 1",
+    "social": "hello",
 }
 
 
 def test_every_kind_of_clause_has_one_answer_and_a_form():
     """The answerer's dispatch tables cover the grammar's kinds exactly, once each, and
     each kind is what some sentence of the grammar means."""
+    from services.language import talk
     from services.language.answer import OBJECT_ANSWERS, SCENE_ANSWERS
 
-    assert not set(SCENE_ANSWERS) & set(OBJECT_ANSWERS)
-    assert sorted({*SCENE_ANSWERS, *OBJECT_ANSWERS}) == sorted(grammar.KINDS)
+    tables = (set(SCENE_ANSWERS), set(OBJECT_ANSWERS), set(talk.KINDS))
+    assert sum(len(t) for t in tables) == len(set().union(*tables))  # each kind once
+    assert sorted(set().union(*tables)) == sorted(grammar.KINDS)
     assert sorted(ONE_OF_EACH) == sorted(grammar.KINDS)
     for kind, text in ONE_OF_EACH.items():
         assert [m.kind for m in grammar.parse(text)] == [kind], text
