@@ -30,13 +30,15 @@ AskStatus = Literal["ok", "unknown_words", "not_understood", "ambiguous", "refus
 class Ref(Reply):
     """Which object a clause is about: by ``number`` (the simulator's id), ``it`` (the one
     last talked about), or by description (``noun``, ``adjectives``, and ``most``: "the
-    tallest box", the one most ``most`` of those described)."""
+    tallest box", the one most ``most`` of those described); ``all``: every object seen
+    ("describe all the objects")."""
 
     number: int | None = None
     it: bool = False
     noun: Noun | NoWord = ""
     adjectives: tuple[Adjective, ...] = ()
     most: Adjective | NoWord = ""
+    all: bool = False
 
 
 class Meaning(Reply):
@@ -47,7 +49,8 @@ class Meaning(Reply):
     act, move (``directions``, each step's multiple in ``amounts``: "a bit" 0.5), effect
     (make ``ref`` show ``effect``), cancel ("don't push the ball": what is not to be done,
     ``ref``, ``behavior`` or ``effect`` where said; nothing moves), social (a greeting or
-    thanks). ``tool``: act, move, what_happens: the object held to push with."""
+    thanks), describe (``ref`` in general: its words and what each behavior would do; or
+    every object seen). ``tool``: act, move, what_happens: the object held to push with."""
 
     kind: Kind
     ref: Ref | None = None

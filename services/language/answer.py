@@ -94,6 +94,32 @@ class Answerer(Actions, Resolver):
             f"{'; ' + others if others else ''})."
         )
 
+    def _describe(self, meaning: grammar.Meaning, scene: list[Seen]) -> str:
+        """An object in general: its words, then what each behavior would most likely do
+        to it (the affordance predictions); ``ref.all``: every object seen, by its words."""
+        if meaning.ref is None or meaning.ref.all:
+            if not scene:
+                return "I see nothing on the table."
+            said = []
+            for s in scene:
+                try:
+                    said.append(s.description())
+                except Refusal:  # not seen clearly, no words for it yet
+                    said.append(f"object {s.id} (I cannot see it clearly)")
+            return f"I see {len(scene)} object{'s' if len(scene) > 1 else ''}: {', '.join(said)}."
+        seen = self.resolve(meaning.ref, scene)
+        text = self.what_is(seen)
+        try:
+            per = self.effects(seen)
+        except Refusal as exc:  # no prediction without a clear view: the words alone
+            return f"{text} {exc}"
+        expect = [
+            f"{b.replace('-', ' ')}: {EFFECT_WORDS[EFFECTS[int(np.argmax(per[b]))]]} "
+            f"({percent(float(np.max(per[b])))})"
+            for b in per
+        ]
+        return f"{text} What I expect each behavior to do to it: {'; '.join(expect)}."
+
     def _odd_one_out(self, meaning: grammar.Meaning, scene: list[Seen]) -> str:
         return self.odd_one_out(scene)
 
@@ -296,6 +322,7 @@ SCENE_ANSWERS: dict[str, Callable[[Answerer, grammar.Meaning, list[Seen]], str]]
     "which_most": Answerer._which_most,
     "odd_one_out": Answerer._odd_one_out,
     "compare": Answerer.compare,
+    "describe": Answerer._describe,
 }
 #: the answers about one object (and the one it is pushed with), by the meaning's kind
 OBJECT_ANSWERS: dict[str, Callable[[Answerer, grammar.Meaning, Seen, Seen | None], str]] = {

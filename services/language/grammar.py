@@ -87,7 +87,7 @@ def _alternatives(words) -> str:
 GRAMMAR = rf"""
 start: clause (_then clause)*
 ?clause: what_is | is_adj | compare | which | which_most | odd_one_out | what_happens
-       | how_moves | what_can | act | move | effect | cancel | social
+       | how_moves | what_can | act | move | effect | cancel | social | describe
 
 what_is: _what ("is" | "are") ref
        | "whats" ref
@@ -133,6 +133,17 @@ cancel: _neg (action | effect | "do" ("that" | "it"))
       | "cancel" ("that" | "it")? | "no" ("dont" | "wait")? | "hold" "on" | "wait"
       | "leave" ref "alone"
 _neg: "please"? "actually"? ("dont" | "do" "not" | "never")
+describe: "describe" (ref | _all) ("for" "me")? "please"?
+        | _ask? "tell" "me" ("more"? "about" | "everything" "about") (ref | _all)
+        | _what "can" "you" ("tell" "me" | "say") "about" ref
+        | _what "do" "you" ("know" "about" | "think" "of") ref
+        | (_what ("is" | "are") | "whats") ref "like"
+        | _what "does" ref "look" "like"
+        | ("say" "something" | "talk") "about" ref
+        | _what ("do" "you" "see" | ("is" | "objects" "are") _on_table)
+        | _what "objects" "can" "you" "see"
+_all: "all" "the" ("objects" | "things") | "the" ("objects" | "things") _on_table? | "everything"
+_on_table: "on" "the" "table"
 social: ("hello" | "hi" "there"? | "thank" "you" | "thanks" | "good" "job") "done"?
 
 _what: "what"

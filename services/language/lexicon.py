@@ -70,7 +70,8 @@ FORM_WORDS = ("odd", "out", "does", "doesnt", "belong", "than", "with", "using",
               "pulling", "grasping", "grabbing", "take", "takes", "took", "taking", "picking",
               "all", "dont", "stop", "moving", "never", "forget", "cancel", "no", "hold",
               "wait", "leave", "alone", "actually", "hello", "hi", "thank", "thanks", "good",
-              "job", "done")  # fmt: skip
+              "job", "done", "describe", "everything", "more", "say", "something", "think",
+              "look", "talk", "see", "table", "for")  # fmt: skip
 KNOWN = (
     set(NOUNS) | set(PLURALS) | set(ADJECTIVES) | set(GRADED) | set(DIRECTIONS) | set(FILLER)
     | set(FORM_WORDS) | {"happens"}

@@ -200,6 +200,10 @@ class ToMeaning(Transformer):
             return Meaning(kind="cancel", ref=said[1])
         return Meaning(kind="cancel")
 
+    def describe(self, items):  # an object in general, or (no reference) every one seen
+        ref = next((i for i in items if isinstance(i, Ref)), None)
+        return Meaning(kind="describe", ref=ref if ref is not None else Ref(all=True))
+
     def social(self, _):
         return Meaning(kind="social")
 

@@ -444,3 +444,15 @@ def test_a_cancellation_beside_a_question_still_looks_at_the_table():
     answer, status, _ = ask(Answerer(robot), "don't push it then what is object 1")
     assert status == "ok" and answer.endswith("(box 90 %, short 80 %)."), answer
     assert robot.done == []
+
+
+def test_an_object_described_in_general_and_every_object_seen():
+    robot = FakeRobot()
+    answer, status, _ = ask(Answerer(robot), "tell me about object 2")
+    assert status == "ok" and answer.startswith("Object 2 is a tall box"), answer
+    assert "push left: fall over (90 %)" in answer and "pull: not change (86 %)" in answer
+    answer, status, _ = ask(Answerer(robot), "what do you see?")
+    assert status == "ok" and answer.startswith("I see 3 objects: object 1 (a short box)"), answer
+    answer, status, _ = ask(Answerer(robot), "describe object 3")  # never seen: no guess
+    assert (answer, status) == ("I cannot see object 3 from here.", "refused")
+    assert robot.done == []

@@ -331,6 +331,7 @@ ONE_OF_EACH = {
     "effect": "make object 1 come closer",
     "cancel": "don't push object 1",
     "social": "hello",
+    "describe": "tell me about object 1",
 }
 
 
