@@ -50,7 +50,9 @@ class Meaning(Reply):
     (make ``ref`` show ``effect``), cancel ("don't push the ball": what is not to be done,
     ``ref``, ``behavior`` or ``effect`` where said; nothing moves), social (a greeting or
     thanks), describe (``ref`` in general: its words and what each behavior would do; or
-    every object seen). ``tool``: act, move, what_happens: the object held to push with."""
+    every object seen), can_do (whether ``behavior`` would do what it is for, or give
+    ``effect``, to ``ref`` or to each object in view; neither: what the robot can do).
+    ``tool``: act, move, what_happens: the object held to push with."""
 
     kind: Kind
     ref: Ref | None = None

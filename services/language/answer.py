@@ -19,7 +19,7 @@ import numpy as np
 
 from bus_schema.sim import EFFECTS
 from core.vocabulary import PAIR_OF, PAIRS
-from services.language import grammar, manner, odd, talk
+from services.language import able, grammar, manner, odd, talk
 from services.language.actions import Actions, tool_behaviors, tool_phrase
 from services.language.lexicon import COMPARATIVE, SUPERLATIVE
 from services.language.resolve import Resolver
@@ -119,6 +119,12 @@ class Answerer(Actions, Resolver):
             for b in per
         ]
         return f"{text} What I expect each behavior to do to it: {'; '.join(expect)}."
+
+    def _can_do(self, meaning: grammar.Meaning, scene: list[Seen]) -> str:
+        """What a behavior would do (``able``): to the object named, or to each in view."""
+        if meaning.ref is None:
+            return able.over_table(meaning, scene, self.effects)
+        return able.one(meaning, self.resolve(meaning.ref, scene), self.effects)
 
     def _odd_one_out(self, meaning: grammar.Meaning, scene: list[Seen]) -> str:
         return self.odd_one_out(scene)
@@ -323,6 +329,7 @@ SCENE_ANSWERS: dict[str, Callable[[Answerer, grammar.Meaning, list[Seen]], str]]
     "odd_one_out": Answerer._odd_one_out,
     "compare": Answerer.compare,
     "describe": Answerer._describe,
+    "can_do": Answerer._can_do,
 }
 #: the answers about one object (and the one it is pushed with), by the meaning's kind
 OBJECT_ANSWERS: dict[str, Callable[[Answerer, grammar.Meaning, Seen, Seen | None], str]] = {

@@ -88,23 +88,24 @@ GRAMMAR = rf"""
 start: clause (_then clause)*
 ?clause: what_is | is_adj | compare | which | which_most | odd_one_out | what_happens
        | how_moves | what_can | act | move | effect | cancel | social | describe
+       | can_do
 
 what_is: _what ("is" | "are") ref
        | "whats" ref
        | _ask? _tellme _what ref ("is" | "are")
        | _what ("kind" | "sort" | "type") "of" ("object" | "thing") ("is" | "are") ref
 is_adj: ("is" | "are") ref ADJ ("or" "not")?
-      | _ask? "tell" "me" ("if" | "whether") ref ("is" | "are") ADJ
+      | _ask? _tell ("if" | "whether") ref ("is" | "are") ADJ
       | ref ("is" | "are") ADJ
 compare: ("is" | "are") ref GRADEDW "than" ref
-       | _ask? "tell" "me" ("if" | "whether") ref ("is" | "are") GRADEDW "than" ref
+       | _ask? _tell ("if" | "whether") ref ("is" | "are") GRADEDW "than" ref
        | ("which" | "what") _one? ("is" | "are") GRADEDW ref "or" ref -> compare_or
 which: ("which" | "what") _set? ("are" | "is") ("the"? ADJ _set? | PLURAL)
      | "show" "me" ("all"? "the" (ADJ _set | PLURAL))
      | ("are" | "is") ("any" ("of" "them")? | "there" "any") (ADJ _set? | PLURAL)
-which_most: (_ask? "tell" "me")? ("which" | "what") (_one | NOUN)? "is" "the" GRADEDW _head?
+which_most: (_ask? _tell)? ("which" | "what") (_one | NOUN)? "is" "the" GRADEDW _head?
 _head: NOUN | GENERIC
-odd_one_out: (_ask? "tell" "me")? ("which" | "what") _one? "is" "the" _odd
+odd_one_out: (_ask? _tell)? ("which" | "what") _one? "is" "the" _odd
            | "whats" "the" _odd
            | ("which" | "what") _one? ("does" "not" | "doesnt") _fit
 what_happens: _tellme? _what _happens _if _subj action
@@ -121,6 +122,7 @@ _moves: "move" | "moves" | "roll" | "rolls" | "go"
 what_can: _what ("can" | "should" | "must") "i" "do" "to" ("make" ref outcome | GRASPV ref)
         | "how" ("can" | "do" | "should") "i" ("make" ref outcome | GRASPV ref)
 act: _ask? action "please"?
+   | "can" "you" action "please"
 move: _ask? ("move" ref dirs | "make" ref ("move" | "go") dirs) tool? "please"?
     | ref ("should" | "needs" "to" | "must") ("go" | "move" | "be" "further"?) dirs
 effect: _ask? "make" ref happening "please"?
@@ -134,7 +136,7 @@ cancel: _neg (action | effect | "do" ("that" | "it"))
       | "leave" ref "alone"
 _neg: "please"? "actually"? ("dont" | "do" "not" | "never")
 describe: "describe" (ref | _all) ("for" "me")? "please"?
-        | _ask? "tell" "me" ("more"? "about" | "everything" "about") (ref | _all)
+        | _ask? _tell ("more"? "about" | "everything" "about") (ref | _all)
         | _what "can" "you" ("tell" "me" | "say") "about" ref
         | _what "do" "you" ("know" "about" | "think" "of") ref
         | (_what ("is" | "are") | "whats") ref "like"
@@ -144,6 +146,19 @@ describe: "describe" (ref | _all) ("for" "me")? "please"?
         | _what "objects" "can" "you" "see"
 _all: "all" "the" ("objects" | "things") | "the" ("objects" | "things") _on_table? | "everything"
 _on_table: "on" "the" "table"
+can_do: ("can" "you" | "are" "you" "able" "to" | "is" "it" "possible" "to") action ("or" "not")?
+      | ("can" | "could") ref "be" _done
+      | _what ("can" | "could") "you" "do" "with" ref
+      | _what "are" "you" "able" "to" "do" ("with" ref)?
+      | _what "can" "you" "do"
+      | ("which" | "what") _who? ("can" | "could") "you" _bare
+      | ("which" | "what") _who? _aux outcome _if "you" _bare "them" dir?
+      | "is" "there" "anything" "you" "can" _bare
+      | "can" "anything" "here"? "be" _done
+_who: _set | "of" "them"
+_bare: PUSH dir? | PULL | GRASP_KIND? GRASPV | knock_over | "make" (happening | outcome)
+_done: PUSH dir? | PULL | GRASPV | knock_over
+knock_over: ("knock" | "knocked" | "tip") "over" | "topple"
 social: ("hello" | "hi" "there"? | "thank" "you" | "thanks" | "good" "job") "done"?
 
 _what: "what"
@@ -151,11 +166,12 @@ _odd: "odd" ("one" | "object" | "thing") "out"
 _set: "objects" | "ones" | "things" | "of" "the" ("objects" | "things")
 _one: "object" | "one" | "thing" | "of" "the" ("objects" | "things" | "ones")
 _subj: "i" | "you" | "we"
-_ask: "please" | ("can" | "could" | "would") "you" "please"?
+_ask: "please" | "can" "you" "please" | ("could" | "would") "you" "please"?
     | "you" ("should" | "could" | "can" | "must") | "i" ("want" | "need") "you" "to"
     | "i" "would" "like" "you" "to" | "lets" | "go" "ahead" "and" | "try" "to"?
     | "would" "you" "mind" | "how" "about"
-_tellme: "tell" "me" | "i" "wonder" | "i" "would" "like" "to" "know" | "do" "you" "know"
+_tell: ("can" "you")? "tell" "me"
+_tellme: _tell | "i" "wonder" | "i" "would" "like" "to" "know" | "do" "you" "know"
 _then: "then" | "and" "then" | "and" | "after" "that" | "and" "after" "that" | "next"
 
 action: PUSH ref dir? tool? -> push

@@ -71,7 +71,8 @@ FORM_WORDS = ("odd", "out", "does", "doesnt", "belong", "than", "with", "using",
               "all", "dont", "stop", "moving", "never", "forget", "cancel", "no", "hold",
               "wait", "leave", "alone", "actually", "hello", "hi", "thank", "thanks", "good",
               "job", "done", "describe", "everything", "more", "say", "something", "think",
-              "look", "talk", "see", "table", "for")  # fmt: skip
+              "look", "talk", "see", "table", "for", "able", "possible", "anything", "here",
+              "do")  # fmt: skip
 KNOWN = (
     set(NOUNS) | set(PLURALS) | set(ADJECTIVES) | set(GRADED) | set(DIRECTIONS) | set(FILLER)
     | set(FORM_WORDS) | {"happens"}

@@ -4,7 +4,7 @@ the ball", "stop", "never mind": acknowledged, nothing moves) and a greeting or 
 from __future__ import annotations
 
 from services.language.meaning import Meaning, ref_words
-from services.language.terms import EFFECT_WORDS
+from services.language.terms import EFFECT_WORDS, doing
 
 #: the kinds answered here: no look at the table, no object resolved
 KINDS = ("cancel", "social")
@@ -12,13 +12,6 @@ GREETING = (
     "Hello! Ask me about the objects on the table ('what is object 1?', 'which one is the "
     "tallest?') or tell me to push, pull or grasp one."
 )
-
-
-def _verb(behavior: str) -> str:
-    """A behavior as said after "I will not": "push left", "grasp from the top"."""
-    if behavior.endswith("-grasp"):
-        return f"grasp from the {behavior.split('-')[0]}"
-    return behavior.replace("-", " ")
 
 
 def answer(meaning: Meaning, text: str = "") -> str:
@@ -29,11 +22,7 @@ def answer(meaning: Meaning, text: str = "") -> str:
         return "You are welcome." if thanked else GREETING
     what = ref_words(meaning.ref) if meaning.ref is not None else "it"
     if meaning.behavior:
-        verb = _verb(meaning.behavior)
-        if " " in verb:  # "push left": the object goes between the verb and its way
-            head, tail = verb.split(" ", 1)
-            return f"All right: I will not {head} {what} {tail}."
-        return f"All right: I will not {verb} {what}."
+        return f"All right: I will not {doing(meaning.behavior, what)}."
     if meaning.effect:
         return f"All right: I will not make {what} {EFFECT_WORDS[meaning.effect]}."
     if meaning.ref is not None:

@@ -127,6 +127,15 @@ def degree(seen: Seen, adjective: str) -> float:
     return conf if label == adjective else 1.0 - conf
 
 
+def doing(behavior: str, what: str) -> str:
+    """A behavior done to ``what``, as said: "push object 2 left", "grasp it from the top",
+    "pull the ball"."""
+    if behavior.endswith("-grasp"):
+        return f"grasp {what} from the {behavior.split('-')[0]}"
+    head, _, tail = behavior.partition("-")
+    return f"{head} {what} {tail}".rstrip()
+
+
 def percent(p: float) -> str:
     return f"{100 * p:.0f} %"
 

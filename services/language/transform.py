@@ -204,6 +204,30 @@ class ToMeaning(Transformer):
         ref = next((i for i in items if isinstance(i, Ref)), None)
         return Meaning(kind="describe", ref=ref if ref is not None else Ref(all=True))
 
+    def can_do(self, items):  # what a behavior (or any) would do, to ref or to each in view
+        ref = next((i for i in items if isinstance(i, Ref)), None)
+        action = next((i for i in items if isinstance(i, tuple) and i[0] == "action"), None)
+        if action is not None:  # "can you push the box forward": ref and behavior
+            return Meaning(kind="can_do", ref=action[2], behavior=action[1])
+        said = [i for i in items if isinstance(i, str) and not isinstance(i, Token)]
+        effect = next((i for i in said if i in OUTCOMES.values()), "")
+        tokens = [i for i in items if isinstance(i, Token)]
+        behavior = ""
+        for kind in ("PUSH", "PULL", "GRASPV"):
+            if any(t.type == kind for t in tokens):
+                behavior = {"PUSH": "push", "PULL": "pull", "GRASPV": "grasp"}[kind]
+        way = next((i for i in items if isinstance(i, _Dir)), None)
+        if behavior == "push" and way is not None:
+            behavior = {"left": "push-left", "right": "push-right", "forward": "push-forward",
+                        "back": "pull"}[way.way]  # fmt: skip
+        kind_token = next((t for t in tokens if t.type == "GRASP_KIND"), None)
+        if behavior == "grasp" and kind_token is not None:
+            behavior = f"{kind_token}-grasp"
+        return Meaning(kind="can_do", ref=ref, behavior=behavior, effect=effect)
+
+    def knock_over(self, _):
+        return "knocked"
+
     def social(self, _):
         return Meaning(kind="social")
 

@@ -182,6 +182,27 @@ def test_questions(stack):
     assert can["answer"].startswith(("To make object 1", "No single", "Nothing I can do"))
 
 
+def test_describe_capability_cancel_and_greeting_over_the_bus(stack):
+    """Issue 43's first kinds on the real stack: answered from the predictions and the
+    table; a cancellation and a greeting move nothing."""
+    table(stack, ("cylinder-can", -0.30, 0.0))
+    before = call(stack, SIM, {"op": "state"})["objects"][0]["pose"]
+    about = ask(stack, "tell me about object 1")
+    assert about["status"] == "ok" and about["answer"].startswith("Object 1 is"), about
+    assert "What I expect each behavior to do to it: top grasp:" in about["answer"]
+    able = ask(stack, "which objects can you knock over?")
+    assert able["status"] == "ok" and able["clauses"][0]["kind"] == "can_do", able
+    assert able["answer"].startswith(("Most likely: object 1", "None of them")), able
+    one = ask(stack, "can you push object 1 left?")
+    assert one["answer"].startswith(("Yes: if I push object 1 left", "Probably not: if I")), one
+    no = ask(stack, "don't push object 1")
+    assert (no["status"], no["answer"]) == ("ok", "All right: I will not push object 1.")
+    hello = ask(stack, "hello")
+    assert hello["status"] == "ok" and hello["answer"].startswith("Hello!"), hello
+    after = call(stack, SIM, {"op": "state"})["objects"][0]["pose"]
+    assert np.allclose(after["pos"], before["pos"], atol=1e-3), (before, after)
+
+
 def test_commands_and_a_mixed_sentence(stack):
     table(stack, ("box-cube", -0.30, 0.0))
     push = ask(stack, "push object 1 left")

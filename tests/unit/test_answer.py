@@ -456,3 +456,24 @@ def test_an_object_described_in_general_and_every_object_seen():
     answer, status, _ = ask(Answerer(robot), "describe object 3")  # never seen: no guess
     assert (answer, status) == ("I cannot see object 3 from here.", "refused")
     assert robot.done == []
+
+
+@pytest.mark.parametrize(
+    ("text", "said"),
+    [  # FakeRobot: a push knocks the tall object 2 over; nothing else changes anything
+        ("which objects can you knock over?", "Most likely: object 2 (push left: fall over 90 %)."),
+        ("can you push object 2 left?", "Probably not: if I push object 2 left, it will most "
+         "likely fall over (90 %; move left 2 %)."),
+        ("what can you pick up", "None of them, as far as I can tell: the likeliest is object 1"),
+        ("what can you do with object 1?", "With object 1 I expect: grasp from the top: not "
+         "change (86 %)"),
+        ("what can you do", "I can push an object left, right or forward, pull it closer"),
+    ],
+)  # fmt: skip
+def test_what_the_robot_can_do_is_answered_from_the_predictions(text, said):
+    robot = FakeRobot()
+    answer, status, _ = ask(Answerer(robot), text)
+    assert status == "ok" and answer.startswith(said), answer
+    assert robot.done == []  # a question about doing, nothing done
+    if "which" in text or "pick up" in text:
+        assert "I cannot see object 3 clearly" in answer  # left out, and said so

@@ -332,6 +332,7 @@ ONE_OF_EACH = {
     "cancel": "don't push object 1",
     "social": "hello",
     "describe": "tell me about object 1",
+    "can_do": "which objects can you knock over",
 }
 
 
