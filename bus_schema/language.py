@@ -51,8 +51,11 @@ class Meaning(Reply):
     ``ref``, ``behavior`` or ``effect`` where said; nothing moves), social (a greeting or
     thanks), describe (``ref`` in general: its words and what each behavior would do; or
     every object seen), can_do (whether ``behavior`` would do what it is for, or give
-    ``effect``, to ``ref`` or to each object in view; neither: what the robot can do).
-    ``tool``: act, move, what_happens: the object held to push with."""
+    ``effect``, to ``ref`` or to each object in view; neither: what the robot can do),
+    again (the last clause once more, ``times`` times, with ``ref`` in place of its
+    object when said: "do that again", "what about the cup?").
+    ``tool``: act, move, what_happens: the object held to push with. ``times``: act, how
+    many times it is done ("push it left twice"; a move's directions are repeated instead)."""
 
     kind: Kind
     ref: Ref | None = None
@@ -64,6 +67,7 @@ class Meaning(Reply):
     amounts: tuple[float, ...] = ()
     other: Ref | None = None
     tool: Ref | None = None
+    times: int = 1
 
     def __post_init__(self):
         if self.kind not in KINDS:

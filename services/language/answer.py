@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+import msgspec
 import numpy as np
 
 from bus_schema.sim import EFFECTS
@@ -120,6 +121,25 @@ class Answerer(Actions, Resolver):
         ]
         return f"{text} What I expect each behavior to do to it: {'; '.join(expect)}."
 
+    def again(self, meaning: grammar.Meaning) -> grammar.Meaning:
+        """The last clause answered, once more: ``times`` times (an act's, or a move's
+        directions repeated), about ``ref`` when one is said ("what about the cup?")."""
+        last = self.last
+        if last is None:
+            raise Refusal("I have not done or been asked anything yet: what shall I do?")
+        changes: dict = {}
+        if meaning.ref is not None:
+            if last.kind in SCENE_ANSWERS and last.kind not in ("describe", "can_do"):
+                raise Refusal(f"'{last.kind.replace('_', ' ')}' is about the whole table: "
+                              "ask it of that object in words")  # fmt: skip
+            changes["ref"] = meaning.ref
+        if last.kind == "act":
+            changes["times"] = meaning.times
+        elif last.kind == "move" and meaning.times > 1:
+            changes["directions"] = last.directions * meaning.times
+            changes["amounts"] = last.amounts * meaning.times
+        return msgspec.structs.replace(last, **changes)
+
     def _can_do(self, meaning: grammar.Meaning, scene: list[Seen]) -> str:
         """What a behavior would do (``able``): to the object named, or to each in view."""
         if meaning.ref is None:
@@ -185,9 +205,14 @@ class Answerer(Actions, Resolver):
         return f"Nothing I can do makes object {seen.id} {goal} (best: {b}, {percent(p)})."
 
     def _act(self, meaning: grammar.Meaning, seen: Seen, tool: Seen | None) -> str:
-        if tool is not None:
-            return self.act_with(seen, meaning.behavior, tool)
-        return self.act(seen, meaning.behavior)
+        """The behavior, ``times`` times: each after the one before has ended."""
+        said = []
+        for _ in range(meaning.times):
+            if tool is not None:
+                said.append(self.act_with(seen, meaning.behavior, tool))
+            else:
+                said.append(self.act(seen, meaning.behavior))
+        return " ".join(said[:1] + [f"Again: {s.split(': ', 1)[-1]}" for s in said[1:]])
 
     def _move(self, meaning: grammar.Meaning, seen: Seen, tool: Seen | None) -> str:
         return self.move(seen, meaning.directions, tool, meaning.amounts)
@@ -297,8 +322,11 @@ class Answerer(Actions, Resolver):
             except Refusal as exc:  # the table cannot be seen or named (nothing learned yet)
                 return str(exc), "refused", []
         answers, clauses, status = [], [], "ok"
-        for meaning in meanings:
+        for said_meaning in meanings:
+            meaning = said_meaning
             try:
+                if meaning.kind == "again":
+                    meaning = self.again(meaning)
                 if meaning.kind in talk.KINDS:
                     text, clause_status = talk.answer(meaning, said), "ok"
                 else:
@@ -308,10 +336,12 @@ class Answerer(Actions, Resolver):
             except Refusal as exc:
                 text, clause_status = str(exc), "refused"
             answers.append(text)
-            clauses.append((meaning, clause_status, text))
+            clauses.append((said_meaning, clause_status, text))
             if clause_status != "ok":
                 status = clause_status
                 break  # later clauses may depend on this one ("then push it")
+            if meaning.kind not in talk.KINDS:
+                self.last = meaning  # what "do that again" repeats
             if meaning.kind in ("act", "move", "effect"):
                 try:
                     table = scene()  # the table changed

@@ -88,7 +88,7 @@ GRAMMAR = rf"""
 start: clause (_then clause)*
 ?clause: what_is | is_adj | compare | which | which_most | odd_one_out | what_happens
        | how_moves | what_can | act | move | effect | cancel | social | describe
-       | can_do
+       | can_do | again
 
 what_is: _what ("is" | "are") ref
        | "whats" ref
@@ -121,9 +121,12 @@ how_moves: "how" ("fast" | "far")? _aux ref _moves _if _subj action
 _moves: "move" | "moves" | "roll" | "rolls" | "go"
 what_can: _what ("can" | "should" | "must") "i" "do" "to" ("make" ref outcome | GRASPV ref)
         | "how" ("can" | "do" | "should") "i" ("make" ref outcome | GRASPV ref)
-act: _ask? action "please"?
-   | "can" "you" action "please"
-move: _ask? ("move" ref dirs | "make" ref ("move" | "go") dirs) tool? "please"?
+act: _ask? action times? "please"?
+   | "can" "you" action times? "please"
+times: COUNTWORD | (INT | NUMBER) "more"? "times" | "a" "couple" "of" "times"
+COUNTWORD: "once" | "twice"
+NUMBER: "two" | "three" | "four" | "five"
+move: _ask? ("move" ref dirs | "make" ref ("move" | "go") dirs) tool? times? "please"?
     | ref ("should" | "needs" "to" | "must") ("go" | "move" | "be" "further"?) dirs
 effect: _ask? "make" ref happening "please"?
       | _ask? ("knock" | "topple" | "tip") ref "over"? "please"?
@@ -159,6 +162,10 @@ _who: _set | "of" "them"
 _bare: PUSH dir? | PULL | GRASP_KIND? GRASPV | knock_over | "make" (happening | outcome)
 _done: PUSH dir? | PULL | GRASPV | knock_over
 knock_over: ("knock" | "knocked" | "tip") "over" | "topple"
+again: _redo ("again" | "once" "more")? times? "please"?
+     | "again" "please"? | "one" "more" "time" | "the"? "same" "again"? "with" ref
+     | "what" "about" ref | "and" ref
+_redo: "do" ("that" | "it") | "repeat" ("that" | "it")?
 social: ("hello" | "hi" "there"? | "thank" "you" | "thanks" | "good" "job") "done"?
 
 _what: "what"

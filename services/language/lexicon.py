@@ -72,7 +72,8 @@ FORM_WORDS = ("odd", "out", "does", "doesnt", "belong", "than", "with", "using",
               "wait", "leave", "alone", "actually", "hello", "hi", "thank", "thanks", "good",
               "job", "done", "describe", "everything", "more", "say", "something", "think",
               "look", "talk", "see", "table", "for", "able", "possible", "anything", "here",
-              "do")  # fmt: skip
+              "do", "once", "twice", "times", "two", "three", "four", "five", "couple",
+              "again", "repeat", "time")  # fmt: skip
 KNOWN = (
     set(NOUNS) | set(PLURALS) | set(ADJECTIVES) | set(GRADED) | set(DIRECTIONS) | set(FILLER)
     | set(FORM_WORDS) | {"happens"}

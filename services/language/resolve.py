@@ -17,6 +17,7 @@ class Resolver:
     def __init__(self, robot: Robot):
         self.robot = robot
         self.it: int | None = None
+        self.last: grammar.Meaning | None = None  # the last clause answered (``again``)
 
     def resolve(self, ref: grammar.Ref, scene: list[Seen]) -> Seen:
         if ref.number is not None:

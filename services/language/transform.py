@@ -38,6 +38,13 @@ class _Kind:
 
 
 @dataclasses.dataclass(frozen=True)
+class _Times:
+    """How many times a command is done, while it is parsed ("twice")."""
+
+    count: int
+
+
+@dataclasses.dataclass(frozen=True)
 class _Tool:
     """The instrument of a clause while it is parsed ("with the thin cylinder")."""
 
@@ -228,6 +235,19 @@ class ToMeaning(Transformer):
     def knock_over(self, _):
         return "knocked"
 
+    def times(self, items):  # how many times a command is done
+        said = next((str(i) for i in items if isinstance(i, Token)), "")
+        count = {"once": 1, "twice": 2, "two": 2, "three": 3, "four": 4, "five": 5}.get(said)
+        if count is None:
+            count = int(said) if said.isdigit() else 2  # "a couple of times"
+        if not 1 <= count <= 5:
+            raise NotUnderstood(f"{count} times is more than I do at once: at most 5")
+        return _Times(count)
+
+    def again(self, items):  # the last clause once more (times), with ref for its object
+        ref = next((i for i in items if isinstance(i, Ref)), None)
+        return Meaning(kind="again", ref=ref, times=self._count(items))
+
     def social(self, _):
         return Meaning(kind="social")
 
@@ -258,15 +278,21 @@ class ToMeaning(Transformer):
             return Meaning(kind="what_can", ref=items[1], effect="grasped")
         return Meaning(kind="what_can", ref=items[0], effect=items[1])
 
+    @staticmethod
+    def _count(items) -> int:
+        return next((i.count for i in items if isinstance(i, _Times)), 1)
+
     def act(self, items):
+        count = self._count(items)
         if items[0][0] == "moving":
             _, ref, ways, amounts, tool = items[0]
-            return Meaning(kind="move", ref=ref, directions=ways, amounts=amounts, tool=tool)
+            return Meaning(kind="move", ref=ref, directions=ways * count, amounts=amounts * count,
+                           tool=tool)  # fmt: skip
         _, behavior, ref, tool = items[0]
-        return Meaning(kind="act", ref=ref, behavior=behavior, tool=tool)
+        return Meaning(kind="act", ref=ref, behavior=behavior, tool=tool, times=count)
 
-    def move(self, items):
-        ways = items[1]
+    def move(self, items):  # "move it left twice": the directions repeated
+        ways = items[1] * self._count(items)
         amounts = tuple(w.amount for w in ways)
         return Meaning(
             kind="move",

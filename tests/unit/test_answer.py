@@ -477,3 +477,25 @@ def test_what_the_robot_can_do_is_answered_from_the_predictions(text, said):
     assert robot.done == []  # a question about doing, nothing done
     if "which" in text or "pick up" in text:
         assert "I cannot see object 3 clearly" in answer  # left out, and said so
+
+
+def test_a_command_done_twice_and_the_last_clause_again():
+    robot = FakeRobot()
+    answerer = Answerer(robot)
+    answer, status, _ = ask(answerer, "push object 1 left twice")
+    assert status == "ok" and robot.done == [("push-left", 1), ("push-left", 1)], answer
+    assert answer == "I did push-left on object 1: nothing changed. Again: nothing changed."
+    answer, status, clauses = ask(answerer, "do that again")
+    assert status == "ok" and robot.done[-1] == ("push-left", 1) and len(robot.done) == 3
+    assert clauses[0][0].kind == "again"  # the clause as said; the answer the act's
+    ask(answerer, "what is object 1")
+    answer, status, _ = ask(answerer, "what about object 2?")  # the last clause, of object 2
+    assert status == "ok" and answer.startswith("Object 2 is a tall box"), answer
+    assert len(robot.done) == 3  # a question again is no act
+
+
+def test_again_with_nothing_before_is_refused_and_counts_are_bounded():
+    answer, status, _ = ask(Answerer(FakeRobot()), "do it again")
+    assert status == "refused" and "not done or been asked anything yet" in answer
+    with pytest.raises(grammar.NotUnderstood, match="at most 5"):
+        grammar.parse("push it left 9 times")

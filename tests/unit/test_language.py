@@ -333,6 +333,7 @@ ONE_OF_EACH = {
     "social": "hello",
     "describe": "tell me about object 1",
     "can_do": "which objects can you knock over",
+    "again": "do that again",
 }
 
 
@@ -342,7 +343,8 @@ def test_every_kind_of_clause_has_one_answer_and_a_form():
     from services.language import talk
     from services.language.answer import OBJECT_ANSWERS, SCENE_ANSWERS
 
-    tables = (set(SCENE_ANSWERS), set(OBJECT_ANSWERS), set(talk.KINDS))
+    again = {"again"}  # answered as the clause it repeats (Answerer.again)
+    tables = (set(SCENE_ANSWERS), set(OBJECT_ANSWERS), set(talk.KINDS), again)
     assert sum(len(t) for t in tables) == len(set().union(*tables))  # each kind once
     assert sorted(set().union(*tables)) == sorted(grammar.KINDS)
     assert sorted(ONE_OF_EACH) == sorted(grammar.KINDS)
