@@ -53,7 +53,8 @@ class Meaning(Reply):
     every object seen), can_do (whether ``behavior`` would do what it is for, or give
     ``effect``, to ``ref`` or to each object in view; neither: what the robot can do),
     again (the last clause once more, ``times`` times, with ``ref`` in place of its
-    object when said: "do that again", "what about the cup?").
+    object when said: "do that again", "what about the cup?"), clarify (``ref`` names the
+    object after a question back, "the cup": the clause that asked goes on with it).
     ``tool``: act, move, what_happens: the object held to push with. ``times``: act, how
     many times it is done ("push it left twice"; a move's directions are repeated instead)."""
 

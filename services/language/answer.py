@@ -121,6 +121,15 @@ class Answerer(Actions, Resolver):
         ]
         return f"{text} What I expect each behavior to do to it: {'; '.join(expect)}."
 
+    def _clarified(self, meanings: list[grammar.Meaning]) -> list[grammar.Meaning]:
+        """A reply naming one object ("the cup") after a question back: the clauses that
+        waited on it, with that object; any other sentence drops them."""
+        pending, self.pending = self.pending, []
+        if pending and meanings and meanings[0].kind == "clarify":
+            first = msgspec.structs.replace(pending[0], ref=meanings[0].ref)
+            return [first, *pending[1:], *meanings[1:]]
+        return meanings
+
     def again(self, meaning: grammar.Meaning) -> grammar.Meaning:
         """The last clause answered, once more: ``times`` times (an act's, or a move's
         directions repeated), about ``ref`` when one is said ("what about the cup?")."""
@@ -315,6 +324,7 @@ class Answerer(Actions, Resolver):
         stops at the first clause that is refused or needs an answer first. ``said``: the
         sentence as read. Returns the answer, its status and (meaning, status, text) per
         clause."""
+        meanings = self._clarified(meanings)
         table: list[Seen] = []
         if any(m.kind not in talk.KINDS for m in meanings):
             try:
@@ -322,17 +332,21 @@ class Answerer(Actions, Resolver):
             except Refusal as exc:  # the table cannot be seen or named (nothing learned yet)
                 return str(exc), "refused", []
         answers, clauses, status = [], [], "ok"
-        for said_meaning in meanings:
+        for k, said_meaning in enumerate(meanings):
             meaning = said_meaning
             try:
                 if meaning.kind == "again":
                     meaning = self.again(meaning)
+                if meaning.kind == "clarify":  # no question of mine before it
+                    what = grammar.ref_words(meaning.ref)
+                    raise Refusal(f"I did not ask which one: what shall I do with {what}?")
                 if meaning.kind in talk.KINDS:
                     text, clause_status = talk.answer(meaning, said), "ok"
                 else:
                     text, clause_status = self.answer(meaning, table), "ok"
             except Clarify as exc:
                 text, clause_status = str(exc), "ambiguous"
+                self.pending = [meaning, *meanings[k + 1 :]]  # what a reply naming one ends
             except Refusal as exc:
                 text, clause_status = str(exc), "refused"
             answers.append(text)

@@ -88,7 +88,7 @@ GRAMMAR = rf"""
 start: clause (_then clause)*
 ?clause: what_is | is_adj | compare | which | which_most | odd_one_out | what_happens
        | how_moves | what_can | act | move | effect | cancel | social | describe
-       | can_do | again
+       | can_do | again | clarify
 
 what_is: _what ("is" | "are") ref
        | "whats" ref
@@ -166,6 +166,8 @@ again: _redo ("again" | "once" "more")? times? "please"?
      | "again" "please"? | "one" "more" "time" | "the"? "same" "again"? "with" ref
      | "what" "about" ref | "and" ref
 _redo: "do" ("that" | "it") | "repeat" ("that" | "it")?
+clarify: ("i" ("mean" | "meant"))? ref "please"? | "number" INT -> clarify_number
+       | "that" "one" ref
 social: ("hello" | "hi" "there"? | "thank" "you" | "thanks" | "good" "job") "done"?
 
 _what: "what"

@@ -73,7 +73,7 @@ FORM_WORDS = ("odd", "out", "does", "doesnt", "belong", "than", "with", "using",
               "job", "done", "describe", "everything", "more", "say", "something", "think",
               "look", "talk", "see", "table", "for", "able", "possible", "anything", "here",
               "do", "once", "twice", "times", "two", "three", "four", "five", "couple",
-              "again", "repeat", "time")  # fmt: skip
+              "again", "repeat", "time", "mean", "meant")  # fmt: skip
 KNOWN = (
     set(NOUNS) | set(PLURALS) | set(ADJECTIVES) | set(GRADED) | set(DIRECTIONS) | set(FILLER)
     | set(FORM_WORDS) | {"happens"}

@@ -18,6 +18,7 @@ class Resolver:
         self.robot = robot
         self.it: int | None = None
         self.last: grammar.Meaning | None = None  # the last clause answered (``again``)
+        self.pending: list[grammar.Meaning] = []  # the clauses a question back left waiting
 
     def resolve(self, ref: grammar.Ref, scene: list[Seen]) -> Seen:
         if ref.number is not None:

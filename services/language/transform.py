@@ -248,6 +248,12 @@ class ToMeaning(Transformer):
         ref = next((i for i in items if isinstance(i, Ref)), None)
         return Meaning(kind="again", ref=ref, times=self._count(items))
 
+    def clarify(self, items):  # "the cup", after "which do you mean?"
+        return Meaning(kind="clarify", ref=next(i for i in items if isinstance(i, Ref)))
+
+    def clarify_number(self, items):  # "number 2"
+        return Meaning(kind="clarify", ref=Ref(number=int(items[-1])))
+
     def social(self, _):
         return Meaning(kind="social")
 

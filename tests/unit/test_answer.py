@@ -499,3 +499,18 @@ def test_again_with_nothing_before_is_refused_and_counts_are_bounded():
     assert status == "refused" and "not done or been asked anything yet" in answer
     with pytest.raises(grammar.NotUnderstood, match="at most 5"):
         grammar.parse("push it left 9 times")
+
+
+def test_a_reply_naming_one_object_completes_the_request_that_asked_back():
+    robot = FakeRobot()
+    answerer = Answerer(robot)
+    answer, status, _ = ask(answerer, "push the box left and then pull it")
+    assert status == "ambiguous" and robot.done == []  # two boxes: which one?
+    answer, status, _ = ask(answerer, "the tall one")
+    assert status == "ok" and robot.done == [("push-left", 2), ("pull", 2)], answer
+    answer, status, _ = ask(answerer, "the tall one")  # nothing waits on it now
+    assert status == "refused" and "I did not ask which one" in answer
+    ask(answerer, "push the box left")
+    ask(answerer, "what is object 1")  # another sentence: the question back is dropped
+    answer, status, _ = ask(answerer, "object 2")
+    assert status == "refused" and len(robot.done) == 2

@@ -334,6 +334,7 @@ ONE_OF_EACH = {
     "describe": "tell me about object 1",
     "can_do": "which objects can you knock over",
     "again": "do that again",
+    "clarify": "the cup",
 }
 
 
@@ -343,7 +344,7 @@ def test_every_kind_of_clause_has_one_answer_and_a_form():
     from services.language import talk
     from services.language.answer import OBJECT_ANSWERS, SCENE_ANSWERS
 
-    again = {"again"}  # answered as the clause it repeats (Answerer.again)
+    again = {"again", "clarify"}  # answered as the clause they repeat or complete
     tables = (set(SCENE_ANSWERS), set(OBJECT_ANSWERS), set(talk.KINDS), again)
     assert sum(len(t) for t in tables) == len(set().union(*tables))  # each kind once
     assert sorted(set().union(*tables)) == sorted(grammar.KINDS)
