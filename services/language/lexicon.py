@@ -56,10 +56,12 @@ def vocabulary() -> dict[str, list[str]]:
         "questions": ["what is", "is ... ADJECTIVE", "is ... taller than ...", "which objects are",
                       "which is the tallest",
                       "which is the odd one out", "what happens if i", "how will ... move if i",
-                      "what can i do to make"],
+                      "what can i do to make", "tell me about", "which objects can you",
+                      "can you ...?", "what do you see"],
         "commands": ["push / pull / grasp ...", "move ... DIRECTION", "knock over ...",
                      "push ... with ...", "move ... DIRECTION with ...",
-                     "make ... fall over / disappear / come closer / be grasped"],
+                     "make ... fall over / disappear / come closer / be grasped",
+                     "... twice / N times", "do that again", "don't ...", "stop"],
     }  # fmt: skip
 
 
