@@ -32,9 +32,9 @@ SHM_POOL_BYTES = 4 * 1024 * 1024
 #: Zenoh's shared memory for the services' sessions: off unless ``AFFORD_SHM=1``. With it on,
 #: a thesis-size collection (2,478 interactions, ``bench_soak.py``) left each perception's
 #: C heap 10-12 MB larger after 2,478 than after 250 (Python's heap flat under tracemalloc)
-#: and the router's resident size at 95 MiB; with it off, perceptions +2-4 MB and the router
-#: 38 MiB. Alone, 12,000 gets of a 600 kB reply grew a session's live C heap by 10.5 MB
-#: with it (levelling off after about 5,000) and by 0.7 MB without (2026-12-24).
+#: and the router's resident size at 95 MiB; with it off, perceptions +2-7 MB resident and
+#: the router 37-38 MiB. Alone, 12,000 gets of a 600 kB reply grew a session's live C heap
+#: by 10.5 MB with it (levelling off after about 5,000) and by 0.7 MB without (2026-12-24).
 SHM_ENV = "AFFORD_SHM"
 
 
