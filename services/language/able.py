@@ -14,31 +14,16 @@ from collections.abc import Callable
 
 import numpy as np
 
-from bus_schema.sim import BEHAVIORS, EFFECTS
+from bus_schema.sim import EFFECTS
+from services.language.actions import AIM, hand_behaviors
 from services.language.meaning import Meaning
 from services.language.terms import EFFECT_WORDS, Refusal, Seen, doing, percent
 
-#: the effect each behavior is for
-AIM = {
-    "push-left": "moved-left", "push-right": "moved-right", "push-forward": "moved-forward",
-    "pull": "pulled", "top-grasp": "grasped", "side-grasp": "grasped",
-}  # fmt: skip
 WHAT_I_DO = (
     "I can push an object left, right or forward, pull it closer, and grasp it from the top "
     "or the side; ask me what each would do to an object ('what can you do with object 1?')."
 )
 Effects = Callable[[Seen], dict[str, np.ndarray]]
-
-
-def behaviors_of(word: str) -> list[str]:
-    """The behaviors a clause's word names ("push": the three pushes; "": all six)."""
-    if not word:
-        return list(BEHAVIORS)
-    if word == "push":
-        return ["push-left", "push-right", "push-forward"]
-    if word == "grasp":
-        return ["top-grasp", "side-grasp"]
-    return [word]
 
 
 def _said(behavior: str) -> str:
@@ -52,19 +37,24 @@ def _outcome(p: np.ndarray) -> tuple[str, float]:
     return EFFECTS[best], float(p[best])
 
 
+def expected(per: dict[str, np.ndarray], name: Callable[[str], str] = _said) -> list[str]:
+    """Each behavior's likeliest effect with its probability, "push left: move left (92 %)"
+    (``name``: how a behavior is said)."""
+    out = []
+    for b, p in per.items():
+        effect, likeliest = _outcome(p)
+        out.append(f"{name(b)}: {EFFECT_WORDS[effect]} ({percent(likeliest)})")
+    return out
+
+
 def one(meaning: Meaning, seen: Seen, effects: Effects) -> str:
     """Whether each behavior named would do what it is for (or the effect asked) to one
     object; no behavior named: what each would do."""
     per = effects(seen)
     if not meaning.behavior and not meaning.effect:
-        said = [
-            f"{_said(b)}: {EFFECT_WORDS[e]} ({percent(p)})"
-            for b in per
-            for e, p in [_outcome(per[b])]
-        ]
-        return f"With object {seen.id} I expect: {'; '.join(said)}."
+        return f"With object {seen.id} I expect: {'; '.join(expected(per))}."
     lines = []
-    for b in behaviors_of(meaning.behavior):
+    for b in hand_behaviors(meaning.behavior):
         target = meaning.effect or AIM[b]
         likeliest, p = _outcome(per[b])
         wanted = float(per[b][EFFECTS.index(target)])
@@ -91,7 +81,7 @@ def over_table(meaning: Meaning, scene: list[Seen], effects: Effects) -> str:
         except Refusal:
             unseen.append(seen.id)
             continue
-        for b in behaviors_of(meaning.behavior):
+        for b in hand_behaviors(meaning.behavior):
             target = meaning.effect or AIM[b]
             wanted = float(per[b][EFFECTS.index(target)])
             if best is None or wanted > best[0]:

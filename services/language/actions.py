@@ -16,11 +16,27 @@ from services.language.terms import (
     percent,
 )
 
+#: the effect each behavior of the hand is for
+AIM = {
+    "push-left": "moved-left", "push-right": "moved-right", "push-forward": "moved-forward",
+    "pull": "pulled", "top-grasp": "grasped", "side-grasp": "grasped",
+}  # fmt: skip
 #: a push -> the same push made with a held tool (``sim.tool``)
 WITH_TOOL = {b.removeprefix("tool-"): b for b in TOOL_BEHAVIORS}
 #: a tool push -> the move it is made to cause
-TOOL_MOVES = {"tool-push-left": "moved-left", "tool-push-right": "moved-right",
-              "tool-push-forward": "moved-forward"}  # fmt: skip
+TOOL_MOVES = {tool: AIM[push] for push, tool in WITH_TOOL.items()}
+
+
+def hand_behaviors(word: str) -> list[str]:
+    """The behaviors a clause's verb names: "push" the three pushes, "grasp" both grasps,
+    "" (none said) all six, else the one named."""
+    if not word:
+        return list(BEHAVIORS)
+    if word == "push":
+        return ["push-left", "push-right", "push-forward"]
+    if word == "grasp":
+        return ["top-grasp", "side-grasp"]
+    return [word]
 
 
 def tool_behaviors(behavior: str) -> list[str]:
@@ -43,14 +59,6 @@ def tool_phrase(behavior: str, object_id: int, tool_id: int) -> str:
 
 class Actions:
     """The commands of ``answer.Answerer`` (which provides ``robot`` and ``effects``)."""
-
-    @staticmethod
-    def _behaviors(word: str) -> list[str]:
-        if word == "push":
-            return ["push-left", "push-right", "push-forward"]
-        if word == "grasp":
-            return ["top-grasp", "side-grasp"]
-        return [word]
 
     def act(self, seen: Seen, behavior: str) -> str:
         if behavior == "push":

@@ -21,7 +21,7 @@ import numpy as np
 from bus_schema.sim import EFFECTS
 from core.vocabulary import PAIR_OF, PAIRS
 from services.language import able, grammar, manner, odd, talk
-from services.language.actions import Actions, tool_behaviors, tool_phrase
+from services.language.actions import Actions, hand_behaviors, tool_behaviors, tool_phrase
 from services.language.lexicon import COMPARATIVE, SUPERLATIVE
 from services.language.resolve import Resolver
 from services.language.terms import (
@@ -114,11 +114,7 @@ class Answerer(Actions, Resolver):
             per = self.effects(seen)
         except Refusal as exc:  # no prediction without a clear view: the words alone
             return f"{text} {exc}"
-        expect = [
-            f"{b.replace('-', ' ')}: {EFFECT_WORDS[EFFECTS[int(np.argmax(per[b]))]]} "
-            f"({percent(float(np.max(per[b])))})"
-            for b in per
-        ]
+        expect = able.expected(per, name=lambda b: b.replace("-", " "))
         return f"{text} What I expect each behavior to do to it: {'; '.join(expect)}."
 
     def _clarified(self, meanings: list[grammar.Meaning]) -> list[grammar.Meaning]:
@@ -183,7 +179,7 @@ class Answerer(Actions, Resolver):
             per = self.effects(seen)
             lines = [
                 self._likely(f"if I {b} object {seen.id}", per[b])
-                for b in self._behaviors(meaning.behavior)
+                for b in hand_behaviors(meaning.behavior)
             ]
         text = "; ".join(lines)
         return text[0].upper() + text[1:] + "."
@@ -192,7 +188,7 @@ class Answerer(Actions, Resolver):
         per, features = self.effects(seen), self._needs_features(seen)
         lines = [
             manner.how_text(seen.id, b, per[b], lambda b: self.robot.adverbs(features, b))
-            for b in self._behaviors(meaning.behavior)
+            for b in hand_behaviors(meaning.behavior)
         ]
         return " ".join(lines)
 

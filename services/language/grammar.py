@@ -254,12 +254,13 @@ def understand(text: str) -> tuple[list[Meaning], Reading]:
         raise UnknownWords(unknown)
     if not options[0].text:
         raise NotUnderstood("say something: a question or a command")
+    first_reason: NotUnderstood | None = None
     for reading in options:
         try:
             return _meanings(reading.text), reading
-        except NotUnderstood:
-            continue
-    return _meanings(options[0].text), options[0]  # none parses: the likeliest's reason
+        except NotUnderstood as exc:
+            first_reason = first_reason or exc
+    raise first_reason  # none parses: the likeliest reading's reason
 
 
 def _meanings(clean: str) -> list[Meaning]:

@@ -9,6 +9,7 @@ A word that stays unknown is named back with the nearest words the robot knows.
 from __future__ import annotations
 
 import dataclasses
+import os
 
 from rapidfuzz import process
 from rapidfuzz.distance import OSA
@@ -66,12 +67,9 @@ def corrections(word: str) -> list[str]:
         return []
     best = min(score for _, score, _ in found)
 
-    def shared(w: str) -> int:
-        return next((i for i, (a, b) in enumerate(zip(w, word, strict=False)) if a != b),
-                    min(len(w), len(word)))  # fmt: skip
-
     nearest = [w for w, score, _ in found if score == best]
-    return sorted(nearest, key=lambda w: (w[0] != word[0], -shared(w), w in PLURALS, w))
+    shared = {w: len(os.path.commonprefix([w, word])) for w in nearest}
+    return sorted(nearest, key=lambda w: (w[0] != word[0], -shared[w], w in PLURALS, w))
 
 
 def nearest_known(word: str, count: int = 2) -> list[str]:

@@ -21,6 +21,10 @@ from services.language.lexicon import (
 )
 from services.language.meaning import Meaning, NotUnderstood, Ref, ref_words
 
+#: a push's direction -> the behavior ("back": a pull brings it back; none said: a push)
+PUSH_WAY = {"left": "push-left", "right": "push-right", "forward": "push-forward",
+            "back": "pull", "": "push"}  # fmt: skip
+
 
 @dataclasses.dataclass(frozen=True)
 class _Dir:
@@ -104,9 +108,7 @@ class ToMeaning(Transformer):
         way = next((i for i in items if isinstance(i, _Dir)), _Dir(""))
         if way.amount != 1.0:  # "push the ball far left": as far as that, in steps
             return ("moving", ref, (way.way,), (way.amount,), self._tool(items))
-        behavior = {"left": "push-left", "right": "push-right", "forward": "push-forward",
-                    "back": "pull", "": "push"}[way.way]  # fmt: skip
-        return ("action", behavior, ref, self._tool(items))
+        return ("action", PUSH_WAY[way.way], ref, self._tool(items))
 
     def pull(self, items):
         way = next((i for i in items if isinstance(i, str) and not isinstance(i, Token)), "back")
@@ -225,8 +227,7 @@ class ToMeaning(Transformer):
                 behavior = {"PUSH": "push", "PULL": "pull", "GRASPV": "grasp"}[kind]
         way = next((i for i in items if isinstance(i, _Dir)), None)
         if behavior == "push" and way is not None:
-            behavior = {"left": "push-left", "right": "push-right", "forward": "push-forward",
-                        "back": "pull"}[way.way]  # fmt: skip
+            behavior = PUSH_WAY[way.way]
         kind_token = next((t for t in tokens if t.type == "GRASP_KIND"), None)
         if behavior == "grasp" and kind_token is not None:
             behavior = f"{kind_token}-grasp"
