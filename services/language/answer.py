@@ -101,13 +101,8 @@ class Answerer(Actions, Resolver):
         if meaning.ref is None or meaning.ref.all:
             if not scene:
                 return "I see nothing on the table."
-            said = []
-            for s in scene:
-                try:
-                    said.append(s.description())
-                except Refusal:  # not seen clearly, no words for it yet
-                    said.append(f"object {s.id} (I cannot see it clearly)")
-            return f"I see {len(scene)} object{'s' if len(scene) > 1 else ''}: {', '.join(said)}."
+            said = ", ".join(s.description() for s in scene)
+            return f"I see {len(scene)} object{'s' if len(scene) > 1 else ''}: {said}."
         seen = self.resolve(meaning.ref, scene)
         text = self.what_is(seen)
         try:
