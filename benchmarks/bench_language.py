@@ -2,13 +2,15 @@
 (``--corpus``) how much of the frozen corpus the grammar understands.
 
     afford up && python benchmarks/bench_language.py [--repeats 10]
-    python benchmarks/bench_language.py --corpus [--misses]
+    python benchmarks/bench_language.py --corpus [--misses [--held-out-misses]]
 
 ``--corpus`` needs no stack: every sentence of ``tests/fixtures/language_corpus.json`` is
 parsed by the grammar (``services.language.grammar.parse``) and scored against its label
 (``services.language.corpus``). Prints per half (dev, held_out) and family: understood (a
 meaning given where one is labelled), right meaning, refused correctly (of those labelled to
-be refused); ``--misses`` lists every sentence not scored right, with what the grammar gave.
+be refused); ``--misses`` lists the development half's sentences not scored right, with what
+the grammar gave (``--held-out-misses`` the held-out half's too: a held-out miss read while the
+grammar grows is no longer held out, so that is for after the fact).
 
 Needs a stack with learned models (`afford collect`, `afford learn`). Three catalogue
 objects are put on the table; each question is asked once on a changed scene (object 1
@@ -41,7 +43,7 @@ QUESTIONS = (
 )
 
 
-def corpus_figures(misses: bool) -> int:
+def corpus_figures(misses: bool, held_out: bool = False) -> int:
     """The grammar on the frozen corpus: per half and family, ``name value unit`` lines."""
     from services.language import corpus
     from services.language.grammar import parse
@@ -62,7 +64,7 @@ def corpus_figures(misses: bool) -> int:
         )
     if misses:
         for s in scored:
-            if not s.ok:
+            if not s.ok and (held_out or s.sentence.half == "dev"):
                 print(f"miss [{s.sentence.half} {s.sentence.family}] {s.outcome}: "
                       f"{s.sentence.text[:80]!r} -> {s.got[:160]}")  # fmt: skip
     return 0
@@ -72,10 +74,17 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=10)
     parser.add_argument("--corpus", action="store_true", help="the grammar on the corpus")
-    parser.add_argument("--misses", action="store_true", help="with --corpus: list the misses")
+    parser.add_argument(
+        "--misses", action="store_true", help="with --corpus: list the development half's misses"
+    )
+    parser.add_argument(
+        "--held-out-misses",
+        action="store_true",
+        help="with --misses: the held-out half's too (after the fact)",
+    )
     args = parser.parse_args()
     if args.corpus:
-        return corpus_figures(args.misses)
+        return corpus_figures(args.misses, args.held_out_misses)
     config = load_config(LauncherConfig, "launcher")
     session = open_session(config.router)
     try:

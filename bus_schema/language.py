@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from typing import Literal
 
+import msgspec
+
 from bus_schema.registry import Port, register
 from bus_schema.rpc import Reply, Request
 from bus_schema.words import (
@@ -27,11 +29,20 @@ ClauseStatus = Literal["ok", "ambiguous", "refused"]
 AskStatus = Literal["ok", "unknown_words", "not_understood", "ambiguous", "refused"]
 
 
+#: Where an object is, in the robot's own frame: the most so of those described in view
+#: (left, right, nearest to the robot, farthest, in the middle of a row), or, with
+#: ``Ref.of``, the nearest of those on that side of the other object.
+Place = Literal["left", "right", "nearest", "farthest", "middle"]
+
+
 class Ref(Reply):
     """Which object a clause is about: by ``number`` (the simulator's id), ``it`` (the one
     last talked about), or by description (``noun``, ``adjectives``, and ``most``: "the
-    tallest box", the one most ``most`` of those described); ``all``: every object seen
-    ("describe all the objects")."""
+    tallest box", the one most ``most`` of those described), narrowed by where it is seen
+    (``place``: "the left one"; ``place`` and ``of``: "the one to the left of the ball",
+    "the box behind the cup" = farthest of it; ``near``: "the ball next to the box";
+    ``between``: two objects it stands between); ``all``: every object seen ("describe
+    all the objects")."""
 
     number: int | None = None
     it: bool = False
@@ -39,6 +50,10 @@ class Ref(Reply):
     adjectives: tuple[Adjective, ...] = ()
     most: Adjective | NoWord = ""
     all: bool = False
+    place: Place | NoWord = ""
+    of: Ref | None = None
+    near: Ref | None = None
+    between: tuple[Ref, ...] = ()
 
 
 class Meaning(Reply):
@@ -54,7 +69,10 @@ class Meaning(Reply):
     ``effect``, to ``ref`` or to each object in view; neither: what the robot can do),
     again (the last clause once more, ``times`` times, with ``ref`` in place of its
     object when said: "do that again", "what about the cup?"), clarify (``ref`` names the
-    object after a question back, "the cup": the clause that asked goes on with it).
+    object after a question back, "the cup": the clause that asked goes on with it),
+    history (what the robot did when told: last, to ``ref``, or ``behavior``), why (the
+    command that asked for ``behavior`` on ``ref``), undo (the last command's object moved
+    back to where it was seen before it).
     ``tool``: act, move, what_happens: the object held to push with. ``times``: act, how
     many times it is done ("push it left twice"; a move's directions are repeated instead)."""
 
@@ -115,12 +133,26 @@ class Named(Reply):
     box: list[float] = []
 
 
+class Context(Reply):
+    """The conversation as it stands after an answer: ``it``, the object "it" and "that"
+    refer to now (-1: none yet); ``last``, the clause "do that again" repeats, in words
+    ("" none); ``waiting``, the request a question back left waiting for a reply naming one
+    object ("" none)."""
+
+    it: int = -1
+    last: str = ""
+    waiting: str = ""
+
+
 class AskReply(Reply):
     """status: ok; unknown_words (``unknown`` lists them, ``nearest`` the words the robot
     knows nearest each); not_understood; ambiguous (a question back, e.g. which of two
     boxes); refused (no such object, not learned yet). ``objects``: the table as the answer
     saw it (empty when it looked at none); ``corrected``: each misspelt word and the word it
-    was read as (the answer says so too)."""
+    was read as (the answer says so too); ``context``: what "it", "again" and a reply to a
+    question back mean now; ``suggestions``: after a sentence not understood or refused,
+    sentences the robot would understand (each one parses), made from the sentence and
+    the table as last seen."""
 
     answer: str
     status: AskStatus
@@ -129,6 +161,8 @@ class AskReply(Reply):
     objects: list[Named] = []
     corrected: dict[str, str] = {}
     nearest: dict[str, list[str]] = {}
+    context: Context = msgspec.field(default_factory=Context)
+    suggestions: list[str] = []
 
 
 class OddOneOut(Request, tag="odd_one_out"):

@@ -5,6 +5,7 @@ planner's steps) and a move in steps ("move the cup left then forward", the plan
 from __future__ import annotations
 
 from bus_schema.sim import BEHAVIORS, EFFECTS, TOOL_BEHAVIORS
+from services.language.history import KEEP, Deed
 from services.language.terms import (
     EFFECT_WORDS,
     OFFSETS,
@@ -13,6 +14,7 @@ from services.language.terms import (
     Clarify,
     Refusal,
     Seen,
+    doing,
     percent,
 )
 
@@ -58,7 +60,13 @@ def tool_phrase(behavior: str, object_id: int, tool_id: int) -> str:
 
 
 class Actions:
-    """The commands of ``answer.Answerer`` (which provides ``robot`` and ``effects``)."""
+    """The commands of ``answer.Answerer`` (which provides ``robot``, ``effects``, and
+    ``deeds`` and ``said``: each command done is remembered, ``history``)."""
+
+    def _did(self, seen: Seen, behaviors, effects, aim: str, tool: Seen | None = None) -> None:
+        self.deeds.append(Deed(seen.id, tuple(behaviors), tuple(effects), aim, self.said,
+                               seen.at, tool.id if tool is not None else 0))  # fmt: skip
+        del self.deeds[:-KEEP]
 
     def act(self, seen: Seen, behavior: str) -> str:
         if behavior == "push":
@@ -70,6 +78,7 @@ class Actions:
         if behavior not in BEHAVIORS:
             raise Refusal(f"I cannot {behavior}.")
         effect = self.robot.do(behavior, seen.id)
+        self._did(seen, [behavior], [effect], doing(behavior, f"object {seen.id}"))
         return f"I did {behavior} on object {seen.id}: {PAST[effect]}."
 
     def act_with(self, seen: Seen, behavior: str, tool: Seen) -> str:
@@ -80,6 +89,7 @@ class Actions:
             per = self.tool_effects(seen, tool)
             options = [max(options, key=lambda b: per[b][EFFECTS.index(TOOL_MOVES[b])])]
         effect = self.robot.do_with(options[0], seen.id, tool.id)
+        self._did(seen, options, [effect], tool_phrase(options[0], seen.id, tool.id), tool)
         done = tool_phrase(options[0], seen.id, tool.id).replace("push", "pushed", 1)
         return f"I {done}: {PAST[effect]}."
 
@@ -97,12 +107,17 @@ class Actions:
         steps = [best] if p >= SURE else self.robot.plan_effect(seen.id, effect)
         if not steps:
             return f"Nothing I can do makes object {seen.id} {goal} (best: {best}, {percent(p)})."
-        done = []
+        done, did, happenings = [], [], []
+        aim = f"make object {seen.id} {goal}"
         for behavior in steps:
             happened = self.robot.do(behavior, seen.id)
             done.append(f"{behavior} ({PAST[happened]})")
+            did.append(behavior)
+            happenings.append(happened)
             if happened == effect:
+                self._did(seen, did, happenings, aim)
                 return f"I did {' then '.join(done)} on object {seen.id}: done."
+        self._did(seen, did, happenings, aim)
         return f"I did {' then '.join(done)} on object {seen.id}, but it did not {goal}."
 
     def move(
@@ -126,6 +141,8 @@ class Actions:
                 lines.append(f"could not move object {seen.id} {direction}: {exc}")
                 break
             steps = " then ".join(behaviors) or "nothing"
+            if behaviors:
+                self._did(seen, behaviors, (), f"move object {seen.id} {direction}", tool)
             if success:
                 lines.append(f"moved object {seen.id} {direction} ({steps})")
             else:

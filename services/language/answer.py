@@ -20,7 +20,7 @@ import numpy as np
 
 from bus_schema.sim import EFFECTS
 from core.vocabulary import PAIR_OF, PAIRS
-from services.language import able, grammar, manner, odd, talk
+from services.language import able, grammar, history, manner, odd, talk
 from services.language.actions import Actions, hand_behaviors, tool_behaviors, tool_phrase
 from services.language.lexicon import COMPARATIVE, SUPERLATIVE
 from services.language.resolve import Resolver
@@ -129,7 +129,7 @@ class Answerer(Actions, Resolver):
             raise Refusal("I have not done or been asked anything yet: what shall I do?")
         changes: dict = {}
         if meaning.ref is not None:
-            if last.kind in SCENE_ANSWERS and last.kind not in ("describe", "can_do"):
+            if last.kind in SCENE_ANSWERS and last.kind not in ("describe", "can_do", "history"):
                 raise Refusal(f"'{last.kind.replace('_', ' ')}' is about the whole table: "
                               "ask it of that object in words")  # fmt: skip
             changes["ref"] = meaning.ref
@@ -316,6 +316,7 @@ class Answerer(Actions, Resolver):
         sentence as read. Returns the answer, its status and (meaning, status, text) per
         clause."""
         meanings = self._clarified(meanings)
+        self.said = said
         table: list[Seen] = []
         if any(m.kind not in talk.KINDS for m in meanings):
             try:
@@ -347,7 +348,7 @@ class Answerer(Actions, Resolver):
                 break  # later clauses may depend on this one ("then push it")
             if meaning.kind not in talk.KINDS:
                 self.last = meaning  # what "do that again" repeats
-            if meaning.kind in ("act", "move", "effect"):
+            if meaning.kind in ("act", "move", "effect", "undo"):
                 try:
                     table = scene()  # the table changed
                 except Refusal as exc:
@@ -365,6 +366,7 @@ SCENE_ANSWERS: dict[str, Callable[[Answerer, grammar.Meaning, list[Seen]], str]]
     "compare": Answerer.compare,
     "describe": Answerer._describe,
     "can_do": Answerer._can_do,
+    **dict.fromkeys(("history", "why", "undo"), history.answer),
 }
 #: the answers about one object (and the one it is pushed with), by the meaning's kind
 OBJECT_ANSWERS: dict[str, Callable[[Answerer, grammar.Meaning, Seen, Seen | None], str]] = {

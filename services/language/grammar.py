@@ -49,6 +49,18 @@ there any cups", "which one does not fit in", requests ("i want you to", "you sh
 "lets", "would you mind", "how about", "try" with a verb in -ing), "the box needs to go
 right", "bring the ball closer", "grab the cup from above", "that (one)", "the same one".
 
+Places (``where``; resolved by ``places`` from where perception sees each object): "the
+left one", "the leftmost box", "the far ball", "the object on the right", "the one on my
+left" (the person's: the robot's right), "the one nearest to you" / "nearest to me", "the
+one in the middle", "the ball next to the box", "the object beside the cup", "the box
+behind the ball", "the object in front of the cup", "the one to the left of the ball",
+"what is between object 1 and object 3". After a push, "on the left" is the push's
+direction ("push the box on the left" pushes it left); "the box that is on the left"
+names it by place. The robot's memory (``history``): "what did you (just) do", "what was
+the last thing you did", "what did you do to the ball", "which objects did you push", "did
+you pull object 2", "where did the ball go", "why did you push the box left", "undo that",
+"undo the last move", "take that back".
+
 The text is read first (``services.language.spelling``: fillers, synonyms, misspellings).
 ``parse`` returns the clauses as ``Meaning`` objects (``understand``: with that reading), or
 raises ``UnknownWords`` (naming them) or ``NotUnderstood`` (words all known, sentence not
@@ -88,9 +100,10 @@ GRAMMAR = rf"""
 start: clause (_then clause)*
 ?clause: what_is | is_adj | compare | which | which_most | odd_one_out | what_happens
        | how_moves | what_can | act | move | effect | cancel | social | describe
-       | can_do | again | clarify
+       | can_do | again | clarify | history | why | undo
 
 what_is: _what ("is" | "are") ref
+       | _what ("is" | "are") where -> what_is_where
        | "whats" ref
        | _ask? _tellme _what ref ("is" | "are")
        | _what ("kind" | "sort" | "type") "of" ("object" | "thing") ("is" | "are") ref
@@ -168,6 +181,13 @@ again: _redo ("again" | "once" "more")? times? "please"?
 _redo: "do" ("that" | "it") | "repeat" ("that" | "it")?
 clarify: ("i" ("mean" | "meant"))? ref "please"? | "number" INT -> clarify_number
        | "that" "one" ref
+history: _what "did" "you" "do" (("to" | "with") ref)?
+       | _what "was" "the" "last" _one "you" "did"
+       | ("which" | "what") _set? "did" "you" _bare
+       | "did" "you" action
+       | "where" "did" ref ("go" | "move")
+why: "why" "did" "you" action
+undo: "undo" ("that" | "it" | "the" "last" ("move" | _one))? | "take" ("that" | "it") "back"
 social: ("hello" | "hi" "there"? | "thank" "you" | "thanks" | "good" "job") "done"?
 
 _what: "what"
@@ -185,16 +205,20 @@ _then: "then" | "and" "then" | "and" | "after" "that" | "and" "after" "that" | "
 
 action: PUSH ref dir? tool? -> push
       | PUSH ref tool dir -> push
-      | PULL ref way? tool? -> pull
+      | PULL ref way_off? tool? -> pull
       | GRASP_KIND? GRASPV ref from_side? tool? -> grasp
 from_side: "from" ("the" GRASP_KIND | ABOVE)
 tool: ("with" | "using") ref
 dirs: dir (_then? dir)*
 dir: AMOUNT? way AMOUNT?
-way: DIR -> dir_word
-   | ("to" | "towards" | "toward" | "on") "the" DIR -> dir_word
-   | ("to" | "towards" | "toward" | "on")? "your" DIR -> dir_word
-   | ("to" | "towards" | "toward" | "on")? "my" DIR -> dir_mine
+way: way_off -> way_said
+   | "on" "the" DIR -> dir_word
+   | "on" "your" DIR -> dir_word
+   | "on" "my" DIR -> dir_mine
+way_off: DIR -> dir_word
+   | ("to" | "towards" | "toward") "the" DIR -> dir_word
+   | ("to" | "towards" | "toward")? "your" DIR -> dir_word
+   | ("to" | "towards" | "toward")? "my" DIR -> dir_mine
    | ("towards" | "toward") "you" -> dir_back
    | "closer" "to" "you" -> dir_back
    | "away" ("from" "you")? -> dir_away
@@ -205,14 +229,31 @@ outcome: OUTWORD+
 
 ref: "the"? "object" "number"? INT -> ref_number
    | ("it" | "that" "one"? | "this" "one"? | "the" "same" "one") -> ref_it
-   | ("the" | "a" | "an") (ADJ | GRADEDW)* (NOUN | GENERIC) -> ref_description
+   | ("the" | "a" | "an") PLACEW? (ADJ | GRADEDW)* (NOUN | GENERIC) where? -> ref_description
    | "the" GRADEDW -> ref_description
+where: ("that" ("is" | "stands"))? (side | from_me | middle | next_to | between | of_side)
+side: ("on" | "at") ("the" | "your") SIDE | ("on" | "at" | "to") "my" SIDE -> side_mine
+from_me: CLOSEW ("to" | "from")? "you" | FARW "away"? ("from" "you")?
+       | CLOSEW ("to" | "from")? "me" -> far_mine
+       | FARW "away"? "from" "me" -> near_mine
+middle: "in" "the" MIDDLE
+next_to: ("next" "to" | "beside" | "by" | "near" "to"? | "close" "to") ref
+between: "between" ref "and" ref
+of_side: ("to" | "on") "the" SIDE "of" ref | SIDE "of" ref
+       | "behind" ref -> behind
+       | "in" "front" "of" ref -> in_front
 
 PUSH: "push" | "pushed" | "pushes" | "pushing"
 PULL: "pull" | "pulled" | "pulls" | "pulling"
 GRASPV: "grasp" | "grasped" | "grasping" | "grab" | "grabbed" | "grabbing" | "take" | "takes"
       | "took" | "taking" | "pick" " up" | "picked" " up" | "picking" " up"
 ABOVE: "above"
+PLACEW: "leftmost" | "rightmost" | "left" | "right" | "nearest" | "closest" | "nearer" | "near"
+      | "farthest" | "furthest" | "far" | "middle"
+SIDE: "left" | "right"
+CLOSEW: "nearest" | "closest"
+FARW: "farthest" | "furthest"
+MIDDLE: "middle" | "centre" | "center"
 GRASP_KIND: "top" | "side"
 GENERIC: "thing" | "one" | "object"
 NOUN: {_alternatives(NOUNS)}
@@ -239,6 +280,12 @@ OUTWORD: "move" | "moves" | "come" | "fall" | "over" | "disappear" | "be" | "gra
 _PARSER = Lark(GRAMMAR, parser="earley", lexer="dynamic")
 
 
+#: words a sentence may have (after fillers): parsing takes time with its length, and
+#: references nest ("the ball next to the box next to ..."); no sentence of the corpus
+#: has more than 12
+MAX_WORDS = 60
+
+
 def parse(text: str) -> list[Meaning]:
     """The clauses of ``text`` (see the module docstring)."""
     return understand(text)[0]
@@ -254,6 +301,8 @@ def understand(text: str) -> tuple[list[Meaning], Reading]:
         raise UnknownWords(unknown)
     if not options[0].text:
         raise NotUnderstood("say something: a question or a command")
+    if len(options[0].text.split()) > MAX_WORDS:  # bounded work per sentence (Earley)
+        raise NotUnderstood(f"that is more than {MAX_WORDS} words: say it in shorter sentences")
     first_reason: NotUnderstood | None = None
     for reading in options:
         try:
@@ -268,6 +317,8 @@ def _meanings(clean: str) -> list[Meaning]:
         tree = _PARSER.parse(clean)
     except exceptions.LarkError as exc:
         raise NotUnderstood(f"I know every word of {clean!r} but not the sentence") from exc
+    except RecursionError as exc:  # nested deeper than Python's stack, within MAX_WORDS
+        raise NotUnderstood("that sentence nests too deeply: say it in shorter ones") from exc
     try:
         return ToMeaning().transform(tree)
     except exceptions.VisitError as exc:

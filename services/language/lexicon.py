@@ -52,7 +52,9 @@ def vocabulary() -> dict[str, list[str]]:
         "verbs": ["push", "pull", "grasp", "top grasp", "side grasp", "move"],
         "directions": sorted(set(DIRECTIONS)),
         "effects": sorted({" ".join(k) for k in OUTCOMES}),
-        "references": ["object N", "it", "the ADJECTIVE NOUN", "the tallest / taller NOUN"],
+        "references": ["object N", "it", "the ADJECTIVE NOUN", "the tallest / taller NOUN",
+                       "the left / nearest / middle one", "the NOUN on the left / on my right",
+                       "the NOUN next to / behind / in front of ...", "between ... and ..."],
         "questions": ["what is", "is ... ADJECTIVE", "is ... taller than ...", "which objects are",
                       "which is the tallest",
                       "which is the odd one out", "what happens if i", "how will ... move if i",
@@ -61,7 +63,9 @@ def vocabulary() -> dict[str, list[str]]:
         "commands": ["push / pull / grasp ...", "move ... DIRECTION", "knock over ...",
                      "push ... with ...", "move ... DIRECTION with ...",
                      "make ... fall over / disappear / come closer / be grasped",
-                     "... twice / N times", "do that again", "don't ...", "stop"],
+                     "... twice / N times", "do that again", "don't ...", "stop",
+                     "undo that"],
+        "memory": ["what did you do (to ...)", "did you push ...", "why did you ..."],
     }  # fmt: skip
 
 
@@ -76,9 +80,15 @@ FORM_WORDS = ("odd", "out", "does", "doesnt", "belong", "than", "with", "using",
               "look", "talk", "see", "table", "for", "able", "possible", "anything", "here",
               "do", "once", "twice", "times", "two", "three", "four", "five", "couple",
               "again", "repeat", "time", "mean", "meant")  # fmt: skip
+#: where an object is ("the left one", "the ball next to the box"; ``transform.PLACE_SAID``)
+PLACE_WORDS = ("leftmost", "rightmost", "nearest", "closest", "nearer", "near", "farthest",
+               "furthest", "middle", "centre", "center", "at", "beside", "by", "close",
+               "between", "behind", "front", "stands")  # fmt: skip
+#: what the robot did ("what did you do to the ball?", "why did you ...", "undo that")
+MEMORY_WORDS = ("did", "was", "last", "why", "undo", "where")
 KNOWN = (
     set(NOUNS) | set(PLURALS) | set(ADJECTIVES) | set(GRADED) | set(DIRECTIONS) | set(FILLER)
-    | set(FORM_WORDS) | {"happens"}
+    | set(FORM_WORDS) | set(PLACE_WORDS) | set(MEMORY_WORDS) | {"happens"}
 )  # fmt: skip
 EFFECT_GOALS = ("knocked", "disappeared", "grasped", "pulled")  # what "make X ..." can ask for
 

@@ -5,6 +5,7 @@ they travel in every ``ask`` reply; here, how a reference is said back."""
 from __future__ import annotations
 
 from bus_schema.language import KINDS, Meaning, Ref  # noqa: F401  (grammar.Meaning, ...)
+from services.language import places
 from services.language.lexicon import SUPERLATIVE
 
 
@@ -19,10 +20,13 @@ class NotUnderstood(ValueError):
 
 
 def ref_words(ref: Ref) -> str:
-    """The reference as said back: "object 3", "it", "the tallest box"."""
+    """The reference as said back: "object 3", "it", "the tallest box", "the one next to
+    object 2"."""
     if ref.number is not None:
         return f"object {ref.number}"
     if ref.it:
         return "it"
     graded = (SUPERLATIVE[ref.most],) if ref.most else ()
-    return " ".join(("the", *graded, *ref.adjectives, ref.noun or "one"))
+    where = places.words(ref, ref_words)
+    said = ("the", *graded, *ref.adjectives, ref.noun or "one", where)
+    return " ".join(w for w in said if w)

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from core.vocabulary import PAIR_OF
-from services.language import grammar
+from services.language import grammar, history, places
 from services.language.terms import TIE, Clarify, Refusal, Robot, Seen, degree, percent
 
 
@@ -19,6 +19,8 @@ class Resolver:
         self.it: int | None = None
         self.last: grammar.Meaning | None = None  # the last clause answered (``again``)
         self.pending: list[grammar.Meaning] = []  # the clauses a question back left waiting
+        self.deeds: list[history.Deed] = []  # what it did when told, oldest first
+        self.said = ""  # the sentence being answered, as read (what a deed was asked by)
 
     def resolve(self, ref: grammar.Ref, scene: list[Seen]) -> Seen:
         if ref.number is not None:
@@ -39,6 +41,10 @@ class Resolver:
             raise Refusal(
                 f"I see no {' '.join([*ref.adjectives, ref.noun or 'one'])}. I see: {seen}."
             )
+        if places.placed(ref):  # where perception sees it: "the left one", "next to the box"
+            if ref.most:
+                raise Refusal("Say where it is or which is the most so, not both at once.")
+            return self._remember(places.pick(ref, found, lambda r: self.resolve(r, scene)))
         if ref.most:  # graded among the objects perception sees (the others have no degree)
             seen = [s for s in found if s.features is not None]
             if not seen:

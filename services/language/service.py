@@ -23,7 +23,7 @@ from bus_schema.planner import EffectGoal, OffsetGoal
 from core.vocabulary import PAIRS
 from services.common.client import Client
 from services.common.node import Node
-from services.language import grammar, lexicon, spelling, views
+from services.language import grammar, lexicon, spelling, suggest, views
 from services.language.answer import Answerer, Refusal, Seen
 from services.language.terms import TELL
 
@@ -50,6 +50,7 @@ class Language:
         self.noun_model, self.adjective_model = noun_model, adjective_model
         self.lock = threading.Lock()
         self.answerer = Answerer(_BusRobot(self))
+        self._named_last: list[msg.Named] = []  # the table as the last answer saw it
         self._seen_key: tuple = ()
         self._seen_features: dict[int, np.ndarray | None] = {}
         self._seen_boxes: dict[int, tuple[int, list[float]]] = {}  # id -> (track, box)
@@ -146,6 +147,7 @@ class Language:
         with self.lock:
             if reply.resets != self._resets:  # the world was reset: a new table
                 self.tracks, self._seen_key = views.Tracks(), ()
+                self.answerer.deeds.clear()  # its ids name other objects now
             self._resets = reply.resets
         objects = [o for o in reply.objects if o.on_table]
         if not objects:
@@ -153,10 +155,13 @@ class Language:
         looks = self._looks(objects, reply.sim_time)
         with self.lock:
             self.tracks.keep({(o.id, o.name) for o in objects})
+            boxes = dict(self._seen_boxes)
         out = []
         for obj in objects:
             x, y = obj.pose.pos[:2]
             seen = Seen(obj.id, (x, y), looks.get(obj.id))
+            if seen.features is not None and obj.id in boxes:  # where perception sees it
+                seen.at = (float(boxes[obj.id][1][0]), float(boxes[obj.id][1][1]))
             try:
                 answer = self._names((obj.id, obj.name))
             except Refusal as exc:
@@ -213,28 +218,43 @@ class Language:
                 f"{', '.join(known['adjectives'])}; the verbs {', '.join(known['verbs'])}."
             )
             return msg.AskReply(
-                answer=text, status="unknown_words", unknown=exc.words, nearest=nearest
-            )
+                answer=text, status="unknown_words", unknown=exc.words, nearest=nearest,
+                context=self._context(), suggestions=self._suggest(req.text, nearest),
+            )  # fmt: skip
         except grammar.NotUnderstood as exc:
             return msg.AskReply(
                 answer=f"{exc}. Ask me, say, 'what is object 1?' or 'push the ball left'.",
-                status="not_understood",
-            )
+                status="not_understood", context=self._context(),
+                suggestions=self._suggest(req.text),
+            )  # fmt: skip
         last: list[Seen] = []
         answer, status, clauses = self.answerer.ask(meanings, self._scene_seen(last), reading.text)
         if reading.corrected:
             read_as = ", ".join(f"{w!r} as {c!r}" for w, c in reading.corrected.items())
             answer = f"(I read {read_as}.) {answer}"
+        objects = self.named(last)
+        if objects:
+            self._named_last = objects
         return msg.AskReply(
             answer=answer,
             status=status,
             corrected=reading.corrected,
-            objects=self.named(last),
+            objects=objects,
             clauses=[
                 msg.Clause(kind=m.kind, status=st, meaning=m, answer=text)
                 for m, st, text in clauses
             ],
+            context=self._context(),
+            suggestions=self._suggest("") if status == "refused" else [],
         )
+
+    def _context(self) -> msg.Context:
+        a = self.answerer
+        return suggest.context(a.it, a.last, a.pending)
+
+    def _suggest(self, text: str, nearest: dict[str, list[str]] | None = None) -> list[str]:
+        """Sentences to try after a miss, about the table as the last answer saw it."""
+        return suggest.suggestions(text, nearest or {}, self._named_last)
 
     def handle_table(self, _: msg.Table) -> msg.TableReply:
         notes: list[str] = []

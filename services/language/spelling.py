@@ -38,8 +38,10 @@ SYNONYMS = {
     "lift": "grasp", "lifts": "grasp", "lifted": "grasped",
     "grip": "grasp", "grips": "grasp", "gripped": "grasped",
 }  # fmt: skip
-#: The words a misspelling may be read as: every word the grammar knows, and the synonyms.
-TARGETS = tuple(sorted(KNOWN | set(SYNONYMS)))
+#: The words a misspelling may be read as: every word the grammar knows, and the synonyms,
+#: of three letters or more (as a word of two letters is not read as a misspelling, no
+#: misspelling is read as one: "eat" is not "at").
+TARGETS = tuple(sorted(w for w in KNOWN | set(SYNONYMS) if len(w) > 2))
 #: What an unknown word is named back with: the content words (not the small ones).
 CONTENT = tuple(
     sorted(set(NOUNS) | set(PLURALS) | set(ADJECTIVES) | set(GRADED) | set(DIRECTIONS)

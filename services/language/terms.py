@@ -57,7 +57,9 @@ class Seen:
     """An object on the table as the robot knows it. ``noun`` and ``adjectives``: the
     likeliest word and its probability; ``noun_alt``: the runner-up noun; ``stale``: not
     seen clearly now (touching another object, hidden), its words from its last views;
-    ``views``: how many snapshots its words were fused from."""
+    ``views``: how many snapshots its words were fused from; ``at``: where perception sees
+    it now (its box's centre, x and y in the robot's frame, m; None: not seen alone), what
+    a reference by place is told from (never the simulator's pose)."""
 
     id: int
     position: tuple[float, float]
@@ -67,6 +69,7 @@ class Seen:
     noun_alt: tuple[str, float] = ("", 0.0)
     stale: bool = False
     views: int = 1
+    at: tuple[float, float] | None = None
 
     def said_noun(self) -> str:
         """The noun as the port says it: a learned noun, or "" (the contract's no-word)

@@ -20,6 +20,7 @@ from services.language.lexicon import (
     PLURALS,
 )
 from services.language.meaning import Meaning, NotUnderstood, Ref, ref_words
+from services.language.where import PLACE_SAID, PlaceRules, Where
 
 #: a push's direction -> the behavior ("back": a pull brings it back; none said: a push)
 PUSH_WAY = {"left": "push-left", "right": "push-right", "forward": "push-forward",
@@ -55,7 +56,7 @@ class _Tool:
     ref: Ref
 
 
-class ToMeaning(Transformer):
+class ToMeaning(PlaceRules, Transformer):
     """A parse tree -> the clauses it means (a list of ``Meaning``)."""
 
     def ref_number(self, items):
@@ -65,6 +66,8 @@ class ToMeaning(Transformer):
         return Ref(it=True)
 
     def ref_description(self, items):
+        where = items[-1] if isinstance(items[-1], Where) else Where()
+        items = items[:-1] if isinstance(items[-1], Where) else items
         last = items[-1]
         head = last.type in ("NOUN", "GENERIC")
         noun = str(last) if last.type == "NOUN" else ""  # "the tall one": any noun
@@ -73,7 +76,15 @@ class ToMeaning(Transformer):
         graded = [GRADED[str(t)] for t in modifiers if t.type == "GRADEDW"]
         if len(graded) > 1:
             raise NotUnderstood("one comparative or superlative at a time, please")
-        return Ref(noun=noun, adjectives=plain, most=graded[0] if graded else "")
+        before = [PLACE_SAID[str(t)] for t in modifiers if t.type == "PLACEW"]
+        if before and where.place:
+            raise NotUnderstood("one place at a time, please ('the left one on the right'?)")
+        if before:
+            where = dataclasses.replace(where, place=before[0])
+        return where.ref(noun=noun, adjectives=plain, most=graded[0] if graded else "")
+
+    def what_is_where(self, items):  # "what is between object 1 and object 3"
+        return Meaning(kind="what_is", ref=items[0].ref())
 
     def odd_one_out(self, _):
         return Meaning(kind="odd_one_out")
@@ -139,6 +150,9 @@ class ToMeaning(Transformer):
         if len(amounts) > 1:
             raise NotUnderstood("one amount per direction, please ('a bit left')")
         return _Dir(way, amounts[0] if amounts else 1.0)
+
+    def way_said(self, items):  # a way said without "on" ("left", "to the left")
+        return items[0]
 
     def dir_back(self, _):  # towards the robot: what a pull does
         return "back"
@@ -214,24 +228,36 @@ class ToMeaning(Transformer):
         return Meaning(kind="describe", ref=ref if ref is not None else Ref(all=True))
 
     def can_do(self, items):  # what a behavior (or any) would do, to ref or to each in view
+        return self._about_doing("can_do", items)
+
+    def history(self, items):  # what it did (to ref, with behavior)
+        return self._about_doing("history", items)
+
+    def why(self, items):
+        return self._about_doing("why", items)
+
+    def undo(self, _):
+        return Meaning(kind="undo")
+
+    def _about_doing(self, kind: str, items) -> Meaning:
+        """A clause about a behavior said as an action ("can you push the box", "did you
+        pull it") or as a bare verb ("which can you push", "which did you grasp")."""
         ref = next((i for i in items if isinstance(i, Ref)), None)
         action = next((i for i in items if isinstance(i, tuple) and i[0] == "action"), None)
         if action is not None:  # "can you push the box forward": ref and behavior
-            return Meaning(kind="can_do", ref=action[2], behavior=action[1])
+            return Meaning(kind=kind, ref=action[2], behavior=action[1])
         said = [i for i in items if isinstance(i, str) and not isinstance(i, Token)]
         effect = next((i for i in said if i in OUTCOMES.values()), "")
         tokens = [i for i in items if isinstance(i, Token)]
-        behavior = ""
-        for kind in ("PUSH", "PULL", "GRASPV"):
-            if any(t.type == kind for t in tokens):
-                behavior = {"PUSH": "push", "PULL": "pull", "GRASPV": "grasp"}[kind]
+        verbs = {"PUSH": "push", "PULL": "pull", "GRASPV": "grasp"}
+        behavior = next((verbs[t.type] for t in tokens if t.type in verbs), "")
         way = next((i for i in items if isinstance(i, _Dir)), None)
         if behavior == "push" and way is not None:
             behavior = PUSH_WAY[way.way]
         kind_token = next((t for t in tokens if t.type == "GRASP_KIND"), None)
         if behavior == "grasp" and kind_token is not None:
             behavior = f"{kind_token}-grasp"
-        return Meaning(kind="can_do", ref=ref, behavior=behavior, effect=effect)
+        return Meaning(kind=kind, ref=ref, behavior=behavior, effect=effect)
 
     def knock_over(self, _):
         return "knocked"

@@ -203,6 +203,28 @@ def test_describe_capability_cancel_and_greeting_over_the_bus(stack):
     assert np.allclose(after["pos"], before["pos"], atol=1e-3), (before, after)
 
 
+def test_places_and_the_robots_memory_over_the_bus(stack):
+    """Issue 43: a reference by place told from where perception sees each object, then
+    what the robot did, why, and undoing it, from its own record of the conversation."""
+    table(stack, ("box-cube", -0.30, -0.12), ("cylinder-can", -0.30, 0.12))
+    left = ask(stack, "what is the left one?")  # the robot's left: object 1
+    assert left["status"] == "ok" and left["answer"].startswith("Object 1 is"), left
+    mine = ask(stack, "what is the object on my left?")  # the person's left: the robot's right
+    assert mine["status"] == "ok" and mine["answer"].startswith("Object 2 is"), mine
+    assert mine["clauses"][0]["meaning"]["ref"]["place"] == "right"
+    pull = ask(stack, "pull the one on the right")
+    assert pull["status"] == "ok" and pull["answer"].startswith("I did pull on object 2"), pull
+    did = ask(stack, "what did you do to object 2?")
+    assert did["status"] == "ok" and did["answer"].startswith("To object 2 I did pull ("), did
+    why = ask(stack, "why did you pull object 2?")
+    assert why["answer"] == "To pull object 2: you asked me to, saying 'pull the one on the right'."
+    undo = ask(stack, "undo that")
+    assert undo["clauses"][0]["kind"] == "undo", undo
+    undone = ("I moved object 2 back", "I tried to move object 2 back",
+              "Object 2 is where it was", "I cannot undo that")  # fmt: skip
+    assert undo["answer"].startswith(undone), undo
+
+
 def test_commands_and_a_mixed_sentence(stack):
     table(stack, ("box-cube", -0.30, 0.0))
     push = ask(stack, "push object 1 left")

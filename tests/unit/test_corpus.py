@@ -94,7 +94,8 @@ def test_a_parse_is_scored_against_the_labels(text, parse, outcome):
 
 
 def test_a_parser_that_gives_every_label_scores_everything_right():
-    """Every sentence whose label the contract can say (a proposal's cannot be parsed yet)."""
+    """Every sentence of the corpus, its label said in the contract (a parser that gives
+    each label scores each sentence right)."""
     by_text = {s.text: s for s in BOOK.sentences}
 
     def oracle(text):
@@ -106,7 +107,7 @@ def test_a_parser_that_gives_every_label_scores_everything_right():
         return [corpus.meaning_of(label) for label in s.expect.clauses] or [Meaning(kind="act")]
 
     sayable = [s for s in BOOK.sentences if all(corpus.meaning_of(c) for c in s.expect.clauses)]
-    assert 150 < len(sayable) < len(BOOK.sentences)  # the proposals are left out
+    assert len(sayable) == len(BOOK.sentences)  # every proposal is in the contract now
     scored = [corpus.score(s, oracle) for s in sayable]
     assert all(s.ok for s in scored)
     counts = corpus.tally(scored)

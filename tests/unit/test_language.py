@@ -335,6 +335,9 @@ ONE_OF_EACH = {
     "can_do": "which objects can you knock over",
     "again": "do that again",
     "clarify": "the cup",
+    "history": "what did you do to object 1",
+    "why": "why did you push object 1 left",
+    "undo": "undo that",
 }
 
 
