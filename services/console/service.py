@@ -196,8 +196,11 @@ class Console:
                 {"kind": c.kind, "status": c.status, "answer": c.answer} for c in reply.clauses
             ],  # fmt: skip
             "unknown": list(reply.unknown),
+            "context": {"it": reply.context.it, "last": reply.context.last,
+                        "waiting": reply.context.waiting},
+            "suggestions": list(reply.suggestions),
             "took_ms": took,
-        }
+        }  # fmt: skip
 
     def runs(self) -> dict:
         """The experience store's runs (name, interactions, created), or why not."""

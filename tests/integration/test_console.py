@@ -156,6 +156,28 @@ def test_a_typed_question_gets_the_language_answer(setup):
     page.close()
 
 
+def test_the_conversations_state_shows_and_a_miss_gets_suggestions_to_click(setup):
+    """Issue 43, item 4: what "it" and "again" refer to, under the conversation; after a
+    sentence not understood, sentences that would be, one click from the box."""
+    table(setup.bus, ("box-cube", -0.30, 0.0))
+    page = setup.page()
+    page.wait_for_function("window.afford.boxes.some(b => b.number === 1)", timeout=30e3)
+    reply = say(page, "what is object 1?")
+    assert reply["context"]["it"] == 1, reply
+    shown = page.locator("#context").inner_text()
+    assert "it: object 1" in shown and "again: what is (object 1)" in shown, shown
+    miss = say(page, "flurb object 1")  # no known word within reach of "flurb"
+    assert miss["status"] == "unknown_words" and miss["suggestions"], miss
+    buttons = page.locator("#conversation .suggestion")
+    assert buttons.count() == len(miss["suggestions"])
+    buttons.first.click()
+    assert page.input_value("#text") == miss["suggestions"][0]
+    tried = say(page, page.input_value("#text"))  # the suggestion, said: understood
+    assert tried["status"] in ("ok", "ambiguous", "refused"), tried
+    page.screenshot(path=str(ARTIFACTS / "suggestions.png"))
+    page.close()
+
+
 def test_a_push_moves_the_object_and_its_box_on_the_image(setup):
     (oid,) = table(setup.bus, ("box-cube", -0.30, 0.0))
     page = setup.page()

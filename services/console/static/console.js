@@ -179,6 +179,30 @@ function say(who, text, cls) {
   return line;
 }
 
+// After a miss, sentences the robot would understand: a click puts one in the box.
+function showSuggestions(sentences) {
+  if (!sentences.length) return;
+  const line = el("div", "try: ", "suggestions");
+  for (const sentence of sentences) {
+    const button = el("button", sentence, "suggestion");
+    button.type = "button";
+    button.addEventListener("click", () => { $("text").value = sentence; $("text").focus(); });
+    line.append(button);
+  }
+  $("conversation").append(line);
+  $("conversation").scrollTop = $("conversation").scrollHeight;
+}
+
+// What "it", "again" and a reply to a question back refer to now.
+function showContext(context) {
+  if (!context) return;
+  const parts = [];
+  parts.push(context.it >= 0 ? `it: object ${context.it}` : "it: nothing yet");
+  if (context.last) parts.push(`again: ${context.last}`);
+  if (context.waiting) parts.push(`waiting for which one: ${context.waiting}`);
+  $("context").textContent = parts.join(" \u00b7 ");
+}
+
 $("ask").addEventListener("submit", async (event) => {
   event.preventDefault();
   const input = $("text");
@@ -204,6 +228,8 @@ $("ask").addEventListener("submit", async (event) => {
   if (reply.took_ms !== undefined) {
     pending.append(el("span", ` (${Math.round(reply.took_ms)} ms)`, "took"));
   }
+  showSuggestions(reply.suggestions || []);
+  showContext(reply.context);
   state.answers += 1;
   state.lastAnswer = { ...reply, page_ms: performance.now() - started };
 });
