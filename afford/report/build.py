@@ -22,6 +22,7 @@ import numpy as np
 
 from afford.report import benchmarks as report_benchmarks
 from afford.report import inputs, kinect, provenance, setting
+from afford.report import language as report_language
 from afford.report import page as report_page
 from afford.report import tool_use as report_tools
 from afford.report import verbs as report_verbs
@@ -250,6 +251,7 @@ class Report:
         report_tools.tool_pushes(self)
         report_benchmarks.names_kept(self)
         report_benchmarks.odd_one_out(self)
+        report_language.corpus_section(self)
         kinect.kinect_frame(self)
         config = next((r.config for r in self.client.affordance.runs().runs if r.run == run), {})
         provenance.provenance(self, run, config)

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import ast
 import json
+import re
 
 import pytest
 
@@ -135,3 +136,17 @@ def test_no_report_module_reads_a_data_file_by_string_key():
                     loads.append((path.name, ast.unparse(node.args[0])))
     # THESIS: the spec's figures (thesis_figures.json), read as the spec has them
     assert loads == [("build.py", "THESIS.read_text()")]
+
+
+def test_the_language_section_scores_the_corpus_per_family_and_half(tmp_path):
+    from afford.report import language
+
+    page = _Page(tmp_path)
+    language.corpus_section(page)
+    ((title, body),) = page.sections
+    assert title.startswith("Talking to the robot") and "356 sentences" in body
+    assert "seed 20261224" in body and "optimistic estimate" in body
+    for family in ("place", "memory", "refuse", "all"):
+        assert f"<td>{family}</td>" in body, family
+    assert re.search(r"<td>\d+/182 \(\d+\.\d %\)</td>", body)  # each half's size
+    assert re.search(r"<td>\d+/174 \(\d+\.\d %\)</td>", body)
