@@ -2,7 +2,7 @@
 (``--corpus``) how much of the frozen corpus the grammar understands.
 
     afford up && python benchmarks/bench_language.py [--repeats 10]
-    python benchmarks/bench_language.py --corpus [--misses [--held-out-misses]]
+    python benchmarks/bench_language.py --corpus [--misses [--held-out-misses]] [--json F]
 
 ``--corpus`` needs no stack: every sentence of ``tests/fixtures/language_corpus.json`` is
 parsed by the grammar (``services.language.grammar.parse``) and scored against its label
@@ -43,7 +43,7 @@ QUESTIONS = (
 )
 
 
-def corpus_figures(misses: bool, held_out: bool = False) -> int:
+def corpus_figures(misses: bool, held_out: bool = False, json_path: str = "") -> int:
     """The grammar on the frozen corpus: per half and family, ``name value unit`` lines."""
     from services.language import corpus
     from services.language.grammar import parse
@@ -62,6 +62,21 @@ def corpus_figures(misses: bool, held_out: bool = False) -> int:
             f" (understood {meant - c['missed']}/{meant}, right meaning {c['right']}/{meant},"
             f" refused correctly {c['refused_right']}/{refusals})"
         )
+    if json_path:  # for the report's section (afford.report.language)
+        from afford.report import inputs
+
+        rows = []
+        for (half, family), c in sorted(counts.items()):
+            meant = c["right"] + c["wrong_meaning"] + c["missed"]
+            rows.append(inputs.CorpusRow(
+                half=half, family=family, right=c["right"] + c["refused_right"],
+                sentences=c.total(), understood=meant - c["missed"], meant=meant))  # fmt: skip
+        command = "python benchmarks/bench_language.py --corpus"
+        doc = inputs.LanguageCorpus(measured=time.strftime("%Y-%m-%d"), command=command,
+                                    sentences=len(book.sentences), split_seed=book.split_seed,
+                                    rows=rows)  # fmt: skip
+        inputs.write(Path(json_path), doc)
+        print(f"corpus_json {json_path}")
     if misses:
         for s in scored:
             if not s.ok and (held_out or s.sentence.half == "dev"):
@@ -82,9 +97,13 @@ def main() -> int:
         action="store_true",
         help="with --misses: the held-out half's too (after the fact)",
     )
+    parser.add_argument(
+        "--json", default="", help="with --corpus: write the figures here (the report reads "
+        "data/language_corpus.json)",
+    )  # fmt: skip
     args = parser.parse_args()
     if args.corpus:
-        return corpus_figures(args.misses, args.held_out_misses)
+        return corpus_figures(args.misses, args.held_out_misses, args.json)
     config = load_config(LauncherConfig, "launcher")
     session = open_session(config.router)
     try:

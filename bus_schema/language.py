@@ -133,7 +133,7 @@ class Named(Reply):
     box: list[float] = []
 
 
-class Context(Reply):
+class Conversation(Reply):
     """The conversation as it stands after an answer: ``it``, the object "it" and "that"
     refer to now (-1: none yet); ``last``, the clause "do that again" repeats, in words
     ("" none); ``waiting``, the request a question back left waiting for a reply naming one
@@ -149,7 +149,7 @@ class AskReply(Reply):
     knows nearest each); not_understood; ambiguous (a question back, e.g. which of two
     boxes); refused (no such object, not learned yet). ``objects``: the table as the answer
     saw it (empty when it looked at none); ``corrected``: each misspelt word and the word it
-    was read as (the answer says so too); ``context``: what "it", "again" and a reply to a
+    was read as (the answer says so too); ``conversation``: what "it", "again" and a reply to a
     question back mean now; ``suggestions``: after a sentence not understood or refused,
     sentences the robot would understand (each one parses), made from the sentence and
     the table as last seen."""
@@ -161,7 +161,7 @@ class AskReply(Reply):
     objects: list[Named] = []
     corrected: dict[str, str] = {}
     nearest: dict[str, list[str]] = {}
-    context: Context = msgspec.field(default_factory=Context)
+    conversation: Conversation = msgspec.field(default_factory=Conversation)
     suggestions: list[str] = []
 
 

@@ -148,6 +148,29 @@ class OddOneOutRuns(_File):
     transcript: str = ""
 
 
+# --- language_corpus.json (benchmarks/bench_language.py --corpus --json) -----------------
+
+
+class CorpusRow(msgspec.Struct, kw_only=True):
+    """One family of one half: sentences right (the labelled meaning or refusal), of how
+    many; and of those labelled with a meaning, how many got one."""
+
+    half: str
+    family: str
+    right: int
+    sentences: int
+    understood: int = 0
+    meant: int = 0
+
+
+class LanguageCorpus(_File):
+    measured: str = "?"
+    command: str = "?"
+    sentences: int = 0
+    split_seed: int = 0
+    rows: list[CorpusRow] = []
+
+
 # --- plan_success.json (benchmarks/bench_plan_success.py) ------------------------------
 
 

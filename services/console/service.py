@@ -196,8 +196,8 @@ class Console:
                 {"kind": c.kind, "status": c.status, "answer": c.answer} for c in reply.clauses
             ],  # fmt: skip
             "unknown": list(reply.unknown),
-            "context": {"it": reply.context.it, "last": reply.context.last,
-                        "waiting": reply.context.waiting},
+            "conversation": {"it": reply.conversation.it, "last": reply.conversation.last,
+                        "waiting": reply.conversation.waiting},
             "suggestions": list(reply.suggestions),
             "took_ms": took,
         }  # fmt: skip

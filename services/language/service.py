@@ -219,12 +219,12 @@ class Language:
             )
             return msg.AskReply(
                 answer=text, status="unknown_words", unknown=exc.words, nearest=nearest,
-                context=self._context(), suggestions=self._suggest(req.text, nearest),
+                conversation=self._conversation(), suggestions=self._suggest(req.text, nearest),
             )  # fmt: skip
         except grammar.NotUnderstood as exc:
             return msg.AskReply(
                 answer=f"{exc}. Ask me, say, 'what is object 1?' or 'push the ball left'.",
-                status="not_understood", context=self._context(),
+                status="not_understood", conversation=self._conversation(),
                 suggestions=self._suggest(req.text),
             )  # fmt: skip
         last: list[Seen] = []
@@ -244,13 +244,13 @@ class Language:
                 msg.Clause(kind=m.kind, status=st, meaning=m, answer=text)
                 for m, st, text in clauses
             ],
-            context=self._context(),
+            conversation=self._conversation(),
             suggestions=self._suggest("") if status == "refused" else [],
         )
 
-    def _context(self) -> msg.Context:
+    def _conversation(self) -> msg.Conversation:
         a = self.answerer
-        return suggest.context(a.it, a.last, a.pending)
+        return suggest.conversation(a.it, a.last, a.pending)
 
     def _suggest(self, text: str, nearest: dict[str, list[str]] | None = None) -> list[str]:
         """Sentences to try after a miss, about the table as the last answer saw it."""

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import itertools
 
-from bus_schema.language import Context, Named
+from bus_schema.language import Conversation, Named
 from services.language import grammar
 from services.language.lexicon import normalise
 from services.language.meaning import Meaning, ref_words
@@ -34,8 +34,8 @@ def said_back(meaning: Meaning) -> str:
     return f"{kind} ({what})" if what else kind
 
 
-def context(it: int | None, last: Meaning | None, pending: list[Meaning]) -> Context:
-    return Context(
+def conversation(it: int | None, last: Meaning | None, pending: list[Meaning]) -> Conversation:
+    return Conversation(
         it=-1 if it is None else it,
         last="" if last is None else said_back(last),
         waiting=said_back(pending[0]) if pending else "",

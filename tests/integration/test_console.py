@@ -163,7 +163,7 @@ def test_the_conversations_state_shows_and_a_miss_gets_suggestions_to_click(setu
     page = setup.page()
     page.wait_for_function("window.afford.boxes.some(b => b.number === 1)", timeout=30e3)
     reply = say(page, "what is object 1?")
-    assert reply["context"]["it"] == 1, reply
+    assert reply["conversation"]["it"] == 1, reply
     shown = page.locator("#context").inner_text()
     assert "it: object 1" in shown and "again: what is (object 1)" in shown, shown
     miss = say(page, "flurb object 1")  # no known word within reach of "flurb"

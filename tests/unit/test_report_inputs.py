@@ -7,6 +7,8 @@ from __future__ import annotations
 import ast
 import json
 import re
+import subprocess
+import sys
 
 import pytest
 
@@ -138,9 +140,15 @@ def test_no_report_module_reads_a_data_file_by_string_key():
     assert loads == [("build.py", "THESIS.read_text()")]
 
 
-def test_the_language_section_scores_the_corpus_per_family_and_half(tmp_path):
+def test_the_language_section_reads_the_corpus_figures(tmp_path):
     from afford.report import language
 
+    page = _Page(tmp_path)
+    language.corpus_section(page)  # no file yet: the command that makes it
+    assert "bench_language.py --corpus --json" in page.sections[0][1]
+    out = tmp_path / "language_corpus.json"
+    bench = [sys.executable, "benchmarks/bench_language.py", "--corpus", "--json", str(out)]
+    subprocess.run(bench, check=True, capture_output=True, cwd=REPO)
     page = _Page(tmp_path)
     language.corpus_section(page)
     ((title, body),) = page.sections

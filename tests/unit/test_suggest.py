@@ -7,7 +7,7 @@ from __future__ import annotations
 from bus_schema.language import Named
 from services.language import grammar
 from services.language.answer import Answerer
-from services.language.suggest import ALWAYS, MOST, context, said_back, suggestions
+from services.language.suggest import ALWAYS, MOST, conversation, said_back, suggestions
 from tests.unit.language_fakes import FakeRobot, ask
 
 TABLE = [Named(id=1, noun="box", confidence=0.9), Named(id=2, noun="box", confidence=0.8),
@@ -34,12 +34,12 @@ def test_a_rewrite_that_does_not_parse_is_not_suggested():
     assert got == list(ALWAYS)
 
 
-def test_the_context_says_what_it_again_and_a_question_back_mean_now():
+def test_the_conversation_says_what_it_again_and_a_question_back_mean_now():
     answerer = Answerer(FakeRobot())
-    assert context(answerer.it, answerer.last, answerer.pending).it == -1
+    assert conversation(answerer.it, answerer.last, answerer.pending).it == -1
     ask(answerer, "what is object 2")
     ask(answerer, "pull the box")  # two boxes: asked back
-    now = context(answerer.it, answerer.last, answerer.pending)
+    now = conversation(answerer.it, answerer.last, answerer.pending)
     assert (now.it, now.last, now.waiting) == (2, "what is (object 2)", "pull the box")
     (meaning,) = grammar.parse("move object 1 left then forward")
     assert said_back(meaning) == "move object 1 left then forward"

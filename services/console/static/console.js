@@ -229,7 +229,7 @@ $("ask").addEventListener("submit", async (event) => {
     pending.append(el("span", ` (${Math.round(reply.took_ms)} ms)`, "took"));
   }
   showSuggestions(reply.suggestions || []);
-  showContext(reply.context);
+  showContext(reply.conversation);
   state.answers += 1;
   state.lastAnswer = { ...reply, page_ms: performance.now() - started };
 });
