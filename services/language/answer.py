@@ -23,6 +23,7 @@ from core.vocabulary import PAIR_OF, PAIRS
 from services.language import able, grammar, history, manner, odd, talk
 from services.language.actions import Actions, hand_behaviors, tool_behaviors, tool_phrase
 from services.language.lexicon import COMPARATIVE, SUPERLATIVE
+from services.language.meaning import replaced_at
 from services.language.resolve import Resolver
 from services.language.terms import (
     EFFECT_WORDS,
@@ -56,7 +57,10 @@ class Answerer(Actions, Resolver):
         over_object = OBJECT_ANSWERS.get(meaning.kind)
         if over_object is None:
             raise Refusal(f"I cannot answer a {meaning.kind} yet.")
-        seen = self.resolve(meaning.ref, scene)
+        try:
+            seen = self.resolve(meaning.ref, scene)
+        except Clarify as exc:
+            raise exc.within("ref") from None
         tool = self._instrument(meaning, seen, scene)
         return over_object(self, meaning, seen, tool)
 
@@ -117,7 +121,7 @@ class Answerer(Actions, Resolver):
         waited on it, with that object; any other sentence drops them."""
         pending, self.pending = self.pending, []
         if pending and meanings and meanings[0].kind == "clarify":
-            first = msgspec.structs.replace(pending[0], ref=meanings[0].ref)
+            first = replaced_at(pending[0], self.pending_path or ("ref",), meanings[0].ref)
             return [first, *pending[1:], *meanings[1:]]
         return meanings
 
@@ -256,10 +260,16 @@ class Answerer(Actions, Resolver):
     def compare(self, meaning: grammar.Meaning, scene: list[Seen]) -> str:
         """Is ``ref`` more ``adjective`` than ``other``, by the relative model (AS)."""
         before = self.it
-        first = self.resolve(meaning.ref, scene)
+        try:
+            first = self.resolve(meaning.ref, scene)
+        except Clarify as exc:
+            raise exc.within("ref") from None
         if meaning.other.it:  # "it" is the object named before this question
             self.it = before
-        second = self.resolve(meaning.other, scene)
+        try:
+            second = self.resolve(meaning.other, scene)
+        except Clarify as exc:
+            raise exc.within("other") from None
         self.it = first.id
         if first.id == second.id:
             raise Refusal(f"That is object {first.id} twice: compare two objects.")
@@ -339,6 +349,7 @@ class Answerer(Actions, Resolver):
             except Clarify as exc:
                 text, clause_status = str(exc), "ambiguous"
                 self.pending = [meaning, *meanings[k + 1 :]]  # what a reply naming one ends
+                self.pending_path = exc.path  # where in it the one asked about sits
             except Refusal as exc:
                 text, clause_status = str(exc), "refused"
             answers.append(text)

@@ -4,6 +4,8 @@ they travel in every ``ask`` reply; here, how a reference is said back."""
 
 from __future__ import annotations
 
+import msgspec
+
 from bus_schema.language import KINDS, Meaning, Ref  # noqa: F401  (grammar.Meaning, ...)
 from services.language import places
 from services.language.lexicon import SUPERLATIVE
@@ -30,3 +32,17 @@ def ref_words(ref: Ref) -> str:
     where = places.words(ref, ref_words)
     said = ("the", *graded, *ref.adjectives, ref.noun or "one", where)
     return " ".join(w for w in said if w)
+
+
+def replaced_at(value, path: tuple[str, ...], ref: Ref):
+    """``value`` (a ``Meaning`` or a ``Ref``) with the reference at ``path`` (field names,
+    ``between0`` / ``between1`` for the two of "between") replaced by ``ref``."""
+    if not path:
+        return ref
+    head, rest = path[0], path[1:]
+    if head.startswith("between"):
+        k = int(head.removeprefix("between"))
+        pair = list(value.between)
+        pair[k] = replaced_at(pair[k], rest, ref)
+        return msgspec.structs.replace(value, between=tuple(pair))
+    return msgspec.structs.replace(value, **{head: replaced_at(getattr(value, head), rest, ref)})

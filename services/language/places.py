@@ -52,19 +52,19 @@ def pick(ref: Ref, found: list[Seen], anchor: Callable[[Ref], Seen]) -> Seen:
     if not seen:
         raise Refusal("I cannot see any of them clearly enough to tell where it is.")
     if ref.near is not None:
-        other = _seen_anchor(anchor(ref.near))
+        other = _anchored(anchor, ref.near, "near")
         ranked = sorted(((-apart(s, other), s) for s in seen if s.id != other.id),
                         key=lambda t: -t[0])  # fmt: skip
         return _first(ranked, f"next to object {other.id}")
     if ref.between:
-        a, b = (_seen_anchor(anchor(r)) for r in ref.between)
+        a, b = (_anchored(anchor, r, f"between{k}") for k, r in enumerate(ref.between))
         if a.id == b.id:
             raise Refusal(f"Between object {a.id} and itself? Name two objects.")
         ranked = sorted(((-d, s) for s in seen if s.id not in (a.id, b.id)
                          if (d := _across(s, a, b)) is not None), key=lambda t: -t[0])  # fmt: skip
         return _first(ranked, f"between object {a.id} and object {b.id}")
     if ref.of is not None:
-        other = _seen_anchor(anchor(ref.of))
+        other = _anchored(anchor, ref.of, "of")
         so = SO[ref.place]
         ranked = sorted(((-apart(s, other), s) for s in seen
                          if s.id != other.id and so(s.at) > so(other.at) + TIE / 2),
@@ -77,7 +77,12 @@ def pick(ref: Ref, found: list[Seen], anchor: Callable[[Ref], Seen]) -> Seen:
     return _first(ranked, ON[ref.place])
 
 
-def _seen_anchor(seen: Seen) -> Seen:
+def _anchored(anchor: Callable[[Ref], Seen], ref: Ref, field: str) -> Seen:
+    """The object a place is told from; a question back about it says where it sits."""
+    try:
+        seen = anchor(ref)
+    except Clarify as exc:
+        raise exc.within(field) from None
     if seen.at is None:
         raise Refusal(f"I cannot see object {seen.id} clearly enough to tell what is near it.")
     return seen

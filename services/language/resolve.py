@@ -19,6 +19,7 @@ class Resolver:
         self.it: int | None = None
         self.last: grammar.Meaning | None = None  # the last clause answered (``again``)
         self.pending: list[grammar.Meaning] = []  # the clauses a question back left waiting
+        self.pending_path: tuple[str, ...] = ()  # where the one asked about sits (Clarify)
         self.deeds: list[history.Deed] = []  # what it did when told, oldest first
         self.said = ""  # the sentence being answered, as read (what a deed was asked by)
 
@@ -96,7 +97,10 @@ class Resolver:
         """The object a clause pushes with (None: the hand); "it" stays the one pushed."""
         if meaning.tool is None:
             return None
-        tool = self.resolve(meaning.tool, scene)
+        try:
+            tool = self.resolve(meaning.tool, scene)
+        except Clarify as exc:
+            raise exc.within("tool") from None
         self._remember(seen)
         if tool.id == seen.id:
             raise Refusal(f"I cannot push object {seen.id} with itself.")

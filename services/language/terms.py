@@ -112,7 +112,18 @@ class Seen:
 
 
 class Clarify(Exception):
-    """The sentence needs an answer from the user first (an ambiguous reference, say)."""
+    """The sentence needs an answer from the user first (an ambiguous reference, say).
+    ``path``: where in the clause the reference asked about sits, so that a reply naming
+    one object fills that place: () the clause's object, ("tool",) the one pushed with,
+    ("ref", "near") the box of "the ball next to the box" (``meaning.replaced_at``)."""
+
+    def __init__(self, text: str, path: tuple[str, ...] = ()):
+        super().__init__(text)
+        self.path = path
+
+    def within(self, *outer: str) -> Clarify:
+        """The same question, asked about a reference inside ``outer``."""
+        return Clarify(str(self), (*outer, *self.path))
 
 
 class Refusal(Exception):

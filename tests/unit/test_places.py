@@ -119,3 +119,20 @@ def test_a_long_or_deeply_nested_sentence_is_refused_quickly_by_name():
     assert meaning.ref.near.near.near is not None  # ten deep, within the bound
     with pytest.raises(grammar.UnknownWords):  # unknown words are still named first
         grammar.parse("flurb " * 100)
+
+
+def test_a_reply_to_a_question_about_an_anchor_fills_the_anchor():
+    """ "Pull the ball next to the box" with two boxes asks which box; "object 2" then names
+    the box, not the object to pull."""
+    scene = [_seen(1, (-0.30, -0.20), "ball"), _seen(2, (-0.30, -0.10), "box"),
+             _seen(3, (-0.30, 0.10), "box"), _seen(4, (-0.30, 0.20), "ball")]  # fmt: skip
+    robot = FakeRobot()
+    answerer = Answerer(robot)
+    answer, status, _ = ask(answerer, "pull the ball next to the box", lambda: scene)
+    assert status == "ambiguous" and "Which box" in answer and robot.done == []
+    answer, status, _ = ask(answerer, "object 3", lambda: scene)
+    assert status == "ok" and robot.done == [("pull", 4)], answer  # the ball beside box 3
+    answer, status, _ = ask(answerer, "push object 1 left with the box", lambda: scene)
+    assert status == "ambiguous", answer  # which box to push with
+    ask(answerer, "object 2", lambda: scene)
+    assert robot.done[-1] == ("tool-push-left", 1, 2)
