@@ -184,7 +184,9 @@ def test_a_push_moves_the_object_and_its_box_on_the_image(setup):
     page.wait_for_function(f"window.afford.boxes.some(b => b.number === {oid})", timeout=30e3)
     before = box_of(page, oid)
     start = call(setup.bus, SIM, {"op": "objects"})["objects"][0]["pose"]["pos"]
-    reply = say(page, f"push the {before['noun']} left")  # the only object: "the box"
+    # by number: on the module's small preset the cube's noun can change from one look to
+    # the next (a fresh clone's run read "ball" on the page, then the ask's look said "cup")
+    reply = say(page, f"push object {oid} left")
     assert reply["status"] == "ok" and f"push-left on object {oid}" in reply["answer"], reply
     end = call(setup.bus, SIM, {"op": "objects"})["objects"][0]["pose"]["pos"]
     dy = end[1] - start[1]
