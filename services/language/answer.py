@@ -31,6 +31,7 @@ from services.language.terms import (
     Clarify,
     Refusal,
     Seen,
+    asking_within,
     degree,
     percent,
 )
@@ -57,10 +58,8 @@ class Answerer(Actions, Resolver):
         over_object = OBJECT_ANSWERS.get(meaning.kind)
         if over_object is None:
             raise Refusal(f"I cannot answer a {meaning.kind} yet.")
-        try:
+        with asking_within("ref"):
             seen = self.resolve(meaning.ref, scene)
-        except Clarify as exc:
-            raise exc.within("ref") from None
         tool = self._instrument(meaning, seen, scene)
         return over_object(self, meaning, seen, tool)
 
@@ -260,16 +259,12 @@ class Answerer(Actions, Resolver):
     def compare(self, meaning: grammar.Meaning, scene: list[Seen]) -> str:
         """Is ``ref`` more ``adjective`` than ``other``, by the relative model (AS)."""
         before = self.it
-        try:
+        with asking_within("ref"):
             first = self.resolve(meaning.ref, scene)
-        except Clarify as exc:
-            raise exc.within("ref") from None
         if meaning.other.it:  # "it" is the object named before this question
             self.it = before
-        try:
+        with asking_within("other"):
             second = self.resolve(meaning.other, scene)
-        except Clarify as exc:
-            raise exc.within("other") from None
         self.it = first.id
         if first.id == second.id:
             raise Refusal(f"That is object {first.id} twice: compare two objects.")

@@ -16,7 +16,7 @@ import math
 from collections.abc import Callable
 
 from bus_schema.language import Ref
-from services.language.terms import Clarify, Refusal, Seen
+from services.language.terms import Clarify, Refusal, Seen, asking_within
 
 #: m: places closer than this are not told apart (about half a small object's width; a box
 #: centre as perception sees it moves by ~1 cm between snapshots)
@@ -53,36 +53,36 @@ def pick(ref: Ref, found: list[Seen], anchor: Callable[[Ref], Seen]) -> Seen:
         raise Refusal("I cannot see any of them clearly enough to tell where it is.")
     if ref.near is not None:
         other = _anchored(anchor, ref.near, "near")
-        ranked = sorted(((-apart(s, other), s) for s in seen if s.id != other.id),
-                        key=lambda t: -t[0])  # fmt: skip
+        ranked = _best_first((-apart(s, other), s) for s in seen if s.id != other.id)
         return _first(ranked, f"next to object {other.id}")
     if ref.between:
         a, b = (_anchored(anchor, r, f"between{k}") for k, r in enumerate(ref.between))
         if a.id == b.id:
             raise Refusal(f"Between object {a.id} and itself? Name two objects.")
-        ranked = sorted(((-d, s) for s in seen if s.id not in (a.id, b.id)
-                         if (d := _across(s, a, b)) is not None), key=lambda t: -t[0])  # fmt: skip
+        ranked = _best_first((-d, s) for s in seen if s.id not in (a.id, b.id)
+                             if (d := _across(s, a, b)) is not None)  # fmt: skip
         return _first(ranked, f"between object {a.id} and object {b.id}")
     if ref.of is not None:
         other = _anchored(anchor, ref.of, "of")
         so = SO[ref.place]
-        ranked = sorted(((-apart(s, other), s) for s in seen
-                         if s.id != other.id and so(s.at) > so(other.at) + TIE / 2),
-                        key=lambda t: -t[0])  # fmt: skip
+        ranked = _best_first((-apart(s, other), s) for s in seen
+                             if s.id != other.id and so(s.at) > so(other.at) + TIE / 2)  # fmt: skip
         return _first(ranked, f"{OF[ref.place]} object {other.id}")
     if ref.place == "middle":
         return _middle(seen)
     so = SO[ref.place]
-    ranked = sorted(((so(s.at), s) for s in seen), key=lambda t: -t[0])
-    return _first(ranked, ON[ref.place])
+    return _first(_best_first((so(s.at), s) for s in seen), ON[ref.place])
+
+
+def _best_first(scored) -> list[tuple[float, Seen]]:
+    """(how much so, object) pairs, the most so first."""
+    return sorted(scored, key=lambda t: -t[0])
 
 
 def _anchored(anchor: Callable[[Ref], Seen], ref: Ref, field: str) -> Seen:
     """The object a place is told from; a question back about it says where it sits."""
-    try:
+    with asking_within(field):
         seen = anchor(ref)
-    except Clarify as exc:
-        raise exc.within(field) from None
     if seen.at is None:
         raise Refusal(f"I cannot see object {seen.id} clearly enough to tell what is near it.")
     return seen

@@ -8,7 +8,16 @@ import numpy as np
 
 from core.vocabulary import PAIR_OF
 from services.language import grammar, history, places
-from services.language.terms import TIE, Clarify, Refusal, Robot, Seen, degree, percent
+from services.language.terms import (
+    TIE,
+    Clarify,
+    Refusal,
+    Robot,
+    Seen,
+    asking_within,
+    degree,
+    percent,
+)
 
 
 class Resolver:
@@ -97,10 +106,8 @@ class Resolver:
         """The object a clause pushes with (None: the hand); "it" stays the one pushed."""
         if meaning.tool is None:
             return None
-        try:
+        with asking_within("tool"):
             tool = self.resolve(meaning.tool, scene)
-        except Clarify as exc:
-            raise exc.within("tool") from None
         self._remember(seen)
         if tool.id == seen.id:
             raise Refusal(f"I cannot push object {seen.id} with itself.")

@@ -5,6 +5,7 @@ over the bus, the unit tests over a fake table)."""
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 from typing import Protocol
 
@@ -124,6 +125,16 @@ class Clarify(Exception):
     def within(self, *outer: str) -> Clarify:
         """The same question, asked about a reference inside ``outer``."""
         return Clarify(str(self), (*outer, *self.path))
+
+
+@contextlib.contextmanager
+def asking_within(field: str):
+    """A question back raised inside is about the reference in ``field`` of the clause (or
+    of the reference) being resolved (``Clarify.path``)."""
+    try:
+        yield
+    except Clarify as exc:
+        raise exc.within(field) from None
 
 
 class Refusal(Exception):

@@ -9,6 +9,7 @@ import dataclasses
 
 from lark import Token
 
+from services.language.lexicon import MIRROR
 from services.language.meaning import Ref
 
 #: a place said before the noun -> the contract's place ("the left one", "the far ball")
@@ -16,8 +17,6 @@ PLACE_SAID = {"leftmost": "left", "left": "left", "rightmost": "right", "right":
                "nearest": "nearest", "closest": "nearest", "nearer": "nearest",
                "near": "nearest", "farthest": "farthest", "furthest": "farthest",
                "far": "farthest", "middle": "middle"}  # fmt: skip
-#: the person's frame to the robot's: across the table, their left is its right
-MIRROR_PLACE = {"left": "right", "right": "left"}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -45,7 +44,7 @@ class PlaceRules:
         return Where(place=str(items[-1]))
 
     def side_mine(self, items):  # the person's own frame: they face the robot
-        return Where(place=MIRROR_PLACE[str(items[-1])])
+        return Where(place=MIRROR[str(items[-1])])
 
     def from_me(self, items):  # "nearest to you", "farthest from you", "furthest away"
         return Where(place="nearest" if items[0].type == "CLOSEW" else "farthest")
