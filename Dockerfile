@@ -14,7 +14,7 @@ ENV PYTHONUNBUFFERED=1 \
 
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
-      libegl1 libgl1 libgl1-mesa-dri libgomp1 \
+      libegl1 libgl1 libgl1-mesa-dri libgomp1 libjemalloc2 \
  && rm -rf /var/lib/apt/lists/* \
  && python3 -m venv /opt/venv
 # a virtual environment: Debian's own python3 refuses pip installs (PEP 668)

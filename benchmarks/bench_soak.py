@@ -2,6 +2,7 @@
 
     python benchmarks/bench_soak.py [--interactions 10000] [--workers 2] [--every 10]
                                     [--data DIR] [--json soak.json] [--trace router,affordance]
+                                    [--warm 500] [--window 250]
 
 ``afford up --workers N`` on a free port in ``--data`` (default: a fresh folder; give one with
 learned models and the language answers with words), then the thesis-size placements
@@ -12,8 +13,10 @@ being reset under them is refused, not a failure). Every ``--every`` s the resid
 (VmRSS) of every service process and the interactions stored so far (the affordance
 service's ``runs``) are sampled. Prints ``name value unit`` lines: per service its RSS after
 the first 500 interactions and at the end, and the slope after them (least squares, MB per
-1,000 interactions); the interactions stored per run against the set's size (none lost, none
-twice: the store keys each one); the answers and refusals beside; the wall time.
+1,000 interactions); the medians of its samples over the ``--window`` interactions after
+those and over the last ones (a single sample falls mid-frame or between frames); the
+interactions stored per run against the set's size (none lost, none twice: the store keys
+each one); the answers and refusals beside; the wall time.
 
 Beside the resident size, each sample asks every instance's ``stats`` for its C heap (glibc's
 live bytes: growth there is memory held, growth of the resident size alone is the allocator
@@ -155,7 +158,21 @@ def grown(warm: str, end: str, top: int = 6) -> list[tuple[float, int, str]]:
     return [(d.size_diff / 2**20, d.count_diff, where(d.traceback)) for d in diff[:top]]
 
 
-def memory_figures(samples: list, snaps: dict, warm: int, figures: dict) -> None:
+def windows(samples: list, name: str, warm: int, width: int) -> tuple[float, float]:
+    """(median RSS MiB of the samples taken from ``warm`` to ``warm + width`` interactions,
+    median of those of the last ``width``): one sample lands mid-frame or between frames,
+    10-20 MiB apart on a perception, where a window's median does not."""
+    points = [(s[1], s[2][name]) for s in samples if name in s[2]]
+    if not points:
+        return float("nan"), float("nan")
+    last = max(n for n, _ in points)
+    first = [mib for n, mib in points if warm <= n < warm + width]
+    end = [mib for n, mib in points if n > last - width]
+    median = lambda xs: float(np.median(xs)) if xs else float("nan")  # noqa: E731
+    return median(first), median(end)
+
+
+def memory_figures(samples: list, snaps: dict, warm: int, figures: dict, width: int) -> None:
     """Per service: the resident size's slope after ``warm`` interactions and which part of
     it grows, the C heap's, and (traced) the Python allocation sites that grew; printed and
     put in ``figures["services"]``."""
@@ -165,6 +182,12 @@ def memory_figures(samples: list, snaps: dict, warm: int, figures: dict) -> None
         figures["services"][name] = {"after_warm_mib": after, "end_mib": end, "mb_per_1000": per}
         print(f"soak_rss_{name} {after:.0f} -> {end:.0f} MiB after {warm}; "
               f"slope {per:+.2f} MB per 1,000 interactions")  # fmt: skip
+    for name in names:
+        first, end = windows(samples, name, warm, width)
+        figures["services"][name].update(window_first_mib=first, window_end_mib=end)
+        print(f"soak_rss_window_{name} {first:.1f} -> {end:.1f} MiB "
+              f"({100 * (end / first - 1):+.1f} %; medians of the samples over interactions "
+              f"{warm}-{warm + width} and the last {width})")  # fmt: skip
     for name in names:  # which part of the resident size grows
         parts = []
         for part in ("RssAnon", "RssFile", "RssShmem"):
@@ -193,7 +216,7 @@ def memory_figures(samples: list, snaps: dict, warm: int, figures: dict) -> None
             print(f"soak_grew_{name} {mib:+.2f} MiB ({count:+d} blocks) at {site}")
 
 
-def main() -> int:
+def parse_args() -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--interactions", type=int, default=10000)
     parser.add_argument("--workers", type=int, default=2)
@@ -211,12 +234,22 @@ def main() -> int:
         "--warm", type=int, default=WARM, help="interactions before the slope is taken"
     )
     parser.add_argument(
+        "--window",
+        type=int,
+        default=250,
+        help="interactions whose samples' median is a service's size after --warm and at the end",
+    )
+    parser.add_argument(
         "--trace",
         default="",
         help="services whose Python allocations are traced (comma-separated, or all): "
         "the sites that grew after the first 500 interactions are printed",
     )
-    args = parser.parse_args()
+    return parser.parse_args()
+
+
+def main() -> int:
+    args = parse_args()
     size = ["--objects", str(args.objects), "--placements", "1"] if args.objects else ["--full"]
     per_run = 6 * args.objects if args.objects else SET
     data = Path(args.data or tempfile.mkdtemp(prefix="bench-soak-"))
@@ -266,7 +299,7 @@ def main() -> int:
         print(f"soak_{run} {n} of {per_run} stored ({'none lost' if n == per_run else 'LOST'})")
     for key, n in sorted(counts.items()):
         print(f"soak_asked_{key} {n}")
-    memory_figures(samples, snaps, args.warm, figures)
+    memory_figures(samples, snaps, args.warm, figures, args.window)
     figures["rss"] = samples
     if args.json:
         Path(args.json).write_text(json.dumps(figures, indent=1))

@@ -67,10 +67,10 @@ class StatsReply(Reply):
     Kinect's ``render``), the per-stage profile ``benchmarks/bench_collect.py`` prints.
     ``workers_cpu_seconds`` / ``workers_rss_mb``: the same of the process's live child
     processes (a learner's worker pool), which ``cpu_seconds`` and ``rss_mb`` leave out.
-    ``heap_mb`` / ``heap_free_mb``: the C heap's live and spare MiB (glibc's count; -1
-    elsewhere), which tell a leak from pages the allocator keeps; ``traced_mb``: the
-    Python allocations alive when traced (-1 when not); ``trace_file``: the snapshot the
-    request's ``trace`` label wrote."""
+    ``heap_mb`` / ``heap_free_mb``: the C heap's live and spare MiB (glibc's count, or
+    jemalloc's where it is preloaded; -1 elsewhere), which tell a leak from pages the
+    allocator keeps; ``traced_mb``: the Python allocations alive when traced (-1 when
+    not); ``trace_file``: the snapshot the request's ``trace`` label wrote."""
 
     service: str
     instance: str

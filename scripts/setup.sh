@@ -9,8 +9,9 @@ cd "$(dirname "$0")/.."
 # pybullet's EGL renderer (the Kinect's AFFORD_RENDERER=egl, and the ray caster's check in
 # benchmarks/bench_kinect.py) needs libegl1 + Mesa's drivers; docker-compose (Debian's)
 # checks compose.yaml offline in the tests; headless chromium loads the report in the
-# tests (every image must decode).
-APT_PACKAGES=(libegl1 libgl1 libgl1-mesa-dri docker-compose chromium)
+# tests (every image must decode); libjemalloc2 is the Kinect's and perception's allocator
+# (services/allocator.py).
+APT_PACKAGES=(libegl1 libgl1 libgl1-mesa-dri docker-compose chromium libjemalloc2)
 missing=()
 for pkg in "${APT_PACKAGES[@]}"; do
   dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")

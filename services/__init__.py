@@ -27,6 +27,9 @@ def is_service_command(argv: list[str]) -> bool:
 
 
 if is_service_command(getattr(_sys, "orig_argv", [])):
+    from services.allocator import reexec_with_jemalloc as _reexec
+
+    _reexec(_sys.orig_argv)  # the Kinect and perception: once, before anything is loaded
     for _sig in (_signal.SIGTERM, _signal.SIGINT):
         _signal.signal(_sig, lambda *_: STOP.set())
     _signal.pthread_sigmask(_signal.SIG_UNBLOCK, {_signal.SIGTERM, _signal.SIGINT})

@@ -9,7 +9,9 @@ frames, against ~150 and 0.5 ms with these settings (2026-12-18, this machine: 4
 thread's CPU had been the kernel's). Blocks up to 4 MB (a frame's) come from the arenas
 and an arena keeps up to 16 MB free before it gives any back; larger blocks (a learner's
 kernel matrices) are still mapped and unmapped, so a service does not keep its learning's
-peak.
+peak. With ``AFFORD_ALLOCATOR=jemalloc`` the frame services run under jemalloc instead
+(``services.allocator``: a flat resident size for more CPU), and ``heap`` and ``trim`` then
+read and purge jemalloc's arenas.
 """
 
 from __future__ import annotations
@@ -23,12 +25,13 @@ import tracemalloc
 from pathlib import Path
 
 from bus_schema.errors import RequestError
+from services import allocator
 
 log = logging.getLogger("afford.memory")
 
-#: The services that make and drop frames on threads, which ``tune`` is for; the others keep
-#: glibc's defaults (with the settings, each of a service's arenas kept up to 16 MB free).
-FRAME_SERVICES = frozenset({"kinect", "perception"})
+#: The services that make and drop frames on threads, which jemalloc or else ``tune`` is for;
+#: the others keep glibc's defaults (with the settings, each arena kept up to 16 MB free).
+FRAME_SERVICES = allocator.FRAME_SERVICES
 #: s between two ``trim`` calls of a running service (``services.common.node``)
 TRIM_EVERY = 60.0
 
@@ -55,8 +58,51 @@ def _load_libc():
 _LIBC = _load_libc()
 
 
+def _load_mallctl():
+    """jemalloc's ``mallctl`` when jemalloc is this process's allocator (``services.
+    allocator`` preloads it in the frame services), else None."""
+    try:
+        function = ctypes.CDLL(None).mallctl
+    except (OSError, AttributeError):
+        return None
+    function.argtypes = [
+        ctypes.c_char_p, ctypes.c_void_p, ctypes.POINTER(ctypes.c_size_t), ctypes.c_void_p,
+        ctypes.c_size_t,
+    ]  # fmt: skip
+    function.restype = ctypes.c_int
+    return function
+
+
+_MALLCTL = _load_mallctl()
+ARENAS_ALL = 4096  # MALLCTL_ARENAS_ALL: "arena.4096.purge" purges every arena
+
+
+def allocator() -> str:
+    """``jemalloc`` (preloaded) or ``glibc`` (or ``other``: musl, macOS)."""
+    if _MALLCTL is not None:
+        return "jemalloc"
+    return "glibc" if _libc_function("mallopt") is not None else "other"
+
+
+def _jemalloc_size(name: str) -> int:
+    value, size = ctypes.c_size_t(0), ctypes.c_size_t(ctypes.sizeof(ctypes.c_size_t))
+    if _MALLCTL(name.encode(), ctypes.byref(value), ctypes.byref(size), None, 0) != 0:
+        return 0
+    return value.value
+
+
+def _jemalloc_heap() -> tuple[float, float]:
+    epoch, size = ctypes.c_uint64(1), ctypes.c_size_t(ctypes.sizeof(ctypes.c_uint64))
+    _MALLCTL(b"epoch", ctypes.byref(epoch), ctypes.byref(size), ctypes.byref(epoch), size)
+    allocated, resident = _jemalloc_size("stats.allocated"), _jemalloc_size("stats.resident")
+    return allocated / 2**20, max(resident - allocated, 0) / 2**20
+
+
 def tune() -> bool:
-    """Apply the settings (glibc only; elsewhere nothing happens). True when applied."""
+    """Apply the settings (glibc only; under jemalloc, whose own decay gives unused pages
+    back, and elsewhere nothing happens). True when applied."""
+    if _MALLCTL is not None:
+        return False
     mallopt = _libc_function("mallopt")
     if mallopt is None:  # not glibc (musl, macOS): its own allocator stays
         return False
@@ -70,7 +116,10 @@ def tune() -> bool:
 def trim() -> bool:
     """Give the free pages inside every arena back to the kernel (glibc's ``malloc_trim``):
     what a long run's freed blocks left in the middle of the heap, which no threshold
-    returns, so the resident size follows the live heap. True when glibc did it."""
+    returns, so the resident size follows the live heap. True when glibc did it (under
+    jemalloc: every arena's unused pages purged, True when jemalloc did it)."""
+    if _MALLCTL is not None:
+        return _MALLCTL(f"arena.{ARENAS_ALL}.purge".encode(), None, None, None, 0) == 0
     malloc_trim = _libc_function("malloc_trim")
     return bool(malloc_trim(0)) if malloc_trim is not None else False
 
@@ -101,8 +150,10 @@ def heap() -> tuple[float, float]:
     """(MiB the C heap has handed out and not had back, MiB it holds free), glibc's
     own count over every arena and mapped block: live native objects (Zenoh's, SQLite's,
     numpy's, Python's) against the allocator's spare. A resident size that grows while
-    the first stays flat is the allocator keeping pages, not a leak. (-1, -1) without
-    glibc's ``mallinfo2``."""
+    the first stays flat is the allocator keeping pages, not a leak. Under jemalloc, its
+    own count (allocated, and resident but not allocated). (-1, -1) without either."""
+    if _MALLCTL is not None:
+        return _jemalloc_heap()
     if _MALLINFO2 is None:
         return -1.0, -1.0
     info = _MALLINFO2()

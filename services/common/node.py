@@ -26,6 +26,7 @@ from bus_schema import keys
 from bus_schema.header import Message
 from bus_schema.registry import Port
 from bus_schema.rpc import Request
+from services import allocator
 from services.common import instance, memory, stats
 from services.common.bus import StreamPublisher, close_session, declare_alive, open_session
 from services.common.config import ServiceConfig
@@ -202,7 +203,7 @@ def run_service(
         log.info("stopped while starting (nothing declared)")
         return 0
     if service in memory.FRAME_SERVICES:
-        memory.tune()  # before the first frame: see services/common/memory.py
+        _frame_allocator(log)
     if open_bus is None:
         log.info("connecting to router %s", config.router)
         session = open_session(config.router, attempts=20)
@@ -230,6 +231,25 @@ def run_service(
         os._exit(0)  # Zenoh's own threads may still hold the interpreter open
     faulthandler.cancel_dump_traceback_later()
     return 0
+
+
+def _frame_allocator(log: logging.Logger) -> None:
+    """Say which allocator this frame service runs under; glibc's tuned where it is glibc's
+    (services/allocator.py, services/common/memory.py)."""
+    name = memory.allocator()
+    if name == "jemalloc":
+        log.info("allocator: jemalloc (%s)", os.environ.get("MALLOC_CONF", "its defaults"))
+        return
+    tuned = memory.tune()  # before the first frame
+    if os.environ.get(allocator.ALLOCATOR_ENV) == "jemalloc":
+        log.warning(
+            "allocator: %s, though %s=jemalloc: no libjemalloc installed (apt-get install "
+            "libjemalloc2)",
+            name,
+            allocator.ALLOCATOR_ENV,
+        )
+    else:
+        log.info("allocator: %s%s", name, " (tuned: services/common/memory.py)" if tuned else "")
 
 
 def _serve(node: Node, service: str, config, log: logging.Logger, stop: threading.Event) -> None:

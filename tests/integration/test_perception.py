@@ -11,6 +11,7 @@ import pytest
 
 from bus_schema.errors import RpcError
 from core.features import LAYOUT
+from services import allocator
 from services.common.client import call
 
 SIM, CAL, PER = "icub/sim/rpc", "icub/calibration/rpc", "icub/perception/rpc"
@@ -174,3 +175,29 @@ def test_an_unwatched_stack_renders_only_what_snapshots_grab(bus, stack):
     finally:
         sub.undeclare()
     assert got, "subscribing to the objects brought the stream back"
+
+
+def mapped_libraries(pid: int) -> str:
+    with open(f"/proc/{pid}/maps") as maps:
+        return maps.read()
+
+
+@pytest.mark.skipif(
+    allocator.jemalloc_library() is None,
+    reason="libjemalloc2 is not installed (scripts/setup.sh installs it)",
+)
+def test_perception_runs_under_jemalloc_when_asked(bus, start_service):
+    """``AFFORD_ALLOCATOR=jemalloc``: the frame service re-executes itself with jemalloc
+    preloaded (services/allocator.py), and ``stats`` counts jemalloc's heap; by default it
+    keeps glibc's malloc, tuned."""
+    proc = start_service(
+        "services.perception", "perception", timeout=60, AFFORD_ALLOCATOR="jemalloc"
+    )
+    assert "libjemalloc" in mapped_libraries(proc.pid)  # the same pid: exec, not a child
+    stats = call(bus, PER, {"op": "stats"})
+    assert stats["heap_mb"] > 1 and stats["heap_free_mb"] >= 0  # jemalloc's own count
+    assert "allocator: jemalloc" in proc.text()
+    other = start_service("services.perception", "perception", instance="2", timeout=60)
+    assert "libjemalloc" not in mapped_libraries(other.pid)
+    assert "allocator: glibc (tuned" in other.text()
+    assert call(bus, "icub/perception/2/rpc", {"op": "stats"})["heap_mb"] > 1  # glibc's count
