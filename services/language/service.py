@@ -49,6 +49,9 @@ class Language:
         self.planner = Client(node.session, robot).planner  # its errors are told, not raised
         self.noun_model, self.adjective_model = noun_model, adjective_model
         self.lock = threading.Lock()
+        # one conversation: "it", "again", a question back and the history are the
+        # answerer's, so one ask at a time (the RPC port answers on several threads)
+        self.conversing = threading.Lock()
         self.answerer = Answerer(_BusRobot(self))
         self._named_last: list[msg.Named] = []  # the table as the last answer saw it
         self._seen_key: tuple = ()
@@ -205,6 +208,11 @@ class Language:
     # --- the port -----------------------------------------------------------------------
 
     def handle_ask(self, req: msg.Ask) -> msg.AskReply:
+        """An ask waits for the one before it to be answered (and what it asked done)."""
+        with self.conversing:
+            return self._ask(req)
+
+    def _ask(self, req: msg.Ask) -> msg.AskReply:
         try:
             meanings, reading = grammar.understand(req.text)
         except grammar.UnknownWords as exc:

@@ -225,6 +225,34 @@ def test_places_and_the_robots_memory_over_the_bus(stack):
     assert undo["answer"].startswith(undone), undo
 
 
+def test_a_question_asked_during_a_push_is_answered_after_it(stack):
+    """One conversation: asks are answered one at a time, so "what did you just do?" sent
+    while the arm is pushing waits for the push and tells it (two asks at once would share
+    the answerer's "it", history and question back half-updated)."""
+    (oid,) = table(stack, ("box-cube", -0.30, 0.0))
+    first, moving, out = [], threading.Event(), {}
+
+    def on_state(sample):
+        joints = msgpack.unpackb(sample.payload.to_bytes())["joints"]
+        if not first:
+            first.append(joints)
+        elif any(abs(joints[j] - first[0][j]) > 0.02 for j in joints):
+            moving.set()  # the arm is on its way: the push is under way
+
+    sub = stack.declare_subscriber("icub/sim/state", on_state)
+    pusher = threading.Thread(target=lambda: out.update(push=ask(stack, f"push object {oid} left")))
+    try:
+        pusher.start()
+        assert moving.wait(120), "the arm never moved"
+        did = ask(stack, "what did you just do?")
+    finally:
+        pusher.join(600)
+        sub.undeclare()
+    assert out["push"]["status"] == "ok", out
+    assert did["answer"].startswith("Last, I did push-left"), did
+    assert f"on object {oid}, when you said 'push object {oid} left'" in did["answer"], did
+
+
 def test_commands_and_a_mixed_sentence(stack):
     table(stack, ("box-cube", -0.30, 0.0))
     push = ask(stack, "push object 1 left")
