@@ -316,14 +316,14 @@ class Answerer(Actions, Resolver):
         self, meanings: list[grammar.Meaning], scene: Callable[[], list[Seen]], said: str = ""
     ) -> tuple[str, str, list[tuple[grammar.Meaning, str, str]]]:
         """Answer each clause in turn over the table ``scene()`` returns (looked at again
-        after an act or a move; not at all when every clause is one of ``talk.KINDS``);
+        after an act or a move; not at all when no clause needs it: ``looks``);
         stops at the first clause that is refused or needs an answer first. ``said``: the
         sentence as read. Returns the answer, its status and (meaning, status, text) per
         clause."""
         meanings = self._clarified(meanings)
         self.said = said
         table: list[Seen] = []
-        if any(m.kind not in talk.KINDS for m in meanings):
+        if any(looks(m) for m in meanings):
             try:
                 table = scene()
             except Refusal as exc:  # the table cannot be seen or named (nothing learned yet)
@@ -364,6 +364,13 @@ class Answerer(Actions, Resolver):
         return " ".join(answers), status, clauses
 
 
+def looks(meaning: grammar.Meaning) -> bool:
+    """Whether answering the clause looks at the table (talk and the record alone do not)."""
+    if meaning.kind in history.KINDS:
+        return history.needs_table(meaning)
+    return meaning.kind not in talk.KINDS
+
+
 #: the answers over the whole table, by the meaning's kind
 SCENE_ANSWERS: dict[str, Callable[[Answerer, grammar.Meaning, list[Seen]], str]] = {
     "which": Answerer._which,
@@ -372,7 +379,7 @@ SCENE_ANSWERS: dict[str, Callable[[Answerer, grammar.Meaning, list[Seen]], str]]
     "compare": Answerer.compare,
     "describe": Answerer._describe,
     "can_do": Answerer._can_do,
-    **dict.fromkeys(("history", "why", "undo"), history.answer),
+    **dict.fromkeys(history.KINDS, history.answer),
 }
 #: the answers about one object (and the one it is pushed with), by the meaning's kind
 OBJECT_ANSWERS: dict[str, Callable[[Answerer, grammar.Meaning, Seen, Seen | None], str]] = {

@@ -150,6 +150,16 @@ def undo_move(deed: Deed, now: Seen) -> tuple[float, float]:
     return deed.before[0] - now.at[0], deed.before[1] - now.at[1]
 
 
+KINDS = ("history", "why", "undo")
+
+
+def needs_table(meaning: Meaning) -> bool:
+    """Whether the clause is answered from the table as well as the record: an undo (where
+    the object is now) or a question naming an object (which one it is, where it went);
+    "what did you do?" and "which objects did you push?" are the record alone."""
+    return meaning.kind == "undo" or meaning.ref is not None
+
+
 def answer(mind, meaning: Meaning, scene: list[Seen]) -> str:
     """A ``history``, ``why`` or ``undo`` clause, by ``mind`` (the ``answer.Answerer``: its
     ``deeds``, its resolver and its robot)."""

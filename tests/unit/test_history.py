@@ -108,6 +108,27 @@ def test_what_it_did_to_what_with_what_effect_and_why_from_its_own_deeds():
     assert answer == "I have not done pull on object 1."
 
 
+def test_the_record_alone_is_answered_without_a_look_at_the_table():
+    """A question of the record alone ("what did you do?") takes no snapshot; one naming
+    an object ("what did you do to the ball?") and an undo look (which one, where it is)."""
+    table = MovingTable()
+    answerer = Answerer(table.robot)
+    _ask(answerer, table, "push the ball left")
+    looks = []
+
+    def counted():
+        looks.append(1)
+        return table.scene()
+
+    for text, looked in (("what did you just do", 0), ("which objects did you push", 0),
+                         ("why did you push the ball left", 1), ("what did you do to the ball", 1),
+                         ("undo that", 2)):  # fmt: skip
+        meanings, reading = grammar.understand(text)
+        answer, status, _ = answerer.ask(meanings, counted, reading.text)
+        assert status == "ok" and len(looks) == looked, (text, answer, len(looks))
+        looks.clear()
+
+
 def test_undo_moves_the_object_back_where_it_was_seen_and_a_fall_is_not_undone():
     table = MovingTable()
     answerer = Answerer(table.robot)
