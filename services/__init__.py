@@ -6,7 +6,9 @@ machine), SIGTERM and SIGINT are given a handler that sets ``STOP``, which ``run
 then serves, so a stop during start-up is a clean exit too. A spawner that starts a service
 with both signals blocked (``services.common.starting.hold_stop_signals``, as the launcher
 and the tests do) closes the last gap, the interpreter's own start: a signal sent then waits
-in the kernel until this handler is there."""
+in the kernel until this handler is there. With ``AFFORD_ALLOCATOR=jemalloc`` the Kinect and
+perception first re-execute themselves with jemalloc preloaded (``services.allocator``),
+the stop signals held across that exec too."""
 
 import signal as _signal
 import sys as _sys
