@@ -193,10 +193,14 @@ def test_a_push_moves_the_object_and_its_box_on_the_image(setup):
     assert dy < -0.03  # the robot's left is -y (iCub's root frame)
     # the box follows: the same number, moved on the image the way the object moved
     # (the camera faces the robot: its left is the image's right)
-    page.wait_for_function(
-        f"(b => b && b.u > {before['u'] + 30})(window.afford.boxes.find(b => b.number === {oid}))",
-        timeout=30e3,
-    )
+    found = f"window.afford.boxes.find(b => b.number === {oid})"
+    moved = f"(b => b && b.u > {before['u'] + 30})({found})"
+    try:
+        page.wait_for_function(moved, timeout=30e3)
+    except playwright.TimeoutError:  # say what the page shows instead (one such miss in 50)
+        boxes = page.evaluate("window.afford.boxes")
+        pytest.fail(f"object {oid} moved {dy * 100:.1f} cm but its box did not follow on the "
+                    f"page in 30 s: before {before}, the page's boxes now {boxes}")  # fmt: skip
     after = box_of(page, oid)
     assert after["noun"]  # still named
     page.screenshot(path=str(ARTIFACTS / "push.png"))
