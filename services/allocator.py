@@ -7,9 +7,9 @@ between live blocks: a perception's resident size grows by a few MiB over a thes
 run, all of it the arenas' free space (its live C heap flat; docs/testing.md). jemalloc
 gives pages that stay unused back to the kernel on a timer of its own (``dirty_decay_ms``),
 from every arena, so the resident size follows the working set: flat over the same run,
-but perception's CPU per interaction was about 1.5 times glibc's (its frames' pages faulted
-in again after each purge), so glibc's malloc, tuned (``services.common.memory``), stays
-the default and ``AFFORD_ALLOCATOR=jemalloc`` is for a long-running robot that would rather
+but perception's CPU per interaction was about 1.5 times glibc's (its pipeline's cloud
+stage four times as slow; why, not found: docs/testing.md), so glibc's malloc, tuned
+(``services.common.memory``), stays the default and ``AFFORD_ALLOCATOR=jemalloc`` is for a long-running robot that would rather
 spend the CPU than the memory.
 
 An allocator is chosen when a process starts, so with ``AFFORD_ALLOCATOR=jemalloc``,
