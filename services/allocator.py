@@ -9,8 +9,8 @@ gives pages that stay unused back to the kernel on a timer of its own (``dirty_d
 from every arena, so the resident size follows the working set: flat over the same run,
 but perception's CPU per interaction was about 1.5 times glibc's (its pipeline's cloud
 stage four times as slow; why, not found: docs/testing.md), so glibc's malloc, tuned
-(``services.common.memory``), stays the default and ``AFFORD_ALLOCATOR=jemalloc`` is for a long-running robot that would rather
-spend the CPU than the memory.
+(``services.common.memory``), stays the default and ``AFFORD_ALLOCATOR=jemalloc`` is for
+a long-running robot that would rather spend the CPU than the memory.
 
 An allocator is chosen when a process starts, so with ``AFFORD_ALLOCATOR=jemalloc``,
 ``python -m services.kinect`` (or ``.perception``) re-executes itself once with
