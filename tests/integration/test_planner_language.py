@@ -226,18 +226,14 @@ def test_places_and_the_robots_memory_over_the_bus(stack):
 
 
 def test_a_question_asked_during_a_push_is_answered_after_it(stack):
-    """One conversation: asks are answered one at a time, so "what did you just do?" sent
-    while the arm is pushing waits for the push and tells it (two asks at once would share
-    the answerer's "it", history and question back half-updated)."""
-    (oid,) = table(stack, ("box-cube", -0.30, 0.0))
+    (oid,) = table(stack, ("box-cube", -0.30, 0.0))  # one conversation: one ask at a time
     first, moving, out = [], threading.Event(), {}
 
-    def on_state(sample):
+    def on_state(sample):  # the arm on its way from where it first was: the push under way
         joints = msgpack.unpackb(sample.payload.to_bytes())["joints"]
-        if not first:
-            first.append(joints)
-        elif any(abs(joints[j] - first[0][j]) > 0.02 for j in joints):
-            moving.set()  # the arm is on its way: the push is under way
+        first[:] = first or [joints]
+        if any(abs(joints[j] - first[0][j]) > 0.02 for j in joints):
+            moving.set()
 
     sub = stack.declare_subscriber("icub/sim/state", on_state)
     pusher = threading.Thread(target=lambda: out.update(push=ask(stack, f"push object {oid} left")))
