@@ -20,7 +20,7 @@ among the placements where the behavior and every nudge moved the object, the sh
 adverb of each pair (near/far, sliding/rolling, smoothly/jerkily) every nudge kept.
 
 ``--tools``: the tool pushes' ceiling too (``sim.tool``): of a seeded sample of the tool
-run's placements (``afford collect --tools --full``: the first three of each object), each
+run's placements (``afford collect --tools --full``: the uniform set, ``sim.uniform``), each
 tool push with the tool that run gives it, the tool standing where the run stands it,
 nudged the same way; the share whose label survives, per tool push (JSON key ``tools``).
 """
@@ -41,7 +41,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from afford.experiment.collector import TOOL_SPOT, plan_tools  # noqa: E402
 from afford.report import inputs  # noqa: E402
 from afford.report.inputs import LabelRepeatability, ToolRepeatability  # noqa: E402
-from bus_schema.sim import BEHAVIORS  # noqa: E402
+from bus_schema.sim import BEHAVIORS, PlacementEntry  # noqa: E402
 from core import motion  # noqa: E402
 from sim import uniform  # noqa: E402
 from sim.engine import ENGINES  # noqa: E402
@@ -79,14 +79,14 @@ def tool_push(world: World, spec, tool, x: float, y: float, yaw: float, behavior
 def tool_repeatability(args, catalogue, world: World) -> dict:
     """The tool pushes' label repeatability (module docstring): share (%) per tool push,
     label counts and the flips."""
-    every = [p for p in placements(catalogue, 0) if p.index < 3]
+    every = uniform.placements(catalogue, 0)  # the tool run's (afford collect --tools --full)
     rng = np.random.default_rng(args.seed)
     chosen = [
         every[k]
         for k in sorted(rng.choice(len(every), min(args.placements, len(every)), replace=False))
     ]
     tools = sorted(n for n, s in catalogue.items() if is_tool(s))
-    rows = [dataclasses.asdict(p) for p in chosen]
+    rows = [PlacementEntry(**dataclasses.asdict(p)) for p in chosen]
     same, labels, flips = Counter(), {b: Counter() for b in TOOL_BEHAVIORS}, Counter()
     for task in plan_tools(rows, tools, 0):
         spec, tool = catalogue[task.object], catalogue[task.tool]

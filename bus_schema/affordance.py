@@ -178,21 +178,28 @@ class TrainReply(Reply):
 class Evaluate(Request, tag="evaluate"):
     """Stratified k-fold accuracy per behavior (thesis Table 4.1: avg, max, min), in %.
     ``by_object``: folds grouped by object, so that every test object is one the
-    predictor never saw (the stricter figure)."""
+    predictor never saw (the stricter figure); ``by_tool`` (a tool run only, not with
+    ``by_object``): grouped by the tool held, every test tool one it never saw."""
 
     run: RunName = ""
     folds: Annotated[int, msgspec.Meta(ge=2, le=20)] = 5
     seed: int = 0
     selection: Selection = "relief"
     by_object: bool = False
+    by_tool: bool = False
 
 
 class FoldStats(Reply):
+    """A behavior's fold accuracies (%); ``balanced``: the mean over the effects it
+    produced of each one's recall in the out-of-fold predictions (%), which a predictor
+    always guessing the commonest effect scores 100 / (the number of effects) on."""
+
     avg: float
     max: float
     min: float
     folds: list[float]
     samples: int
+    balanced: float = 0.0
 
 
 class EvaluateReply(Reply):
@@ -222,6 +229,7 @@ class Evaluation(Reply):
     skipped: dict[str, str] = {}
     confusion: dict[str, list[list[int]]] = {}
     effects: list[Effect] = msgspec.field(default_factory=lambda: list(EFFECTS))
+    by_tool: bool = False
 
 
 #: Which runs' evaluations ``evaluations`` looks among: the hand's behaviors on the
@@ -232,13 +240,14 @@ EvaluationKind = Literal["hand", "uniform", "tools"]
 class Evaluations(Request, tag="evaluations"):
     """The newest group of evaluations of one kind: those of one data hash (the newest
     evaluated), one per fold seed, in seed order. ``run``: that run's newest (default:
-    whichever run of ``kind`` was evaluated last); ``selection`` and ``by_object`` as
-    ``evaluate`` took them. An empty list when none was made."""
+    whichever run of ``kind`` was evaluated last); ``selection``, ``by_object`` and
+    ``by_tool`` as ``evaluate`` took them. An empty list when none was made."""
 
     run: RunName = ""
     kind: EvaluationKind = "hand"
     selection: Selection = "relief"
     by_object: bool = False
+    by_tool: bool = False
 
 
 class EvaluationsReply(Reply):
@@ -289,7 +298,10 @@ class PredictToolsReply(Reply):
 
 
 class Info(Request, tag="info"):
-    """The current model: file, run, data hash, parameters, metrics."""
+    """The current model: file, run, data hash, parameters, metrics; ``tools``: the tool
+    pushes' predictor instead (its ``selected`` index ``core.tool_relations.layout()``)."""
+
+    tools: bool = False
 
 
 class BehaviorInfo(Reply):

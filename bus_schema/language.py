@@ -72,7 +72,8 @@ class Meaning(Reply):
     object after a question back, "the cup": the clause that asked goes on with it),
     history (what the robot did when told: last, to ``ref``, or ``behavior``), why (the
     command that asked for ``behavior`` on ``ref``), undo (the last command's object moved
-    back to where it was seen before it).
+    back to where it was seen before it), which_tool (which object on the table to push
+    ``ref`` with by ``behavior``, and why: "what could I use to push the far box?").
     ``tool``: act, move, what_happens: the object held to push with. ``times``: act, how
     many times it is done ("push it left twice"; a move's directions are repeated instead)."""
 

@@ -55,12 +55,17 @@ class PlanRequest(Request, tag="plan"):
     expanded per node, nearest first; min_probability: an effect no behavior produces
     with at least this probability is not available. tool: another object on the table
     the robot may push with (thesis 5.1): the tool pushes join the six behaviors, each
-    effect produced by whichever the predictors give the likelier (0: the hand only)."""
+    effect produced by whichever the predictors give the likelier (0: the hand only).
+    choose_tool (not with ``tool``): the robot chooses what to hold, from every other object
+    on the table perception sees as one a hand could push with (``core.tool_relations.
+    holdable``), or none: a plan for each, the one reaching the goal in the fewest steps
+    (then the likeliest) kept, the hand's on a tie."""
 
     goal: Goal
     distance: Distance = "d_mm"
     object: int = 0
     tool: Annotated[int, msgspec.Meta(ge=0)] = 0
+    choose_tool: bool = False
     max_depth: Annotated[int, msgspec.Meta(ge=1, le=5)] = 5
     beam: Annotated[int, msgspec.Meta(ge=1, le=8)] = 3
     min_probability: Annotated[float, msgspec.Meta(gt=0, le=1)] = 0.2
@@ -74,11 +79,23 @@ class PlannedStep(Reply):
     position: list[float]  # predicted x, y, z after the step (m)
 
 
+class ToolOption(Reply):
+    """One tool the planner weighed (``choose_tool``; 0: the hand alone): whether its plan
+    reaches the goal, in how many steps, how likely, and how far short it ends (m)."""
+
+    tool: int
+    found: bool
+    steps: int
+    probability: float
+    remaining: float
+
+
 class PlanReply(Reply):
     """found: a plan reaches the goal; steps: the chosen path with its predicted states;
     probability: the product of the steps' probabilities; remaining: how far the last
     predicted state is from the goal (m or, for an effect goal, 0); expanded: search
-    nodes; reason: why not, when not found."""
+    nodes; reason: why not, when not found; tool: what the plan holds (0: nothing);
+    options: with ``choose_tool``, every tool weighed."""
 
     found: bool
     steps: list[PlannedStep]
@@ -87,6 +104,8 @@ class PlanReply(Reply):
     expanded: int
     start: list[float]
     reason: str = ""
+    tool: int = 0
+    options: list[ToolOption] = []
 
 
 #: what may judge an executed step (``Execute.check``)
@@ -133,6 +152,7 @@ class ExecuteReply(Reply):
     replans: int
     final: list[float]
     reason: str = ""
+    tool: int = 0  # what the robot held (0: nothing)
 
 
 class PlannerProgress(Message, frozen=True, kw_only=True):

@@ -30,7 +30,7 @@ ADVERBS = tuple(w for p in motion.PAIRS for w in motion.WORDS[p])
 KINDS = (
     "what_is", "is_adj", "which", "which_most", "compare", "odd_one_out", "what_happens",
     "how_moves", "what_can", "act", "move", "effect", "cancel", "social",
-    "describe", "can_do", "again", "clarify", "history", "why", "undo",
+    "describe", "can_do", "again", "clarify", "history", "why", "undo", "which_tool",
 )  # fmt: skip
 
 Behavior = Literal[BEHAVIORS]

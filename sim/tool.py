@@ -37,6 +37,15 @@ import dataclasses
 
 import numpy as np
 
+from core.tool_relations import (  # the hold's geometry, shared with the learner's relations
+    CENTRE_PAST,
+    DIRECTIONS,
+    END_CLEARANCE,
+    FIST_CLEARANCE,
+    GRIP,
+    SIDE_CLEARANCE,
+    SLENDER,
+)
 from sim.arm import FINGERS_DOWN, Arm
 from sim.behaviors import (
     FIST_DESCENT,
@@ -57,22 +66,12 @@ from sim.reach import POSITION_TOLERANCE, Line
 from sim.world import TABLE_TOP, World
 
 #: behavior -> the push's direction (robot frame: x backward, y right), as the hand's
-TOOL_DIRECTIONS = {
-    "tool-push-left": (0.0, -1.0),
-    "tool-push-right": (0.0, 1.0),
-    "tool-push-forward": (-1.0, 0.0),
-}
+TOOL_DIRECTIONS = DIRECTIONS
 TOOL_BEHAVIORS = tuple(TOOL_DIRECTIONS)
-GRIP = 0.03  # m of the tool's length inside the fist, from its end
-END_CLEARANCE = 0.03  # m from the object's side to the stick's end as it comes down
-SIDE_CLEARANCE = 0.02  # m from the object's side to the stick's surface as it comes down
-FIST_CLEARANCE = 0.05  # m from the object's side to the fist's centre, along the stick
-CENTRE_PAST = 0.01  # m the stick reaches past the object's centre line, at least
 OVER = 0.08  # m above the object's top (and the stick's) the fist comes down from, at most
 OVER_MIN = 0.04  # m above the stick's height: as low as the fist comes down from
 STICK_MARGIN = 0.01  # m the stick keeps from the object on the way in
 TOOL_TURN = 0.15  # rad: the orientation error the fist may have (the stick turns with it)
-SLENDER = 2.0  # a tool is at least this many times as long as it is thick
 
 
 class NotATool(ValueError):

@@ -30,7 +30,11 @@ from services.common.bus import StreamPublisher
 from services.common.client import Client
 from services.common.experience import iter_run
 
-TOOL_PLACEMENTS = 3  # placements of each object a thesis-size tool run pushes with tools
+#: placements of each object a thesis-size tool run pushes with tools: every one of the
+#: uniform set's (about 12 each, 413 in all: 1,239 pushes), which covers the table near, at and
+#: beyond a tool's reach on both sides, as the margin set (made to keep the hand's reach
+#: unambiguous) does not
+TOOL_PLACEMENTS = 12
 
 
 @dataclasses.dataclass(frozen=True)
@@ -60,7 +64,7 @@ class CollectSettings:
             "seed": self.seed,
             "full": self.full,
             "frames": self.frames,
-            "uniform": self.uniform,
+            "uniform": self.uniform or (self.tools and self.full),
         }
 
 
@@ -80,9 +84,10 @@ def preset_objects(catalogue: list[dict], n: int) -> list[str]:
 def choose_placements(first, settings: CollectSettings) -> list[PlacementEntry]:
     """The placements the collection takes from the simulator's set (computed, minutes,
     when the shipped set is stale for the code, else read at once)."""
-    reply = first.placements(seed=settings.seed, uniform=settings.uniform, timeout=900)
+    uniform = settings.uniform or (settings.tools and settings.full)  # a tool run: TOOL_PLACEMENTS
+    reply = first.placements(seed=settings.seed, uniform=uniform, timeout=900)
     placements = reply.placements
-    if settings.tools and settings.full:  # the first few of each object (some far: 14 of 105)
+    if settings.tools and settings.full:  # the first K of each object of the uniform set
         per = settings.tool_placements or TOOL_PLACEMENTS
         return [p for p in placements if p.index < per]
     if settings.full:

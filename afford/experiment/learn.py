@@ -126,7 +126,7 @@ def print_concepts(seed: int, learned: LearnReply) -> None:
 def learn_tools(affordance, run: str, seeds: int) -> None:
     """When the run has a tool run (``afford collect --tools``): train the tool pushes'
     predictor on it and print their accuracy per fold seed beside chance (the commonest
-    effect's share), stratified and by object."""
+    effect's share): stratified (with the balanced accuracy), by object and by tool."""
     tools = tools_run(run)
     info = next((r for r in affordance.runs().runs if r.run == tools), None)
     if info is None or info.count == 0:
@@ -137,21 +137,23 @@ def learn_tools(affordance, run: str, seeds: int) -> None:
     for seed in range(seeds):
         reply = affordance.evaluate(folds=5, seed=seed, run=tools)
         grouped = affordance.evaluate(folds=5, seed=seed, run=tools, by_object=True)
+        by_tool = affordance.evaluate(folds=5, seed=seed, run=tools, by_tool=True)
         cells = []
         for behavior, row in reply.behaviors.items():
-            strict = grouped.behaviors.get(behavior)
+            held = [g.behaviors.get(behavior) for g in (grouped, by_tool)]
+            a, b = (float("nan") if r is None else r.avg for r in held)
             cells.append(
-                f"{behavior} {row.avg:.1f} (by object "
-                f"{strict.avg if strict is not None else float('nan'):.1f})"
+                f"{behavior} {row.avg:.1f} (balanced {row.balanced:.1f}, by object {a:.1f}, "
+                f"by tool {b:.1f})"
             )
-        print(f"tool pushes % (stratified, by object), fold seed {seed}: " + "; ".join(cells))
+        print(f"tool pushes %, fold seed {seed}: " + "; ".join(cells))
         skipped = reply.skipped
     for behavior, why in skipped.items():
         print(f"{behavior:<17} not evaluated: {why}")
     print("  chance (the commonest effect): " + chance_line(trained.labels))
     reply = affordance.evaluate(folds=5, seed=0, run=tools, selection="geometry")
     print(
-        "  ablation, the object's box pose and size only (fold seed 0): "
+        "  ablation, the object's box and the relations only (fold seed 0): "
         + " ".join(f"{b} {r.avg:.1f}" for b, r in reply.behaviors.items())
     )
 

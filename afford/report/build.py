@@ -46,19 +46,23 @@ class Report:
         self.thesis = json.loads(THESIS.read_text())
         self.sections: list[str] = []
         self.figures: list[str] = []
-        self._evaluations: dict[tuple[str, str, bool], list[Evaluation]] = {}
+        self._evaluations: dict[tuple[str, str, bool, bool], list[Evaluation]] = {}
 
     # --- helpers ----------------------------------------------------------------------
 
     def evaluations(
-        self, kind: str = "hand", selection: str = "relief", by_object: bool = False
+        self,
+        kind: str = "hand",
+        selection: str = "relief",
+        by_object: bool = False,
+        by_tool: bool = False,
     ) -> list[Evaluation]:
         """The affordance service's newest evaluations of that kind, one per fold seed
         (asked once per page: Table 4.1 and its uniform-run comparison share them)."""
-        asked = (kind, selection, by_object)
+        asked = (kind, selection, by_object, by_tool)
         if asked not in self._evaluations:
             reply = self.client.affordance.evaluations(
-                kind=kind, selection=selection, by_object=by_object, timeout=60
+                kind=kind, selection=selection, by_object=by_object, by_tool=by_tool, timeout=60
             )
             self._evaluations[asked] = reply.evaluations
         return self._evaluations[asked]

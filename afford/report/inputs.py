@@ -1,7 +1,8 @@
 """The files the report reads from a data folder, one Struct each, written and read with
 msgspec: the novel objects' answers (``novel.json``, ``afford novel``), and the benchmarks'
 figures (``label_repeatability.json``, ``names*.json``, ``odd_one_out*.json``,
-``plan_success.json``; ``tool_plan.json``, ``afford demo --tools``). A writer builds the
+``plan_success.json``, ``tool_curve.json``; ``tool_plan.json``, ``afford demo --tools``). A
+writer builds the
 Struct, the report decodes it, so a field renamed on one side fails a test (``read`` names
 the file and the field) rather than leaving a page blank."""
 
@@ -216,6 +217,31 @@ class ToolPlanFigures(_File):
     tool: str
     summaries: list[PlanRun]
     tool_steps: int
+
+
+class CurvePoint(msgspec.Struct, kw_only=True):
+    """One size of the tool pushes' learning curve: [accuracy, balanced accuracy] (%) on
+    the full row (object, tool, relations) and on the two perceived vectors alone."""
+
+    n: int
+    relations: list[float]
+    halves: list[float]
+
+
+class CurveBehavior(msgspec.Struct, kw_only=True):
+    pushes: int
+    common: float
+    curve: list[CurvePoint]
+    by_object: float
+    by_tool: float
+
+
+class ToolCurve(_File):
+    """``benchmarks/bench_tool_curve.py --json data/tool_curve.json``."""
+
+    run: str
+    behaviors: dict[AnyBehavior, CurveBehavior]
+    seconds: float = 0.0
 
 
 F = TypeVar("F", bound=_File)

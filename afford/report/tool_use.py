@@ -1,9 +1,11 @@
 """The report's section on pushes with a held tool (thesis 5.1's tool sentences).
 
 From the tool run's evaluations (the affordance service's ``evaluations`` of kind
-``tools``: ``afford learn`` makes them when a tool run was collected), the tool pushes' label
-repeatability (``label_repeatability.json``'s ``tools``, ``bench_labels.py --tools``) and
-the planner's far-object benchmark (``tool_plan.json``, ``afford demo --tools N``).
+``tools``: ``afford learn`` makes them when a tool run was collected), the relations its
+predictor kept (``info(tools)``), the tool pushes' label repeatability
+(``label_repeatability.json``'s ``tools``, ``bench_labels.py --tools``), the learning curve
+(``tool_curve.json``, ``bench_tool_curve.py``) and the planner's far-object benchmark
+(``tool_plan.json``, ``afford demo --tools N``).
 """
 
 from __future__ import annotations
@@ -14,7 +16,9 @@ import numpy as np
 
 from afford.report import inputs
 from afford.report.html import mean_sd, table_html
+from bus_schema.errors import RpcError
 from bus_schema.sim import TOOL_BEHAVIORS
+from core import tool_relations
 
 TITLE = "Pushes with a held tool (5.1)"
 
@@ -29,6 +33,7 @@ def tool_pushes(report) -> None:
         )
         return
     grouped = report.evaluations("tools", by_object=True)
+    by_tool = report.evaluations("tools", by_tool=True)
     ablation = report.evaluations("tools", selection="geometry")
     path = report.data / "label_repeatability.json"
     ceiling = inputs.read(path, inputs.LabelRepeatability).tools if path.exists() else None
@@ -38,17 +43,22 @@ def tool_pushes(report) -> None:
         labels = evals[0].labels.get(b, {})
         total = sum(labels.values())
         if not runs or not total:
-            rows.append([b, total, "–", "not evaluated", "–", "–", "–", "–"])
+            rows.append([b, total, "–", "not evaluated", *["–"] * 6])
             continue
         chance = 100 * max(labels.values()) / total
-        by_object = [e.behaviors[b].avg for e in grouped if b in e.behaviors]
+
+        def avg(group, b=b) -> list[float]:
+            return [e.behaviors[b].avg for e in group if b in e.behaviors]
+
         top = ", ".join(f"{k} {100 * v / total:.0f}" for k, v in
                         sorted(labels.items(), key=lambda kv: -kv[1]))  # fmt: skip
         cap = ceiling.repeatability.get(b) if ceiling else None
-        pose = [e.behaviors[b].avg for e in ablation if b in e.behaviors]
-        rows.append([b, total, top, mean_sd(runs), mean_sd(by_object), f"{chance:.1f}",
-                     "–" if cap is None else f"{cap:.1f}", mean_sd(pose)])  # fmt: skip
-        bars.append((b, float(np.mean(runs)), float(np.mean(by_object)) if by_object else 0.0,
+        balanced = [e.behaviors[b].balanced for e in evals if b in e.behaviors]
+        rows.append([b, total, top, mean_sd(runs), mean_sd(balanced), mean_sd(avg(grouped)),
+                     mean_sd(avg(by_tool)), f"{chance:.1f}",
+                     "–" if cap is None else f"{cap:.1f}", mean_sd(avg(ablation))])  # fmt: skip
+        held = avg(grouped)
+        bars.append((b, float(np.mean(runs)), float(np.mean(held)) if held else 0.0,
                      chance, cap))  # fmt: skip
     seeds = ", ".join(str(e.seed) for e in evals)
     note = (
@@ -57,45 +67,92 @@ def tool_pushes(report) -> None:
         if ceiling
         else "ceiling: run benchmarks/bench_labels.py --tools --json data/label_repeatability.json"
     )
+    headers = ["tool push", "samples", "labels %", "avg %", "balanced %", "by object %",
+               "by tool %", "chance %", "ceiling %", "box + relations %"]  # fmt: skip
     parts = [
-        "<p>Each interaction: an object at one of the experiment's placements and a tool "
-        "(each catalogue box or cylinder the hand can hold by one end, in turn) standing at "
-        "the table's right edge; the robot, handed the tool, pushes the object with it "
-        "(<code>sim/tool.py</code>). The predictor (the thesis's SVM, its own beside the six "
-        "behaviors') sees the object's and the tool's perceived features; chance is always "
-        "guessing the commonest effect.</p>",
+        "<p>Each interaction: an object at one of the uniform placements (near, at and beyond "
+        "a tool's reach on both sides) and a tool (each catalogue box or cylinder the hand can "
+        "hold by one end, in turn) standing at the table's right edge; the robot, handed the "
+        "tool, pushes the object with it (<code>sim/tool.py</code>). The predictor (the "
+        "thesis's SVM, its own beside the six behaviors') sees the object's and the tool's "
+        "perceived features and their relations (<code>core/tool_relations.py</code>: the "
+        "tool's reach, the tip past the object, how far inside each hand's reach the push "
+        "starts by the robot's body schema, ...); chance is always guessing the commonest "
+        "effect; balanced: the mean of the per-effect recalls.</p>",
         table_html(
-            [
-                "tool push",
-                "samples",
-                "labels %",
-                "avg %",
-                "by object, avg %",
-                "chance %",
-                "ceiling %",
-            ],
+            headers,
             rows,
-            f"5-fold stratified CV, mean ± sd over fold seeds {seeds}; by object: folds "
-            f"grouped by the pushed object; {note}",
-        ),  # fmt: skip
+            f"5-fold stratified CV, mean ± sd over fold seeds {seeds}; by object / by tool: "
+            "folds grouped by the pushed object / the tool held; box + relations: the ablation "
+            f"on the object's box and the relations alone; {note}",
+        ),
+        _kept_part(report),
     ]
     if bars:
-        import matplotlib.pyplot as plt
-
-        fig, ax = plt.subplots(figsize=(7, 3.2))
-        x = np.arange(len(bars))
-        for k, (name, offset) in enumerate(
-            (("stratified", -0.3), ("by object", -0.1), ("chance", 0.1), ("ceiling", 0.3))
-        ):
-            values = [row[1 + k] if row[1 + k] is not None else 0.0 for row in bars]
-            ax.bar(x + offset, values, 0.2, label=name)
-        ax.set_xticks(x, [row[0] for row in bars])
-        ax.set_ylabel("%")
-        ax.set_ylim(0, 100)
-        ax.legend(fontsize=7, loc="lower right")
-        parts.append(report.figure(fig, "tool_pushes", "Tool-push effect prediction"))
-    parts.append(_plan_part(report))
+        parts.append(_bars_part(report, bars))
+    parts += [_curve_part(report), _plan_part(report)]
     report.section(TITLE, *parts)
+
+
+def _bars_part(report, bars: list[tuple]) -> str:
+    """Per tool push: stratified, by object, chance and the ceiling, as bars."""
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 3.2))
+    x = np.arange(len(bars))
+    for k, (name, offset) in enumerate(
+        (("stratified", -0.3), ("by object", -0.1), ("chance", 0.1), ("ceiling", 0.3))
+    ):
+        values = [row[1 + k] if row[1 + k] is not None else 0.0 for row in bars]
+        ax.bar(x + offset, values, 0.2, label=name)
+    ax.set_xticks(x, [row[0] for row in bars])
+    ax.set_ylabel("%")
+    ax.set_ylim(0, 100)
+    ax.legend(fontsize=7, loc="lower right")
+    return report.figure(fig, "tool_pushes", "Tool-push effect prediction")
+
+
+def _kept_part(report) -> str:
+    """The relations each tool push's served predictor kept (ReliefF and the inner folds)."""
+    try:
+        info = report.client.affordance.info(tools=True, timeout=30)
+    except RpcError as exc:  # no tool predictor served: the page says why
+        return f"<p>The relations kept: not known ({html.escape(str(exc))}).</p>"
+    names = tool_relations.layout()
+    rows = []
+    for b, row in info.behaviors.items():
+        kept = [names[k] for k in row.selected if names[k] in tool_relations.RELATIONS]
+        rows.append([b, len(row.selected), len(kept),
+                     ", ".join(k.removeprefix("rel.") for k in kept) or "–"])  # fmt: skip
+    caption = f"the tool predictor {html.escape(info.model)}: features kept, relations among them"
+    return table_html(["tool push", "features kept", "relations", "which"], rows, caption)
+
+
+def _curve_part(report) -> str:
+    path = report.data / "tool_curve.json"
+    if not path.exists():
+        return (
+            "<p>The learning curve: not measured for this data folder (<code>python "
+            "benchmarks/bench_tool_curve.py --data-dir data --run seed0-full-tools --json "
+            "data/tool_curve.json</code>).</p>"
+        )
+    doc = inputs.read(path, inputs.ToolCurve)
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 3.2))
+    for b, row in doc.behaviors.items():
+        n = [p.n for p in row.curve]
+        (line,) = ax.plot(n, [p.relations[0] for p in row.curve], marker="o", label=b)
+        ax.plot(n, [p.halves[0] for p in row.curve], ls="--", color=line.get_color())
+        ax.axhline(row.common, ls=":", lw=0.8, color=line.get_color())
+    ax.set_xlabel("pushes per tool push")
+    ax.set_ylabel("accuracy %")
+    ax.legend(fontsize=7, loc="lower right")
+    caption = (
+        f"Learning curve on {html.escape(doc.run)}: with the relations (solid), the two "
+        "perceived vectors alone (dashed), the commonest effect (dotted)"
+    )
+    return report.figure(fig, "tool_curve", caption)
 
 
 def _plan_part(report) -> str:

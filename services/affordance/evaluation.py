@@ -29,13 +29,18 @@ def kind_of(run: str) -> str:
     return "tools" if is_tools_run(run) else "uniform" if is_uniform_run(run) else "hand"
 
 
-def prefix_of(kind: str, selection: str, by_object: bool) -> str:
+def prefix_of(kind: str, selection: str, by_object: bool, by_tool: bool = False) -> str:
     """The stem an evaluation's files start with: ``evaluation[-tools|-uniform][-<selection
-    other than relief>][-object]``, then ``-<data hash>-seed<k>.json``."""
+    other than relief>][-object|-tool]``, then ``-<data hash>-seed<k>.json``."""
     tag = "" if kind == "hand" else f"-{kind}"
-    return f"evaluation{tag}{'' if selection == 'relief' else f'-{selection}'}" + (
-        "-object" if by_object else ""
-    )
+    held_out = "-object" if by_object else "-tool" if by_tool else ""
+    return f"evaluation{tag}{'' if selection == 'relief' else f'-{selection}'}{held_out}"
+
+
+def balanced_accuracy(y, predicted) -> float:
+    """The mean over the labels in ``y`` of each one's recall in ``predicted`` (%)."""
+    y, predicted = np.asarray(y, dtype=str), np.asarray(predicted, dtype=str)
+    return float(100 * np.mean([np.mean(predicted[y == label] == label) for label in set(y)]))
 
 
 def label_counts(y: np.ndarray) -> dict[str, int]:
@@ -45,7 +50,9 @@ def label_counts(y: np.ndarray) -> dict[str, int]:
 
 def keep(folder: Path, evaluation: msg.Evaluation) -> Path:
     """Write ``evaluation`` to its file in ``folder`` (whole or not at all)."""
-    prefix = prefix_of(kind_of(evaluation.run), evaluation.selection, evaluation.by_object)
+    prefix = prefix_of(
+        kind_of(evaluation.run), evaluation.selection, evaluation.by_object, evaluation.by_tool
+    )
     path = folder / f"{prefix}-{evaluation.data_hash}-seed{evaluation.seed}.json"
     save_json(path, evaluation)
     return path
@@ -54,5 +61,6 @@ def keep(folder: Path, evaluation: msg.Evaluation) -> Path:
 def newest(folder: Path, req: msg.Evaluations, log: logging.Logger) -> list[msg.Evaluation]:
     """The newest group of evaluations ``req`` asks for, in seed order (a file that cannot
     be read is skipped with a warning naming it)."""
-    prefix = prefix_of(kind_of(req.run) if req.run else req.kind, req.selection, req.by_object)
+    kind = kind_of(req.run) if req.run else req.kind
+    prefix = prefix_of(kind, req.selection, req.by_object, req.by_tool)
     return load_group(folder, prefix, msg.Evaluation, log, run=req.run)

@@ -22,7 +22,7 @@ from sklearn.model_selection import StratifiedGroupKFold, StratifiedKFold
 
 from bus_schema.affordance import SELECTIONS
 from bus_schema.sim import EFFECTS
-from core import parallel, relief, svm
+from core import parallel, relief, svm, tool_relations
 from core.features import LAYOUT
 
 GRID = {"svc__C": [1.0, 10.0, 100.0, 1000.0], "svc__gamma": ["scale", 0.01, 0.1, 1.0]}
@@ -64,6 +64,17 @@ class BehaviorModel:
 GEOMETRY = ("pos_x", "pos_y", "pos_z", "theta", "dim_x", "dim_y", "dim_z")
 
 
+def geometry_of(n_features: int) -> np.ndarray | None:
+    """The indices of the geometry a row of ``n_features`` values holds: the box's pose and
+    size (``GEOMETRY``) in perception's layout; the object's box and every relation in a
+    tool push's row (``core.tool_relations``); None for any other width."""
+    if n_features == len(LAYOUT):
+        return np.array([LAYOUT.index(n) for n in GEOMETRY])
+    if n_features == tool_relations.WIDTH:
+        return tool_relations.geometry()
+    return None
+
+
 def select_features(x: np.ndarray, y: np.ndarray, selection: str) -> np.ndarray:
     """The candidate features, in the order the keep counts take them from."""
     if selection == "relief":
@@ -71,7 +82,10 @@ def select_features(x: np.ndarray, y: np.ndarray, selection: str) -> np.ndarray:
     if selection == "all":
         return np.arange(x.shape[1])
     if selection == "geometry":
-        return np.array([LAYOUT.index(n) for n in GEOMETRY])
+        geometry = geometry_of(x.shape[1])
+        if geometry is None:
+            raise ValueError(f"rows of {x.shape[1]} values have no known geometry")
+        return geometry
     raise ValueError(f"selection must be one of {SELECTIONS}, got {selection!r}")
 
 
@@ -85,12 +99,13 @@ def candidates(
     against neighbours found over all 133, most of them surface histograms, so a
     feature that matters only jointly with another (reach is a function of x and y
     together) can rank low; whether the box belongs in is then the inner folds' choice.
-    Data of another width than perception's layout (``n_features``) has no box to put in.
-    The other selections are one set each."""
+    A tool push's row puts in the object's box and the relations (``geometry_of``); data of
+    another width (``n_features``) has no box to put in. The other selections are one set
+    each."""
     if selection != "relief":
         return [(selection, ranked)]
-    geometry = np.array([LAYOUT.index(n) for n in GEOMETRY])
-    with_box = n_features == len(LAYOUT)
+    geometry = geometry_of(n_features)
+    with_box = geometry is not None
     out = []
     for keep in KEEP:
         if keep is not None and keep >= len(ranked):

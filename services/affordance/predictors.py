@@ -20,7 +20,7 @@ import numpy as np
 from bus_schema import affordance as msg
 from bus_schema.errors import BadRequest, NotReady
 from bus_schema.sim import BEHAVIORS, EFFECTS, TOOL_BEHAVIORS
-from core import parallel
+from core import parallel, tool_relations
 from services.affordance import evaluation
 from services.affordance.evaluation import confusion_matrix, label_counts
 from services.affordance.storage import StoreOps
@@ -37,24 +37,30 @@ def _learners():
 
 
 def training_data(items) -> tuple[dict[str, tuple], str]:
-    """Per behavior (features, labels, object names) of the interactions, and a hash of
+    """Per behavior (features, labels, object names, tool names: "" for the hand's) of the
+    interactions, and a hash of
     what the learners see. A learner sees what perception saw and the tutor's label, and
     nothing else: the features are each interaction's ``before`` vector (the perception
     layout); no ground-truth field (``truth``: poses, noun, adjectives, reach) reaches it.
-    Interactions whose object perception never saw are left out. The behaviors come in
-    ``BEHAVIORS`` order (then the tool pushes'): the order of A48's blocks."""
-    by_behavior: dict[str, tuple[list, list, list]] = {}
+    Interactions whose object perception never saw are left out. A tool push's row is the
+    object's and the tool's vectors with their relations (``core.tool_relations``: from the
+    two perceived boxes and the robot's body schema). The behaviors come in ``BEHAVIORS``
+    order (then the tool pushes'): the order of A48's blocks."""
+    by_behavior: dict[str, tuple[list, list, list, list]] = {}
     digest = hashlib.sha256()
     for item in items:
         if item.truth.unseen:  # perception never saw the object: no features
             continue
-        by_behavior.setdefault(item.behavior, ([], [], []))
-        by_behavior[item.behavior][0].append(item.before)
-        by_behavior[item.behavior][1].append(item.label)
-        by_behavior[item.behavior][2].append(item.object)
+        mine = by_behavior.setdefault(item.behavior, ([], [], [], []))
+        values = (item.before, item.label, item.object, item.truth.tool)
+        for column, value in zip(mine, values, strict=True):
+            column.append(value)  # the names only group the folds: no learner sees them
         digest.update(item.before.tobytes() + item.label.encode())
     order = [b for b in BEHAVIORS + TOOL_BEHAVIORS if b in by_behavior]  # A48's block order
     data = {b: tuple(np.array(v) for v in by_behavior[b]) for b in order}
+    for b in set(order) & set(TOOL_BEHAVIORS):
+        data[b] = (tool_relations.rows(data[b][0], b), *data[b][1:])
+        digest.update(tool_relations.fingerprint().encode())  # the relations are seen too
     return data, digest.hexdigest()[:16]
 
 
@@ -108,7 +114,7 @@ class Predictors:
         started = time.perf_counter()
         run, data, data_hash = self._data(req.run)
         fit = parallel.delayed(_learners().fit_behavior)  # the behaviors side by side
-        fitted = parallel.run([fit(x, y, req.seed, req.selection) for x, y, _ in data.values()])
+        fitted = parallel.run([fit(x, y, req.seed, req.selection) for x, y, *_ in data.values()])
         models = dict(zip(data, fitted, strict=True))
         tools = set(data) <= set(TOOL_BEHAVIORS)
         kind = "tools" if tools else "affordance"
@@ -151,22 +157,25 @@ class Predictors:
     def handle_evaluate(self, req: msg.Evaluate) -> msg.EvaluateReply:
         started = time.perf_counter()
         run, data, data_hash = self._data(req.run)
+        if req.by_tool and (req.by_object or not set(data) <= set(TOOL_BEHAVIORS)):
+            why = "not with by_object" if req.by_object else f"run {run!r} holds no tool"
+            raise BadRequest(f"`by_tool` groups a tool run's folds by its tools: {why}", "by_tool")
         out, skipped, confusion = {}, {}, {}
         learners = _learners()
         folded, jobs = {}, []  # every behavior's outer folds, run in one pool
-        for behavior, (x, y, objects) in data.items():
+        for behavior, (x, y, objects, tools) in data.items():
             _, counts = np.unique(y, return_counts=True)
             if counts.max() < 2:
                 skipped[behavior] = f"{len(y)} interactions, no effect seen twice: nothing to fold"
             elif len(counts) >= 2:
-                groups = objects if req.by_object else None
+                groups = objects if req.by_object else tools if req.by_tool else None
                 splits, mine = learners.outer_folds(
                     x, y, req.folds, req.seed, req.selection, groups=groups
                 )
                 folded[behavior] = (splits, len(jobs), len(jobs) + len(mine))
                 jobs += mine
         results = parallel.run(jobs)
-        for behavior, (_, y, _) in data.items():
+        for behavior, (_, y, *_) in data.items():
             if behavior in skipped:
                 continue
             if behavior in folded:
@@ -176,8 +185,9 @@ class Predictors:
                 scores, predicted = [1.0], [str(v) for v in y]
             pct = [100.0 * s for s in scores]
             out[behavior] = msg.FoldStats(
-                avg=float(np.mean(pct)), max=max(pct), min=min(pct), folds=pct, samples=len(y)
-            )
+                avg=float(np.mean(pct)), max=max(pct), min=min(pct), folds=pct, samples=len(y),
+                balanced=evaluation.balanced_accuracy(y, predicted),
+            )  # fmt: skip
             confusion[behavior] = confusion_matrix(list(y), predicted)
         record = msg.Evaluation(
             run=run,
@@ -186,7 +196,8 @@ class Predictors:
             seed=req.seed,
             selection=req.selection,
             by_object=req.by_object,
-            labels={b: label_counts(y) for b, (_, y, _) in data.items()},
+            by_tool=req.by_tool,
+            labels={b: label_counts(y) for b, (_, y, *_) in data.items()},
             seconds=time.perf_counter() - started,
             behaviors=out,
             skipped=skipped,
@@ -250,22 +261,26 @@ class Predictors:
                 "no tool predictor yet: `train` on a tool run (`afford collect --tools`, then "
                 f"`afford learn`) makes one{why}"
             )
-        half = meta["features"] // 2  # the object's features, then the tool's
-        x = np.concatenate(
-            [
-                self._rows([req.features], "features", half)[0],
-                self._rows([req.tool], "tool", half)[0],
-            ]
-        )
-        per = {b: m.probabilities(x)[0].tolist() for b, m in models.items()}
+        if meta["features"] != tool_relations.WIDTH:
+            raise NotReady(
+                f"the tool predictor {meta['file']} was trained on rows of {meta['features']} "
+                f"values, not today's {tool_relations.WIDTH} (object, tool, relations): "
+                "`train` on the tool run again"
+            )
+        features = self._rows([req.features], "features", tool_relations.SIZE)[0]
+        tool = self._rows([req.tool], "tool", tool_relations.SIZE)[0]
+        per = {
+            b: m.probabilities(tool_relations.row(features, tool, b))[0].tolist()
+            for b, m in models.items()
+        }
         return msg.PredictToolsReply(model=meta["file"], effects=list(EFFECTS), behaviors=per)
 
-    def handle_info(self, _: msg.Info) -> msg.InfoReply:
+    def handle_info(self, req: msg.Info) -> msg.InfoReply:
         with self.lock:
-            meta = self.meta
+            meta = self.tool_meta if req.tools else self.meta
         if not meta:
-            why = why_not(self.load_problem)
-            raise NotReady(f"no trained model yet{why}")
+            why = why_not(self.tool_problem if req.tools else self.load_problem)
+            raise NotReady(f"no trained {'tool ' if req.tools else ''}model yet{why}")
         return msg.InfoReply(
             model=meta["file"],
             run=meta["run"],

@@ -20,7 +20,7 @@ import numpy as np
 
 from bus_schema.sim import EFFECTS
 from core.vocabulary import PAIR_OF, PAIRS
-from services.language import able, grammar, history, manner, odd, talk
+from services.language import able, grammar, history, manner, odd, talk, tool_choice
 from services.language.actions import Actions, hand_behaviors, tool_behaviors, tool_phrase
 from services.language.lexicon import COMPARATIVE, SUPERLATIVE
 from services.language.meaning import replaced_at
@@ -379,6 +379,7 @@ SCENE_ANSWERS: dict[str, Callable[[Answerer, grammar.Meaning, list[Seen]], str]]
     "compare": Answerer.compare,
     "describe": Answerer._describe,
     "can_do": Answerer._can_do,
+    "which_tool": tool_choice.answer,
     **dict.fromkeys(history.KINDS, history.answer),
 }
 #: the answers about one object (and the one it is pushed with), by the meaning's kind

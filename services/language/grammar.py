@@ -100,7 +100,7 @@ GRAMMAR = rf"""
 start: clause (_then clause)*
 ?clause: what_is | is_adj | compare | which | which_most | odd_one_out | what_happens
        | how_moves | what_can | act | move | effect | cancel | social | describe
-       | can_do | again | clarify | history | why | undo
+       | can_do | again | clarify | history | why | undo | which_tool
 
 what_is: _what ("is" | "are") ref
        | _what ("is" | "are") where -> what_is_where
@@ -181,6 +181,11 @@ again: _redo ("again" | "once" "more")? times? "please"?
 _redo: "do" ("that" | "it") | "repeat" ("that" | "it")?
 clarify: ("i" ("mean" | "meant"))? ref "please"? | "number" INT -> clarify_number
        | "that" "one" ref
+which_tool: _what _may _subj "use" "to" action
+          | ("which" | "what") _tool_word _may _subj ("use" "to" action | action "with")
+          | "with" ("which" | "what") _tool_word? _may _subj action
+_may: "could" | "can" | "should" | "would"
+_tool_word: "object" | "tool" | "thing" | "one"
 history: _what "did" "you" "do" (("to" | "with") ref)?
        | _what "was" "the" "last" _one "you" "did"
        | ("which" | "what") _set? "did" "you" _bare

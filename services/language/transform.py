@@ -306,6 +306,14 @@ class ToMeaning(PlaceRules, Transformer):
             )
         return Meaning(kind="how_moves", ref=named, behavior=behavior)
 
+    def which_tool(self, items):  # "what could I use to push the box (left)?"
+        action = next(i for i in items if isinstance(i, tuple))
+        self._no_amount(action, "'what could I use'")
+        _, behavior, ref, tool = action
+        if tool is not None:
+            raise NotUnderstood("ask which tool to use, or push with the one you name, not both")
+        return Meaning(kind="which_tool", ref=ref, behavior=behavior)
+
     def what_can(self, items):
         if isinstance(items[0], Token):  # "to grasp the cup"
             return Meaning(kind="what_can", ref=items[1], effect="grasped")

@@ -21,6 +21,7 @@ from bus_schema import planner as msg
 from bus_schema.errors import BadRequest, NotFound
 from bus_schema.sim import TABLE_X, TABLE_Y, TOOL_BEHAVIORS, ObjectInfo
 from core.matching import nearest
+from core.tool_relations import holdable
 from services.common.client import Client, relay
 from services.common.node import Node
 from services.planner import execute as execution
@@ -205,9 +206,48 @@ class Planner:
             )  # fmt: skip
         return features
 
+    def _offered(self, req, obj: ObjectInfo) -> list[tuple[int, np.ndarray | None]]:
+        """(tool id, its perceived features) of what the request lets the robot hold: the
+        hand alone (0, None) first; then the tool it names, or with ``choose_tool`` every
+        other object on the table perception sees as one a hand could push with."""
+        if req.choose_tool and req.tool:
+            raise BadRequest("`choose_tool` chooses the tool: name none in `tool`", "choose_tool")
+        if not req.choose_tool:
+            return [(req.tool, self._tool(req, obj))]
+        snap = self.perception.snapshot(frames=2, timeout=60)
+        present = [o for o in snap.objects if o.presence > 0]
+        out: list[tuple[int, np.ndarray | None]] = [(0, None)]
+        for other in self.sim.objects().objects:
+            seen = nearest(present, other.pose.pos) if other.on_table else None
+            if other.id != obj.id and seen is not None and holdable(np.array(seen.features)):
+                out.append((other.id, np.array(seen.features)))
+        return out
+
+    def _choose(self, req, state: np.ndarray, offered):
+        """The plan of each offered tool and the one kept: (tool id, its features, the plan
+        search's result, the goal, the feature names, the prototypes, the options)."""
+        tried = []
+        for tool_id, features in offered:
+            result, goal, names, protos = self._plan(req, state, features)
+            tried.append((tool_id, features, result, goal, names, protos))
+        options = [
+            msg.ToolOption(tool=t[0], found=t[2].found, steps=len(t[2].steps),
+                           probability=t[2].probability, remaining=t[2].remaining)
+            for t in tried
+        ]  # fmt: skip
+
+        def rank(t) -> tuple:  # found first, then fewer steps and likelier; else nearer
+            plan = t[2]
+            if plan.found:
+                return (0, len(plan.steps), -plan.probability)
+            return (1, plan.remaining, 0.0)
+
+        best = min(tried, key=rank)  # the first of equals: the hand alone is offered first
+        return (*best, options if req.choose_tool else [])
+
     def handle_plan(self, req: msg.PlanRequest) -> msg.PlanReply:
         obj, state = self._start(req)
-        result, _, names, _ = self._plan(req, state, self._tool(req, obj))
+        tool_id, _, result, _, names, _, options = self._choose(req, state, self._offered(req, obj))
         return msg.PlanReply(
             found=result.found,
             steps=[
@@ -225,13 +265,16 @@ class Planner:
             expanded=result.expanded,
             start=self._position(state, names),
             reason=result.reason,
+            tool=tool_id,
+            options=options,
         )
 
     def handle_execute(self, req: msg.Execute) -> msg.ExecuteReply:
         request_id = next(self._requests)
         obj, state = self._start(req)
-        tool = self._tool(req, obj)
-        result, goal, names, protos = self._plan(req, state, tool)
+        tool_id, tool, result, goal, names, protos, _ = self._choose(
+            req, state, self._offered(req, obj)
+        )
         if not result.found:  # the stream hears of the request's end all the same
             self.progress.publish(
                 request=request_id, step=0, behavior="", planned="", observed="",
@@ -243,6 +286,7 @@ class Planner:
                 replans=0,
                 final=self._position(state, names),
                 reason=result.reason,
+                tool=tool_id,
             )
         count = itertools.count(1)
 
@@ -257,7 +301,7 @@ class Planner:
             )
 
         outcome = execution.execute(
-            _BusWorld(self, obj.id, req.distance, req.tool),
+            _BusWorld(self, obj.id, req.distance, tool_id),
             state,
             goal,
             protos,
@@ -296,6 +340,7 @@ class Planner:
             replans=outcome.replans,
             final=self._position(outcome.final, names),
             reason=outcome.reason,
+            tool=tool_id,
         )
 
 

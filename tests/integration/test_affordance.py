@@ -179,3 +179,54 @@ def test_the_store_is_served_over_the_bus(bus, affordance, tmp_path):
             call_()
         assert (info.value.field, info.value.code) == (field, code), info.value
     assert store.runs().runs[0].count == 7  # nothing stored by the refused ones
+
+
+def test_a_tool_run_is_learned_from_its_relations_and_held_out_by_tool(bus, affordance, tmp_path):
+    """Tool pushes whose effect only a relation decides (the tool's reach past the object's
+    centre line, ``core.tool_relations``): the relations and the object's box alone predict
+    it; folds grouped by tool, the balanced accuracy beside; ``predict_tools`` reads the same
+    relations; ``by_tool`` on a run without tools is refused by name."""
+    from core import tool_relations as tr
+
+    store = ExperienceStore(tmp_path / "experience.sqlite")
+    store.start_run("r-tools", tr.layout()[: 2 * len(LAYOUT)])
+    rng = np.random.default_rng(1)
+    lengths = {f"stick{k}": 0.08 + 0.03 * k for k in range(6)}  # 8-23 cm
+    box = [LAYOUT.index(n) for n in ("pos_x", "pos_y", "pos_z", "dim_x", "dim_y", "dim_z")]
+    for i in range(72):
+        name = f"stick{i % 6}"
+        obj, tool = np.zeros(len(LAYOUT)), np.zeros(len(LAYOUT))
+        side = rng.uniform(0.04, 0.10)
+        obj[box] = [-0.30, 0.05, -0.02, side, side, 0.06]
+        tool[box] = [-0.20, 0.36, 0.10, 0.024, 0.024, lengths[name]]
+        obj[-1] = tool[-1] = 1.0
+        obj[:20] = tool[:20] = rng.uniform(size=20)  # a histogram of noise
+        past = tr.relations(obj, tool, "tool-push-left")[tr.RELATIONS.index("rel.tip_past_centre")]
+        label = "moved-left" if past > tr.CENTRE_PAST else "no-change"
+        store.record(Interaction("r-tools", f"obj{i}", 0, "tool-push-left", i, label,
+                                 np.concatenate([obj, tool]), np.zeros(2 * len(LAYOUT)),
+                                 Truth(tool=name), np.zeros((2, 8))))  # fmt: skip
+    store.close()
+    trained = call(bus, AFF, {"op": "train", "run": "r-tools"}, timeout=120)
+    assert trained["model"].startswith("tools-") and trained["samples"] == {"tool-push-left": 72}
+    geometry = call(bus, AFF, {"op": "evaluate", "run": "r-tools", "selection": "geometry"},
+                    timeout=120)["behaviors"]["tool-push-left"]  # fmt: skip
+    assert geometry["avg"] >= 90 and geometry["balanced"] >= 90
+    by_tool = call(bus, AFF, {"op": "evaluate", "run": "r-tools", "by_tool": True}, timeout=120)
+    assert len(by_tool["behaviors"]["tool-push-left"]["folds"]) == 5
+    kept = call(bus, AFF, {"op": "evaluations", "kind": "tools", "by_tool": True})
+    assert [e["by_tool"] for e in kept["evaluations"]] == [True]
+    long_pole = np.zeros(len(LAYOUT))
+    long_pole[box], long_pole[-1] = [-0.20, 0.36, 0.10, 0.024, 0.024, 0.30], 1.0
+    near = np.zeros(len(LAYOUT))
+    near[box], near[-1] = [-0.30, 0.05, -0.02, 0.05, 0.05, 0.06], 1.0
+    reply = call(bus, AFF, {"op": "predict_tools", "features": near.tolist(),
+                            "tool": long_pole.tolist()})  # fmt: skip
+    left = reply["behaviors"]["tool-push-left"]
+    assert reply["effects"][int(np.argmax(left))] == "moved-left"
+    fill(tmp_path / "experience.sqlite")  # a run of the hand's behaviors beside it
+    for request in ({"run": "r", "by_tool": True},
+                    {"run": "r-tools", "by_tool": True, "by_object": True}):  # fmt: skip
+        with pytest.raises(RpcError) as info:
+            call(bus, AFF, {"op": "evaluate", **request}, timeout=60)
+        assert (info.value.code, info.value.field) == ("bad_request", "by_tool")

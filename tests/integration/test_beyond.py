@@ -180,3 +180,33 @@ def test_the_tool_predictor_and_the_planner_with_a_tool(stack):
         with pytest.raises(RpcError) as bad:
             call(stack, PLAN, {"op": "plan", "object": ball, "tool": tool, "goal": goal})
         assert (bad.value.code, bad.value.field) == (code, "tool")
+
+
+def test_the_planner_chooses_what_to_hold(stack):
+    """With ``choose_tool`` the planner weighs the hand alone and every object on the table
+    perception sees as one a hand could push with (the pole, not the cube), and keeps the
+    best plan by its own ranking; naming a tool as well is refused. ``info(tools)`` is the
+    tool predictor's, its features indexing the tool row's layout."""
+    from core import tool_relations
+
+    ball, pole, cube = table(stack, ("ball-small", -0.58, -0.05), ("cylinder-pole", -0.20, 0.36),
+                             ("box-cube", -0.30, -0.25))  # fmt: skip
+    goal = {"kind": "offset", "dx": 0.0, "dy": -0.15}
+    plan = call(stack, PLAN, {"op": "plan", "object": ball, "choose_tool": True, "goal": goal},
+                timeout=300)  # fmt: skip
+    options = {o["tool"]: o for o in plan["options"]}
+    assert set(options) == {0, pole} and cube not in options, plan["options"]
+    kept = options[plan["tool"]]
+    assert (kept["found"], kept["steps"]) == (plan["found"], len(plan["steps"]))
+    if plan["found"]:
+        assert all(len(plan["steps"]) <= o["steps"] for o in options.values() if o["found"])
+    if plan["tool"] == 0:  # the hand alone holds nothing to push with
+        assert not {s["behavior"] for s in plan["steps"]} & set(TOOL_BEHAVIORS)
+    with pytest.raises(RpcError) as bad:
+        call(stack, PLAN, {"op": "plan", "object": ball, "tool": pole, "choose_tool": True,
+                           "goal": goal})  # fmt: skip
+    assert (bad.value.code, bad.value.field) == ("bad_request", "choose_tool")
+    info = call(stack, "icub/affordance/rpc", {"op": "info", "tools": True})
+    assert info["model"].startswith("tools-") and set(info["behaviors"]) <= set(TOOL_BEHAVIORS)
+    assert all(0 <= k < tool_relations.WIDTH for b in info["behaviors"].values()
+               for k in b["selected"])  # fmt: skip

@@ -139,7 +139,8 @@ def test_the_learners_see_perceptions_features_and_nothing_of_the_truth():
         for k in range(6)
     ]
     data, digest = training_data(items)
-    x, y, objects = data["push-left"]
+    x, y, objects, tools = data["push-left"]
+    assert set(tools) == {""}  # the hand holds no tool
     assert x.shape == (6, len(LAYOUT)) and np.array_equal(x, [i.before for i in items])
     poisoned = [dataclasses.replace(i, truth=Truth(reached=True, noun="ball")) for i in items]
     assert training_data(poisoned)[1] == digest  # the truth changes nothing they see
@@ -157,7 +158,8 @@ def test_the_behaviors_keep_the_order_of_a48s_blocks_whatever_the_store_order():
     names = sorted([*BEHAVIORS, TOOL_BEHAVIORS[0]])
     items = [
         Interaction(run="r", object="o", placement=k, behavior=b, seed=k, label="no-change",
-                    before=np.full(len(LAYOUT), k), after=np.zeros(len(LAYOUT)), truth=Truth(),
+                    before=np.full(len(LAYOUT) * (2 if b in TOOL_BEHAVIORS else 1), k),
+                    after=np.zeros(len(LAYOUT)), truth=Truth(),
                     samples=np.zeros((1, 8)))
         for k, b in enumerate(names)
     ]  # fmt: skip

@@ -338,6 +338,7 @@ ONE_OF_EACH = {
     "history": "what did you do to object 1",
     "why": "why did you push object 1 left",
     "undo": "undo that",
+    "which_tool": "what could i use to push object 1",
 }
 
 

@@ -29,7 +29,7 @@ def register(sub):
         "--tools",
         action="store_true",
         help="the tool pushes (run <run>-tools): each placement x 3 pushes with a held tool "
-        "(--full: 3 placements of each object)",
+        "(--full: the uniform set's placements, about 12 of each object: 1,239 pushes)",
     )
     parser.add_argument(
         "--tool", action="append", help="with --tools: this tool only (repeat; default: all)"
@@ -38,7 +38,7 @@ def register(sub):
         "--tool-placements",
         type=int,
         metavar="K",
-        help="with --tools --full: the first K placements of each object (default 3)",
+        help="with --tools --full: the first K uniform placements of each object (default: all)",
     )
     parser.add_argument(
         "--engine",

@@ -1,0 +1,96 @@
+"""Which object to push with (services/language/tool_choice.py) over a fake robot whose tool
+predictions grow with the tool's perceived length: no bus, the real grammar and the real
+holdability test on perceived boxes."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from bus_schema.sim import BEHAVIORS, EFFECTS
+from core.features import LAYOUT, SIZE
+from services.language import grammar
+from services.language.answer import Answerer, Seen
+
+NO_CHANGE, LEFT = EFFECTS.index("no-change"), EFFECTS.index("moved-left")
+
+
+def box(dims) -> np.ndarray:
+    v = np.zeros(SIZE)
+    for name, value in zip(("dim_x", "dim_y", "dim_z", "presence"), (*dims, 1.0), strict=True):
+        v[LAYOUT.index(name)] = value
+    return v
+
+
+class ToolRobot:
+    """The hand moves nothing (no-change 90 %); a tool moves the object left with a
+    probability of its length in metres times three (a 30 cm pole: 90 %)."""
+
+    def __init__(self, hand_left: float = 0.05):
+        self.hand_left = hand_left
+
+    def effects(self, features):
+        out = {}
+        for b in BEHAVIORS:
+            p = np.full(len(EFFECTS), 0.0)
+            p[LEFT], p[NO_CHANGE] = self.hand_left, 1 - self.hand_left
+            out[b] = p
+        return out
+
+    def tool_effects(self, features, tool):
+        length = float(np.max(tool[[LAYOUT.index(n) for n in ("dim_x", "dim_y", "dim_z")]]))
+        out = {}
+        for b in ("tool-push-left", "tool-push-right", "tool-push-forward"):
+            p = np.zeros(len(EFFECTS))
+            left = min(0.95, 3 * length) if b == "tool-push-left" else 0.0
+            p[LEFT], p[NO_CHANGE] = left, 1 - left
+            out[b] = p
+        return out
+
+
+def scene(with_tools: bool = True) -> list[Seen]:
+    out = [Seen(1, (-0.6, 0.0), box((0.06, 0.06, 0.06)), ("box", 0.9)),
+           Seen(2, (-0.3, 0.2), box((0.08, 0.08, 0.10)), ("cup", 0.8))]  # fmt: skip
+    if with_tools:
+        out += [
+            Seen(3, (-0.2, 0.36), box((0.024, 0.024, 0.30)), ("cylinder", 0.9),
+                 {"thin-thick": ("thin", 0.9)}),
+            Seen(4, (-0.2, -0.3), box((0.03, 0.03, 0.15)), ("cylinder", 0.8)),
+            Seen(5, (-0.4, -0.3), None, ("cup", 0.7)),  # not seen now: not offered
+        ]  # fmt: skip
+    return out
+
+
+def ask(robot, text, table=scene):
+    return Answerer(robot).ask(grammar.parse(text), table)
+
+
+def test_the_longest_reaching_tool_is_chosen_and_why_in_the_predictions():
+    answer, status, clauses = ask(ToolRobot(), "what could I use to push the box?")
+    assert status == "ok" and clauses[0][0].kind == "which_tool"
+    assert answer == (
+        "I would use object 3 (a thin cylinder): 90 % that tool-push-left with it makes "
+        "object 1 move left (the others: object 4 45 %); by hand: 5 % that push-left makes it "
+        "move left."
+    )
+
+
+def test_the_hand_when_it_does_as_well_and_nothing_when_nothing_is_likely():
+    answer, status, _ = ask(ToolRobot(hand_left=0.95), "which tool should i push the box with?")
+    assert status == "ok" and answer.startswith("My hand will do (by hand: 95 % that push-left")
+    short = lambda: [s for s in scene() if s.id != 3]  # noqa: E731 - only the 15 cm stick
+    robot = ToolRobot()
+    answer, _, _ = ask(robot, "with what could i push the box left?", short)
+    assert answer.startswith("Nothing here makes that likely: the best tool is object 4")
+
+
+def test_no_tool_on_the_table_a_pull_and_a_named_tool_are_refused_by_name():
+    answer, status, _ = ask(ToolRobot(), "what could i use to push the box", lambda: scene(False))
+    assert status == "refused" and answer.startswith("I see nothing on the table I could push")
+    answer, status, _ = ask(ToolRobot(), "what could i use to pull the box")
+    assert status == "refused" and "no hook" in answer
+    try:
+        grammar.parse("what could i use to push the box with object 3")
+    except grammar.NotUnderstood as exc:
+        assert "not both" in str(exc)
+    else:
+        raise AssertionError("a question naming its own tool was parsed")
