@@ -152,7 +152,7 @@ class ExecuteReply(Reply):
     replans: int
     final: list[float]
     reason: str = ""
-    tool: int = 0  # what the robot held (0: nothing)
+    tool: int = 0  # the tool the plan holds (0: the hand alone)
 
 
 class PlannerProgress(Message, frozen=True, kw_only=True):

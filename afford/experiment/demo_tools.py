@@ -4,9 +4,11 @@ Thesis 5.1's tool sentences, as a benchmark: N seeded trials, each a catalogue o
 the table's far end (beyond the arms' reach: x in ``FAR_X``) with the pole standing where
 the tool run stands its tools (``afford.experiment.collector.TOOL_SPOT``), and the goal
 that it move left, or right (an effect goal: reached when the observed effect is
-categorised so). Each trial is executed twice from the same fresh table: by the hand's
-six behaviors only, and with the pole offered (the planner then takes, for each effect,
-whichever of the six behaviors and the tool pushes its predictors give the likelier).
+categorised so), a second tool (``OTHER``) standing at the table's left edge. Each trial is
+executed three times from the same fresh table: by the hand's six behaviors only, with the
+pole offered (the planner then takes, for each effect, whichever of the six behaviors and
+the tool pushes its predictors give the likelier), and with the robot choosing what to hold
+(``choose_tool``: the hand, the pole or the other, by its plans' predictions).
 Prints a line per trial and the two success rates with their 95 % Wilson intervals;
 writes ``<data dir>/tool_plan.json`` (the report shows it).
 """
@@ -28,6 +30,8 @@ from bus_schema.planner import EffectGoal, ExecuteReply
 from services.common.client import Client
 
 TOOL = "cylinder-pole"  # the longest thin tool: 20 cm
+OTHER = ("box-long", -0.20, -0.36, 0.0)  # a second tool on the table, at its left edge
+MODES = {"hand": "", "with the pole": "pole", "choosing": "choose"}
 FAR_X = (-0.60, -0.53)  # m: beyond the arms' reach (the placements' far end is -0.63..-0.55)
 FAR_Y = (-0.10, 0.10)
 GOALS = ("moved-left", "moved-right")
@@ -46,18 +50,20 @@ def tool_trials(names: list[str], n: int, seed: int) -> list[tuple[str, tuple, s
     ]
 
 
-def _trial(session, robot, instance, name, start, effect, with_tool: bool) -> ExecuteReply:
+def _trial(session, robot, instance, name, start, effect, mode: str) -> ExecuteReply:
     bus = Client(session, robot, instance)
     bus.sim.reset(seed=0)
     bus.perception.reset_tracks()
     oid = bus.sim.spawn(name=name, x=start[0], y=start[1]).object.id
     tool = bus.sim.spawn(name=TOOL, x=TOOL_SPOT[0], y=TOOL_SPOT[1], yaw=TOOL_SPOT[2]).object.id
+    bus.sim.spawn(name=OTHER[0], x=OTHER[1], y=OTHER[2], yaw=OTHER[3])
     bus.sim.settle(max_time=2.0)
     goal = EffectGoal(effect=effect)
     try:
         reply = Client(session, robot).planner.execute(
-            object=oid, goal=goal, tool=tool if with_tool else 0, max_replans=2, timeout=900
-        )
+            object=oid, goal=goal, tool=tool if mode == "pole" else 0,
+            choose_tool=mode == "choose", max_replans=2, timeout=900,
+        )  # fmt: skip
         return reply
     except RpcError as exc:
         return refused(exc)
@@ -66,14 +72,16 @@ def _trial(session, robot, instance, name, start, effect, with_tool: bool) -> Ex
 def cmd_demo_tools(session: zenoh.Session, config, n: int, seed: int) -> int:
     robot, instance = config.robot, calibrated_worker(session, config)
     catalogue = Client(session, robot, instance).sim.catalogue().objects
-    names = [o.name for o in catalogue if o.name != TOOL]
+    names = [o.name for o in catalogue if o.name not in (TOOL, OTHER[0])]
     trials = tool_trials(names, n, seed)
-    replies: dict[str, list[ExecuteReply]] = {"hand": [], "with the pole": []}
+    replies: dict[str, list[ExecuteReply]] = {label: [] for label in MODES}
     for k, (name, start, effect) in enumerate(trials):
-        for label, with_tool in (("hand", False), ("with the pole", True)):
-            reply = _trial(session, robot, instance, name, start, effect, with_tool)
+        for label, mode in MODES.items():
+            reply = _trial(session, robot, instance, name, start, effect, mode)
             replies[label].append(reply)
-            print(f"trial {k + 1:>2} {name:<20} {effect:<11} {label}: {line_of(reply)}", flush=True)
+            held = f" (tool: object {reply.tool})" if reply.tool else ""
+            print(f"trial {k + 1:>2} {name:<20} {effect:<11} {label}: {line_of(reply)}{held}",
+                  flush=True)  # fmt: skip
     summaries = [plan_summary(label, r, n) for label, r in replies.items()]
     for s in summaries:
         print(f"tool_plan {summary_line(s)}")

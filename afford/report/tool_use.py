@@ -171,8 +171,9 @@ def _plan_part(report) -> str:
     ]  # fmt: skip
     caption = (
         f"{doc.trials} objects at the table's far end (beyond the arms' reach), the goal "
-        f"that each move left, or right (seed {doc.seed}), by the six behaviors only and "
-        f"with the {html.escape(doc.tool)} offered; {doc.tool_steps} tool pushes among "
-        "the steps (afford demo --tools)"
+        f"that each move left, or right (seed {doc.seed}), by the six behaviors only, "
+        f"with the {html.escape(doc.tool)} offered and (where measured) with the robot "
+        "choosing what to hold among the objects on the table (the pole and a long box); "
+        f"{doc.tool_steps} tool pushes among the steps with the pole (afford demo --tools)"
     )
     return table_html(["planner", "reached", "95 % Wilson", "failures"], rows, caption)

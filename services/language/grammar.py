@@ -136,6 +136,8 @@ what_can: _what ("can" | "should" | "must") "i" "do" "to" ("make" ref outcome | 
         | "how" ("can" | "do" | "should") "i" ("make" ref outcome | GRASPV ref)
 act: _ask? action times? "please"?
    | "can" "you" action times? "please"
+   | _ask? "use" ref "to" action times? "please"? -> act_using
+   | "with" ref action times? "please"? -> act_using
 times: COUNTWORD | (INT | NUMBER) "more"? "times" | "a" "couple" "of" "times"
 COUNTWORD: "once" | "twice"
 NUMBER: "two" | "three" | "four" | "five"

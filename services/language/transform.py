@@ -323,6 +323,12 @@ class ToMeaning(PlaceRules, Transformer):
     def _count(items) -> int:
         return next((i.count for i in items if isinstance(i, _Times)), 1)
 
+    def act_using(self, items):  # "use the thin cylinder to push the box left"
+        tool, action = items[0], items[1]
+        if action[-1] is not None:
+            raise NotUnderstood("one object to push with at a time, please")
+        return self.act([(*action[:-1], tool), *items[2:]])
+
     def act(self, items):
         count = self._count(items)
         if items[0][0] == "moving":

@@ -94,3 +94,36 @@ def test_no_tool_on_the_table_a_pull_and_a_named_tool_are_refused_by_name():
         assert "not both" in str(exc)
     else:
         raise AssertionError("a question naming its own tool was parsed")
+
+
+#: Ten ways to name a tool, written before any was tried on the grammar (2026-12-24): six
+#: parsed then; the fronted "with ..." and "use ... to ..." forms were added after; three use
+#: words the robot has no concept for (long, cube, pole) and are refused naming them.
+TOOL_SENTENCES = {
+    "push the box left with the thin cylinder": "act",
+    "push the ball right using the long box": ["long"],
+    "use the pole to push the cube forward": ["cube"],  # "pole": read as a misspelt "push"
+    "could you push the ball left with the thin one": "act",
+    "with the thin cylinder, push the box right": "act",
+    "move the ball left with the long box": ["long"],
+    "what happens if I push the box left with the thin cylinder?": "what_happens",
+    "what could I use to push the far box?": "which_tool",
+    "which object should I push the ball right with?": "which_tool",
+    "push it forward with the tall thin box": "act",
+}
+
+
+def test_the_ten_tool_sentences_parse_or_name_the_words_outside_the_vocabulary():
+    for text, expected in TOOL_SENTENCES.items():
+        if isinstance(expected, list):
+            try:
+                grammar.parse(text)
+            except grammar.UnknownWords as exc:
+                assert sorted(exc.words) == sorted(expected), text
+            else:
+                raise AssertionError(f"parsed: {text}")
+            continue
+        (meaning,) = grammar.parse(text)
+        assert meaning.kind == expected, text
+        if expected != "which_tool":
+            assert meaning.tool is not None, text  # the object to push with, by its words

@@ -15,7 +15,8 @@ def register(sub):
         type=int,
         default=0,
         metavar="N",
-        help="N far objects to move left or right: the hand only, then with the pole offered",
+        help="N far objects to move left or right: the hand only, with the pole offered, then "
+        "choosing what to hold",
     )
     parser.add_argument("--seed", type=int, default=0)
     return parser
