@@ -26,10 +26,6 @@ import numpy as np
 
 from core.features import LAYOUT, SIZE
 
-__all__ = [
-    "SIZE", "WIDTH", "RELATIONS", "holdable", "layout", "relations", "row", "rows", "geometry",
-]  # fmt: skip
-
 GRIP = 0.03  # m of the tool's length inside the fist, from its end
 END_CLEARANCE = 0.03  # m from the object's side to the stick's end as it comes down
 SIDE_CLEARANCE = 0.02  # m from the object's side to the stick's surface as it comes down
@@ -122,7 +118,8 @@ def footprint(theta: float, dim_x: float, dim_y: float) -> tuple[float, float]:
 
 @functools.cache
 def _reach_map() -> tuple:
-    """The shipped body schema: (xs, ys, heights, signed distances hand x height x X x Y)."""
+    """The shipped body schema: (xs, ys, heights, signed distances hand x kind x height x X
+    x Y; kinds: the hold, then each of ``REACH_GRID["pushes"]``)."""
     if not REACH_MAP.exists():
         raise FileNotFoundError(
             f"{REACH_MAP} is missing: `python -m sim.body_schema` writes the robot's reach map"
