@@ -208,8 +208,8 @@ class Planner:
 
     def _offered(self, req, obj: ObjectInfo) -> list[tuple[int, np.ndarray | None]]:
         """(tool id, its perceived features) of what the request lets the robot hold: the
-        hand alone (0, None) first; then the tool it names, or with ``choose_tool`` every
-        other object on the table perception sees as one a hand could push with."""
+        tool it names (0, None: the hand alone); with ``choose_tool``, the hand alone first,
+        then every other object on the table perception sees as one a hand could push with."""
         if req.choose_tool and req.tool:
             raise BadRequest("`choose_tool` chooses the tool: name none in `tool`", "choose_tool")
         if not req.choose_tool:
