@@ -39,9 +39,9 @@ def _learners():
 def training_data(items) -> tuple[dict[str, tuple], str]:
     """Per behavior (features, labels, object names, tool names: "" for the hand's) of the
     interactions, and a hash of what the learners see. A learner sees what perception saw
-    and the tutor's label, and
-    nothing else: the features are each interaction's ``before`` vector (the perception
-    layout); no ground-truth field (``truth``: poses, noun, adjectives, reach) reaches it.
+    and the tutor's label, and nothing else: the features are each interaction's ``before``
+    vector (the perception layout); no ground-truth field (``truth``: poses, noun,
+    adjectives, reach) reaches it; the tool's name only groups folds.
     Interactions whose object perception never saw are left out. A tool push's row is the
     object's and the tool's vectors with their relations (``core.tool_relations``: from the
     two perceived boxes and the robot's body schema). The behaviors come in ``BEHAVIORS``
