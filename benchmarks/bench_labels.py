@@ -38,7 +38,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from afford.experiment.collector import TOOL_SPOT, plan_tools  # noqa: E402
+from afford.experiment.collector import PULL, TOOL_SPOT, hook_spot, plan_tools  # noqa: E402
 from afford.report import inputs  # noqa: E402
 from afford.report.inputs import LabelRepeatability, ToolRepeatability  # noqa: E402
 from bus_schema.sim import BEHAVIORS, PlacementEntry  # noqa: E402
@@ -46,10 +46,10 @@ from core import motion  # noqa: E402
 from sim import uniform  # noqa: E402
 from sim.engine import ENGINES  # noqa: E402
 from sim.interaction import perform_with  # noqa: E402
-from sim.objects import load_catalogue  # noqa: E402
+from sim.objects import EXTRAS, load_catalogue  # noqa: E402
 from sim.placements import Placement, placements  # noqa: E402
 from sim.survey import interaction  # noqa: E402
-from sim.tool import TOOL_BEHAVIORS, is_tool  # noqa: E402
+from sim.tool import TOOL_BEHAVIORS, is_hook, is_tool  # noqa: E402
 from sim.world import World  # noqa: E402
 
 NUDGES = {
@@ -67,11 +67,11 @@ def sample(args, catalogue) -> list[Placement]:
 
 
 def tool_push(world: World, spec, tool, x: float, y: float, yaw: float, behavior: str) -> str:
-    """Reset, place the object and the tool (at ``TOOL_SPOT``), settle, push with the tool,
-    settle: the tutor's label."""
+    """Reset, place the object and the tool (at ``TOOL_SPOT``; a hook at ``hook_spot``),
+    settle, push (or pull) with the tool, settle: the tutor's label."""
     world.reset(0)
     oid = world.spawn(spec, x, y, yaw)
-    held = world.spawn(tool, *TOOL_SPOT)
+    held = world.spawn(tool, *(hook_spot(y) if behavior == PULL else TOOL_SPOT))
     world.settle(2.0)
     return perform_with(world, oid, held, behavior).label
 
@@ -86,10 +86,12 @@ def tool_repeatability(args, catalogue, world: World) -> dict:
         for k in sorted(rng.choice(len(every), min(args.placements, len(every)), replace=False))
     ]
     tools = sorted(n for n, s in catalogue.items() if is_tool(s))
+    extras = load_catalogue(EXTRAS)
+    hooks = sorted(n for n, s in extras.items() if is_hook(s))  # the pulls: the tool run's
     rows = [PlacementEntry(**dataclasses.asdict(p)) for p in chosen]
     same, labels, flips = Counter(), {b: Counter() for b in TOOL_BEHAVIORS}, Counter()
-    for task in plan_tools(rows, tools, 0):
-        spec, tool = catalogue[task.object], catalogue[task.tool]
+    for task in plan_tools(rows, tools, 0, hooks):
+        spec, tool = catalogue[task.object], {**catalogue, **extras}[task.tool]
         a = tool_push(world, spec, tool, task.x, task.y, task.yaw, task.behavior)
         others = [
             tool_push(world, spec, tool, task.x + dx, task.y + dy, task.yaw + dyaw, task.behavior)

@@ -41,6 +41,7 @@ TOLERANCE = 0.06
 #: the tools on the table (name, x, y, yaw): the tool run's spot and the opposite edge
 TOOLS = (("cylinder-pole", -0.20, 0.36, 0.0), ("box-long", -0.20, -0.36, 0.0))
 WAYS = ("hand", "choosing", "the goal's tool")
+PUSHES = [b for b in TOOL_BEHAVIORS if b != "tool-pull"]  # the sticks' (a hook pulls)
 
 
 def table(bus, name: str, x: float, y: float, yaw: float) -> tuple[int, list[int]]:
@@ -65,7 +66,7 @@ def make_goal(bus, entry, rng):
     _, start = pose(bus, oid)
     made = []
     for _ in range(int(rng.integers(1, 3))):
-        behavior, k = str(rng.choice(TOOL_BEHAVIORS)), int(rng.integers(len(TOOLS)))
+        behavior, k = str(rng.choice(PUSHES)), int(rng.integers(len(TOOLS)))
         effect = bus.sim.tool_act(behavior=behavior, object=oid, tool=tools[k], timeout=120).effect
         bus.sim.settle(max_time=2.0)
         made.append((behavior, k))

@@ -32,7 +32,7 @@ from bus_schema.sim import BEHAVIORS  # noqa: E402
 from services.common.models import load_group  # noqa: E402
 
 LOG = logging.getLogger("compare_runs")
-TOOLS = ("tool-push-left", "tool-push-right", "tool-push-forward")
+TOOLS = ("tool-push-left", "tool-push-right", "tool-push-forward", "tool-pull")
 
 
 def figures(folder: Path) -> dict[str, str]:

@@ -281,16 +281,18 @@ class PredictManyReply(Reply):
 
 
 class PredictTools(Request, tag="predict_tools"):
-    """Effect probabilities of each tool push (``TOOL_BEHAVIORS``) on an object
+    """Effect probabilities of each tool behavior (``TOOL_BEHAVIORS``) on an object
     (``features``, the perception layout) with a tool (``tool``, the tool's perceived
-    features, the same layout): the tool predictor a tool run trained (``train`` on it)."""
+    features, the same layout): the tool predictor a tool run trained (``train`` on it).
+    Only the behaviors the tool looks fit for (``core.tool_relations.can_do``: a stick's
+    pushes, a hook's pull); every one trained when it looks like neither."""
 
     features: list[float]
     tool: list[float]
 
 
 class PredictToolsReply(Reply):
-    """model: the tool predictor's file; behaviors: per tool push, 8 probabilities."""
+    """model: the tool predictor's file; behaviors: per tool behavior, 8 probabilities."""
 
     model: str
     effects: list[Effect]

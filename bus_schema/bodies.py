@@ -47,6 +47,16 @@ class CupBody(_Body, tag="cup", kw_only=True):
     handle: bool = False
 
 
+class HookBody(_Body, tag="hook", kw_only=True):
+    """A hook (an L of two square bars, a tool to pull with): size (the shaft's length, the
+    bar's span, the bars' thickness) m; the span at least twice the thickness, at most the
+    length (the simulator says so by name)."""
+
+    size: Annotated[
+        list[Annotated[float, msgspec.Meta(gt=0, le=1.0)]], msgspec.Meta(min_length=3, max_length=3)
+    ]
+
+
 class MeshBody(_Body, tag="mesh", kw_only=True):
     """An OBJ or STL file (a path on the simulator's host), scaled."""
 
@@ -62,7 +72,7 @@ class UrdfBody(_Body, tag="urdf", kw_only=True):
 
 
 #: A custom object on the wire: ``{"shape": "box", "size": [0.05, 0.05, 0.1]}``, ...
-Body = BoxBody | CylinderBody | SphereBody | CupBody | MeshBody | UrdfBody
+Body = BoxBody | CylinderBody | SphereBody | CupBody | HookBody | MeshBody | UrdfBody
 
 
 class _ScenePart(Reply, tag_field="shape"):

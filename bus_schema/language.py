@@ -42,7 +42,8 @@ class Ref(Reply):
     (``place``: "the left one"; ``place`` and ``of``: "the one to the left of the ball",
     "the box behind the cup" = farthest of it; ``near``: "the ball next to the box";
     ``between``: two objects it stands between); ``all``: every object seen ("describe
-    all the objects")."""
+    all the objects"); ``shape``: "hook", a tool's word read from the perceived box
+    (``core.tool_relations.hooked``), no learned noun ("pull the ball with the hook")."""
 
     number: int | None = None
     it: bool = False
@@ -54,6 +55,7 @@ class Ref(Reply):
     of: Ref | None = None
     near: Ref | None = None
     between: tuple[Ref, ...] = ()
+    shape: Literal["hook"] | NoWord = ""
 
 
 class Meaning(Reply):

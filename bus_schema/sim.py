@@ -18,6 +18,7 @@ from bus_schema.bodies import (  # noqa: F401  (the contract's names, here as be
     CupBody,
     CylinderBody,
     CylinderPart,
+    HookBody,
     MeshBody,
     MeshPart,
     ScenePart,
@@ -54,7 +55,7 @@ EngineName = Literal[ENGINES]
 #: The shapes a custom object may have (``spawn``); each one's own fields are in Spawn's doc.
 #: The same as ``sim.objects.SHAPES`` (a test keeps them equal: that module's code is part of
 #: the shipped placements' fingerprint, and importing the contract there would stale them).
-SHAPES = ("box", "cylinder", "sphere", "cup", "mesh", "urdf")
+SHAPES = ("box", "cylinder", "sphere", "cup", "hook", "mesh", "urdf")
 Shape = Literal[SHAPES]
 
 
@@ -253,7 +254,8 @@ class SettleReply(Reply):
 
 
 class CatalogueEntry(Reply):
-    """tool: whether the hand can hold it to push with (``tool_act``)."""
+    """tool: whether the hand can hold it to push with, hook: to pull with (``tool_act``);
+    extra: not one of the thesis's 35 (served beside them; never in the thesis's runs)."""
 
     name: str
     noun: Noun | NoWord
@@ -262,6 +264,8 @@ class CatalogueEntry(Reply):
     mass: float
     adjectives: dict[Pair, Adjective]
     tool: bool = False
+    hook: bool = False
+    extra: bool = False
 
 
 class CatalogueReply(Reply):

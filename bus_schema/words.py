@@ -15,10 +15,10 @@ EFFECTS = (
     "moved-left", "moved-right", "moved-forward", "pulled", "grasped", "knocked",
     "disappeared", "no-change",
 )  # fmt: skip
-#: Pushes made with a held object (thesis 5.1's tool sentences; ``sim.tool``): the same
-#: effect labels, a predictor of their own beside the six (a test keeps the names equal to
-#: ``sim.tool.TOOL_BEHAVIORS``).
-TOOL_BEHAVIORS = ("tool-push-left", "tool-push-right", "tool-push-forward")
+#: Pushes made with a held object and a pull with a held hook (thesis 5.1; ``sim.tool``,
+#: ``sim.hook``): the same effect labels, a predictor of their own beside the six (a test
+#: keeps the names equal to ``sim.tool.TOOL_BEHAVIORS``).
+TOOL_BEHAVIORS = ("tool-push-left", "tool-push-right", "tool-push-forward", "tool-pull")
 #: The nouns of thesis 3.2 and the adjective pairs of 3.4.2 (``core.vocabulary``).
 NOUNS = vocabulary.NOUNS
 PAIRS = vocabulary.PAIRS

@@ -5,8 +5,9 @@ Whether a push with a tool moves the object is a matter of geometry between them
 the stick's tip reaches past the object's centre line from where the fist can hold it,
 whether the fist can get there, how much of the stick meets the object's face. The two
 perceived vectors alone leave that relation for the learner to discover from a few hundred
-pushes; here it is computed, per tool behavior (its push direction), from what perception
-saw of the two boxes (``core.features``: the pose and the dimensions; no ground truth) and
+pushes; here it is computed, per tool behavior (its push direction; a pull with a hook,
+``sim.hook``, its own), from what perception saw of the two boxes (``core.features``: the
+pose and the dimensions; no ground truth) and
 from what the robot knows of its own body and of how it holds a tool (``GRIP``, the
 clearances; where its fist can hold a stick, the body schema ``sim.body_schema`` computes
 once from the arm's kinematics and ships as ``core/assets/tool_reach.npz``): the same
@@ -31,6 +32,9 @@ END_CLEARANCE = 0.03  # m from the object's side to the stick's end as it comes 
 SIDE_CLEARANCE = 0.02  # m from the object's side to the stick's surface as it comes down
 FIST_CLEARANCE = 0.05  # m from the object's side to the fist's centre, along the stick
 CENTRE_PAST = 0.01  # m the stick reaches past the object's centre line, at least
+BAR_CLEARANCE = 0.02  # m from the object's far side to a hook's bar as it comes down
+TIP_MU = 0.6  # the friction an object slides on the table with (a pull's height: sim.hook)
+LOWEST = 0.026  # m above the table: the lowest a stick (or a hook's bar) is held
 PUSH_DISTANCE = 0.20  # m a push travels (thesis 3.1.2)
 STICK_TOP = 0.06  # m above the table: the highest a push is made (sim.behaviors.PUSH_TOP)
 MIN_PUSH = 0.08  # m: the shortest push the robot starts (sim.behaviors.MIN_SHIFT)
@@ -45,7 +49,7 @@ REACH_GRID = {
     "y": (-0.50, 0.51, 0.02),
     "heights": (0.026, 0.043, 0.06),  # of the fist above the table (m): a stick's range
     "step": 0.02,
-    "pushes": ("tool-push-left", "tool-push-right", "tool-push-forward"),
+    "pushes": ("tool-push-left", "tool-push-right", "tool-push-forward", "tool-pull"),
     "push_length": 0.11,  # m: the shortest push (the clearance and MIN_PUSH), rounded up
 }
 #: tool behavior -> the push's direction (robot frame, x and y)
@@ -53,6 +57,7 @@ DIRECTIONS = {
     "tool-push-left": (0.0, -1.0),
     "tool-push-right": (0.0, 1.0),
     "tool-push-forward": (-1.0, 0.0),
+    "tool-pull": (1.0, 0.0),  # with a hook (sim.hook): toward the body
 }
 #: The direction a held tool points (robot frame, x and y): forward, away from the body.
 POINTING = (-1.0, 0.0)
@@ -94,6 +99,30 @@ def holdable(tool: np.ndarray) -> bool:
     length, thickness = np.sort(tool[_DIMS])[::-1][:2]
     thin = 0 < thickness - SEEN_SLACK <= HOLD_WIDTH
     return bool(thin and length + SEEN_SLACK >= SLENDER * (thickness - SEEN_SLACK))
+
+
+def hooked(tool: np.ndarray) -> bool:
+    """Whether an object perceived as ``tool`` looks like a hook lying on the table (an L of
+    two bars, ``sim.hook``): seen, flat (its thinnest side within the hand's grasp and at
+    most a third of the next), wider than the hand could hold across (its second side over
+    ``HOLD_WIDTH``: the hand holds it by a bar at its edge) and at least 1.5 times as long
+    as wide. A box is all the robot sees of it: a flat board of the same box would pass
+    too (none is among the catalogue's objects); the simulator refuses, by name, a pull with
+    what is no hook."""
+    tool = np.asarray(tool, dtype=float)
+    if tool.shape != (SIZE,) or tool[_PRESENCE] <= 0:
+        return False
+    length, width, thin = np.sort(tool[_DIMS])[::-1]
+    flat = 0 < thin - SEEN_SLACK <= min(HOLD_WIDTH, width / 3)
+    return bool(flat and width - SEEN_SLACK > HOLD_WIDTH and length + SEEN_SLACK >= 1.5 * width)
+
+
+def can_do(tool: np.ndarray, behavior: str) -> bool | None:
+    """Whether the perceived ``tool`` fits ``behavior``: a pull needs a hook (``hooked``), a
+    push a stick (``holdable``); None when it looks like neither (the robot cannot tell)."""
+    if not (holdable(tool) or hooked(tool)):
+        return None
+    return hooked(tool) if behavior == "tool-pull" else holdable(tool)
 
 
 def fingerprint() -> str:
@@ -171,7 +200,19 @@ def relations(obj: np.ndarray, tool: np.ndarray, behavior: str) -> np.ndarray:
     along, across = (ext_x, ext_y) if d[0] != 0 else (ext_y, ext_x)
     u = np.array(POINTING)
     height_above = min(height / 2, STICK_TOP)  # the stick meets it at half its height, at most
-    if d[0] != 0:  # along the stick: its end comes down before the object and pokes it
+    if d[0] > 0:  # a hook's pull: its bar beyond the far side, the shaft beside the object
+        hook_thick = float(sides[2])
+        reach = length - GRIP - hook_thick / 2  # to the bar's axis
+        span = thickness - hook_thick / 2  # from the shaft's axis to the bar's tip
+        beside = ext_y / 2 + SIDE_CLEARANCE + hook_thick / 2
+        past_centre = span - beside  # the bar's tip past the object's centre line
+        bar_x = x - ext_x / 2 - BAR_CLEARANCE - hook_thick / 2
+        past_far = bar_x + reach - (x + ext_x / 2 + FIST_CLEARANCE)  # the fist past its near side
+        holds = [np.array([bar_x + reach, y - side * beside]) for side in (1, -1)]
+        overlap = float(np.clip((span - SIDE_CLEARANCE - hook_thick / 2) / max(ext_y, 1e-6), 0, 1))
+        thickness = hook_thick
+        height_above = max(LOWEST, min(height_above, ext_x / (2 * TIP_MU)))  # not to tip it
+    elif d[0] != 0:  # along the stick: its end comes down before the object and pokes it
         past_centre = past_far = -END_CLEARANCE  # the tip stops short, by design
         tip = np.array([x, y]) - d * (ext_x / 2 + END_CLEARANCE)
         holds = [tip - u * reach]

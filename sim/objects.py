@@ -1,10 +1,11 @@
 """The object catalogue and object geometry as primitive parts (engine-neutral).
 
 An object is described by an ``ObjectSpec``: a primitive (box, cylinder, sphere), a cup
-(open top, hollow: a base disc and a ring of wall slabs, a handle on some), a mesh file
-(OBJ/STL, with scale and mass) or a URDF file. Primitives and cups become a list of
-``Part`` s (shape, dimensions, local pose, colour): the scene description that lets another
-process (the Kinect), or any engine, build the same body.
+(open top, hollow: a base disc and a ring of wall slabs, a handle on some), a hook (an L of
+two bars: a tool to pull with, of the extras, ``EXTRAS``), a mesh file (OBJ/STL, with scale
+and mass) or a URDF file. Primitives, cups and hooks become a list of ``Part`` s (shape,
+dimensions, local pose, colour): the scene description that lets another process (the
+Kinect), or any engine, build the same body.
 """
 
 from __future__ import annotations
@@ -17,7 +18,9 @@ from pathlib import Path
 from sim.geometry import quat_from_euler
 
 CATALOGUE = Path(__file__).resolve().parent / "assets" / "objects.toml"
-SHAPES = ("box", "cylinder", "sphere", "cup", "mesh", "urdf")
+#: Objects served beside the thesis's 35 (spawned by name; never in the thesis's runs)
+EXTRAS = Path(__file__).resolve().parent / "assets" / "extras.toml"
+SHAPES = ("box", "cylinder", "sphere", "cup", "hook", "mesh", "urdf")
 NOUNS = ("box", "cylinder", "ball", "cup")
 
 #: Adjective thresholds (the tutor's rule, thesis 3.4.2 leaves it to the tutor):
@@ -40,7 +43,9 @@ class ObjectSpec:
     """What to spawn. Sizes in metres, mass in kg; colour 'r g b a' in [0, 1].
 
     box: size (x, y, z); cylinder and cup: radius, height (cup: handle); sphere: radius;
-    mesh: path to an OBJ/STL file, scale; urdf: path to a URDF file, scale.
+    hook: size (the shaft's length along x, the span of the hook's bar along y, the bars'
+    square thickness; ``hook_parts``); mesh: path to an OBJ/STL file, scale; urdf: path to
+    a URDF file, scale.
     """
 
     name: str
@@ -61,8 +66,15 @@ class ObjectSpec:
             raise SpecError("shape", f"shape must be one of {SHAPES}, got {self.shape!r}")
         if not (self.mass > 0 and math.isfinite(self.mass)):
             raise SpecError("mass", f"mass must be a positive number of kg, got {self.mass}")
-        if self.shape == "box" and not all(0 < s <= 1.0 for s in self.size):
-            raise SpecError("size", f"box size must be three sizes in (0, 1] m, got {self.size}")
+        if self.shape in ("box", "hook") and not all(0 < s <= 1.0 for s in self.size):
+            raise SpecError(
+                "size", f"{self.shape} size must be three sizes in (0, 1] m, got {self.size}"
+            )
+        if self.shape == "hook" and not self.size[2] * 2 <= self.size[1] <= self.size[0]:
+            raise SpecError(
+                "size", "a hook's bar spans at least twice its thickness and at most the "
+                f"shaft's length, got {self.size}",
+            )  # fmt: skip
         if self.shape in ("cylinder", "cup") and not 0 < self.radius <= 0.5:
             raise SpecError(
                 "radius", f"{self.shape} radius must be in (0, 0.5] m, got {self.radius}"
@@ -83,7 +95,7 @@ class ObjectSpec:
     @property
     def extents(self) -> tuple[float, float, float]:
         """Full extents (x, y, z) in the object's own frame, metres (meshes: unknown = 0)."""
-        if self.shape == "box":
+        if self.shape in ("box", "hook"):
             return self.size
         if self.shape in ("cylinder", "cup"):
             return (2 * self.radius, 2 * self.radius, self.height)
@@ -107,7 +119,7 @@ class Part:
 
 
 def load_catalogue(path: Path = CATALOGUE) -> dict[str, ObjectSpec]:
-    """The 35 objects by name."""
+    """The 35 objects by name (``EXTRAS``: the objects served beside them)."""
     with open(path, "rb") as handle:
         doc = tomllib.load(handle)
     specs = {}
@@ -122,14 +134,14 @@ def load_catalogue(path: Path = CATALOGUE) -> dict[str, ObjectSpec]:
 def adjectives(spec: ObjectSpec) -> dict[str, str]:
     """The tutor's adjective labels for an object, from its geometry.
 
-    edgy-round: boxes are edgy (flat faces meeting at edges); balls, cylinders and cups are
-    round (a curved surface dominates). short-tall: tall when the height exceeds
+    edgy-round: boxes and hooks are edgy (flat faces meeting at edges); balls, cylinders and
+    cups are round (a curved surface dominates). short-tall: tall when the height exceeds
     TALL_HEIGHT. thin-thick: thin when the narrowest horizontal extent is at most
     THIN_WIDTH (it fits the hand's aperture with room to close).
     """
     x, y, z = spec.extents
     return {
-        "edgy-round": "edgy" if spec.shape == "box" else "round",
+        "edgy-round": "edgy" if spec.shape in ("box", "hook") else "round",
         "short-tall": "tall" if z > TALL_HEIGHT else "short",
         "thin-thick": "thin" if min(x, y) <= THIN_WIDTH else "thick",
     }
@@ -145,7 +157,7 @@ def footprint_extents(spec: ObjectSpec, yaw: float, angle: float, aabb=None) -> 
     ``yaw``: a mug's handle makes the two differ. Meshes and URDFs: from their world
     ``aabb`` (lo, hi), the same both ways."""
     rel = angle - yaw
-    if spec.shape == "box":
+    if spec.shape in ("box", "hook"):  # a hook: its bounding box
         half = (spec.size[0] * abs(math.cos(rel)) + spec.size[1] * abs(math.sin(rel))) / 2
         return float(half), float(half)
     if spec.shape in ("cylinder", "sphere") or (spec.shape == "cup" and not spec.handle):
@@ -180,6 +192,8 @@ def parts(spec: ObjectSpec) -> list[Part]:
         return [Part("mesh", (spec.scale,), path=str(Path(spec.path).resolve()))]
     if spec.shape == "cup":
         return _cup_parts(spec)
+    if spec.shape == "hook":
+        return hook_parts(spec)
     raise ValueError(f"{spec.shape} objects have no primitive parts")
 
 
@@ -205,3 +219,14 @@ def _cup_parts(spec: ObjectSpec) -> list[Part]:
             out.append(Part("box", (reach / 2, 0.006, 0.005), (r + reach / 2, 0.0, dz)))
         out.append(Part("box", (HANDLE_BAR, 0.006, h / 4 + 0.005), (r + reach, 0.0, 0.0)))
     return out
+
+
+def hook_parts(spec: ObjectSpec) -> list[Part]:
+    """A hook's two bars, in the frame of its bounding box: the shaft along x at the box's
+    -y side, the bar along y at its +x end, reaching from the shaft to the box's +y side
+    (the two do not overlap)."""
+    length, span, thick = spec.size
+    half = thick / 2
+    shaft = Part("box", (length / 2, half, half), (0.0, -span / 2 + half, 0.0))
+    bar = Part("box", (half, (span - thick) / 2, half), (length / 2 - half, half, 0.0))
+    return [shaft, bar]

@@ -21,14 +21,15 @@ edge as the hand's pushes are:
   its near side, the longest the arm reaches); a tool too short to cross the centre line
   from there is not used ("too short"). The hand on the side the push comes from first.
 
-A straight stick cannot pull (it has no hook), so there is no tool pull. The fist comes
-in from the parked arm to above where the stick comes down (as high as ``OVER`` over the
-object, or lower where the arm does not reach that high) by a posture move checked to
-keep the stick, the fist and the arm clear of the object, then straight down: the stick
-lies beside the object (or before it) all the way down. After the push the arm parks and
-the tool is put back where it was taken from (``put_back``), as a person taking it back
-would. Nothing here reads a label; the effect is the physics'. This module is not part of
-the shipped placements' fingerprint: the hand's six behaviors are unchanged by it.
+A straight stick cannot pull (it has no hook): ``tool-pull`` is a hook's (``sim.hook``),
+which does not push. The fist comes in from the parked arm to above where the stick comes
+down (as high as ``OVER`` over the object, or lower where the arm does not reach that high)
+by a posture move checked to keep the stick, the fist and the arm clear of the object, then
+straight down: the stick lies beside the object (or before it) all the way down. After the
+push the arm parks and the tool is put back where it was taken from (``put_back``), as a
+person taking it back would. Nothing here reads a label; the effect is the physics'. This
+module is not part of the shipped placements' fingerprint: the hand's six behaviors are
+unchanged by it.
 """
 
 from __future__ import annotations
@@ -81,12 +82,16 @@ class NotATool(ValueError):
 def tool_shape(spec: ObjectSpec) -> tuple[int, float, float]:
     """(index of the long axis in the body frame, length, thickness) of a would-be tool,
     all in m; raises NotATool for an object the hand cannot hold by one end."""
+    if spec.shape == "hook":  # held by its shaft: length along x, a square section
+        return 0, float(spec.size[0]), float(spec.size[2])
     if spec.shape == "box":
         sizes = list(spec.size)
     elif spec.shape == "cylinder":
         sizes = [2 * spec.radius, 2 * spec.radius, spec.height]
     else:
-        raise NotATool(f"{spec.name} ({spec.shape}) is not a tool: only boxes and cylinders are")
+        raise NotATool(
+            f"{spec.name} ({spec.shape}) is not a tool: only boxes, cylinders and hooks are"
+        )
     axis = int(np.argmax(sizes))
     length = float(sizes[axis])
     thickness = float(max(s for k, s in enumerate(sizes) if k != axis))
@@ -97,7 +102,15 @@ def tool_shape(spec: ObjectSpec) -> tuple[int, float, float]:
     return axis, length, thickness
 
 
+def is_hook(spec: ObjectSpec) -> bool:
+    """Whether the object is a tool to pull with (``sim.hook``)."""
+    return spec.shape == "hook"
+
+
 def is_tool(spec: ObjectSpec) -> bool:
+    """Whether the hand can hold the object to push with (a hook pulls: ``is_hook``)."""
+    if is_hook(spec):
+        return False
     try:
         tool_shape(spec)
     except NotATool:
@@ -133,9 +146,10 @@ class Held:
     taken_from: tuple[float, float, float]
 
 
-def take(world: World, tool: int, side: str, on_sample=None) -> Held:
+def take(world: World, tool: int, side: str, on_sample=None, bar: int = 0) -> Held:
     """Put object ``tool`` into the (parked) hand ``side``, held by one end (module
-    docstring); raises NotATool for an object that is not one."""
+    docstring); a hook (``sim.hook``) by its shaft's end, its bar level and pointing to the
+    robot's right (``bar`` +1) or left (-1). Raises NotATool for an object that is not one."""
     spec = world.get(tool).spec
     axis, length, thickness = tool_shape(spec)
     pos, orn = world.pose(tool)
@@ -143,10 +157,17 @@ def take(world: World, tool: int, side: str, on_sample=None) -> Held:
     arm = Arm(world, side, on_sample)
     hand_pos, hand_orn = arm.tool_pose()
     u = POINTING
-    local = np.eye(3)[axis]
-    # the tool's pose with the hand fingers down, then carried into the hand's actual pose
-    body_orn = _rotation_between(local, u)
     centre = u * (length / 2 - GRIP)
+    if spec.shape == "hook":  # body x along u, body y (the bar's way) to the robot's `bar`
+        if bar not in (1, -1):
+            raise ValueError(
+                f"a hook is held with its bar to the right (1) or left (-1), got {bar}"
+            )
+        body_orn = (0.0, 1.0, 0.0, 0.0) if bar > 0 else (0.0, 0.0, 1.0, 0.0)
+        centre = centre + np.array([0.0, bar * (spec.size[1] - thickness) / 2, 0.0])
+    else:
+        body_orn = _rotation_between(np.eye(3)[axis], u)
+    # the tool's pose with the hand fingers down, then carried into the hand's actual pose
     rel_pos, rel_orn = compose(*invert((0, 0, 0), FINGERS_DOWN), centre, body_orn)
     world_pos, world_orn = compose(hand_pos, hand_orn, rel_pos, rel_orn)
     world.set_pose(tool, world_pos, world_orn)
@@ -176,6 +197,7 @@ class ToolPlan:
     contact: float = 0.0
     travel: float = 0.0
     reason: str = ""
+    bar: int = 0  # a hook's: the side its bar points to (1 right, -1 left)
 
 
 def stick_height(top: float, thickness: float) -> float:
@@ -200,26 +222,30 @@ def _contacts(reach: float, depth: float) -> list[float]:
     )
 
 
-def _over(world: World, side: str, at: np.ndarray, z: float, oid: int, reach: float, thick: float):
+def _over(world, side: str, at, z: float, oid: int, reach: float, thick: float, bar: float = 0.0):
     """The dry run's solution for the fist over ``at``, where the stick comes down from
     (straight down: the stick lies beside the object, or before it, all the way): from
     ``OVER`` above the object's top down to ``OVER_MIN`` above the stick's height, the
-    first the hand passes whose posture move from the parked arm keeps the stick, the fist
-    and the arm clear of the object (``_sweep_clear``); None when none is."""
+    first the hand passes whose posture move from the parked arm keeps the stick (and a
+    hook's ``bar``), the fist and the arm clear of the object (``_sweep_clear``); None when
+    none is."""
     top = world.aabb(oid)[1][2]
     park = world.reach.park(side)
     box = object_box(world, oid)
     for height in np.arange(max(top, z) + thick / 2 + OVER, z + OVER_MIN - 1e-9, -0.02):
         solution = world.reach.solve(side, (at[0], at[1], height), FINGERS_DOWN)
-        if solution.passes() and _sweep_clear(world, side, park, solution.q, box, reach, thick):
+        if solution.passes() and _sweep_clear(
+            world, side, park, solution.q, box, reach, thick, bar
+        ):
             return solution
     return None
 
 
-def _sweep_clear(world: World, side: str, q_from, q_to, box, reach: float, thick: float) -> bool:
+def _sweep_clear(world, side: str, q_from, q_to, box, reach: float, thick: float, bar=0.0) -> bool:
     """Whether a posture move from ``q_from`` to ``q_to`` keeps the held stick (its axis
-    from the fist's end to its tip), the fist and the arm clear of the object's ``box``,
-    checked at twelve points of the move."""
+    from the fist's end to its tip; a hook's bar from there ``bar`` m to the tool's right,
+    negative: left), the fist and the arm clear of the object's ``box``, checked at twelve
+    points of the move."""
     lo, hi = box
     hi = hi + np.array([0.0, 0.0, 0.01])
     for f in np.linspace(0.0, 1.0, 13)[1:]:
@@ -227,8 +253,14 @@ def _sweep_clear(world: World, side: str, q_from, q_to, box, reach: float, thick
         if not arm_clear(world, side, q, box):
             return False
         fist, orn = world.reach.tool(side, q)
-        along = matrix_from_quat(orn) @ POINTING
+        turn = matrix_from_quat(orn)
+        along = turn @ POINTING
         points = fist + np.outer(np.linspace(-GRIP, reach, 8), along)
+        if bar:
+            lateral = turn @ np.array([0.0, 1.0, 0.0])
+            points = np.vstack(
+                [points, fist + reach * along + np.outer(np.linspace(0, bar, 6), lateral)]
+            )
         gaps = np.linalg.norm(points - np.clip(points, lo, hi), axis=1)
         if gaps.min() < thick / 2 + STICK_MARGIN:
             return False
@@ -242,8 +274,11 @@ def plan_tool(world: World, oid: int, behavior: str, reach: float, thickness: fl
     fist to its end) and ``thickness`` (module docstring): the first hand and contact along
     the stick whose dry run gets the stick down beside the object and pushes it at least
     ``MIN_SHIFT``."""
-    if behavior not in TOOL_DIRECTIONS:
-        raise ValueError(f"behavior must be one of {TOOL_BEHAVIORS}, got {behavior!r}")
+    if behavior not in TOOL_DIRECTIONS or behavior == "tool-pull":
+        pushes = [b for b in TOOL_BEHAVIORS if b != "tool-pull"]
+        raise ValueError(
+            f"behavior must be one of {pushes} (sim.hook plans a pull), got {behavior!r}"
+        )
     d2 = np.array(TOOL_DIRECTIONS[behavior])
     d = np.array([d2[0], d2[1], 0.0])
     u = POINTING
@@ -308,22 +343,34 @@ def plan_tool(world: World, oid: int, behavior: str, reach: float, thickness: fl
 
 
 def act_with(world: World, oid: int, tool: int, behavior: str, on_sample=None) -> Result:
-    """Push object ``oid`` with object ``tool`` (``behavior`` one of TOOL_BEHAVIORS): the
-    tool is put into the hand that can do the push, the push is made, the arm parks and
-    the tool is put back. Raises NotATool (before anything moves) for an object that is
-    not one, ValueError for the tool and the object being the same."""
+    """Push object ``oid`` with object ``tool`` (``behavior`` one of TOOL_BEHAVIORS; a pull
+    with a hook, ``sim.hook``): the tool is put into the hand that can do it, the push is
+    made, the arm parks and the tool is put back. Raises NotATool (before anything moves)
+    for an object that is not one, or not one for this behavior (a straight tool cannot
+    pull, a hook does not push), ValueError for the tool and the object being the same."""
     if behavior not in TOOL_DIRECTIONS:
         raise ValueError(f"behavior must be one of {TOOL_BEHAVIORS}, got {behavior!r}")
     if tool == oid:
         raise ValueError("the tool and the object pushed must be two objects")
     spec = world.get(tool).spec
-    _, length, thickness = tool_shape(spec)
-    let_go_first(world)
-    plan = plan_tool(world, oid, behavior, length - GRIP, thickness)
+    if behavior == "tool-pull":
+        if not is_hook(spec):
+            tool_shape(spec)  # an object that is no tool at all says so first
+            raise NotATool(f"{spec.name} cannot pull: a straight tool has no hook")
+        from sim.hook import plan_pull  # sim.hook builds on this module
+
+        let_go_first(world)
+        plan = plan_pull(world, oid, spec)
+    else:
+        if is_hook(spec):
+            raise NotATool(f"{spec.name} is a hook: it pulls (tool-pull), it does not push")
+        _, length, thickness = tool_shape(spec)
+        let_go_first(world)
+        plan = plan_tool(world, oid, behavior, length - GRIP, thickness)
     result = Result(behavior, oid, plan.hand or nearer_hand(world, oid), reason=plan.reason)
 
     def motion(arm: Arm) -> None:
-        held = take(world, tool, plan.hand, arm.on_sample)
+        held = take(world, tool, plan.hand, arm.on_sample, plan.bar)
         arm.posture(plan.q_pre)
         arm.follow(plan.lines["down"], FIST_DESCENT)
         result.reached = True

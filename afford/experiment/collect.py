@@ -106,14 +106,17 @@ def plan_run(first, settings: CollectSettings):
     run, layout, record = settings.run_name(), LAYOUT, settings.record()
     if not settings.tools:
         return run, layout, record, plan(placements, settings.seed)
-    known = sorted(e.name for e in first.catalogue().objects if e.tool)
-    held = list(settings.tool or known)
-    bad = [n for n in held if n not in known]
+    entries = first.catalogue().objects
+    known = sorted(e.name for e in entries if e.tool)
+    hooks = sorted(e.name for e in entries if e.hook)
+    held = list(settings.tool or known + hooks)
+    bad = [n for n in held if n not in known + hooks]
     if bad:
-        raise ValueError(f"not a tool: {bad}; tools: {known}")
+        raise ValueError(f"not a tool: {bad}; tools: {known}, hooks: {hooks}")
     record["tools"] = held
     layout = LAYOUT + [TOOL_PREFIX + n for n in LAYOUT]
-    return tools_run(run), layout, record, plan_tools(placements, held, settings.seed)
+    pushers, pullers = [n for n in held if n in known], [n for n in held if n in hooks]
+    return tools_run(run), layout, record, plan_tools(placements, pushers, settings.seed, pullers)
 
 
 class Announcer:

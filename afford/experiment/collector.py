@@ -47,6 +47,17 @@ class Task:
 #: right edge, clear of every placement and of where a push right can take an object
 #: (pushes stop 10 cm from the edge: y <= 0.30).
 TOOL_SPOT = (-0.20, 0.36, 0.0)
+#: Where a hook (16 cm across: it would not fit at the edge) lies while the robot looks: at
+#: the table's side away from the object (``hook_spot``), its bar on the table.
+HOOK_Y = 0.32
+PULL = "tool-pull"
+PUSHES = tuple(b for b in TOOL_BEHAVIORS if b != PULL)
+
+
+def hook_spot(y: float) -> tuple[float, float, float]:
+    """Where a hook lies (x, y, yaw) while the robot looks at an object at ``y``: the
+    other side of the table."""
+    return (TOOL_SPOT[0], -HOOK_Y if y >= 0 else HOOK_Y, 0.0)
 
 
 @dataclasses.dataclass
@@ -117,21 +128,28 @@ def plan(placements: list[PlacementEntry], seed: int) -> list[Task]:
     return tasks
 
 
-def plan_tools(placements: list[PlacementEntry], tools: list[str], seed: int) -> list[Task]:
+def plan_tools(
+    placements: list[PlacementEntry], tools: list[str], seed: int, hooks: list[str] = ()
+) -> list[Task]:
     """Every placement x every tool push, the tools taken in turn (placement i, push j:
-    tool ``(i * 3 + j) mod len(tools)``), each task with its own seed."""
-    if not tools:
-        raise ValueError("plan_tools needs at least one tool")
+    tool ``(i * 3 + j) mod len(tools)``), then every placement x a pull with a hook
+    (``hooks`` in turn), each task with its own seed."""
+    if not tools and not hooks:
+        raise ValueError("plan_tools needs at least one tool or hook")
     tasks = []
-    n = len(TOOL_BEHAVIORS)
-    for i, p in enumerate(placements):
-        for j, behavior in enumerate(TOOL_BEHAVIORS):
+    n = len(PUSHES)
+    for i, p in enumerate(placements if tools else []):
+        for j, behavior in enumerate(PUSHES):
             tasks.append(
                 Task(
                     p.name, p.index, p.x, p.y, p.yaw, behavior,
                     seed * 100_003 + i * n + j, tools[(i * n + j) % len(tools)],
                 )
             )  # fmt: skip
+    base = len(placements) * n
+    for i, p in enumerate(placements if hooks else []):
+        hook = hooks[i % len(hooks)]
+        tasks.append(Task(p.name, p.index, p.x, p.y, p.yaw, PULL, seed * 100_003 + base + i, hook))
     return tasks
 
 
@@ -180,21 +198,23 @@ class Worker:
         return nearest(present, near, within=None)
 
     def run_tool(self, task: Task, run: str, size: int) -> Interaction:
-        """One tool push: the object at its placement and the tool at ``TOOL_SPOT``, both
+        """One tool push: the object at its placement and the tool at ``TOOL_SPOT`` (a hook
+        at ``hook_spot``), both
         perceived in one snapshot, the push, the object perceived again. The features are
         the object's followed by the tool's (both as perception saw them before the push);
         an interaction where either was not seen is stored with zero features and
         ``truth.unseen`` set, as the hand's are."""
         sim, half = self.bus.sim, size // 2
         spawned, _ = self.place(task.object, task.x, task.y, task.yaw, task.seed)
-        tool = sim.spawn(name=task.tool, x=TOOL_SPOT[0], y=TOOL_SPOT[1], yaw=TOOL_SPOT[2]).object
+        spot = hook_spot(task.y) if task.behavior == PULL else TOOL_SPOT
+        tool = sim.spawn(name=task.tool, x=spot[0], y=spot[1], yaw=spot[2]).object
         t0 = sim.settle(max_time=2.0).sim_time
         before = held = None
         for _ in range(2):  # not seen: look once more before giving up on this one
             snap = self.bus.perception.snapshot(frames=self.frames, min_sim_time=t0, timeout=120)
             present = [o for o in snap.objects if o.presence > 0]
             before = nearest(present, (task.x, task.y))
-            held = nearest([o for o in present if o is not before], TOOL_SPOT[:2])
+            held = nearest([o for o in present if o is not before], spot[:2])
             if before is not None and held is not None:
                 break
         act = sim.tool_act(behavior=task.behavior, object=spawned.id, tool=tool.id, timeout=120)

@@ -244,6 +244,42 @@ class ToolCurve(_File):
     seconds: float = 0.0
 
 
+# --- tool_pull.json (benchmarks/bench_tool_pull.py) ------------------------------------
+
+
+class PullFigure(msgspec.Struct, kw_only=True):
+    """One hook's pulls (or the robot's choice of hook): ``within`` of ``tries`` ended
+    upright within the hand's reach, ``planned`` had a plan; the 95 % Wilson interval."""
+
+    tries: int
+    within: int
+    planned: int
+    wilson: list[float]
+
+
+class PullTry(msgspec.Struct, kw_only=True):
+    """One pull: the placement, the label, whether planned (else why not), how far the
+    object came toward the body (m), whether it ended within the hand's reach."""
+
+    name: str
+    index: int
+    label: str
+    planned: bool
+    reason: str
+    moved: float
+    within: bool
+
+
+class ToolPull(_File):
+    """``benchmarks/bench_tool_pull.py --json data/tool_pull.json``: per hook ("either":
+    the first whose plan reaches), the pulls on the uniform placements beyond the hand."""
+
+    engine: str
+    seed: int
+    figures: dict[str, PullFigure]
+    rows: dict[str, list[PullTry]]
+
+
 F = TypeVar("F", bound=_File)
 
 

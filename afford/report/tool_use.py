@@ -4,8 +4,9 @@ From the tool run's evaluations (the affordance service's ``evaluations`` of kin
 ``tools``: ``afford learn`` makes them when a tool run was collected), the relations its
 predictor kept (``info(tools)``), the tool pushes' label repeatability
 (``label_repeatability.json``'s ``tools``, ``bench_labels.py --tools``), the learning curve
-(``tool_curve.json``, ``bench_tool_curve.py``) and the planner's far-object benchmark
-(``tool_plan.json``, ``afford demo --tools N``).
+(``tool_curve.json``, ``bench_tool_curve.py``), the planner's far-object benchmark
+(``tool_plan.json``, ``afford demo --tools N``) and the hooks' pulls of far objects
+(``tool_pull.json``, ``bench_tool_pull.py``).
 """
 
 from __future__ import annotations
@@ -73,7 +74,9 @@ def tool_pushes(report) -> None:
         "<p>Each interaction: an object at one of the uniform placements (near, at and beyond "
         "a tool's reach on both sides) and a tool (each catalogue box or cylinder the hand can "
         "hold by one end, in turn) standing at the table's right edge; the robot, handed the "
-        "tool, pushes the object with it (<code>sim/tool.py</code>). The predictor (the "
+        "tool, pushes the object with it (<code>sim/tool.py</code>); and, once per placement, "
+        "a pull with one of the two hooks in turn (an L of two bars, not among the thesis's "
+        "35: <code>sim/hook.py</code>) lying on the table's other side. The predictor (the "
         "thesis's SVM, its own beside the six behaviors') sees the object's and the tool's "
         "perceived features and their relations (<code>core/tool_relations.py</code>: the "
         "tool's reach, the tip past the object, how far inside each hand's reach the push "
@@ -90,7 +93,7 @@ def tool_pushes(report) -> None:
     ]
     if bars:
         parts.append(_bars_part(report, bars))
-    parts += [_curve_part(report), _plan_part(report)]
+    parts += [_curve_part(report), _plan_part(report), _pull_part(report)]
     report.section(TITLE, *parts)
 
 
@@ -177,3 +180,31 @@ def _plan_part(report) -> str:
         f"{doc.tool_steps} tool pushes among the steps with the pole (afford demo --tools)"
     )
     return table_html(["planner", "reached", "95 % Wilson", "failures"], rows, caption)
+
+
+def _pull_part(report) -> str:
+    path = report.data / "tool_pull.json"
+    if not path.exists():
+        return (
+            "<p>The hooks' pulls of far objects: not measured for this data folder (<code>python "
+            "benchmarks/bench_tool_pull.py --seed 1 --json data/tool_pull.json</code>).</p>"
+        )
+    doc = inputs.read(path, inputs.ToolPull)
+    rows = []
+    for name, f in doc.figures.items():
+        failed = [r for r in doc.rows.get(name, []) if not r.within]
+        why = {}
+        for r in failed:
+            key = r.label if r.planned else r.reason.split(":")[0]
+            why[key] = why.get(key, 0) + 1
+        rows.append([name, f"{f.within}/{f.tries} ({100 * f.within / max(1, f.tries):.0f} %)",
+                     f"{100 * f.wilson[0]:.0f}-{100 * f.wilson[1]:.0f}", f.planned,
+                     ", ".join(f"{k} {v}" for k, v in sorted(why.items(), key=lambda kv: -kv[1]))
+                     or "–"])  # fmt: skip
+    caption = (
+        f"One tool-pull on each uniform placement (seed {doc.seed}) that no hand behavior "
+        f"reaches, {html.escape(doc.engine)}: brought within the hand's reach, upright, by "
+        "each hook, and by the first hook whose own dry-run plan reaches (either); the misses "
+        "by label (planned) or by the plan's reason"
+    )
+    return table_html(["hook", "within reach", "95 % Wilson", "planned", "misses"], rows, caption)

@@ -165,7 +165,8 @@ def outer_folds(
         if groups is None:
             splits = list(StratifiedKFold(n, shuffle=True, random_state=seed).split(x, y))
         else:
-            splitter = StratifiedGroupKFold(folds, shuffle=True, random_state=seed)
+            kinds = len(np.unique(groups))  # two hooks: each held out in turn
+            splitter = StratifiedGroupKFold(min(folds, kinds), shuffle=True, random_state=seed)
             splits = list(splitter.split(x, y, groups))
     jobs = [parallel.delayed(_fold)(x, y, train, test, seed, selection) for train, test in splits]
     return splits, jobs

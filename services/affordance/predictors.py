@@ -169,6 +169,11 @@ class Predictors:
                 skipped[behavior] = f"{len(y)} interactions, no effect seen twice: nothing to fold"
             elif len(counts) >= 2:
                 groups = objects if req.by_object else tools if req.by_tool else None
+                if groups is not None and len(set(groups)) < 2:
+                    skipped[behavior] = (
+                        f"one {'object' if req.by_object else 'tool'} only: nothing to hold out"
+                    )
+                    continue
                 splits, mine = learners.outer_folds(
                     x, y, req.folds, req.seed, req.selection, groups=groups
                 )
@@ -269,9 +274,10 @@ class Predictors:
             )
         features = self._rows([req.features], "features", tool_relations.SIZE)[0]
         tool = self._rows([req.tool], "tool", tool_relations.SIZE)[0]
-        per = {
+        per = {  # what the tool looks fit for (a stick pushes, a hook pulls); else all
             b: m.probabilities(tool_relations.row(features, tool, b))[0].tolist()
             for b, m in models.items()
+            if tool_relations.can_do(tool, b) is not False
         }
         return msg.PredictToolsReply(model=meta["file"], effects=list(EFFECTS), behaviors=per)
 

@@ -5,6 +5,7 @@ planner's steps) and a move in steps ("move the cup left then forward", the plan
 from __future__ import annotations
 
 from bus_schema.sim import BEHAVIORS, EFFECTS, TOOL_BEHAVIORS
+from core.tool_relations import can_do
 from services.language.history import KEEP, Deed
 from services.language.terms import (
     EFFECT_WORDS,
@@ -41,22 +42,35 @@ def hand_behaviors(word: str) -> list[str]:
     return [word]
 
 
-def tool_behaviors(behavior: str) -> list[str]:
-    """The tool pushes a verb of the grammar means ("push": every one); Refusal for a pull
-    or a grasp, which a held tool cannot do."""
+def tool_behaviors(behavior: str, per: dict | None = None) -> list[str]:
+    """The tool behaviors a verb of the grammar means ("push": every push; "pull": the pull
+    with a hook, ``sim.hook``), those the tool predictions ``per`` have when given; Refusal
+    for a grasp, which a held tool cannot do, and for none predicted."""
     if behavior == "push":
-        return list(TOOL_BEHAVIORS)
-    if behavior in WITH_TOOL:
-        return [WITH_TOOL[behavior]]
-    if behavior == "pull":
-        raise Refusal("I cannot pull with a tool: a straight one has no hook to pull with.")
-    raise Refusal("I cannot grasp with a tool in my hand: I push with it.")
+        meant = [b for b in TOOL_BEHAVIORS if b != "tool-pull"]
+    elif behavior in WITH_TOOL:
+        meant = [WITH_TOOL[behavior]]
+    else:
+        raise Refusal("I cannot grasp with a tool in my hand: I push or pull with it.")
+    return meant if per is None else learned(per, meant)
 
 
-def tool_phrase(behavior: str, object_id: int, tool_id: int) -> str:
-    """'push object 1 left with object 2' for tool-push-left."""
-    way = behavior.removeprefix("tool-push-")
-    return f"push object {object_id} {way} with object {tool_id}"
+def tool_phrase(behavior: str, object_id: int, tool_id: int, past: bool = False) -> str:
+    """'push object 1 left with object 2' for tool-push-left, 'pull object 1 with object 2'
+    for tool-pull (``past``: 'pushed', 'pulled')."""
+    verb = "pull" if behavior == "tool-pull" else "push"
+    way = "" if behavior == "tool-pull" else " " + behavior.removeprefix("tool-push-")
+    return f"{verb}{'ed' if past else ''} object {object_id}{way} with object {tool_id}"
+
+
+def learned(per: dict, behaviors: list[str]) -> list[str]:
+    """Those of ``behaviors`` the tool predictor has a model of; Refusal when none."""
+    known = [b for b in behaviors if b in per]
+    if not known:
+        raise Refusal(
+            f"I have not learned to {behaviors[0].removeprefix('tool-')} with a tool yet."
+        )
+    return known
 
 
 class Actions:
@@ -82,15 +96,22 @@ class Actions:
         return f"I did {behavior} on object {seen.id}: {PAST[effect]}."
 
     def act_with(self, seen: Seen, behavior: str, tool: Seen) -> str:
-        """Push ``seen`` with ``tool``; a push with no direction takes the one the tool
-        predictor gives the likeliest to move the object its way."""
+        """Push (or pull) ``seen`` with ``tool``; a push with no direction takes the one the
+        tool predictor gives the likeliest to move the object its way."""
         options = tool_behaviors(behavior)
+        if tool.features is not None and can_do(tool.features, options[0]) is False:
+            if options[0] == "tool-pull":
+                raise Refusal(f"I cannot pull with object {tool.id}: it looks straight to me, "
+                              "with no hook to pull with.")  # fmt: skip
+            raise Refusal(f"I cannot push with object {tool.id}: it looks like a hook to me; "
+                          "a hook pulls.")  # fmt: skip
         if len(options) > 1:
             per = self.tool_effects(seen, tool)
+            options = learned(per, options)
             options = [max(options, key=lambda b: per[b][EFFECTS.index(TOOL_MOVES[b])])]
         effect = self.robot.do_with(options[0], seen.id, tool.id)
         self._did(seen, options, [effect], tool_phrase(options[0], seen.id, tool.id), tool)
-        done = tool_phrase(options[0], seen.id, tool.id).replace("push", "pushed", 1)
+        done = tool_phrase(options[0], seen.id, tool.id, past=True)
         return f"I {done}: {PAST[effect]}."
 
     def ranked(self, seen: Seen, effect: str) -> list[tuple[float, str]]:

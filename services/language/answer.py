@@ -171,7 +171,7 @@ class Answerer(Actions, Resolver):
             per = self.tool_effects(seen, tool)
             lines = [
                 self._likely(f"if I {tool_phrase(b, seen.id, tool.id)}", per[b])
-                for b in tool_behaviors(meaning.behavior)
+                for b in tool_behaviors(meaning.behavior, per)
             ]
         else:
             per = self.effects(seen)

@@ -39,8 +39,9 @@ me" / "closer to me" = forward, "away from me" = back. Amounts: "a bit", "a litt
 "the tall one / thing / object" refers by adjectives alone. Verbs also in the past and
 third person (pushed, pulls, grabbed, picked up).
 An instrument ("with the thin cylinder", "using object 3": thesis 5.1's tool sentences)
-goes with a push and a move; a pull or a grasp with one parses and is refused (a straight
-tool has no hook, a tool held cannot grasp).
+goes with a push, a pull and a move; "the hook" is what perception sees as one (no learned
+noun: ``core.tool_relations.hooked``); a grasp with one parses and is refused (a tool held
+cannot grasp), and the simulator refuses a pull with a straight tool by name.
 
 Grown on the development half of the corpus (``services.language.corpus``, issue 43): "what
 if i push it left", "if you push the cup left what will happen", "would the cup fall over
@@ -236,7 +237,7 @@ outcome: OUTWORD+
 
 ref: "the"? "object" "number"? INT -> ref_number
    | ("it" | "that" "one"? | "this" "one"? | "the" "same" "one") -> ref_it
-   | ("the" | "a" | "an") PLACEW? (ADJ | GRADEDW)* (NOUN | GENERIC) where? -> ref_description
+   | ("the" | "a" | "an") PLACEW? (ADJ | GRADEDW)* (NOUN | GENERIC | HOOK) where? -> ref_description
    | "the" GRADEDW -> ref_description
 where: ("that" ("is" | "stands"))? (side | from_me | middle | next_to | between | of_side)
 side: ("on" | "at") ("the" | "your") SIDE | ("on" | "at" | "to") "my" SIDE -> side_mine
@@ -263,6 +264,7 @@ FARW: "farthest" | "furthest"
 MIDDLE: "middle" | "centre" | "center"
 GRASP_KIND: "top" | "side"
 GENERIC: "thing" | "one" | "object"
+HOOK: "hook"
 NOUN: {_alternatives(NOUNS)}
 PLURAL: {_alternatives(PLURALS)}
 ADJ: {_alternatives(ADJECTIVES)}

@@ -64,7 +64,7 @@ def vocabulary() -> dict[str, list[str]]:
                      "push ... with ...", "move ... DIRECTION with ...",
                      "make ... fall over / disappear / come closer / be grasped",
                      "... twice / N times", "do that again", "don't ...", "stop",
-                     "undo that", "what could I use to push ..."],
+                     "pull ... with the hook", "undo that", "what could I use to push ..."],
         "memory": ["what did you do (to ...)", "did you push ...", "why did you ..."],
     }  # fmt: skip
 
@@ -79,7 +79,7 @@ FORM_WORDS = ("odd", "out", "does", "doesnt", "belong", "than", "with", "using",
               "job", "done", "describe", "everything", "more", "say", "something", "think",
               "look", "talk", "see", "table", "for", "able", "possible", "anything", "here",
               "do", "once", "twice", "times", "two", "three", "four", "five", "couple",
-              "again", "repeat", "time", "mean", "meant", "use", "tool")  # fmt: skip
+              "again", "repeat", "time", "mean", "meant", "use", "tool", "hook")  # fmt: skip
 #: where an object is ("the left one", "the ball next to the box"; ``transform.PLACE_SAID``)
 PLACE_WORDS = ("leftmost", "rightmost", "nearest", "closest", "nearer", "near", "farthest",
                "furthest", "middle", "centre", "center", "at", "beside", "by", "close",

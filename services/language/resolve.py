@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from core.tool_relations import hooked
 from core.vocabulary import PAIR_OF
 from services.language import grammar, history, places
 from services.language.terms import (
@@ -45,11 +46,14 @@ class Resolver:
                 raise Refusal("I do not know what 'it' is: name an object first.")
             return found[0]
         found = [s for s in scene if not ref.noun or s.noun[0] == ref.noun]  # "the tall one"
+        if ref.shape:  # "the hook": what perception sees as one (no learned noun)
+            found = [s for s in found if s.features is not None and hooked(s.features)]
         found = [s for s in found if all(s.has(a) for a in ref.adjectives)]
         if not found:
             seen = "; ".join(s.description() for s in scene) or "nothing"
             raise Refusal(
-                f"I see no {' '.join([*ref.adjectives, ref.noun or 'one'])}. I see: {seen}."
+                f"I see no {' '.join([*ref.adjectives, ref.noun or ref.shape or 'one'])}. "
+                f"I see: {seen}."
             )
         if places.placed(ref):  # where perception sees it: "the left one", "next to the box"
             if ref.most:
@@ -62,7 +66,7 @@ class Resolver:
             return self._remember(self.most(ref.most, seen))
         if len(found) > 1:
             options = "; ".join(s.description() for s in found)
-            raise Clarify(f"Which {ref.noun or 'one'} do you mean: {options}?")
+            raise Clarify(f"Which {ref.noun or ref.shape or 'one'} do you mean: {options}?")
         return self._remember(found[0])
 
     def most(self, adjective: str, candidates: list[Seen]) -> Seen:

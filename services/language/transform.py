@@ -69,8 +69,9 @@ class ToMeaning(PlaceRules, Transformer):
         where = items[-1] if isinstance(items[-1], Where) else Where()
         items = items[:-1] if isinstance(items[-1], Where) else items
         last = items[-1]
-        head = last.type in ("NOUN", "GENERIC")
+        head = last.type in ("NOUN", "GENERIC", "HOOK")
         noun = str(last) if last.type == "NOUN" else ""  # "the tall one": any noun
+        shape = "hook" if last.type == "HOOK" else ""
         modifiers = items[:-1] if head else items
         plain = tuple(str(t) for t in modifiers if t.type == "ADJ")
         graded = [GRADED[str(t)] for t in modifiers if t.type == "GRADEDW"]
@@ -81,7 +82,7 @@ class ToMeaning(PlaceRules, Transformer):
             raise NotUnderstood("one place at a time, please ('the left one on the right'?)")
         if before:
             where = dataclasses.replace(where, place=before[0])
-        return where.ref(noun=noun, adjectives=plain, most=graded[0] if graded else "")
+        return where.ref(noun=noun, adjectives=plain, most=graded[0] if graded else "", shape=shape)
 
     def what_is_where(self, items):  # "what is between object 1 and object 3"
         return Meaning(kind="what_is", ref=items[0].ref())

@@ -21,7 +21,7 @@ from bus_schema import planner as msg
 from bus_schema.errors import BadRequest, NotFound
 from bus_schema.sim import TABLE_X, TABLE_Y, TOOL_BEHAVIORS, ObjectInfo
 from core.matching import nearest
-from core.tool_relations import holdable
+from core.tool_relations import holdable, hooked
 from services.common.client import Client, relay
 from services.common.node import Node
 from services.planner import execute as execution
@@ -209,7 +209,8 @@ class Planner:
     def _offered(self, req, obj: ObjectInfo) -> list[tuple[int, np.ndarray | None]]:
         """(tool id, its perceived features) of what the request lets the robot hold: the
         tool it names (0, None: the hand alone); with ``choose_tool``, the hand alone first,
-        then every other object on the table perception sees as one a hand could push with."""
+        then every other object on the table perception sees as one a hand could push with (a
+        stick) or pull with (a hook)."""
         if req.choose_tool and req.tool:
             raise BadRequest("`choose_tool` chooses the tool: name none in `tool`", "choose_tool")
         if not req.choose_tool:
@@ -219,8 +220,13 @@ class Planner:
         out: list[tuple[int, np.ndarray | None]] = [(0, None)]
         for other in self.sim.objects().objects:
             seen = nearest(present, other.pose.pos) if other.on_table else None
-            if other.id != obj.id and seen is not None and holdable(np.array(seen.features)):
-                out.append((other.id, np.array(seen.features)))
+            features = np.array(seen.features) if seen is not None else None
+            if (
+                other.id != obj.id
+                and features is not None
+                and (holdable(features) or hooked(features))
+            ):
+                out.append((other.id, features))
         return out
 
     def _choose(self, req, state: np.ndarray, offered):

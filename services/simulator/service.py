@@ -24,10 +24,10 @@ from services.simulator.scene import object_poses, scene_bodies
 from sim import uniform
 from sim.arm import FINGERS_DOWN, Arm
 from sim.interaction import perform, perform_with
-from sim.objects import ObjectSpec, SpecError, adjectives, load_catalogue
+from sim.objects import EXTRAS, ObjectSpec, SpecError, adjectives, load_catalogue
 from sim.placements import placements
 from sim.safety import reach_problem
-from sim.tool import NotATool, is_tool
+from sim.tool import NotATool, is_hook, is_tool
 from sim.world import DT, TABLE_X, TABLE_Y, UnknownObject, World
 
 
@@ -62,7 +62,8 @@ class Simulator:
         self.world = World(seed=seed, gui=gui, engine=engine)
         node.log.info("physics engine: %s %s", self.world.engine.name, engine_version(self.world))
         self.world.step = _timed(self.world.step)  # the profile's `physics` stage
-        self.catalogue = load_catalogue()
+        self.catalogue = load_catalogue()  # the thesis's 35: the placements' objects
+        self.extras = load_catalogue(EXTRAS)  # served beside them (the hooks)
         node.on_close(self.world.close)
         self.state_pub = node.publisher(node.key("state"), msg.StateMsg, congestion="drop")
         node.queryable(node.key("scene"), self.scene_bytes)
@@ -188,12 +189,13 @@ class Simulator:
         if bool(req.name) == (req.body is not None):
             raise BadRequest("give either `name` (a catalogue object) or `body`", "name")
         if req.name:
-            if req.name not in self.catalogue:
+            spec = self.catalogue.get(req.name) or self.extras.get(req.name)
+            if spec is None:
                 raise NotFound(
                     f"no catalogue object {req.name!r}; the `catalogue` op lists them",
                     field="name",
                 )
-            return self.catalogue[req.name]
+            return spec
         shape = req.body.__struct_config__.tag
         fields = msgspec.structs.asdict(req.body)  # the spec's keywords, each checked
         if hasattr(req.body, "size"):
@@ -317,8 +319,10 @@ class Simulator:
                     mass=s.mass,
                     adjectives=adjectives(s),
                     tool=is_tool(s),
+                    hook=is_hook(s),
+                    extra=s.name in self.extras,
                 )
-                for s in self.catalogue.values()
+                for s in [*self.catalogue.values(), *self.extras.values()]
             ]
         )
 

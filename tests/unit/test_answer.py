@@ -308,10 +308,42 @@ def test_pushing_with_another_object_as_a_tool():
     assert robot.moves[-1] == (1, 0.0, -0.2, 2) and answer.startswith("I moved object 1 left")
 
 
+def test_pulling_with_what_perception_sees_as_a_hook():
+    """ "the hook" is the object whose perceived box looks like one (no learned noun); a pull
+    with what looks straight, or a push with the hook, is refused saying why."""
+    from core.features import LAYOUT, SIZE
+
+    def box(dims, x, y):
+        v = np.zeros(SIZE)
+        for name, value in zip(("pos_x", "pos_y", "dim_x", "dim_y", "dim_z", "presence"),
+                               (x, y, *dims, 1.0), strict=True):  # fmt: skip
+            v[LAYOUT.index(name)] = value
+        return v
+
+    def scene():
+        return [
+            *table()[:2],
+            Seen(4, (-0.2, -0.32), box((0.30, 0.16, 0.02), -0.2, -0.32), ("box", 0.6), {}),
+            Seen(5, (-0.2, 0.36), box((0.024, 0.024, 0.20), -0.2, 0.36), ("cylinder", 0.8), {}),
+        ]
+
+    robot = FakeRobot()
+    answerer = Answerer(robot)
+    answer, status, _ = ask(answerer, "pull object 1 with the hook", scene)
+    assert (status, answer) == ("ok", "I pulled object 1 with object 4: nothing changed.")
+    assert robot.done == [("tool-pull", 1, 4)]
+    answer, status, _ = ask(answerer, "pull object 1 with object 5", scene)
+    assert status == "refused" and answer.startswith("I cannot pull with object 5: it looks")
+    answer, status, _ = ask(answerer, "push object 1 left with the hook", scene)
+    assert status == "refused" and "a hook pulls" in answer
+    answer, status, _ = ask(answerer, "pull object 1 with the hook", table)
+    assert status == "refused" and answer.startswith("I see no hook")
+    assert robot.done == [("tool-pull", 1, 4)]
+
+
 @pytest.mark.parametrize(
     "text, refusal",
     [
-        ("pull object 1 with object 2", "I cannot pull with a tool: a straight one has no hook"),
         ("grasp object 1 with object 2", "I cannot grasp with a tool in my hand"),
         ("push object 1 left with object 1", "I cannot push object 1 with itself."),
         ("push object 1 left with object 3", "I cannot see object 3 from here."),

@@ -154,6 +154,13 @@ def test_the_tool_run_takes_the_tools_in_turn_and_chance_is_the_commonest_effect
         ("box-cube", TOOL_BEHAVIORS[0], "box-long"),
     ]
     assert len({t.seed for t in tasks}) == len(tasks) == 6
+    # the hooks pull, after the pushes, which stay as they were (their tools and seeds)
+    both = plan_tools(placements, ["cylinder-pole", "box-long"], 2, ["hook-long", "hook-short"])
+    assert both[:6] == tasks and len({t.seed for t in both}) == len(both) == 8
+    assert [(t.object, t.behavior, t.tool) for t in both[6:]] == [
+        ("ball-small", "tool-pull", "hook-long"), ("box-cube", "tool-pull", "hook-short"),
+    ]  # fmt: skip
+    assert [t.behavior for t in plan_tools(placements, [], 0, ["hook-long"])] == ["tool-pull"] * 2
     with pytest.raises(ValueError, match="at least one tool"):
         plan_tools(placements, [], seed=0)
     labels = {"tool-push-left": {"moved-left": 3, "no-change": 1}, "tool-push-right": {}}

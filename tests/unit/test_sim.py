@@ -313,7 +313,7 @@ def test_a_tool_push_plans_from_the_tools_length(world):
     short = plan_tool(world, box, "tool-push-left", 0.11, 0.06)
     assert not short.hand and short.reason.startswith("the tool is too short")
     ball = world.spawn(catalogue["ball-tennis"], -0.20, 0.36)
-    with pytest.raises(NotATool, match="only boxes and cylinders"):
+    with pytest.raises(NotATool, match="only boxes, cylinders and hooks"):
         act_with(world, box, ball, "tool-push-left")
     assert tool_shape(catalogue["cylinder-pole"]) == (2, 0.2, 0.05)
     with pytest.raises(NotATool, match="too thick"):

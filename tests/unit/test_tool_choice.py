@@ -12,6 +12,7 @@ from services.language import grammar
 from services.language.answer import Answerer, Seen
 
 NO_CHANGE, LEFT = EFFECTS.index("no-change"), EFFECTS.index("moved-left")
+PULLED = EFFECTS.index("pulled")
 
 
 def box(dims) -> np.ndarray:
@@ -25,8 +26,8 @@ class ToolRobot:
     """The hand moves nothing (no-change 90 %); a tool moves the object left with a
     probability of its length in metres times three (a 30 cm pole: 90 %)."""
 
-    def __init__(self, hand_left: float = 0.05):
-        self.hand_left = hand_left
+    def __init__(self, hand_left: float = 0.05, pulls: bool = False):
+        self.hand_left, self.pulls = hand_left, pulls
 
     def effects(self, features):
         out = {}
@@ -44,6 +45,11 @@ class ToolRobot:
             left = min(0.95, 3 * length) if b == "tool-push-left" else 0.0
             p[LEFT], p[NO_CHANGE] = left, 1 - left
             out[b] = p
+        if self.pulls:  # a hook pulls the object closer with 2.5 times its length
+            p = np.zeros(len(EFFECTS))
+            p[PULLED] = min(0.95, 2.5 * length)
+            p[NO_CHANGE] = 1 - p[PULLED]
+            out["tool-pull"] = p
         return out
 
 
@@ -87,13 +93,31 @@ def test_no_tool_on_the_table_a_pull_and_a_named_tool_are_refused_by_name():
     answer, status, _ = ask(ToolRobot(), "what could i use to push the box", lambda: scene(False))
     assert status == "refused" and answer.startswith("I see nothing on the table I could push")
     answer, status, _ = ask(ToolRobot(), "what could i use to pull the box")
-    assert status == "refused" and "no hook" in answer
+    assert status == "refused" and answer.startswith("I see nothing on the table I could pull")
+    assert "(a hook)" in answer  # the sticks on the table do not pull
     try:
         grammar.parse("what could i use to push the box with object 3")
     except grammar.NotUnderstood as exc:
         assert "not both" in str(exc)
     else:
         raise AssertionError("a question naming its own tool was parsed")
+
+
+def test_a_pull_chooses_among_what_looks_like_a_hook():
+    """ "what could I use to pull ...": only the objects perception sees as hooks are weighed
+    (the sticks do not pull); a predictor with no pull learned says so."""
+
+    def hooks():
+        return [*scene(), Seen(6, (-0.2, -0.32), box((0.30, 0.16, 0.02)), ("box", 0.5)),
+                Seen(7, (-0.2, 0.32), box((0.20, 0.10, 0.02)), ("box", 0.5))]  # fmt: skip
+
+    answer, status, _ = ask(ToolRobot(pulls=True), "what could I use to pull object 1?", hooks)
+    assert status == "ok" and answer == (
+        "I would use object 6 (a box): 75 % that tool-pull with it makes object 1 come closer "
+        "(the others: object 7 50 %); by hand: 0 % that pull makes it come closer."
+    )
+    answer, status, _ = ask(ToolRobot(), "what could I use to pull object 1?", hooks)
+    assert status == "refused" and answer == "I have not learned to pull with a tool yet."
 
 
 #: Ten ways to name a tool, written before any was tried on the grammar (2026-12-24): six
@@ -127,3 +151,37 @@ def test_the_ten_tool_sentences_parse_or_name_the_words_outside_the_vocabulary()
         assert meaning.kind == expected, text
         if expected != "which_tool":
             assert meaning.tool is not None, text  # the object to push with, by its words
+
+
+#: Ten ways to ask for a pull with the hook, written before any was tried on the grammar
+#: (2026-12-25): eight parsed; "bring ... closer" (a move) and "drag ... over" (read as
+#: "pull ... over") are sentences the grammar has no room for yet, and say so.
+HOOK_SENTENCES = {
+    "pull the ball with the hook": "act",
+    "pull the ball closer with the hook": "act",
+    "use the hook to pull the box": "act",
+    "with the hook, pull the cup": "act",
+    "what happens if I pull the ball with the hook?": "what_happens",
+    "what could I use to pull the far box?": "which_tool",
+    "bring the cup closer with the hook": None,
+    "pull object 1 using object 2": "act",
+    "could you pull the tall cylinder with the hook please": "act",
+    "drag the ball over with the hook": None,
+}
+
+
+def test_the_ten_hook_sentences_parse_to_a_pull_with_the_hook_or_say_they_are_not_understood():
+    for text, expected in HOOK_SENTENCES.items():
+        if expected is None:
+            try:
+                grammar.parse(text)
+            except grammar.NotUnderstood as exc:
+                assert "not the sentence" in str(exc), text
+            else:
+                raise AssertionError(f"parsed: {text}")
+            continue
+        (meaning,) = grammar.parse(text)
+        assert (meaning.kind, meaning.behavior) == (expected, "pull"), text
+        if expected != "which_tool":
+            tool = meaning.tool
+            assert tool.shape == "hook" or tool.number == 2, text

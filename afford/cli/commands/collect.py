@@ -28,11 +28,14 @@ def register(sub):
     parser.add_argument(
         "--tools",
         action="store_true",
-        help="the tool pushes (run <run>-tools): each placement x 3 pushes with a held tool "
-        "(--full: the uniform set's placements, about 12 of each object: 1,239 pushes)",
+        help="the tool run (run <run>-tools): each placement x 3 pushes with a held stick and "
+        "a pull with a held hook (--full: the uniform set's placements, about 12 of each "
+        "object: 1,239 pushes and 413 pulls)",
     )
     parser.add_argument(
-        "--tool", action="append", help="with --tools: this tool only (repeat; default: all)"
+        "--tool",
+        action="append",
+        help="with --tools: this tool or hook only (repeat; default: every one)",
     )
     parser.add_argument(
         "--tool-placements",

@@ -219,14 +219,14 @@ def add_object(spec: mujoco.MjSpec, name: str, obj: ObjectSpec, pos, orn) -> muj
     body.ipos = [0.0, 0.0, 0.0]
     body.iquat = [1.0, 0.0, 0.0, 0.0]
     half = None
-    if obj.shape in ("cup", "mesh"):
+    if obj.shape in ("cup", "hook", "mesh"):
         half = _compound_half(spec, shape_parts, obj)
     body.inertia = inertia(obj, half)
     return body
 
 
 def _compound_half(spec, shape_parts: list[Part], obj: ObjectSpec) -> np.ndarray:
-    if obj.shape == "cup":
+    if obj.shape in ("cup", "hook"):
         lo, hi = local_box(shape_parts, obj)
         return (hi - lo) / 2
     vertices = mesh_vertices(shape_parts[0].path, shape_parts[0].dims[0])
