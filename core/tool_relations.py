@@ -211,7 +211,8 @@ def relations(obj: np.ndarray, tool: np.ndarray, behavior: str) -> np.ndarray:
         holds = [np.array([bar_x + reach, y - side * beside]) for side in (1, -1)]
         overlap = float(np.clip((span - SIDE_CLEARANCE - hook_thick / 2) / max(ext_y, 1e-6), 0, 1))
         thickness = hook_thick
-        height_above = max(LOWEST, min(height_above, ext_x / (2 * TIP_MU)))  # not to tip it
+        tips = ext_x / (2 * TIP_MU) - hook_thick / 2  # the bar's top face: not to tip it
+        height_above = max(LOWEST, min(height_above, tips))
     elif d[0] != 0:  # along the stick: its end comes down before the object and pokes it
         past_centre = past_far = -END_CLEARANCE  # the tip stops short, by design
         tip = np.array([x, y]) - d * (ext_x / 2 + END_CLEARANCE)

@@ -60,11 +60,13 @@ def pull_height(top: float, depth: float, thick: float) -> float:
     """The bar's axis height (m, robot frame) for an object whose top is at ``top`` and whose
     footprint is ``depth`` m along the pull: the push's stick height (half the object's
     height, at most ``PUSH_TOP``), but lower where a pull there would tip the object over
-    rather than slide it: dragged by a bar at height h, an object of depth w slides before
-    it tips while h < w / (2 mu) (its weight's moment about the near edge against the pull's;
-    ``TIP_MU`` the friction the object slides on), as low as the fist goes."""
+    rather than slide it: dragged at height h, an object of depth w slides before it tips
+    while h < w / (2 mu) (its weight's moment about the near edge against the pull's;
+    ``TIP_MU`` the friction the object slides on), h the top of the bar's face (its axis
+    plus half its thickness: the contact may be anywhere on it); as low as the fist goes."""
     low = TABLE_TOP + max(LOWEST, thick / 2 + 0.008)
-    return float(max(low, min(stick_height(top, thick), TABLE_TOP + depth / (2 * TIP_MU))))
+    tips = TABLE_TOP + depth / (2 * TIP_MU) - thick / 2
+    return float(max(low, min(stick_height(top, thick), tips)))
 
 
 def plan_pull(world: World, oid: int, spec: ObjectSpec) -> ToolPlan:

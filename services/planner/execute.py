@@ -6,7 +6,10 @@ effect's own spread, at least ``SURPRISE``); otherwise, when a pause shows the o
 by hand, or when the plan runs out short of the goal, it re-plans from what it sees. It
 stops as soon as the goal holds, after ``max_replans`` re-plans or ``MAX_STEPS`` behaviors.
 The thesis's own check, the observed effect's category, is reported beside each step (and
-is the judge for an effect goal, which has no place).
+is the judge for an effect goal, which has no place). A behavior that left the object where
+it was (within ``SURPRISE`` on the goal's features) is not the first step of a re-plan from
+there (``plan.plan``'s ``avoid``): the same state gives the same predictions, so the search
+would pick it again; any move of the object clears that.
 
 The world is a small protocol (``ExecutionWorld``): the service implements it over the bus
 (simulator, perception, concept), the unit tests over a fake table.
@@ -91,11 +94,12 @@ def _off_course(check: str, done: Executed, step: Step, state, goal: PlanGoal, p
     return miss > bound(protos, step.effect, goal)
 
 
-def _moved_by_hand(moved, state, goal: PlanGoal) -> bool:
-    """Whether the object seen after the pause is not where the step left it."""
+def _moved(before, after, goal: PlanGoal) -> bool:
+    """Whether the object moved more than ``SURPRISE`` on the goal's features (after a
+    step; or, seen after a pause, by hand from where the step left it)."""
     if not goal.features.size:
         return False
-    return bool(np.linalg.norm(moved[goal.features] - state[goal.features]) > SURPRISE)
+    return bool(np.linalg.norm(after[goal.features] - before[goal.features]) > SURPRISE)
 
 
 def execute(
@@ -104,22 +108,24 @@ def execute(
     goal: PlanGoal,
     protos: PlanPrototypes,
     first: Plan,
-    search: Callable[[np.ndarray], Plan],
+    search: Callable[[np.ndarray, frozenset[str]], Plan],
     *,
     max_replans: int = 3,
     pause: float = 0.0,
     on_step: Callable[[Executed], None] | None = None,
     check: str = "position",
 ) -> ExecutionOutcome:
-    """Carry out ``first`` (a found plan from ``state``) in ``world``; ``search(state)``
-    plans again from a perceived state. ``on_step`` hears of each behavior as it is done.
-    ``check``: what judges a step (``CHECKS``): where the object went (the default), the
-    observed effect's category (the thesis's), or the tutor's label (an oracle ablation)."""
+    """Carry out ``first`` (a found plan from ``state``) in ``world``; ``search(state,
+    avoid)`` plans again from a perceived state, not starting with a behavior of ``avoid``.
+    ``on_step`` hears of each behavior as it is done. ``check``: what judges a step
+    (``CHECKS``): where the object went (the default), the observed effect's category (the
+    thesis's), or the tutor's label (an oracle ablation)."""
     if check not in CHECKS:
         raise ValueError(f"check must be one of {CHECKS}, got {check!r}")
     steps: list[Executed] = []
     replans, queue, replanned = 0, list(first.steps), False
     reason = ""
+    stalled: set[str] = set()  # what did nothing from the state the object is in
     while queue:
         if len(steps) >= MAX_STEPS:
             reason = f"stopped after {MAX_STEPS} steps"
@@ -144,6 +150,10 @@ def execute(
         if after is None:
             reason = "the object is out of sight"
             break
+        if _moved(state, after, goal) or not goal.features.size:
+            stalled.clear()  # it moved: a new place, every behavior may do something here
+        else:
+            stalled.add(step.behavior)
         state = after
         if reached(goal, state, steps):
             break  # the goal holds: the rest of the plan is not needed
@@ -153,7 +163,7 @@ def execute(
             world.wait(pause)
             moved = world.look()
             if moved is not None:
-                moved_by_hand, state = _moved_by_hand(moved, state, goal), moved
+                moved_by_hand, state = _moved(state, moved, goal), moved
                 if reached(goal, state, steps):
                     break
         # re-plan from what is seen when the object is not where the step said, was moved,
@@ -163,7 +173,7 @@ def execute(
                 reason = f"gave up after {replans} re-plans"
                 break
             replans += 1
-            again = search(state)
+            again = search(state, frozenset(stalled))
             if again.found and not again.steps:
                 queue = []
                 break

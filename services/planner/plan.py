@@ -189,8 +189,11 @@ def plan(
     min_probability: float = 0.2,
     threshold: float = 0.04,
     bounds: dict[int, tuple[float, float]] | None = None,
+    avoid: frozenset[str] = frozenset(),
 ) -> Plan:
-    """Search a sequence of behaviors taking ``state`` to ``goal`` (module docstring)."""
+    """Search a sequence of behaviors taking ``state`` to ``goal`` (module docstring);
+    ``avoid``: behaviors not taken as the first step (execution saw them do nothing from
+    here: ``services.planner.execute``)."""
     if distance not in distances.DISTANCES:
         raise ValueError(f"distance must be one of {distances.DISTANCES}, got {distance!r}")
     if not 1 <= max_depth <= 5:
@@ -214,6 +217,8 @@ def plan(
         for node_state, steps in frontier:
             expanded += 1
             probabilities = predict(node_state)
+            if not steps and avoid:  # the root: what did nothing here is not tried again
+                probabilities = {b: p for b, p in probabilities.items() if b not in avoid}
             f = _needed(goal, node_state, size)
             options = _options(goal, protos, probabilities, f, on_goal, distance,
                                min_probability, counter)  # fmt: skip

@@ -155,6 +155,7 @@ class Planner:
         goal: planning.PlanGoal,
         protos,
         tool: np.ndarray | None = None,
+        avoid: frozenset[str] = frozenset(),
     ) -> planning.Plan:
         return planning.plan(
             state,
@@ -166,6 +167,7 @@ class Planner:
             beam=req.beam,
             min_probability=req.min_probability,
             bounds=self._table_bounds(),
+            avoid=avoid,
         )
 
     def _table_bounds(self) -> dict[int, tuple[float, float]]:
@@ -312,7 +314,7 @@ class Planner:
             goal,
             protos,
             result,
-            lambda seen: self._search(req, seen, goal, protos, tool),
+            lambda seen, avoid: self._search(req, seen, goal, protos, tool, avoid),
             max_replans=req.max_replans,
             pause=req.pause,
             check=req.check,

@@ -29,9 +29,11 @@ class Table:
         self.hand = dict(hand or {})  # pause number -> dy
         self.gone_after = gone_after
         self.pushes = self.pauses = 0
+        self.done: list[str] = []
 
     def act(self, behavior: str):
-        assert behavior == "push-right"
+        assert behavior in ("push-right", "tool-push-right")
+        self.done.append(behavior)
         self.pushes += 1
         dy = self.moves.pop(0) if self.moves else PUSH
         self.state = self.state + [0.0, dy, 0.0]
@@ -54,7 +56,7 @@ def pushes_to(goal_y: float):
     """A search that plans the pushes from a state to ``goal_y`` (what the real one finds
     on this table)."""
 
-    def search(state) -> Plan:
+    def search(state, avoid=frozenset()) -> Plan:
         n = int(round((goal_y - state[1]) / PUSH))
         if n < 0:
             return Plan(False, [], abs(goal_y - state[1]), 1, reason="no behavior moves it back")
@@ -135,7 +137,7 @@ def test_an_effect_goal_is_judged_by_the_observed_category():
     table = Table(moves=[0.0, PUSH])  # the first push does nothing
     goal = PlanGoal(effect="moved-right")
 
-    def search(state):
+    def search(state, avoid=frozenset()):
         return Plan(True, [Step("push-right", "moved-right", 0.9, 0.0, state)], 0.0, 1)
 
     out = ex.execute(table, table.state.copy(), goal, PROTOS, search(table.state), search)
@@ -164,3 +166,26 @@ def test_the_step_check_ablations_judge_by_the_category_or_the_tutors_label():
     assert not by_label.steps[1].replanned and by_label.steps[2].replanned
     with pytest.raises(ValueError, match="check"):
         run(Table(), goal_y(0.20), check="vibes")
+
+
+def test_a_step_that_did_nothing_is_not_the_first_step_of_the_re_plan_from_there():
+    """The first push leaves the object where it was: the re-plan from the same place (the
+    same predictions) is asked to avoid it and takes the other way; a move clears that."""
+    table = Table(moves=[0.0, PUSH, 0.0, PUSH, PUSH])
+    asked = []
+
+    def search(state, avoid=frozenset()):
+        asked.append(set(avoid))
+        way = "tool-push-right" if "push-right" in avoid else "push-right"
+        n = int(round((0.3 - state[1]) / PUSH))
+        s, steps = state.copy(), []
+        for _ in range(n):
+            s = s + [0.0, PUSH, 0.0]
+            steps.append(Step(way, "moved-right", 0.9, 0.0, s.copy()))
+        return Plan(True, steps, 0.0, n + 1)
+
+    out = ex.execute(table, table.state.copy(), goal_y(0.3), PROTOS, search(table.state), search)
+    assert out.success and table.done == [
+        "push-right", "tool-push-right", "tool-push-right", "push-right", "push-right",
+    ]  # fmt: skip
+    assert asked == [set(), {"push-right"}, {"tool-push-right"}]

@@ -93,13 +93,13 @@ def test_the_pull_refuses_what_cannot_pull_and_what_it_cannot_catch(world):
 
 
 def test_a_tall_thin_object_is_pulled_low_not_to_tip_it():
-    """Dragged at height h, an object of depth w slides before it tips while h < w / (2 mu):
-    a squat one at half its height (a push's), a tall thin one lower, never below the fist's
-    lowest."""
+    """Dragged at height h (the bar's top face), an object of depth w slides before it tips
+    while h < w / (2 mu): a squat one at half its height (a push's), a tall thin one lower,
+    never below the fist's lowest."""
     squat = pull_height(TABLE_TOP + 0.07, 0.07, 0.02) - TABLE_TOP
-    tall = pull_height(TABLE_TOP + 0.16, 0.04, 0.02) - TABLE_TOP
-    needle = pull_height(TABLE_TOP + 0.16, 0.02, 0.02) - TABLE_TOP
-    assert squat == pytest.approx(0.035) and tall == pytest.approx(0.04 / (2 * tr.TIP_MU))
+    tall = pull_height(TABLE_TOP + 0.16, 0.06, 0.02) - TABLE_TOP
+    needle = pull_height(TABLE_TOP + 0.16, 0.04, 0.02) - TABLE_TOP
+    assert squat == pytest.approx(0.035) and tall == pytest.approx(0.06 / (2 * tr.TIP_MU) - 0.01)
     assert needle == pytest.approx(tr.LOWEST)
 
 

@@ -171,3 +171,10 @@ def test_a_tool_push_is_chosen_where_it_is_the_likelier_way():
     near = np.array([-0.3, 0.0, 0.0, 1.0])  # the hand's push is likelier (0.9 > 0.7)
     result = planning.plan(near, goal_at(-0.3, -0.2), protos, with_tool)
     assert [s.behavior for s in result.steps] == ["push-left"]
+    # execution saw the hand's push do nothing here: the re-plan's first step is the tool's
+    result = planning.plan(near, goal_at(-0.3, -0.2), protos, with_tool, avoid={"push-left"})
+    assert [s.behavior for s in result.steps] == ["tool-push-left"]
+    both = frozenset({"push-left", "tool-push-left"})  # nothing else moves it left from here
+    result = planning.plan(near, goal_at(-0.3, -0.2), protos, with_tool, avoid=both)
+    assert "push-left" not in [s.behavior for s in result.steps[:1]]
+    assert "tool-push-left" not in [s.behavior for s in result.steps[:1]]
