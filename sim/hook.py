@@ -38,11 +38,10 @@ from core.tool_relations import (  # the hold's geometry, shared with the learne
     TIP_MU,
 )
 from sim.arm import FINGERS_DOWN
-from sim.behaviors import MIN_SHIFT, PUSH_DISTANCE, RESERVE
+from sim.behaviors import MIN_SHIFT, PUSH_DISTANCE
 from sim.clearance import half_extents, nearer_hand, push_room
 from sim.objects import ObjectSpec
-from sim.reach import POSITION_TOLERANCE
-from sim.tool import TOOL_TURN, ToolPlan, _over, stick_height
+from sim.tool import TOOL_TURN, ToolPlan, _over, shortened, stick_height, stroke
 from sim.world import TABLE_TOP, World
 
 PULL = "tool-pull"
@@ -105,27 +104,11 @@ def plan_pull(world: World, oid: int, spec: ObjectSpec) -> ToolPlan:
         if not down.end.reached(TOOL_TURN):
             continue
         failure = "pull out of reach: no hand can move the hook far enough"
-        pull = world.reach.line(side, down.end.q, at + (longest + RESERVE) * TOWARD_BODY,
-                                FINGERS_DOWN)  # fmt: skip
-        gone = [float(np.dot(p - at, TOWARD_BODY)) for p in pull.points]
-        good = 0
-        while (
-            good < len(pull.errors)
-            and pull.errors[good] < POSITION_TOLERANCE
-            and pull.turns[good] < TOOL_TURN
-        ):
-            good += 1
-        if not good:
+        made = stroke(world, side, down.end.q, at, TOWARD_BODY, longest, BAR_CLEARANCE)
+        if made is None:
             continue
-        limit = min(longest, gone[good - 1] - RESERVE) + 1e-9
-        keep = [k for k in range(good) if gone[k] <= limit]
-        if not keep or gone[keep[-1]] < BAR_CLEARANCE + MIN_SHIFT - 1e-9:
-            continue
-        line = pull.upto(keep[-1] + 1)
-        plan = ToolPlan(side, pre.q, {"down": down, "push": line}, reach, gone[keep[-1]], bar=bar)
-        if plan.travel < longest - 0.02:
-            plan.reason = f"pull shortened to {plan.travel:.2f} m by the arm's reach"
-        elif longest < PUSH_DISTANCE:
-            plan.reason = f"pull shortened to {plan.travel:.2f} m by the table's edge"
+        line, travel = made
+        plan = ToolPlan(side, pre.q, {"down": down, "push": line}, reach, travel, bar=bar)
+        plan.reason = shortened("pull", travel, longest)
         return plan
     return ToolPlan("", reason=failure)

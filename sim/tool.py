@@ -317,29 +317,45 @@ def plan_tool(world: World, oid: int, behavior: str, reach: float, thickness: fl
             if not down.end.reached(TOOL_TURN):
                 continue
             failure = "push out of reach: no hand can move the tool far enough"
-            push = world.reach.line(side, down.end.q, at + (longest + RESERVE) * d, FINGERS_DOWN)
-            gone = [float(np.dot(p - at, d)) for p in push.points]
-            good = 0
-            while (
-                good < len(push.errors)
-                and push.errors[good] < POSITION_TOLERANCE
-                and push.turns[good] < TOOL_TURN
-            ):
-                good += 1
-            if not good:
+            made = stroke(world, side, down.end.q, at, d, longest, gap)
+            if made is None:
                 continue
-            limit = min(longest, gone[good - 1] - RESERVE) + 1e-9
-            keep = [k for k in range(good) if gone[k] <= limit]
-            if not keep or gone[keep[-1]] < gap + MIN_SHIFT - 1e-9:
-                continue
-            line = push.upto(keep[-1] + 1)
-            plan = ToolPlan(side, pre.q, {"down": down, "push": line}, contact, gone[keep[-1]])
-            if plan.travel < longest - 0.02:
-                plan.reason = f"push shortened to {plan.travel:.2f} m by the arm's reach"
-            elif longest < PUSH_DISTANCE:
-                plan.reason = f"push shortened to {plan.travel:.2f} m by the table's edge"
+            line, travel = made
+            plan = ToolPlan(side, pre.q, {"down": down, "push": line}, contact, travel)
+            plan.reason = shortened("push", travel, longest)
             return plan
     return ToolPlan("", reason=failure)
+
+
+def stroke(world: World, side: str, q, at: np.ndarray, d: np.ndarray, longest: float, gap: float):
+    """(the line, its travel in m) of a push or pull of the fist at ``at`` (joints ``q``)
+    along ``d``: the waypoints the arm follows within the tolerances, at most ``longest``
+    and keeping ``RESERVE`` of the reach; None when that is under ``gap + MIN_SHIFT``."""
+    line = world.reach.line(side, q, at + (longest + RESERVE) * d, FINGERS_DOWN)
+    gone = [float(np.dot(p - at, d)) for p in line.points]
+    good = 0
+    while (
+        good < len(line.errors)
+        and line.errors[good] < POSITION_TOLERANCE
+        and line.turns[good] < TOOL_TURN
+    ):
+        good += 1
+    if not good:
+        return None
+    limit = min(longest, gone[good - 1] - RESERVE) + 1e-9
+    keep = [k for k in range(good) if gone[k] <= limit]
+    if not keep or gone[keep[-1]] < gap + MIN_SHIFT - 1e-9:
+        return None
+    return line.upto(keep[-1] + 1), gone[keep[-1]]
+
+
+def shortened(verb: str, travel: float, longest: float) -> str:
+    """Why a push (or pull) of ``travel`` m is shorter than the thesis's 20 cm ("" if not)."""
+    if travel < longest - 0.02:
+        return f"{verb} shortened to {travel:.2f} m by the arm's reach"
+    if longest < PUSH_DISTANCE:
+        return f"{verb} shortened to {travel:.2f} m by the table's edge"
+    return ""
 
 
 def act_with(world: World, oid: int, tool: int, behavior: str, on_sample=None) -> Result:
