@@ -170,7 +170,11 @@ class ReachReply(Reply):
 
 
 class Catalogue(Request, tag="catalogue"):
-    """The catalogue's objects: name, noun, shape, size, adjective labels."""
+    """The catalogue's objects: name, noun, shape, size, adjective labels; the thesis's 35,
+    and with ``extras`` the objects served beside them (the hooks; spawned by name either
+    way)."""
+
+    extras: bool = False
 
 
 class Placements(Request, tag="placements"):

@@ -102,8 +102,7 @@ def tool_shape(spec: ObjectSpec) -> tuple[int, float, float]:
     return axis, length, thickness
 
 
-def is_hook(spec: ObjectSpec) -> bool:
-    """Whether the object is a tool to pull with (``sim.hook``)."""
+def is_hook(spec: ObjectSpec) -> bool:  # a tool to pull with (sim.hook)
     return spec.shape == "hook"
 
 
@@ -160,9 +159,7 @@ def take(world: World, tool: int, side: str, on_sample=None, bar: int = 0) -> He
     centre = u * (length / 2 - GRIP)
     if spec.shape == "hook":  # body x along u, body y (the bar's way) to the robot's `bar`
         if bar not in (1, -1):
-            raise ValueError(
-                f"a hook is held with its bar to the right (1) or left (-1), got {bar}"
-            )
+            raise ValueError(f"a hook's bar points right (1) or left (-1), got {bar}")
         body_orn = (0.0, 1.0, 0.0, 0.0) if bar > 0 else (0.0, 0.0, 1.0, 0.0)
         centre = centre + np.array([0.0, bar * (spec.size[1] - thickness) / 2, 0.0])
     else:

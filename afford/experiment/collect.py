@@ -106,7 +106,7 @@ def plan_run(first, settings: CollectSettings):
     run, layout, record = settings.run_name(), LAYOUT, settings.record()
     if not settings.tools:
         return run, layout, record, plan(placements, settings.seed)
-    entries = first.catalogue().objects
+    entries = first.catalogue(extras=True).objects  # the hooks too
     known = sorted(e.name for e in entries if e.tool)
     hooks = sorted(e.name for e in entries if e.hook)
     held = list(settings.tool or known + hooks)

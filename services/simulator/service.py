@@ -308,7 +308,8 @@ class Simulator:
                 reached=error < 0.01, error=error, tool=tool.tolist(), sim_time=self.world.time
             )
 
-    def handle_catalogue(self, _: msg.Catalogue) -> msg.CatalogueReply:
+    def handle_catalogue(self, req: msg.Catalogue) -> msg.CatalogueReply:
+        served = [*self.catalogue.values(), *(self.extras.values() if req.extras else ())]
         return msg.CatalogueReply(
             objects=[
                 msg.CatalogueEntry(
@@ -322,7 +323,7 @@ class Simulator:
                     hook=is_hook(s),
                     extra=s.name in self.extras,
                 )
-                for s in [*self.catalogue.values(), *self.extras.values()]
+                for s in served
             ]
         )
 

@@ -163,7 +163,12 @@ def test_a_straight_tool_cannot_pull_and_a_ball_is_no_tool(world):
     world.reset(0)
     box = world.spawn(CATALOGUE["box-cube"], -0.30, 0.05)
     ball = world.spawn(CATALOGUE["ball-tennis"], -0.25, -0.12)
+    pole = world.spawn(CATALOGUE["cylinder-pole"], -0.20, 0.36)
+    with pytest.raises(NotATool, match="a straight tool has no hook"):
+        act_with(world, box, pole, "tool-pull")
     with pytest.raises(ValueError, match="behavior must be one of"):
-        act_with(world, box, ball, "tool-pull")
+        act_with(world, box, pole, "tool-juggle")
     with pytest.raises(NotATool, match="not a tool"):
         act_with(world, box, ball, "tool-push-left")
+    with pytest.raises(NotATool, match="not a tool"):
+        act_with(world, box, ball, "tool-pull")  # a ball is no tool at all: that first

@@ -83,6 +83,11 @@ def test_help_catalogue_placements_objects_state(bus, sim):
         "ball",
         "cup",
     }
+    extras = call(bus, SIM, {"op": "catalogue", "extras": True})["objects"][35:]
+    assert [(c["name"], c["hook"], c["tool"], c["extra"]) for c in extras] == [
+        ("hook-long", True, False, True), ("hook-short", True, False, True),
+    ]  # fmt: skip
+    assert not any(c["extra"] or c["hook"] for c in catalogue)
     assert len(call(bus, SIM, {"op": "placements", "seed": 0})["placements"]) == 413
     flat = call(bus, SIM, {"op": "placements", "seed": 0, "total": 6, "uniform": True})[
         "placements"
@@ -91,6 +96,9 @@ def test_help_catalogue_placements_objects_state(bus, sim):
     call(bus, SIM, {"op": "reset", "seed": 1})
     cup = call(bus, SIM, {"op": "spawn", "name": "cup-mug", "x": -0.3, "y": 0.0})["object"]
     assert cup["noun"] == "cup" and cup["adjectives"]["edgy-round"] == "round" and cup["on_table"]
+    hook = call(bus, SIM, {"op": "spawn", "name": "hook-short", "x": -0.2, "y": 0.3})["object"]
+    assert hook["on_table"] and hook["adjectives"]["edgy-round"] == "edgy"
+    call(bus, SIM, {"op": "remove", "object": hook["id"]})
     state = call(bus, SIM, {"op": "state"})
     assert [o["id"] for o in state["objects"]] == [cup["id"]]
     assert "r_elbow" in state["joints"] and "torso_pitch" in state["joints"]
