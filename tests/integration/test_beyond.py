@@ -154,6 +154,30 @@ def test_a_push_with_a_held_tool_over_the_bus(stack):
     assert refused["status"] == "refused" and "no hook" in refused["answer"]
 
 
+def test_a_pull_with_a_held_hook_over_the_bus(stack):
+    """The hook pulls a cube at the table's far end toward the body and lies back where it
+    was; a straight tool's pull and the hook's push are refused naming the tool; the
+    language pulls "with the hook" (what perception's box shows as one, no learned noun)."""
+    cube, hook, pole = table(stack, ("box-cube", -0.56, 0.05), ("hook-long", -0.20, -0.32),
+                             ("cylinder-pole", -0.20, 0.36))  # fmt: skip
+    reply = call(stack, SIM, {"op": "tool_act", "behavior": "tool-pull", "object": cube,
+                              "tool": hook}, timeout=120)  # fmt: skip
+    assert reply["effect"] == "pulled" and reply["touched"]
+    assert reply["after"]["pos"][0] > reply["before"]["pos"][0] + 0.08  # toward the body
+    objects = {o["id"]: o for o in call(stack, SIM, {"op": "objects"})["objects"]}
+    assert objects[hook]["pose"]["pos"][:2] == pytest.approx([-0.20, -0.32], abs=0.005)
+    for tool, behavior, words in ((pole, "tool-pull", "no hook"),
+                                  (hook, "tool-push-left", "does not push")):  # fmt: skip
+        with pytest.raises(RpcError, match=words) as bad:
+            call(stack, SIM, {"op": "tool_act", "behavior": behavior, "object": cube,
+                              "tool": tool}, timeout=60)  # fmt: skip
+        assert (bad.value.code, bad.value.field) == ("bad_request", "tool")
+    cube, hook = table(stack, ("box-cube", -0.56, 0.05), ("hook-long", -0.20, -0.32))
+    reply = ask(stack, f"pull object {cube} with the hook")
+    assert reply["status"] == "ok", reply
+    assert reply["answer"].startswith(f"I pulled object {cube} with object {hook}: ")
+
+
 def test_the_tool_predictor_and_the_planner_with_a_tool(stack):
     """predict_tools answers from the tool run's predictor (and refuses bad rows); the
     planner offered a tool plans with the tool pushes beside the six behaviors."""
