@@ -32,7 +32,7 @@ from afford.experiment.novel import calibrated_worker  # noqa: E402
 from afford.stack.launcher import LauncherConfig  # noqa: E402
 from bus_schema.errors import RpcError  # noqa: E402
 from bus_schema.planner import PositionGoal  # noqa: E402
-from bus_schema.sim import TOOL_BEHAVIORS  # noqa: E402
+from core.tool_relations import PUSHES  # noqa: E402  (the sticks': a hook pulls)
 from services.common.bus import close_session, open_session  # noqa: E402
 from services.common.client import Client  # noqa: E402
 from services.common.config import load_config  # noqa: E402
@@ -41,7 +41,6 @@ TOLERANCE = 0.06
 #: the tools on the table (name, x, y, yaw): the tool run's spot and the opposite edge
 TOOLS = (("cylinder-pole", -0.20, 0.36, 0.0), ("box-long", -0.20, -0.36, 0.0))
 WAYS = ("hand", "choosing", "the goal's tool")
-PUSHES = [b for b in TOOL_BEHAVIORS if b != "tool-pull"]  # the sticks' (a hook pulls)
 
 
 def table(bus, name: str, x: float, y: float, yaw: float) -> tuple[int, list[int]]:

@@ -33,8 +33,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from afford.experiment.collector import hook_spot  # noqa: E402
 from afford.report import inputs  # noqa: E402
+from core.tool_relations import PULL  # noqa: E402
 from sim.geometry import yaw_of  # noqa: E402
-from sim.hook import PULL  # noqa: E402
 from sim.interaction import perform_with  # noqa: E402
 from sim.objects import EXTRAS, load_catalogue  # noqa: E402
 from sim.placements import _pattern  # noqa: E402

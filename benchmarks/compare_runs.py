@@ -28,11 +28,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from afford.report import inputs  # noqa: E402
 from bus_schema.affordance import Evaluation  # noqa: E402
 from bus_schema.concept_results import ConceptRecord, WordFigure  # noqa: E402
-from bus_schema.sim import BEHAVIORS  # noqa: E402
+from bus_schema.sim import BEHAVIORS, TOOL_BEHAVIORS  # noqa: E402
 from services.common.models import load_group  # noqa: E402
 
 LOG = logging.getLogger("compare_runs")
-TOOLS = ("tool-push-left", "tool-push-right", "tool-push-forward", "tool-pull")
 
 
 def figures(folder: Path) -> dict[str, str]:
@@ -62,7 +61,7 @@ def figures(folder: Path) -> dict[str, str]:
     )
     out["Table 4.1 mean"] = f"{np.mean(means):.1f} ({obj_mean:.1f})"
     out["Table 4.1 fold seeds"] = str(len(hand))
-    for behavior in TOOLS:
+    for behavior in TOOL_BEHAVIORS:
         out[f"tools {behavior}"] = (
             f"{_mean(e.behaviors[behavior].avg for e in tools if behavior in e.behaviors):.1f}"
         )

@@ -58,8 +58,8 @@ class PlanRequest(Request, tag="plan"):
     effect produced by whichever the predictors give the likelier (0: the hand only).
     choose_tool (not with ``tool``): the robot chooses what to hold, from every other object
     on the table perception sees as one a hand could push with (``core.tool_relations.
-    holdable``), or none: a plan for each, the one reaching the goal in the fewest steps
-    (then the likeliest) kept, the hand's on a tie."""
+    holdable``) or pull with (``hooked``), or none: a plan for each, the one reaching the
+    goal in the fewest steps (then the likeliest) kept, the hand's on a tie."""
 
     goal: Goal
     distance: Distance = "d_mm"

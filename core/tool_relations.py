@@ -59,6 +59,8 @@ DIRECTIONS = {
     "tool-push-forward": (-1.0, 0.0),
     "tool-pull": (1.0, 0.0),  # with a hook (sim.hook): toward the body
 }
+PULL = "tool-pull"  # the hook's behavior; the others are the sticks' pushes
+PUSHES = tuple(b for b in DIRECTIONS if b != PULL)
 #: The direction a held tool points (robot frame, x and y): forward, away from the body.
 POINTING = (-1.0, 0.0)
 
@@ -122,7 +124,19 @@ def can_do(tool: np.ndarray, behavior: str) -> bool | None:
     push a stick (``holdable``); None when it looks like neither (the robot cannot tell)."""
     if not (holdable(tool) or hooked(tool)):
         return None
-    return hooked(tool) if behavior == "tool-pull" else holdable(tool)
+    return hooked(tool) if behavior == PULL else holdable(tool)
+
+
+def bar_height(height: float, depth: float, thick: float) -> float:
+    """Where a hook's bar (``thick`` m thick) meets an object ``height`` m tall, ``depth`` m
+    along the pull: its axis's height above the table (m). Half the object's height, at most
+    ``STICK_TOP`` (a push's stick), lower where the pull would tip the object rather than
+    slide it: dragged at height h, an object of depth w slides before it tips while
+    h < w / (2 mu) (its weight's moment about the near edge against the pull's; ``TIP_MU``
+    the friction it slides on), h the top of the bar's face (its axis plus half its
+    thickness: the contact may be anywhere on it); never below the fist's lowest hold."""
+    low = max(LOWEST, thick / 2 + 0.008)
+    return max(low, min(height / 2, STICK_TOP, depth / (2 * TIP_MU) - thick / 2))
 
 
 def fingerprint() -> str:
@@ -211,8 +225,7 @@ def relations(obj: np.ndarray, tool: np.ndarray, behavior: str) -> np.ndarray:
         holds = [np.array([bar_x + reach, y - side * beside]) for side in (1, -1)]
         overlap = float(np.clip((span - SIDE_CLEARANCE - hook_thick / 2) / max(ext_y, 1e-6), 0, 1))
         thickness = hook_thick
-        tips = ext_x / (2 * TIP_MU) - hook_thick / 2  # the bar's top face: not to tip it
-        height_above = max(LOWEST, min(height_above, tips))
+        height_above = bar_height(height, ext_x, hook_thick)  # as low as not to tip it
     elif d[0] != 0:  # along the stick: its end comes down before the object and pokes it
         past_centre = past_far = -END_CLEARANCE  # the tip stops short, by design
         tip = np.array([x, y]) - d * (ext_x / 2 + END_CLEARANCE)

@@ -33,18 +33,16 @@ from core.tool_relations import (  # the hold's geometry, shared with the learne
     CENTRE_PAST,
     FIST_CLEARANCE,
     GRIP,
-    LOWEST,
     SIDE_CLEARANCE,
-    TIP_MU,
+    bar_height,
 )
 from sim.arm import FINGERS_DOWN
 from sim.behaviors import MIN_SHIFT, PUSH_DISTANCE
 from sim.clearance import half_extents, nearer_hand, push_room
 from sim.objects import ObjectSpec
-from sim.tool import TOOL_TURN, ToolPlan, _over, shortened, stick_height, stroke
+from sim.tool import TOOL_TURN, ToolPlan, _over, shortened, stroke
 from sim.world import TABLE_TOP, World
 
-PULL = "tool-pull"
 TOWARD_BODY = np.array([1.0, 0.0, 0.0])  # robot frame: x backward
 
 
@@ -57,15 +55,9 @@ def hook_shape(spec: ObjectSpec) -> tuple[float, float, float]:
 
 def pull_height(top: float, depth: float, thick: float) -> float:
     """The bar's axis height (m, robot frame) for an object whose top is at ``top`` and whose
-    footprint is ``depth`` m along the pull: the push's stick height (half the object's
-    height, at most ``PUSH_TOP``), but lower where a pull there would tip the object over
-    rather than slide it: dragged at height h, an object of depth w slides before it tips
-    while h < w / (2 mu) (its weight's moment about the near edge against the pull's;
-    ``TIP_MU`` the friction the object slides on), h the top of the bar's face (its axis
-    plus half its thickness: the contact may be anywhere on it); as low as the fist goes."""
-    low = TABLE_TOP + max(LOWEST, thick / 2 + 0.008)
-    tips = TABLE_TOP + depth / (2 * TIP_MU) - thick / 2
-    return float(max(low, min(stick_height(top, thick), tips)))
+    footprint is ``depth`` m along the pull: ``core.tool_relations.bar_height`` (the rule the
+    learner's relations read too), as low as not to tip it."""
+    return TABLE_TOP + float(bar_height(top - TABLE_TOP, depth, thick))
 
 
 def plan_pull(world: World, oid: int, spec: ObjectSpec) -> ToolPlan:

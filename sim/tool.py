@@ -44,6 +44,8 @@ from core.tool_relations import (  # the hold's geometry, shared with the learne
     END_CLEARANCE,
     FIST_CLEARANCE,
     GRIP,
+    PULL,
+    PUSHES,
     SIDE_CLEARANCE,
     SLENDER,
 )
@@ -135,8 +137,7 @@ def _rotation_between(a: np.ndarray, b: np.ndarray) -> tuple:
 
 @dataclasses.dataclass
 class Held:
-    """A tool in the hand: which, by which hand, its reach (m from the fist's tool point to
-    its far end), its thickness, and where it was taken from (x, y, yaw)."""
+    """A tool in hand: which, which hand, reach past the fist (m), thickness, where it lay."""
 
     oid: int
     side: str
@@ -271,10 +272,9 @@ def plan_tool(world: World, oid: int, behavior: str, reach: float, thickness: fl
     fist to its end) and ``thickness`` (module docstring): the first hand and contact along
     the stick whose dry run gets the stick down beside the object and pushes it at least
     ``MIN_SHIFT``."""
-    if behavior not in TOOL_DIRECTIONS or behavior == "tool-pull":
-        pushes = [b for b in TOOL_BEHAVIORS if b != "tool-pull"]
+    if behavior not in PUSHES:
         raise ValueError(
-            f"behavior must be one of {pushes} (sim.hook plans a pull), got {behavior!r}"
+            f"behavior must be one of {list(PUSHES)} (sim.hook plans a pull), got {behavior!r}"
         )
     d2 = np.array(TOOL_DIRECTIONS[behavior])
     d = np.array([d2[0], d2[1], 0.0])
@@ -366,7 +366,7 @@ def act_with(world: World, oid: int, tool: int, behavior: str, on_sample=None) -
     if tool == oid:
         raise ValueError("the tool and the object pushed must be two objects")
     spec = world.get(tool).spec
-    if behavior == "tool-pull":
+    if behavior == PULL:
         if not is_hook(spec):
             tool_shape(spec)  # an object that is no tool at all says so first
             raise NotATool(f"{spec.name} cannot pull: a straight tool has no hook")

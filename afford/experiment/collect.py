@@ -58,13 +58,19 @@ class CollectSettings:
         run = self.run or f"seed{self.seed}-{'full' if self.full else 'quick'}"
         return run + (UNIFORM_SUFFIX if self.uniform and not is_uniform_run(run) else "")
 
+    @property
+    def uniform_placements(self) -> bool:
+        """Whether the run takes the uniform placements: asked for, or a thesis-size tool
+        run (``TOOL_PLACEMENTS`` of each object of them)."""
+        return self.uniform or (self.tools and self.full)
+
     def record(self) -> dict:
         """The settings the store keeps with the run."""
         return {
             "seed": self.seed,
             "full": self.full,
             "frames": self.frames,
-            "uniform": self.uniform or (self.tools and self.full),
+            "uniform": self.uniform_placements,
         }
 
 
@@ -84,8 +90,7 @@ def preset_objects(catalogue: list[dict], n: int) -> list[str]:
 def choose_placements(first, settings: CollectSettings) -> list[PlacementEntry]:
     """The placements the collection takes from the simulator's set (computed, minutes,
     when the shipped set is stale for the code, else read at once)."""
-    uniform = settings.uniform or (settings.tools and settings.full)  # a tool run: TOOL_PLACEMENTS
-    reply = first.placements(seed=settings.seed, uniform=uniform, timeout=900)
+    reply = first.placements(seed=settings.seed, uniform=settings.uniform_placements, timeout=900)
     placements = reply.placements
     if settings.tools and settings.full:  # the first K of each object of the uniform set
         per = settings.tool_placements or TOOL_PLACEMENTS

@@ -23,9 +23,10 @@ import zenoh
 from bus_schema import keys
 from bus_schema.arrays import decode_array
 from bus_schema.errors import RpcError
-from bus_schema.sim import BEHAVIORS, TOOL_BEHAVIORS, PlacementEntry
+from bus_schema.sim import BEHAVIORS, PlacementEntry
 from core.experience import Interaction, TruePose, Truth
 from core.matching import nearest
+from core.tool_relations import PULL, PUSHES
 from services.common.bus import alive_instances
 from services.common.client import Client
 from services.common.experience import to_record
@@ -50,8 +51,6 @@ TOOL_SPOT = (-0.20, 0.36, 0.0)
 #: Where a hook (16 cm across: it would not fit at the edge) lies while the robot looks: at
 #: the table's side away from the object (``hook_spot``), its bar on the table.
 HOOK_Y = 0.32
-PULL = "tool-pull"
-PUSHES = tuple(b for b in TOOL_BEHAVIORS if b != PULL)
 
 
 def hook_spot(y: float) -> tuple[float, float, float]:

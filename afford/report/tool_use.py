@@ -12,6 +12,7 @@ predictor kept (``info(tools)``), the tool pushes' label repeatability
 from __future__ import annotations
 
 import html
+from collections import Counter
 
 import numpy as np
 
@@ -192,15 +193,13 @@ def _pull_part(report) -> str:
     doc = inputs.read(path, inputs.ToolPull)
     rows = []
     for name, f in doc.figures.items():
-        failed = [r for r in doc.rows.get(name, []) if not r.within]
-        why = {}
-        for r in failed:
-            key = r.label if r.planned else r.reason.split(":")[0]
-            why[key] = why.get(key, 0) + 1
+        why = Counter(
+            r.label if r.planned else r.reason.split(":")[0]
+            for r in doc.rows.get(name, []) if not r.within
+        )  # fmt: skip
         rows.append([name, f"{f.within}/{f.tries} ({100 * f.within / max(1, f.tries):.0f} %)",
                      f"{100 * f.wilson[0]:.0f}-{100 * f.wilson[1]:.0f}", f.planned,
-                     ", ".join(f"{k} {v}" for k, v in sorted(why.items(), key=lambda kv: -kv[1]))
-                     or "–"])  # fmt: skip
+                     ", ".join(f"{k} {v}" for k, v in why.most_common()) or "–"])  # fmt: skip
     caption = (
         f"One tool-pull on each uniform placement (seed {doc.seed}) that no hand behavior "
         f"reaches, {html.escape(doc.engine)}: brought within the hand's reach, upright, by "

@@ -5,7 +5,7 @@ planner's steps) and a move in steps ("move the cup left then forward", the plan
 from __future__ import annotations
 
 from bus_schema.sim import BEHAVIORS, EFFECTS, TOOL_BEHAVIORS
-from core.tool_relations import can_do
+from core.tool_relations import PULL, PUSHES, can_do
 from services.language.history import KEEP, Deed
 from services.language.terms import (
     EFFECT_WORDS,
@@ -47,7 +47,7 @@ def tool_behaviors(behavior: str, per: dict | None = None) -> list[str]:
     with a hook, ``sim.hook``), those the tool predictions ``per`` have when given; Refusal
     for a grasp, which a held tool cannot do, and for none predicted."""
     if behavior == "push":
-        meant = [b for b in TOOL_BEHAVIORS if b != "tool-pull"]
+        meant = list(PUSHES)
     elif behavior in WITH_TOOL:
         meant = [WITH_TOOL[behavior]]
     else:
@@ -58,8 +58,8 @@ def tool_behaviors(behavior: str, per: dict | None = None) -> list[str]:
 def tool_phrase(behavior: str, object_id: int, tool_id: int, past: bool = False) -> str:
     """'push object 1 left with object 2' for tool-push-left, 'pull object 1 with object 2'
     for tool-pull (``past``: 'pushed', 'pulled')."""
-    verb = "pull" if behavior == "tool-pull" else "push"
-    way = "" if behavior == "tool-pull" else " " + behavior.removeprefix("tool-push-")
+    verb = "pull" if behavior == PULL else "push"
+    way = "" if behavior == PULL else " " + behavior.removeprefix("tool-push-")
     return f"{verb}{'ed' if past else ''} object {object_id}{way} with object {tool_id}"
 
 
@@ -100,7 +100,7 @@ class Actions:
         tool predictor gives the likeliest to move the object its way."""
         options = tool_behaviors(behavior)
         if tool.features is not None and can_do(tool.features, options[0]) is False:
-            if options[0] == "tool-pull":
+            if options[0] == PULL:
                 raise Refusal(f"I cannot pull with object {tool.id}: it looks straight to me, "
                               "with no hook to pull with.")  # fmt: skip
             raise Refusal(f"I cannot push with object {tool.id}: it looks like a hook to me; "

@@ -10,7 +10,7 @@ and the hand's beside it: why that tool, in the robot's own numbers, never a gue
 from __future__ import annotations
 
 from bus_schema.sim import EFFECTS
-from core.tool_relations import holdable, hooked
+from core.tool_relations import PULL, can_do
 from services.language.actions import AIM, TOOL_MOVES, hand_behaviors, tool_behaviors
 from services.language.meaning import Meaning
 from services.language.terms import EFFECT_WORDS, Refusal, Seen, asking_within, percent
@@ -36,11 +36,10 @@ def answer(answerer, meaning: Meaning, scene: list[Seen]) -> str:
     pushes = tool_behaviors(meaning.behavior)  # a grasp: refused, saying why
     hand_p, hand_b = _best(answerer.effects(seen), hand_behaviors(meaning.behavior), AIM)
     hand = f"by hand: {percent(hand_p)} that {hand_b} makes it {EFFECT_WORDS[AIM[hand_b]]}"
-    pull = pushes == ["tool-pull"]
-    fit = hooked if pull else holdable  # a hook pulls, a stick pushes
-    tools = [
+    pull = pushes == [PULL]
+    tools = [  # what looks fit for it: a hook pulls, a stick pushes
         s for s in scene
-        if s.id != seen.id and s.features is not None and fit(s.features)
+        if s.id != seen.id and s.features is not None and can_do(s.features, pushes[0])
     ]  # fmt: skip
     if not tools:
         what = "a hook" if pull else (

@@ -9,7 +9,8 @@ import pytest
 
 from core import tool_relations as tr
 from core.features import LAYOUT, SIZE
-from sim.hook import PULL, hook_shape, plan_pull, pull_height
+from core.tool_relations import PULL
+from sim.hook import hook_shape, plan_pull, pull_height
 from sim.interaction import perform_with
 from sim.objects import EXTRAS, ObjectSpec, SpecError, load_catalogue, parts
 from sim.tool import NotATool, is_hook, is_tool, tool_shape
