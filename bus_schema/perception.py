@@ -17,12 +17,17 @@ from bus_schema.rpc import Reply, Request
 
 class PerceivedObject(Reply):
     """id: stable across frames; box: x, y, z, theta, dim_x, dim_y, dim_z; presence: 1
-    seen (a snapshot: the fraction of its frames that saw it), 0 not (features all 0)."""
+    seen (a snapshot: the fraction of its frames that saw it), 0 not (features all 0).
+    An object not seen (hidden behind another, knocked out of view) keeps its track:
+    ``last_box`` is the box it was last seen with and ``unseen_for`` the frames since
+    (both empty / 0 while it is seen)."""
 
     id: int
     box: list[float]
     features: list[float]
     presence: float
+    last_box: list[float] = []
+    unseen_for: int = 0
 
 
 class PerceivedObjects(Message):

@@ -71,6 +71,14 @@ def covers(box: Sequence[float], xy: Sequence[float], margin: float = 0.0) -> bo
     return abs(u) <= box[4] / 2 + margin and abs(v) <= box[5] / 2 + margin
 
 
+def extents_similarity(a: Sequence[float], b: Sequence[float]) -> float:
+    """How alike two boxes' three extents are whichever way up each box lies: the product
+    of min/max over the sorted dimensions. 1 for a box and the same box on its side."""
+    return math.prod(
+        min(x, y) / max(x, y, 1e-6) for x, y in zip(sorted(a[4:7]), sorted(b[4:7]), strict=True)
+    )
+
+
 def size_similarity(a: Sequence[float], b: Sequence[float]) -> float:
     """How alike two boxes' sizes are: the product over the three dimensions of min/max
     (the horizontal ones sorted: yaw-free). 1 for the same size."""

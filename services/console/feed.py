@@ -138,18 +138,27 @@ class Feed:
     def _on_objects(self, sample: zenoh.Sample) -> None:
         message = OBJECTS.decode(sample.payload.to_bytes())
         seen = [(o.id, o.box) for o in message.objects if o.presence > 0]
-        self.set_boxes(seen)
+        hidden = {o.id for o in message.objects if o.presence == 0 and o.last_box}
+        seen += [(o.id, o.last_box) for o in message.objects if o.id in hidden]
+        self.set_boxes(seen, hidden)
 
-    def set_boxes(self, seen: list[tuple[int, list[float]]] | None = None) -> None:
+    def set_boxes(
+        self, seen: list[tuple[int, list[float]]] | None = None, hidden: set[int] | None = None
+    ) -> None:
         """Project ``seen`` (track, box) with the labels as they are now (None: the last
-        boxes again, relabelled: the language's names changed)."""
+        boxes again, relabelled: the language's names changed). ``hidden``: the tracks
+        not seen now, drawn where they were last seen and marked ``hidden`` when the
+        language had named them (an unnamed one may be a speck seen once)."""
         with self.lock:
             if seen is None:
                 seen = [(b["track"], b["_box"]) for b in self.boxes[1]]
+                hidden = {b["track"] for b in self.boxes[1] if b.get("hidden")}
             labels = self.labeller.assign(seen)
             drawn = overlay(seen, labels, self.transform, self.intrinsics)
-            for item, (_, box) in zip(drawn, seen, strict=True):
+            for item, (track, box) in zip(drawn, seen, strict=True):
                 item["_box"] = list(box)
+                item["hidden"] = track in (hidden or ())
+            drawn = [item for item in drawn if not item["hidden"] or item["number"] >= 0]
             self._boxes_seq += 1
             self.boxes = (self._boxes_seq, drawn)
         self.console.changed()

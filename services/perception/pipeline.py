@@ -20,6 +20,7 @@ from scipy.spatial import ConvexHull, QhullError, cKDTree
 from core.features import feature_vector
 from services.common.transform import Pinhole
 from services.perception.geometry import dbscan, pca_normals, voxel_down_sample
+from services.perception.segment import STANDS, split_touching
 
 
 @dataclasses.dataclass(frozen=True)
@@ -42,6 +43,7 @@ class PipelineSettings:
     samples: int = 200  # surface features at up to this many points per object
     pixel_stride: int = 2  # every 2nd row and column: 3-4 mm apart at 1 m, finer than the voxels
     seed: int = 0  # the table's RANSAC: the same frame gives the same objects
+    split: bool = True  # clusters cut where free space lies between their points (segment.py)
 
 
 @dataclasses.dataclass
@@ -110,7 +112,7 @@ def oriented_box(points: np.ndarray, table_z: float) -> np.ndarray:
     """(x, y, z, theta, dim_x, dim_y, dim_z): the footprint's orientation theta (rad, in
     [-pi/2, pi/2)), visible extents along its axes (dim_x along theta; from the 0.5th to
     the 99.5th percentile, so that a few noisy edge points do not widen it), height from
-    the table.
+    ``table_z`` (the table's height under it, or the foot of an object resting on another).
 
     theta: the orientation of the smallest rectangle around the footprint's convex hull
     (rotating calipers; Freeman & Shapira 1975), turned to the footprint's principal axis
@@ -300,7 +302,13 @@ def detect(
     lap("plane")
     if len(above) < s.cluster_min_points:
         return [], times
-    labels = attach_fragments(above, dbscan(above, s.cluster_eps, s.cluster_min_points))
+    labels = dbscan(above, s.cluster_eps, s.cluster_min_points)
+    if s.split:
+        lift = height[height > s.above_plane]
+        labels = split_touching(
+            above, lift, labels, s.cluster_eps, depth_mm, intrinsics, camera_to_robot
+        )
+    labels = attach_fragments(above, labels)
     lap("clusters")
     camera = camera_to_robot[:3, 3]
     found = []
@@ -318,7 +326,8 @@ def detect(
         lap("normals")
         samples = np.linspace(0, len(member) - 1, min(len(member), s.samples)).astype(int)
         _, neighbours = tree.query(member[samples], k=k + 1)
-        box = oriented_box(member, table_z)
+        floor = float(member[:, 2].min())  # an object resting on another: from its own foot
+        box = oriented_box(member, table_z if floor - table_z < STANDS else floor)
         sphere = fit_sphere(member, normal)
         if sphere is not None:  # a ball shows only its near half: take the sphere's centre
             box[[0, 1, 2]] = sphere[:3]

@@ -94,6 +94,7 @@ class Perception:
     def _track(self, detections: list[Detection]) -> list[msg.PerceivedObject]:
         with self.lock:
             assigned, missing = self.tracker.update([d.box for d in detections])
+            tracks = {t.id: (t.box.tolist(), t.missing) for t in self.tracker.tracks}
         out = [
             msg.PerceivedObject(
                 id=assigned[i], box=d.box.tolist(), features=d.features.tolist(), presence=1.0
@@ -101,9 +102,12 @@ class Perception:
             for i, d in enumerate(detections)
         ]
         out += [
-            msg.PerceivedObject(id=t, box=[0.0] * 7, features=absent().tolist(), presence=0.0)
+            msg.PerceivedObject(
+                id=t, box=[0.0] * 7, features=absent().tolist(), presence=0.0,
+                last_box=tracks[t][0], unseen_for=tracks[t][1],
+            )
             for t in missing
-        ]
+        ]  # fmt: skip
         return sorted(out, key=lambda o: o.id)
 
     def _follow_listeners(self) -> None:
@@ -157,6 +161,7 @@ class Perception:
         sums: dict[int, np.ndarray] = {}
         boxes: dict[int, np.ndarray] = {}
         seen: dict[int, int] = {}
+        last: dict[int, msg.PerceivedObject] = {}  # each object as the last frame saw it
         sim_time = -1.0
         for k in range(req.frames):
             seed = req.seed + k if req.seed >= 0 else -1
@@ -170,6 +175,7 @@ class Perception:
                 stats.add_stage(f"detect:{name}", ms / 1e3)
             for obj in self._track(detections):
                 seen.setdefault(obj.id, 0)
+                last[obj.id] = obj
                 if obj.presence > 0:
                     seen[obj.id] += 1
                     sums[obj.id] = sums.get(obj.id, 0) + np.array(obj.features)
@@ -182,11 +188,14 @@ class Perception:
                 features[-1] = presence
             else:
                 features, box, presence = absent(), np.zeros(7), 0.0
+            hidden = last[oid] if count == 0 else None
             objects.append(
                 msg.PerceivedObject(
-                    id=oid, box=box.tolist(), features=features.tolist(), presence=presence
+                    id=oid, box=box.tolist(), features=features.tolist(), presence=presence,
+                    last_box=hidden.last_box if hidden else [],
+                    unseen_for=hidden.unseen_for if hidden else 0,
                 )
-            )
+            )  # fmt: skip
         return msg.SnapshotReply(sim_time=sim_time, frames=req.frames, objects=objects)
 
     def handle_reset(self, _: msg.ResetTracks) -> msg.ResetTracksReply:

@@ -2,8 +2,12 @@
 size similarity, matched one-to-one (Hungarian method, scipy's linear_sum_assignment).
 
 A box that overlaps nothing (an object pushed between two snapshots) still matches a track
-of the same size within ``reach`` metres. A track with no match this frame is reported
-absent (presence 0) and kept, so an object that comes back (the hand passed) keeps its id.
+of the same size within ``reach`` metres. An object knocked over keeps its three extents,
+only in another order: its box matches by the extents sorted, at ``FALLEN`` of the weight
+of an upright match, so where both could match, the upright one wins (issue 43: 61 of a
+run's 1,239 pushes lost the object they knocked over to a new track). A track with no
+match this frame is reported absent (presence 0) and kept, so an object that comes back
+(the hand passed) keeps its id.
 """
 
 from __future__ import annotations
@@ -13,9 +17,10 @@ import dataclasses
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from core.matching import size_similarity
+from core.matching import extents_similarity, size_similarity
 
 MIN_SCORE = 0.25
+FALLEN = 0.9  # a match by sorted extents (the object on its side) weighs this much
 
 
 @dataclasses.dataclass
@@ -43,7 +48,7 @@ def overlap(a: np.ndarray, b: np.ndarray) -> float:
 
 def score(track: Track, box: np.ndarray, reach: float) -> float:
     iou = overlap(track.box, box)
-    size = size_similarity(track.box, box)
+    size = max(size_similarity(track.box, box), FALLEN * extents_similarity(track.box, box))
     if iou > 0:
         return 0.5 * iou + 0.5 * size
     distance = float(np.linalg.norm(track.box[:2] - box[:2]))

@@ -109,8 +109,34 @@ def test_ids_stay_through_a_push_and_a_ball_taken_away_is_absent(bus, stack):
     )  # pushed left, same id
     assert after[can_id]["presence"] == 1.0  # untouched, same id
     assert after[ball_id]["presence"] == 0.0 and not any(after[ball_id]["features"])
+    # not dropped: its track kept, with the box it was last seen with and for how long not
+    last = after[ball_id]["last_box"]
+    assert np.hypot(last[0] + 0.28, last[1] + 0.25) < 0.02
+    assert after[ball_id]["unseen_for"] >= 1 and after[box_id]["last_box"] == []
     assert any(m["header"]["sim_time"] >= removed for m in seen_during), "no frame streamed"
     assert all(m["header"]["schema"] == "perception.Objects" for m in seen_during)
+
+
+def test_touching_objects_are_two_and_one_knocked_over_keeps_its_id(bus, stack):
+    """Two cylinders side by side with no gap are seen as two (the crease between them,
+    services/perception/segment.py); a tall thin cylinder pushed forward falls (the
+    thesis-size run knocks it over at this placement) and is seen lying, on its track."""
+    call(bus, CAL, {"op": "calibrate"}, timeout=120)
+    _, spawned = place(bus, [("cylinder-tall-thick", -0.32, -0.20, 0.0),
+                             ("cylinder-can", -0.32, -0.119, 0.0),
+                             ("cylinder-tall-thin", -0.349, 0.115, 0.0)])  # fmt: skip
+    settled = call(bus, SIM, {"op": "state"})["sim_time"]
+    before = call(bus, PER, {"op": "snapshot", "min_sim_time": settled}, timeout=60)["objects"]
+    assert len([o for o in before if o["presence"] > 0]) == 3, before
+    tall = nearest(before, (-0.349, 0.115))
+    act = call(bus, SIM, {"op": "act", "behavior": "push-forward", "object": spawned[2]["id"]},
+               timeout=60)  # fmt: skip
+    assert act["effect"] == "knocked", act["effect"]
+    moved = call(bus, SIM, {"op": "settle", "max_time": 2.0})["sim_time"]
+    after = call(bus, PER, {"op": "snapshot", "min_sim_time": moved}, timeout=60)["objects"]
+    lying = next(o for o in after if o["id"] == tall["id"])
+    assert lying["presence"] == 1.0, after  # the same track, seen
+    assert lying["box"][6] < 0.5 * tall["box"][6]  # lower than it stood
 
 
 def test_bad_requests_and_no_calibration(bus, stack):

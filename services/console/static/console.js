@@ -29,14 +29,16 @@ function draw() {
   ctx.font = "13px system-ui, sans-serif";
   for (const box of state.boxes) {
     if (!box.corners.length) continue;
-    ctx.strokeStyle = box.number >= 0 ? "#3f6" : "#fc3";
+    ctx.strokeStyle = box.hidden ? "#aaa" : box.number >= 0 ? "#3f6" : "#fc3";
+    ctx.setLineDash(box.hidden ? [6, 4] : []);  // not seen now: where it was last seen
     ctx.beginPath();
     for (const [a, b] of EDGES) {
       ctx.moveTo(box.corners[a][0], box.corners[a][1]);
       ctx.lineTo(box.corners[b][0], box.corners[b][1]);
     }
     ctx.stroke();
-    const text = box.text;
+    ctx.setLineDash([]);
+    const text = box.hidden ? `${box.text} (hidden)` : box.text;
     const width = ctx.measureText(text).width + 8;
     const x = Math.max(0, Math.min(canvas.width - width, box.u - width / 2));
     const y = Math.max(16, box.v - 6);
@@ -57,7 +59,7 @@ function showObjects() {
     row.dataset.number = box.number;
     row.dataset.u = box.u;
     row.dataset.v = box.v;
-    row.append(el("td", box.number));
+    row.append(el("td", box.hidden ? `${box.number} (not seen now)` : box.number));
     const sure = box.certainty === "sure" ? "" : ` (${box.certainty})`;
     row.append(el("td", box.noun ? `${box.noun} ${Math.round(100 * box.confidence)} %${sure}` : "-"));
     const adjectives = Object.values(box.adjectives || {})
