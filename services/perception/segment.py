@@ -25,7 +25,13 @@ with disparity steps of 2-3 mm) and above the sagitta of a 2.5 cm chord on the m
 concave surface an object shows the camera (a cup's inner wall of 3 cm radius: 2.7 mm).
 A link whose midpoint falls on a pixel with no depth (the projector's shadow, which a tall
 object casts on its neighbour) carries no evidence of a joining surface and is dropped too.
-``SMALL`` is ``attach_fragments``' size of a fragment (40 points).
+``SMALL`` is ``attach_fragments``' size of a fragment (40 points). The pieces a cut leaves
+are then checked against what an object is: ``LOW`` and ``NARROW`` from the catalogue's
+smallest (4 cm high, 4 cm across), ``STANDS``/``RESTS`` from the voxel size. ``SHARE`` (a
+crease whose links across are under 15 % cut is noise) was set on the development scenes
+(bench_scenes.py seed 0 and bench_perception_accuracy.py's single objects): the cuts
+between touching objects there had 32-100 % of their crossing links cut, the two that split
+a lone object 7 and 11 %; scene seed 1 is held out and measured.
 """
 
 from __future__ import annotations
@@ -45,6 +51,9 @@ ALONG = (0.5,)  # where along a link the camera's view is read
 OVER = 2  # cut links over a point that make it a crease point
 HOLLOW = -0.1  # a piece's mean bend below this: the inside of a cup
 NEIGHBOURS = 24  # the pipeline's normal neighbourhood
+NARROW = 0.02  # m: a narrower piece is a strip of a face or a handle
+SHARE = 0.15  # of the links between two pieces: fewer of them cut is noise, not a crease
+LOW = 0.03  # m above the table: a lower piece is too low to judge its cut by
 STANDS = 0.025  # m above the table: a piece whose lowest point is lower stands on it
 RESTS = 0.015  # m: a piece resting on another rises this far above its top
 CREASE = 0.01  # m: a point this near a cut link's midpoint lies on the crease
@@ -110,9 +119,11 @@ def _pieces(points, height, eps, depth_mm, intrinsics, camera_to_robot) -> np.nd
     """0, 1, ... per piece of one cluster's points (all 0 when it stays whole): its links
     within ``eps`` cut where free space lies behind them, the points under a cut link
     (the crease) set apart, the rest joined by the links left and each crease point given
-    to the piece of its nearest point. Then merged into the piece they share the most
-    links with: pieces under ``SMALL`` points, pieces that float (``_floating``), pieces
-    hollow toward the camera (``_hollow``)."""
+    to the piece of its nearest point. Two pieces few of whose links between them are
+    cut are joined again (``_join_weak``); then merged into the piece they share the most
+    links with: pieces under ``SMALL`` points, pieces too low or too narrow to be an object
+    (``_low``, ``_narrow``), pieces that float (``_floating``), pieces hollow toward the
+    camera (``_hollow``)."""
     n = len(points)
     tree = cKDTree(points)
     pairs = tree.query_pairs(eps, output_type="ndarray")
@@ -134,11 +145,55 @@ def _pieces(points, height, eps, depth_mm, intrinsics, camera_to_robot) -> np.nd
     _, nearest = cKDTree(points[core]).query(points[crease])
     piece[crease] = piece[core[nearest]]
     piece = _merge(piece, pairs, np.bincount(piece, minlength=count) < SMALL)
+    piece = _join_weak(piece, pairs, joined)
+    if piece.max() > 0:
+        piece = _merge(piece, pairs, _low(piece, height) | _narrow(piece, points))
     if piece.max() > 0:
         piece = _merge(piece, pairs, _floating(piece, points, height))
     if piece.max() > 0:
         normal = pca_normals(points, min(NEIGHBOURS, n - 1), camera_to_robot[:3, 3], tree)
         piece = _merge(piece, pairs, _hollow(piece, pairs, points, normal))
+    return piece
+
+
+def _low(piece, height) -> np.ndarray:
+    """Per piece: whether its top is under ``LOW`` above the table: less than two 8 mm
+    voxels above what the table's removal leaves (1.2 cm), so the cut between it and the
+    rest has a voxel or two of its face to be judged by. An L-shaped hook (two 2 cm bars)
+    is cut at its inner corner otherwise; the lowest of the thesis's objects is 4 cm."""
+    return np.array([height[piece == k].max() < LOW for k in range(piece.max() + 1)])
+
+
+def _narrow(piece, points) -> np.ndarray:
+    """Per piece: whether its footprint is under ``NARROW`` across (the 5th to 95th
+    percentile along its minor axis): a strip of a face seen at a grazing angle, or a mug's
+    handle, not an object (the narrowest of the thesis's is 4 cm across)."""
+    out = np.zeros(piece.max() + 1, dtype=bool)
+    for k in range(len(out)):
+        xy = points[piece == k, :2] - points[piece == k, :2].mean(axis=0)
+        minor = np.linalg.eigh(xy.T @ xy)[1][:, 0]
+        lo, hi = np.percentile(xy @ minor, [5, 95])
+        out[k] = hi - lo < NARROW
+    return out
+
+
+def _join_weak(piece, pairs, joined) -> np.ndarray:
+    """Two pieces joined again, the weakest first, while fewer than ``SHARE`` of the links
+    between them are cut: the crease between two objects is seen along its length, so most
+    links across it run through air; a few noisy depths over one object's face cut a few
+    of its links, and the crease they leave is crossed by many whole ones."""
+    while piece.max() > 0:
+        a, b = piece[pairs[:, 0]], piece[pairs[:, 1]]
+        across = a != b
+        lo, hi = np.minimum(a, b)[across], np.maximum(a, b)[across]
+        key = lo * (piece.max() + 1) + hi
+        keys, where, links = np.unique(key, return_inverse=True, return_counts=True)
+        cut = np.bincount(where, weights=~joined[across], minlength=len(keys))
+        weakest = int(np.argmin(cut / links))
+        if cut[weakest] >= SHARE * links[weakest]:
+            break
+        first, second = divmod(int(keys[weakest]), piece.max() + 1)
+        piece = np.unique(np.where(piece == second, first, piece), return_inverse=True)[1]
     return piece
 
 

@@ -5,7 +5,10 @@ A box that overlaps nothing (an object pushed between two snapshots) still match
 of the same size within ``reach`` metres. An object knocked over keeps its three extents,
 only in another order: its box matches by the extents sorted, at ``FALLEN`` of the weight
 of an upright match, so where both could match, the upright one wins (issue 43: 61 of a
-run's 1,239 pushes lost the object they knocked over to a new track). A track with no
+run's 1,239 pushes lost the object they knocked over to a new track). A track seen within
+the last ``RECENT`` frames and matched to nothing now takes a box new in this frame whose
+extents (sorted) are ``REFOUND`` alike, however far it went: a tall object pushed, fallen
+and rolled beyond the reach's decay (still 47 of 1,239 without this). A track with no
 match this frame is reported absent (presence 0) and kept, so an object that comes back
 (the hand passed) keeps its id.
 """
@@ -21,6 +24,8 @@ from core.matching import extents_similarity, size_similarity
 
 MIN_SCORE = 0.25
 FALLEN = 0.9  # a match by sorted extents (the object on its side) weighs this much
+REFOUND = 0.5  # extents alike enough for a track just lost and a box just new to be one
+RECENT = 150  # frames: "just lost" (10 s of a 15 Hz stream, a behavior's length)
 
 
 @dataclasses.dataclass
@@ -71,14 +76,17 @@ class Tracker:
         Returns (box index -> track id) and the ids of tracks not seen in this frame.
         """
         assigned: dict[int, int] = {}
+        recent = [t for t in self.tracks if t.missing <= RECENT]  # lost during a behavior
         if self.tracks and boxes:
             cost = np.array([[1 - score(t, b, self.reach) for b in boxes] for t in self.tracks])
-            rows, cols = linear_sum_assignment(cost)
-            for r, c in zip(rows, cols, strict=True):
-                if 1 - cost[r, c] >= MIN_SCORE:
-                    self.tracks[r].box = boxes[c]
-                    self.tracks[r].missing = 0
-                    assigned[c] = self.tracks[r].id
+            self._take(cost, boxes, self.tracks, list(range(len(boxes))), MIN_SCORE, assigned)
+        # a track seen lately and a box new in this frame, of its extents however far (a
+        # tall object pushed, fallen and rolled beyond the reach's decay): the same object
+        lost = [t for t in recent if t.id not in assigned.values()]
+        new = [i for i in range(len(boxes)) if i not in assigned]
+        if lost and new:
+            cost = np.array([[1 - extents_similarity(t.box, boxes[i]) for i in new] for t in lost])
+            self._take(cost, boxes, lost, new, REFOUND, assigned)
         for i, box in enumerate(boxes):
             if i not in assigned:
                 self.tracks.append(Track(self._next, box))
@@ -91,3 +99,14 @@ class Tracker:
                 track.missing += 1
                 absent.append(track.id)
         return assigned, absent
+
+    @staticmethod
+    def _take(cost, boxes, tracks, columns, least: float, assigned: dict[int, int]) -> None:
+        """The one-to-one matches (Hungarian) of ``tracks`` to the boxes ``columns`` whose
+        score (1 - cost) is ``least`` or more: the track takes the box."""
+        rows, cols = linear_sum_assignment(cost)
+        for r, c in zip(rows, cols, strict=True):
+            if 1 - cost[r, c] >= least:
+                tracks[r].box = boxes[columns[c]]
+                tracks[r].missing = 0
+                assigned[columns[c]] = tracks[r].id

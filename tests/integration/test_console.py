@@ -207,6 +207,27 @@ def test_a_push_moves_the_object_and_its_box_on_the_image(setup):
     page.close()
 
 
+def test_a_named_object_no_longer_seen_stays_where_it_was_last_seen(setup):
+    """Perception keeps the track of an object it no longer sees (hidden, or taken away:
+    the camera cannot tell which) with its last box; the page draws it there, dashed, and
+    its row says so, rather than dropping it."""
+    cube, ball = table(setup.bus, ("box-cube", -0.30, 0.10), ("ball-tennis", -0.30, -0.12))
+    page = setup.page()
+    shown = "window.afford.boxes.some(b => b.number === n && !b.hidden)"
+    named = f"[{cube}, {ball}].every(n => {shown})"
+    page.wait_for_function(named, timeout=30e3)
+    seen = box_of(page, ball)
+    call(setup.bus, SIM, {"op": "remove", "object": ball})
+    hidden = f"(b => b && b.hidden)(window.afford.boxes.find(b => b.number === {ball}))"
+    page.wait_for_function(hidden, timeout=30e3)
+    last = box_of(page, ball)
+    assert abs(last["u"] - seen["u"]) < 10 and abs(last["v"] - seen["v"]) < 10
+    assert "not seen now" in page.locator(f'#objects tr[data-number="{ball}"]').inner_text()
+    assert not box_of(page, cube)["hidden"]
+    page.screenshot(path=str(ARTIFACTS / "hidden.png"))
+    page.close()
+
+
 def test_html_in_a_sentence_or_a_name_is_shown_as_text(setup):
     table(setup.bus, ("box-cube", -0.30, 0.0))
     page = setup.page()

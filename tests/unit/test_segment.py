@@ -12,8 +12,8 @@ import pytest
 from services.kinect.mirror import Mirror
 from services.kinect.model import KinectModel, look_at
 from services.perception.pipeline import PipelineSettings, detect
-from services.perception.segment import free_behind
-from services.perception.tracker import Tracker
+from services.perception.segment import _join_weak, free_behind
+from services.perception.tracker import RECENT, Tracker
 from services.simulator.scene import scene_message
 from sim.geometry import quat_from_euler
 from sim.objects import load_catalogue
@@ -111,6 +111,19 @@ def test_an_object_alone_is_never_cut_in_two(scene, name, seed):
     assert len(scene(setup, seed=seed)) == 1
 
 
+@pytest.mark.parametrize(("cut", "one"), [(1, True), (5, False)])
+def test_a_crease_crossed_by_many_whole_links_is_noise_and_joins_its_pieces(cut, one):
+    """Two pieces of 10 points each, 10 links between them (and 9 within each): with 1 of
+    the 10 cut (under segment's ``SHARE``) they are one object's face; with 5 of 10, two objects."""
+    piece = np.repeat([0, 1], 10)
+    within = [(i, i + 1) for i in range(9)] + [(i, i + 1) for i in range(10, 19)]
+    pairs = np.array(within + [(i, i + 10) for i in range(10)])
+    joined = np.ones(len(pairs), dtype=bool)
+    joined[len(within) : len(within) + cut] = False
+    out = _join_weak(piece, pairs, joined)
+    assert (out == 0).all() if one else (out == piece).all()
+
+
 def test_a_box_lying_on_its_side_is_seen_lying(scene):
     spec = CATALOGUE["box-tall-thin"]
 
@@ -149,3 +162,16 @@ def test_an_object_knocked_over_keeps_its_track_and_another_size_does_not_take_i
     ball = np.array([-0.56, 0.11, 0.0, 0.0, 0.12, 0.12, 0.12])  # of another size
     ids, absent = tracker.update([ball])
     assert ids == {0: 2} and absent == [1]
+
+
+def test_an_object_pushed_fallen_and_rolled_far_is_found_again_by_its_extents():
+    """26 cm: beyond where the overlap-free score's distance decay still matches (a thin
+    box pushed right in the thesis-size run); a track lost long ago does not take a box."""
+    tracker = Tracker()
+    tracker.update([np.array([-0.26, -0.13, 0.04, 0.0, 0.05, 0.05, 0.18])])
+    ids, absent = tracker.update([np.array([-0.26, 0.126, -0.025, 1.5, 0.18, 0.05, 0.05])])
+    assert ids == {0: 1} and absent == []
+    for _ in range(RECENT + 1):  # gone from view for longer than a behavior takes
+        tracker.update([])
+    ids, _ = tracker.update([np.array([-0.26, -0.224, -0.025, 0.0, 0.18, 0.05, 0.05])])  # 35 cm
+    assert ids == {0: 2}
