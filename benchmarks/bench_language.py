@@ -2,7 +2,7 @@
 (``--corpus``) how much of the frozen corpus the grammar understands.
 
     afford up && python benchmarks/bench_language.py [--repeats 10]
-    python benchmarks/bench_language.py --corpus [--misses [--held-out-misses]] [--json F]
+    python benchmarks/bench_language.py --corpus [--set 2] [--misses [--held-out-misses]] [--json F]
 
 ``--corpus`` needs no stack: every sentence of ``tests/fixtures/language_corpus.json`` is
 parsed by the grammar (``services.language.grammar.parse``) and scored against its label
@@ -43,14 +43,17 @@ QUESTIONS = (
 )
 
 
-def corpus_figures(misses: bool, held_out: bool = False, json_path: str = "") -> int:
-    """The grammar on the frozen corpus: per half and family, ``name value unit`` lines."""
+def corpus_figures(misses: bool, held_out: bool = False, json_path: str = "", which: int = 1
+                   ) -> int:  # fmt: skip
+    """The grammar on one set of the frozen corpus: per half and family, ``name value unit``
+    lines."""
     from services.language import corpus
     from services.language.grammar import parse
 
-    book = corpus.load()
+    book = corpus.load(corpus.SETS[which])
     scored = [corpus.score(s, parse) for s in book.sentences]
     counts = corpus.tally(scored)
+    print(f"corpus_set {which}: {corpus.SETS[which].name}, frozen {book.frozen}")
     print(f"corpus_sentences {len(book.sentences)} (split seed {book.split_seed})")
     for half, family in sorted(counts, key=lambda k: (k[0], k[1] != "all", k[1])):
         c = counts[(half, family)]
@@ -72,6 +75,7 @@ def corpus_figures(misses: bool, held_out: bool = False, json_path: str = "") ->
                 half=half, family=family, right=c["right"] + c["refused_right"],
                 sentences=c.total(), understood=meant - c["missed"], meant=meant))  # fmt: skip
         command = "python benchmarks/bench_language.py --corpus"
+        command += f" --set {which}" if which != 1 else ""
         doc = inputs.LanguageCorpus(measured=time.strftime("%Y-%m-%d"), command=command,
                                     sentences=len(book.sentences), split_seed=book.split_seed,
                                     rows=rows)  # fmt: skip
@@ -101,9 +105,13 @@ def main() -> int:
         "--json", default="", help="with --corpus: write the figures here (the report reads "
         "data/language_corpus.json)",
     )  # fmt: skip
+    parser.add_argument(
+        "--set", type=int, choices=(1, 2), default=1, help="with --corpus: which set "
+        "(services.language.corpus.SETS; 2: written after set 1's held-out half was read)",
+    )  # fmt: skip
     args = parser.parse_args()
     if args.corpus:
-        return corpus_figures(args.misses, args.held_out_misses, args.json)
+        return corpus_figures(args.misses, args.held_out_misses, args.json, args.set)
     config = load_config(LauncherConfig, "launcher")
     session = open_session(config.router)
     try:

@@ -157,6 +157,8 @@ class Answerer(Actions, Resolver):
 
     def _is_adj(self, meaning: grammar.Meaning, seen: Seen, tool: Seen | None) -> str:
         self._needs_words(seen)
+        if meaning.noun and not meaning.adjective:  # "is object 1 a ball?"
+            return seen.is_noun(meaning.noun) + (STALE if seen.stale else "")
         pair = PAIR_OF[meaning.adjective]
         if pair not in seen.adjectives:
             raise Refusal(f"I have not learned {pair} yet.")

@@ -23,7 +23,11 @@ import numpy as np
 from bus_schema.language import Meaning
 from services.language.grammar import NotUnderstood, UnknownWords
 
-PATH = Path(__file__).resolve().parents[2] / "tests" / "fixtures" / "language_corpus.json"
+FIXTURES = Path(__file__).resolve().parents[2] / "tests" / "fixtures"
+PATH = FIXTURES / "language_corpus.json"
+#: The sets: 1 (2026-12-24, the grammar grew on its development half), 2 (2026-12-25, written
+#: after the first's held-out half had been read, to measure afresh; split by its own seed).
+SETS = {1: PATH, 2: FIXTURES / "language_corpus_2.json"}
 Half = Literal["dev", "held_out"]
 Refusal = Literal["not_understood", "unknown_words", "refused"]
 
@@ -66,6 +70,7 @@ class Corpus(msgspec.Struct, forbid_unknown_fields=True):
 
 
 def load(path: Path = PATH) -> Corpus:
+    """One set of the corpus (``SETS``), as frozen."""
     return msgspec.json.decode(path.read_bytes(), type=Corpus)
 
 

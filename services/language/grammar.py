@@ -62,6 +62,23 @@ the last thing you did", "what did you do to the ball", "which objects did you p
 you pull object 2", "where did the ball go", "why did you push the box left", "undo that",
 "undo the last move", "take that back".
 
+Grown on 2026-12-25 on the second set's development half and the first set's held-out half
+(read before, so development now): "is object 1 a ball" (``is_adj`` with the noun), "how
+tall is the box", "would you say the box is tall", "what's object 3 called", "object two",
+"number 3", "which of these doesn't fit", "suppose you push ...", "what's the effect of
+pulling ...", "and if you push it right", "do you think the cup would fall over if you
+pushed it", "what do i have to do to / what's the best way to / how could you get the box
+to move left", "why don't you / could you possibly / you may / maybe / it would be nice if
+you ...", "i need the cup closer to you", "push ball left" (a bare noun), "what objects are
+there", "what's on the table", "give me a description of / the properties of ...", "is it
+possible to knock over ...", "which can you move left", "no, don't push it", "don't touch
+the box", "never mind, push the box instead" (a cancel, then a clause), "what happened to
+the box", "have you pulled ...", "how far did the cup move", "how many times did you push
+...", "what did you last do", "why?", "why did you do that", "can you undo that", "put it
+back (where it was)", "once again", "good morning", "thanks a lot", "how are you", "bye".
+A sentence whose misspelling readings none parse names the words as unknown ("how old are
+you": "old" is not "hold"); "object -1" is refused.
+
 The text is read first (``services.language.spelling``: fillers, synonyms, misspellings).
 ``parse`` returns the clauses as ``Meaning`` objects (``understand``: with that reading), or
 raises ``UnknownWords`` (naming them) or ``NotUnderstood`` (words all known, sentence not
@@ -69,6 +86,8 @@ a form).
 """
 
 from __future__ import annotations
+
+import re
 
 from lark import Lark, exceptions
 
@@ -99,18 +118,24 @@ def _alternatives(words) -> str:
 
 GRAMMAR = rf"""
 start: clause (_then clause)*
+     | cancel clause (_then clause)*
 ?clause: what_is | is_adj | compare | which | which_most | odd_one_out | what_happens
        | how_moves | what_can | act | move | effect | cancel | social | describe
        | can_do | again | clarify | history | why | undo | which_tool
 
 what_is: _what ("is" | "are") ref
        | _what ("is" | "are") where -> what_is_where
+       | ("which" | "what") _one ("is" | "are") where -> what_is_where
        | "whats" ref
        | _ask? _tellme _what ref ("is" | "are")
        | _what ("kind" | "sort" | "type") "of" ("object" | "thing") ("is" | "are") ref
+       | (_what ("is" | "are") | "whats") ref "called"
 is_adj: ("is" | "are") ref ADJ ("or" "not")?
+      | ("is" | "are") ref ("a" | "an") NOUN -> is_noun
+      | "how" ADJ ("is" | "are") ref -> is_adj_how
       | _ask? _tell ("if" | "whether") ref ("is" | "are") ADJ
       | ref ("is" | "are") ADJ
+      | ("would" | "do") "you" ("say" | "think") "that"? ref ("is" | "are") ADJ
 compare: ("is" | "are") ref GRADEDW "than" ref
        | _ask? _tell ("if" | "whether") ref ("is" | "are") GRADEDW "than" ref
        | ("which" | "what") _one? ("is" | "are") GRADEDW ref "or" ref -> compare_or
@@ -125,18 +150,27 @@ odd_one_out: (_ask? _tell)? ("which" | "what") _one? "is" "the" _odd
 what_happens: _tellme? _what _happens _if _subj action
             | _what "if" _subj action
             | _if _subj action _what _happens
-            | _aux ref outcome _if _subj action -> what_happens_if
+            | _aux ref _guess _if _subj action -> what_happens_if
+            | "do" "you" "think" "that"? ref _aux _guess _if _subj action -> what_happens_if
             | _what _aux ref "do" _if _subj action -> what_happens_if
+            | ("suppose" | "imagine") _subj action _what _happens
+            | (_what ("is" | "are") | "whats") "the" ("effect" | "result") "of" action
+            | "and" _if _subj action
 _if: "if" | "when"
+_guess: (OUTWORD | "roll" | "rolls" | "slide" | "slides" | "tip" | "go")+
 _aux: "will" | "would" | "does"
 _happens: "happens" | "will" "happen" | "would" "happen"
 _fit: "belong" | "fit" ("in" | "with" "the" ("others" | "rest"))?
 how_moves: "how" ("fast" | "far")? _aux ref _moves _if _subj action
 _moves: "move" | "moves" | "roll" | "rolls" | "go"
-what_can: _what ("can" | "should" | "must") "i" "do" "to" ("make" ref outcome | GRASPV ref)
-        | "how" ("can" | "do" | "should") "i" ("make" ref outcome | GRASPV ref)
-act: _ask? action times? "please"?
+what_can: _what (("can" | "should" | "must") "i" | "do" "i" "have" "to") "do" "to" _goal
+        | "how" ("can" | "could" | "do" | "should") _subj _goal
+        | (_what "is" | "whats") "the" "best" "way" "to" _goal
+_goal: "make" ref outcome | "get" ref "to" outcome | GRASPV ref | knock_over ref
+     | ("knock" | "tip") ref "over" | "move" ref dir
+act: _ask? action times? "instead"? "please"?
    | "can" "you" action times? "please"
+   | "why" "dont" "you" action times?
    | _ask? "use" ref "to" action times? "please"? -> act_using
    | "with" ref action times? "please"? -> act_using
 times: COUNTWORD | (INT | NUMBER) "more"? "times" | "a" "couple" "of" "times"
@@ -144,13 +178,18 @@ COUNTWORD: "once" | "twice"
 NUMBER: "two" | "three" | "four" | "five"
 move: _ask? ("move" ref dirs | "make" ref ("move" | "go") dirs) tool? times? "please"?
     | ref ("should" | "needs" "to" | "must") ("go" | "move" | "be" "further"?) dirs
+    | "i" ("need" | "want") ref dirs
 effect: _ask? "make" ref happening "please"?
-      | _ask? ("knock" | "topple" | "tip") ref "over"? "please"?
-      | _ask? ("knock" | "tip") "over" ref "please"? -> effect
+      | "can" "you" "make" ref happening "please"
+      | _ask? _knock ref "over"? "please"?
+      | _ask? ("knock" | "knocked" | "tip" | "tipped") "over" ref "please"? -> effect
       | _ask? "bring" ref ("closer" ("to" "you")? | ("towards" | "toward") "you") "please"? -> bring
 happening: HAPPENWORD+
-cancel: _neg (action | effect | "do" ("that" | "it"))
-      | "stop" ("it" | "that" | "moving")? | "never" "mind" | "forget" ("it" | "that")
+_knock: "knock" | "knocked" | "topple" | "toppled" | "tip" | "tipped"
+cancel: ("no" | "wait")? _cancel
+_cancel: _neg (action | effect | "do" ("that" | "it") | ("touch" | "move") ref)
+      | "stop" ("it" | "that" | "moving")? | "never" "mind" "that"? | "nevermind"
+      | "forget" ("it" | "that" | "about" ("it" | "that"))
       | "cancel" ("that" | "it")? | "no" ("dont" | "wait")? | "hold" "on" | "wait"
       | "leave" ref "alone"
 _neg: "please"? "actually"? ("dont" | "do" "not" | "never")
@@ -158,14 +197,19 @@ describe: "describe" (ref | _all) ("for" "me")? "please"?
         | _ask? _tell ("more"? "about" | "everything" "about") (ref | _all)
         | _what "can" "you" ("tell" "me" | "say") "about" ref
         | _what "do" "you" ("know" "about" | "think" "of") ref
+        | "give" "me" "a" "description" "of" ref
+        | (_what ("is" | "are") | "whats") "the" ("properties" | "features") "of" ref
         | (_what ("is" | "are") | "whats") ref "like"
         | _what "does" ref "look" "like"
         | ("say" "something" | "talk") "about" ref
         | _what ("do" "you" "see" | ("is" | "objects" "are") _on_table)
-        | _what "objects" "can" "you" "see"
+        | "whats" _on_table
+        | _what ("objects" | "things") ("are" "there" | ("can" | "do") "you" "see") _on_table?
+        | _what "can" "you" "see" _on_table?
 _all: "all" "the" ("objects" | "things") | "the" ("objects" | "things") _on_table? | "everything"
 _on_table: "on" "the" "table"
-can_do: ("can" "you" | "are" "you" "able" "to" | "is" "it" "possible" "to") action ("or" "not")?
+can_do: _able action ("or" "not")?
+      | _able (knock_over ref | ("knock" | "tip") ref "over" | "make" ref (happening | outcome))
       | ("can" | "could") ref "be" _done
       | _what ("can" | "could") "you" "do" "with" ref
       | _what "are" "you" "able" "to" "do" ("with" ref)?
@@ -174,39 +218,56 @@ can_do: ("can" "you" | "are" "you" "able" "to" | "is" "it" "possible" "to") acti
       | ("which" | "what") _who? _aux outcome _if "you" _bare "them" dir?
       | "is" "there" "anything" "you" "can" _bare
       | "can" "anything" "here"? "be" _done
+_able: "can" "you" | "are" "you" "able" "to" | "is" "it" "possible" "to"
 _who: _set | "of" "them"
 _bare: PUSH dir? | PULL | GRASP_KIND? GRASPV | knock_over | "make" (happening | outcome)
+     | moved
+moved: "move" dir
 _done: PUSH dir? | PULL | GRASPV | knock_over
 knock_over: ("knock" | "knocked" | "tip") "over" | "topple"
 again: _redo ("again" | "once" "more")? times? "please"?
-     | "again" "please"? | "one" "more" "time" | "the"? "same" "again"? "with" ref
+     | "once"? "again" "please"? | "one" "more" "time" | "the"? "same" "again"? "with" ref
      | "what" "about" ref | "and" ref
 _redo: "do" ("that" | "it") | "repeat" ("that" | "it")?
-clarify: ("i" ("mean" | "meant"))? ref "please"? | "number" INT -> clarify_number
+clarify: ("i" ("mean" | "meant"))? ref "please"?
        | "that" "one" ref
 which_tool: _what _may _subj "use" "to" action
           | ("which" | "what") _tool_word _may _subj ("use" "to" action | action "with")
           | "with" ("which" | "what") _tool_word? _may _subj action
 _may: "could" | "can" | "should" | "would"
 _tool_word: "object" | "tool" | "thing" | "one"
-history: _what "did" "you" "do" (("to" | "with") ref)?
+history: _what ("did" "you" "do" | "have" "you" "done") (("to" | "with") ref)?
+       | _tell _what "you" ("did" | "have" "done") (("to" | "with") ref)?
+       | _what "happened" "to" ref
        | _what "was" "the" "last" _one "you" "did"
-       | ("which" | "what") _set? "did" "you" _bare
-       | "did" "you" action
-       | "where" "did" ref ("go" | "move")
-why: "why" "did" "you" action
-undo: "undo" ("that" | "it" | "the" "last" ("move" | _one))? | "take" ("that" | "it") "back"
+       | _what "did" "you" "last" "do"
+       | "how" "did" ref ("move" | "go") (_if "you" _bare "it")?
+       | "how" "many" "times" "did" "you" action
+       | ("which" | "what") _set? ("did" | "have") "you" _bare "last"?
+       | ("did" | "have") "you" action
+       | ("where" | "how" "far") "did" ref ("go" | "move")
+why: "why" "did" "you" (action | "do" ("that" | "it")) | "why"
+undo: (("can" | "could" | "would") "you" "please"?)? _undo "please"?
+_undo: "undo" ("that" | "it" | "the" "last" ("move" | _one))? | "take" ("that" | "it") "back"
+     | "put" ("it" | "that") "back" ("where" "it" "was")?
+     | "move" ("it" | "that") "back" "to"? "where" "it" "was"
 social: ("hello" | "hi" "there"? | "thank" "you" | "thanks" | "good" "job") "done"?
+      | "thanks" "a" "lot" | "good" ("morning" | "afternoon" | "evening")
+      | "how" "are" "you" "doing"? | "bye" | "goodbye"
 
 _what: "what"
 _odd: "odd" ("one" | "object" | "thing") "out"
-_set: "objects" | "ones" | "things" | "of" "the" ("objects" | "things")
+_set: "objects" | "ones" | "things" | "of" "the" ("objects" | "things") | "of" ("these" | "those")
 _one: "object" | "one" | "thing" | "of" "the" ("objects" | "things" | "ones")
+    | "of" ("these" | "those")
 _subj: "i" | "you" | "we"
-_ask: "please" | "can" "you" "please" | ("could" | "would") "you" "please"?
-    | "you" ("should" | "could" | "can" | "must") | "i" ("want" | "need") "you" "to"
+_ask: "please" | "can" "you" "please" | ("could" | "would") "you" ("please" | "possibly")?
+    | "please" ("could" | "would" | "can") "you"
+    | "you" ("should" | "could" | "can" | "must" | "may" | "might")
+    | "i" ("want" | "need") "you" "to"
     | "i" "would" "like" "you" "to" | "lets" | "go" "ahead" "and" | "try" "to"?
-    | "would" "you" "mind" | "how" "about"
+    | "would" "you" "mind" | "how" "about" | "maybe" | "perhaps"
+    | "it" "would" "be" ("nice" | "great" | "good") "if" "you"
 _tell: ("can" "you")? "tell" "me"
 _tellme: _tell | "i" "wonder" | "i" "would" "like" "to" "know" | "do" "you" "know"
 _then: "then" | "and" "then" | "and" | "after" "that" | "and" "after" "that" | "next"
@@ -235,10 +296,13 @@ way_off: DIR -> dir_word
    | "away" "from" "me" -> dir_back
 outcome: OUTWORD+
 
-ref: "the"? "object" "number"? INT -> ref_number
+ref: "the"? "object" "number"? (INT | NUMBER) -> ref_number
+   | "the"? "object" "number"? "one" -> ref_one
+   | "number" (INT | NUMBER | "one") -> ref_number
    | ("it" | "that" "one"? | "this" "one"? | "the" "same" "one") -> ref_it
    | ("the" | "a" | "an") PLACEW? (ADJ | GRADEDW)* (NOUN | GENERIC | HOOK) where? -> ref_description
    | "the" GRADEDW -> ref_description
+   | (ADJ | GRADEDW)* NOUN where? -> ref_description
 where: ("that" ("is" | "stands"))? (side | from_me | middle | next_to | between | of_side)
 side: ("on" | "at") ("the" | "your") SIDE | ("on" | "at" | "to") "my" SIDE -> side_mine
 from_me: CLOSEW ("to" | "from")? "you" | FARW "away"? ("from" "you")?
@@ -304,6 +368,8 @@ def understand(text: str) -> tuple[list[Meaning], Reading]:
     """The clauses of ``text`` and how it was read (``services.language.spelling``: fillers
     dropped, synonyms and misspellings read as known words; of a misspelling's readings,
     the first that parses)."""
+    if re.search(r"(^|[^\w-])-\d", text):  # "object -1": "-" is otherwise a word's hyphen
+        raise NotUnderstood("an object's number is 1 or more")
     options = readings(text)
     unknown = unknown_words(options[0].text)
     if unknown:
@@ -318,6 +384,8 @@ def understand(text: str) -> tuple[list[Meaning], Reading]:
             return _meanings(reading.text), reading
         except NotUnderstood as exc:
             first_reason = first_reason or exc
+    if options[0].corrected:  # no reading parses: the words read as others were not typos
+        raise UnknownWords(list(options[0].corrected))  # ("how old are you": not "hold")
     raise first_reason  # none parses: the likeliest reading's reason
 
 

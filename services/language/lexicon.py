@@ -79,13 +79,19 @@ FORM_WORDS = ("odd", "out", "does", "doesnt", "belong", "than", "with", "using",
               "job", "done", "describe", "everything", "more", "say", "something", "think",
               "look", "talk", "see", "table", "for", "able", "possible", "anything", "here",
               "do", "once", "twice", "times", "two", "three", "four", "five", "couple",
-              "again", "repeat", "time", "mean", "meant", "use", "tool", "hook")  # fmt: skip
+              "again", "repeat", "time", "mean", "meant", "use", "tool", "hook", "called",
+              "suppose", "imagine", "effect", "result", "touch", "nevermind", "these",
+              "those", "possibly", "may", "might", "morning", "afternoon", "evening", "bye",
+              "goodbye", "doing", "instead", "get", "best", "way", "give", "description",
+              "properties", "features", "maybe", "perhaps", "nice", "great", "toppled",
+              "tipped", "slide", "slides")  # fmt: skip
 #: where an object is ("the left one", "the ball next to the box"; ``transform.PLACE_SAID``)
 PLACE_WORDS = ("leftmost", "rightmost", "nearest", "closest", "nearer", "near", "farthest",
                "furthest", "middle", "centre", "center", "at", "beside", "by", "close",
                "between", "behind", "front", "stands")  # fmt: skip
 #: what the robot did ("what did you do to the ball?", "why did you ...", "undo that")
-MEMORY_WORDS = ("did", "was", "last", "why", "undo", "where")
+MEMORY_WORDS = ("did", "was", "last", "why", "undo", "where", "have", "happened", "many",
+                "put")  # fmt: skip
 KNOWN = (
     set(NOUNS) | set(PLURALS) | set(ADJECTIVES) | set(GRADED) | set(DIRECTIONS) | set(FILLER)
     | set(FORM_WORDS) | set(PLACE_WORDS) | set(MEMORY_WORDS) | {"happens"}

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import re
 
 from rapidfuzz import process
 from rapidfuzz.distance import OSA
@@ -29,6 +30,8 @@ FILLERS = frozenset(
     ("um", "umm", "uh", "uhm", "er", "erm", "hmm", "ok", "okay", "alright", "so", "now",
      "well", "just", "hey", "oh")
 )  # fmt: skip
+#: Phrases that carry no request either ("what have you done so far?").
+PHRASES = re.compile(r"\b(so far|for now|by the way)\b")
 #: Verbs people use for the robot's behaviors, in their forms -> the robot's verb in the same
 #: form. Poke is the thesis's own word for a push (its behaviors poke, push, pull, grasp).
 SYNONYMS = {
@@ -97,7 +100,7 @@ def readings(text: str) -> list[Reading]:
     misspelt word as one of its ``corrections``: every such reading, likeliest first (at
     most ``MAX_READINGS``). A word with no correction stays as typed (the grammar names it)."""
     done: list[tuple[list[str], dict[str, str]]] = [([], {})]
-    for word in normalise(text).split():
+    for word in PHRASES.sub(" ", normalise(text)).split():
         if word in FILLERS:
             continue
         options = [(SYNONYMS.get(word, word), None)]

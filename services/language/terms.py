@@ -102,6 +102,18 @@ class Seen:
         article = "an" if words[0] in "aeiou" else "a"
         return f"object {self.id} ({'probably ' if probable else ''}{article} {words})"
 
+    def is_noun(self, asked: str) -> str:
+        """ "Is it a NOUN?": yes where its likeliest noun is the one asked, no where it is
+        another, "I cannot tell" where the noun asked is one of two too close to tell apart."""
+        noun, conf = self.noun
+        said = f"{noun} {percent(conf)}"
+        lead = "Yes" if noun == asked else "No"
+        if self.noun_certainty() == "unsure":
+            said += f", {self.noun_alt[0]} {percent(self.noun_alt[1])}: I cannot tell which"
+            lead = "I cannot tell" if asked in (noun, self.noun_alt[0]) else "No"
+        words = self.description()[len(f"object {self.id} (") : -1]
+        return f"{lead}: object {self.id} is {words} ({said})."
+
     def sentence_start(self) -> str:
         """The description opening a sentence: "Object 2 (a tall box)"."""
         text = self.description()

@@ -22,6 +22,8 @@ from services.language.lexicon import (
 from services.language.meaning import Meaning, NotUnderstood, Ref, ref_words
 from services.language.where import PLACE_SAID, PlaceRules, Where
 
+#: number words said for a count or an object's number ("object two", "three times")
+NUMBERS = {"one": 1, "two": 2, "three": 3, "four": 4, "five": 5}
 #: a push's direction -> the behavior ("back": a pull brings it back; none said: a push)
 PUSH_WAY = {"left": "push-left", "right": "push-right", "forward": "push-forward",
             "back": "pull", "": "push"}  # fmt: skip
@@ -59,8 +61,12 @@ class _Tool:
 class ToMeaning(PlaceRules, Transformer):
     """A parse tree -> the clauses it means (a list of ``Meaning``)."""
 
-    def ref_number(self, items):
-        return Ref(number=int(items[0]))
+    def ref_number(self, items):  # "object 2", "object two", "number 3"
+        said = str(items[0]) if items else "one"
+        return Ref(number=int(said) if said.isdigit() else NUMBERS[said])
+
+    def ref_one(self, _):  # "object one" ("one" is also "the tall one")
+        return Ref(number=1)
 
     def ref_it(self, _):
         return Ref(it=True)
@@ -172,8 +178,10 @@ class ToMeaning(PlaceRules, Transformer):
             )
 
     def outcome(self, items):
-        words = tuple(DIRECTIONS.get(str(t), str(t)) for t in items)
-        words = tuple("move" if w == "moves" else w for w in words)
+        said = tuple("move" if str(t) == "moves" else str(t) for t in items)
+        if said in OUTCOMES:  # "come closer" before "closer" is read as a direction
+            return OUTCOMES[said]
+        words = tuple(DIRECTIONS.get(w, w) for w in said)
         if words not in OUTCOMES:
             raise NotUnderstood(f"I do not know the effect {' '.join(words)!r}")
         return OUTCOMES[words]
@@ -193,6 +201,12 @@ class ToMeaning(PlaceRules, Transformer):
 
     def is_adj(self, items):
         return Meaning(kind="is_adj", ref=items[0], adjective=str(items[1]))
+
+    def is_noun(self, items):  # "is object 1 a ball?": a noun asked of an object
+        return Meaning(kind="is_adj", ref=items[0], noun=str(items[1]))
+
+    def is_adj_how(self, items):  # "how tall is the box": the robot knows tall, not heights
+        return Meaning(kind="is_adj", ref=items[1], adjective=str(items[0]))
 
     def which(self, items):
         word = str(items[0])
@@ -263,9 +277,13 @@ class ToMeaning(PlaceRules, Transformer):
     def knock_over(self, _):
         return "knocked"
 
+    def moved(self, items):  # "which can you move left": the effect a move that way is
+        way = items[-1].way
+        return "pulled" if way == "back" else f"moved-{way}"
+
     def times(self, items):  # how many times a command is done
         said = next((str(i) for i in items if isinstance(i, Token)), "")
-        count = {"once": 1, "twice": 2, "two": 2, "three": 3, "four": 4, "five": 5}.get(said)
+        count = {"once": 1, "twice": 2, **NUMBERS}.get(said)
         if count is None:
             count = int(said) if said.isdigit() else 2  # "a couple of times"
         if not 1 <= count <= 5:
@@ -278,9 +296,6 @@ class ToMeaning(PlaceRules, Transformer):
 
     def clarify(self, items):  # "the cup", after "which do you mean?"
         return Meaning(kind="clarify", ref=next(i for i in items if isinstance(i, Ref)))
-
-    def clarify_number(self, items):  # "number 2"
-        return Meaning(kind="clarify", ref=Ref(number=int(items[-1])))
 
     def social(self, _):
         return Meaning(kind="social")
@@ -315,10 +330,17 @@ class ToMeaning(PlaceRules, Transformer):
             raise NotUnderstood("ask which tool to use, or push with the one you name, not both")
         return Meaning(kind="which_tool", ref=ref, behavior=behavior)
 
-    def what_can(self, items):
-        if isinstance(items[0], Token):  # "to grasp the cup"
-            return Meaning(kind="what_can", ref=items[1], effect="grasped")
-        return Meaning(kind="what_can", ref=items[0], effect=items[1])
+    def what_can(self, items):  # how to make ref show an effect
+        ref = next(i for i in items if isinstance(i, Ref))
+        if any(isinstance(i, Token) and i.type == "GRASPV" for i in items):  # "to grasp the cup"
+            return Meaning(kind="what_can", ref=ref, effect="grasped")
+        way = next((i for i in items if isinstance(i, _Dir)), None)  # "to move the ball right"
+        if way is not None:
+            if way.amount != 1.0:
+                raise NotUnderstood("'how can I' takes no amount: ask without 'a bit'")
+            return Meaning(kind="what_can", ref=ref, effect=self.moved([way]))
+        effect = next(i for i in items if isinstance(i, str) and not isinstance(i, Token))
+        return Meaning(kind="what_can", ref=ref, effect=effect)
 
     @staticmethod
     def _count(items) -> int:

@@ -45,6 +45,12 @@ def test_unsure_words_are_hedged_by_the_stated_rule():
     assert status == "refused" and "cannot see object 3" in answer  # no guess from old views
 
 
+def test_a_noun_asked_of_an_object_is_answered_yes_or_no_with_its_confidence():
+    answerer = Answerer(FakeRobot())
+    assert ask(answerer, "is object 1 a box?")[0] == "Yes: object 1 is a short box (box 90 %)."
+    assert ask(answerer, "is object 1 a cup?")[0] == "No: object 1 is a short box (box 90 %)."
+
+
 def test_which_objects_have_an_adjective():
     answer, status, _ = ask(Answerer(FakeRobot()), "which objects are tall?")
     assert status == "ok" and answer == "This is tall: object 2 (95 %)."

@@ -11,6 +11,7 @@ from __future__ import annotations
 import re
 
 import numpy as np
+import pytest
 
 from core.vocabulary import PAIRS
 from services.language import corpus, grammar
@@ -66,7 +67,8 @@ def allowed_percents(robot: TalkingRobot, table: list[Seen]) -> set[int]:
 def claims_broken(answer: str, robot: TalkingRobot, table: list[Seen], allowed: set[int]):
     ids = {s.id for s in table}
     words = {s.id: {s.noun[0], *(w for w, _ in s.adjectives.values())} for s in table}
-    named = map(int, re.findall(r"bject (\d+)", answer))
+    # an object named, other than to say it is not there ("There is no object 9 ...")
+    named = map(int, re.findall(r"(?<![Nn]o )[Oo]bject (\d+)", answer))
     broken = [f"object {n} is not on the table" for n in named if n not in ids]
     quoted = map(int, re.findall(r"(\d+) %", answer))
     broken += [f"{p} % is no probability the robot has" for p in quoted if p not in allowed]
@@ -87,13 +89,14 @@ def claims_broken(answer: str, robot: TalkingRobot, table: list[Seen], allowed: 
     return broken
 
 
-def test_every_answer_to_the_corpus_claims_only_what_the_robot_knows_or_did():
+@pytest.mark.parametrize(("which", "least"), [(1, 250), (2, 150)])
+def test_every_answer_to_the_corpus_claims_only_what_the_robot_knows_or_did(which, least):
     robot = TalkingRobot()
     answerer = Answerer(robot)
     table = scene()
     allowed = allowed_percents(robot, table)
     answered, broken = 0, []
-    for sentence in corpus.load().sentences:
+    for sentence in corpus.load(corpus.SETS[which]).sentences:
         try:
             meanings, reading = grammar.understand(sentence.text)
         except (grammar.NotUnderstood, grammar.UnknownWords):
@@ -102,7 +105,7 @@ def test_every_answer_to_the_corpus_claims_only_what_the_robot_knows_or_did():
         answered += 1
         broken += [f"{sentence.text!r} -> {answer!r}: {b}"
                    for b in claims_broken(answer, robot, table, allowed)]  # fmt: skip
-    assert answered > 250 and robot.done and robot.moves  # the check saw acts and moves
+    assert answered > least and robot.done and robot.moves  # the check saw acts and moves
     assert broken == []
 
 
@@ -114,5 +117,6 @@ def test_the_check_catches_a_claim_the_robot_cannot_back():
     assert claims_broken("I did pull on object 2: it came closer.", robot, table, allowed) == []
     assert claims_broken("I did push-left on object 2.", robot, table, allowed)
     assert claims_broken("Object 9 is a box.", robot, table, allowed)
+    assert claims_broken("There is no object 9 on the table.", robot, table, allowed) == []
     assert claims_broken("Object 1 is a round box (box 42 %).", robot, table, allowed)
     assert claims_broken("I moved object 3 left (push-left).", robot, table, allowed)

@@ -12,11 +12,15 @@ from services.language import corpus
 from services.language.grammar import parse
 
 BOOK = corpus.load()
+SECOND = corpus.load(corpus.SETS[2])
 
 
 def test_the_corpus_is_large_and_each_sentence_is_there_once():
     texts = [s.text for s in BOOK.sentences]
     assert len(texts) >= 300
+    again = [s.text for s in SECOND.sentences]
+    assert len(again) >= 200 and len(set(again)) == len(again)
+    assert not set(texts) & set(again)  # the second set is new sentences
     assert len(set(texts)) == len(texts)
     families = {s.family for s in BOOK.sentences}
     assert len(families) >= 10
@@ -25,10 +29,13 @@ def test_the_corpus_is_large_and_each_sentence_is_there_once():
         assert halves == {"dev", "held_out"}, family
 
 
-def test_the_split_is_the_one_its_seed_makes():
-    assert [s.half for s in BOOK.sentences] == corpus.halves(BOOK.sentences, BOOK.split_seed)
-    moved = corpus.halves(BOOK.sentences, BOOK.split_seed + 1)
-    assert moved != [s.half for s in BOOK.sentences]  # the check can fail
+@pytest.mark.parametrize("book", [BOOK, SECOND], ids=["set1", "set2"])
+def test_the_split_is_the_one_its_seed_makes(book):
+    assert [s.half for s in book.sentences] == corpus.halves(book.sentences, book.split_seed)
+    moved = corpus.halves(book.sentences, book.split_seed + 1)
+    assert moved != [s.half for s in book.sentences]  # the check can fail
+    for family in {s.family for s in book.sentences}:
+        assert {s.half for s in book.sentences if s.family == family} == {"dev", "held_out"}
 
 
 def _refs(clause: dict):
@@ -46,11 +53,12 @@ def _ref_fields(ref: dict):
         yield from _ref_fields(inner)
 
 
-def test_every_label_is_the_contracts_or_a_named_proposal():
-    kinds = set(KINDS) | set(BOOK.proposed.kinds)
-    fields = set(Meaning.__struct_fields__) | set(BOOK.proposed.meaning_fields)
-    ref_fields = set(Ref.__struct_fields__) | set(BOOK.proposed.ref_fields)
-    for s in BOOK.sentences:
+@pytest.mark.parametrize("book", [BOOK, SECOND], ids=["set1", "set2"])
+def test_every_label_is_the_contracts_or_a_named_proposal(book):
+    kinds = set(KINDS) | set(book.proposed.kinds)
+    fields = set(Meaning.__struct_fields__) | set(book.proposed.meaning_fields)
+    ref_fields = set(Ref.__struct_fields__) | set(book.proposed.ref_fields)
+    for s in book.sentences:
         assert bool(s.expect.clauses) != (s.expect.refuse is not None), s.text
         for clause in s.expect.clauses:
             assert clause["kind"] in kinds, s.text

@@ -357,3 +357,43 @@ def test_every_kind_of_clause_has_one_answer_and_a_form():
         assert [m.kind for m in grammar.parse(text)] == [kind], text
     with pytest.raises(ValueError, match="no clause of kind 'dance'"):
         grammar.Meaning("dance")
+
+
+def test_forms_grown_on_the_second_set_and_the_first_sets_read_half():
+    """Forms added on 2026-12-25 (services.language.grammar's docstring): each gives the
+    meaning of its plain counterpart."""
+    same = {
+        "how tall is the box": "is the box tall",
+        "would you say the box is tall": "is the box tall",
+        "push ball left": "push the ball left",
+        "what is object two": "what is object 2",
+        "what kind of object is number 3": "what is object 3",
+        "can you make the cup disappear please": "make the cup disappear",
+        "what do i have to do to knock over the cup": "how can i make the cup fall over",
+        "what's the best way to move the ball right": "how can i make the ball move right",
+        "which one is on the left": "what is the left one",
+        "what have you done so far": "what did you do",
+        "put it back where it was": "undo that",
+    }
+    for said, plain in same.items():
+        assert grammar.parse(said) == grammar.parse(plain), said
+    assert grammar.parse("is object 1 a ball") == [
+        grammar.Meaning(kind="is_adj", ref=grammar.Ref(number=1), noun="ball")
+    ]
+    cancel, act = grammar.parse("don't grasp the ball, pull it")  # a cancel, then what instead
+    assert (cancel.kind, cancel.behavior, act.kind, act.behavior) == (
+        "cancel",
+        "grasp",
+        "act",
+        "pull",
+    )
+
+
+def test_a_correction_that_makes_no_sentence_is_named_as_unknown_and_negatives_refused():
+    with pytest.raises(grammar.UnknownWords) as exc:  # "old" is no typo of "hold" here
+        grammar.parse("how old are you")
+    assert exc.value.words == ["old"]
+    assert grammar.parse("pul the box") == grammar.parse("pull the box")  # a typo still read
+    with pytest.raises(grammar.NotUnderstood, match="1 or more"):
+        grammar.parse("what is object -1")
+    assert grammar.parse("top-grasp object 1") == grammar.parse("top grasp object 1")

@@ -30,7 +30,7 @@ def test_suggestions_name_the_table_as_last_seen_and_all_parse():
 
 
 def test_a_rewrite_that_does_not_parse_is_not_suggested():
-    got = suggestions("purpel box", {"purpel": ["pull"]}, [])  # "pull box": no form
+    got = suggestions("purpel the", {"purpel": ["pull"]}, [])  # "pull the": no form
     assert got == list(ALWAYS)
 
 
