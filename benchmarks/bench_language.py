@@ -3,6 +3,7 @@
 
     afford up && python benchmarks/bench_language.py [--repeats 10]
     python benchmarks/bench_language.py --corpus [--set 2] [--misses [--held-out-misses]] [--json F]
+    afford up && python benchmarks/bench_language.py --timing
 
 ``--corpus`` needs no stack: every sentence of ``tests/fixtures/language_corpus.json`` is
 parsed by the grammar (``services.language.grammar.parse``) and scored against its label
@@ -16,7 +17,10 @@ Needs a stack with learned models (`afford collect`, `afford learn`). Three cata
 objects are put on the table; each question is asked once on a changed scene (object 1
 moved a few mm: perception looks at the table, a snapshot) and then ``repeats`` times on
 the unchanged scene (the service reuses its last look). Prints the seconds of each as
-``name value unit`` lines (the median of the repeats, and their maximum).
+``name value unit`` lines (the median of the repeats, and their maximum). With ``--timing``,
+every sentence of both corpus sets that moves nothing (acts, moves, effects, undo and again
+are the robot's time) is asked in turn, one in five on a table nudged so it is looked at
+afresh: the median, p95 and maximum, and the five slowest sentences.
 """
 
 from __future__ import annotations
@@ -89,6 +93,44 @@ def corpus_figures(misses: bool, held_out: bool = False, json_path: str = "", wh
     return 0
 
 
+#: kinds that move something (the robot's and the planner's time, not the language's)
+ACTING = {"act", "move", "effect", "undo", "again"}
+
+
+def corpus_timing(sim, language) -> int:
+    """Every sentence of both corpus sets whose clauses move nothing (or that the grammar
+    refuses), asked in file order on the three objects; before every fifth the table is
+    nudged (object 1 by 3 mm), so that ask looks at it afresh (a perception snapshot)."""
+    from services.language import corpus
+    from services.language.grammar import NotUnderstood, UnknownWords, parse
+
+    asked: list[tuple[float, bool, str]] = []
+    texts = [s.text for k in sorted(corpus.SETS) for s in corpus.load(corpus.SETS[k]).sentences]
+    for text in texts:
+        try:
+            if {m.kind for m in parse(text)} & ACTING:
+                continue
+        except (NotUnderstood, UnknownWords):  # refused by the grammar: answered, timed
+            pass
+        fresh = len(asked) % 5 == 0
+        if fresh:
+            sim.place(object=1, x=-0.30 + 0.003 * (len(asked) % 2), y=SCENE[0][2])
+            sim.settle(max_time=2.0)
+        started = time.perf_counter()
+        language.ask(text=text, timeout=120)
+        asked.append((time.perf_counter() - started, fresh, text))
+    for name, rows in (("all", asked), ("fresh_scene", [a for a in asked if a[1]])):
+        times = sorted(t for t, _, _ in rows)
+        p95 = times[min(len(times) - 1, int(0.95 * len(times)))]
+        print(f"corpus_ask_{name}_n {len(times)}")
+        print(f"corpus_ask_{name}_median {statistics.median(times):.3f} s")
+        print(f"corpus_ask_{name}_p95 {p95:.3f} s")
+        print(f"corpus_ask_{name}_max {times[-1]:.3f} s")
+    for t, fresh, text in sorted(asked, reverse=True)[:5]:
+        print(f"slowest {t:.3f} s{' (fresh scene)' if fresh else ''}: {text!r}")
+    return 0
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=10)
@@ -109,6 +151,10 @@ def main() -> int:
         "--set", type=int, choices=(1, 2), default=1, help="with --corpus: which set "
         "(services.language.corpus.SETS; 2: written after set 1's held-out half was read)",
     )  # fmt: skip
+    parser.add_argument(
+        "--timing", action="store_true", help="on a stack: every sentence of both sets that "
+        "moves nothing, asked and timed",
+    )  # fmt: skip
     args = parser.parse_args()
     if args.corpus:
         return corpus_figures(args.misses, args.held_out_misses, args.json, args.set)
@@ -122,6 +168,8 @@ def main() -> int:
         for name, x, y in SCENE:
             sim.spawn(name=name, x=x, y=y)
         sim.settle(max_time=2.0)
+        if args.timing:
+            return corpus_timing(sim, language)
         for k, question in enumerate(QUESTIONS):
             # a new scene for the first ask: object 1 moved by a few mm (the service keys its
             # last look on the objects' poses)
