@@ -62,22 +62,10 @@ the last thing you did", "what did you do to the ball", "which objects did you p
 you pull object 2", "where did the ball go", "why did you push the box left", "undo that",
 "undo the last move", "take that back".
 
-Grown on 2026-12-25 on the second set's development half and the first set's held-out half
-(read before, so development now): "is object 1 a ball" (``is_adj`` with the noun), "how
-tall is the box", "would you say the box is tall", "what's object 3 called", "object two",
-"number 3", "which of these doesn't fit", "suppose you push ...", "what's the effect of
-pulling ...", "and if you push it right", "do you think the cup would fall over if you
-pushed it", "what do i have to do to / what's the best way to / how could you get the box
-to move left", "why don't you / could you possibly / you may / maybe / it would be nice if
-you ...", "i need the cup closer to you", "push ball left" (a bare noun), "what objects are
-there", "what's on the table", "give me a description of / the properties of ...", "is it
-possible to knock over ...", "which can you move left", "no, don't push it", "don't touch
-the box", "never mind, push the box instead" (a cancel, then a clause), "what happened to
-the box", "have you pulled ...", "how far did the cup move", "how many times did you push
-...", "what did you last do", "why?", "why did you do that", "can you undo that", "put it
-back (where it was)", "once again", "good morning", "thanks a lot", "how are you", "bye".
-A sentence whose misspelling readings none parse names the words as unknown ("how old are
-you": "old" is not "hold"); "object -1" is refused.
+Grown on 2026-12-25 on the second set's development half and the first set's read held-out
+half: the forms listed in the service's README ("is object 1 a ball", "how tall is the
+box", "push ball left", "never mind, push the box instead", "put it back", ...). A sentence
+none of whose misspelling readings parses names those words as unknown ("how old are you").
 
 The text is read first (``services.language.spelling``: fillers, synonyms, misspellings).
 ``parse`` returns the clauses as ``Meaning`` objects (``understand``: with that reading), or
