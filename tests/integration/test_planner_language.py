@@ -13,7 +13,9 @@ import numpy as np
 import pytest
 
 from bus_schema.errors import RpcError
+from core.matching import covers
 from services.common.client import call
+from services.language.views import TOUCH
 from tests.integration.learned import LANG, PLAN, SIM, Replies, ask, learned_stack, table
 
 # The module's stack (8 services, a preset collected, trained and learned) takes a few
@@ -351,32 +353,33 @@ def test_the_odd_one_out_op_and_question(stack):
 
 def test_each_number_names_its_own_object_after_a_push_knocks_two_together(stack):
     """The regression of the stable-names issue: 10 cm apart, "push object 4 right"
-    knocks the cup (3) against the box (2) and perception sees the two as one blob; before
-    the one-to-one mapping both were described by that blob. Now neither is (it covers
-    both), and each keeps the words of its own earlier views."""
+    knocks the cup (3) against the box (2). Perception may cut the two apart (issue 43:
+    where it sees free space behind a link between them) or not (a mug pressed flat to a
+    cube shows its crease in some frames only); whichever it does, no number is named from
+    a box that also covers another object's place: each is seen alone or keeps its words."""
     ids = table(stack, ("cylinder-peg", -0.30, -0.15), ("box-cube-small", -0.30, -0.05),
                 ("cup-mug-small", -0.30, 0.05), ("ball-small", -0.30, 0.15))  # fmt: skip
-
-    def words(reply):
-        return {o["id"]: (o["noun"], o["adjectives"], o["stale"]) for o in reply["objects"]}
-
     before = ask(stack, "what is object 1?")
     assert before["status"] == "ok" and len(before["objects"]) == 4, before
     assert all(o["views"] == 1 and not o["stale"] for o in before["objects"]), before
+    was = {o["id"]: (o["noun"], o["adjectives"]) for o in before["objects"]}
     pushed = ask(stack, f"push object {ids[3]} right")
     assert pushed["status"] == "ok", pushed
     after = ask(stack, "what is object 1?")
-    was, now = words(before), words(after)
     seen = {o["id"]: o for o in after["objects"]}
     assert seen[ids[0]]["views"] == 2  # the peg, unmoved and alone: a second view fused
-    # (the peg's words, a mean over two views of this preset's 8-instance models, may
-    # change: how often they do with the thesis-size models, benchmarks/bench_names.py)
-    for k in ids[1:3]:  # the box did not move, the cup was knocked 3 cm against it
-        assert now[k][:2] == was[k][:2], (k, was[k], now[k])
-    for k in ids[1:3]:  # the box and the cup: one blob, given to neither
-        assert seen[k]["stale"] and seen[k]["views"] == 1, seen[k]
-    cup = ask(stack, f"what is object {ids[2]}?")
-    assert "cannot see it clearly now" in cup["answer"], cup
+    named = {o["id"]: o for o in call(stack, LANG, {"op": "table"}, timeout=60)["objects"]}
+    at = {o["id"]: o["pose"]["pos"][:2] for o in call(stack, SIM, {"op": "objects"})["objects"]}
+    assert np.linalg.norm(np.subtract(at[ids[1]], at[ids[2]])) < 0.08  # knocked together
+    for k in ids[1:3]:
+        o = named[k]
+        if o["stale"]:  # not seen alone: the words of its own earlier view
+            assert (o["noun"], o["adjectives"]) == was[k] and o["views"] == 1, o
+        else:  # seen alone: its box holds no other object's place
+            others = [p for j, p in at.items() if j != k]
+            assert not any(covers(o["box"], p, TOUCH) for p in others), (k, o["box"], at)
+    answer = ask(stack, f"what is object {ids[2]}?")
+    assert answer["status"] == "ok" and f"Object {ids[2]} is" in answer["answer"], answer
 
 
 def test_classify_fuses_views_as_the_mean_of_each_view(stack):
