@@ -20,18 +20,22 @@ is the depth stream (colour would double each frame's transfer). Why not the tra
 boxes: a scene seen for the first time (every placement of the experiment) has none.
 
 Thresholds, from the sensor and the catalogue (fixed before any accuracy was looked at):
-``FREE`` is 8 mm, above the Kinect model's depth noise at the table (about 3 mm at 1 m,
-with disparity steps of 2-3 mm) and above the sagitta of a 2.5 cm chord on the most curved
-concave surface an object shows the camera (a cup's inner wall of 3 cm radius: 2.7 mm).
-A link whose midpoint falls on a pixel with no depth (the projector's shadow, which a tall
+``FREE`` is 8 mm, above the Kinect model's depth noise at the table (about 3 mm at 1 m, with
+disparity steps of 2-3 mm) and above the sagitta of a 2.5 cm chord on the most curved
+concave surface an object shows the camera (a cup's inner wall of 3 cm radius: 2.7 mm). A
+link whose midpoint falls on a pixel with no depth (the projector's shadow, which a tall
 object casts on its neighbour) carries no evidence of a joining surface and is dropped too.
-``SMALL`` is ``attach_fragments``' size of a fragment (40 points). The pieces a cut leaves
-are then checked against what an object is: ``LOW`` and ``NARROW`` from the catalogue's
-smallest (4 cm high, 4 cm across), ``STANDS``/``RESTS`` from the voxel size. ``SHARE`` (a
-crease whose links across are under 15 % cut is noise) was set on the development scenes
-(bench_scenes.py seed 0 and bench_perception_accuracy.py's single objects): the cuts
-between touching objects there had 32-100 % of their crossing links cut, the two that split
-a lone object 7 and 11 %; scene seed 1 is held out and measured.
+``HOLLOW`` is 0: a piece whose surface is on balance concave toward the camera is the inside
+of a bowl or a mug (every object shows the camera a convex or flat outside); on the
+development scenes the pieces' mean bends were -0.19 and -0.13 (insides) and 0.055 or more
+(outsides); -0.1 had left a wide mug's inner wall (-0.085 to -0.099) cut off in the
+conformance suite. ``SMALL`` is ``attach_fragments``' size of a fragment (40 points). The
+pieces a cut leaves are then checked against what an object is: ``LOW`` and ``NARROW`` from
+the catalogue's smallest (4 cm high, 4 cm across), ``STANDS``/``RESTS`` from the voxel size.
+``SHARE`` (a crease whose links across are under 15 % cut is noise) was set on the
+development scenes (bench_scenes.py seed 0 and bench_perception_accuracy.py's single
+objects): the cuts between touching objects there had 32-100 % of their crossing links cut,
+the two that split a lone object 7 and 11 %; scene seed 1 is held out and measured.
 """
 
 from __future__ import annotations
@@ -49,7 +53,7 @@ BEND = 0.2  # ... and at least this share of the link's length (a crease bent by
 SMALL = 40  # points: a smaller piece is part of the piece beside it
 ALONG = (0.5,)  # where along a link the camera's view is read
 OVER = 2  # cut links over a point that make it a crease point
-HOLLOW = -0.1  # a piece's mean bend below this: the inside of a cup
+HOLLOW = 0.0  # a piece whose mean bend is below this (net concave): the inside of a cup
 NEIGHBOURS = 24  # the pipeline's normal neighbourhood
 NARROW = 0.02  # m: a narrower piece is a strip of a face or a handle
 SHARE = 0.15  # of the links between two pieces: fewer of them cut is noise, not a crease

@@ -308,6 +308,16 @@ def test_unknown_words_ambiguity_and_bad_references(stack):
     with pytest.raises(RpcError) as info:
         call(stack, LANG, {"op": "ask", "text": 42})
     assert info.value.field == "text"
+    empty = ask(stack, "")  # bad input (issue 43's bound): a clear answer, the service on
+    assert empty["status"] == "not_understood" and "say something" in empty["answer"], empty
+    long = ask(stack, "push the box left " * 278)  # 5,004 characters
+    assert long["status"] == "not_understood" and "60 words" in long["answer"], long
+    binary = ask(stack, bytes(range(256)).decode("latin-1"))  # control bytes and accents
+    assert binary["status"] in ("unknown_words", "not_understood") and binary["answer"], binary
+    with pytest.raises(RpcError) as info:
+        call(stack, LANG, {"op": "ask", "text": b"\x00\xff"})  # bytes, not a string
+    assert info.value.field == "text"
+    assert ask(stack, "what is object 1")["status"] == "ok"  # still serving
 
 
 def test_the_odd_one_out_op_and_question(stack):

@@ -153,8 +153,17 @@ def test_the_language_section_reads_the_corpus_figures(tmp_path):
     language.corpus_section(page)
     ((title, body),) = page.sections
     assert title.startswith("Talking to the robot") and "356 sentences" in body
-    assert "seed 20261224" in body and "optimistic estimate" in body
+    assert "seed 20261224" in body and "development now" in body
     for family in ("place", "memory", "refuse", "all"):
         assert f"<td>{family}</td>" in body, family
     assert re.search(r"<td>\d+/182 \(\d+\.\d %\)</td>", body)  # each half's size
     assert re.search(r"<td>\d+/174 \(\d+\.\d %\)</td>", body)
+    second = tmp_path / "language_corpus_2.json"  # the second set: its own table beside
+    subprocess.run([*bench, "--set", "2", "--json", str(second)], check=True,
+                   capture_output=True, cwd=REPO)  # fmt: skip
+    page = _Page(tmp_path)
+    language.corpus_section(page)
+    ((_, body),) = page.sections
+    assert "Set 1: 356 sentences" in body and "Set 2: 216 sentences" in body
+    assert "seed 20261225" in body and "the fresh measure" in body
+    assert re.search(r"<td>\d+/107 \(\d+\.\d %\)</td>", body)

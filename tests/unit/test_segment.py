@@ -111,6 +111,19 @@ def test_an_object_alone_is_never_cut_in_two(scene, name, seed):
     assert len(scene(setup, seed=seed)) == 1
 
 
+def test_a_wide_mug_far_off_is_not_cut_across_its_opening(scene):
+    """The conformance suite's far spot (x -0.45, yaw 0.8) beside a bowl: links over the
+    mug's opening see its inside behind them and are cut, leaving the inner wall a piece of
+    its own; a piece whose surface is on balance concave toward the camera (``HOLLOW``) is
+    no object's outside and goes back. With the old bound (-0.1) 4 of 10 frames cut it."""
+
+    def setup(world: World) -> None:
+        world.spawn(CATALOGUE["cup-bowl"], -0.28, 0.15, 0.3)
+        world.spawn(CATALOGUE["cup-mug-wide"], -0.45, -0.15, 0.8)
+
+    assert [len(scene(setup, seed=seed)) for seed in range(8)] == [2] * 8
+
+
 @pytest.mark.parametrize(("cut", "one"), [(1, True), (5, False)])
 def test_a_crease_crossed_by_many_whole_links_is_noise_and_joins_its_pieces(cut, one):
     """Two pieces of 10 points each, 10 links between them (and 9 within each): with 1 of
