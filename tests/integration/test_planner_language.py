@@ -281,6 +281,7 @@ def test_graded_references_and_an_effect_command(stack):
 
 
 def test_unknown_words_ambiguity_and_bad_references(stack):
+    table(stack, ("box-cube", -0.30, 0.0))  # an object 1 (the test runs alone too)
     unknown = ask(stack, "push the purple box")
     assert unknown["status"] == "unknown_words" and unknown["unknown"] == ["purple"]
     assert "cylinder" in unknown["answer"]  # the known words are listed
