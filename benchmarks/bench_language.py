@@ -108,10 +108,11 @@ def corpus_timing(sim, language) -> int:
     texts = [s.text for k in sorted(corpus.SETS) for s in corpus.load(corpus.SETS[k]).sentences]
     for text in texts:
         try:
-            if {m.kind for m in parse(text)} & ACTING:
-                continue
+            kinds = {m.kind for m in parse(text)}
         except (NotUnderstood, UnknownWords):  # refused by the grammar: answered, timed
-            pass
+            kinds = set()
+        if kinds & ACTING:
+            continue
         fresh = len(asked) % 5 == 0
         if fresh:
             sim.place(object=1, x=-0.30 + 0.003 * (len(asked) % 2), y=SCENE[0][2])

@@ -20,13 +20,13 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from services.affordance.store import ExperienceStore  # noqa: E402
+from afford.report.verbs import PHYSICS_SIGNS  # noqa: E402
+from services.affordance.store import ExperienceStore, default_path  # noqa: E402
 from services.concept import prototypes  # noqa: E402
 from services.concept.learn import Scale  # noqa: E402
 
-#: effect -> (position index, the sign the physics dictates)
-PHYSICS = {"moved-left": (1, "-"), "moved-right": (1, "+"), "moved-forward": (0, "-"),
-           "pulled": (0, "+")}  # fmt: skip
+#: effect -> (position index, the sign the physics dictates), the report's check
+PHYSICS = {e: (i, sign) for e, column, i, sign in PHYSICS_SIGNS if column == "position_xyz"}
 
 
 def strings(effects, labels, names, seed: int) -> tuple[list[str], dict[str, str]]:
@@ -43,11 +43,11 @@ def main() -> int:
     parser.add_argument("--without", nargs="+", default=["knocked"], help="categories left out")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
-    store = ExperienceStore(args.data / "experience.sqlite")
+    store = ExperienceStore(default_path(args.data))
     names = store.layout(args.run)
     items = [i for i in store.interactions(args.run, samples=False) if not i.truth.unseen]
-    scale = Scale.fit(np.vstack([np.vstack([i.before for i in items]),
-                                 np.vstack([i.after for i in items])]))  # fmt: skip
+    store.close()
+    scale = Scale.of_run(items)
     effects = np.array([scale.effect(i.effect) for i in items])
     labels = np.array([i.label for i in items])
     left_out = f"without {', '.join(args.without)}"

@@ -57,6 +57,15 @@ def _som_figure(report, figures: ConceptFigures) -> str:
     return report.figure(fig, "som", f"The {figures.best_som} map: each node's language weight")
 
 
+#: The prototype signs the physics dictates (x backward, y right): effect, column, index, sign.
+PHYSICS_SIGNS = (
+    ("moved-left", "position_xyz", 1, "-"),
+    ("moved-right", "position_xyz", 1, "+"),
+    ("moved-forward", "position_xyz", 0, "-"),
+    ("pulled", "position_xyz", 0, "+"),
+)
+
+
 def table_4_2(report, records: list[ConceptRecord], figures: ConceptFigures | None) -> None:
     ours = records[0].prototypes.effects
     thesis = report.thesis["table_4_2_effect_prototypes"]
@@ -76,13 +85,7 @@ def table_4_2(report, records: list[ConceptRecord], figures: ConceptFigures | No
         "histogram.</p>"
     )
     checks = []
-    for effect, column, index, sign in (
-        ("push-left", "position_xyz", 1, "-"),
-        ("moved-left", "position_xyz", 1, "-"),
-        ("moved-right", "position_xyz", 1, "+"),
-        ("moved-forward", "position_xyz", 0, "-"),
-        ("pulled", "position_xyz", 0, "+"),
-    ):
+    for effect, column, index, sign in PHYSICS_SIGNS:
         if effect in ours:
             got = ours[effect][column][index]
             checks.append([effect, f"{column}[{index}]", sign, got, "yes" if got == sign else "no"])

@@ -73,6 +73,12 @@ class Scale:
     def effect(self, e: np.ndarray) -> np.ndarray:
         return np.asarray(e) / self.span
 
+    @classmethod
+    def of_run(cls, items) -> Scale:
+        """The scale over every before and after vector of a run's ``items``."""
+        return cls.fit(np.vstack([np.vstack([i.before for i in items]),
+                                  np.vstack([i.after for i in items])]))  # fmt: skip
+
 
 @dataclasses.dataclass
 class Instance:
@@ -196,8 +202,7 @@ def learn(
         raise ValueError(
             f"{len(items)} interactions: too few to learn concepts from (`afford collect` more)"
         )
-    scale = Scale.fit(np.vstack([np.vstack([i.before for i in items]),
-                                 np.vstack([i.after for i in items])]))  # fmt: skip
+    scale = Scale.of_run(items)
     run = _Run(
         items=items, names=list(names), scale=scale,
         effects=np.array([scale.effect(i.effect) for i in items]),

@@ -134,8 +134,9 @@ def execute(
         label, after = world.act(step.behavior)
         seen_after = after if after is not None else np.zeros_like(state)
         observed = world.categorise(seen_after - state)
-        done = Executed(step.behavior, step.effect, observed, label, step.state, state,
-                        seen_after, replanned)  # fmt: skip
+        done = Executed(behavior=step.behavior, planned=step.effect, observed=observed,
+                        label=label, predicted=step.state, before=state, after=seen_after,
+                        replanned=replanned)  # fmt: skip
         steps.append(done)
         if on_step is not None:
             on_step(done)
